@@ -1,0 +1,63 @@
+"""The one exception hierarchy of dmp-teach.
+
+Every error that a *user* can cause (bad file, bad option, a trigger that is not valid now, a
+DMP that would leave the joint limits, ...) is a :class:`DmpTeachError`. The CLI and the TUI turn
+these into one clear line for the user; any other exception is a bug and may show a traceback.
+
+Messages must name what is wrong and, where possible, how to fix it.
+"""
+
+from __future__ import annotations
+
+
+class DmpTeachError(Exception):
+    """Base class of every user-facing dmp-teach error."""
+
+
+class InvalidTrajectory(DmpTeachError, ValueError):
+    """A trajectory (array, CSV file, recording) is unusable: NaN/inf, too few samples,
+    non-increasing time, mismatched joint counts or names, ..."""
+
+
+class InvalidParameters(DmpTeachError, ValueError):
+    """DMP parameters or fit/rollout options are invalid (shapes, non-positive tau, ...)."""
+
+
+class CorrectionError(DmpTeachError, ValueError):
+    """A corrective demonstration cannot be interpreted: mark outside the recording, corrective
+    motion never comes near the deficient one, infeasible limits, ..."""
+
+
+class InvalidTransition(DmpTeachError):
+    """A workflow trigger was fired that is not valid in the current state."""
+
+
+class LimitViolation(DmpTeachError):
+    """A reference trajectory would leave the robot's joint position or velocity limits."""
+
+
+class StorageError(DmpTeachError):
+    """The library cannot be read or written (not a library, newer schema, busy, corrupt)."""
+
+
+class RecordNotFound(StorageError, KeyError):
+    """No record with the given id exists in the library."""
+
+    def __str__(self) -> str:  # KeyError would add quotes around the message
+        return str(self.args[0]) if self.args else "record not found"
+
+
+class InvalidRecord(StorageError, ValueError):
+    """A stored or imported record does not validate; the message names the field."""
+
+
+class SimulationUnstable(DmpTeachError):
+    """The physics simulation produced NaN/inf or MuJoCo warnings (diverged)."""
+
+
+class RobotError(DmpTeachError):
+    """The robot (simulated or real) refused a command or lost connection."""
+
+
+class RenderingUnavailable(DmpTeachError):
+    """Offscreen rendering is not possible on this machine (no EGL/OSMesa)."""

@@ -1,0 +1,1 @@
+"""The simulated robot cell (MuJoCo): arm, scenarios, controller, lead-through, virtual operator."""

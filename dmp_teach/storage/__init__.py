@@ -1,0 +1,1 @@
+"""Persisted records (pydantic) and the DMP library (SQLite)."""

@@ -1,0 +1,1 @@
+"""The operator TUI (Textual). Nothing in the core depends on this package."""

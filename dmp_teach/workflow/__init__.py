@@ -1,0 +1,1 @@
+"""The teaching workflow: the paper's flow as a transitions state machine, and the session."""
