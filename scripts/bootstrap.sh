@@ -17,7 +17,12 @@ stamp="$venv/.dmp-teach-installed"
 want="$(sha256sum "$root/pyproject.toml" | cut -d' ' -f1)"
 if [ ! -f "$stamp" ] || [ "$(cat "$stamp")" != "$want" ]; then
     echo "dmp-teach: installing dmp-teach and its dependencies into $venv" >&2
-    "$venv/bin/python" -m pip install -q -e "$root[dev]" 2>&1 | grep -v "^WARNING: Location" >&2 || true
+    log="$venv/pip-install.log"
+    if ! "$venv/bin/python" -m pip install -q -e "$root[dev]" >"$log" 2>&1; then
+        grep -v "^WARNING: Location" "$log" >&2 || true
+        echo "dmp-teach: pip install failed (full log: $log)" >&2
+        exit 1
+    fi
     "$venv/bin/python" -c "import dmp_teach, mujoco, osqp, textual" \
         || { echo "dmp-teach: installation failed (see pip output above)" >&2; exit 1; }
     echo "$want" > "$stamp"
