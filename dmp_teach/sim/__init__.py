@@ -1,1 +1,65 @@
-"""The simulated robot cell (MuJoCo): arm, scenarios, controller, lead-through, virtual operator."""
+"""The simulated robot cell (MuJoCo): arm, scenarios, controller, lead-through, virtual operator.
+
+The embedded default robot of dmp-teach: one 7-joint arm in the spirit of an ABB YuMi
+(IRB 14000) arm, holding a "stop button" peg, in the two cells of Karlsson et al. (ICRA 2017):
+
+* Scenario **A** ("inadequate precision"): place the button in the hole of a yellow case,
+  ~250 mm sideways and ~175 mm down. The deliberately deficient demonstration ends ~35-50 mm
+  past the hole (or short of it) and the peg lands on the case top.
+* Scenario **B** ("new obstacle"): from the right, above an already inserted button, ~500 mm to
+  the leftmost case. The initial demonstration is made in the old cell *without* the button in
+  the middle case and is lowered too early; with the button present the reproduction hits it.
+  The correction passes ~20 mm higher and completes the insertion.
+
+Public API
+----------
+``SimRobot(scenario="A", *, seed=0, realtime_factor=None)`` implements
+:class:`dmp_teach.robot.Robot` and :class:`dmp_teach.robot.SupportsTaskCheck`.
+``VirtualOperator(robot, seed=0)`` is the scripted, human-like operator.
+``render`` / ``storyboard`` (module :mod:`dmp_teach.sim.render`) make pictures.
+
+Time and threading model
+------------------------
+The simulation has its own clock ``robot.time`` (s). Physics runs at 1 kHz (``timestep`` 1 ms);
+the control/recording tick is 250 Hz: each tick sets the joint references (zero-order hold),
+calls ``mj_step`` 4 times, records the measured joints and checks stability.
+
+**Synchronous mode** (``realtime_factor=None``, the default; scripts, tests, experiments):
+nothing runs in the background. The clock advances only inside calls that step the physics:
+``execute`` (streams the whole reference, then settles), ``reset``, and, in lead-through,
+``robot.advance(duration)`` / ``robot.advance_until(t)``. The operator's hand is a callable
+``hand(t_sim) -> (pos (3,), quat (4,))`` (the target pose of the ``tcp`` site in the world
+frame), evaluated inside the physics loop once per control tick (``robot.set_hand(hand)``;
+``None`` = hold the current target). Everything is deterministic per seed (bit-identical
+recordings).
+
+**Realtime mode** (``realtime_factor=1.0`` wall clock, or e.g. ``20.0`` for fast Pilot tests):
+between ``start_lead_through()`` and ``stop_lead_through()`` a background thread steps the
+physics paced at ``realtime_factor`` × wall clock and records; ``advance``/``advance_until``
+then only *wait* for the clock, so the same operator scripts run in (scaled) real time while a
+UI polls ``robot.recording()`` (a lock-protected copy). ``execute`` paces itself too (it runs
+in the caller's thread — call it from a worker) and honours ``stop``. ``robot.jog(dx, dy, dz)``
+shifts the hand target by a Cartesian step (m) while in lead-through; the compliant arm
+follows (in synchronous mode the next ``advance`` lets it move).
+
+**Lead-through**: the arm is gravity compensated (``gravcomp``) with the position gains off and
+a light joint damping; the operator's "hand" is a mocap body joined to the ``tcp`` by a soft
+weld equality (a spring-damper in MuJoCo's constraint solver), so contacts block the arm
+honestly. The recording is the arm's measured joint motion at 250 Hz.
+
+**Virtual operator** (all methods between ``robot.start_lead_through()`` and
+``robot.stop_lead_through()``, which the caller — the workflow — owns):
+
+* ``op.start_configuration()`` — a start configuration near the scenario's start (varies a
+  little per call, as in the paper); pass it to ``robot.reset(q)``.
+* ``op.demonstrate()`` — the deliberately deficient initial demonstration (A: overshoot or
+  undershoot of the hole; B: lowered too early, taught with the middle button removed).
+* ``op.correct(executed) -> int`` — leads the arm back approximately along the executed
+  deficient trajectory, presses the separation mark with a human reaction-time jitter and
+  returns the mark's sample index in the current recording, then demonstrates the desired
+  ending (synchronous).
+* ``op.correct_async(executed, wait_for_mark=True) -> OperatorRun`` — the same in a thread
+  (realtime mode); with ``wait_for_mark`` the hand waits at the end of the backward motion until
+  ``op.press_mark()`` is called (e.g. by the TUI on the key press, which stamps the mark with
+  ``robot.recording_sample()``). ``run.wait()`` joins and returns the mark index.
+"""
