@@ -1,0 +1,928 @@
+"""The teaching session: runs the machine of :mod:`dmp_teach.workflow.machine` on a robot.
+
+See the package docstring (:mod:`dmp_teach.workflow`) for the public API and its rules.
+"""
+
+from __future__ import annotations
+
+import threading
+import time
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from dmp_teach.dmp.trajectory import Trajectory
+from dmp_teach.errors import (
+    CorrectionError,
+    DmpTeachError,
+    InvalidTransition,
+    RobotError,
+)
+from dmp_teach.robot import JointState, Robot, SupportsTaskCheck, TaskResult
+from dmp_teach.workflow import events as ev
+from dmp_teach.workflow import machine as m
+from dmp_teach.workflow.limits import check_limits
+from dmp_teach.workflow.store import SessionStore
+
+Listener = Callable[[ev.Event], None]
+TickListener = Callable[[JointState], None]
+
+
+@dataclass(frozen=True)
+class SessionOptions:
+    """Options of a :class:`TeachingSession` (all keyword arguments of its constructor).
+
+    Attributes
+    ----------
+    lam : float
+        Smoothing weight λ of the correction QP (paper eq. 9), in the DMP engine's scaling.
+        ``None`` uses the engine's default.
+    fit_options : dict
+        Keyword arguments for ``DMP.fit_trajectory`` (e.g. ``n_basis``, ``method``).
+    correction_limits : bool
+        Pass the robot's joint position and velocity limits to the correction QP.
+    start_from_dmp_y0 : bool
+        Before an evaluation, move the robot (``robot.reset``) to the DMP's start ``y0`` and roll
+        out from there (the paper's "starting in a configuration similar to (a)"). When false,
+        the rollout starts from the robot's measured position and the robot is not moved.
+    scenario : str or None
+        Stored in the DMPs' context (e.g. ``"A"``).
+    operator_note : str
+        Stored in the DMPs' context.
+    """
+
+    lam: float | None = None
+    fit_options: dict[str, Any] = field(default_factory=dict)
+    correction_limits: bool = True
+    start_from_dmp_y0: bool = True
+    scenario: str | None = None
+    operator_note: str = ""
+
+
+class _Model:
+    """The plain-class model the :mod:`transitions` machine runs on (holds ``state``).
+
+    Its guard methods ask the session; they never change anything.
+    """
+
+    state: str
+
+    def __init__(self, session: TeachingSession) -> None:
+        self._session = session
+
+    def has_dmp(self) -> bool:
+        return self._session.has_dmp()
+
+    def has_parent(self) -> bool:
+        return self._session.has_parent()
+
+    def has_execution(self) -> bool:
+        return self._session.has_execution()
+
+    def has_mark(self) -> bool:
+        return self._session.has_mark()
+
+
+class TeachingSession:
+    """The paper's teaching loop on one robot and one library. See :mod:`dmp_teach.workflow`."""
+
+    # -- construction ---------------------------------------------------------------------
+
+    def __init__(
+        self,
+        robot: Robot,
+        library: Any,
+        *,
+        lam: float | None = None,
+        fit_options: dict[str, Any] | None = None,
+        correction_limits: bool = True,
+        start_from_dmp_y0: bool = True,
+        scenario: str | None = None,
+        operator_note: str = "",
+        _resume: bool = False,
+    ) -> None:
+        self.robot = robot
+        self.library = library
+        self.options = SessionOptions(
+            lam=lam,
+            fit_options=dict(fit_options or {}),
+            correction_limits=correction_limits,
+            start_from_dmp_y0=start_from_dmp_y0,
+            scenario=scenario,
+            operator_note=operator_note,
+        )
+        self._store = SessionStore(library)
+        self._listeners: list[Listener] = []
+        self._tick_listeners: list[TickListener] = []
+        self._stop = threading.Event()
+        self._model = _Model(self)
+        self._machine = m.build_machine(self._model)
+
+        #: The current DMP (a ``dmp_teach.dmp.DMP``) and its library id.
+        self.dmp: Any | None = None
+        self.dmp_id: int | None = None
+        self.dmp_parent_id: int | None = None
+        #: The last demonstration (lead-through recording) and its id.
+        self.demonstration: Trajectory | None = None
+        self.demonstration_id: int | None = None
+        #: The reference streamed in the last evaluation (DMP rollout at the control rate).
+        self.reference: Trajectory | None = None
+        #: The executed (measured) motion of the last evaluation; the deficient one if rejected.
+        self.evaluation: Trajectory | None = None
+        self.evaluation_id: int | None = None
+        #: The corrective recording and the separation mark (sample index in it, and its time).
+        self.corrective: Trajectory | None = None
+        self.corrective_id: int | None = None
+        self.mark_sample: int | None = None
+        self.mark_time: float | None = None
+        #: The engine's result of the last correction (``.cut_index``, ``.y_m``, ``.merged`` …).
+        self.correction: Any | None = None
+        self.correction_id: int | None = None
+        #: The task check of the last evaluation and the verdict it proposes.
+        self.task_result: TaskResult | None = None
+        self.proposed_success: bool | None = None
+        self.evaluation_stopped: bool = False
+        #: The message of the error that led to the ``error`` state.
+        self.last_error: str | None = None
+        #: Wall-clock timings (s) of the last automatic steps: ``fit``, ``execute``, ``modify``.
+        self.timings: dict[str, float] = {}
+
+        self.session_id: int = self._store.create(self._snapshot()) if not _resume else -1
+
+    @classmethod
+    def resume(cls, robot: Robot, library: Any, **options: Any) -> TeachingSession:
+        """Continue the library's latest session (a new one if there is none).
+
+        A session that died in a lead-through state goes back to the state before it (the
+        unfinished recording was never saved: it is reported lost); one that died while fitting
+        or modifying repeats that step from the saved recordings; one that died while the robot
+        executed goes back to ``ready``.
+        """
+        record = SessionStore(library).latest()
+        if record is None:
+            return cls(robot, library, **options)
+        session = cls(robot, library, _resume=True, **options)
+        session.session_id = record.id
+        session._restore(record)
+        return session
+
+    # -- listeners ------------------------------------------------------------------------
+
+    def add_listener(self, callback: Listener) -> Callable[[], None]:
+        """Call ``callback(event)`` for every event (synchronously, in the firing thread).
+
+        Returns a function that removes the listener.
+        """
+        self._listeners.append(callback)
+        return lambda: self._listeners.remove(callback)
+
+    def add_tick_listener(self, callback: TickListener) -> Callable[[], None]:
+        """Call ``callback(joint_state)`` on every control tick of an evaluation, *from the
+        robot's control thread* (keep it cheap). Returns a function that removes it."""
+        self._tick_listeners.append(callback)
+        return lambda: self._tick_listeners.remove(callback)
+
+    def _emit(self, event: ev.Event) -> None:
+        for callback in list(self._listeners):
+            callback(event)
+
+    def _log(self, text: str, level: str = "info") -> None:
+        self._emit(ev.LogLine(text, level))  # type: ignore[arg-type]
+
+    # -- guards (side-effect free; used by the machine) ------------------------------------
+
+    def has_dmp(self) -> bool:
+        """A DMP is current."""
+        return self.dmp is not None
+
+    def has_parent(self) -> bool:
+        """The current DMP has a parent to go back to."""
+        return self.dmp is not None and self.dmp_parent_id is not None
+
+    def has_execution(self) -> bool:
+        """The last evaluation recorded at least two samples."""
+        return self.evaluation is not None and self.evaluation.n_samples >= 2
+
+    def has_mark(self) -> bool:
+        """The separation is marked in the current corrective demonstration."""
+        return self.mark_sample is not None
+
+    # -- queries for the UI ---------------------------------------------------------------
+
+    def valid_triggers(self) -> tuple[str, ...]:
+        """The operator triggers that are valid right now (guards included), in TRIGGERS order."""
+        return tuple(t for t in m.TRIGGERS if self._may(t))
+
+    def is_valid(self, trigger: str) -> bool:
+        """``trigger`` is valid right now (same as ``may_<trigger>()``)."""
+        return trigger in m.TRIGGERS and self._may(trigger)
+
+    def _may(self, trigger: str) -> bool:
+        return bool(getattr(self._model, f"may_{trigger}")())
+
+    @property
+    def state(self) -> str:
+        """The machine's current state (one of :data:`~dmp_teach.workflow.machine.STATES`)."""
+        return str(self._model.state)
+
+    def may_start_demonstration(self) -> bool:
+        """``start_demonstration`` is valid now."""
+        return self._may("start_demonstration")
+
+    def may_finish_demonstration(self) -> bool:
+        """``finish_demonstration`` is valid now."""
+        return self._may("finish_demonstration")
+
+    def may_evaluate(self) -> bool:
+        """``evaluate`` is valid now."""
+        return self._may("evaluate")
+
+    def may_accept(self) -> bool:
+        """``accept`` is valid now."""
+        return self._may("accept")
+
+    def may_reject(self) -> bool:
+        """``reject`` is valid now."""
+        return self._may("reject")
+
+    def may_mark_separation(self) -> bool:
+        """``mark_separation`` is valid now."""
+        return self._may("mark_separation")
+
+    def may_finish_correction(self) -> bool:
+        """``finish_correction`` is valid now."""
+        return self._may("finish_correction")
+
+    def may_undo(self) -> bool:
+        """``undo`` is valid now."""
+        return self._may("undo")
+
+    def may_select_dmp(self) -> bool:
+        """``select_dmp`` is valid now."""
+        return self._may("select_dmp")
+
+    def may_abort(self) -> bool:
+        """``abort`` is valid now."""
+        return self._may("abort")
+
+    def may_reset(self) -> bool:
+        """``reset`` is valid now."""
+        return self._may("reset")
+
+    def explain_refusal(self, trigger: str) -> str:
+        """Why ``trigger`` is refused now (the InvalidTransition message)."""
+        failed = None
+        if trigger in m.triggers_from(self.state):
+            for spec in m.TRANSITIONS:
+                if spec.trigger != trigger or self.state not in spec.source:
+                    continue
+                bad = [c for c in spec.conditions if not getattr(self, c)()]
+                bad += [u for u in spec.unless if getattr(self, u)()]
+                if bad:
+                    failed = bad[0]
+                    break
+        return m.refusal_message(trigger, self.state, failed)
+
+    def _require(self, trigger: str) -> None:
+        if not self._may(trigger):
+            message = self.explain_refusal(trigger)
+            self._log(message, "warning")
+            raise InvalidTransition(message)
+
+    def next_step(self) -> str:
+        """What the operator should do next, in words."""
+        s = self.state
+        name = f"DMP {self.dmp_id}" if self.dmp_id is not None else "the DMP"
+        if s == m.IDLE:
+            return (
+                "Press d and lead the arm through the whole motion (d again when done), "
+                "or l to pick a DMP from the library."
+            )
+        if s == m.DEMONSTRATING:
+            return "Lead the arm through the motion; press d when it has reached the goal."
+        if s == m.CREATING_DMP:
+            return "Fitting a DMP to the demonstration…"
+        if s == m.READY:
+            extra = " u goes back to its parent." if self.has_parent() else ""
+            return f"Press e to evaluate {name} on the robot (the arm will move).{extra}"
+        if s == m.EVALUATING:
+            return f"The robot is executing {name}; stop it if it is about to collide."
+        if s == m.AWAITING_VERDICT:
+            if self.proposed_success is None:
+                said = "The robot cannot judge the task."
+            else:
+                verdict = "succeeded" if self.proposed_success else "failed"
+                summary = f" ({self.task_result.summary})" if self.task_result else ""
+                said = f"The task check says the task {verdict}{summary}."
+            return f"{said} Press a to accept, or r to reject and demonstrate a correction."
+        if s == m.CORRECTING:
+            if self.mark_sample is None:
+                return (
+                    "Lead the arm back along the faulty path to where the motion was still "
+                    "good and press space there; then lead it along the right ending and press f."
+                )
+            return (
+                f"Separation marked at sample {self.mark_sample} (t={self.mark_time:.2f} s). "
+                "Lead the arm along the right ending and press f (space again moves the mark)."
+            )
+        if s == m.MODIFYING:
+            return "Modifying the DMP: cut, smooth, merge, fit…"
+        if s == m.SUCCESSFUL:
+            return f"{name} does the task. Press e to evaluate again, d to teach a new motion" + (
+                ", or u to go back to its parent." if self.has_parent() else "."
+            )
+        return f"Error: {self.last_error} Abort to go back, or reset to start over."
+
+    @property
+    def deficient(self) -> Trajectory | None:
+        """The executed motion being corrected (the last evaluation, once rejected)."""
+        if self.state in (m.CORRECTING, m.MODIFYING) or self.correction is not None:
+            return self.evaluation
+        return None
+
+    def request_stop(self) -> None:
+        """Ask a running evaluation to stop (thread-safe; the robot holds its position).
+
+        The stopped motion is saved and can be judged (typically rejected) like a full one.
+        """
+        self._stop.set()
+
+    # -- machine plumbing -----------------------------------------------------------------
+
+    def _fire(self, trigger: str, **data: Any) -> None:
+        old = self.state
+        if not self._machine.events[trigger].trigger(self._model):
+            raise InvalidTransition(self.explain_refusal(trigger))  # guarded by _require
+        self._store.save(self.session_id, self._snapshot(), trigger, old, self.state, data)
+        self._emit(ev.StateChanged(old, self.state, trigger))
+
+    def _fail(self, exc: BaseException, step: str) -> None:
+        message = str(exc) or type(exc).__name__
+        self.last_error = f"{step} failed: {message}"
+        old = self.state
+        self._machine.events["failed"].trigger(self._model)
+        self._store.save(
+            self.session_id,
+            self._snapshot(),
+            "failed",
+            old,
+            self.state,
+            {"error": self.last_error, "type": type(exc).__name__},
+        )
+        self._emit(ev.StateChanged(old, self.state, "failed"))
+        self._emit(ev.ErrorOccurred(self.last_error, type(exc).__name__, old))
+        self._log(self.last_error, "error")
+
+    @contextmanager
+    def _automatic(self, step: str) -> Iterator[None]:
+        try:
+            yield
+        except DmpTeachError as exc:
+            self._fail(exc, step)
+
+    # -- triggers ---------------------------------------------------------------------------
+
+    def start_demonstration(self) -> str:
+        """Lead-through on: the operator leads the arm through the motion. Returns the state."""
+        self._require("start_demonstration")
+        self.robot.start_lead_through()
+        self._clear_evaluation()
+        self._fire("start_demonstration")
+        self._log("lead-through on: recording the demonstration")
+        return self.state
+
+    def finish_demonstration(self) -> str:
+        """Stop recording, save the demonstration, then fit the DMP (automatic)."""
+        self._require("finish_demonstration")
+        recording = self.robot.stop_lead_through().with_kind("demonstration")
+        self.demonstration = recording
+        self.demonstration_id = self._save_recording(recording, "demonstration")
+        self._fire("finish_demonstration", trajectory_id=self.demonstration_id)
+        self._create_dmp()
+        return self.state
+
+    def evaluate(self) -> str:
+        """Roll the DMP out, check the limits (before anything moves), execute, record.
+
+        Raises
+        ------
+        LimitViolation
+            The rollout would leave the joint limits; nothing moved, the state is unchanged.
+        """
+        self._require("evaluate")
+        dmp = self.dmp
+        assert dmp is not None
+        rate = float(self.robot.control_rate)
+        if self.options.start_from_dmp_y0:
+            q_start = np.asarray(dmp.y0, float)
+        else:
+            q_start = np.asarray(self.robot.read_state().q, float)
+        reference = dmp.rollout(dt=1.0 / rate, y0=q_start).with_kind("rollout")
+        try:
+            check_limits(reference, self.robot.limits)
+        except DmpTeachError as exc:
+            self._log(f"evaluation refused: {exc}", "warning")
+            raise
+        self.reference = reference
+        self._clear_evaluation()
+        self._fire("evaluate", dmp_id=self.dmp_id)
+        with self._automatic("the evaluation"):
+            self._stop.clear()
+            if self.options.start_from_dmp_y0:
+                self.robot.reset(q_start)
+            t0 = time.perf_counter()
+            executed = self.robot.execute(reference, stop=self._stop, on_tick=self._on_tick)
+            self.timings["execute"] = time.perf_counter() - t0
+            self.evaluation_stopped = self._stop.is_set()
+            self._stop.clear()
+            executed = executed.with_kind("evaluation")
+            self.evaluation = executed
+            self.evaluation_id = self._save_recording(executed, "evaluation", dmp_id=self.dmp_id)
+            task: TaskResult | None = None
+            if isinstance(self.robot, SupportsTaskCheck):
+                task = self.robot.task_result()
+            self.task_result = task
+            if self.evaluation_stopped:
+                self.proposed_success = False
+            else:
+                self.proposed_success = (
+                    None if task is None else bool(task.success and not task.collision)
+                )
+            self._fire("executed", trajectory_id=self.evaluation_id, **self._task_data())
+            self._emit(
+                ev.EvaluationResult(
+                    self.evaluation_id,
+                    task,
+                    self.proposed_success,
+                    self.evaluation_stopped,
+                    self.timings["execute"],
+                )
+            )
+            self._log(self._evaluation_line())
+        return self.state
+
+    def accept(self) -> str:
+        """The operator confirms the evaluation succeeded (the paper's "successful")."""
+        self._require("accept")
+        self._fire("accept", dmp_id=self.dmp_id)
+        if self.proposed_success is False:
+            self._log("accepted although the task check proposed a failure", "warning")
+        self._log(f"DMP {self.dmp_id} accepted")
+        return self.state
+
+    def reject(self) -> str:
+        """The evaluation was deficient: lead-through on for the corrective demonstration."""
+        self._require("reject")
+        self.robot.start_lead_through()
+        self.corrective = None
+        self.corrective_id = None
+        self.mark_sample = None
+        self.mark_time = None
+        self.correction = None
+        self.correction_id = None
+        self._fire("reject", deficient_id=self.evaluation_id)
+        self._log(
+            "rejected: lead the arm back along the faulty path, press space where it was still "
+            "good, then demonstrate the right ending and press f"
+        )
+        return self.state
+
+    def mark_separation(self, sample: int | None = None) -> int:
+        """Mark the separation point at recording ``sample`` (``None``: the newest sample now).
+
+        The last mark wins. Returns the sample the mark landed on.
+
+        Raises
+        ------
+        CorrectionError
+            Nothing recorded yet, or ``sample`` is not in the recording so far.
+        """
+        self._require("mark_separation")
+        newest = int(self.robot.recording_sample())
+        if sample is None:
+            sample = newest
+        if newest < 0:
+            raise CorrectionError(
+                "nothing is recorded yet; move the arm a little, then press space again"
+            )
+        sample = int(sample)
+        if not 0 <= sample <= newest:
+            raise CorrectionError(
+                f"mark sample {sample} is outside the recording so far (samples 0…{newest})"
+            )
+        recording = self.robot.recording()
+        t_mark = float(recording.t[sample]) if recording is not None else float("nan")
+        moved = self.mark_sample is not None
+        self.mark_sample = sample
+        self.mark_time = t_mark
+        self._fire("mark_separation", sample=sample, t=t_mark)
+        self._emit(ev.MarkPlaced(sample, t_mark))
+        self._log(
+            f"separation {'moved to' if moved else 'marked at'} sample {sample} "
+            f"(t={t_mark:.2f} s into the correction)"
+        )
+        return sample
+
+    def finish_correction(self) -> str:
+        """Stop recording, save the corrective demonstration, then modify the DMP (automatic)."""
+        self._require("finish_correction")
+        recording = self.robot.stop_lead_through().with_kind("corrective")
+        self.corrective = recording
+        self.corrective_id = self._save_recording(recording, "corrective", dmp_id=self.dmp_id)
+        if self.mark_sample is not None:
+            self.mark_time = float(recording.t[min(self.mark_sample, recording.n_samples - 1)])
+        self._fire("finish_correction", trajectory_id=self.corrective_id)
+        self._modify()
+        return self.state
+
+    def undo(self) -> str:
+        """Go back to the parent of the current DMP."""
+        self._require("undo")
+        assert self.dmp_parent_id is not None
+        child = self.dmp_id
+        self._load_dmp(self.dmp_parent_id)
+        self._clear_evaluation()
+        self._clear_correction()
+        self._fire("undo", dmp_id=self.dmp_id, undone=child)
+        self._emit(ev.DmpChanged(self.dmp_id, "undo"))
+        self._log(f"undo: back from DMP {child} to its parent, DMP {self.dmp_id}")
+        return self.state
+
+    def select_dmp(self, dmp_id: int) -> str:
+        """Make library DMP ``dmp_id`` the current one.
+
+        Raises
+        ------
+        RecordNotFound
+            No such DMP; nothing changes.
+        InvalidTransition
+            The DMP's joints are not this robot's.
+        """
+        self._require("select_dmp")
+        record = self._store.get_dmp(int(dmp_id))
+        names = tuple(record.parameters.joint_names)
+        if names != tuple(self.robot.joint_names):
+            message = (
+                f"DMP {dmp_id} is for joints {list(names)}, not this robot's "
+                f"{list(self.robot.joint_names)}; pick a DMP taught on this robot"
+            )
+            self._log(message, "warning")
+            raise InvalidTransition(message)
+        self._set_dmp(record)
+        self._clear_evaluation()
+        self._clear_correction()
+        self._fire("select_dmp", dmp_id=self.dmp_id)
+        self._emit(ev.DmpChanged(self.dmp_id, "select"))
+        self._log(f"selected DMP {self.dmp_id} ({record.name})")
+        return self.state
+
+    def abort(self) -> str:
+        """Cancel the current step and go back to the last safe state.
+
+        A recording in progress is stopped and saved (marked aborted), but not used.
+        """
+        self._require("abort")
+        was = self.state
+        self._stop_recording_if_any("aborted")
+        if was == m.CORRECTING:
+            self.mark_sample = None
+            self.mark_time = None
+        self.last_error = None
+        self._fire("abort")
+        self._log(f"aborted {was}; now {self.state}")
+        return self.state
+
+    def reset(self) -> str:
+        """Start over: stop any recording (saved), move the robot home, no current DMP."""
+        self._require("reset")
+        self._stop_recording_if_any("reset")
+        self.robot.reset()
+        self.dmp = None
+        self.dmp_id = None
+        self.dmp_parent_id = None
+        self.demonstration = None
+        self.demonstration_id = None
+        self._clear_evaluation()
+        self._clear_correction()
+        self.last_error = None
+        self._fire("reset")
+        self._emit(ev.DmpChanged(None, "reset"))
+        self._log("reset: robot at home, no DMP chosen")
+        return self.state
+
+    # -- automatic steps ------------------------------------------------------------------
+
+    def _create_dmp(self) -> None:
+        from dmp_teach.dmp import DMP
+
+        assert self.demonstration is not None
+        with self._automatic("creating the DMP"):
+            t0 = time.perf_counter()
+            dmp = DMP.fit_trajectory(self.demonstration, **self.options.fit_options)
+            self.timings["fit"] = time.perf_counter() - t0
+            record = self._store.add_dmp(
+                dmp,
+                origin="demonstration",
+                parent_id=None,
+                robot=self.robot,
+                scenario=self.options.scenario,
+                note=self.options.operator_note,
+                demonstration_id=self.demonstration_id,
+            )
+            self._set_dmp(record, dmp)
+            self._fire("fitted", dmp_id=self.dmp_id, fit_ms=1e3 * self.timings["fit"])
+            self._emit(ev.DmpChanged(self.dmp_id, "demonstration"))
+            self._log(
+                f"DMP {self.dmp_id} created from demonstration {self.demonstration_id} "
+                f"in {1e3 * self.timings['fit']:.1f} ms"
+            )
+
+    def _modify(self) -> None:
+        from dmp_teach.dmp import correct
+
+        deficient = self.evaluation
+        corrective = self.corrective
+        assert deficient is not None and corrective is not None
+        assert self.mark_sample is not None and self.mark_time is not None
+        with self._automatic("modifying the DMP"):
+            if self.mark_sample >= corrective.n_samples - 1:
+                raise CorrectionError(
+                    f"the separation mark (sample {self.mark_sample}) is at the end of the "
+                    f"corrective recording ({corrective.n_samples} samples); mark where the "
+                    "motion was still good, before demonstrating the right ending"
+                )
+            kwargs: dict[str, Any] = {}
+            if self.options.lam is not None:
+                kwargs["lam"] = self.options.lam
+            if self.options.correction_limits:
+                limits = self.robot.limits
+                kwargs["position_limits"] = (
+                    np.asarray(limits.lower, float),
+                    np.asarray(limits.upper, float),
+                )
+                kwargs["velocity_limits"] = np.asarray(limits.velocity, float)
+            fit_options = self.options.fit_options
+            if fit_options:
+                kwargs["fit_options"] = fit_options
+            t0 = time.perf_counter()
+            result = correct(deficient, corrective, self.mark_time, **kwargs)
+            modify_s = time.perf_counter() - t0
+            self.timings["modify"] = modify_s
+            parent_id = self.dmp_id
+            assert parent_id is not None
+            record = self._store.add_dmp(
+                result.dmp,
+                origin="correction",
+                parent_id=parent_id,
+                robot=self.robot,
+                scenario=self.options.scenario,
+                note=self.options.operator_note,
+            )
+            merged_id = self._store.add_trajectory(result.merged.with_kind("merged"), record.id)
+            limits_used = None
+            if self.options.correction_limits:
+                lim = self.robot.limits
+                limits_used = {
+                    "position_lower": np.asarray(lim.lower, float).tolist(),
+                    "position_upper": np.asarray(lim.upper, float).tolist(),
+                    "velocity": np.asarray(lim.velocity, float).tolist(),
+                }
+            assert self.evaluation_id is not None and self.corrective_id is not None
+            self.correction_id = self._store.add_correction(
+                parent_dmp_id=parent_id,
+                deficient_id=self.evaluation_id,
+                corrective_id=self.corrective_id,
+                mark_time=self.mark_time,
+                mark_sample=self.mark_sample,
+                cut_index=int(result.cut_index),
+                lam=float(getattr(result, "lam", self.options.lam or 0.0)),
+                limits=limits_used,
+                result_dmp_id=record.id,
+                merged_id=merged_id,
+            )
+            self.correction = result
+            self._set_dmp(record, result.dmp)
+            self._fire(
+                "modified",
+                dmp_id=self.dmp_id,
+                correction_id=self.correction_id,
+                modify_ms=1e3 * modify_s,
+            )
+            self._emit(
+                ev.CorrectionResult(
+                    self.correction_id,
+                    record.id,
+                    parent_id,
+                    int(result.cut_index),
+                    int(result.mark_index),
+                    1e3 * modify_s,
+                )
+            )
+            self._emit(ev.DmpChanged(self.dmp_id, "correction"))
+            self._log(
+                f"DMP {self.dmp_id} made from DMP {parent_id}: kept the executed motion up to "
+                f"sample {int(result.cut_index)}, the correction from sample "
+                f"{int(result.mark_index)}, in {1e3 * modify_s:.1f} ms"
+            )
+
+    # -- helpers --------------------------------------------------------------------------
+
+    def _on_tick(self, state: JointState) -> None:
+        for callback in list(self._tick_listeners):
+            callback(state)
+
+    def _save_recording(
+        self, trajectory: Trajectory, what: str, dmp_id: int | None = None, note: str = ""
+    ) -> int:
+        trajectory_id = self._store.add_trajectory(trajectory, dmp_id, note=note)
+        self._emit(
+            ev.RecordingSaved(
+                trajectory_id, trajectory.kind, trajectory.n_samples, trajectory.duration
+            )
+        )
+        self._log(
+            f"{what} saved as trajectory {trajectory_id} ({trajectory.n_samples} samples, "
+            f"{trajectory.duration:.2f} s)"
+        )
+        return trajectory_id
+
+    def _stop_recording_if_any(self, why: str) -> None:
+        if self.state not in m.LEAD_THROUGH_STATES:
+            return
+        try:
+            recording = self.robot.stop_lead_through()
+        except RobotError as exc:
+            self._log(f"could not stop the recording cleanly: {exc}", "warning")
+            return
+        kind = "demonstration" if self.state == m.DEMONSTRATING else "corrective"
+        if recording.n_samples >= 1:
+            self._save_recording(
+                recording.with_kind(kind),  # type: ignore[arg-type]
+                f"{why} {kind} recording (not used)",
+                note=why,
+            )
+
+    def _set_dmp(self, record: Any, dmp: Any | None = None) -> None:
+        self.dmp = dmp if dmp is not None else record.to_dmp()
+        self.dmp_id = int(record.id)
+        self.dmp_parent_id = None if record.parent_id is None else int(record.parent_id)
+
+    def _load_dmp(self, dmp_id: int) -> None:
+        self._set_dmp(self._store.get_dmp(dmp_id))
+
+    def _clear_evaluation(self) -> None:
+        self.reference = None
+        self.evaluation = None
+        self.evaluation_id = None
+        self.task_result = None
+        self.proposed_success = None
+        self.evaluation_stopped = False
+
+    def _clear_correction(self) -> None:
+        self.corrective = None
+        self.corrective_id = None
+        self.mark_sample = None
+        self.mark_time = None
+        self.correction = None
+        self.correction_id = None
+
+    def _task_data(self) -> dict[str, Any]:
+        task = self.task_result
+        if task is None:
+            return {"stopped": self.evaluation_stopped}
+        return {
+            "success": task.success,
+            "collision": task.collision,
+            "stuck": task.stuck,
+            "summary": task.summary,
+            "stopped": self.evaluation_stopped,
+        }
+
+    def _evaluation_line(self) -> str:
+        duration = self.evaluation.duration if self.evaluation is not None else 0.0
+        if self.evaluation_stopped:
+            head = f"evaluation stopped by the operator after {duration:.2f} s"
+        else:
+            head = f"evaluation finished ({duration:.2f} s of motion)"
+        if self.task_result is None:
+            return f"{head}; judge it: a accept, r reject"
+        verdict = "success" if self.proposed_success else "failure"
+        return f"{head}; task check proposes {verdict}: {self.task_result.summary}"
+
+    # -- persistence ----------------------------------------------------------------------
+
+    def _snapshot(self) -> dict[str, Any]:
+        """What is persisted after every transition."""
+        return {
+            "state": self.state,
+            "ids": {
+                "current_dmp_id": self.dmp_id,
+                "demonstration_id": self.demonstration_id,
+                "evaluation_id": self.evaluation_id,
+                "corrective_id": self.corrective_id,
+                "correction_id": self.correction_id,
+            },
+            "mark": None
+            if self.mark_sample is None
+            else {"sample": self.mark_sample, "time": self.mark_time},
+            "data": {
+                "robot": self.robot.name,
+                "cell": self.robot.cell,
+                "scenario": self.options.scenario,
+                "task": self._task_data() if self.evaluation is not None else None,
+                "proposed_success": self.proposed_success,
+                "last_error": self.last_error,
+            },
+        }
+
+    def _restore(self, record: Any) -> None:
+        ids: dict[str, int | None] = dict(record.ids)
+        data: dict[str, Any] = dict(record.data)
+        saved_state = str(record.state)
+        if ids.get("current_dmp_id") is not None:
+            self._load_dmp(int(ids["current_dmp_id"]))  # type: ignore[arg-type]
+        if ids.get("demonstration_id") is not None:
+            self.demonstration_id = int(ids["demonstration_id"])  # type: ignore[arg-type]
+            self.demonstration = self._store.get_trajectory(self.demonstration_id)
+        if ids.get("evaluation_id") is not None:
+            self.evaluation_id = int(ids["evaluation_id"])  # type: ignore[arg-type]
+            self.evaluation = self._store.get_trajectory(self.evaluation_id)
+            task = data.get("task") or {}
+            if "success" in task:
+                self.task_result = TaskResult(
+                    success=bool(task["success"]),
+                    collision=bool(task.get("collision", False)),
+                    stuck=bool(task.get("stuck", False)),
+                    summary=str(task.get("summary", "")),
+                )
+            self.evaluation_stopped = bool(task.get("stopped", False))
+            proposed = data.get("proposed_success")
+            self.proposed_success = None if proposed is None else bool(proposed)
+        if ids.get("corrective_id") is not None:
+            self.corrective_id = int(ids["corrective_id"])  # type: ignore[arg-type]
+            self.corrective = self._store.get_trajectory(self.corrective_id)
+        if ids.get("correction_id") is not None:
+            self.correction_id = int(ids["correction_id"])  # type: ignore[arg-type]
+        mark = self._store.mark_of(record)
+        if mark is not None:
+            self.mark_sample, self.mark_time = mark
+        self.last_error = data.get("last_error")
+
+        state, note, redo = self._recovery(saved_state)
+        self._machine.set_state(state, model=self._model)
+        self._store.save(
+            self.session_id, self._snapshot(), "resume", saved_state, self.state, {"note": note}
+        )
+        self._emit(ev.StateChanged(saved_state, self.state, "resume"))
+        self._log(note, "warning" if state != saved_state else "info")
+        if redo == "fit":
+            self._create_dmp()
+        elif redo == "modify":
+            self._modify()
+
+    def _recovery(self, saved: str) -> tuple[str, str, str | None]:
+        back = m.READY if self.dmp is not None else m.IDLE
+        if saved == m.DEMONSTRATING:
+            return (
+                back,
+                "the demonstration being recorded when dmp-teach stopped was lost (it was "
+                f"never finished, so never saved or used); back to '{back}'",
+                None,
+            )
+        if saved == m.CORRECTING:
+            self.mark_sample = None
+            self.mark_time = None
+            if self.evaluation is None:
+                return back, f"the corrective demonstration was lost; back to '{back}'", None
+            return (
+                m.AWAITING_VERDICT,
+                "the corrective demonstration being recorded when dmp-teach stopped was lost "
+                "(never finished, so never saved or used); back to 'awaiting_verdict': press r "
+                "to start the correction again",
+                None,
+            )
+        if saved == m.EVALUATING:
+            self._clear_evaluation()
+            return (
+                back,
+                f"the evaluation was interrupted when dmp-teach stopped; back to '{back}': "
+                "press e to evaluate again",
+                None,
+            )
+        if saved == m.CREATING_DMP:
+            if self.demonstration is None:
+                return back, f"the demonstration to fit is missing; back to '{back}'", None
+            return m.CREATING_DMP, "resuming: fitting the saved demonstration again", "fit"
+        if saved == m.MODIFYING:
+            if self.corrective is None or self.evaluation is None or self.mark_sample is None:
+                self._clear_correction()
+                return back, f"the correction to apply is incomplete; back to '{back}'", None
+            return m.MODIFYING, "resuming: applying the saved correction again", "modify"
+        if saved not in m.STATES:
+            return back, f"unknown saved state {saved!r}; back to '{back}'", None
+        if saved in (m.AWAITING_VERDICT,) and self.evaluation is None:
+            return back, f"the evaluation to judge is missing; back to '{back}'", None
+        return saved, f"resumed session {self.session_id} in '{saved}'", None
