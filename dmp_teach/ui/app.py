@@ -1,0 +1,437 @@
+"""The operator TUI: :func:`make_app` builds it from injected parts.
+
+Structure
+---------
+* :class:`TeachApp` (the Textual app) holds the :class:`~dmp_teach.ui.bridge.SessionBridge`
+  and starts its loop as a thread worker; the session is touched only by that thread.
+* :class:`~dmp_teach.ui.screens.MainScreen` shows the state, the next step, the task check,
+  the live trajectory plot and the event log; its keys map 1:1 to workflow triggers and are
+  enabled exactly when the worker's last snapshot says ``may_<trigger>()``.
+* :class:`~dmp_teach.ui.screens.LibraryScreen` and :class:`~dmp_teach.ui.screens.HelpScreen`.
+
+Threads
+-------
+UI thread: key handlers, timers, widgets. Session worker thread: every trigger and library
+call, in order; it mails snapshots and wakes the UI with one :class:`SessionWoken` message per
+batch. Simulation thread(s): owned by the robot (physics, lead-through, the virtual operator);
+the UI reads the robot's lock-protected recording on a 15 Hz timer for the live plot.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import threading
+from collections.abc import Callable
+from dataclasses import replace
+from typing import Any, ClassVar
+
+import numpy as np
+from textual.app import App
+from textual.binding import Binding, BindingType
+from textual.message import Message
+from textual.screen import Screen
+from textual.worker import get_current_worker
+
+from dmp_teach.dmp.trajectory import Trajectory
+from dmp_teach.errors import DmpTeachError
+from dmp_teach.robot import JointState
+from dmp_teach.ui.bridge import Notice, SessionBridge, Update
+from dmp_teach.ui.views import SessionView
+
+PLOT_HZ = 15.0
+
+
+class SessionWoken(Message):
+    """The session worker has news in the bridge's mailbox (coalesced)."""
+
+
+class LiveBuffer:
+    """The motion in progress, for the live plot (thread-safe).
+
+    During lead-through the UI timer copies the robot's own recording into it; during an
+    evaluation the session's tick listener pushes every measured state from the robot's
+    control thread (:meth:`push`), and the timer builds the trajectory from them.
+    """
+
+    def __init__(self) -> None:
+        self._lock = threading.Lock()
+        self._t: list[float] = []
+        self._q: list[np.ndarray] = []
+        self._dirty = False
+        self.trajectory: Trajectory | None = None
+        self.mark_sample: int | None = None
+
+    def clear(self) -> None:
+        with self._lock:
+            self._t, self._q, self._dirty = [], [], False
+        self.trajectory = None
+        self.mark_sample = None
+
+    def push(self, state: JointState) -> None:
+        """Append one measured state (any thread)."""
+        with self._lock:
+            if self._t and state.t <= self._t[-1]:
+                return
+            self._t.append(float(state.t))
+            self._q.append(np.array(state.q, dtype=float))
+            self._dirty = True
+
+    def build(self, joint_names: tuple[str, ...]) -> bool:
+        """Rebuild :attr:`trajectory` from pushed states; ``True`` if it changed (UI thread)."""
+        with self._lock:
+            if not self._dirty or not self._t:
+                return False
+            t, q = np.asarray(self._t), np.asarray(self._q)
+            self._dirty = False
+        self.trajectory = Trajectory(t, q, joint_names or (), "evaluation")
+        return True
+
+
+class TeachApp(App[int]):
+    """The dmp-teach operator app. Build it with :func:`make_app`."""
+
+    CSS_PATH = "app.tcss"
+    TITLE = "dmp-teach"
+    ENABLE_COMMAND_PALETTE = False
+    BINDINGS: ClassVar[list[BindingType]] = [
+        Binding("q", "quit", "Quit"),
+        Binding("question_mark", "help", "Help", key_display="?"),
+    ]
+
+    def __init__(
+        self,
+        bridge: SessionBridge[Any, SessionView],
+        *,
+        robot: Any,
+        operator: Any = None,
+        library: Any = None,
+        subtitle: str = "",
+        plot_hz: float = PLOT_HZ,
+        greeting: str | None = None,
+        on_exit_hook: Callable[[], None] | None = None,
+    ) -> None:
+        super().__init__()
+        self.bridge = bridge
+        self.robot = robot
+        self.operator = operator
+        self.library = library
+        self.sub_title = subtitle
+        self.plot_hz = plot_hz
+        self.greeting = greeting
+        self.view: SessionView | None = None
+        self.live = LiveBuffer()
+        self.n_updates = 0
+        self.n_plot_refreshes = 0
+        #: the virtual operator's script running now: ("demonstration" | "correction", thread)
+        self.operator_task: tuple[str, Any] | None = None
+        self.operator_done: str | None = None
+        self._on_exit_hook = on_exit_hook
+        self._shut_down = False
+
+    # -- lifecycle ------------------------------------------------------------------------
+    def get_default_screen(self) -> Screen[Any]:
+        from dmp_teach.ui.screens import MainScreen
+
+        return MainScreen()
+
+    def on_mount(self) -> None:
+        self.bridge.set_wake(lambda: self.post_message(SessionWoken()))
+        self.run_worker(self._run_session, thread=True, name="session", exit_on_error=False)
+        self.set_interval(1.0 / self.plot_hz, self._tick, name="plot")
+        if self.greeting:
+            self.say(self.greeting)
+
+    def _run_session(self) -> None:
+        worker = get_current_worker()
+        self.bridge.run(lambda: worker.is_cancelled)
+
+    async def action_quit(self) -> None:
+        self.shutdown()
+        self.exit(0)
+
+    def on_unmount(self) -> None:
+        self.shutdown()
+
+    def shutdown(self) -> None:
+        """Stop any motion, the virtual operator and the session worker (never blocks long)."""
+        if self._shut_down:
+            return
+        self._shut_down = True
+        stop = getattr(self.bridge.session, "request_stop", None)
+        if stop is not None:
+            with contextlib.suppress(Exception):
+                stop()
+        if self.operator is not None:
+            with contextlib.suppress(Exception):
+                self.operator.cancel()
+        self.bridge.stop()
+        if self._on_exit_hook is not None:
+            with contextlib.suppress(Exception):
+                self._on_exit_hook()
+
+    # -- session updates -----------------------------------------------------------------
+    def on_session_woken(self, _: SessionWoken) -> None:
+        self.apply_update(self.bridge.take())
+
+    def apply_update(self, update: Update[SessionView]) -> None:
+        """Show what the worker mailed (UI thread)."""
+        from dmp_teach.ui.screens import MainScreen
+
+        self.n_updates += 1
+        main = self.main_screen
+        if update.view is not None:
+            old = self.view
+            self.view = update.view
+            if old is None or old.state != update.view.state:
+                self._on_state_changed(old, update.view)
+            if main is not None:
+                main.show_view(update.view)
+        if isinstance(main, MainScreen):
+            for line in update.log:
+                main.log_line(line)
+        for notice in update.notices:
+            self.notify(notice.text, severity=notice.severity, timeout=8)  # type: ignore[arg-type]
+        for reply in update.replies:
+            reply.on_done(reply.value)
+        self.screen.refresh_bindings()
+
+    @property
+    def main_screen(self) -> Any:
+        """The :class:`~dmp_teach.ui.screens.MainScreen` (also when covered by another)."""
+        from dmp_teach.ui.screens import MainScreen
+
+        for screen in self.screen_stack:
+            if isinstance(screen, MainScreen):
+                return screen
+        return None
+
+    def _on_state_changed(self, old: SessionView | None, new: SessionView) -> None:
+        if new.state in ("demonstrating", "correcting", "evaluating") or new.state in (
+            "idle",
+            "ready",
+        ):
+            keep_mark = old is not None and old.state == "correcting" and new.state == "modifying"
+            if not keep_mark:
+                self.live.clear()
+        if new.state not in ("demonstrating", "correcting"):
+            self.operator_done = None
+
+    # -- live plot --------------------------------------------------------------------------
+    def _tick(self) -> None:
+        view = self.view
+        self._watch_operator()
+        if view is None:
+            return
+        changed = False
+        if view.lead_through:
+            with contextlib.suppress(Exception):
+                rec = self.robot.recording()
+                if rec is not None and (
+                    self.live.trajectory is None or rec.n_samples != self.live.trajectory.n_samples
+                ):
+                    self.live.trajectory = rec
+                    changed = True
+        elif view.state == "evaluating":
+            changed = self.live.build(tuple(view.joint_names))
+        if not changed:
+            return
+        self.n_plot_refreshes += 1
+        main = self.main_screen
+        if main is not None:
+            main.refresh_plot()
+
+    def _watch_operator(self) -> None:
+        task = self.operator_task
+        if task is None:
+            return
+        what, thread = task
+        if thread.is_alive():
+            return
+        self.operator_task = None
+        error = getattr(thread, "error", None)
+        if error is not None:
+            self.say(f"virtual operator stopped: {error}", "error")
+            return
+        self.operator_done = what
+        key = "d" if what == "demonstration" else "f"
+        self.say(f"virtual operator: {what} done — press {key} to finish it")
+        main = self.main_screen
+        if main is not None and self.view is not None:
+            main.show_view(self.view)
+
+    # -- operator commands (UI thread) -------------------------------------------------------
+    def fire(self, trigger: str, **kwargs: Any) -> None:
+        """Send ``trigger`` to the session worker (refused here when it is not valid now)."""
+        view = self.view
+        if view is None or not view.may(trigger):
+            return
+        self.view = replace(view, busy=True)  # no double-fire before the worker answers
+        self.screen.refresh_bindings()
+        if self.operator is not None and trigger == "start_demonstration":
+            self.bridge.call(self._start_operator_demo, None, trigger)
+        elif self.operator is not None and trigger == "reject":
+            self.bridge.call(self._start_operator_correction, None, trigger)
+        else:
+            self.bridge.submit(trigger, **kwargs)
+
+    def _start_operator_demo(self, session: Any) -> None:
+        # worker thread: start pose (varies a little, as in the paper), lead-through, script
+        op = self.operator
+        self.robot.reset(op.start_configuration())
+        session.start_demonstration()
+        self.operator_task = ("demonstration", _run_in_thread(op.demonstrate, "demonstration"))
+
+    def _start_operator_correction(self, session: Any) -> None:
+        executed = session.evaluation
+        session.reject()
+        run = self.operator.correct_async(executed, wait_for_mark=True)
+        self.operator_task = ("correction", _run_in_thread(run.wait, "correction"))
+
+    def mark(self) -> None:
+        """The separation mark: stamp the robot's newest sample *now*, then tell the worker."""
+        view = self.view
+        if view is None or not view.may("mark_separation"):
+            return
+        sample = int(self.robot.recording_sample())
+        if sample < 0:
+            self.notify("nothing is recorded yet; move the arm a little, then press space")
+            return
+        self.live.mark_sample = sample
+        if self.operator is not None and self.operator_task is not None:
+            with contextlib.suppress(Exception):
+                self.operator.press_mark()
+        self.bridge.submit("mark_separation", sample=sample)
+        main = self.main_screen
+        if main is not None:
+            main.refresh_plot()
+
+    def jog(self, dx: float, dy: float, dz: float) -> None:
+        """Move the hand target by (dx, dy, dz) m during lead-through."""
+        view = self.view
+        if view is None or not view.lead_through:
+            return
+        if self.operator_task is not None:
+            self.notify("the virtual operator is leading the arm; wait until it is done")
+            return
+        jog = getattr(self.robot, "jog", None)
+        if jog is None:
+            self.notify("this robot cannot be jogged from the keyboard")
+            return
+        try:
+            jog(dx, dy, dz)
+        except DmpTeachError as exc:
+            self.notify(str(exc), severity="error")
+
+    def stop_motion(self) -> None:
+        """Stop the running evaluation (thread-safe request to the session)."""
+        self.bridge.session.request_stop()
+        self.say("stop requested: the robot holds its position", "warning")
+
+    def library_call(
+        self, fn: Callable[[Any], Any], on_done: Callable[[Any], None], what: str = "library"
+    ) -> None:
+        """Run ``fn(library)`` in a thread worker; ``on_done(result)`` in the UI thread."""
+
+        def work() -> None:
+            try:
+                value = fn(self.library)
+            except DmpTeachError as exc:
+                self.call_from_thread(self.notify, f"{what}: {exc}", severity="error")
+                return
+            self.call_from_thread(on_done, value)
+
+        self.run_worker(work, thread=True, name=what, group="library", exit_on_error=False)
+
+    # -- actions shared by screens -------------------------------------------------------
+    def action_help(self) -> None:
+        from dmp_teach.ui.screens import HelpScreen
+
+        if not isinstance(self.screen, HelpScreen):
+            self.push_screen(HelpScreen())
+
+    def say(self, text: str, severity: str = "information") -> None:
+        """A notification and an event-log line."""
+        self.notify(text, severity=severity)  # type: ignore[arg-type]
+        main = self.main_screen
+        if main is not None:
+            main.log_line(Notice(text, severity))
+
+
+class _ScriptThread(threading.Thread):
+    def __init__(self, fn: Callable[[], Any], what: str) -> None:
+        super().__init__(name=f"operator-{what}", daemon=True)
+        self._fn = fn
+        self.error: str | None = None
+
+    def run(self) -> None:
+        try:
+            self._fn()
+        except DmpTeachError as exc:
+            self.error = str(exc)
+        except Exception as exc:  # a bug in the script must not go unnoticed
+            self.error = f"{type(exc).__name__}: {exc}"
+
+
+def _run_in_thread(fn: Callable[[], Any], what: str) -> _ScriptThread:
+    thread = _ScriptThread(fn, what)
+    thread.start()
+    return thread
+
+
+def _event_to_mail(bridge: SessionBridge[Any, SessionView], event: Any) -> None:
+    """Session listener (runs in the thread that fired the trigger: the worker)."""
+    from dmp_teach.workflow import events as ev
+
+    if isinstance(event, ev.LogLine):
+        severity = {"info": "information"}.get(event.level, event.level)
+        bridge.publish(Notice(event.text, severity))
+    elif isinstance(event, ev.ErrorOccurred):
+        bridge.notify(Notice(event.message, "error"))
+    elif isinstance(event, ev.StateChanged | ev.EvaluationResult | ev.CorrectionResult):
+        bridge.publish()
+
+
+def make_app(
+    session: Any,
+    *,
+    robot: Any,
+    operator: Any = None,
+    library: Any,
+    subtitle: str = "",
+    plot_hz: float = PLOT_HZ,
+    greeting: str | None = None,
+    on_exit_hook: Callable[[], None] | None = None,
+) -> TeachApp:
+    """Build the operator TUI from injected parts.
+
+    Parameters
+    ----------
+    session : dmp_teach.workflow.TeachingSession
+        The teaching session; from now on only the app's session worker thread touches it.
+    robot : dmp_teach.robot.Robot
+        The robot the session drives (read for live plots, the mark's sample and jog).
+    operator : dmp_teach.sim.VirtualOperator, optional
+        Who leads the arm in simulation. ``None``: the person (keyboard jog, or the viewer).
+    library : dmp_teach.storage.Library
+        For the library screen.
+    plot_hz : float
+        Live-plot refresh rate (>= 10 Hz).
+    greeting : str, optional
+        First line of the event log (e.g. how the session was resumed).
+    """
+    from dmp_teach.ui.views import make_view
+
+    bridge: SessionBridge[Any, SessionView] = SessionBridge(session, make_view)
+    app = TeachApp(
+        bridge,
+        robot=robot,
+        operator=operator,
+        library=library,
+        subtitle=subtitle,
+        plot_hz=plot_hz,
+        greeting=greeting,
+        on_exit_hook=on_exit_hook,
+    )
+    session.add_listener(lambda event: _event_to_mail(bridge, event))
+    session.add_tick_listener(app.live.push)
+    return app

@@ -1,0 +1,121 @@
+"""What the library screen shows, read from a :class:`dmp_teach.storage.Library`.
+
+Plain functions (no widgets); the app runs them in a thread worker so the UI never waits on
+the database.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from rich.text import Text
+
+
+@dataclass(frozen=True)
+class LibraryRow:
+    """One DMP in the library table; ``lineage`` is its name indented under its parent."""
+
+    id: int
+    lineage: str
+    origin: str
+    tau: float
+    n_basis: int
+    created: str
+    parent_id: int | None
+
+
+def list_rows(library: Any) -> list[LibraryRow]:
+    """The library's DMPs as a lineage tree (children under their parent, depth-first)."""
+    summaries = list(library.list_dmps())
+    by_id = {int(s.id): s for s in summaries}
+    children: dict[int | None, list[Any]] = {}
+    for s in summaries:
+        parent = int(s.parent_id) if s.parent_id is not None else None
+        if parent is not None and parent not in by_id:
+            parent = None  # parent trashed: show as a root
+        children.setdefault(parent, []).append(s)
+    rows: list[LibraryRow] = []
+
+    def walk(parent: int | None, prefix: str) -> None:
+        kids = sorted(children.get(parent, []), key=lambda s: int(s.id))
+        for k, s in enumerate(kids):
+            last = k == len(kids) - 1
+            branch = "" if parent is None else ("└─ " if last else "├─ ")
+            rows.append(
+                LibraryRow(
+                    id=int(s.id),
+                    lineage=f"{prefix}{branch}{s.name}",
+                    origin=str(s.origin),
+                    tau=float(s.tau),
+                    n_basis=int(s.n_basis),
+                    created=s.created_at.astimezone().strftime("%Y-%m-%d %H:%M"),
+                    parent_id=None if s.parent_id is None else int(s.parent_id),
+                )
+            )
+            child_prefix = prefix + ("" if parent is None else ("   " if last else "│  "))
+            walk(int(s.id), child_prefix)
+
+    walk(None, "")
+    return rows
+
+
+def _vec(values: Any) -> str:
+    return "[" + ", ".join(f"{v:+.3f}" for v in np.asarray(values, float).ravel()) + "]"
+
+
+def describe(library: Any, dmp_id: int) -> Text:
+    """Parameters, context and lineage of DMP ``dmp_id`` for the side panel."""
+    record = library.get_dmp(int(dmp_id))
+    p = record.parameters
+    ctx = record.context
+    text = Text()
+    text.append(f"DMP {record.id}  {record.name}\n", style="bold")
+    text.append(f"origin {record.origin}")
+    if record.parent_id is not None:
+        text.append(f", parent DMP {record.parent_id}")
+    text.append(f"\ncreated {record.created_at.astimezone():%Y-%m-%d %H:%M:%S}\n")
+    if ctx.scenario or ctx.robot_model:
+        text.append(f"robot {ctx.robot_model or '?'}, scenario {ctx.scenario or '?'}\n")
+    if ctx.operator_note:
+        text.append(f"note: {ctx.operator_note}\n")
+    text.append("\n")
+    text.append(f"formulation {p.formulation}\n")
+    text.append(f"tau {p.tau:.3f} s   alpha_z {p.alpha_z:g}   beta_z {p.beta_z:g}   ")
+    text.append(f"alpha_x {p.alpha_x:g}\n")
+    text.append(f"basis functions {np.asarray(p.centers).size}\n")
+    text.append(f"joints {', '.join(p.joint_names)}\n")
+    text.append(f"y0   {_vec(p.y0)}\n")
+    text.append(f"goal {_vec(p.goal)}\n")
+    steps = library.lineage(int(dmp_id))
+    if len(steps) > 1 or (steps and steps[0].correction is not None):
+        text.append("\nlineage\n", style="bold")
+        for step in steps:
+            s = step.dmp
+            text.append(f"  DMP {s.id} ({s.origin})")
+            c = step.correction
+            if c is not None:
+                text.append(
+                    f": corrected at mark sample {c.mark_sample}, cut M={c.final_cut}, "
+                    f"lam={c.lam:g}"
+                )
+            text.append("\n")
+    return text
+
+
+def edit_info(library: Any, dmp_id: int) -> tuple[str, float, list[float]]:
+    """Label, tau and goal of DMP ``dmp_id`` for the goal/tau editor."""
+    record = library.get_dmp(int(dmp_id))
+    p = record.parameters
+    return (
+        f"DMP {record.id} ({record.name})",
+        float(p.tau),
+        [float(g) for g in np.asarray(p.goal).ravel()],
+    )
+
+
+def new_version(library: Any, dmp_id: int, tau: float, goal: list[float]) -> int:
+    """Save a new version of DMP ``dmp_id`` with ``tau`` and ``goal``; returns its id."""
+    record = library.derive_dmp(int(dmp_id), goal=goal, tau=float(tau), origin="manual_edit")
+    return int(record.id)
