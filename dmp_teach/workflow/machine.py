@@ -210,9 +210,22 @@ def _rows(trigger: str) -> tuple[TransitionSpec, ...]:
     return tuple(s for s in TRANSITIONS if s.trigger == trigger)
 
 
+_LABELS: Final[dict[str, str]] = {
+    "start_demonstration": "demonstrate",
+    "finish_demonstration": "finish it",
+    "select_dmp": "pick a DMP",
+    "mark_separation": "mark",
+    "finish_correction": "finish the correction",
+}
+
+
 def _key(trigger: str) -> str:
     key = KEY_HINTS.get(trigger)
-    return f"{key} ({trigger.replace('_', ' ')})" if key else trigger.replace("_", " ")
+    label = _LABELS.get(trigger, trigger.replace("_", " "))
+    return f"{key} ({label})" if key else label
+
+
+_NOT_A_WAY: Final = frozenset({"reset", "abort", "failed"})
 
 
 def path_to(state: str, trigger: str, max_steps: int = 4) -> list[str] | None:
@@ -227,11 +240,11 @@ def path_to(state: str, trigger: str, max_steps: int = 4) -> list[str] | None:
         if len(steps) >= max_steps:
             continue
         for spec in TRANSITIONS:
-            if here not in spec.source or spec.dest is None or spec.trigger == "reset":
+            if here not in spec.source or spec.dest is None or spec.trigger in _NOT_A_WAY:
                 continue
             nxt = spec.dest
             new_steps = steps if spec.trigger in AUTO_TRIGGERS else [*steps, spec.trigger]
-            if spec.trigger == "failed" or nxt in seen:
+            if nxt in seen:
                 continue
             if trigger in triggers_from(nxt):
                 return new_steps
@@ -255,6 +268,10 @@ def refusal_message(trigger: str, state: str, failed_guard: str | None = None) -
             f"cannot {verb} while '{state}': wait until the automatic step has finished "
             f"({STATE_DESCRIPTIONS[state]})"
         )
+    if trigger == "abort":
+        return f"nothing to abort while '{state}'"
+    if state == ERROR:
+        return f"cannot {verb} while 'error': abort or reset first"
     steps = path_to(state, trigger)
     if steps:
         how = ", then ".join(_key(s) for s in steps)

@@ -1,0 +1,159 @@
+"""The transition table: every (state, trigger) → new state or refusal, written out by hand."""
+
+from __future__ import annotations
+
+import itertools
+
+import pytest
+from transitions import MachineError
+
+from dmp_teach.workflow import machine as m
+
+# With every guard true. A missing entry means "refused".
+EXPECTED: dict[str, dict[str, str]] = {
+    "idle": {
+        "start_demonstration": "demonstrating",
+        "select_dmp": "ready",
+        "reset": "idle",
+    },
+    "demonstrating": {
+        "finish_demonstration": "creating_dmp",
+        "abort": "ready",
+        "reset": "idle",
+    },
+    "creating_dmp": {"fitted": "ready", "failed": "error"},
+    "ready": {
+        "start_demonstration": "demonstrating",
+        "evaluate": "evaluating",
+        "undo": "ready",
+        "select_dmp": "ready",
+        "reset": "idle",
+    },
+    "evaluating": {"executed": "awaiting_verdict", "failed": "error"},
+    "awaiting_verdict": {
+        "accept": "successful",
+        "reject": "correcting",
+        "undo": "ready",
+        "select_dmp": "ready",
+        "abort": "ready",
+        "reset": "idle",
+    },
+    "correcting": {
+        "mark_separation": "correcting",
+        "finish_correction": "modifying",
+        "abort": "awaiting_verdict",
+        "reset": "idle",
+    },
+    "modifying": {"modified": "ready", "failed": "error"},
+    "successful": {
+        "start_demonstration": "demonstrating",
+        "evaluate": "evaluating",
+        "undo": "ready",
+        "select_dmp": "ready",
+        "reset": "idle",
+    },
+    "error": {"abort": "ready", "reset": "idle"},
+}
+
+# (state, trigger, guard that is false) → new state, or None for refused.
+GUARDED: list[tuple[str, str, str, str | None]] = [
+    ("demonstrating", "abort", "has_dmp", "idle"),
+    ("error", "abort", "has_dmp", "idle"),
+    ("ready", "evaluate", "has_dmp", None),
+    ("successful", "evaluate", "has_dmp", None),
+    ("ready", "undo", "has_parent", None),
+    ("awaiting_verdict", "undo", "has_parent", None),
+    ("successful", "undo", "has_parent", None),
+    ("awaiting_verdict", "accept", "has_execution", None),
+    ("awaiting_verdict", "reject", "has_execution", None),
+    ("correcting", "finish_correction", "has_mark", None),
+]
+
+
+class Model:
+    """A stub model whose guards are plain flags."""
+
+    state: str
+
+    def __init__(self, **guards: bool) -> None:
+        self.flags = {g: True for g in m.GUARDS} | guards
+
+    def has_dmp(self) -> bool:
+        return self.flags["has_dmp"]
+
+    def has_parent(self) -> bool:
+        return self.flags["has_parent"]
+
+    def has_execution(self) -> bool:
+        return self.flags["has_execution"]
+
+    def has_mark(self) -> bool:
+        return self.flags["has_mark"]
+
+
+def _fire(state: str, trigger: str, **guards: bool) -> str | None:
+    model = Model(**guards)
+    machine = m.build_machine(model)
+    machine.set_state(state, model=model)
+    may = getattr(model, f"may_{trigger}")()
+    try:
+        ok = machine.events[trigger].trigger(model)
+    except MachineError:
+        ok = False
+    assert may == ok, f"may_{trigger}() disagrees with firing it in {state}"
+    if not ok:
+        assert model.state == state, "a refused trigger must not change the state"
+        return None
+    return model.state
+
+
+ALL_TRIGGERS = [*m.TRIGGERS, *m.AUTO_TRIGGERS]
+
+
+def test_expected_covers_all_states() -> None:
+    assert set(EXPECTED) == set(m.STATES)
+
+
+@pytest.mark.parametrize(("state", "trigger"), list(itertools.product(m.STATES, ALL_TRIGGERS)))
+def test_table(state: str, trigger: str) -> None:
+    assert _fire(state, trigger) == EXPECTED[state].get(trigger)
+
+
+@pytest.mark.parametrize(("state", "trigger", "guard", "expected"), GUARDED)
+def test_guards(state: str, trigger: str, guard: str, expected: str | None) -> None:
+    assert _fire(state, trigger, **{guard: False}) == expected
+
+
+def test_guards_have_no_side_effects() -> None:
+    model = Model(has_mark=False)
+    machine = m.build_machine(model)
+    machine.set_state("correcting", model=model)
+    before = dict(model.flags)
+    for trigger in ALL_TRIGGERS:
+        getattr(model, f"may_{trigger}")()
+    assert model.flags == before and model.state == "correcting"
+
+
+def test_triggers_from_matches_table() -> None:
+    for state in m.STATES:
+        expected = tuple(t for t in m.TRIGGERS if t in EXPECTED[state])
+        assert m.triggers_from(state) == expected
+
+
+def test_refusal_messages_say_what_to_do() -> None:
+    msg = m.refusal_message("mark_separation", "ready")
+    assert msg == (
+        "cannot mark the separation while 'ready': press e (evaluate), then r (reject) first"
+    )
+    msg = m.refusal_message("mark_separation", "awaiting_verdict")
+    assert msg.endswith("press r (reject) first")
+    assert "wait" in m.refusal_message("accept", "evaluating")
+    assert "no separation" not in m.refusal_message("finish_correction", "correcting", "has_mark")
+    assert "space" in m.refusal_message("finish_correction", "correcting", "has_mark")
+    assert "unknown trigger" in m.refusal_message("fly", "idle")
+    assert m.refusal_message("accept", "idle") == (
+        "cannot accept the evaluation while 'idle': press l (pick a DMP), then e (evaluate) first"
+    )
+    assert m.refusal_message("evaluate", "demonstrating") == (
+        "cannot evaluate while 'demonstrating': press d (finish it) first"
+    )
