@@ -252,6 +252,8 @@ class Library:
             self._create_file(explicit=path is not None)
         self._check_existing()
         self._conn = self._connect()
+        self._check_identity()
+        self._ensure_wal()
         version = self._user_version()
         if version < SCHEMA_VERSION:
             self._migrate(version)
@@ -324,50 +326,72 @@ class Library:
                 Path(f"{tmp}{suffix}").unlink(missing_ok=True)
 
     def _check_existing(self) -> None:
-        """Read-only checks; never writes to the file."""
+        """Read-only checks; never writes to the file (nor creates -wal/-shm files for a
+        file that is not ours).
+
+        The SQLite header (first 100 bytes) holds ``user_version`` at offset 60 and
+        ``application_id`` at offset 68 (big-endian). Our files always have the application id
+        in the main file (they are created complete, then linked into place). When a ``-wal``
+        file exists the version may have changed in it, so the file is then also opened
+        read-only through SQLite.
+        """
         path = self.path
         if path.is_dir():
             raise StorageError(f"{path} is a directory, not a dmp-teach library file")
         try:
             with path.open("rb") as fh:
-                head = fh.read(len(_SQLITE_MAGIC))
+                head = fh.read(100)
         except OSError as exc:
             raise StorageError(f"cannot read library {path}: {exc}") from exc
-        if head != _SQLITE_MAGIC:
+        hint = f"give another path with --db or ${DB_ENV_VAR}"
+        if not head.startswith(_SQLITE_MAGIC) or len(head) < 100:
             what = "an empty file" if not head else "not an SQLite database"
+            raise StorageError(f"{path} is not a dmp-teach library ({what}); {hint}")
+        version = int.from_bytes(head[60:64], "big", signed=True)
+        app_id = int.from_bytes(head[68:72], "big", signed=True)
+        if app_id != APPLICATION_ID:
             raise StorageError(
-                f"{path} is not a dmp-teach library ({what}); give another path with --db "
-                f"or ${DB_ENV_VAR}"
+                f"{path} is an SQLite database but not a dmp-teach library "
+                f"(application_id {app_id:#x}); {hint}"
             )
-        uri = f"file:{pathname2url(str(path.resolve()))}?mode=ro"
+        self._check_version(version)
+        wal = Path(f"{path}-wal")
+        if wal.exists() and wal.stat().st_size > 0:
+            uri = f"file:{pathname2url(str(path.resolve()))}?mode=ro"
+            try:
+                conn = sqlite3.connect(uri, uri=True, timeout=self.timeout)
+                try:
+                    self._check_version(int(conn.execute("PRAGMA user_version").fetchone()[0]))
+                finally:
+                    conn.close()
+            except sqlite3.Error as exc:
+                raise self._sql_error(exc) from exc
+
+    def _check_version(self, version: int) -> None:
+        if version > SCHEMA_VERSION:
+            raise StorageError(
+                f"library {self.path} has schema version {version}, newer than this dmp-teach "
+                f"understands ({SCHEMA_VERSION}); upgrade dmp-teach to use it"
+            )
+
+    def _check_identity(self) -> None:
+        """The same checks through the open connection (sees a hot WAL), before any write."""
+        conn = self._conn
         try:
-            conn = sqlite3.connect(uri, uri=True, timeout=self.timeout)
-        except sqlite3.Error as exc:
-            raise StorageError(f"cannot open library {path}: {exc}") from exc
-        try:
-            app_id = conn.execute("PRAGMA application_id").fetchone()[0]
-            version = conn.execute("PRAGMA user_version").fetchone()[0]
-            if app_id != APPLICATION_ID:
-                raise StorageError(
-                    f"{path} is an SQLite database but not a dmp-teach library "
-                    f"(application_id {app_id:#x}); give another path with --db or ${DB_ENV_VAR}"
-                )
-            if version > SCHEMA_VERSION:
-                raise StorageError(
-                    f"library {path} has schema version {version}, newer than this dmp-teach "
-                    f"understands ({SCHEMA_VERSION}); upgrade dmp-teach to use it"
-                )
+            app_id = int(conn.execute("PRAGMA application_id").fetchone()[0])
+            version = int(conn.execute("PRAGMA user_version").fetchone()[0])
             row = conn.execute("SELECT value FROM meta WHERE key = 'application'").fetchone()
-            if row is None or row[0] != APPLICATION_NAME:
-                raise StorageError(f"{path} is not a dmp-teach library (no meta entry)")
-        except sqlite3.OperationalError as exc:
-            if _is_busy(exc):
-                raise self._busy_error() from exc
-            raise StorageError(f"{path} is not a usable dmp-teach library: {exc}") from exc
-        except sqlite3.DatabaseError as exc:
-            raise StorageError(f"{path} is not a dmp-teach library: {exc}") from exc
-        finally:
-            conn.close()
+        except sqlite3.Error as exc:
+            self.close()
+            raise StorageError(f"{self.path} is not a usable dmp-teach library: {exc}") from exc
+        if app_id != APPLICATION_ID or row is None or row[0] != APPLICATION_NAME:
+            self.close()
+            raise StorageError(f"{self.path} is not a dmp-teach library (no meta entry)")
+        try:
+            self._check_version(version)
+        except StorageError:
+            self.close()
+            raise
 
     def _connect(self) -> sqlite3.Connection:
         try:
@@ -375,9 +399,6 @@ class Library:
                 self.path, timeout=self.timeout, isolation_level=None, check_same_thread=False
             )
             conn.execute(f"PRAGMA busy_timeout={int(self.timeout * 1000)}")
-            mode = conn.execute("PRAGMA journal_mode=WAL").fetchone()[0]
-            if str(mode).lower() != "wal":
-                raise StorageError(f"library {self.path}: cannot use WAL journal mode ({mode})")
             conn.execute("PRAGMA synchronous=FULL")
             conn.execute("PRAGMA foreign_keys=ON")
         except sqlite3.OperationalError as exc:
@@ -385,6 +406,18 @@ class Library:
                 raise self._busy_error() from exc
             raise StorageError(f"cannot open library {self.path}: {exc}") from exc
         return conn
+
+    def _ensure_wal(self) -> None:
+        try:
+            mode = self._conn.execute("PRAGMA journal_mode").fetchone()[0]
+            if str(mode).lower() != "wal":
+                mode = self._conn.execute("PRAGMA journal_mode=WAL").fetchone()[0]
+        except sqlite3.Error as exc:
+            self.close()
+            raise self._sql_error(exc) from exc
+        if str(mode).lower() != "wal":
+            self.close()
+            raise StorageError(f"library {self.path}: cannot use WAL journal mode ({mode})")
 
     def _user_version(self) -> int:
         return int(self._conn.execute("PRAGMA user_version").fetchone()[0])

@@ -41,6 +41,7 @@ from pydantic import (
     model_validator,
 )
 
+from dmp_teach.dmp.model import DMP
 from dmp_teach.dmp.trajectory import TRAJECTORY_KINDS, Trajectory, TrajectoryKind
 from dmp_teach.errors import InvalidRecord
 
@@ -135,6 +136,15 @@ def validate_record(model: type[_ModelT], data: Any, what: str) -> _ModelT:
 class _Record(BaseModel):
     model_config = ConfigDict(extra="forbid", frozen=True, arbitrary_types_allowed=True)
 
+    def __eq__(self, other: object) -> bool:
+        # value equality that works with numpy array fields (compares the JSON form)
+        if type(other) is not type(self):
+            return NotImplemented
+        assert isinstance(other, BaseModel)
+        return bool(self.model_dump(mode="json") == other.model_dump(mode="json"))
+
+    __hash__ = None  # type: ignore[assignment]
+
 
 # --------------------------------------------------------------------------------------------
 # DMP
@@ -146,25 +156,39 @@ class DmpParameters(_Record):
 
     ``DmpParameters.model_validate(dmp.to_dict())`` accepts every document the DMP engine
     writes, and :meth:`to_dmp_dict` gives it back unchanged, so ``DMP.from_dict`` of it rolls
-    out bit-identically (floats are kept as float64, never re-rounded).
+    out bit-identically (floats are kept as float64, never re-rounded). Field meanings: the
+    module docstring of :mod:`dmp_teach.dmp.model`; ``scaling``/``amplitude`` per joint
+    (``"goal-start"`` = the paper's ``g - y0`` scaling, ``"fixed"`` = scaled by the
+    demonstrated amplitude, for joints whose goal equals their start); ``fit`` is
+    informative (method, samples, RMSE). Unknown keys are refused (a typo is named).
     """
 
     format: Literal["dmp-teach/dmp"] = "dmp-teach/dmp"
     version: Literal[1] = 1
-    formulation: str = Field(min_length=1)
-    alpha_z: float = Field(gt=0, allow_inf_nan=False)
-    beta_z: float = Field(gt=0, allow_inf_nan=False)
-    alpha_x: float = Field(gt=0, allow_inf_nan=False)
+    formulation: Literal["ijspeert2013-goal-scaled"] = "ijspeert2013-goal-scaled"
+    joint_names: tuple[str, ...]
     tau: float = Field(gt=0, allow_inf_nan=False)
     goal: Vector
     y0: Vector
-    weights: Matrix
+    alpha_z: float = Field(gt=0, allow_inf_nan=False)
+    beta_z: float = Field(gt=0, allow_inf_nan=False)
+    alpha_x: float = Field(gt=0, allow_inf_nan=False)
     centers: Vector
     widths: Vector
-    joint_names: tuple[str, ...]
+    weights: Matrix
+    scaling: tuple[Literal["goal-start", "fixed"], ...]
+    amplitude: Vector
+    fit: dict[str, Any] = Field(default_factory=dict)
 
     #: Fields held as arrays (stored as npy bytes in the library, in this order).
-    ARRAY_FIELDS: ClassVar[tuple[str, ...]] = ("goal", "y0", "weights", "centers", "widths")
+    ARRAY_FIELDS: ClassVar[tuple[str, ...]] = (
+        "goal",
+        "y0",
+        "centers",
+        "widths",
+        "weights",
+        "amplitude",
+    )
 
     @model_validator(mode="after")
     def _check_shapes(self) -> DmpParameters:
@@ -174,7 +198,7 @@ class DmpParameters(_Record):
             problems.append(
                 f"weights: needs at least one joint and one basis, got {n_dims}x{n_basis}"
             )
-        for name in ("goal", "y0"):
+        for name in ("goal", "y0", "amplitude"):
             if getattr(self, name).shape != (n_dims,):
                 problems.append(
                     f"{name}: has {getattr(self, name).shape[0]} values but weights has "
@@ -192,6 +216,14 @@ class DmpParameters(_Record):
             problems.append(f"joint_names: names must be unique, got {list(self.joint_names)}")
         if np.any(self.widths <= 0):
             problems.append("widths: must all be > 0")
+        if len(self.scaling) != n_dims:
+            problems.append(f"scaling: {len(self.scaling)} entries for {n_dims} joints")
+        else:
+            for name, mode, amp in zip(
+                self.joint_names, self.scaling, self.amplitude, strict=False
+            ):
+                if mode == "fixed" and not amp > 0:
+                    problems.append(f"amplitude: must be > 0 for fixed-scaling joint {name}")
         if problems:
             raise ValueError("; ".join(problems))
         return self
@@ -263,10 +295,8 @@ class DmpRecord(_Record):
         """True while the record is in the trash."""
         return self.deleted_at is not None
 
-    def to_dmp(self) -> Any:
+    def to_dmp(self) -> DMP:
         """The :class:`dmp_teach.dmp.DMP` (rolls out bit-identically to the saved one)."""
-        from dmp_teach.dmp import DMP  # type: ignore[attr-defined,unused-ignore]
-
         return DMP.from_dict(self.parameters.to_dmp_dict())
 
     def summary(self) -> DmpSummary:

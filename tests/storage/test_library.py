@@ -1,0 +1,400 @@
+"""The SQLite library: records in and out, lineage, trash, sessions, imports, bad files."""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import sqlite3
+import threading
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from dmp_teach.errors import InvalidRecord, RecordNotFound, StorageError
+from dmp_teach.storage import Library, default_library_path
+from dmp_teach.storage import library as library_module
+from dmp_teach.storage.models import DmpContext, PendingMark
+
+from .conftest import dmp_doc, trajectory
+
+
+def _sha(path: Path) -> str:
+    return hashlib.sha256(path.read_bytes()).hexdigest()
+
+
+# -- DMP records -----------------------------------------------------------------------------
+
+
+def test_dmp_round_trip_is_exact_and_arrays_are_npy(lib: Library) -> None:
+    doc = dmp_doc(n_dims=7, n_basis=50, seed=3)
+    rec = lib.add_dmp(doc, name="insert", origin="demonstration", context={"scenario": "A"})
+    assert rec.id >= 1 and rec.context.joint_names == tuple(doc["joint_names"])
+    back = lib.get_dmp(rec.id)
+    assert back.parameters.to_dmp_dict() == doc
+    assert back.parameters.weights.tobytes() == np.asarray(doc["weights"]).tobytes()
+    assert back == rec
+    with sqlite3.connect(lib.path) as raw:
+        params, blob = raw.execute(
+            "SELECT params, arrays FROM dmps WHERE id=?", (rec.id,)
+        ).fetchone()
+    assert "weights" not in json.loads(params)
+    assert bytes(blob).startswith(b"\x93NUMPY")
+
+
+def test_list_gives_summaries_in_id_order(lib: Library) -> None:
+    ids = [lib.add_dmp(dmp_doc(seed=i), name=f"d{i}", origin="demonstration").id for i in range(5)]
+    rows = lib.list_dmps()
+    assert [r.id for r in rows] == ids
+    assert rows[2].name == "d2" and rows[2].n_dims == 3 and rows[2].n_basis == 8
+    assert rows[2].tau == pytest.approx(dmp_doc(seed=2)["tau"])
+
+
+def test_bad_inputs_to_add_dmp(lib: Library) -> None:
+    with pytest.raises(RecordNotFound, match="parent DMP 99"):
+        lib.add_dmp(dmp_doc(), name="x", origin="demonstration", parent_id=99)
+    with pytest.raises(InvalidRecord, match="origin"):
+        lib.add_dmp(dmp_doc(), name="x", origin="dream")
+    with pytest.raises(InvalidRecord, match="name"):
+        lib.add_dmp(dmp_doc(), name="", origin="demonstration")
+    with pytest.raises(InvalidRecord, match="joint_names"):
+        lib.add_dmp(dmp_doc(), name="x", origin="import", context=DmpContext(joint_names=("a",)))
+    with pytest.raises(InvalidRecord, match="parameters is invalid: tau"):
+        lib.add_dmp({**dmp_doc(), "tau": 0.0}, name="x", origin="import")
+    assert lib.list_dmps() == []
+
+
+def test_corrupt_stored_record_names_the_field(lib: Library) -> None:
+    rec = lib.add_dmp(dmp_doc(), name="x", origin="demonstration")
+    with sqlite3.connect(lib.path) as raw:
+        params = json.loads(raw.execute("SELECT params FROM dmps").fetchone()[0])
+        params["tau"] = -2.0
+        raw.execute("UPDATE dmps SET params=?", (json.dumps(params),))
+    with pytest.raises(InvalidRecord, match=r"DMP 1 .* parameters\.tau"):
+        lib.get_dmp(rec.id)
+    with sqlite3.connect(lib.path) as raw:
+        raw.execute("UPDATE dmps SET arrays=?", (b"garbage",))
+    with pytest.raises(InvalidRecord, match="unreadable"):
+        lib.get_dmp(rec.id)
+
+
+def test_lineage_walks_back_with_corrections(lib: Library) -> None:
+    root = lib.add_dmp(dmp_doc(seed=1), name="teach", origin="demonstration")
+    d = lib.add_trajectory(trajectory(kind="deficient"), dmp_id=root.id)
+    c = lib.add_trajectory(trajectory(kind="corrective"))
+    corr = lib.add_correction(
+        parent_dmp_id=root.id,
+        deficient_id=d.id,
+        corrective_id=c.id,
+        mark_time=0.1,
+        mark_sample=25,
+        auto_cut=30,
+        final_cut=28,
+        cut_time=0.11,
+        lam=10.0,
+        limits={"velocity": np.array([1.0, 2.0, 3.0])},
+        result_dmp=dmp_doc(seed=2),
+        merged=trajectory(kind="merged"),
+    )
+    assert corr.result_dmp_id is not None and corr.merged_id is not None
+    assert corr.cut_overridden and corr.limits == {"velocity": [1.0, 2.0, 3.0]}
+    fixed = lib.get_dmp(corr.result_dmp_id)
+    assert fixed.origin == "correction" and fixed.parent_id == root.id and fixed.name == "teach"
+    assert lib.get_trajectory(corr.merged_id).dmp_id == fixed.id
+    edit = lib.add_dmp(dmp_doc(seed=3), name="e", origin="manual_edit", parent_id=fixed.id)
+    steps = lib.lineage(edit.id)
+    assert [s.dmp.id for s in steps] == [root.id, fixed.id, edit.id]
+    assert steps[0].correction is None and steps[2].correction is None
+    assert steps[1].correction == lib.get_correction(corr.id)
+    assert lib.list_corrections(dmp_id=root.id) == [corr]
+    assert [k.id for k in lib.children(root.id)] == [fixed.id]
+    with pytest.raises(RecordNotFound):
+        lib.lineage(1234)
+
+
+def test_failed_correction_stores_nothing(lib: Library) -> None:
+    root = lib.add_dmp(dmp_doc(), name="teach", origin="demonstration")
+    d = lib.add_trajectory(trajectory(kind="deficient"))
+    with pytest.raises(RecordNotFound, match="corrective trajectory 77"):
+        lib.add_correction(
+            parent_dmp_id=root.id,
+            deficient_id=d.id,
+            corrective_id=77,
+            mark_time=0.0,
+            mark_sample=0,
+            auto_cut=1,
+            final_cut=1,
+            lam=1.0,
+            result_dmp=dmp_doc(seed=5),
+        )
+    assert len(lib.list_dmps()) == 1 and lib.list_corrections() == []
+
+
+def test_transaction_is_all_or_nothing(lib: Library) -> None:
+    with pytest.raises(RuntimeError), lib.transaction():
+        lib.add_dmp(dmp_doc(seed=1), name="a", origin="demonstration")
+        lib.add_trajectory(trajectory())
+        raise RuntimeError("boom")
+    assert lib.list_dmps() == [] and lib.list_trajectories() == []
+    with lib.transaction():
+        lib.add_dmp(dmp_doc(seed=1), name="a", origin="demonstration")
+        lib.add_dmp(dmp_doc(seed=2), name="b", origin="demonstration")
+    assert len(lib.list_dmps()) == 2
+
+
+def test_delete_refuses_dependents_then_trash_and_restore(lib: Library) -> None:
+    root = lib.add_dmp(dmp_doc(seed=1), name="a", origin="demonstration")
+    child = lib.add_dmp(dmp_doc(seed=2), name="b", origin="manual_edit", parent_id=root.id)
+    traj = lib.add_trajectory(trajectory(), dmp_id=root.id)
+    with pytest.raises(StorageError, match=rf"DMPs {child.id} and trajectories {traj.id}"):
+        lib.delete_dmp(root.id)
+    lib.delete_dmp(child.id)
+    assert [d.id for d in lib.list_dmps(trash=True)] == [child.id]
+    assert [d.id for d in lib.list_dmps()] == [root.id]
+    with pytest.raises(RecordNotFound, match="restore"):
+        lib.get_dmp(child.id)
+    assert lib.get_dmp(child.id, include_deleted=True).deleted
+    gone = lib.delete_dmp(root.id, force=True)
+    assert gone.deleted_at is not None
+    with pytest.raises(StorageError, match="already in the trash"):
+        lib.delete_dmp(root.id)
+    lib.restore_dmp(child.id)
+    assert [s.dmp.id for s in lib.lineage(child.id)] == [root.id, child.id]
+    assert lib.lineage(child.id)[0].dmp.deleted_at is not None
+    with pytest.raises(StorageError, match="not in the trash"):
+        lib.restore_dmp(child.id)
+
+
+def test_derive_requires_matching_goal(lib: Library) -> None:
+    rec = lib.add_dmp(dmp_doc(), name="a", origin="demonstration")
+    with pytest.raises(Exception, match="goal has 2 values but DMP 1 has 3 joints"):
+        lib.derive_dmp(rec.id, goal=[1.0, 2.0])
+
+
+# -- trajectories ----------------------------------------------------------------------------
+
+
+def test_trajectory_round_trip(lib: Library) -> None:
+    tr = trajectory(n=400, n_dims=7)
+    rec = lib.add_trajectory(tr, source="lead-through", note="first")
+    back = lib.get_trajectory(rec.id)
+    assert back.kind == "demonstration" and back.yd is None
+    assert back.t.tobytes() == tr.t.tobytes() and back.y.tobytes() == tr.y.tobytes()
+    assert back.sample_rate == pytest.approx(250.0)
+    got = back.to_trajectory()
+    assert got.joint_names == tr.joint_names and got.y.flags.writeable
+    from dmp_teach.dmp.trajectory import Trajectory
+
+    full = Trajectory(tr.t, tr.y, tr.joint_names, "rollout", tr.y * 2, tr.y * 3)
+    rec2 = lib.add_trajectory(full, kind="evaluation", dmp_id=None)
+    back2 = lib.get_trajectory(rec2.id)
+    assert back2.kind == "evaluation" and np.array_equal(back2.ydd, tr.y * 3)
+    summaries = lib.list_trajectories(kind="evaluation")
+    assert [s.id for s in summaries] == [rec2.id] and summaries[0].n_samples == 400
+    with pytest.raises(RecordNotFound):
+        lib.get_trajectory(99)
+    with pytest.raises(InvalidRecord, match="kind"):
+        lib.add_trajectory(tr, kind="nonsense")
+
+
+# -- sessions --------------------------------------------------------------------------------
+
+
+def test_sessions_state_ids_mark_and_history(lib: Library) -> None:
+    assert lib.latest_session() is None
+    s = lib.save_session(state="idle", ids={"current_dmp_id": None}, event="created")
+    s = lib.save_session(
+        session_id=s.id,
+        state="correcting",
+        ids={"current_dmp_id": 4, "deficient_id": 7},
+        pending_mark=PendingMark(time=1.25, sample=312),
+        data={"scenario": "A", "gain": np.float64(2.0)},
+        event="reject",
+        event_data={"why": "missed the hole"},
+    )
+    assert s.state == "correcting" and s.ids == {"current_dmp_id": 4, "deficient_id": 7}
+    assert s.pending_mark == PendingMark(time=1.25, sample=312)
+    assert [e.name for e in s.events] == ["created", "reject"]
+    assert s.events[1].from_state == "idle" and s.events[1].to_state == "correcting"
+    assert s.events[1].data == {"why": "missed the hole"} and s.data["gain"] == 2.0
+    lib.append_event(s.id, "note", data={"text": "hi"})
+    other = lib.save_session(state="idle")
+    assert lib.latest_session() == lib.load_session(other.id)
+    again = lib.load_session(s.id)
+    assert [e.seq for e in again.events] == [1, 2, 3]
+    assert again.created_at <= again.updated_at
+    assert [x.id for x in lib.list_sessions()] == [s.id, other.id]
+    with sqlite3.connect(lib.path) as raw, pytest.raises(sqlite3.DatabaseError, match="append"):
+        raw.execute("UPDATE session_events SET name='x'")
+    with pytest.raises(RecordNotFound):
+        lib.save_session(session_id=999, state="idle")
+
+
+# -- portable documents ----------------------------------------------------------------------
+
+
+def test_export_import_round_trip_and_no_silent_duplicates(tmp_path: Path, lib: Library) -> None:
+    rec = lib.add_dmp(
+        dmp_doc(), name="insert", origin="correction", context={"robot_model": "arm7"}
+    )
+    doc = json.loads(json.dumps(lib.export_dmp(rec.id)))
+    assert doc["format"] == "dmp-teach/dmp" and doc["library"]["name"] == "insert"
+    with Library.open(tmp_path / "other.sqlite3") as other:
+        first = other.import_dmp(doc)
+        assert first.created and first.record.origin == "import"
+        assert first.record.name == "insert" and first.record.context.robot_model == "arm7"
+        assert first.record.parameters.to_dmp_dict() == rec.parameters.to_dmp_dict()
+        second = other.import_dmp(doc)
+        assert not second.created and second.record.id == first.record.id
+        third = other.import_dmp(doc, as_new=True, name="copy")
+        assert third.created and third.record.id != first.record.id
+        plain = other.import_dmp(dmp_doc(seed=9), name="from fit")
+        assert plain.created and plain.record.name == "from fit"
+
+
+def test_invalid_import_names_the_fields(lib: Library) -> None:
+    doc = dmp_doc()
+    doc["tau"] = -1
+    del doc["goal"]
+    with pytest.raises(InvalidRecord, match=r"^x\.json is invalid: ") as info:
+        lib.import_dmp(doc, what="x.json")
+    assert "goal: Field required" in str(info.value)
+    assert "tau: Input should be greater than 0" in str(info.value)
+    with pytest.raises(InvalidRecord, match="not a dmp-teach DMP document"):
+        lib.import_dmp({"format": "csv"})
+    with pytest.raises(InvalidRecord, match=r"library\.origin"):
+        lib.import_dmp({**dmp_doc(), "library": {"name": "x", "origin": "?", "created_at": "no"}})
+
+
+# -- files that are not ours, newer schemas, migrations, busy --------------------------------
+
+
+def _bad_files(tmp_path: Path) -> list[Path]:
+    text = tmp_path / "notes.sqlite3"
+    text.write_text("just some notes\n")
+    empty = tmp_path / "empty.sqlite3"
+    empty.write_bytes(b"")
+    foreign = tmp_path / "foreign.sqlite3"
+    with sqlite3.connect(foreign) as conn:
+        conn.execute("CREATE TABLE t(x)")
+    conn.close()
+    newer = tmp_path / "newer.sqlite3"
+    Library.open(newer).close()
+    with sqlite3.connect(newer) as conn:
+        conn.execute(f"PRAGMA user_version={library_module.SCHEMA_VERSION + 1}")
+    conn.close()
+    return [text, empty, foreign, newer]
+
+
+def test_foreign_and_newer_files_are_refused_and_never_modified(tmp_path: Path) -> None:
+    for path in _bad_files(tmp_path):
+        before = _sha(path)
+        with pytest.raises(StorageError) as info:
+            Library.open(path)
+        message = str(info.value)
+        if path.name.startswith("newer"):
+            assert "newer than this dmp-teach" in message
+        else:
+            assert "not a dmp-teach library" in message
+        assert _sha(path) == before
+        assert not Path(f"{path}-wal").exists() and not Path(f"{path}-shm").exists()
+
+
+def test_missing_file_without_create(tmp_path: Path) -> None:
+    with pytest.raises(StorageError, match="no library at"):
+        Library.open(tmp_path / "nope.sqlite3", create=False)
+    with pytest.raises(StorageError, match="does not exist"):
+        Library.open(tmp_path / "no" / "dir" / "lib.sqlite3")
+    assert not (tmp_path / "nope.sqlite3").exists()
+
+
+def test_file_identity_and_pragmas(lib: Library) -> None:
+    with sqlite3.connect(lib.path) as raw:
+        assert raw.execute("PRAGMA application_id").fetchone()[0] == library_module.APPLICATION_ID
+        assert raw.execute("PRAGMA user_version").fetchone()[0] == library_module.SCHEMA_VERSION
+        assert raw.execute("PRAGMA journal_mode").fetchone()[0] == "wal"
+    assert lib.integrity_check() == "ok" and lib.schema_version == 1
+    assert not list(lib.path.parent.glob("*.tmp"))
+
+
+def test_migration_runs_in_one_transaction_with_backup(
+    db_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    with Library.open(db_path) as lib:
+        lib.add_dmp(dmp_doc(), name="old", origin="demonstration")
+
+    def broken(conn: sqlite3.Connection) -> None:
+        conn.execute("ALTER TABLE dmps ADD COLUMN rating INTEGER")
+        raise RuntimeError("migration bug")
+
+    monkeypatch.setattr(library_module, "SCHEMA_VERSION", 2)
+    monkeypatch.setattr(library_module, "MIGRATIONS", {1: broken})
+    with pytest.raises(RuntimeError):
+        Library.open(db_path)
+    with sqlite3.connect(db_path) as raw:
+        assert raw.execute("PRAGMA user_version").fetchone()[0] == 1
+        cols = [r[1] for r in raw.execute("PRAGMA table_info(dmps)")]
+    assert "rating" not in cols
+
+    def add_rating(conn: sqlite3.Connection) -> None:
+        conn.execute("ALTER TABLE dmps ADD COLUMN rating INTEGER NOT NULL DEFAULT 0")
+
+    monkeypatch.setattr(library_module, "MIGRATIONS", {1: add_rating})
+    with Library.open(db_path) as lib:
+        assert lib.schema_version == 2
+        assert lib.get_dmp(1).name == "old"
+    assert Path(f"{db_path}.v1.bak").exists()
+    monkeypatch.setattr(library_module, "SCHEMA_VERSION", 1)
+    with pytest.raises(StorageError, match="newer"):
+        Library.open(db_path)
+
+
+def test_busy_library_waits_then_fails_clearly(db_path: Path) -> None:
+    with Library.open(db_path, timeout=0.3) as lib:
+        lib.add_dmp(dmp_doc(), name="a", origin="demonstration")
+        blocker = sqlite3.connect(db_path, isolation_level=None)
+        blocker.execute("BEGIN IMMEDIATE")
+        try:
+            t0 = time.perf_counter()
+            with pytest.raises(StorageError, match="library is busy"):
+                lib.add_dmp(dmp_doc(seed=1), name="b", origin="demonstration")
+            assert time.perf_counter() - t0 >= 0.25
+            assert [d.name for d in lib.list_dmps()] == ["a"]  # readers are not blocked
+        finally:
+            blocker.execute("ROLLBACK")
+            blocker.close()
+        lib.add_dmp(dmp_doc(seed=1), name="b", origin="demonstration")
+        assert len(lib.list_dmps()) == 2
+
+
+def test_threads_share_one_library(lib: Library) -> None:
+    errors: list[BaseException] = []
+
+    def work(k: int) -> None:
+        try:
+            for i in range(20):
+                lib.add_dmp(dmp_doc(seed=k * 100 + i), name=f"{k}-{i}", origin="demonstration")
+                lib.list_dmps()
+        except BaseException as exc:  # pragma: no cover - reported below
+            errors.append(exc)
+
+    threads = [threading.Thread(target=work, args=(k,)) for k in range(4)]
+    for th in threads:
+        th.start()
+    for th in threads:
+        th.join()
+    assert errors == [] and len(lib.list_dmps()) == 80
+
+
+def test_default_path_and_env_var(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    from dmp_teach.cli import common
+
+    assert library_module.DB_ENV_VAR == common.DB_ENV_VAR
+    monkeypatch.delenv(common.DB_ENV_VAR, raising=False)
+    assert default_library_path().name == "library.sqlite3"
+    assert "dmp-teach" in str(default_library_path())
+    monkeypatch.setenv(common.DB_ENV_VAR, str(tmp_path / "env.sqlite3"))
+    assert default_library_path() == tmp_path / "env.sqlite3"
+    with Library.open() as lib:
+        assert lib.path == tmp_path / "env.sqlite3"
