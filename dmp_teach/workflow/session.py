@@ -352,10 +352,13 @@ class TeachingSession:
 
     # -- machine plumbing -----------------------------------------------------------------
 
-    def _fire(self, trigger: str, **data: Any) -> None:
+    def _fire(self, trigger: str, apply: Callable[[], None] | None = None, **data: Any) -> None:
+        """Fire ``trigger`` on the machine, then ``apply`` the new data, persist, emit."""
         old = self.state
         if not self._machine.events[trigger].trigger(self._model):
             raise InvalidTransition(self.explain_refusal(trigger))  # guarded by _require
+        if apply is not None:
+            apply()
         self._store.save(self.session_id, self._snapshot(), trigger, old, self.state, data)
         self._emit(ev.StateChanged(old, self.state, trigger))
 
@@ -543,10 +546,14 @@ class TeachingSession:
         self._require("undo")
         assert self.dmp_parent_id is not None
         child = self.dmp_id
-        self._load_dmp(self.dmp_parent_id)
-        self._clear_evaluation()
-        self._clear_correction()
-        self._fire("undo", dmp_id=self.dmp_id, undone=child)
+        parent = self._store.get_dmp(self.dmp_parent_id)
+
+        def apply() -> None:
+            self._set_dmp(parent)
+            self._clear_evaluation()
+            self._clear_correction()
+
+        self._fire("undo", apply, dmp_id=parent.id, undone=child)
         self._emit(ev.DmpChanged(self.dmp_id, "undo"))
         self._log(f"undo: back from DMP {child} to its parent, DMP {self.dmp_id}")
         return self.state
@@ -664,9 +671,7 @@ class TeachingSession:
                     np.asarray(limits.upper, float),
                 )
                 kwargs["velocity_limits"] = np.asarray(limits.velocity, float)
-            fit_options = self.options.fit_options
-            if fit_options:
-                kwargs["fit_options"] = fit_options
+            kwargs.update(self.options.fit_options)
             t0 = time.perf_counter()
             result = correct(deficient, corrective, self.mark_time, **kwargs)
             modify_s = time.perf_counter() - t0
@@ -697,8 +702,9 @@ class TeachingSession:
                 corrective_id=self.corrective_id,
                 mark_time=self.mark_time,
                 mark_sample=self.mark_sample,
-                cut_index=int(result.cut_index),
-                lam=float(getattr(result, "lam", self.options.lam or 0.0)),
+                auto_cut=int(result.auto_cut_index),
+                final_cut=int(result.cut_index),
+                lam=float(result.lam),
                 limits=limits_used,
                 result_dmp_id=record.id,
                 merged_id=merged_id,
