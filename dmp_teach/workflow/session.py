@@ -149,22 +149,32 @@ class TeachingSession:
         self.last_error: str | None = None
         #: Wall-clock timings (s) of the last automatic steps: ``fit``, ``execute``, ``modify``.
         self.timings: dict[str, float] = {}
+        #: What :meth:`resume` did (one line), ``None`` for a new session.
+        self.resume_note: str | None = None
 
         self.session_id: int = self._store.create(self._snapshot()) if not _resume else -1
 
     @classmethod
-    def resume(cls, robot: Robot, library: Any, **options: Any) -> TeachingSession:
+    def resume(
+        cls, robot: Robot, library: Any, *, listener: Listener | None = None, **options: Any
+    ) -> TeachingSession:
         """Continue the library's latest session (a new one if there is none).
 
         A session that died in a lead-through state goes back to the state before it (the
         unfinished recording was never saved: it is reported lost); one that died while fitting
         or modifying repeats that step from the saved recordings; one that died while the robot
-        executed goes back to ``ready``.
+        executed goes back to ``ready``. ``listener`` (optional) is added before anything
+        happens, so it also gets the resume's own events; ``resume_note`` holds its log line.
         """
         record = SessionStore(library).latest()
         if record is None:
-            return cls(robot, library, **options)
+            session = cls(robot, library, **options)
+            if listener is not None:
+                session.add_listener(listener)
+            return session
         session = cls(robot, library, _resume=True, **options)
+        if listener is not None:
+            session.add_listener(listener)
         session.session_id = record.id
         session._restore(record)
         return session
@@ -878,6 +888,7 @@ class TeachingSession:
         self.last_error = data.get("last_error")
 
         state, note, redo = self._recovery(saved_state)
+        self.resume_note = note
         self._machine.set_state(state, model=self._model)
         self._store.save(
             self.session_id, self._snapshot(), "resume", saved_state, self.state, {"note": note}
