@@ -1,0 +1,183 @@
+"""Writes the MJCF scene files in ``dmp_teach/sim/models``.
+
+Run ``python -m dmp_teach.sim._generate_models``.
+
+The shipped XML files are the source of truth at run time; this script is how they were made
+(geometry constants in one place) and ``tests/sim`` checks that the committed files match it.
+
+Geometry (metres, world frame: z up, table top at z = 0, robot torso at the origin, the arm
+works in front of it at x ≈ 0.32, y sideways, +y = robot's left):
+
+* Yellow case: 100 × 100 mm, top at ``CASE_TOP`` = 70 mm, a square hole of half-width
+  ``HOLE_HALF`` = 11.5 mm and depth 35 mm, with a 45° chamfer (``CHAMFER`` = 8 mm) at the entry
+  built from four tilted boxes; the peg is a capsule of radius ``PEG_RADIUS`` = 9.5 mm (2 mm
+  radial clearance; the chamfer captures ~±17 mm lateral error).
+* Geom names carry their role for the task checks: ``hole_<case>_*`` (inside of a hole: walls,
+  floor, chamfer — contact there is part of an insertion), ``case_<case>_*`` (case top and
+  outside), ``obstacle_*`` (buttons standing in cases), ``table``, ``torso``.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+MODELS = Path(__file__).resolve().parent / "models"
+
+CASE_HALF = 0.05
+CASE_TOP = 0.07
+HOLE_HALF = 0.0115
+CHAMFER = 0.008
+HOLE_DEPTH = 0.035
+PEG_RADIUS = 0.0095
+CASE_X = 0.32
+#: (case name, y) per scenario; the target case is the first.
+CASES = {"A": [("A", -0.10)], "B": [("left", 0.25), ("mid", 0.0), ("right", -0.25)]}
+#: cases with a button standing in them (static obstacles) per scenario.
+BUTTONS = {"A": [], "B": ["mid", "right"]}
+#: how deep a placed button's tip sits in its hole (m).
+PLACED_DEPTH = 0.030
+
+YELLOW = "0.95 0.78 0.1 1"
+
+
+def _f(*v: float) -> str:
+    return " ".join(f"{x:.6g}" for x in v)
+
+
+def case_xml(name: str, y: float) -> str:
+    """One yellow case with a chamfered square hole, as a static body."""
+    a, b, c, h = HOLE_HALF, HOLE_HALF + CHAMFER, CHAMFER, CASE_HALF
+    floor_top = CASE_TOP - HOLE_DEPTH
+    wall_lo, wall_hi = floor_top, CASE_TOP - c
+    wz, wh = (wall_lo + wall_hi) / 2, (wall_hi - wall_lo) / 2
+    tz, th = CASE_TOP - c / 2, c / 2
+    t = 0.003  # chamfer box half thickness
+    s = (2**0.5) * c / 2 + 0.002  # half length along the slope (a little overlap)
+    m = (a + b) / 2
+    off = t / 2**0.5  # move the box centre below the sloped surface by its half thickness
+    lines = [
+        f'    <body name="case_{name}" pos="{_f(CASE_X, y, 0)}" childclass="case">',
+        f'      <geom name="hole_{name}_floor" type="box" pos="{_f(0, 0, floor_top / 2)}" '
+        f'size="{_f(h, h, floor_top / 2)}"/>',
+        f'      <geom name="hole_{name}_wall_px" type="box" pos="{_f((a + h) / 2, 0, wz)}" '
+        f'size="{_f((h - a) / 2, h, wh)}"/>',
+        f'      <geom name="hole_{name}_wall_nx" type="box" pos="{_f(-(a + h) / 2, 0, wz)}" '
+        f'size="{_f((h - a) / 2, h, wh)}"/>',
+        f'      <geom name="hole_{name}_wall_py" type="box" pos="{_f(0, (a + h) / 2, wz)}" '
+        f'size="{_f(a, (h - a) / 2, wh)}"/>',
+        f'      <geom name="hole_{name}_wall_ny" type="box" pos="{_f(0, -(a + h) / 2, wz)}" '
+        f'size="{_f(a, (h - a) / 2, wh)}"/>',
+        f'      <geom name="case_{name}_top_px" type="box" pos="{_f((b + h) / 2, 0, tz)}" '
+        f'size="{_f((h - b) / 2, h, th)}"/>',
+        f'      <geom name="case_{name}_top_nx" type="box" pos="{_f(-(b + h) / 2, 0, tz)}" '
+        f'size="{_f((h - b) / 2, h, th)}"/>',
+        f'      <geom name="case_{name}_top_py" type="box" pos="{_f(0, (b + h) / 2, tz)}" '
+        f'size="{_f(b, (h - b) / 2, th)}"/>',
+        f'      <geom name="case_{name}_top_ny" type="box" pos="{_f(0, -(b + h) / 2, tz)}" '
+        f'size="{_f(b, (h - b) / 2, th)}"/>',
+        f'      <geom name="hole_{name}_chamfer_px" type="box" '
+        f'pos="{_f(m + off, 0, tz - off)}" euler="0 -45 0" size="{_f(s, b, t)}"/>',
+        f'      <geom name="hole_{name}_chamfer_nx" type="box" '
+        f'pos="{_f(-m - off, 0, tz - off)}" euler="0 45 0" size="{_f(s, b, t)}"/>',
+        f'      <geom name="hole_{name}_chamfer_py" type="box" '
+        f'pos="{_f(0, m + off, tz - off)}" euler="45 0 0" size="{_f(b, s, t)}"/>',
+        f'      <geom name="hole_{name}_chamfer_ny" type="box" '
+        f'pos="{_f(0, -m - off, tz - off)}" euler="-45 0 0" size="{_f(b, s, t)}"/>',
+        f'      <site name="hole_entry_{name}" pos="{_f(0, 0, CASE_TOP)}" size="0.004" '
+        f'rgba="0 0.6 1 0.6" group="4"/>',
+        "    </body>",
+    ]
+    return "\n".join(lines)
+
+
+def button_xml(name: str, y: float) -> str:
+    """A stop button standing in case ``name`` (a static obstacle), same shape as the peg."""
+    tip = CASE_TOP - PLACED_DEPTH
+    shaft_lo, shaft_hi = tip + PEG_RADIUS, tip + 0.0495 - 0.005
+    head_lo, head_hi = tip + 0.0495, tip + 0.0695
+    return "\n".join(
+        [
+            f'    <body name="button_{name}" pos="{_f(CASE_X, y, 0)}">',
+            f'      <geom name="obstacle_{name}_shaft" class="obstacle" type="capsule" '
+            f'fromto="{_f(0, 0, shaft_lo, 0, 0, shaft_hi)}" size="{PEG_RADIUS}"/>',
+            f'      <geom name="obstacle_{name}_head" class="obstacle" type="cylinder" '
+            f'fromto="{_f(0, 0, head_lo, 0, 0, head_hi)}" size="0.016"/>',
+            f'      <geom name="obstacle_{name}_cap" class="obstacle_visual" type="cylinder" '
+            f'fromto="{_f(0, 0, head_hi - 0.004, 0, 0, head_hi + 0.002)}" size="0.012"/>',
+            "    </body>",
+        ]
+    )
+
+
+def scene_xml(scenario: str) -> str:
+    """The scene file of ``scenario``: the arm (included), the table and the cases."""
+    target = CASES[scenario][0][0]
+    ty = CASES[scenario][0][1]
+    bodies = [case_xml(n, y) for n, y in CASES[scenario]]
+    ymap = dict(CASES[scenario])
+    bodies += [button_xml(n, ymap[n]) for n in BUTTONS[scenario]]
+    body_text = "\n".join(bodies)
+    if scenario == "A":
+        overview = 'pos="1.05 0.55 0.62" xyaxes="-0.5 0.866 0 -0.38 -0.22 0.9"'
+        closeup = (
+            f'pos="{_f(CASE_X + 0.30, ty + 0.12, 0.22)}" xyaxes="-0.37 0.93 0 -0.3 -0.12 0.95"'
+        )
+    else:
+        overview = 'pos="1.15 0.0 0.62" xyaxes="0 1 0 -0.45 0 0.89"'
+        closeup = f'pos="{_f(CASE_X + 0.30, 0.05, 0.2)}" xyaxes="0 1 0 -0.3 0 0.95"'
+    return f"""<!-- Scenario {scenario} of Karlsson et al. (ICRA 2017). Generated by
+     dmp_teach/sim/_generate_models.py; target case: {target}. -->
+<mujoco model="dmp-teach scenario {scenario}">
+  <include file="yumi_arm.xml"/>
+
+  <statistic center="0.25 0 0.2" extent="0.8"/>
+  <visual>
+    <global offwidth="1280" offheight="960" azimuth="150" elevation="-25"/>
+    <quality shadowsize="0"/>
+    <headlight ambient="0.35 0.35 0.35" diffuse="0.5 0.5 0.5" specular="0.1 0.1 0.1"/>
+  </visual>
+
+  <default>
+    <default class="case">
+      <geom contype="1" conaffinity="2" rgba="{YELLOW}" friction="0.4 0.005 0.0001"/>
+    </default>
+    <default class="obstacle">
+      <geom contype="1" conaffinity="2" rgba="0.15 0.15 0.15 1" friction="0.4 0.005 0.0001"/>
+    </default>
+    <default class="obstacle_visual">
+      <geom contype="0" conaffinity="0" rgba="0.85 0.05 0.05 1" group="2"/>
+    </default>
+  </default>
+
+  <asset>
+    <texture name="grid" type="2d" builtin="checker" rgb1="0.78 0.78 0.76" rgb2="0.7 0.7 0.68"
+             width="256" height="256"/>
+    <material name="table" texture="grid" texrepeat="6 6" reflectance="0"/>
+  </asset>
+
+  <worldbody>
+    <light name="key" pos="0.6 0.4 1.6" dir="-0.3 -0.2 -1" directional="true" castshadow="false"
+           diffuse="0.6 0.6 0.6"/>
+    <geom name="table" type="box" pos="0.3 0 -0.02" size="0.45 0.6 0.02" material="table"
+          contype="1" conaffinity="2"/>
+    <camera name="overview" mode="fixed" {overview}/>
+    <camera name="closeup" mode="fixed" {closeup}/>
+{body_text}
+  </worldbody>
+</mujoco>
+"""
+
+
+def write_all() -> list[Path]:
+    """Write the scene files; returns their paths (the arm file is hand-written)."""
+    out = []
+    for scenario in CASES:
+        path = MODELS / f"scene_{scenario}.xml"
+        path.write_text(scene_xml(scenario))
+        out.append(path)
+    return out
+
+
+if __name__ == "__main__":  # pragma: no cover
+    for p in write_all():
+        print(p)

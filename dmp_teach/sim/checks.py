@@ -1,0 +1,182 @@
+"""Task checks of the simulated cell: insertion, collision and stuck detection.
+
+Each check is a plain function of recorded arrays (or of one MuJoCo state), so it can be tested
+on hand-placed states and reused on any execution log.
+
+* **Insertion** (:func:`check_insertion`): with ``p`` the peg tip and ``e`` the hole entry
+  (centre of the hole at the case top), the depth is ``d = e_z - p_z`` and the lateral offset
+  ``r = ||p_xy - e_xy||``. The peg is inserted when ``d >= min_depth`` and ``r <= max_lateral``
+  held for the last ``hold_ticks`` control ticks.
+* **Collision** (:func:`classify_geoms`, :func:`collision_contacts`): every contact between an
+  arm geom and a world geom is classified by the world geom's role, taken from its name:
+  ``hole_<target>_*`` (inside of the target hole — walls, floor, chamfer) is part of the
+  insertion and allowed; anything else (``case_*`` tops, ``obstacle_*`` buttons, other holes,
+  ``table``, ``torso``) is a collision.
+* **Stuck** (:func:`check_stuck`): the reference runs on but the arm does not follow: the
+  Cartesian distance between the tcp of the reference and the measured tcp exceeds
+  ``threshold`` for at least ``min_ticks`` consecutive ticks.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+from numpy.typing import NDArray
+
+FloatArray = NDArray[np.float64]
+
+#: geom roles
+ROLE_NONE = 0  # arm geom, or a geom without contacts
+ROLE_ALLOWED = 1  # inside of the target hole
+ROLE_COLLISION = 2  # everything else in the world
+
+#: Default thresholds (m, ticks at 250 Hz).
+MIN_DEPTH = 0.015
+MAX_LATERAL = 0.004
+HOLD_TICKS = 50
+STUCK_THRESHOLD = 0.010
+STUCK_TICKS = 50
+
+
+@dataclass(frozen=True)
+class GeomRoles:
+    """Per-geom classification of a compiled model.
+
+    Attributes
+    ----------
+    arm : array of bool, shape (ngeom,)
+        Geom belongs to the arm (incl. gripper and peg).
+    role : array of int, shape (ngeom,)
+        :data:`ROLE_ALLOWED` / :data:`ROLE_COLLISION` for world geoms, :data:`ROLE_NONE` else.
+    names : tuple of str
+        Geom names (``""`` for unnamed ones).
+    """
+
+    arm: NDArray[np.bool_]
+    role: NDArray[np.int_]
+    names: tuple[str, ...]
+
+
+def classify_geoms(model: mujoco.MjModel, target_case: str) -> GeomRoles:
+    """Classify the geoms of ``model`` for a task whose target hole is in ``target_case``."""
+    arm_root = model.body("yumi_link_1_l").id
+    names = tuple(model.geom(i).name for i in range(model.ngeom))
+    arm = np.zeros(model.ngeom, dtype=bool)
+    role = np.zeros(model.ngeom, dtype=int)
+    for i in range(model.ngeom):
+        body = int(model.geom_bodyid[i])
+        is_arm = False
+        while body > 0:
+            if body == arm_root:
+                is_arm = True
+                break
+            body = int(model.body_parentid[body])
+        arm[i] = is_arm
+        if not is_arm and (model.geom_contype[i] or model.geom_conaffinity[i]):
+            allowed = names[i].startswith(f"hole_{target_case}_")
+            role[i] = ROLE_ALLOWED if allowed else ROLE_COLLISION
+    return GeomRoles(arm=arm, role=role, names=names)
+
+
+def collision_contacts(data: mujoco.MjData, roles: GeomRoles) -> list[tuple[str, str]]:
+    """Current contacts of arm geoms with collision-role geoms, as ``(arm geom, world geom)``."""
+    n = data.ncon
+    if n == 0:
+        return []
+    geom = np.asarray(data.contact.geom)[:n]
+    out: list[tuple[str, str]] = []
+    for g1, g2 in geom:
+        if roles.arm[g1] and roles.role[g2] == ROLE_COLLISION:
+            out.append((roles.names[g1], roles.names[g2]))
+        elif roles.arm[g2] and roles.role[g1] == ROLE_COLLISION:
+            out.append((roles.names[g2], roles.names[g1]))
+    return out
+
+
+def insertion_state(tip: FloatArray, entry: FloatArray) -> tuple[FloatArray, FloatArray]:
+    """Depth ``e_z - p_z`` and lateral offset ``||p_xy - e_xy||`` of peg tips.
+
+    Parameters
+    ----------
+    tip : array, shape (N, 3) or (3,)
+        Peg tip positions.
+    entry : array, shape (3,)
+        Hole entry (centre of the hole at the case top).
+
+    Returns
+    -------
+    depth, lateral : arrays, shape (N,)
+    """
+    tip = np.atleast_2d(np.asarray(tip, dtype=float))
+    entry = np.asarray(entry, dtype=float)
+    depth = entry[2] - tip[:, 2]
+    lateral = np.linalg.norm(tip[:, :2] - entry[:2], axis=1)
+    return depth, lateral
+
+
+def check_insertion(
+    tip: FloatArray,
+    entry: FloatArray,
+    *,
+    min_depth: float = MIN_DEPTH,
+    max_lateral: float = MAX_LATERAL,
+    hold_ticks: int = HOLD_TICKS,
+) -> tuple[bool, float, float]:
+    """Is the peg inserted (deep enough, centred) for the last ``hold_ticks`` samples?
+
+    Parameters
+    ----------
+    tip : array, shape (N, 3)
+        Peg tip positions at the control ticks.
+    entry : array, shape (3,)
+        Hole entry.
+
+    Returns
+    -------
+    inserted : bool
+    depth, lateral : float
+        Depth and lateral offset at the last sample (m).
+    """
+    depth, lateral = insertion_state(tip, entry)
+    tail = slice(max(0, depth.shape[0] - hold_ticks), None)
+    ok = (
+        depth.shape[0] >= hold_ticks
+        and bool(np.all(depth[tail] >= min_depth))
+        and bool(np.all(lateral[tail] <= max_lateral))
+    )
+    return ok, float(depth[-1]), float(lateral[-1])
+
+
+def check_stuck(
+    reference_tcp: FloatArray,
+    measured_tcp: FloatArray,
+    *,
+    threshold: float = STUCK_THRESHOLD,
+    min_ticks: int = STUCK_TICKS,
+) -> tuple[bool, int, float]:
+    """Did the arm stop following its reference?
+
+    Parameters
+    ----------
+    reference_tcp, measured_tcp : arrays, shape (N, 3)
+        tcp positions of the reference joints (forward kinematics) and of the measured ones.
+
+    Returns
+    -------
+    stuck : bool
+        ``||ref - meas|| > threshold`` for ``min_ticks`` consecutive ticks.
+    first_tick : int
+        Tick at which the first such run started (``-1`` if none).
+    max_error : float
+        Largest distance (m).
+    """
+    err = np.linalg.norm(np.asarray(reference_tcp) - np.asarray(measured_tcp), axis=1)
+    over = err > threshold
+    run = 0
+    for k, flag in enumerate(over):
+        run = run + 1 if flag else 0
+        if run >= min_ticks:
+            return True, k - run + 1, float(err.max())
+    return False, -1, float(err.max()) if err.size else 0.0

@@ -1,0 +1,141 @@
+"""Forward and inverse kinematics of the simulated arm (MuJoCo, on a scratch ``MjData``).
+
+Inverse kinematics is damped least squares on the 6-D pose error of the ``tcp`` site,
+
+.. math::
+
+    \\Delta q = J^T (J J^T + \\mu^2 I)^{-1} e + (I - J^+ J)\\, k_n (q_n - q),
+
+with ``e = [p* - p, \\omega]`` (``\\omega`` the rotation vector of ``R* R^T``), ``J`` the 6×7
+site Jacobian (``mj_jacSite``), ``mu`` the damping and a null-space pull towards a nominal
+posture ``q_n`` (the arm is redundant: 7 joints for a 6-D pose). Used only for start
+configurations and tests; the operator plans in Cartesian space and the compliant arm follows.
+"""
+
+from __future__ import annotations
+
+import mujoco
+import numpy as np
+from numpy.typing import NDArray
+
+from dmp_teach.errors import RobotError
+
+FloatArray = NDArray[np.float64]
+
+#: tool orientation "peg pointing straight down" (tcp frame z = world -z), as a quaternion.
+DOWN_QUAT: FloatArray = np.array([0.0, 0.0, 1.0, 0.0])
+
+
+def quat_to_mat(quat: FloatArray) -> FloatArray:
+    """Rotation matrix, shape (3, 3), of a unit quaternion ``(w, x, y, z)``."""
+    mat = np.zeros(9)
+    mujoco.mju_quat2Mat(mat, np.asarray(quat, dtype=float))
+    return mat.reshape(3, 3)
+
+
+def rotation_error(target: FloatArray, current: FloatArray) -> FloatArray:
+    """Rotation vector, shape (3,), of ``target @ current.T`` (both shape (3, 3))."""
+    r = target @ current.T
+    quat = np.zeros(4)
+    mujoco.mju_mat2Quat(quat, r.ravel())
+    vel = np.zeros(3)
+    mujoco.mju_quat2Vel(vel, quat, 1.0)
+    return vel
+
+
+class Kinematics:
+    """FK/IK of one compiled model on its own scratch data (not thread-safe; one per thread).
+
+    Parameters
+    ----------
+    model : mujoco.MjModel
+        The compiled scene (arm joints are the first ``n_joints`` qpos entries).
+    n_joints : int
+        Number of arm joints (7).
+    """
+
+    def __init__(self, model: mujoco.MjModel, n_joints: int = 7) -> None:
+        self.model = model
+        self.data = mujoco.MjData(model)
+        self.n = n_joints
+        self.tcp = model.site("tcp").id
+        self.tip = model.site("peg_tip").id
+        self.lower = model.jnt_range[:n_joints, 0].copy()
+        self.upper = model.jnt_range[:n_joints, 1].copy()
+
+    def _set(self, q: FloatArray) -> None:
+        self.data.qpos[: self.n] = q
+        mujoco.mj_kinematics(self.model, self.data)
+
+    def site_pose(self, q: FloatArray, site: str = "tcp") -> tuple[FloatArray, FloatArray]:
+        """World position (3,) and rotation matrix (3, 3) of ``site`` at joints ``q`` (7,)."""
+        self._set(np.asarray(q, dtype=float))
+        sid = self.model.site(site).id
+        return self.data.site_xpos[sid].copy(), self.data.site_xmat[sid].reshape(3, 3).copy()
+
+    def positions(self, q: FloatArray, site: str = "tcp") -> FloatArray:
+        """World positions, shape (N, 3), of ``site`` along joint samples ``q`` (N, 7)."""
+        q = np.atleast_2d(np.asarray(q, dtype=float))
+        sid = self.model.site(site).id
+        out = np.empty((q.shape[0], 3))
+        for k in range(q.shape[0]):
+            self._set(q[k])
+            out[k] = self.data.site_xpos[sid]
+        return out
+
+    def ik(
+        self,
+        pos: FloatArray,
+        quat: FloatArray = DOWN_QUAT,
+        q_init: FloatArray | None = None,
+        q_nominal: FloatArray | None = None,
+        *,
+        site: str = "tcp",
+        tol: float = 1e-5,
+        max_iter: int = 300,
+    ) -> FloatArray:
+        """Joint positions (7,) putting ``site`` at ``pos`` (3,) with orientation ``quat`` (4,).
+
+        Raises
+        ------
+        RobotError
+            If the pose is not reached within ``tol`` (m / rad) inside the joint limits.
+        """
+        sid = self.model.site(site).id
+        target_r = quat_to_mat(np.asarray(quat, dtype=float))
+        q = np.array(q_init if q_init is not None else self.model.qpos0[: self.n], dtype=float)
+        q_n = q.copy() if q_nominal is None else np.asarray(q_nominal, dtype=float)
+        jacp = np.zeros((3, self.model.nv))
+        jacr = np.zeros((3, self.model.nv))
+        err_norm = np.inf
+        null_norm = np.inf
+        for _ in range(max_iter):
+            self._set(q)
+            e = np.concatenate(
+                [
+                    np.asarray(pos, dtype=float) - self.data.site_xpos[sid],
+                    rotation_error(target_r, self.data.site_xmat[sid].reshape(3, 3)),
+                ]
+            )
+            err_norm = float(np.linalg.norm(e))
+            mujoco.mj_comPos(self.model, self.data)
+            mujoco.mj_jacSite(self.model, self.data, jacp, jacr, sid)
+            jac = np.vstack([jacp[:, : self.n], jacr[:, : self.n]])
+            mu2 = 1e-4 if err_norm > 1e-3 else 1e-8
+            jjt = jac @ jac.T + mu2 * np.eye(6)
+            null = np.eye(self.n) - jac.T @ np.linalg.solve(jjt, jac)
+            dq_null = null @ (0.5 * (q_n - q))
+            null_norm = float(np.linalg.norm(dq_null))
+            if err_norm < tol and null_norm < tol:
+                break
+            dq = jac.T @ np.linalg.solve(jjt, e) + dq_null
+            step = float(np.max(np.abs(dq)))
+            if step > 0.2:
+                dq *= 0.2 / step
+            q = np.clip(q + dq, self.lower, self.upper)
+        if err_norm >= tol:
+            raise RobotError(
+                f"inverse kinematics did not reach the pose at {np.round(pos, 4).tolist()} "
+                f"(remaining error {err_norm:.2g}); choose a pose inside the arm's workspace"
+            )
+        return q

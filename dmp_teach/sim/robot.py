@@ -1,0 +1,760 @@
+"""``SimRobot``: the MuJoCo cell behind :class:`dmp_teach.robot.Robot`.
+
+Controller (one 250 Hz tick, zero-order hold over 4 physics steps of 1 ms)::
+
+    tau = sat(kp (q_ref - q)) + sat(kv (qd_ref - qd)) + M(q) qdd_ref      (+ gravity compensation)
+
+``q_ref`` is the reference resampled to 250 Hz (linear interpolation), ``qd_ref``/``qdd_ref``
+its finite-difference derivatives (``np.gradient``) — position, velocity and acceleration
+feed-forward as a joint controller fed by ExtCtrl gets. Gravity is compensated by MuJoCo's
+``gravcomp`` on every arm body. Servo torques are saturated (``forcerange``), so the arm is
+stopped by contacts instead of crushing through them.
+
+Lead-through: ``kp = 0``, ``kv`` reduced to a light damping, and the weld ``hand_weld`` between
+the mocap body ``hand`` and the tcp switched on; ``hand`` follows the operator's target pose.
+
+See :mod:`dmp_teach.sim` for the time and threading model.
+"""
+
+from __future__ import annotations
+
+import threading
+import time as _time
+from collections.abc import Callable
+from dataclasses import dataclass
+from importlib import resources
+from pathlib import Path
+
+import mujoco
+import numpy as np
+from numpy.typing import NDArray
+
+from dmp_teach.dmp.trajectory import Trajectory
+from dmp_teach.errors import InvalidTrajectory, LimitViolation, RobotError, SimulationUnstable
+from dmp_teach.robot import JointLimits, JointState, TaskResult, TickCallback
+from dmp_teach.sim import checks
+from dmp_teach.sim.kinematics import DOWN_QUAT, Kinematics
+
+FloatArray = NDArray[np.float64]
+
+#: A hand script: robot clock (s) -> target pose of the tcp, position (3,) and quaternion (4,).
+HandScript = Callable[[float], tuple[FloatArray, FloatArray]]
+
+JOINT_NAMES: tuple[str, ...] = (
+    "yumi_joint_1_l",
+    "yumi_joint_2_l",
+    "yumi_joint_7_l",
+    "yumi_joint_3_l",
+    "yumi_joint_4_l",
+    "yumi_joint_5_l",
+    "yumi_joint_6_l",
+)
+#: Velocity limits (rad/s): YuMi 180 deg/s for axes 1, 2, 7, 3 and 400 deg/s for 4, 5, 6.
+VELOCITY_LIMITS: FloatArray = np.radians([180.0, 180.0, 180.0, 180.0, 400.0, 400.0, 400.0])
+
+CONTROL_RATE = 250.0
+PHYSICS_STEPS_PER_TICK = 4
+SETTLE_TIME = 0.4
+#: velocity-servo gain factor in lead-through (light damping of the compliant arm).
+LEAD_THROUGH_DAMPING = 0.12
+#: null-space posture stiffness in lead-through (Nm/rad, the same for every joint so that the
+#: equilibrium is the IK's null-space condition ``(I - J^+ J)(q_n - q) = 0``).
+NULL_SPACE_STIFFNESS = 10.0
+
+
+def models_dir() -> Path:
+    """Directory of the shipped MJCF files."""
+    return Path(str(resources.files("dmp_teach.sim") / "models"))
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """A cell: its scene file, target case and the start pose of the task.
+
+    Attributes
+    ----------
+    name : str
+        ``"A"`` or ``"B"``.
+    scene : str
+        File name in :func:`models_dir`.
+    target : str
+        Case whose hole is the task's target (``hole_entry_<target>`` site).
+    start_tip : array, shape (3,)
+        Nominal peg-tip position at the start of the task (world, m).
+    q_nominal : array, shape (7,)
+        Preferred posture (IK null space).
+    """
+
+    name: str
+    scene: str
+    target: str
+    start_tip: FloatArray
+    q_nominal: FloatArray
+
+
+Q_NOMINAL = np.array([0.0, -0.6, 0.0, -1.6, 0.0, 0.9, 0.0])
+SCENARIOS: dict[str, Scenario] = {
+    "A": Scenario("A", "scene_A.xml", "A", np.array([0.32, 0.15, 0.217]), Q_NOMINAL),
+    "B": Scenario("B", "scene_B.xml", "left", np.array([0.32, -0.25, 0.147]), Q_NOMINAL),
+}
+
+_WARNING_NAMES = {int(v): k for k, v in mujoco.mjtWarning.__members__.items() if k != "mjNWARNING"}
+
+
+class SimRobot:
+    """The simulated YuMi-like arm in scenario ``"A"`` or ``"B"``.
+
+    Parameters
+    ----------
+    scenario : {"A", "B"}
+        Which cell.
+    seed : int
+        Seed of the (tiny) sensor noise-free but otherwise randomised bits; the physics itself
+        is deterministic.
+    realtime_factor : float or None
+        ``None``: synchronous, as fast as possible. ``1.0``: paced to the wall clock, with a
+        background physics thread during lead-through; ``k``: ``k`` × wall clock.
+    """
+
+    def __init__(
+        self, scenario: str = "A", *, seed: int = 0, realtime_factor: float | None = None
+    ) -> None:
+        if scenario not in SCENARIOS:
+            raise RobotError(f"unknown scenario {scenario!r}; choose one of A, B")
+        if realtime_factor is not None and not realtime_factor > 0:
+            raise RobotError(f"realtime_factor must be positive or None, got {realtime_factor}")
+        self.scenario = SCENARIOS[scenario]
+        self.seed = seed
+        self.realtime_factor = realtime_factor
+        self.model = mujoco.MjModel.from_xml_path(str(models_dir() / self.scenario.scene))
+        self.data = mujoco.MjData(self.model)
+        self.kin = Kinematics(self.model)
+        self._n = len(JOINT_NAMES)
+        for i, name in enumerate(JOINT_NAMES):
+            if self.model.jnt_qposadr[self.model.joint(name).id] != i:
+                raise RobotError(f"model joint order does not match {JOINT_NAMES}")
+        self._kp = self.model.actuator_gainprm[: self._n, 0].copy()
+        self._kv = self.model.actuator_gainprm[self._n : 2 * self._n, 0].copy()
+        self._weld = self.model.equality("hand_weld").id
+        self._hand_mocap = int(self.model.body_mocapid[self.model.body("hand").id])
+        self._tcp = self.model.site("tcp").id
+        self._tip = self.model.site("peg_tip").id
+        self._entry = self.model.site(f"hole_entry_{self.scenario.target}").id
+        self.roles = checks.classify_geoms(self.model, self.scenario.target)
+        self._obstacle_geoms = np.array(
+            [i for i, n in enumerate(self.roles.names) if n.startswith("obstacle_mid")], dtype=int
+        )
+        self._obstacle_rgba = self.model.geom_rgba[self._obstacle_geoms].copy()
+        self._obstacle_visual = np.array(
+            [
+                i
+                for i in range(self.model.ngeom)
+                if self.model.geom_bodyid[i] == self._body_id("button_mid")
+            ],
+            dtype=int,
+        )
+        self._obstacle_visual_rgba = self.model.geom_rgba[self._obstacle_visual].copy()
+        self._jacp = np.zeros((3, self.model.nv))
+        self._jacr = np.zeros((3, self.model.nv))
+        self._k_null = NULL_SPACE_STIFFNESS
+        self._lock = threading.RLock()
+        self._clock = threading.Condition(self._lock)
+        self._mode = "idle"  # idle | lead | execute
+        self._hand: HandScript | None = None
+        self._hand_pos = np.zeros(3)
+        self._hand_quat = DOWN_QUAT.copy()
+        self._rec_t: list[float] = []
+        self._rec_q: list[FloatArray] = []
+        self._rec_t0 = 0.0
+        self._thread: threading.Thread | None = None
+        self._thread_stop = threading.Event()
+        self._thread_error: BaseException | None = None
+        self._last_result: TaskResult | None = None
+        self._last_log: dict[str, FloatArray] = {}
+        self._collisions: list[tuple[int, str, str]] = []
+        self._tick_count = 0
+        self._obstacle_present = True
+        self.reset()
+
+    # ------------------------------------------------------------------ Robot protocol
+    @property
+    def name(self) -> str:
+        """``"yumi-sim-left"``."""
+        return "yumi-sim-left"
+
+    @property
+    def cell(self) -> str:
+        """``"scenario-A"`` or ``"scenario-B"``."""
+        return f"scenario-{self.scenario.name}"
+
+    @property
+    def joint_names(self) -> tuple[str, ...]:
+        """YuMi joint names in kinematic order (1, 2, 7, 3, 4, 5, 6)."""
+        return JOINT_NAMES
+
+    @property
+    def limits(self) -> JointLimits:
+        """Published YuMi position ranges and velocity limits."""
+        return JointLimits(
+            lower=self.model.jnt_range[: self._n, 0].copy(),
+            upper=self.model.jnt_range[: self._n, 1].copy(),
+            velocity=VELOCITY_LIMITS.copy(),
+        )
+
+    @property
+    def control_rate(self) -> float:
+        """250 Hz."""
+        return CONTROL_RATE
+
+    @property
+    def time(self) -> float:
+        """The simulation clock (s)."""
+        return float(self.data.time)
+
+    def read_state(self) -> JointState:
+        """Measured joints now."""
+        with self._lock:
+            return JointState(
+                t=float(self.data.time),
+                q=self.data.qpos[: self._n].copy(),
+                qd=self.data.qvel[: self._n].copy(),
+            )
+
+    def reset(self, q: FloatArray | None = None) -> None:
+        """Put the arm at ``q`` (shape (7,); the scenario's start pose if ``None``) at rest.
+
+        In simulation the arm is placed there directly and the servo holds it; a real driver
+        would move there slowly. The clock keeps running (it is never reset).
+        """
+        with self._lock:
+            self._require_mode("idle", "reset")
+            if q is None:
+                q = self.start_configuration()
+            q = np.asarray(q, dtype=float).reshape(-1)
+            if q.shape != (self._n,):
+                raise RobotError(f"reset needs {self._n} joint positions, got {q.shape[0]}")
+            lim = self.limits
+            if np.any(q < lim.lower) or np.any(q > lim.upper):
+                bad = int(np.flatnonzero((q < lim.lower) | (q > lim.upper))[0])
+                raise LimitViolation(
+                    f"start configuration: {JOINT_NAMES[bad]} = {q[bad]:.3f} rad is outside "
+                    f"[{lim.lower[bad]:.3f}, {lim.upper[bad]:.3f}]"
+                )
+            t = self.data.time
+            mujoco.mj_resetData(self.model, self.data)
+            self.data.time = t
+            self.data.qpos[: self._n] = q
+            self.data.ctrl[: self._n] = q
+            self._set_servo(lead=False)
+            mujoco.mj_forward(self.model, self.data)
+            pos, quat = self.tcp_pose()
+            self.data.mocap_pos[self._hand_mocap] = pos
+            self.data.mocap_quat[self._hand_mocap] = quat
+            for _ in range(10):
+                self._step_tick()
+
+    def execute(
+        self,
+        reference: Trajectory,
+        *,
+        stop: threading.Event | None = None,
+        on_tick: TickCallback | None = None,
+    ) -> Trajectory:
+        """Stream ``reference`` at 250 Hz, settle 0.4 s, return the measured motion.
+
+        The reference is resampled to the control period (linear interpolation, times taken
+        relative to its first sample). The returned trajectory (kind ``"evaluation"``) has
+        times from 0 at the first tick. :meth:`task_result` gives the verdict afterwards.
+
+        Raises
+        ------
+        InvalidTrajectory
+            Wrong joints.
+        LimitViolation
+            The reference leaves the position or velocity limits.
+        RobotError
+            In lead-through, or the reference starts far from the current position.
+        SimulationUnstable
+            The physics diverged.
+        """
+        if reference.n_dims != self._n:
+            raise InvalidTrajectory(
+                f"reference has {reference.n_dims} joints; this robot has {self._n} "
+                f"({', '.join(JOINT_NAMES)})"
+            )
+        q_ref, qd_ref, qdd_ref = resample(reference, CONTROL_RATE)
+        self._check_limits(q_ref, qd_ref)
+        with self._lock:
+            self._require_mode("idle", "execute")
+            q_now = self.data.qpos[: self._n]
+            gap = float(np.max(np.abs(q_ref[0] - q_now)))
+            if gap > 0.05:
+                raise RobotError(
+                    f"the reference starts {gap:.3f} rad away from the current joint position; "
+                    "reset the robot to its start (or roll out the DMP from the current state)"
+                )
+            self._mode = "execute"
+        n_ref = q_ref.shape[0]
+        n_settle = round(SETTLE_TIME * CONTROL_RATE)
+        total = n_ref + n_settle
+        meas = np.empty((total, self._n))
+        tip = np.empty((total, 3))
+        tcp = np.empty((total, 3))
+        refs = np.vstack([q_ref, np.repeat(q_ref[-1:], n_settle, axis=0)])
+        self._collisions = []
+        zero = np.zeros(self._n)
+        pacer = _Pacer(self.realtime_factor, self.time)
+        done = 0
+        try:
+            for k in range(total):
+                if stop is not None and stop.is_set():
+                    break
+                with self._lock:
+                    if k < n_ref:
+                        self._set_ref(q_ref[k], qd_ref[k], qdd_ref[k])
+                    else:
+                        self._set_ref(q_ref[-1], zero, zero)
+                    self._step_tick()
+                    meas[k] = self.data.qpos[: self._n]
+                    tip[k] = self.data.site_xpos[self._tip]
+                    tcp[k] = self.data.site_xpos[self._tcp]
+                    if self.data.ncon:
+                        for a, b in checks.collision_contacts(self.data, self.roles):
+                            self._collisions.append((k, a, b))
+                    state = None
+                    if on_tick is not None:
+                        state = JointState(
+                            float(self.data.time), meas[k].copy(), self.data.qvel[: self._n].copy()
+                        )
+                done = k + 1
+                if on_tick is not None and state is not None:
+                    on_tick(state)
+                pacer.wait(self.time)
+            if done < total:  # stopped: hold where we are
+                with self._lock:
+                    self._set_ref(self.data.qpos[: self._n].copy(), zero, zero)
+        finally:
+            with self._lock:
+                self._mode = "idle"
+                self.data.qfrc_applied[: self._n] = 0.0
+        done = max(done, 1)
+        t = np.arange(done) / CONTROL_RATE
+        self._last_log = {
+            "q_ref": refs[:done],
+            "q": meas[:done],
+            "tip": tip[:done],
+            "tcp": tcp[:done],
+        }
+        self._last_result = self._evaluate(n_ref, stopped=done < total)
+        return Trajectory(t, meas[:done].copy(), JOINT_NAMES, "evaluation")
+
+    def task_result(self) -> TaskResult:
+        """Verdict on the last :meth:`execute` (insertion, collision, stuck)."""
+        if self._last_result is None:
+            raise RobotError("no execution yet: evaluate a DMP before asking for the task result")
+        return self._last_result
+
+    def start_lead_through(self) -> None:
+        """Compliant, gravity-compensated arm led by the hand; start recording at 250 Hz."""
+        with self._lock:
+            self._require_mode("idle", "start lead-through")
+            self._set_servo(lead=True)
+            pos, quat = self.tcp_pose()
+            self._hand = None
+            self._hand_pos, self._hand_quat = pos, quat
+            self.data.mocap_pos[self._hand_mocap] = pos
+            self.data.mocap_quat[self._hand_mocap] = quat
+            self.data.eq_active[self._weld] = 1
+            self._rec_t0 = float(self.data.time)
+            self._rec_t = [0.0]
+            self._rec_q = [self.data.qpos[: self._n].copy()]
+            self._mode = "lead"
+            self._thread_error = None
+            if self.realtime_factor is not None:
+                self._thread_stop.clear()
+                self._thread = threading.Thread(
+                    target=self._realtime_loop, name="sim-lead-through", daemon=True
+                )
+                self._thread.start()
+
+    def recording_sample(self) -> int:
+        """Index of the newest recorded sample (``-1`` when not recording)."""
+        with self._lock:
+            return len(self._rec_t) - 1 if self._mode == "lead" else -1
+
+    def recording(self) -> Trajectory | None:
+        """Copy of the current recording (``None`` when not recording)."""
+        with self._lock:
+            if self._mode != "lead" or not self._rec_t:
+                return None
+            return Trajectory(
+                np.array(self._rec_t), np.array(self._rec_q), JOINT_NAMES, "demonstration"
+            )
+
+    def stop_lead_through(self) -> Trajectory:
+        """Stop recording, hold position with the servo, return the recording."""
+        self._join_thread()
+        with self._lock:
+            self._require_mode("lead", "stop lead-through")
+            traj = Trajectory(
+                np.array(self._rec_t), np.array(self._rec_q), JOINT_NAMES, "demonstration"
+            )
+            self.data.eq_active[self._weld] = 0
+            self.data.qfrc_applied[:] = 0.0
+            self.data.ctrl[: self._n] = self.data.qpos[: self._n]
+            self.data.ctrl[self._n :] = 0.0
+            self._set_servo(lead=False)
+            self._mode = "idle"
+            self._hand = None
+            self._rec_t, self._rec_q = [], []
+        if self._thread_error is not None:
+            raise SimulationUnstable(str(self._thread_error))
+        return traj
+
+    # ------------------------------------------------------------------ lead-through API
+    @property
+    def in_lead_through(self) -> bool:
+        """Whether lead-through mode is on."""
+        return self._mode == "lead"
+
+    def set_hand(self, hand: HandScript | None) -> None:
+        """Let ``hand(t)`` (robot clock) drive the hand target; ``None`` holds the last target."""
+        with self._lock:
+            self._require_mode("lead", "set the hand")
+            if hand is None and self._hand is not None:
+                self._hand_pos, self._hand_quat = self._eval_hand(self._hand, self.time)
+            self._hand = hand
+
+    def jog(self, dx: float, dy: float, dz: float) -> None:
+        """Shift the hand target by ``(dx, dy, dz)`` m (world frame) in lead-through.
+
+        The target stays within 50 mm of the actual tcp, so jogging against an obstacle does
+        not wind up a large force.
+        """
+        with self._lock:
+            self._require_mode("lead", "jog")
+            if self._hand is not None:
+                self._hand_pos, self._hand_quat = self._eval_hand(self._hand, self.time)
+                self._hand = None
+            target = self._hand_pos + np.array([dx, dy, dz], dtype=float)
+            tcp = self.data.site_xpos[self._tcp]
+            gap = target - tcp
+            dist = float(np.linalg.norm(gap))
+            if dist > 0.05:
+                target = tcp + gap * (0.05 / dist)
+            self._hand_pos = target
+
+    def hand_target(self) -> tuple[FloatArray, FloatArray]:
+        """Current hand target pose (position (3,), quaternion (4,))."""
+        with self._lock:
+            if self._hand is not None:
+                return self._eval_hand(self._hand, self.time)
+            return self._hand_pos.copy(), self._hand_quat.copy()
+
+    def advance(self, duration: float) -> None:
+        """Let ``duration`` seconds of lead-through pass (step, or wait in realtime mode)."""
+        self.advance_until(self.time + duration)
+
+    def advance_until(self, t: float) -> None:
+        """Let the lead-through run until the robot clock reaches ``t``."""
+        if self._mode != "lead":
+            raise RobotError("advance works in lead-through mode only; start lead-through first")
+        if self.realtime_factor is None:
+            with self._lock:
+                while self.data.time < t - 1e-9:
+                    self._lead_tick()
+            return
+        with self._clock:
+            while self.data.time < t - 1e-9 and self._mode == "lead":
+                if self._thread_error is not None:
+                    raise SimulationUnstable(str(self._thread_error))
+                self._clock.wait(0.05)
+
+    # ------------------------------------------------------------------ cell helpers
+    @property
+    def obstacle_present(self) -> bool:
+        """Scenario B: whether the button in the middle case is there (default True)."""
+        return self._obstacle_present
+
+    @obstacle_present.setter
+    def obstacle_present(self, present: bool) -> None:
+        with self._lock:
+            self._obstacle_present = bool(present)
+            if self._obstacle_geoms.size:
+                for i, g in enumerate(self._obstacle_geoms):
+                    self.model.geom_contype[g] = 1 if present else 0
+                    self.model.geom_conaffinity[g] = 2 if present else 0
+                    self.model.geom_rgba[g] = self._obstacle_rgba[i]
+                for i, g in enumerate(self._obstacle_visual):
+                    rgba = self._obstacle_visual_rgba[i].copy()
+                    rgba[3] = rgba[3] if present else 0.0
+                    self.model.geom_rgba[g] = rgba
+
+    def start_configuration(self, offset: FloatArray | None = None) -> FloatArray:
+        """Joints (7,) with the peg tip at the scenario's start (+ ``offset`` (3,) m), peg down."""
+        tip = self.scenario.start_tip + (0 if offset is None else np.asarray(offset, float))
+        return self.ik_tip(tip)
+
+    def ik_tip(self, tip: FloatArray, quat: FloatArray = DOWN_QUAT) -> FloatArray:
+        """Joints (7,) putting the peg tip at ``tip`` (3,) with tcp orientation ``quat`` (4,)."""
+        q_n = self.scenario.q_nominal
+        return self.kin.ik(np.asarray(tip, float), quat, q_n, q_n, site="peg_tip")
+
+    def tcp_pose(self, q: FloatArray | None = None) -> tuple[FloatArray, FloatArray]:
+        """tcp position (3,) and quaternion (4,), now or at joints ``q``."""
+        if q is None:
+            pos = self.data.site_xpos[self._tcp].copy()
+            mat = self.data.site_xmat[self._tcp]
+        else:
+            pos, m3 = self.kin.site_pose(q, "tcp")
+            mat = m3.ravel()
+        quat = np.zeros(4)
+        mujoco.mju_mat2Quat(quat, np.asarray(mat, dtype=float))
+        return pos, quat
+
+    def site_positions(self, q: FloatArray, site: str = "peg_tip") -> FloatArray:
+        """World positions (N, 3) of ``site`` along joint samples ``q`` (N, 7)."""
+        return self.kin.positions(q, site)
+
+    def site_position(self, site: str) -> FloatArray:
+        """World position (3,) of ``site`` now (e.g. ``"peg_tip"``, ``"hole_entry_A"``)."""
+        with self._lock:
+            return self.data.site(site).xpos.copy()
+
+    @property
+    def hole_entry(self) -> FloatArray:
+        """Target hole entry (3,) in the world frame."""
+        return self.data.site_xpos[self._entry].copy()
+
+    def case_positions(self) -> dict[str, FloatArray]:
+        """Hole entries (3,) of every case in the cell, by case name."""
+        out = {}
+        for i in range(self.model.nsite):
+            name = self.model.site(i).name
+            if name.startswith("hole_entry_"):
+                out[name.removeprefix("hole_entry_")] = self.data.site_xpos[i].copy()
+        return out
+
+    @property
+    def last_log(self) -> dict[str, FloatArray]:
+        """Arrays of the last execution: ``q_ref``, ``q`` (N, 7), ``tip``, ``tcp`` (N, 3)."""
+        return self._last_log
+
+    def close(self) -> None:
+        """Stop a background thread, if any."""
+        self._thread_stop.set()
+        self._join_thread()
+
+    # ------------------------------------------------------------------ internals
+    def _body_id(self, name: str) -> int:
+        try:
+            return int(self.model.body(name).id)
+        except KeyError:
+            return -2
+
+    def _require_mode(self, mode: str, what: str) -> None:
+        if self._mode != mode:
+            now = {"idle": "idle", "lead": "in lead-through", "execute": "executing"}[self._mode]
+            need = {"idle": "idle", "lead": "in lead-through", "execute": "executing"}[mode]
+            raise RobotError(f"cannot {what}: the robot is {now}; it must be {need}")
+
+    def _set_servo(self, *, lead: bool) -> None:
+        n = self._n
+        kp = np.zeros(n) if lead else self._kp
+        kv = self._kv * (LEAD_THROUGH_DAMPING if lead else 1.0)
+        self.model.actuator_gainprm[:n, 0] = kp
+        self.model.actuator_biasprm[:n, 1] = -kp
+        self.model.actuator_gainprm[n : 2 * n, 0] = kv
+        self.model.actuator_biasprm[n : 2 * n, 2] = -kv
+        if lead:
+            self.data.ctrl[:] = 0.0
+
+    def _set_ref(self, q: FloatArray, qd: FloatArray, qdd: FloatArray) -> None:
+        n = self._n
+        self.data.ctrl[:n] = q
+        self.data.ctrl[n : 2 * n] = qd
+        ff = np.zeros(self.model.nv)
+        if np.any(qdd):
+            vec = np.zeros(self.model.nv)
+            vec[:n] = qdd
+            mujoco.mj_mulM(self.model, self.data, ff, vec)
+        self.data.qfrc_applied[:n] = ff[:n]
+
+    def _step_tick(self) -> None:
+        t_before = self.data.time
+        mujoco.mj_step(self.model, self.data, nstep=PHYSICS_STEPS_PER_TICK)
+        self._tick_count += 1
+        expected = t_before + PHYSICS_STEPS_PER_TICK * self.model.opt.timestep
+        if abs(self.data.time - expected) > 1e-6 or (
+            self._tick_count % 10 == 0 and not np.all(np.isfinite(self.data.qpos))
+        ):
+            self._raise_unstable()
+        if self._tick_count % 25 == 0:
+            for i, w in enumerate(self.data.warning):
+                if w.number:
+                    self._raise_unstable(_WARNING_NAMES.get(i, str(i)))
+
+    def _raise_unstable(self, warning: str | None = None) -> None:
+        what = f"MuJoCo warning {warning}" if warning else "the state diverged (NaN/reset)"
+        for w in self.data.warning:
+            w.number = 0
+        raise SimulationUnstable(
+            f"the physics simulation became unstable ({what}) at t={self.data.time:.3f} s; "
+            "reset the robot (the last motion was probably too violent)"
+        )
+
+    def _eval_hand(self, hand: HandScript, t: float) -> tuple[FloatArray, FloatArray]:
+        pos, quat = hand(t)
+        pos = np.asarray(pos, dtype=float).reshape(3)
+        quat = np.asarray(quat, dtype=float).reshape(4)
+        return pos, quat / np.linalg.norm(quat)
+
+    def _lead_tick(self) -> None:
+        if self._hand is not None:
+            pos, quat = self._eval_hand(self._hand, float(self.data.time))
+        else:
+            pos, quat = self._hand_pos, self._hand_quat
+        self.data.mocap_pos[self._hand_mocap] = pos
+        self.data.mocap_quat[self._hand_mocap] = quat
+        self._null_space_posture()
+        self._step_tick()
+        self._rec_t.append(float(self.data.time) - self._rec_t0)
+        self._rec_q.append(self.data.qpos[: self._n].copy())
+
+    def _null_space_posture(self) -> None:
+        """The operator's other hand on the elbow: a joint spring towards the nominal posture,
+        projected into the null space of the tcp Jacobian (no static force at the tcp):
+        ``tau = (I - J^T (J J^T)^-1 J) k_n (q_n - q)``."""
+        n = self._n
+        mujoco.mj_jacSite(self.model, self.data, self._jacp, self._jacr, self._tcp)
+        jac = np.vstack([self._jacp[:, :n], self._jacr[:, :n]])
+        tau0 = self._k_null * (self.scenario.q_nominal - self.data.qpos[:n])
+        proj = tau0 - jac.T @ np.linalg.solve(jac @ jac.T + 1e-6 * np.eye(6), jac @ tau0)
+        self.data.qfrc_applied[:n] = proj
+
+    def _realtime_loop(self) -> None:
+        assert self.realtime_factor is not None
+        pacer = _Pacer(self.realtime_factor, self.time)
+        try:
+            while not self._thread_stop.is_set():
+                with self._clock:
+                    if self._mode != "lead":
+                        break
+                    self._lead_tick()
+                    self._clock.notify_all()
+                pacer.wait(self.time)
+        except SimulationUnstable as exc:
+            self._thread_error = exc
+            with self._clock:
+                self._clock.notify_all()
+
+    def _join_thread(self) -> None:
+        thread = self._thread
+        if thread is not None:
+            self._thread_stop.set()
+            thread.join()
+            self._thread = None
+
+    def _check_limits(self, q: FloatArray, qd: FloatArray) -> None:
+        lim = self.limits
+        low = q < lim.lower - 1e-9
+        high = q > lim.upper + 1e-9
+        if np.any(low | high):
+            k, j = np.argwhere(low | high)[0]
+            raise LimitViolation(
+                f"reference leaves the range of {JOINT_NAMES[j]} at t={k / CONTROL_RATE:.2f} s "
+                f"({q[k, j]:.3f} rad, range [{lim.lower[j]:.3f}, {lim.upper[j]:.3f}])"
+            )
+        fast = np.abs(qd) > lim.velocity * 1.001
+        if np.any(fast):
+            k, j = np.argwhere(fast)[0]
+            raise LimitViolation(
+                f"reference exceeds the velocity limit of {JOINT_NAMES[j]} at "
+                f"t={k / CONTROL_RATE:.2f} s ({abs(qd[k, j]):.2f} > {lim.velocity[j]:.2f} rad/s)"
+            )
+
+    def _evaluate(self, n_ref: int, *, stopped: bool) -> TaskResult:
+        log = self._last_log
+        entry = self.hole_entry
+        inserted, depth, lateral = checks.check_insertion(log["tip"], entry)
+        ref_tcp = self.kin.positions(log["q_ref"][::2], "tcp")
+        stuck, stuck_tick, max_err = checks.check_stuck(
+            ref_tcp, log["tcp"][::2], min_ticks=checks.STUCK_TICKS // 2
+        )
+        collision = bool(self._collisions)
+        bodies = sorted({b for _, _, b in self._collisions})
+        success = inserted and not collision and not stopped
+        if success:
+            summary = f"inserted {depth * 1000:.0f} mm deep, {lateral * 1000:.1f} mm off centre"
+        else:
+            parts = []
+            if collision:
+                parts.append("collision with " + ", ".join(bodies[:3]))
+            if stuck:
+                parts.append(f"stuck at t={2 * stuck_tick / CONTROL_RATE:.2f} s")
+            if stopped:
+                parts.append("stopped by the operator")
+            if not inserted:
+                parts.append(
+                    f"not inserted (tip {depth * 1000:.0f} mm below the hole entry, "
+                    f"{lateral * 1000:.0f} mm off centre)"
+                )
+            summary = "; ".join(parts)
+        return TaskResult(
+            success=success,
+            collision=collision,
+            stuck=stuck,
+            summary=summary,
+            details={
+                "depth_m": depth,
+                "lateral_m": lateral,
+                "inserted": inserted,
+                "max_tracking_error_m": max_err,
+                "collision_geoms": bodies,
+                "first_collision_s": (
+                    self._collisions[0][0] / CONTROL_RATE if self._collisions else None
+                ),
+                "stopped": stopped,
+            },
+        )
+
+
+def resample(reference: Trajectory, rate: float) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """Reference at ``rate`` Hz: positions, velocities, accelerations, each shape (K, n).
+
+    Linear interpolation of ``reference.y`` on ``t0 + k / rate``; the derivatives are
+    ``np.gradient`` of the resampled positions (second order, one-sided at the ends).
+    """
+    t = reference.t - reference.t[0]
+    dt = 1.0 / rate
+    k = int(np.floor(t[-1] / dt + 1e-9)) + 1
+    tk = np.arange(k) * dt
+    y = np.empty((k, reference.n_dims))
+    for j in range(reference.n_dims):
+        y[:, j] = np.interp(tk, t, reference.y[:, j])
+    if k >= 3:
+        yd = np.asarray(np.gradient(y, dt, axis=0))
+        ydd = np.asarray(np.gradient(yd, dt, axis=0))
+    else:
+        yd = np.zeros_like(y)
+        ydd = np.zeros_like(y)
+    return y, yd, ydd
+
+
+class _Pacer:
+    """Sleeps so that simulated time advances at ``factor`` × wall clock (no-op for None)."""
+
+    def __init__(self, factor: float | None, t_sim0: float) -> None:
+        self.factor = factor
+        self.t_sim0 = t_sim0
+        self.t_wall0 = _time.perf_counter()
+
+    def wait(self, t_sim: float) -> None:
+        if self.factor is None:
+            return
+        due = self.t_wall0 + (t_sim - self.t_sim0) / self.factor
+        delay = due - _time.perf_counter()
+        if delay > 0.002:
+            _time.sleep(delay)
+        elif delay < -0.5:  # fell behind (slow machine): do not try to catch up in a burst
+            self.t_wall0 += -delay
