@@ -289,10 +289,10 @@ class TeachApp(App[int]):
 
     def mark(self) -> None:
         """The separation mark: stamp the robot's newest sample *now*, then tell the worker."""
+        sample = int(self.robot.recording_sample())  # first: the stamp is the key press
         view = self.view
-        if view is None or not view.may("mark_separation"):
+        if view is None or "mark_separation" not in view.valid:
             return
-        sample = int(self.robot.recording_sample())
         if sample < 0:
             self.notify("nothing is recorded yet; move the arm a little, then press space")
             return
@@ -337,6 +337,10 @@ class TeachApp(App[int]):
                 value = fn(self.library)
             except DmpTeachError as exc:
                 self.call_from_thread(self.notify, f"{what}: {exc}", severity="error")
+                return
+            except Exception as exc:  # a bug: say so, keep the app alive
+                text = f"{what} failed with an internal error ({type(exc).__name__}: {exc})"
+                self.call_from_thread(self.notify, text, severity="error")
                 return
             self.call_from_thread(on_done, value)
 

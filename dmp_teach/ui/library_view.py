@@ -7,6 +7,7 @@ the database.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from datetime import datetime
 from typing import Any
 
 import numpy as np
@@ -24,6 +25,11 @@ class LibraryRow:
     n_basis: int
     created: str
     parent_id: int | None
+
+
+def when(stamp: datetime) -> str:
+    """A record's creation time in the local time zone, to the minute."""
+    return stamp.astimezone().strftime("%Y-%m-%d %H:%M")
 
 
 def list_rows(library: Any) -> list[LibraryRow]:
@@ -50,7 +56,7 @@ def list_rows(library: Any) -> list[LibraryRow]:
                     origin=str(s.origin),
                     tau=float(s.tau),
                     n_basis=int(s.n_basis),
-                    created=s.created_at.astimezone().strftime("%Y-%m-%d %H:%M"),
+                    created=when(s.created_at)[5:],
                     parent_id=None if s.parent_id is None else int(s.parent_id),
                 )
             )
@@ -62,7 +68,8 @@ def list_rows(library: Any) -> list[LibraryRow]:
 
 
 def _vec(values: Any) -> str:
-    return "[" + ", ".join(f"{v:+.3f}" for v in np.asarray(values, float).ravel()) + "]"
+    rounded = np.round(np.asarray(values, float).ravel(), 3) + 0.0  # no "-0.000"
+    return "[" + ", ".join(f"{v:+.3f}" for v in rounded) + "]"
 
 
 def describe(library: Any, dmp_id: int) -> Text:
@@ -75,7 +82,7 @@ def describe(library: Any, dmp_id: int) -> Text:
     text.append(f"origin {record.origin}")
     if record.parent_id is not None:
         text.append(f", parent DMP {record.parent_id}")
-    text.append(f"\ncreated {record.created_at.astimezone():%Y-%m-%d %H:%M:%S}\n")
+    text.append(f"\ncreated {when(record.created_at)}\n")
     if ctx.scenario or ctx.robot_model:
         text.append(f"robot {ctx.robot_model or '?'}, scenario {ctx.scenario or '?'}\n")
     if ctx.operator_note:

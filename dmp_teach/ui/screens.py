@@ -171,6 +171,9 @@ class MainScreen(Screen[None]):
     # -- keys ------------------------------------------------------------------------------
     def check_action(self, action: str, parameters: tuple[object, ...]) -> bool | None:
         view = self.teach_app.view
+        if action == "mark":
+            # the mark is stamped in the key handler, so it may queue behind a busy worker
+            return True if view is not None and "mark_separation" in view.valid else None
         if action in TRIGGER_ACTIONS:
             ok = view is not None and view.may(TRIGGER_ACTIONS[action])
             if action == "finish_demonstration":
@@ -253,6 +256,8 @@ def _task_text(view: SessionView) -> Text:
         head.append("  (" + ", ".join(flags) + ")", style="red")
     if task.summary:
         head.append("\n" + task.summary)
+    if view.state not in ("awaiting_verdict", "successful"):
+        head.append("\n(the last evaluation, before the current step)", style="dim")
     if view.state == "awaiting_verdict" and view.proposed_success is not None:
         proposal = "accept (a)" if view.proposed_success else "reject (r)"
         head.append(f"\nproposal: {proposal}", style="bold")
@@ -270,12 +275,9 @@ class HelpScreen(ModalScreen[None]):
 
     def compose(self) -> ComposeResult:
         table = Text()
-        for key, trigger, what in KEY_MAP:
+        for key, _trigger, what in KEY_MAP:
             table.append(f"{key:>18}  ", style="bold yellow")
-            table.append(f"{what}")
-            if trigger != "-":
-                table.append(f"  [{trigger}]", style="dim")
-            table.append("\n")
+            table.append(f"{what}\n")
         loop = (
             "The teaching loop (Karlsson et al., ICRA 2017):\n"
             "  1. d  lead the arm through the task, d again: a DMP is fitted automatically.\n"
@@ -366,6 +368,9 @@ class LibraryScreen(Screen[None]):
     def __init__(self) -> None:
         super().__init__()
         self.rows: list[Any] = []
+        self._wanted: int | None = None
+        #: the DMP whose parameters the side panel shows
+        self.shown_id: int | None = None
 
     @property
     def teach_app(self) -> TeachApp:
@@ -382,7 +387,7 @@ class LibraryScreen(Screen[None]):
         table = self.query_one("#dmps", DataTable)
         table.border_title = "DMPs (lineage)"
         self.query_one("#params").border_title = "parameters"
-        table.add_columns("id", "lineage", "origin", "tau", "basis", "created")
+        table.add_columns("id", "lineage", "origin", "tau [s]", "created")
         table.focus()
         self.reload()
 
@@ -405,7 +410,6 @@ class LibraryScreen(Screen[None]):
                 mark + row.lineage,
                 row.origin,
                 f"{row.tau:.2f}",
-                str(row.n_basis),
                 row.created,
                 key=str(row.id),
             )
@@ -432,10 +436,14 @@ class LibraryScreen(Screen[None]):
     def _show_params(self, dmp_id: int) -> None:
         from dmp_teach.ui import library_view
 
-        self.teach_app.library_call(
-            lambda library: library_view.describe(library, dmp_id),
-            lambda text: self.query_one("#params", Static).update(text),
-        )
+        self._wanted = dmp_id
+
+        def show(text: Text) -> None:
+            if self._wanted == dmp_id:  # the latest highlighted row wins
+                self.query_one("#params", Static).update(text)
+                self.shown_id = dmp_id
+
+        self.teach_app.library_call(lambda library: library_view.describe(library, dmp_id), show)
 
     def check_action(self, action: str, parameters: tuple[object, ...]) -> bool | None:
         if action == "select":

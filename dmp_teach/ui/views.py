@@ -165,21 +165,19 @@ def plot_content(
     correcting = state in ("correcting", "modifying") or c.modified is not None
     if correcting and c.deficient is not None:
         d = c.deficient
-        series.append(_series("deficient y_d", d, joint, STYLE_DEFICIENT))
+        series.append(_series("deficient", d, joint, STYLE_DEFICIENT))
         t_after = float(d.t[-1] - d.t[0])
         corrective = c.corrective
         mark = c.mark_index
         if state == "correcting" and live is not None:
             corrective, mark = live, live_mark if live_mark is not None else mark
         if corrective is not None:
-            series.append(
-                _series("corrective y_c", corrective, joint, STYLE_CORRECTIVE, t0=t_after)
-            )
+            series.append(_series("corrective", corrective, joint, STYLE_CORRECTIVE, t0=t_after))
             if mark is not None and 0 <= mark < corrective.n_samples:
                 j = min(joint, corrective.n_dims - 1)
                 markers.append(
                     Marker(
-                        f"mark (sample {mark})",
+                        f"mark {mark}",
                         float(corrective.t[mark] - corrective.t[0]) + t_after,
                         float(corrective.y[mark, j]),
                         STYLE_MARK,
@@ -191,7 +189,7 @@ def plot_content(
             j = min(joint, d.n_dims - 1)
             markers.append(
                 Marker(
-                    f"cut M={c.cut_index}",
+                    f"cut M {c.cut_index}",
                     float(d.t[c.cut_index] - d.t[0]),
                     float(d.y[c.cut_index, j]),
                     STYLE_CUT,

@@ -1,0 +1,84 @@
+"""Snapshot tests at a fixed terminal size (120 x 40), on deterministic data only.
+
+The session is a frozen fake with analytic trajectories (``fakes.FakeSession``) and the library
+a real one holding DMPs fitted to those trajectories, with the creation time pinned, so no
+clock, timing or simulation noise reaches the picture. Update with ``pytest --snapshot-update``.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import pytest
+
+from dmp_teach.dmp import DMP
+from dmp_teach.storage import Library
+from dmp_teach.ui import library_view, make_app
+from tests.ui.fakes import FakeRobot, FakeSession, curves
+
+SIZE = (120, 40)
+
+
+@pytest.fixture
+def library(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> Any:
+    monkeypatch.setattr(library_view, "when", lambda stamp: "2026-01-02 03:04")
+    lib = Library(tmp_path / "lib.db")
+    yield lib
+    lib.close()
+
+
+def _app(session: FakeSession, library: Any) -> Any:
+    return make_app(session, robot=FakeRobot(), library=library, subtitle="scenario A · test")
+
+
+async def _settle(pilot: Any) -> None:
+    app = pilot.app
+    for _ in range(100):
+        await pilot.pause(0.02)
+        if app.view is not None and app.bridge.idle and not app.view.busy:
+            break
+    await pilot.pause(0.1)
+
+
+def test_idle_main_screen(snap_compare: Any, library: Any) -> None:
+    assert snap_compare(_app(FakeSession("idle"), library), terminal_size=SIZE, run_before=_settle)
+
+
+def test_main_screen_after_a_correction(snap_compare: Any, library: Any) -> None:
+    """Deficient, corrective and modified curves with the mark and the cut M."""
+    app = _app(FakeSession.after_correction(), library)
+    assert snap_compare(app, terminal_size=SIZE, run_before=_settle)
+
+
+def test_help_screen(snap_compare: Any, library: Any) -> None:
+    app = _app(FakeSession("idle"), library)
+
+    async def open_help(pilot: Any) -> None:
+        await _settle(pilot)
+        await pilot.press("question_mark")
+        await pilot.pause(0.2)
+
+    assert snap_compare(app, terminal_size=SIZE, run_before=open_help)
+
+
+def test_library_screen(snap_compare: Any, library: Any) -> None:
+    c = curves()
+    dmp = DMP.fit_trajectory(c["merged"])
+    root = library.add_dmp(dmp, name="scenario-A demonstration", origin="demonstration")
+    child = library.derive_dmp(root.id, tau=6.0)
+    session = FakeSession.after_correction()
+    session.dmp_id = child.id
+    app = _app(session, library)
+
+    async def open_library(pilot: Any) -> None:
+        await _settle(pilot)
+        await pilot.press("l")
+        for _ in range(50):
+            await pilot.pause(0.05)
+            screen = pilot.app.screen
+            if screen.rows and screen.shown_id == child.id:
+                break
+        await pilot.pause(0.3)
+
+    assert snap_compare(app, terminal_size=SIZE, run_before=open_library)
