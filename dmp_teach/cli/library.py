@@ -1,9 +1,406 @@
-"""`dmp-teach` subcommands: library (being written; registers nothing yet)."""
+"""`dmp-teach library ...`: the DMP library from the command line.
+
+Subcommands (all take ``--db PATH`` and ``--json``)::
+
+    dmp-teach library list [--trash | --all]      id, name, origin, parent, created, size, tau
+    dmp-teach library show ID                     parameters and context
+    dmp-teach library set ID [--goal q1,...] [--tau S] [--name N] [--note TEXT]
+                                                  a new version whose parent is ID
+    dmp-teach library history ID                  lineage back to the first demonstration
+    dmp-teach library export ID -o FILE.json      portable DMP document
+    dmp-teach library import FILE.json [--name N] [--as-new]
+    dmp-teach library delete ID [--force]         to the trash (refuses while depended on)
+    dmp-teach library restore ID                  out of the trash
+    dmp-teach library info                        file, schema version, record counts
+
+The library file is ``--db PATH``, else ``$DMP_TEACH_DB``, else the user data directory.
+"""
 
 from __future__ import annotations
 
 import argparse
+import json
+import os
+import tempfile
+from datetime import datetime
+from pathlib import Path
+from typing import Any
+
+from dmp_teach.cli.common import DB_ENV_VAR, add_db_option, parse_floats, print_json
+from dmp_teach.errors import DmpTeachError
+from dmp_teach.storage import (
+    CorrectionRecord,
+    DmpRecord,
+    DmpSummary,
+    Library,
+    resolve_library_path,
+)
 
 
 def register(sub: argparse._SubParsersAction, root: argparse.ArgumentParser) -> None:
-    """Add this module's subcommands to ``sub``."""
+    """Add ``library`` and its subcommands to ``sub``."""
+    lib = sub.add_parser(
+        "library",
+        help="the DMP library: list, show, set, history, export, import, delete, restore",
+        description=(
+            "The DMP library (one SQLite file: --db PATH, else $"
+            f"{DB_ENV_VAR}, else the user data directory)."
+        ),
+    )
+    lib.set_defaults(func=lambda args: _help(lib))
+    cmds = lib.add_subparsers(dest="library_command", metavar="SUBCOMMAND")
+
+    def command(name: str, help_: str) -> argparse.ArgumentParser:
+        p: argparse.ArgumentParser = cmds.add_parser(name, help=help_, description=help_)
+        add_db_option(p)
+        p.add_argument("--json", action="store_true", help="machine-readable output")
+        return p
+
+    p = command("list", "list the DMPs (id, name, origin, parent, created)")
+    group = p.add_mutually_exclusive_group()
+    group.add_argument("--trash", action="store_true", help="only the deleted (trashed) DMPs")
+    group.add_argument("--all", action="store_true", help="also the deleted DMPs")
+    p.set_defaults(func=cmd_list)
+
+    p = command("show", "show a DMP's parameters and context")
+    p.add_argument("id", metavar="ID", help="DMP id")
+    p.set_defaults(func=cmd_show)
+
+    p = command("set", "store a new version of a DMP (its parent is ID; the old one stays)")
+    p.add_argument("id", metavar="ID", help="DMP id")
+    p.add_argument("--goal", metavar="Q1,Q2,...", help="new goal, one value per joint (rad)")
+    p.add_argument("--tau", metavar="S", type=str, help="new duration tau in seconds")
+    p.add_argument("--name", help="name of the new version (default: the same name)")
+    p.add_argument("--note", help="operator note of the new version")
+    p.set_defaults(func=cmd_set)
+
+    p = command("history", "the lineage of a DMP back to its first demonstration")
+    p.add_argument("id", metavar="ID", help="DMP id")
+    p.set_defaults(func=cmd_history)
+
+    p = command("export", "write a DMP as a portable JSON document")
+    p.add_argument("id", metavar="ID", help="DMP id")
+    p.add_argument("-o", "--output", metavar="FILE.json", required=True, help="output file")
+    p.set_defaults(func=cmd_export)
+
+    p = command("import", "add a DMP document (an export or a `dmp-teach fit` output)")
+    p.add_argument("file", metavar="FILE.json")
+    p.add_argument("--name", help="name in the library (default: the exported name / file)")
+    p.add_argument(
+        "--as-new",
+        action="store_true",
+        help="add it even if the same parameters are already in the library",
+    )
+    p.set_defaults(func=cmd_import)
+
+    p = command("delete", "move a DMP to the trash (recoverable with `restore`)")
+    p.add_argument("id", metavar="ID", help="DMP id")
+    p.add_argument("--force", action="store_true", help="delete even if other records depend on it")
+    p.set_defaults(func=cmd_delete)
+
+    p = command("restore", "take a DMP out of the trash")
+    p.add_argument("id", metavar="ID", help="DMP id")
+    p.set_defaults(func=cmd_restore)
+
+    p = command("info", "the library file, its schema version and record counts")
+    p.set_defaults(func=cmd_info)
+
+
+def _help(parser: argparse.ArgumentParser) -> int:
+    parser.print_help()
+    return 2
+
+
+# -- helpers ---------------------------------------------------------------------------------
+
+
+def _id(text: str) -> int:
+    value = text.strip().lstrip("#")
+    if not value.isdigit():
+        raise DmpTeachError(
+            f"a DMP id is a whole number like 7 (see `dmp-teach library list`), got {text!r}"
+        )
+    return int(value)
+
+
+def _open(args: argparse.Namespace, *, create: bool = False) -> Library:
+    return Library.open(args.db, create=create)
+
+
+def _when(value: datetime | None) -> str:
+    return "" if value is None else value.astimezone().strftime("%Y-%m-%d %H:%M:%S")
+
+
+def _summary_json(s: DmpSummary) -> dict[str, Any]:
+    return s.model_dump(mode="json")
+
+
+def _record_json(rec: DmpRecord) -> dict[str, Any]:
+    return rec.model_dump(mode="json")
+
+
+def _table(rows: list[list[str]], header: list[str]) -> str:
+    widths = [max(len(h), *(len(r[i]) for r in rows)) for i, h in enumerate(header)]
+    lines = ["  ".join(h.ljust(w) for h, w in zip(header, widths, strict=True)).rstrip()]
+    for r in rows:
+        lines.append("  ".join(c.ljust(w) for c, w in zip(r, widths, strict=True)).rstrip())
+    return "\n".join(lines)
+
+
+def _clip(text: str, n: int = 32) -> str:
+    return text if len(text) <= n else text[: n - 1] + "…"
+
+
+def _write_atomic(path: Path, text: str) -> None:
+    if path.is_dir():
+        raise DmpTeachError(f"{path} is a directory; give a file name like dmp.json")
+    if not path.parent.exists():
+        raise DmpTeachError(f"cannot write {path}: directory {path.parent} does not exist")
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", dir=path.parent)
+    try:
+        with os.fdopen(fd, "w") as fh:
+            fh.write(text)
+            fh.flush()
+            os.fsync(fh.fileno())
+        os.replace(tmp, path)
+    except OSError as exc:
+        Path(tmp).unlink(missing_ok=True)
+        raise DmpTeachError(f"cannot write {path}: {exc}") from exc
+
+
+# -- commands --------------------------------------------------------------------------------
+
+
+def cmd_list(args: argparse.Namespace) -> int:
+    """``library list``."""
+    path = resolve_library_path(args.db)
+    if not path.exists():
+        if args.json:
+            print_json([])
+        else:
+            print(f"the library is empty (no file at {path} yet; `fit ... --save` creates it)")
+        return 0
+    with _open(args) as lib:
+        rows = lib.list_dmps(include_deleted=args.all, trash=args.trash)
+    if args.json:
+        print_json([_summary_json(r) for r in rows])
+        return 0
+    if not rows:
+        print("the trash is empty" if args.trash else f"no DMPs in {path}")
+        return 0
+    table = [
+        [
+            str(r.id),
+            _clip(r.name),
+            r.origin,
+            "" if r.parent_id is None else str(r.parent_id),
+            _when(r.created_at),
+            f"{r.n_dims}x{r.n_basis}",
+            f"{r.tau:.3g}",
+            "deleted" if r.deleted_at is not None else "",
+        ]
+        for r in rows
+    ]
+    header = ["ID", "NAME", "ORIGIN", "PARENT", "CREATED", "JOINTSxBASES", "TAU/s", ""]
+    print(_table(table, header))
+    return 0
+
+
+def cmd_show(args: argparse.Namespace) -> int:
+    """``library show ID``."""
+    dmp_id = _id(args.id)
+    with _open(args) as lib:
+        rec = lib.get_dmp(dmp_id, include_deleted=True)
+        kids = [k.id for k in lib.children(dmp_id)]
+    if args.json:
+        print_json({**_record_json(rec), "children": kids})
+        return 0
+    ctx = rec.context
+    lines = [
+        f"DMP {rec.id}: {rec.name}" + ("   [in the trash]" if rec.deleted else ""),
+        f"  origin    {rec.origin}"
+        + ("" if rec.parent_id is None else f" (parent DMP {rec.parent_id})"),
+        f"  created   {_when(rec.created_at)}",
+    ]
+    if kids:
+        lines.append(f"  children  {', '.join(map(str, kids))}")
+    for label, value in (
+        ("robot", ctx.robot_model),
+        ("cell", ctx.cell),
+        ("scenario", ctx.scenario),
+        ("note", ctx.operator_note),
+        ("about", ctx.description),
+    ):
+        if value:
+            lines.append(f"  {label:<9} {value}")
+    lines.append("")
+    lines.append(rec.to_dmp().summary())
+    print("\n".join(lines))
+    return 0
+
+
+def cmd_set(args: argparse.Namespace) -> int:
+    """``library set ID ...``."""
+    dmp_id = _id(args.id)
+    if args.goal is None and args.tau is None and args.name is None and args.note is None:
+        raise DmpTeachError("nothing to change: give --goal, --tau, --name and/or --note")
+    goal = None if args.goal is None else parse_floats(args.goal, "--goal")
+    tau = None
+    if args.tau is not None:
+        values = parse_floats(args.tau, "--tau")
+        if values.size != 1:
+            raise DmpTeachError(f"--tau is one number of seconds, got {args.tau!r}")
+        tau = float(values[0])
+    with _open(args) as lib:
+        new = lib.derive_dmp(dmp_id, goal=goal, tau=tau, name=args.name, note=args.note)
+    if args.json:
+        print_json(_record_json(new))
+    else:
+        changed = [
+            name
+            for name, value in (
+                ("goal", goal),
+                ("tau", tau),
+                ("name", args.name),
+                ("note", args.note),
+            )
+            if value is not None
+        ]
+        print(f"stored DMP {new.id} ({', '.join(changed)} changed; parent DMP {dmp_id} stays)")
+    return 0
+
+
+def _correction_line(c: CorrectionRecord) -> str:
+    cut = f"cut at sample {c.final_cut}"
+    if c.cut_overridden:
+        cut += f" (automatic {c.auto_cut}, overridden)"
+    else:
+        cut += " (automatic)"
+    return (
+        f"correction {c.id}: deficient trajectory {c.deficient_id}, corrective "
+        f"{c.corrective_id}, mark t={c.mark_time:.3f} s (sample {c.mark_sample}), {cut}, "
+        f"lambda={c.lam:g}" + (", with limits" if c.limits else "")
+    )
+
+
+def cmd_history(args: argparse.Namespace) -> int:
+    """``library history ID``."""
+    dmp_id = _id(args.id)
+    with _open(args) as lib:
+        steps = lib.lineage(dmp_id)
+    if args.json:
+        print_json([s.model_dump(mode="json") for s in steps])
+        return 0
+    for step in steps:
+        d = step.dmp
+        if step.correction is not None:
+            print(f"  ↳ {_correction_line(step.correction)}")
+        elif d.parent_id is not None:
+            print(f"  ↳ {d.origin.replace('_', ' ')} of DMP {d.parent_id}")
+        flag = "  [in the trash]" if d.deleted_at is not None else ""
+        print(f"DMP {d.id}  {d.name}  ({d.origin}, {_when(d.created_at)}, tau {d.tau:.3g} s){flag}")
+    return 0
+
+
+def cmd_export(args: argparse.Namespace) -> int:
+    """``library export ID -o FILE``."""
+    dmp_id = _id(args.id)
+    with _open(args) as lib:
+        doc = lib.export_dmp(dmp_id)
+    out = Path(args.output).expanduser()
+    _write_atomic(out, json.dumps(doc, indent=2) + "\n")
+    if args.json:
+        print_json({"id": dmp_id, "file": str(out)})
+    else:
+        print(f"exported DMP {dmp_id} to {out}")
+    return 0
+
+
+def cmd_import(args: argparse.Namespace) -> int:
+    """``library import FILE``."""
+    path = Path(args.file).expanduser()
+    try:
+        text = path.read_text()
+    except FileNotFoundError:
+        raise DmpTeachError(f"no such file: {path}") from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise DmpTeachError(f"cannot read {path}: {exc}") from exc
+    try:
+        doc = json.loads(text)
+    except json.JSONDecodeError as exc:
+        raise DmpTeachError(
+            f"{path} is not valid JSON (line {exc.lineno}, column {exc.colno}: {exc.msg})"
+        ) from exc
+    name = args.name
+    if name is None and not (isinstance(doc, dict) and "library" in doc):
+        name = path.stem
+    with _open(args, create=True) as lib:
+        result = lib.import_dmp(doc, name=name, as_new=args.as_new, what=str(path))
+    rec = result.record
+    if args.json:
+        print_json({"id": rec.id, "created": result.created, "name": rec.name})
+    elif result.created:
+        print(f"imported {path} as DMP {rec.id} ({rec.name})")
+    else:
+        print(
+            f"{path} is already in the library as DMP {rec.id} ({rec.name}); nothing added "
+            f"(use --as-new to add a copy)"
+        )
+    return 0
+
+
+def cmd_delete(args: argparse.Namespace) -> int:
+    """``library delete ID``."""
+    dmp_id = _id(args.id)
+    with _open(args) as lib:
+        gone = lib.delete_dmp(dmp_id, force=args.force)
+    if args.json:
+        print_json(_summary_json(gone))
+    else:
+        print(
+            f"moved DMP {dmp_id} ({gone.name}) to the trash; undo with "
+            f"`dmp-teach library restore {dmp_id}`"
+        )
+    return 0
+
+
+def cmd_restore(args: argparse.Namespace) -> int:
+    """``library restore ID``."""
+    dmp_id = _id(args.id)
+    with _open(args) as lib:
+        back = lib.restore_dmp(dmp_id)
+    if args.json:
+        print_json(_summary_json(back))
+    else:
+        print(f"restored DMP {dmp_id} ({back.name})")
+    return 0
+
+
+def cmd_info(args: argparse.Namespace) -> int:
+    """``library info``."""
+    path = resolve_library_path(args.db)
+    if not path.exists():
+        info: dict[str, Any] = {"path": str(path), "exists": False}
+    else:
+        with _open(args) as lib:
+            info = {
+                "path": str(path),
+                "exists": True,
+                "schema_version": lib.schema_version,
+                "dmps": len(lib.list_dmps()),
+                "trash": len(lib.list_dmps(trash=True)),
+                "trajectories": len(lib.list_trajectories()),
+                "corrections": len(lib.list_corrections()),
+                "sessions": len(lib.list_sessions()),
+            }
+    if args.json:
+        print_json(info)
+    elif not info["exists"]:
+        print(f"{path}: no library yet (created by the first save)")
+    else:
+        print(
+            f"{path}\n  schema version {info['schema_version']}\n  {info['dmps']} DMPs "
+            f"({info['trash']} in the trash), {info['trajectories']} trajectories, "
+            f"{info['corrections']} corrections, {info['sessions']} sessions"
+        )
+    return 0

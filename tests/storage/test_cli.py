@@ -1,0 +1,213 @@
+"""`dmp-teach library ...` end to end (in-process), including user mistakes."""
+
+from __future__ import annotations
+
+import hashlib
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from dmp_teach.cli import main
+from dmp_teach.dmp import DMP
+from dmp_teach.storage import Library
+
+from .conftest import trajectory
+
+
+def run(capsys: pytest.CaptureFixture[str], *argv: str) -> tuple[int, str, str]:
+    code = main(list(argv))
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
+@pytest.fixture
+def filled(db_path: Path) -> Path:
+    t = np.linspace(0.0, 2.0, 400)
+    y = np.c_[np.sin(t), np.cos(t), 0.5 * t]
+    dmp = DMP.fit(t, y, n_basis=15, joint_names=["a", "b", "c"])
+    with Library.open(db_path) as lib:
+        root = lib.add_dmp(
+            dmp,
+            name="insert peg",
+            origin="demonstration",
+            context={"robot_model": "arm7", "scenario": "A", "operator_note": "first"},
+        )
+        d = lib.add_trajectory(trajectory(kind="deficient"), dmp_id=root.id)
+        c = lib.add_trajectory(trajectory(kind="corrective"))
+        lib.add_correction(
+            parent_dmp_id=root.id,
+            deficient_id=d.id,
+            corrective_id=c.id,
+            mark_time=1.2,
+            mark_sample=300,
+            auto_cut=410,
+            final_cut=400,
+            lam=5.0,
+            result_dmp=dmp.with_tau(2.5),
+        )
+    return db_path
+
+
+def test_list_and_show(capsys: pytest.CaptureFixture[str], filled: Path) -> None:
+    code, out, _ = run(capsys, "library", "list", "--db", str(filled))
+    assert code == 0
+    lines = out.splitlines()
+    assert lines[0].split()[:4] == ["ID", "NAME", "ORIGIN", "PARENT"]
+    assert "correction" in lines[2] and " 1 " in lines[2]
+    code, out, _ = run(capsys, "library", "list", "--db", str(filled), "--json")
+    rows = json.loads(out)
+    assert [(r["id"], r["origin"], r["parent_id"]) for r in rows] == [
+        (1, "demonstration", None),
+        (2, "correction", 1),
+    ]
+    code, out, _ = run(capsys, "library", "show", "1", "--db", str(filled))
+    assert code == 0 and "DMP 1: insert peg" in out and "scenario  A" in out
+    assert "tau     = 2 s" in out and "children  2" in out
+    code, out, _ = run(capsys, "library", "show", "2", "--db", str(filled), "--json")
+    doc = json.loads(out)
+    assert doc["parameters"]["tau"] == 2.5 and doc["parent_id"] == 1 and doc["children"] == []
+
+
+def test_env_var_selects_the_library(
+    capsys: pytest.CaptureFixture[str], filled: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    monkeypatch.setenv("DMP_TEACH_DB", str(filled))
+    code, out, _ = run(capsys, "library", "list", "--json")
+    assert code == 0 and len(json.loads(out)) == 2
+
+
+def test_set_history_export_import(
+    capsys: pytest.CaptureFixture[str], filled: Path, tmp_path: Path
+) -> None:
+    db = ["--db", str(filled)]
+    code, out, _ = run(capsys, "library", "set", "2", "--goal", "0.1,0.2,0.3", "--tau", "3", *db)
+    assert code == 0 and "stored DMP 3" in out
+    code, out, _ = run(capsys, "library", "set", "3", "--name", "renamed", "--json", *db)
+    new = json.loads(out)
+    assert new["id"] == 4 and new["parent_id"] == 3 and new["name"] == "renamed"
+    assert new["parameters"]["goal"] == [0.1, 0.2, 0.3] and new["parameters"]["tau"] == 3.0
+    code, out, _ = run(capsys, "library", "history", "4", *db)
+    lines = out.splitlines()
+    assert lines[0].startswith("DMP 1  insert peg")
+    assert "correction 1" in lines[1] and "sample 400 (automatic 410, overridden)" in lines[1]
+    assert lines[-1].startswith("DMP 4  renamed")
+    code, out, _ = run(capsys, "library", "history", "4", "--json", *db)
+    steps = json.loads(out)
+    assert [s["dmp"]["id"] for s in steps] == [1, 2, 3, 4]
+    assert steps[1]["correction"]["lam"] == 5.0
+
+    export = tmp_path / "peg.json"
+    code, out, _ = run(capsys, "library", "export", "4", "-o", str(export), *db)
+    assert code == 0 and export.exists()
+    other = ["--db", str(tmp_path / "other.sqlite3")]
+    code, out, _ = run(capsys, "library", "import", str(export), "--json", *other)
+    assert json.loads(out) == {"id": 1, "created": True, "name": "renamed"}
+    code, out, _ = run(capsys, "library", "import", str(export), *other)
+    assert code == 0 and "already in the library as DMP 1" in out
+    code, out, _ = run(capsys, "library", "import", str(export), "--as-new", "--json", *other)
+    assert json.loads(out)["id"] == 2
+    # a plain DMP document (what `dmp-teach fit` writes) imports too, named after the file
+    plain = tmp_path / "plain_fit.json"
+    plain.write_text(json.dumps(Library.open(filled).get_dmp(1).to_dmp().to_dict()))
+    code, out, _ = run(capsys, "library", "import", str(plain), "--json", *other)
+    assert json.loads(out) == {"id": 3, "created": True, "name": "plain_fit"}
+
+
+def test_delete_refuses_then_force_then_restore(
+    capsys: pytest.CaptureFixture[str], filled: Path
+) -> None:
+    db = ["--db", str(filled)]
+    code, _, err = run(capsys, "library", "delete", "1", *db)
+    assert code == 2 and err.count("\n") == 1 and "depend on it" in err and "--force" in err
+    code, out, _ = run(capsys, "library", "delete", "1", "--force", *db)
+    assert code == 0 and "restore 1" in out
+    code, out, _ = run(capsys, "library", "list", "--trash", "--json", *db)
+    assert [r["id"] for r in json.loads(out)] == [1]
+    code, out, _ = run(capsys, "library", "restore", "1", *db)
+    assert code == 0 and "restored DMP 1" in out
+    code, out, _ = run(capsys, "library", "list", "--trash", *db)
+    assert "trash is empty" in out
+
+
+@pytest.mark.parametrize(
+    ("argv", "message"),
+    [
+        (["show", "x"], "a DMP id is a whole number"),
+        (["show", "42"], "no DMP with id 42"),
+        (["set", "1"], "nothing to change"),
+        (["set", "1", "--goal", "1,2"], "goal has 2 values but DMP 1 has 3 joints"),
+        (["set", "1", "--tau", "-1"], "tau must be a positive number"),
+        (["set", "1", "--tau", "1,2"], "--tau is one number"),
+        (["set", "1", "--goal", "a,b,c"], "--goal must be comma-separated numbers"),
+        (["export", "1", "-o", "/nonexistent/dir/x.json"], "does not exist"),
+        (["import", "/nonexistent.json"], "no such file"),
+        (["restore", "1"], "not in the trash"),
+    ],
+)
+def test_user_mistakes_are_one_line_and_exit_2(
+    capsys: pytest.CaptureFixture[str], filled: Path, argv: list[str], message: str
+) -> None:
+    before = hashlib.sha256(filled.read_bytes()).hexdigest()
+    code, _, err = run(capsys, "library", *argv, "--db", str(filled))
+    assert code == 2
+    assert err.startswith("dmp-teach: error: ") and err.count("\n") == 1
+    assert message in err
+    assert len(Library.open(filled).list_dmps()) == 2
+    assert hashlib.sha256(filled.read_bytes()).hexdigest() == before  # nothing was written
+
+
+def test_invalid_imports_name_the_fields(
+    capsys: pytest.CaptureFixture[str], tmp_path: Path, filled: Path
+) -> None:
+    bad_json = tmp_path / "bad.json"
+    bad_json.write_text('{"format": "dmp-teach/dmp",')
+    code, _, err = run(capsys, "library", "import", str(bad_json), "--db", str(filled))
+    assert code == 2 and "not valid JSON (line 1" in err
+    doc = Library.open(filled).export_dmp(1)
+    doc["tau"] = "slow"
+    doc["weights"] = [1.0, 2.0]
+    del doc["y0"]
+    bad = tmp_path / "bad_fields.json"
+    bad.write_text(json.dumps(doc))
+    code, _, err = run(capsys, "library", "import", str(bad), "--db", str(filled))
+    assert code == 2 and err.count("\n") == 1
+    for field in ("tau", "weights", "y0"):
+        assert f"{field}: " in err
+
+
+def test_not_a_library_is_refused_and_unchanged(
+    capsys: pytest.CaptureFixture[str], tmp_path: Path
+) -> None:
+    notes = tmp_path / "notes.txt"
+    notes.write_text("my notes\n" * 20)
+    before = notes.read_bytes()
+    doc = tmp_path / "dmp.json"
+    t = np.linspace(0.0, 1.0, 100)
+    doc.write_text(json.dumps(DMP.fit(t, np.c_[t, t**2], n_basis=5).to_dict()))
+    for argv in (["list"], ["show", "1"], ["import", str(doc)], ["info"]):
+        code, _, err = run(capsys, "library", *argv, "--db", str(notes))
+        assert code == 2 and "not a dmp-teach library" in err and err.count("\n") == 1
+    assert notes.read_bytes() == before
+
+
+def test_missing_library(capsys: pytest.CaptureFixture[str], tmp_path: Path) -> None:
+    db = ["--db", str(tmp_path / "none.sqlite3")]
+    code, out, _ = run(capsys, "library", "list", *db)
+    assert code == 0 and "empty" in out
+    code, out, _ = run(capsys, "library", "list", "--json", *db)
+    assert json.loads(out) == []
+    code, _, err = run(capsys, "library", "show", "1", *db)
+    assert code == 2 and "no library at" in err
+    code, out, _ = run(capsys, "library", "info", "--json", *db)
+    assert json.loads(out)["exists"] is False
+    assert not (tmp_path / "none.sqlite3").exists()
+
+
+def test_info(capsys: pytest.CaptureFixture[str], filled: Path) -> None:
+    code, out, _ = run(capsys, "library", "info", "--json", "--db", str(filled))
+    assert code == 0
+    info = json.loads(out)
+    assert info["dmps"] == 2 and info["trajectories"] == 2 and info["corrections"] == 1
+    assert info["schema_version"] == 1
