@@ -1,9 +1,245 @@
-"""`dmp-teach` subcommands: runs (being written; registers nothing yet)."""
+"""``dmp-teach demo`` and ``dmp-teach experiment``: the teaching loop headless, in simulation.
+
+* ``demo --scenario A|B [--seed S] [--out DIR] [--db PATH]`` — one whole loop with the virtual
+  operator, printing each step (state, what happened, timings); writes the paper-style plots
+  (``joints.png``, ``tool_path.png``) and the storyboard (``storyboard.png``) to ``DIR``
+  (default ``demo-<scenario>``) and stores every record in the library (default library;
+  ``--db`` overrides).
+* ``experiment --scenario A|B --trials N [--seed S] [--json OUT.json] [--db PATH]`` — the
+  paper's experiment: N trials (seeds S, S+1, …), each a new deficient demonstration → DMP →
+  evaluation that must fail → corrective demonstration → modified DMP → evaluation. A progress
+  bar on stderr, then a summary table next to the paper's result. The records go to a
+  temporary library (deleted afterwards) unless ``--db`` is given.
+"""
 
 from __future__ import annotations
 
 import argparse
+import json
+import statistics
+import sys
+import tempfile
+import time
+from pathlib import Path
+from typing import Any
+
+from dmp_teach.cli.common import add_db_option
+
+PAPER = {"A": (50, 50), "B": (50, 50)}
+"""Karlsson et al. (2017), Sec. VI: successful attempts after modification / attempts."""
 
 
 def register(sub: argparse._SubParsersAction, root: argparse.ArgumentParser) -> None:
-    """Add this module's subcommands to ``sub``."""
+    """Add ``demo`` and ``experiment``."""
+    demo = sub.add_parser(
+        "demo",
+        help="the whole teaching loop in simulation with the virtual operator, step by step",
+        description=(
+            "Run the paper's teaching loop once in the simulated cell: the virtual operator "
+            "teaches a deliberately deficient motion, the DMP is evaluated and rejected, the "
+            "operator demonstrates a correction, the modified DMP is evaluated. Prints every "
+            "step; writes trajectory plots and a storyboard; stores everything in the library."
+        ),
+    )
+    demo.add_argument("--scenario", choices=("A", "B"), default="A", help="cell (default A)")
+    demo.add_argument("--seed", type=int, default=0, help="virtual operator seed (default 0)")
+    demo.add_argument(
+        "--out", type=Path, default=None, help="directory for the figures (default demo-<SCENARIO>)"
+    )
+    add_db_option(demo)
+    demo.set_defaults(func=run_demo)
+
+    exp = sub.add_parser(
+        "experiment",
+        help="the paper's experiment: N correction trials in simulation, with a summary",
+        description=(
+            "Repeat the paper's trial N times (seeds S..S+N-1) and compare with the paper "
+            "(A: 50 of 50, B: 50 of 50). A trial counts as a success when the initial evaluation "
+            "failed and the evaluation of the modified DMP succeeded without collision. Records "
+            "go to a temporary library unless --db is given."
+        ),
+    )
+    exp.add_argument("--scenario", choices=("A", "B"), required=True)
+    exp.add_argument("--trials", type=int, default=50, help="number of trials (default 50)")
+    exp.add_argument("--seed", type=int, default=0, help="seed of the first trial (default 0)")
+    exp.add_argument("--json", type=Path, default=None, metavar="OUT.json", help="write results")
+    add_db_option(exp)
+    exp.set_defaults(func=run_experiment)
+
+
+# ------------------------------------------------------------------------------- demo
+
+
+def _printer(t0: float) -> Any:
+    from dmp_teach.workflow import LogLine, StateChanged
+
+    def on_event(event: Any) -> None:
+        stamp = f"[{time.perf_counter() - t0:7.2f} s]"
+        if isinstance(event, StateChanged):
+            if event.old != event.new:
+                print(f"{stamp} state {event.old} -> {event.new}  ({event.trigger})", flush=True)
+        elif isinstance(event, LogLine):
+            prefix = "" if event.level == "info" else f"{event.level.upper()}: "
+            print(f"{' ' * len(stamp)} {prefix}{event.text}", flush=True)
+
+    return on_event
+
+
+def run_demo(args: argparse.Namespace) -> int:
+    """``dmp-teach demo``."""
+    from dmp_teach.storage import Library
+    from dmp_teach.workflow.scripted import make_sim_session, run_trial, write_figures
+
+    out = args.out if args.out is not None else Path(f"demo-{args.scenario}")
+    out.mkdir(parents=True, exist_ok=True)
+    with Library.open(args.db) as library:
+        print(f"dmp-teach demo: scenario {args.scenario}, seed {args.seed}, library {library.path}")
+        t0 = time.perf_counter()
+        robot, operator, session = make_sim_session(args.scenario, args.seed, library)
+        session.add_listener(_printer(t0))
+        steps: list[tuple[str, float]] = []
+
+        def on_step(title: str) -> None:
+            steps.append((title, time.perf_counter()))
+            print(f"\n== {title}", flush=True)
+
+        result = run_trial(session, operator, seed=args.seed, on_step=on_step)
+        total = time.perf_counter() - t0
+        print()
+        if result.error:
+            print(f"dmp-teach demo: the loop stopped: {result.error}", file=sys.stderr)
+        verdict = "SUCCESS" if result.ok else "NOT successful"
+        print(
+            f"result: {verdict} — initial evaluation: "
+            f"{_task_line(result.initial)}; after correction: {_task_line(result.final)}"
+        )
+        print(
+            "timings: "
+            + ", ".join(f"{k} {v:.2f} s" for k, v in result.wall_s.items())
+            + f", modify DMP {result.modify_ms:.1f} ms; total {total:.1f} s"
+        )
+        print(
+            f"records: DMPs {result.dmp_ids} (library {library.path}, session {session.session_id})"
+        )
+        if session.correction is not None:
+            files = write_figures(
+                session, robot, out, title=f"Scenario {args.scenario}, seed {args.seed}"
+            )
+            for f in files:
+                print(f"wrote {f}")
+    return 0 if result.ok else 1
+
+
+def _task_line(task: Any) -> str:
+    if task is None:
+        return "(not evaluated)"
+    flags = [w for w, on in (("collision", task.collision), ("stuck", task.stuck)) if on]
+    head = "success" if task.success else "failure"
+    return f"{head}{' (' + ', '.join(flags) + ')' if flags else ''}: {task.summary}"
+
+
+# ------------------------------------------------------------------------- experiment
+
+
+def _progress(done: int, total: int, ok: int, started: float) -> None:
+    width = 30
+    filled = int(width * done / max(total, 1))
+    rate = (time.perf_counter() - started) / max(done, 1)
+    bar = "#" * filled + "." * (width - filled)
+    text = f"[{bar}] {done}/{total} trials, {ok} successful, {rate:.2f} s/trial"
+    if sys.stderr.isatty():
+        sys.stderr.write("\r" + text + ("\n" if done == total else ""))
+    else:
+        sys.stderr.write(text + "\n")
+    sys.stderr.flush()
+
+
+def run_experiment(args: argparse.Namespace) -> int:
+    """``dmp-teach experiment``."""
+    from dmp_teach.errors import DmpTeachError
+    from dmp_teach.storage import Library
+    from dmp_teach.workflow.scripted import make_sim_session, run_trial
+
+    if args.trials < 1:
+        raise DmpTeachError(f"--trials must be at least 1, got {args.trials}")
+    tmp: tempfile.TemporaryDirectory[str] | None = None
+    if args.db is None:
+        tmp = tempfile.TemporaryDirectory(prefix="dmp-teach-experiment-")
+        db_path: str | Path = Path(tmp.name) / "experiment.sqlite3"
+    else:
+        db_path = args.db
+    results = []
+    started = time.perf_counter()
+    try:
+        with Library.open(db_path) as library:
+            _progress(0, args.trials, 0, started)
+            for i in range(args.trials):
+                seed = args.seed + i
+                _robot, operator, session = make_sim_session(args.scenario, seed, library)
+                results.append(run_trial(session, operator, seed=seed))
+                _progress(i + 1, args.trials, sum(r.ok for r in results), started)
+    finally:
+        if tmp is not None:
+            tmp.cleanup()
+    wall = time.perf_counter() - started
+    n = len(results)
+    n_ok = sum(r.ok for r in results)
+    doc = {
+        "scenario": args.scenario,
+        "trials": [r.to_json() for r in results],
+        "success_rate": n_ok / n,
+        "wall_time_s": wall,
+        "paper": {"successful": PAPER[args.scenario][0], "attempts": PAPER[args.scenario][1]},
+    }
+    if args.json is not None:
+        args.json.write_text(json.dumps(doc, indent=2) + "\n")
+    _summary(args.scenario, results, wall, args.seed, args.db)
+    if args.json is not None:
+        print(f"wrote {args.json}")
+    return 0
+
+
+def _summary(scenario: str, results: list[Any], wall: float, seed: int, db: Any) -> None:
+    n = len(results)
+    init_failed = sum(not r.initial_success for r in results if r.initial is not None)
+    final_ok = sum(r.final_success and not r.collision for r in results)
+    collisions = sum(r.collision for r in results)
+    errors = [r for r in results if r.error]
+    n_ok = sum(r.ok for r in results)
+    paper_ok, paper_n = PAPER[scenario]
+    ms = [r.modify_ms for r in results if r.modify_ms == r.modify_ms]
+    rows = [
+        ("initial evaluation failed (as intended)", f"{init_failed}/{n}", f"{paper_n}/{paper_n}"),
+        ("final evaluation succeeded, no collision", f"{final_ok}/{n}", f"{paper_ok}/{paper_n}"),
+        ("final evaluation collided", f"{collisions}/{n}", "0"),
+        ("trials that stopped with an error", f"{len(errors)}/{n}", "-"),
+        (
+            "success rate (both conditions)",
+            f"{100 * n_ok / n:.1f} %",
+            f"{100 * paper_ok / paper_n:.0f} %",
+        ),
+    ]
+    if ms:
+        rows.append(
+            (
+                "modify DMP: median / max",
+                f"{statistics.median(ms):.1f} / {max(ms):.1f} ms",
+                "QP 'well below 1 ms'",
+            )
+        )
+    rows.append(("wall time", f"{wall:.1f} s ({wall / n:.2f} s/trial)", "-"))
+    w0 = max(len(r[0]) for r in rows)
+    w1 = max(max(len(r[1]) for r in rows), len("this run"))
+    print(
+        f"\nScenario {scenario}: {n} trials (seeds {seed}..{seed + n - 1})"
+        + ("" if db is None else f", library {db}")
+    )
+    print(f"{'':{w0}}  {'this run':>{w1}}  paper (Karlsson et al. 2017)")
+    for label, ours, paper in rows:
+        print(f"{label:{w0}}  {ours:>{w1}}  {paper}")
+    for r in results:
+        if not r.ok:
+            why = r.error or (
+                "initial evaluation succeeded" if r.initial_success else _task_line(r.final)
+            )
+            print(f"  seed {r.seed}: not successful — {why}")

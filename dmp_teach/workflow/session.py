@@ -133,6 +133,9 @@ class TeachingSession:
         #: The executed (measured) motion of the last evaluation; the deficient one if rejected.
         self.evaluation: Trajectory | None = None
         self.evaluation_id: int | None = None
+        #: The deficient trajectory being / last corrected: the evaluation that was rejected.
+        self.deficient: Trajectory | None = None
+        self.deficient_id: int | None = None
         #: The corrective recording and the separation mark (sample index in it, and its time).
         self.corrective: Trajectory | None = None
         self.corrective_id: int | None = None
@@ -346,13 +349,6 @@ class TeachingSession:
             )
         return f"Error: {self.last_error} Abort to go back, or reset to start over."
 
-    @property
-    def deficient(self) -> Trajectory | None:
-        """The executed motion being corrected (the last evaluation, once rejected)."""
-        if self.state in (m.CORRECTING, m.MODIFYING) or self.correction is not None:
-            return self.evaluation
-        return None
-
     def request_stop(self) -> None:
         """Ask a running evaluation to stop (thread-safe; the robot holds its position).
 
@@ -403,6 +399,7 @@ class TeachingSession:
         self._require("start_demonstration")
         self.robot.start_lead_through()
         self._clear_evaluation()
+        self._clear_correction()
         self._fire("start_demonstration")
         self._log("lead-through on: recording the demonstration")
         return self.state
@@ -490,13 +487,10 @@ class TeachingSession:
         """The evaluation was deficient: lead-through on for the corrective demonstration."""
         self._require("reject")
         self.robot.start_lead_through()
-        self.corrective = None
-        self.corrective_id = None
-        self.mark_sample = None
-        self.mark_time = None
-        self.correction = None
-        self.correction_id = None
-        self._fire("reject", deficient_id=self.evaluation_id)
+        self._clear_correction()
+        self.deficient = self.evaluation
+        self.deficient_id = self.evaluation_id
+        self._fire("reject", deficient_id=self.deficient_id)
         self._log(
             "rejected: lead the arm back along the faulty path, press space where it was still "
             "good, then demonstrate the right ending and press f"
@@ -605,8 +599,7 @@ class TeachingSession:
         was = self.state
         self._stop_recording_if_any("aborted")
         if was == m.CORRECTING:
-            self.mark_sample = None
-            self.mark_time = None
+            self._clear_correction()
         self.last_error = None
         self._fire("abort")
         self._log(f"aborted {was}; now {self.state}")
@@ -660,7 +653,7 @@ class TeachingSession:
     def _modify(self) -> None:
         from dmp_teach.dmp import correct
 
-        deficient = self.evaluation
+        deficient = self.deficient
         corrective = self.corrective
         assert deficient is not None and corrective is not None
         assert self.mark_sample is not None and self.mark_time is not None
@@ -705,10 +698,10 @@ class TeachingSession:
                     "position_upper": np.asarray(lim.upper, float).tolist(),
                     "velocity": np.asarray(lim.velocity, float).tolist(),
                 }
-            assert self.evaluation_id is not None and self.corrective_id is not None
+            assert self.deficient_id is not None and self.corrective_id is not None
             self.correction_id = self._store.add_correction(
                 parent_dmp_id=parent_id,
-                deficient_id=self.evaluation_id,
+                deficient_id=self.deficient_id,
                 corrective_id=self.corrective_id,
                 mark_time=self.mark_time,
                 mark_sample=self.mark_sample,
@@ -798,6 +791,8 @@ class TeachingSession:
         self.evaluation_stopped = False
 
     def _clear_correction(self) -> None:
+        self.deficient = None
+        self.deficient_id = None
         self.corrective = None
         self.corrective_id = None
         self.mark_sample = None
@@ -838,6 +833,7 @@ class TeachingSession:
                 "current_dmp_id": self.dmp_id,
                 "demonstration_id": self.demonstration_id,
                 "evaluation_id": self.evaluation_id,
+                "deficient_id": self.deficient_id,
                 "corrective_id": self.corrective_id,
                 "correction_id": self.correction_id,
             },
@@ -877,6 +873,9 @@ class TeachingSession:
             self.evaluation_stopped = bool(task.get("stopped", False))
             proposed = data.get("proposed_success")
             self.proposed_success = None if proposed is None else bool(proposed)
+        if ids.get("deficient_id") is not None:
+            self.deficient_id = int(ids["deficient_id"])  # type: ignore[arg-type]
+            self.deficient = self._store.get_trajectory(self.deficient_id)
         if ids.get("corrective_id") is not None:
             self.corrective_id = int(ids["corrective_id"])  # type: ignore[arg-type]
             self.corrective = self._store.get_trajectory(self.corrective_id)
@@ -910,8 +909,7 @@ class TeachingSession:
                 None,
             )
         if saved == m.CORRECTING:
-            self.mark_sample = None
-            self.mark_time = None
+            self._clear_correction()
             if self.evaluation is None:
                 return back, f"the corrective demonstration was lost; back to '{back}'", None
             return (
@@ -934,7 +932,7 @@ class TeachingSession:
                 return back, f"the demonstration to fit is missing; back to '{back}'", None
             return m.CREATING_DMP, "resuming: fitting the saved demonstration again", "fit"
         if saved == m.MODIFYING:
-            if self.corrective is None or self.evaluation is None or self.mark_sample is None:
+            if self.corrective is None or self.deficient is None or self.mark_sample is None:
                 self._clear_correction()
                 return back, f"the correction to apply is incomplete; back to '{back}'", None
             return m.MODIFYING, "resuming: applying the saved correction again", "modify"

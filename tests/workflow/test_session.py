@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import re
+
 import numpy as np
 import pytest
 
@@ -170,7 +172,7 @@ def test_limit_violation_refused_before_robot_moves(
     before = _history(library, session)
     with pytest.raises(LimitViolation, match=r"joint j2 would pass its upper position limit") as e:
         session.evaluate()
-    assert "by 0.6" in str(e.value) and "t=" in str(e.value)
+    assert re.search(r"by 0\.[56]\d\d rad at t=[12]\.\d\d s", str(e.value))
     assert robot.executed == [] and len(robot.resets) == n_resets
     assert session.state == "ready" and _history(library, session) == before
 

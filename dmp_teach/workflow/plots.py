@@ -1,0 +1,202 @@
+"""Paper-style trajectory figures of one correction (matplotlib, Agg, imported lazily).
+
+Like Karlsson et al. (2017), Figs. 4–8: the **deficient** trajectory ``y_d`` (the executed
+motion that was rejected), the **corrective** demonstration ``y_c``, the **modified**
+trajectory (``y_m`` followed by ``y_cr``, what the new DMP was fitted to) and the
+**resulting** trajectory (the executed motion of the modified DMP), with the two separation
+points: the operator's mark (start of ``y_cr``, on ``y_c``) and the automatic cut ``M`` (end of
+``y_dr``, on ``y_d``).
+
+* :func:`plot_joints` — joint space, one panel per joint, against time.
+* :func:`plot_tool_path` — tool (peg tip) path in Cartesian space through the robot's forward
+  kinematics ``fk(q (N, n_joints)) -> (N, 3)``: a side view (vertical against the horizontal
+  direction the motion mostly moves along) and a zoom on the separation points.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from dmp_teach.dmp.trajectory import Trajectory
+
+FloatArray = NDArray[np.float64]
+ForwardKinematics = Callable[[FloatArray], FloatArray]
+
+STYLE = {
+    "deficient": {"color": "tab:red", "lw": 1.6, "label": "deficient $y_d$"},
+    "corrective": {"color": "tab:blue", "lw": 1.2, "ls": "--", "label": "corrective $y_c$"},
+    "modified": {"color": "tab:green", "lw": 1.6, "label": "modified $y_m$ + $y_{cr}$"},
+    "resulting": {"color": "black", "lw": 1.2, "ls": ":", "label": "resulting"},
+}
+
+
+def _pyplot() -> Any:
+    import matplotlib
+
+    matplotlib.use("Agg", force=True)
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def _curves(
+    deficient: Trajectory,
+    corrective: Trajectory | None,
+    modified: Trajectory | None,
+    resulting: Trajectory | None,
+) -> list[tuple[str, Trajectory]]:
+    out: list[tuple[str, Trajectory]] = [("deficient", deficient)]
+    if corrective is not None:
+        out.append(("corrective", corrective))
+    if modified is not None:
+        out.append(("modified", modified))
+    if resulting is not None:
+        out.append(("resulting", resulting))
+    return out
+
+
+def plot_joints(
+    path: str | Path,
+    deficient: Trajectory,
+    corrective: Trajectory | None = None,
+    modified: Trajectory | None = None,
+    resulting: Trajectory | None = None,
+    *,
+    mark_index: int | None = None,
+    cut_index: int | None = None,
+    title: str = "",
+) -> Path:
+    """Joint angles against time (each trajectory from its own t = 0).
+
+    Parameters
+    ----------
+    path : path
+        PNG file to write.
+    deficient, corrective, modified, resulting : Trajectory
+        ``y`` of shape ``(N_i, n_joints)``; ``corrective`` … ``resulting`` optional.
+    mark_index : int, optional
+        Separation mark: sample of ``corrective`` where ``y_cr`` starts.
+    cut_index : int, optional
+        The cut ``M``: last retained sample of ``deficient``.
+    """
+    plt = _pyplot()
+    n = deficient.n_dims
+    cols = 2 if n > 3 else 1
+    rows = int(np.ceil(n / cols))
+    fig, axes = plt.subplots(rows, cols, figsize=(10, 1.9 * rows + 0.8), sharex=True, squeeze=False)
+    for j in range(rows * cols):
+        ax = axes[j % rows, j // rows]
+        if j >= n:
+            ax.axis("off")
+            continue
+        for name, traj in _curves(deficient, corrective, modified, resulting):
+            ax.plot(traj.t - traj.t[0], traj.y[:, j], **STYLE[name])
+        if cut_index is not None:
+            ax.plot(
+                deficient.t[cut_index] - deficient.t[0],
+                deficient.y[cut_index, j],
+                "o",
+                color="tab:green",
+                ms=5,
+            )
+        if corrective is not None and mark_index is not None:
+            ax.plot(
+                corrective.t[mark_index] - corrective.t[0],
+                corrective.y[mark_index, j],
+                "o",
+                color="tab:blue",
+                ms=5,
+            )
+        ax.set_ylabel(f"{deficient.joint_names[j]} [rad]")
+        ax.grid(alpha=0.3)
+    for c in range(cols):
+        axes[-1, c].set_xlabel("time [s]")
+    handles, labels = axes[0, 0].get_legend_handles_labels()
+    fig.legend(handles, labels, loc="upper center", ncol=4, frameon=False)
+    if title:
+        fig.suptitle(title, y=0.995, fontsize=10, x=0.01, ha="left")
+    fig.tight_layout(rect=(0, 0, 1, 0.95))
+    out = Path(path)
+    fig.savefig(out, dpi=110)
+    plt.close(fig)
+    return out
+
+
+def plot_tool_path(
+    path: str | Path,
+    fk: ForwardKinematics,
+    deficient: Trajectory,
+    corrective: Trajectory | None = None,
+    modified: Trajectory | None = None,
+    resulting: Trajectory | None = None,
+    *,
+    mark_index: int | None = None,
+    cut_index: int | None = None,
+    target: FloatArray | None = None,
+    title: str = "",
+) -> Path:
+    """Tool path in Cartesian space (mm): a side view and a zoom on the separation points.
+
+    ``fk`` maps joint samples ``(N, n_joints)`` to tool positions ``(N, 3)`` in metres.
+    ``target`` (3,) is drawn as a cross (e.g. the hole entry).
+    """
+    plt = _pyplot()
+    curves = [
+        (name, 1e3 * fk(traj.y))
+        for name, traj in _curves(deficient, corrective, modified, resulting)
+    ]
+    d = curves[0][1]
+    span = d.max(axis=0) - d.min(axis=0)
+    h = 0 if span[0] >= span[1] else 1  # the horizontal axis the motion mostly moves along
+    axis_names = "xyz"
+    fig, (side, zoom) = plt.subplots(1, 2, figsize=(11, 4.8))
+    marks = []
+    if cut_index is not None:
+        marks.append((d[cut_index], "tab:green", "cut $M$ (automatic)"))
+    if corrective is not None and mark_index is not None:
+        c = dict(curves)["corrective"]
+        marks.append((c[mark_index], "tab:blue", "separation mark"))
+    for ax in (side, zoom):
+        for name, p in curves:
+            ax.plot(p[:, h], p[:, 2], **STYLE[name])
+            ax.plot(p[0, h], p[0, 2], "s", color=STYLE[name]["color"], ms=3)
+        for point, color, label in marks:
+            ax.plot(point[h], point[2], "o", color=color, ms=8, mfc="none", mew=2, label=label)
+        if target is not None:
+            tgt = 1e3 * np.asarray(target, float)
+            ax.plot(tgt[h], tgt[2], "x", color="goldenrod", ms=9, mew=2, label="target (hole)")
+        ax.set_xlabel(f"{axis_names[h]} [mm]")
+        ax.set_ylabel("z [mm]")
+        ax.grid(alpha=0.3)
+        ax.set_aspect("equal", adjustable="datalim")
+    side.set_title("tool path, side view")
+    if marks:
+        pts = np.array([p for p, _c, _l in marks])
+        centre = pts.mean(axis=0)
+        radius = max(25.0, 1.5 * float(np.ptp(pts[:, [h, 2]], axis=0).max()))
+        zoom.set_xlim(centre[h] - radius, centre[h] + radius)
+        zoom.set_ylim(centre[2] - radius, centre[2] + radius)
+        zoom.set_aspect("equal", adjustable="box")
+        zoom.set_title("zoom on the separation points")
+    else:
+        zoom.set_title("tool path")
+    handles, labels = side.get_legend_handles_labels()
+    fig.legend(handles, labels, loc="lower center", ncol=4, frameon=False, fontsize=9)
+    if title:
+        fig.suptitle(title, fontsize=10, x=0.01, ha="left")
+    fig.tight_layout(rect=(0, 0.1, 1, 1))
+    out = Path(path)
+    fig.savefig(out, dpi=110)
+    plt.close(fig)
+    return out
+
+
+def modified_trajectory(result: Any, deficient: Trajectory) -> Trajectory:
+    """The engine's merged trajectory (``y_m`` then ``y_cr[1:]``) as a Trajectory from t = 0."""
+    merged: Trajectory = result.merged
+    return Trajectory(merged.t - merged.t[0], merged.y, deficient.joint_names, "merged")

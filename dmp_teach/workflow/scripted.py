@@ -1,0 +1,241 @@
+"""The whole teaching loop, scripted, with the simulation's virtual operator (headless runs).
+
+One *trial* is the paper's experiment step list (Karlsson et al. 2017, Sec. V):
+
+1. the virtual operator teaches the deliberately deficient initial demonstration
+   (``start_demonstration`` → ``op.demonstrate()`` → ``finish_demonstration`` → DMP),
+2. the DMP is evaluated (this must fail the task: the deficient trajectory),
+3. the operator rejects it and demonstrates the correction (``reject`` → ``op.correct(y_d)``
+   leads back along the executed path, marks the separation, demonstrates the right ending →
+   ``mark_separation(mark)`` → ``finish_correction`` → modified DMP),
+4. the modified DMP is evaluated; the task check's verdict is confirmed (``accept`` on success).
+
+Used by ``dmp-teach demo`` / ``dmp-teach experiment`` and by the tests; the session API is the
+same one the TUI drives.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Any
+
+from dmp_teach.errors import DmpTeachError
+from dmp_teach.robot import TaskResult
+from dmp_teach.workflow import machine as m
+from dmp_teach.workflow.session import TeachingSession
+
+
+class TrialError(DmpTeachError):
+    """A scripted trial could not go on (the session ended in an unexpected state)."""
+
+
+@dataclass
+class TrialResult:
+    """What one scripted trial produced.
+
+    ``initial_*`` describe the evaluation of the DMP fitted to the deficient demonstration,
+    ``final_*`` / ``collision`` that of the modified DMP. ``ok`` is the experiment's success
+    criterion: the initial evaluation failed and the final one succeeded without collision.
+    """
+
+    seed: int
+    initial: TaskResult | None = None
+    final: TaskResult | None = None
+    modify_ms: float = float("nan")
+    mark_sample: int | None = None
+    cut_index: int | None = None
+    dmp_ids: list[int] = field(default_factory=list)
+    wall_s: dict[str, float] = field(default_factory=dict)
+    error: str | None = None
+
+    @property
+    def initial_success(self) -> bool:
+        """The deficient DMP did the task (it should not)."""
+        return bool(
+            self.initial is not None and self.initial.success and not self.initial.collision
+        )
+
+    @property
+    def final_success(self) -> bool:
+        """The modified DMP did the task."""
+        return bool(self.final is not None and self.final.success)
+
+    @property
+    def collision(self) -> bool:
+        """The modified DMP's evaluation collided."""
+        return bool(self.final is not None and self.final.collision)
+
+    @property
+    def ok(self) -> bool:
+        """Initial evaluation failed, final one succeeded without collision."""
+        return (
+            self.error is None
+            and not self.initial_success
+            and self.final_success
+            and not self.collision
+        )
+
+    def to_json(self) -> dict[str, Any]:
+        """The experiment JSON's per-trial entry (plus a few diagnostics)."""
+        return {
+            "seed": self.seed,
+            "initial_success": self.initial_success,
+            "final_success": self.final_success,
+            "collision": self.collision,
+            "modify_ms": self.modify_ms,
+            "initial_summary": None if self.initial is None else self.initial.summary,
+            "final_summary": None if self.final is None else self.final.summary,
+            "mark_sample": self.mark_sample,
+            "cut_index": self.cut_index,
+            "dmp_ids": self.dmp_ids,
+            "error": self.error,
+        }
+
+
+def _expect(session: TeachingSession, state: str, step: str) -> None:
+    if session.state != state:
+        detail = f": {session.last_error}" if session.last_error else ""
+        raise TrialError(f"{step} ended in '{session.state}', expected '{state}'{detail}")
+
+
+def run_trial(
+    session: TeachingSession,
+    operator: Any,
+    *,
+    seed: int = 0,
+    on_step: Callable[[str], None] | None = None,
+) -> TrialResult:
+    """Run the paper's trial on ``session`` (a sim robot) with the virtual ``operator``.
+
+    Parameters
+    ----------
+    session : TeachingSession
+        On a :class:`dmp_teach.sim.SimRobot` (any state; it is reset first).
+    operator : dmp_teach.sim.VirtualOperator
+        Its ``start_configuration()``, ``demonstrate()`` and ``correct(executed) -> mark``.
+    seed : int
+        Recorded in the result.
+    on_step : callable, optional
+        Called with a short title before each step (for printing).
+
+    Returns
+    -------
+    TrialResult
+        A trial that failed half-way has ``error`` set (and is not ``ok``); engine errors
+        are caught there, not raised.
+    """
+    result = TrialResult(seed=seed)
+    robot = session.robot
+    say = on_step or (lambda _title: None)
+
+    def timed(name: str, fn: Callable[[], Any]) -> Any:
+        t0 = time.perf_counter()
+        try:
+            return fn()
+        finally:
+            result.wall_s[name] = result.wall_s.get(name, 0.0) + time.perf_counter() - t0
+
+    try:
+        if session.state != m.IDLE:
+            session.reset()
+        say("initial (deliberately deficient) demonstration")
+        robot.reset(operator.start_configuration())
+        session.start_demonstration()
+        timed("demonstrate", operator.demonstrate)
+        timed("create_dmp", session.finish_demonstration)
+        _expect(session, m.READY, "creating the DMP")
+        assert session.dmp_id is not None
+        result.dmp_ids.append(session.dmp_id)
+
+        say("evaluation of the initial DMP (should fail)")
+        timed("evaluate", session.evaluate)
+        _expect(session, m.AWAITING_VERDICT, "the first evaluation")
+        result.initial = session.task_result
+        executed = session.evaluation
+
+        say("corrective demonstration")
+        session.reject()
+        mark = timed("correct", lambda: operator.correct(executed))
+        result.mark_sample = session.mark_separation(int(mark))
+        timed("modify_dmp", session.finish_correction)
+        _expect(session, m.READY, "modifying the DMP")
+        assert session.dmp_id is not None and session.correction is not None
+        result.dmp_ids.append(session.dmp_id)
+        result.modify_ms = 1e3 * session.timings["modify"]
+        result.cut_index = int(session.correction.cut_index)
+
+        say("evaluation of the modified DMP")
+        timed("evaluate", session.evaluate)
+        _expect(session, m.AWAITING_VERDICT, "the final evaluation")
+        result.final = session.task_result
+        if session.proposed_success:
+            session.accept()
+    except DmpTeachError as exc:
+        result.error = f"{type(exc).__name__}: {exc}"
+    return result
+
+
+def make_sim_session(
+    scenario: str, seed: int, library: Any, **options: Any
+) -> tuple[Any, Any, TeachingSession]:
+    """A simulated robot (synchronous), its virtual operator and a new session on ``library``.
+
+    Returns ``(robot, operator, session)``; ``options`` go to :class:`TeachingSession`.
+    """
+    from dmp_teach.sim.operator import VirtualOperator
+    from dmp_teach.sim.robot import SimRobot
+
+    robot = SimRobot(scenario, seed=seed)
+    operator = VirtualOperator(robot, seed=seed)
+    options.setdefault("scenario", scenario)
+    session = TeachingSession(robot, library, **options)
+    return robot, operator, session
+
+
+def write_figures(session: TeachingSession, robot: Any, out: Any, *, title: str = "") -> list[Any]:
+    """The paper-style figures of the session's last correction, and the storyboard.
+
+    Writes ``joints.png`` and ``tool_path.png`` (deficient / corrective / modified /
+    resulting, both separation points) and ``storyboard.png`` (the simulation's picture panels)
+    into directory ``out``; returns the paths written.
+    """
+    from pathlib import Path
+
+    from dmp_teach.workflow import plots
+
+    out = Path(out)
+    result = session.correction
+    deficient = session.deficient
+    if result is None or deficient is None:
+        raise TrialError("no correction to draw yet")
+    modified = plots.modified_trajectory(result, deficient)
+    resulting = session.evaluation if session.evaluation is not deficient else None
+    if session.state not in (m.AWAITING_VERDICT, m.SUCCESSFUL):
+        resulting = None
+    kwargs: dict[str, Any] = {
+        "mark_index": int(result.mark_index),
+        "cut_index": int(result.cut_index),
+        "title": title,
+    }
+    files = [
+        plots.plot_joints(
+            out / "joints.png", deficient, session.corrective, modified, resulting, **kwargs
+        )
+    ]
+    if hasattr(robot, "site_positions"):
+        target = getattr(robot, "hole_entry", None)
+        files.append(
+            plots.plot_tool_path(
+                out / "tool_path.png",
+                lambda q: robot.site_positions(q, "peg_tip"),
+                deficient,
+                session.corrective,
+                modified,
+                resulting,
+                target=target,
+                **kwargs,
+            )
+        )
+    return files
