@@ -83,8 +83,6 @@ CREATE TABLE dmps (
     parent_id     INTEGER REFERENCES dmps(id),
     origin        TEXT NOT NULL,
     context       TEXT NOT NULL,
-    params        TEXT NOT NULL,
-    arrays        BLOB NOT NULL,
     n_dims        INTEGER NOT NULL,
     n_basis       INTEGER NOT NULL,
     tau           REAL NOT NULL,
@@ -97,6 +95,11 @@ CREATE TABLE dmps (
 );
 CREATE INDEX dmps_parent ON dmps(parent_id);
 CREATE INDEX dmps_hash ON dmps(content_hash);
+CREATE TABLE dmp_data (
+    dmp_id INTEGER PRIMARY KEY REFERENCES dmps(id),
+    params TEXT NOT NULL,
+    arrays BLOB NOT NULL
+);
 CREATE TABLE trajectories (
     id          INTEGER PRIMARY KEY AUTOINCREMENT,
     kind        TEXT NOT NULL,
@@ -108,11 +111,14 @@ CREATE TABLE trajectories (
     duration    REAL NOT NULL,
     source      TEXT NOT NULL DEFAULT '',
     note        TEXT NOT NULL DEFAULT '',
-    array_keys  TEXT NOT NULL,
-    arrays      BLOB NOT NULL,
     deleted_at  TEXT
 );
 CREATE INDEX trajectories_dmp ON trajectories(dmp_id);
+CREATE TABLE trajectory_data (
+    trajectory_id INTEGER PRIMARY KEY REFERENCES trajectories(id),
+    array_keys    TEXT NOT NULL,
+    arrays        BLOB NOT NULL
+);
 CREATE TABLE corrections (
     id            INTEGER PRIMARY KEY AUTOINCREMENT,
     created_at    TEXT NOT NULL,
@@ -592,17 +598,15 @@ class Library:
         blob = encode_arrays([getattr(params, k) for k in DmpParameters.ARRAY_FIELDS])
         ctx = record.context
         cur = conn.execute(
-            "INSERT INTO dmps(name, created_at, parent_id, origin, context, params, arrays, "
+            "INSERT INTO dmps(name, created_at, parent_id, origin, context, "
             "n_dims, n_basis, tau, formulation, robot_model, scenario, operator_note, "
-            "content_hash, deleted_at) VALUES (?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?)",
+            "content_hash, deleted_at) VALUES (?,?,?,?,?,?,?,?,?,?,?,?,?,?)",
             (
                 record.name,
                 _ts(record.created_at),
                 record.parent_id,
                 record.origin,
                 ctx.model_dump_json(),
-                json.dumps(scalars),
-                blob,
                 params.n_dims,
                 params.n_basis,
                 params.tau,
@@ -615,6 +619,10 @@ class Library:
             ),
         )
         assert cur.lastrowid is not None
+        conn.execute(
+            "INSERT INTO dmp_data(dmp_id, params, arrays) VALUES (?,?,?)",
+            (cur.lastrowid, json.dumps(scalars), blob),
+        )
         return int(cur.lastrowid)
 
     @staticmethod
@@ -630,6 +638,7 @@ class Library:
     _DMP_COLUMNS = (
         "id, name, created_at, parent_id, origin, context, params, arrays, content_hash, deleted_at"
     )
+    _DMP_FROM = "dmps JOIN dmp_data ON dmp_data.dmp_id = dmps.id"
 
     def _dmp_from_row(self, row: tuple[Any, ...]) -> DmpRecord:
         id_, name, created_at, parent_id, origin, context, params, blob, chash, deleted = row
@@ -664,7 +673,7 @@ class Library:
         """
         with self._read() as conn:
             row = conn.execute(
-                f"SELECT {self._DMP_COLUMNS} FROM dmps WHERE id = ?", (int(dmp_id),)
+                f"SELECT {self._DMP_COLUMNS} FROM {self._DMP_FROM} WHERE id = ?", (int(dmp_id),)
             ).fetchone()
         if row is None:
             raise RecordNotFound(f"no DMP with id {dmp_id} in the library {self.path}")
@@ -922,7 +931,7 @@ class Library:
         keys = [k for k in TrajectoryRecord.ARRAY_FIELDS if getattr(record, k) is not None]
         cur = conn.execute(
             "INSERT INTO trajectories(kind, created_at, dmp_id, joint_names, n_samples, n_dims, "
-            "duration, source, note, array_keys, arrays) VALUES (?,?,?,?,?,?,?,?,?,?,?)",
+            "duration, source, note) VALUES (?,?,?,?,?,?,?,?,?)",
             (
                 record.kind,
                 _ts(record.created_at),
@@ -933,11 +942,13 @@ class Library:
                 float(record.t[-1] - record.t[0]),
                 record.source,
                 record.note,
-                ",".join(keys),
-                encode_arrays([getattr(record, k) for k in keys]),
             ),
         )
         assert cur.lastrowid is not None
+        conn.execute(
+            "INSERT INTO trajectory_data(trajectory_id, array_keys, arrays) VALUES (?,?,?)",
+            (cur.lastrowid, ",".join(keys), encode_arrays([getattr(record, k) for k in keys])),
+        )
         return int(cur.lastrowid)
 
     def get_trajectory(self, trajectory_id: int) -> TrajectoryRecord:
@@ -945,7 +956,8 @@ class Library:
         with self._read() as conn:
             row = conn.execute(
                 "SELECT id, kind, created_at, dmp_id, joint_names, source, note, array_keys, "
-                "arrays, deleted_at FROM trajectories WHERE id = ?",
+                "arrays, deleted_at FROM trajectories JOIN trajectory_data "
+                "ON trajectory_data.trajectory_id = trajectories.id WHERE id = ?",
                 (int(trajectory_id),),
             ).fetchone()
         if row is None:

@@ -37,7 +37,7 @@ def test_dmp_round_trip_is_exact_and_arrays_are_npy(lib: Library) -> None:
     assert back == rec
     with sqlite3.connect(lib.path) as raw:
         params, blob = raw.execute(
-            "SELECT params, arrays FROM dmps WHERE id=?", (rec.id,)
+            "SELECT params, arrays FROM dmp_data WHERE dmp_id=?", (rec.id,)
         ).fetchone()
     assert "weights" not in json.loads(params)
     assert bytes(blob).startswith(b"\x93NUMPY")
@@ -68,13 +68,13 @@ def test_bad_inputs_to_add_dmp(lib: Library) -> None:
 def test_corrupt_stored_record_names_the_field(lib: Library) -> None:
     rec = lib.add_dmp(dmp_doc(), name="x", origin="demonstration")
     with sqlite3.connect(lib.path) as raw:
-        params = json.loads(raw.execute("SELECT params FROM dmps").fetchone()[0])
+        params = json.loads(raw.execute("SELECT params FROM dmp_data").fetchone()[0])
         params["tau"] = -2.0
-        raw.execute("UPDATE dmps SET params=?", (json.dumps(params),))
+        raw.execute("UPDATE dmp_data SET params=?", (json.dumps(params),))
     with pytest.raises(InvalidRecord, match=r"DMP 1 .* parameters\.tau"):
         lib.get_dmp(rec.id)
     with sqlite3.connect(lib.path) as raw:
-        raw.execute("UPDATE dmps SET arrays=?", (b"garbage",))
+        raw.execute("UPDATE dmp_data SET arrays=?", (b"garbage",))
     with pytest.raises(InvalidRecord, match="unreadable"):
         lib.get_dmp(rec.id)
 
