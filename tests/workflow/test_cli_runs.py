@@ -1,0 +1,63 @@
+"""`dmp-teach demo` and `dmp-teach experiment` (in-process, small)."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pytest
+
+from dmp_teach.cli import main
+from dmp_teach.storage import Library
+
+
+def test_demo_writes_figures_and_records(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    db = tmp_path / "lib.sqlite"
+    out = tmp_path / "figs"
+    assert main(["demo", "--scenario", "B", "--seed", "2", "--db", str(db), "--out", str(out)]) == 0
+    text = capsys.readouterr().out
+    for needle in (
+        "state idle -> demonstrating",
+        "state modifying -> ready",
+        "separation marked at sample",
+        "result: SUCCESS",
+        "modify DMP",
+    ):
+        assert needle in text
+    for name in ("joints.png", "tool_path.png"):
+        data = (out / name).read_bytes()
+        assert data[:8] == b"\x89PNG\r\n\x1a\n" and len(data) > 20_000
+    with Library.open(db) as lib:
+        dmps = lib.list_dmps()
+        assert [d.origin for d in dmps] == ["demonstration", "correction"]
+        assert lib.latest_session().state == "successful"  # type: ignore[union-attr]
+        assert len(lib.list_corrections()) == 1
+
+
+def test_experiment_json_and_temporary_library(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch
+) -> None:
+    default_db = tmp_path / "default.sqlite"
+    monkeypatch.setenv("DMP_TEACH_DB", str(default_db))
+    out = tmp_path / "exp.json"
+    args = ["experiment", "--scenario", "A", "--trials", "2", "--seed", "5", "--json", str(out)]
+    assert main(args) == 0
+    captured = capsys.readouterr()
+    assert "2/2 trials" in captured.err
+    assert "paper (Karlsson et al. 2017)" in captured.out and "50/50" in captured.out
+    doc = json.loads(out.read_text())
+    assert doc["scenario"] == "A"
+    assert [t["seed"] for t in doc["trials"]] == [5, 6]
+    for trial in doc["trials"]:
+        assert set(trial) >= {"seed", "initial_success", "final_success", "collision", "modify_ms"}
+    trials = doc["trials"]
+    ok = [not t["initial_success"] and t["final_success"] and not t["collision"] for t in trials]
+    assert doc["success_rate"] == sum(ok) / 2
+    assert not default_db.exists()  # a temporary library was used
+
+
+def test_experiment_rejects_zero_trials(capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(["experiment", "--scenario", "A", "--trials", "0"]) == 2
+    assert "--trials must be at least 1" in capsys.readouterr().err

@@ -1,0 +1,70 @@
+"""The full teaching loop on the real simulation, both scenarios (the paper's trial)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from dmp_teach.storage import Library
+from dmp_teach.workflow import CorrectionResult, EvaluationResult, MarkPlaced
+from dmp_teach.workflow.scripted import make_sim_session, run_trial
+from tests.workflow.conftest import Recorder
+
+
+@pytest.mark.parametrize(("scenario", "seed"), [("A", 0), ("A", 7), ("B", 3)])
+def test_paper_trial(scenario: str, seed: int, library: Library) -> None:
+    robot, operator, session = make_sim_session(scenario, seed, library)
+    rec = Recorder()
+    session.add_listener(rec)
+    result = run_trial(session, operator, seed=seed)
+    assert result.error is None
+    # the deficient DMP failed the task, the modified one did it without collision
+    assert result.initial is not None and not result.initial.success
+    assert result.final is not None and result.final.success and not result.final.collision
+    assert result.ok and session.state == "successful"
+    first, second = result.dmp_ids
+    assert [s.dmp.id for s in library.lineage(second)] == [first, second]
+    (corr,) = rec.of(CorrectionResult)
+    stored = library.get_correction(corr.correction_id)
+    (mark,) = rec.of(MarkPlaced)
+    assert stored.mark_sample == mark.sample == result.mark_sample
+    assert stored.result_dmp_id == second and stored.parent_dmp_id == first
+    evaluations = rec.of(EvaluationResult)
+    assert stored.deficient_id == evaluations[0].trajectory_id
+    assert library.get_trajectory(stored.corrective_id).kind == "corrective"
+    # the mark was pressed on the way back along the executed path: y_cr[0] is near y_d[M]
+    assert session.correction is not None and session.deficient is not None
+    y_d = session.deficient.y
+    y_cr0 = session.correction.y_cr[0]
+    gap = np.linalg.norm(y_d[session.correction.cut_index] - y_cr0)
+    assert gap == pytest.approx(session.correction.gap)
+    assert gap < 0.15 and gap < 0.5 * np.linalg.norm(y_d[-1] - y_cr0)
+    assert 0 < result.modify_ms < 100
+    names = [e.name for e in library.load_session(session.session_id).events]
+    assert names == [
+        "created",
+        "start_demonstration",
+        "finish_demonstration",
+        "fitted",
+        "evaluate",
+        "executed",
+        "reject",
+        "mark_separation",
+        "finish_correction",
+        "modified",
+        "evaluate",
+        "executed",
+        "accept",
+    ]
+    robot.close()
+
+
+def test_undo_on_the_simulation_brings_back_the_deficient_motion(library: Library) -> None:
+    robot, operator, session = make_sim_session("A", 1, library)
+    result = run_trial(session, operator, seed=1)
+    assert result.ok
+    session.undo()
+    assert session.dmp_id == result.dmp_ids[0]
+    session.evaluate()
+    assert session.task_result is not None and not session.task_result.success
+    robot.close()
