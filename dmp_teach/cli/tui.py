@@ -124,7 +124,8 @@ def build_app(
 
     Returns the app and a function that closes what it opened (call it after the app ran).
     """
-    from dmp_teach.sim import SimRobot, VirtualOperator
+    from dmp_teach.sim.operator import VirtualOperator
+    from dmp_teach.sim.robot import SimRobot
     from dmp_teach.storage import Library
     from dmp_teach.ui import make_app
     from dmp_teach.workflow import TeachingSession
@@ -137,8 +138,7 @@ def build_app(
     if viewer:
         closers.append(robot.open_viewer())
     greeting = (
-        f"session {session.session_id} in '{session.state}' · scenario {scenario} · "
-        f"library {library.path}"
+        f"{session.resume_note or f'new session {session.session_id}'} · library {library.path}"
     )
     who = {
         "operator": "the virtual operator leads the arm",
@@ -149,6 +149,7 @@ def build_app(
     def close() -> None:
         for closer in closers:
             closer.close()
+        robot.close()
         library.close()
 
     app = make_app(

@@ -125,6 +125,8 @@ class TeachApp(App[int]):
         #: the virtual operator's script running now: ("demonstration" | "correction", thread)
         self.operator_task: tuple[str, Any] | None = None
         self.operator_done: str | None = None
+        #: every recording sample stamped by the mark key, in order (for logs and tests)
+        self.mark_stamps: list[int] = []
         self._on_exit_hook = on_exit_hook
         self._shut_down = False
 
@@ -163,7 +165,7 @@ class TeachApp(App[int]):
                 stop()
         if self.operator is not None:
             with contextlib.suppress(Exception):
-                self.operator.cancel()
+                self.operator.press_mark()  # release a hand waiting for the mark
         self.bridge.stop()
         if self._on_exit_hook is not None:
             with contextlib.suppress(Exception):
@@ -215,6 +217,11 @@ class TeachApp(App[int]):
                 self.live.clear()
         if new.state not in ("demonstrating", "correcting"):
             self.operator_done = None
+            if self.operator_task is not None and self.operator is not None:
+                # lead-through ended early (d, f or abort): release a hand waiting for the mark
+                with contextlib.suppress(Exception):
+                    self.operator.press_mark()
+                self.operator_task = None
 
     # -- live plot --------------------------------------------------------------------------
     def _tick(self) -> None:
@@ -297,6 +304,7 @@ class TeachApp(App[int]):
             self.notify("nothing is recorded yet; move the arm a little, then press space")
             return
         self.live.mark_sample = sample
+        self.mark_stamps.append(sample)
         if self.operator is not None and self.operator_task is not None:
             with contextlib.suppress(Exception):
                 self.operator.press_mark()

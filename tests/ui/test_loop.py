@@ -1,0 +1,212 @@
+"""Pilot tests of the whole teaching loop on the real simulation, sped up.
+
+demonstrate (virtual operator) → d → DMP → e → deficient execution → r → the operator leads
+back and waits → space (the mark) → the operator demonstrates the right ending → f → modified
+DMP → e → success → a. Asserts on states, the records in the library and where the mark landed.
+"""
+
+from __future__ import annotations
+
+import threading
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pytest
+
+from dmp_teach.dmp import DMP, Trajectory
+from dmp_teach.sim.operator import CASE_TOP, VirtualOperator
+from dmp_teach.sim.robot import SimRobot
+from dmp_teach.storage import Library
+from dmp_teach.ui import make_app
+from dmp_teach.workflow import TeachingSession
+from tests.ui.conftest import FAST, settled, until
+
+SIZE = (120, 40)
+
+
+@pytest.fixture
+def cell(tmp_path: Path) -> Any:
+    robot = SimRobot("A", seed=3, realtime_factor=FAST)
+    operator = VirtualOperator(robot, seed=3)
+    library = Library(tmp_path / "lib.db")
+    yield robot, operator, library
+    robot.close()
+    library.close()
+
+
+def _enabled(app: Any) -> dict[str, str]:
+    """key -> action of the footer's enabled bindings now."""
+    return {
+        key: active.binding.action
+        for key, active in app.screen.active_bindings.items()
+        if active.enabled and active.binding.show
+    }
+
+
+async def test_whole_loop_marks_where_the_key_was_pressed(cell: Any) -> None:
+    robot, operator, library = cell
+    session = TeachingSession(robot, library, scenario="A")
+    app = make_app(session, robot=robot, operator=operator, library=library)
+    async with app.run_test(size=SIZE) as pilot:
+        await settled(pilot, "idle")
+        assert _enabled(app) == {
+            "d": "start_demonstration",
+            "l": "library",
+            "q": "quit",
+            "question_mark": "help",
+        }
+
+        # demonstrate: the virtual operator leads the arm; d again finishes
+        await pilot.press("d")
+        await settled(pilot, "demonstrating")
+        assert _enabled(app)["d"] == "finish_demonstration"
+        await until(pilot, lambda: app.operator_task is None, what="the demonstration script")
+        assert app.operator_done == "demonstration"
+        await pilot.press("d")
+        await settled(pilot, "ready")
+        (dmp1,) = library.list_dmps()
+        assert dmp1.origin == "demonstration"
+        assert [t.kind for t in library.list_trajectories()] == ["demonstration"]
+
+        # evaluate: the deficient DMP fails the task
+        await pilot.press("e")
+        await settled(pilot, "awaiting_verdict")
+        assert session.task_result is not None and not session.task_result.success
+        assert session.proposed_success is False
+        assert {"a", "r"} <= set(_enabled(app))
+
+        # reject: the corrective demonstration; the operator leads back and waits for the mark
+        await pilot.press("r")
+        await settled(pilot, "correcting")
+        assert "space" in _enabled(app) and "f" not in _enabled(app)  # f needs the mark
+        await until(pilot, lambda: robot.recording_sample() > 1500, what="the backward motion")
+
+        # keep the session worker busy, so it handles the mark only later: the stamp must be
+        # the sample at the key press, not at the time the worker got round to it
+        gate = threading.Event()
+        app.bridge.call(lambda _session: gate.wait(10.0), None, "hold")
+        await until(pilot, lambda: not app.bridge.idle, what="the worker to be busy")
+        before = robot.recording_sample()
+        await pilot.press("space")
+        after = robot.recording_sample()
+        await until(pilot, lambda: robot.recording_sample() > after + 50, what="more samples")
+        gate.set()
+        await until(pilot, lambda: session.mark_sample is not None, what="the mark")
+        (stamp,) = app.mark_stamps
+        assert before <= stamp <= after
+        assert session.mark_sample == stamp
+
+        await until(pilot, lambda: app.operator_task is None, what="the correction script")
+        await settled(pilot, "correcting")
+        assert "f" in _enabled(app)
+        await pilot.press("f")
+        await settled(pilot, "ready")
+
+        # stored: the corrective recording, the correction (with the stamped mark), DMP 2
+        dmps = library.list_dmps()
+        assert [d.origin for d in dmps] == ["demonstration", "correction"]
+        assert dmps[1].parent_id == dmp1.id
+        (correction,) = library.list_corrections()
+        assert correction.mark_sample == stamp
+        corrective = library.get_trajectory(correction.corrective_id)
+        assert corrective.kind == "corrective"
+        # where the mark landed: at the end of the backward motion, peg well above the case
+        y = np.asarray(corrective.y)
+        tip = robot.site_positions(y[stamp][None, :], "peg_tip")[0]
+        assert tip[2] > CASE_TOP + 0.05
+        assert session.correction is not None
+        assert int(session.correction.mark_index) == stamp
+        # the plot shows both separation points
+        labels = [m.label for m in app.main_screen.query_one("#plot").markers]
+        assert f"mark {stamp}" in labels
+        assert f"cut M {int(session.correction.cut_index)}" in labels
+
+        # evaluate the modified DMP: success; accept
+        await pilot.press("e")
+        await settled(pilot, "awaiting_verdict")
+        assert session.task_result is not None and session.task_result.success
+        await pilot.press("a")
+        await settled(pilot, "successful")
+        assert library.latest_session().state == "successful"
+        assert app.n_plot_refreshes > 10
+        await pilot.press("q")
+
+
+async def test_keys_refused_when_not_valid(cell: Any) -> None:
+    robot, operator, library = cell
+    session = TeachingSession(robot, library, scenario="A")
+    app = make_app(session, robot=robot, operator=operator, library=library)
+    submitted: list[str] = []
+    real_submit = app.bridge.submit
+
+    def spy(trigger: str, **kwargs: Any) -> None:
+        submitted.append(trigger)
+        real_submit(trigger, **kwargs)
+
+    app.bridge.submit = spy  # type: ignore[method-assign]
+    async with app.run_test(size=SIZE) as pilot:
+        await settled(pilot, "idle")
+        footer = {k: a.enabled for k, a in app.screen.active_bindings.items()}
+        for key in ("e", "a", "r", "space", "f", "u"):
+            assert footer[key] is False, key  # shown, but greyed out
+        for key in ("e", "a", "r", "space", "f", "u", "escape"):
+            await pilot.press(key)
+        await pilot.pause(0.2)
+        assert submitted == []
+        assert session.state == "idle" and app.view.state == "idle"
+        assert library.list_dmps() == []
+        assert app.mark_stamps == []
+        # while the worker runs something, trigger keys are refused (no double fire)
+        gate = threading.Event()
+        app.bridge.call(lambda _session: gate.wait(10.0), None, "hold")
+        await until(pilot, lambda: app.view.busy, what="the worker to be busy")
+        assert {k: a.enabled for k, a in app.screen.active_bindings.items()}["d"] is False
+        await pilot.press("d")
+        gate.set()
+        await settled(pilot, "idle")
+        assert submitted == [] and session.state == "idle"
+        await pilot.press("d")
+        await settled(pilot, "demonstrating")
+        assert submitted == []  # with the virtual operator: one call (start pose, then trigger)
+        footer = {k: a.enabled for k, a in app.screen.active_bindings.items()}
+        assert footer["e"] is False and footer["space"] is False
+        await pilot.press("escape")  # abort: back to idle, the recording saved as aborted
+        await settled(pilot, "idle")
+        assert submitted == ["abort"]
+        await pilot.press("q")
+
+
+async def test_engine_error_is_one_notification(cell: Any) -> None:
+    """A DMP beyond the joint limits, selected in the library: e is refused by the engine
+    (LimitViolation, before anything moves) with one notification; the app goes on."""
+    robot, operator, library = cell
+    q0 = robot.read_state().q
+    goal = q0.copy()
+    goal[1] = robot.limits.upper[1] + 0.4
+    t = np.linspace(0.0, 2.0, 201)
+    s = (t / 2.0)[:, None]
+    y = q0 + (10 * s**3 - 15 * s**4 + 6 * s**5) * (goal - q0)
+    dmp = DMP.fit_trajectory(Trajectory(t, y, robot.joint_names))
+    record = library.add_dmp(dmp, name="too far", origin="import")
+    session = TeachingSession(robot, library, scenario="A")
+    app = make_app(session, robot=robot, operator=operator, library=library)
+    async with app.run_test(size=SIZE) as pilot:
+        await settled(pilot, "idle")
+        await pilot.press("l")
+        await until(pilot, lambda: getattr(app.screen, "shown_id", None) == record.id)
+        await pilot.press("enter")
+        await settled(pilot, "ready")
+        assert session.dmp_id == record.id
+        executed_before = robot.time
+        await pilot.press("e")
+        await settled(pilot, "ready")
+        notes = [n.message for n in app._notifications]
+        refusals = [n for n in notes if robot.joint_names[1] in n]
+        assert len(refusals) == 1, notes
+        assert robot.time == executed_before  # nothing moved
+        assert library.list_trajectories() == []
+        # the app still works: the next key does its job
+        await pilot.press("d")
+        await settled(pilot, "demonstrating")
+        await pilot.press("q")
