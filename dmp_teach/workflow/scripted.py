@@ -238,4 +238,74 @@ def write_figures(session: TeachingSession, robot: Any, out: Any, *, title: str 
                 **kwargs,
             )
         )
+    if hasattr(robot, "model"):
+        files.append(write_storyboard(session, robot, out / "storyboard.png", title=title))
     return files
+
+
+def write_storyboard(session: TeachingSession, robot: Any, path: Any, *, title: str = "") -> Any:
+    """The paper-style photo panels of the session's last correction (simulation only).
+
+    Panels: (a) the evaluation starts, (b) the end of the deficient execution, (c) the
+    corrective demonstration at the separation mark, (d) the end of the modified DMP's
+    execution. Frames are rendered from the recorded joint positions on a private copy of the
+    model's data; the robot itself is not touched.
+
+    Raises
+    ------
+    RenderingUnavailable
+        No offscreen OpenGL context (see :mod:`dmp_teach.sim.render`).
+    """
+    import mujoco
+
+    from dmp_teach.sim import render
+
+    deficient, corrective, result = session.deficient, session.corrective, session.correction
+    if deficient is None or corrective is None or result is None:
+        raise TrialError("no correction to draw yet")
+    final = session.evaluation if session.evaluation is not deficient else None
+    first = _task_of(session)
+    k_fail = deficient.n_samples - 1
+    t_hit = first.get("first_collision_s")
+    if t_hit is not None:
+        k_fail = deficient.nearest_sample(float(deficient.t[0]) + float(t_hit))
+    frames: list[tuple[str, Any]] = [
+        ("the evaluation starts", deficient.y[0]),
+        ("deficient DMP: " + _short(first), deficient.y[k_fail]),
+        ("correction: at the separation mark", corrective.y[int(result.mark_index)]),
+    ]
+    if final is not None and session.task_result is not None:
+        task = session.task_result
+        flags = {"success": task.success, "collision": task.collision, "stuck": task.stuck}
+        frames.append(("modified DMP: " + _short(flags), final.y[-1]))
+    camera = render.Camera(robot.model, 480, 360)
+    data = mujoco.MjData(robot.model)
+    n = len(robot.joint_names)
+    panels = []
+    try:
+        for caption, q in frames:
+            data.qpos[:n] = q
+            mujoco.mj_forward(robot.model, data)
+            panels.append((caption, camera.render(data, "overview")))
+    finally:
+        camera.close()
+    return render.storyboard(panels, path, title=title or None, columns=2)
+
+
+def _task_of(session: TeachingSession) -> dict[str, Any]:
+    """The task check stored with the deficient evaluation (from the session history)."""
+    record = session.library.load_session(session.session_id)
+    for event in record.events:
+        if event.name == "executed" and event.data.get("trajectory_id") == session.deficient_id:
+            return dict(event.data)
+    return {}
+
+
+def _short(task: dict[str, Any]) -> str:
+    if task.get("success"):
+        return "inserted" + (" (collision)" if task.get("collision") else "")
+    words = [w for w in ("stuck",) if task.get(w)]
+    if task.get("collision"):
+        t_hit = task.get("first_collision_s")
+        words.insert(0, "collision" + (f" at {t_hit:.1f} s" if t_hit is not None else ""))
+    return ", ".join([*words, "not inserted"])

@@ -810,6 +810,7 @@ class TeachingSession:
             "stuck": task.stuck,
             "summary": task.summary,
             "stopped": self.evaluation_stopped,
+            "first_collision_s": _float_or_none(task.details.get("first_collision_s")),
         }
 
     def _evaluation_line(self) -> str:
@@ -941,3 +942,10 @@ class TeachingSession:
         if saved in (m.AWAITING_VERDICT,) and self.evaluation is None:
             return back, f"the evaluation to judge is missing; back to '{back}'", None
         return saved, f"resumed session {self.session_id} in '{saved}'", None
+
+
+def _float_or_none(value: Any) -> float | None:
+    try:
+        return None if value is None else float(value)
+    except (TypeError, ValueError):
+        return None

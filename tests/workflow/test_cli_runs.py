@@ -26,7 +26,7 @@ def test_demo_writes_figures_and_records(
         "modify DMP",
     ):
         assert needle in text
-    for name in ("joints.png", "tool_path.png"):
+    for name in ("joints.png", "tool_path.png", "storyboard.png"):
         data = (out / name).read_bytes()
         assert data[:8] == b"\x89PNG\r\n\x1a\n" and len(data) > 20_000
     with Library.open(db) as lib:
