@@ -1,11 +1,22 @@
 """DMP numerics: model, fitting, rollout, online stepping and correction interpretation.
 
 Public names (stable): :class:`DMP`, :class:`DMPStepper`, :class:`Trajectory`, :func:`correct`,
-:class:`CorrectionResult`, :func:`suggest_mark`, :func:`read_csv`, :func:`write_csv`.
-The formulation is documented in :mod:`dmp_teach.dmp.model`, the correction in
-:mod:`dmp_teach.dmp.correction`.
+:class:`CorrectionResult`, :class:`MarkSuggestion`, :func:`suggest_mark`, :func:`read_csv`,
+:func:`write_csv`. The formulation is documented in :mod:`dmp_teach.dmp.model`, the correction
+in :mod:`dmp_teach.dmp.correction`, the smoothing differentiator in
+:mod:`dmp_teach.dmp.smoothing`, the file formats in ``docs/formats.md``.
 """
 
+from dmp_teach.dmp.correction import (
+    CorrectionResult,
+    MarkSuggestion,
+    correct,
+    default_lam,
+    smooth_junction,
+    smooth_junction_osqp,
+    suggest_mark,
+)
+from dmp_teach.dmp.csvio import read_csv, write_csv
 from dmp_teach.dmp.model import DMP, FORMAT, FORMAT_VERSION, FORMULATION, DMPStepper
 from dmp_teach.dmp.trajectory import TRAJECTORY_KINDS, Trajectory, TrajectoryKind
 
@@ -15,7 +26,16 @@ __all__ = [
     "FORMAT_VERSION",
     "FORMULATION",
     "TRAJECTORY_KINDS",
+    "CorrectionResult",
     "DMPStepper",
+    "MarkSuggestion",
     "Trajectory",
     "TrajectoryKind",
+    "correct",
+    "default_lam",
+    "read_csv",
+    "smooth_junction",
+    "smooth_junction_osqp",
+    "suggest_mark",
+    "write_csv",
 ]

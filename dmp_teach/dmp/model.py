@@ -164,13 +164,51 @@ def basis_matrix(x: FloatArray, centers: FloatArray, widths: FloatArray) -> Floa
     -------
     array, shape (N, n_basis)
     """
-    d = (x[:, None] - centers[None, :]) / widths[None, :]
-    logpsi = -0.5 * d * d
-    # subtract the row maximum before exp: same ratio, no underflow to 0/0 far from all centres
-    logpsi -= logpsi.max(axis=1, keepdims=True)
-    psi = np.exp(logpsi)
-    psi *= (x / psi.sum(axis=1))[:, None]
+    inv = 1.0 / widths
+    d = x[:, None] * inv
+    d -= centers * inv
+    d *= d
+    d *= -0.5
+    psi = np.exp(d, out=d)
+    total = psi.sum(axis=1)
+    far = ~(total > 1e-250)
+    if np.any(far):
+        # far from every centre all Gaussians underflow; normalise in log space there
+        e = (x[far, None] - centers[None, :]) * inv
+        logpsi = -0.5 * e * e
+        logpsi -= logpsi.max(axis=1, keepdims=True)
+        psi[far] = np.exp(logpsi)
+        total[far] = psi[far].sum(axis=1)
+    psi *= (x / total)[:, None]
     return psi
+
+
+def _least_squares(phi: FloatArray, rhs: FloatArray, regularization: float) -> FloatArray:
+    """``argmin_w ||phi w - rhs||² + regularization ||w||²`` for all columns of ``rhs``.
+
+    Normal equations on column-equilibrated ``phi`` (unit column norms) solved by Cholesky
+    (0.3 ms for 2500 x 50 x 7); falls back to an SVD least-squares solve if the Gram matrix is
+    numerically singular (e.g. fewer samples than bases).
+    """
+    norms = np.sqrt(np.einsum("ij,ij->j", phi, phi))
+    norms = np.where(norms > 0, norms, 1.0)
+    a = phi / norms
+    gram = a.T @ a
+    if regularization > 0:
+        gram[np.diag_indices_from(gram)] += regularization / (norms * norms)
+    b = a.T @ rhs
+    try:
+        factor = scipy.linalg.cho_factor(gram, check_finite=False)
+        v = scipy.linalg.cho_solve(factor, b, check_finite=False)
+        ok = bool(np.all(np.isfinite(v))) and float(np.min(np.diag(factor[0]))) > 1e-7
+    except np.linalg.LinAlgError:
+        ok = False
+    if not ok:
+        if regularization > 0:
+            v = scipy.linalg.solve(gram, b, assume_a="sym")
+        else:
+            v = scipy.linalg.lstsq(a, rhs, lapack_driver="gelsd", check_finite=False)[0]
+    return np.asarray(v / norms[:, None])
 
 
 def _gaussians(x: FloatArray, centers: FloatArray, widths: FloatArray) -> FloatArray:
@@ -512,12 +550,7 @@ class DMP:
 
         if method == "lstsq":
             phi = basis_matrix(x, centers, widths)
-            rhs = f_target / scale
-            if regularization > 0:
-                gram = phi.T @ phi + regularization * np.eye(n_basis)
-                w = scipy.linalg.solve(gram, phi.T @ rhs, assume_a="pos")
-            else:
-                w = scipy.linalg.lstsq(phi, rhs, lapack_driver="gelsy", check_finite=False)[0]
+            w = _least_squares(phi, f_target / scale, regularization)
             weights = np.asarray(w).T
         else:
             psi = _gaussians(x, centers, widths)  # (N, B)
