@@ -63,3 +63,50 @@ honestly. The recording is the arm's measured joint motion at 250 Hz.
   ``op.press_mark()`` is called (e.g. by the TUI on the key press, which stamps the mark with
   ``robot.recording_sample()``). ``run.wait()`` joins and returns the mark index.
 """
+
+import os as _os
+
+# Headless rendering needs an offscreen GL backend chosen before mujoco is imported.
+if "MUJOCO_GL" not in _os.environ and not _os.environ.get("DISPLAY"):
+    _os.environ["MUJOCO_GL"] = "egl"
+    _os.environ.setdefault("PYOPENGL_PLATFORM", "egl")
+
+from dmp_teach.sim.checks import (
+    check_insertion,
+    check_stuck,
+    classify_geoms,
+    collision_contacts,
+    insertion_state,
+)
+from dmp_teach.sim.operator import HandPath, OperatorRun, VirtualOperator, plan
+from dmp_teach.sim.render import Camera, render_robot, save_png, storyboard
+from dmp_teach.sim.robot import (
+    JOINT_NAMES,
+    SCENARIOS,
+    HandScript,
+    Scenario,
+    SimRobot,
+    models_dir,
+)
+
+__all__ = [
+    "JOINT_NAMES",
+    "SCENARIOS",
+    "Camera",
+    "HandPath",
+    "HandScript",
+    "OperatorRun",
+    "Scenario",
+    "SimRobot",
+    "VirtualOperator",
+    "check_insertion",
+    "check_stuck",
+    "classify_geoms",
+    "collision_contacts",
+    "insertion_state",
+    "models_dir",
+    "plan",
+    "render_robot",
+    "save_png",
+    "storyboard",
+]

@@ -19,6 +19,7 @@ works in front of it at x ≈ 0.32, y sideways, +y = robot's left):
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 
 MODELS = Path(__file__).resolve().parent / "models"
@@ -29,9 +30,27 @@ HOLE_HALF = 0.0115
 CHAMFER = 0.008
 HOLE_DEPTH = 0.035
 PEG_RADIUS = 0.0095
-CASE_X = 0.32
-#: (case name, y) per scenario; the target case is the first.
-CASES = {"A": [("A", -0.10)], "B": [("left", 0.25), ("mid", 0.0), ("right", -0.25)]}
+#: Scenario B's cases stand on an arc of radius ``ARC_RADIUS`` around the robot's base axis
+#: (at -40°, 0°, +40°), so that the sideways motion keeps the reach and the joints move
+#: monotonically (a DMP's start-state generalisation then stays close to the demonstration).
+ARC_RADIUS = 0.38
+ARC_ANGLE = 40.0
+
+
+def _arc(deg: float) -> tuple[float, float]:
+    rad = math.radians(deg)
+    return round(ARC_RADIUS * math.cos(rad), 4), round(ARC_RADIUS * math.sin(rad), 4)
+
+
+#: (case name, x, y) per scenario; the target case is the first.
+CASES = {
+    "A": [("A", 0.30, -0.10)],
+    "B": [
+        ("left", *_arc(ARC_ANGLE)),
+        ("mid", *_arc(0.0)),
+        ("right", *_arc(-ARC_ANGLE)),
+    ],
+}
 #: cases with a button standing in them (static obstacles) per scenario.
 BUTTONS = {"A": [], "B": ["mid", "right"]}
 #: how deep a placed button's tip sits in its hole (m).
@@ -44,7 +63,7 @@ def _f(*v: float) -> str:
     return " ".join(f"{x:.6g}" for x in v)
 
 
-def case_xml(name: str, y: float) -> str:
+def case_xml(name: str, x: float, y: float) -> str:
     """One yellow case with a chamfered square hole, as a static body."""
     a, b, c, h = HOLE_HALF, HOLE_HALF + CHAMFER, CHAMFER, CASE_HALF
     floor_top = CASE_TOP - HOLE_DEPTH
@@ -56,7 +75,7 @@ def case_xml(name: str, y: float) -> str:
     m = (a + b) / 2
     off = t / 2**0.5  # move the box centre below the sloped surface by its half thickness
     lines = [
-        f'    <body name="case_{name}" pos="{_f(CASE_X, y, 0)}" childclass="case">',
+        f'    <body name="case_{name}" pos="{_f(x, y, 0)}" childclass="case">',
         f'      <geom name="hole_{name}_floor" type="box" pos="{_f(0, 0, floor_top / 2)}" '
         f'size="{_f(h, h, floor_top / 2)}"/>',
         f'      <geom name="hole_{name}_wall_px" type="box" pos="{_f((a + h) / 2, 0, wz)}" '
@@ -90,18 +109,20 @@ def case_xml(name: str, y: float) -> str:
     return "\n".join(lines)
 
 
-def button_xml(name: str, y: float) -> str:
+def button_xml(name: str, x: float, y: float) -> str:
     """A stop button standing in case ``name`` (a static obstacle), same shape as the peg."""
     tip = CASE_TOP - PLACED_DEPTH
     shaft_lo, shaft_hi = tip + PEG_RADIUS, tip + 0.0495 - 0.005
     head_lo, head_hi = tip + 0.0495, tip + 0.0695
     return "\n".join(
         [
-            f'    <body name="button_{name}" pos="{_f(CASE_X, y, 0)}">',
+            f'    <body name="button_{name}" pos="{_f(x, y, 0)}">',
             f'      <geom name="obstacle_{name}_shaft" class="obstacle" type="capsule" '
             f'fromto="{_f(0, 0, shaft_lo, 0, 0, shaft_hi)}" size="{PEG_RADIUS}"/>',
-            f'      <geom name="obstacle_{name}_head" class="obstacle" type="cylinder" '
-            f'fromto="{_f(0, 0, head_lo, 0, 0, head_hi)}" size="0.016"/>',
+            f'      <geom name="obstacle_{name}_head" class="obstacle" type="box" '
+            f'pos="{_f(0, 0, (head_lo + head_hi) / 2)}" size="{_f(0.015, 0.015, 0.01)}"/>',
+            f'      <geom name="obstacle_{name}_head_vis" class="obstacle_visual" type="cylinder" '
+            f'fromto="{_f(0, 0, head_lo, 0, 0, head_hi)}" size="0.016" rgba="0.15 0.15 0.15 1"/>',
             f'      <geom name="obstacle_{name}_cap" class="obstacle_visual" type="cylinder" '
             f'fromto="{_f(0, 0, head_hi - 0.004, 0, 0, head_hi + 0.002)}" size="0.012"/>',
             "    </body>",
@@ -111,20 +132,13 @@ def button_xml(name: str, y: float) -> str:
 
 def scene_xml(scenario: str) -> str:
     """The scene file of ``scenario``: the arm (included), the table and the cases."""
-    target = CASES[scenario][0][0]
-    ty = CASES[scenario][0][1]
-    bodies = [case_xml(n, y) for n, y in CASES[scenario]]
-    ymap = dict(CASES[scenario])
-    bodies += [button_xml(n, ymap[n]) for n in BUTTONS[scenario]]
+    target, tx, ty = CASES[scenario][0]
+    bodies = [case_xml(n, x, y) for n, x, y in CASES[scenario]]
+    where = {n: (x, y) for n, x, y in CASES[scenario]}
+    bodies += [button_xml(n, *where[n]) for n in BUTTONS[scenario]]
     body_text = "\n".join(bodies)
-    if scenario == "A":
-        overview = 'pos="1.05 0.55 0.62" xyaxes="-0.5 0.866 0 -0.38 -0.22 0.9"'
-        closeup = (
-            f'pos="{_f(CASE_X + 0.30, ty + 0.12, 0.22)}" xyaxes="-0.37 0.93 0 -0.3 -0.12 0.95"'
-        )
-    else:
-        overview = 'pos="1.15 0.0 0.62" xyaxes="0 1 0 -0.45 0 0.89"'
-        closeup = f'pos="{_f(CASE_X + 0.30, 0.05, 0.2)}" xyaxes="0 1 0 -0.3 0 0.95"'
+    overview = 'pos="1.2 0.0 0.66" xyaxes="0 1 0 -0.47 0 0.88"'
+    closeup = f'pos="{_f(tx + 0.30, ty, 0.25)}" xyaxes="0 1 0 -0.55 0 0.835"'
     return f"""<!-- Scenario {scenario} of Karlsson et al. (ICRA 2017). Generated by
      dmp_teach/sim/_generate_models.py; target case: {target}. -->
 <mujoco model="dmp-teach scenario {scenario}">
@@ -150,6 +164,8 @@ def scene_xml(scenario: str) -> str:
   </default>
 
   <asset>
+    <texture name="sky" type="skybox" builtin="gradient" rgb1="0.62 0.7 0.78" rgb2="0.16 0.18 0.22"
+             width="256" height="256"/>
     <texture name="grid" type="2d" builtin="checker" rgb1="0.78 0.78 0.76" rgb2="0.7 0.7 0.68"
              width="256" height="256"/>
     <material name="table" texture="grid" texrepeat="6 6" reflectance="0"/>
@@ -162,6 +178,7 @@ def scene_xml(scenario: str) -> str:
           contype="1" conaffinity="2"/>
     <camera name="overview" mode="fixed" {overview}/>
     <camera name="closeup" mode="fixed" {closeup}/>
+    <camera name="side" mode="fixed" pos="0.35 -1.0 0.45" xyaxes="1 0 0 0 0.35 0.94"/>
 {body_text}
   </worldbody>
 </mujoco>

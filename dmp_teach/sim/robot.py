@@ -38,6 +38,8 @@ from dmp_teach.sim.kinematics import DOWN_QUAT, Kinematics
 FloatArray = NDArray[np.float64]
 
 #: A hand script: robot clock (s) -> target pose of the tcp, position (3,) and quaternion (4,).
+#: A script may also have ``sample(ts) -> (pos (N, 3), quat (N, 4))`` for many times at once
+#: (used by the synchronous mode to evaluate a whole segment in one vectorised call).
 HandScript = Callable[[float], tuple[FloatArray, FloatArray]]
 
 JOINT_NAMES: tuple[str, ...] = (
@@ -94,8 +96,8 @@ class Scenario:
 
 Q_NOMINAL = np.array([0.0, -0.6, 0.0, -1.6, 0.0, 0.9, 0.0])
 SCENARIOS: dict[str, Scenario] = {
-    "A": Scenario("A", "scene_A.xml", "A", np.array([0.32, 0.15, 0.217]), Q_NOMINAL),
-    "B": Scenario("B", "scene_B.xml", "left", np.array([0.32, -0.25, 0.147]), Q_NOMINAL),
+    "A": Scenario("A", "scene_A.xml", "A", np.array([0.36, 0.15, 0.217]), Q_NOMINAL),
+    "B": Scenario("B", "scene_B.xml", "left", np.array([0.2911, -0.2443, 0.147]), Q_NOMINAL),
 }
 
 _WARNING_NAMES = {int(v): k for k, v in mujoco.mjtWarning.__members__.items() if k != "mjNWARNING"}
@@ -154,9 +156,12 @@ class SimRobot:
             dtype=int,
         )
         self._obstacle_visual_rgba = self.model.geom_rgba[self._obstacle_visual].copy()
+        self._vec = np.zeros(self.model.nv)
+        self._ff = np.zeros(self.model.nv)
         self._jacp = np.zeros((3, self.model.nv))
         self._jacr = np.zeros((3, self.model.nv))
         self._k_null = NULL_SPACE_STIFFNESS
+        self._tick_dt = PHYSICS_STEPS_PER_TICK * float(self.model.opt.timestep)
         self._lock = threading.RLock()
         self._clock = threading.Condition(self._lock)
         self._mode = "idle"  # idle | lead | execute
@@ -313,7 +318,7 @@ class SimRobot:
                     if k < n_ref:
                         self._set_ref(q_ref[k], qd_ref[k], qdd_ref[k])
                     else:
-                        self._set_ref(q_ref[-1], zero, zero)
+                        self._set_ref(q_ref[-1], zero, None)
                     self._step_tick()
                     meas[k] = self.data.qpos[: self._n]
                     tip[k] = self.data.site_xpos[self._tip]
@@ -332,7 +337,7 @@ class SimRobot:
                 pacer.wait(self.time)
             if done < total:  # stopped: hold where we are
                 with self._lock:
-                    self._set_ref(self.data.qpos[: self._n].copy(), zero, zero)
+                    self._set_ref(self.data.qpos[: self._n].copy(), zero, None)
         finally:
             with self._lock:
                 self._mode = "idle"
@@ -461,8 +466,19 @@ class SimRobot:
             raise RobotError("advance works in lead-through mode only; start lead-through first")
         if self.realtime_factor is None:
             with self._lock:
-                while self.data.time < t - 1e-9:
-                    self._lead_tick()
+                n_ticks = int(np.ceil((t - self.data.time) / self._tick_dt - 1e-6))
+                if n_ticks <= 0:
+                    return
+                hand = self._hand
+                sample = getattr(hand, "sample", None)
+                if sample is None:
+                    for _ in range(n_ticks):
+                        self._lead_tick()
+                    return
+                ts = self.data.time + self._tick_dt * np.arange(n_ticks)
+                poses, quats = sample(ts)
+                for k in range(n_ticks):
+                    self._lead_tick(poses[k], quats[k])
             return
         with self._clock:
             while self.data.time < t - 1e-9 and self._mode == "lead":
@@ -569,28 +585,30 @@ class SimRobot:
         if lead:
             self.data.ctrl[:] = 0.0
 
-    def _set_ref(self, q: FloatArray, qd: FloatArray, qdd: FloatArray) -> None:
+    def _set_ref(self, q: FloatArray, qd: FloatArray, qdd: FloatArray | None) -> None:
         n = self._n
-        self.data.ctrl[:n] = q
-        self.data.ctrl[n : 2 * n] = qd
-        ff = np.zeros(self.model.nv)
-        if np.any(qdd):
-            vec = np.zeros(self.model.nv)
-            vec[:n] = qdd
-            mujoco.mj_mulM(self.model, self.data, ff, vec)
-        self.data.qfrc_applied[:n] = ff[:n]
+        data = self.data
+        data.ctrl[:n] = q
+        data.ctrl[n : 2 * n] = qd
+        if qdd is None:
+            data.qfrc_applied[:n] = 0.0
+            return
+        self._vec[:n] = qdd
+        mujoco.mj_mulM(self.model, data, self._ff, self._vec)
+        data.qfrc_applied[:n] = self._ff[:n]
 
     def _step_tick(self) -> None:
-        t_before = self.data.time
-        mujoco.mj_step(self.model, self.data, nstep=PHYSICS_STEPS_PER_TICK)
+        """One control tick: 4 physics steps, then the stability guard."""
+        data = self.data
+        expected = data.time + self._tick_dt
+        mujoco.mj_step(self.model, data, nstep=PHYSICS_STEPS_PER_TICK)
         self._tick_count += 1
-        expected = t_before + PHYSICS_STEPS_PER_TICK * self.model.opt.timestep
-        if abs(self.data.time - expected) > 1e-6 or (
-            self._tick_count % 10 == 0 and not np.all(np.isfinite(self.data.qpos))
-        ):
+        if abs(data.time - expected) > 1e-6:  # MuJoCo resets the state when it diverges
             self._raise_unstable()
         if self._tick_count % 25 == 0:
-            for i, w in enumerate(self.data.warning):
+            if not np.isfinite(data.qpos.sum() + data.qvel.sum()):
+                self._raise_unstable()
+            for i, w in enumerate(data.warning):
                 if w.number:
                     self._raise_unstable(_WARNING_NAMES.get(i, str(i)))
 
@@ -609,17 +627,21 @@ class SimRobot:
         quat = np.asarray(quat, dtype=float).reshape(4)
         return pos, quat / np.linalg.norm(quat)
 
-    def _lead_tick(self) -> None:
-        if self._hand is not None:
-            pos, quat = self._eval_hand(self._hand, float(self.data.time))
-        else:
-            pos, quat = self._hand_pos, self._hand_quat
-        self.data.mocap_pos[self._hand_mocap] = pos
-        self.data.mocap_quat[self._hand_mocap] = quat
-        self._null_space_posture()
+    def _lead_tick(self, pos: FloatArray | None = None, quat: FloatArray | None = None) -> None:
+        """One lead-through tick; the hand pose is given, or taken from the hand/target."""
+        data = self.data
+        if pos is None or quat is None:
+            if self._hand is not None:
+                pos, quat = self._eval_hand(self._hand, float(data.time))
+            else:
+                pos, quat = self._hand_pos, self._hand_quat
+        data.mocap_pos[self._hand_mocap] = pos
+        data.mocap_quat[self._hand_mocap] = quat
+        if self._tick_count % 2 == 0:
+            self._null_space_posture()
         self._step_tick()
-        self._rec_t.append(float(self.data.time) - self._rec_t0)
-        self._rec_q.append(self.data.qpos[: self._n].copy())
+        self._rec_t.append(float(data.time) - self._rec_t0)
+        self._rec_q.append(data.qpos[: self._n].copy())
 
     def _null_space_posture(self) -> None:
         """The operator's other hand on the elbow: a joint spring towards the nominal posture,

@@ -23,6 +23,8 @@
   </default>
 
   <asset>
+    <texture name="sky" type="skybox" builtin="gradient" rgb1="0.62 0.7 0.78" rgb2="0.16 0.18 0.22"
+             width="256" height="256"/>
     <texture name="grid" type="2d" builtin="checker" rgb1="0.78 0.78 0.76" rgb2="0.7 0.7 0.68"
              width="256" height="256"/>
     <material name="table" texture="grid" texrepeat="6 6" reflectance="0"/>
@@ -33,9 +35,10 @@
            diffuse="0.6 0.6 0.6"/>
     <geom name="table" type="box" pos="0.3 0 -0.02" size="0.45 0.6 0.02" material="table"
           contype="1" conaffinity="2"/>
-    <camera name="overview" mode="fixed" pos="1.05 0.55 0.62" xyaxes="-0.5 0.866 0 -0.38 -0.22 0.9"/>
-    <camera name="closeup" mode="fixed" pos="0.62 0.02 0.22" xyaxes="-0.37 0.93 0 -0.3 -0.12 0.95"/>
-    <body name="case_A" pos="0.32 -0.1 0" childclass="case">
+    <camera name="overview" mode="fixed" pos="1.2 0.0 0.66" xyaxes="0 1 0 -0.47 0 0.88"/>
+    <camera name="closeup" mode="fixed" pos="0.6 -0.1 0.25" xyaxes="0 1 0 -0.55 0 0.835"/>
+    <camera name="side" mode="fixed" pos="0.35 -1.0 0.45" xyaxes="1 0 0 0 0.35 0.94"/>
+    <body name="case_A" pos="0.3 -0.1 0" childclass="case">
       <geom name="hole_A_floor" type="box" pos="0 0 0.0175" size="0.05 0.05 0.0175"/>
       <geom name="hole_A_wall_px" type="box" pos="0.03075 0 0.0485" size="0.01925 0.05 0.0135"/>
       <geom name="hole_A_wall_nx" type="box" pos="-0.03075 0 0.0485" size="0.01925 0.05 0.0135"/>

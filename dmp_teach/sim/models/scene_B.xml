@@ -23,6 +23,8 @@
   </default>
 
   <asset>
+    <texture name="sky" type="skybox" builtin="gradient" rgb1="0.62 0.7 0.78" rgb2="0.16 0.18 0.22"
+             width="256" height="256"/>
     <texture name="grid" type="2d" builtin="checker" rgb1="0.78 0.78 0.76" rgb2="0.7 0.7 0.68"
              width="256" height="256"/>
     <material name="table" texture="grid" texrepeat="6 6" reflectance="0"/>
@@ -33,9 +35,10 @@
            diffuse="0.6 0.6 0.6"/>
     <geom name="table" type="box" pos="0.3 0 -0.02" size="0.45 0.6 0.02" material="table"
           contype="1" conaffinity="2"/>
-    <camera name="overview" mode="fixed" pos="1.15 0.0 0.62" xyaxes="0 1 0 -0.45 0 0.89"/>
-    <camera name="closeup" mode="fixed" pos="0.62 0.05 0.2" xyaxes="0 1 0 -0.3 0 0.95"/>
-    <body name="case_left" pos="0.32 0.25 0" childclass="case">
+    <camera name="overview" mode="fixed" pos="1.2 0.0 0.66" xyaxes="0 1 0 -0.47 0 0.88"/>
+    <camera name="closeup" mode="fixed" pos="0.5911 0.2443 0.25" xyaxes="0 1 0 -0.55 0 0.835"/>
+    <camera name="side" mode="fixed" pos="0.35 -1.0 0.45" xyaxes="1 0 0 0 0.35 0.94"/>
+    <body name="case_left" pos="0.2911 0.2443 0" childclass="case">
       <geom name="hole_left_floor" type="box" pos="0 0 0.0175" size="0.05 0.05 0.0175"/>
       <geom name="hole_left_wall_px" type="box" pos="0.03075 0 0.0485" size="0.01925 0.05 0.0135"/>
       <geom name="hole_left_wall_nx" type="box" pos="-0.03075 0 0.0485" size="0.01925 0.05 0.0135"/>
@@ -51,7 +54,7 @@
       <geom name="hole_left_chamfer_ny" type="box" pos="0 -0.0176213 0.0638787" euler="-45 0 0" size="0.0195 0.00765685 0.003"/>
       <site name="hole_entry_left" pos="0 0 0.07" size="0.004" rgba="0 0.6 1 0.6" group="4"/>
     </body>
-    <body name="case_mid" pos="0.32 0 0" childclass="case">
+    <body name="case_mid" pos="0.38 0 0" childclass="case">
       <geom name="hole_mid_floor" type="box" pos="0 0 0.0175" size="0.05 0.05 0.0175"/>
       <geom name="hole_mid_wall_px" type="box" pos="0.03075 0 0.0485" size="0.01925 0.05 0.0135"/>
       <geom name="hole_mid_wall_nx" type="box" pos="-0.03075 0 0.0485" size="0.01925 0.05 0.0135"/>
@@ -67,7 +70,7 @@
       <geom name="hole_mid_chamfer_ny" type="box" pos="0 -0.0176213 0.0638787" euler="-45 0 0" size="0.0195 0.00765685 0.003"/>
       <site name="hole_entry_mid" pos="0 0 0.07" size="0.004" rgba="0 0.6 1 0.6" group="4"/>
     </body>
-    <body name="case_right" pos="0.32 -0.25 0" childclass="case">
+    <body name="case_right" pos="0.2911 -0.2443 0" childclass="case">
       <geom name="hole_right_floor" type="box" pos="0 0 0.0175" size="0.05 0.05 0.0175"/>
       <geom name="hole_right_wall_px" type="box" pos="0.03075 0 0.0485" size="0.01925 0.05 0.0135"/>
       <geom name="hole_right_wall_nx" type="box" pos="-0.03075 0 0.0485" size="0.01925 0.05 0.0135"/>
@@ -83,14 +86,16 @@
       <geom name="hole_right_chamfer_ny" type="box" pos="0 -0.0176213 0.0638787" euler="-45 0 0" size="0.0195 0.00765685 0.003"/>
       <site name="hole_entry_right" pos="0 0 0.07" size="0.004" rgba="0 0.6 1 0.6" group="4"/>
     </body>
-    <body name="button_mid" pos="0.32 0 0">
+    <body name="button_mid" pos="0.38 0 0">
       <geom name="obstacle_mid_shaft" class="obstacle" type="capsule" fromto="0 0 0.0495 0 0 0.0845" size="0.0095"/>
-      <geom name="obstacle_mid_head" class="obstacle" type="cylinder" fromto="0 0 0.0895 0 0 0.1095" size="0.016"/>
+      <geom name="obstacle_mid_head" class="obstacle" type="box" pos="0 0 0.0995" size="0.015 0.015 0.01"/>
+      <geom name="obstacle_mid_head_vis" class="obstacle_visual" type="cylinder" fromto="0 0 0.0895 0 0 0.1095" size="0.016" rgba="0.15 0.15 0.15 1"/>
       <geom name="obstacle_mid_cap" class="obstacle_visual" type="cylinder" fromto="0 0 0.1055 0 0 0.1115" size="0.012"/>
     </body>
-    <body name="button_right" pos="0.32 -0.25 0">
+    <body name="button_right" pos="0.2911 -0.2443 0">
       <geom name="obstacle_right_shaft" class="obstacle" type="capsule" fromto="0 0 0.0495 0 0 0.0845" size="0.0095"/>
-      <geom name="obstacle_right_head" class="obstacle" type="cylinder" fromto="0 0 0.0895 0 0 0.1095" size="0.016"/>
+      <geom name="obstacle_right_head" class="obstacle" type="box" pos="0 0 0.0995" size="0.015 0.015 0.01"/>
+      <geom name="obstacle_right_head_vis" class="obstacle_visual" type="cylinder" fromto="0 0 0.0895 0 0 0.1095" size="0.016" rgba="0.15 0.15 0.15 1"/>
       <geom name="obstacle_right_cap" class="obstacle_visual" type="cylinder" fromto="0 0 0.1055 0 0 0.1115" size="0.012"/>
     </body>
   </worldbody>

@@ -43,7 +43,7 @@
 
   <worldbody>
     <body name="torso" pos="0 0 0" childclass="yumi">
-      <geom name="torso_vis" class="visual_dark" type="box" pos="-0.05 0 0.125" size="0.09 0.12 0.125"/>
+      <geom name="torso_vis" class="visual" rgba="0.55 0.57 0.6 1" type="box" pos="-0.05 0 0.125" size="0.09 0.12 0.125"/>
       <geom name="torso" class="collision" type="box" pos="-0.05 0 0.125" size="0.09 0.12 0.125"/>
       <body name="yumi_link_1_l" pos="0 0 0.25" gravcomp="1">
         <inertial pos="0 0 0.05" mass="0.8" diaginertia="0.003 0.003 0.002"/>
@@ -91,7 +91,7 @@
                         <geom name="peg_head_vis" class="visual" type="cylinder" fromto="0 0 0.04 0 0 0.06" size="0.016" rgba="0.15 0.15 0.15 1"/>
                         <geom name="peg_cap_vis" class="visual" type="cylinder" fromto="0 0 0.034 0 0 0.042" size="0.012" rgba="0.85 0.05 0.05 1"/>
                         <geom name="peg_shaft_vis" class="visual" type="capsule" fromto="0 0 0.065 0 0 0.1" size="0.0095" rgba="0.15 0.15 0.15 1"/>
-                        <geom name="peg_head" class="collision" type="cylinder" fromto="0 0 0.04 0 0 0.06" size="0.016"/>
+                        <geom name="peg_head" class="collision" type="box" pos="0 0 0.05" size="0.015 0.015 0.01"/>
                         <geom name="peg_shaft" class="collision" type="capsule" fromto="0 0 0.065 0 0 0.1" size="0.0095"/>
                         <site name="peg_tip" pos="0 0 0.1095" size="0.003" rgba="1 0 0 0.8" group="4"/>
                       </body>

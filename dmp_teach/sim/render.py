@@ -1,0 +1,163 @@
+"""Offscreen pictures of the cell: single frames, PNG files and storyboards.
+
+Rendering uses ``mujoco.Renderer`` with an offscreen OpenGL context chosen by ``MUJOCO_GL``
+(``egl`` with Mesa's EGL, or ``osmesa``; :mod:`dmp_teach.sim` sets ``egl`` when the variable
+is unset and there is no display). Shadows and reflections are switched off (they dominate
+software-rendering time). When no context can be created, :class:`RenderingUnavailable`
+says what to install.
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Sequence
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+import mujoco
+import numpy as np
+from numpy.typing import NDArray
+
+from dmp_teach.errors import RenderingUnavailable
+
+if TYPE_CHECKING:
+    from dmp_teach.sim.robot import SimRobot
+
+Image = NDArray[np.uint8]
+
+DEFAULT_SIZE = (640, 480)
+
+
+class Camera:
+    """An offscreen renderer bound to one model (create once, render many frames).
+
+    Parameters
+    ----------
+    model : mujoco.MjModel
+    width, height : int
+        Image size in pixels (at most the model's offscreen buffer, 1280 × 960).
+    """
+
+    def __init__(self, model: mujoco.MjModel, width: int = 640, height: int = 480) -> None:
+        max_w, max_h = int(model.vis.global_.offwidth), int(model.vis.global_.offheight)
+        if not (0 < width <= max_w and 0 < height <= max_h):
+            raise RenderingUnavailable(
+                f"image size {width}x{height} is outside 1x1 .. {max_w}x{max_h}; "
+                "choose a smaller one"
+            )
+        try:
+            self.renderer = mujoco.Renderer(model, height=height, width=width)
+        except Exception as exc:  # any GL failure: say what to do
+            backend = os.environ.get("MUJOCO_GL", "(unset)")
+            raise RenderingUnavailable(
+                f"offscreen rendering is not available (MUJOCO_GL={backend}: {exc}); install "
+                "Mesa's EGL (apt-get install libegl1 libegl-mesa0) and set MUJOCO_GL=egl, or "
+                "install libosmesa6 and set MUJOCO_GL=osmesa (./scripts/run does this)"
+            ) from exc
+        flags = self.renderer.scene.flags
+        flags[mujoco.mjtRndFlag.mjRND_SHADOW] = False
+        flags[mujoco.mjtRndFlag.mjRND_REFLECTION] = False
+        self.model = model
+        self.option = mujoco.MjvOption()
+
+    def render(self, data: mujoco.MjData, camera: str | int = "overview") -> Image:
+        """RGB image, shape (height, width, 3), of ``data`` seen from ``camera``."""
+        if isinstance(camera, str) and camera != "free":
+            try:
+                cam: str | int = self.model.camera(camera).id
+            except KeyError as exc:
+                names = [self.model.camera(i).name for i in range(self.model.ncam)]
+                raise RenderingUnavailable(
+                    f"no camera {camera!r} in this scene; use one of {', '.join(names)} or free"
+                ) from exc
+        else:
+            cam = -1 if camera == "free" else camera
+        self.renderer.update_scene(data, camera=cam, scene_option=self.option)
+        return np.asarray(self.renderer.render(), dtype=np.uint8).copy()
+
+    def close(self) -> None:
+        """Release the GL context."""
+        self.renderer.close()
+
+
+def render_robot(
+    robot: SimRobot, camera: str = "overview", size: tuple[int, int] = DEFAULT_SIZE
+) -> Image:
+    """A frame of ``robot``'s current state (shape (h, w, 3)); the renderer is cached."""
+    cams: dict[tuple[int, int], Camera] = robot.__dict__.setdefault("_cameras", {})
+    if size not in cams:
+        cams[size] = Camera(robot.model, *size)
+    with robot._lock:
+        return cams[size].render(robot.data, camera)
+
+
+def save_png(image: Image, path: str | Path) -> Path:
+    """Write ``image`` (h, w, 3) as a PNG file; returns the path."""
+    import matplotlib
+
+    matplotlib.use("Agg", force=False)
+    import matplotlib.image as mpimg
+
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    mpimg.imsave(path, image)
+    return path
+
+
+def storyboard(
+    panels: Sequence[tuple[str, Image]],
+    path: str | Path,
+    *,
+    title: str | None = None,
+    columns: int | None = None,
+) -> Path:
+    """Compose captioned frames side by side (like the paper's photo panels) into a PNG.
+
+    Parameters
+    ----------
+    panels : sequence of (caption, image)
+        Frames of shape (h, w, 3), e.g. start, failure, correction, success.
+    path : path
+        Output PNG.
+    title : str, optional
+        A line above the panels.
+    columns : int, optional
+        Panels per row (default: all in one row up to 4).
+    """
+    if not panels:
+        raise ValueError("a storyboard needs at least one panel")
+    import matplotlib
+
+    matplotlib.use("Agg", force=False)
+    import matplotlib.pyplot as plt
+
+    n = len(panels)
+    cols = columns or min(n, 4)
+    rows = (n + cols - 1) // cols
+    h, w = panels[0][1].shape[:2]
+    scale = 3.6 / w * 100
+    fig, axes = plt.subplots(
+        rows,
+        cols,
+        figsize=(
+            cols * w * scale / 100,
+            rows * h * scale / 100 + 0.35 * rows + (0.4 if title else 0),
+        ),
+        dpi=150,
+        squeeze=False,
+    )
+    letters = "abcdefghijklmnopqrstuvwxyz"
+    for i, ax in enumerate(axes.ravel()):
+        ax.axis("off")
+        if i < n:
+            caption, image = panels[i]
+            ax.imshow(image)
+            ax.set_title(f"({letters[i]}) {caption}", fontsize=8, loc="left")
+    if title:
+        fig.suptitle(title, fontsize=10)
+    fig.tight_layout()
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path)
+    plt.close(fig)
+    return path
