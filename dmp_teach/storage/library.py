@@ -481,7 +481,11 @@ class Library:
 
     @contextmanager
     def transaction(self) -> Iterator[sqlite3.Connection]:
-        """Group several writes into one transaction (all or nothing); nests."""
+        """Group several writes into one transaction (all or nothing).
+
+        Nested transactions (and the write methods called inside) are savepoints: an inner
+        failure that the caller catches undoes only the inner part.
+        """
         with self._write() as conn:
             yield conn
 
@@ -491,10 +495,17 @@ class Library:
             conn = self._conn
             if conn is None:
                 raise StorageError(f"library {self.path} is closed")
-            if self._depth:
+            if self._depth:  # nested: a savepoint, so a failed inner write undoes only itself
                 self._depth += 1
+                name = f"sp{self._depth}"
+                conn.execute(f"SAVEPOINT {name}")
                 try:
                     yield conn
+                    conn.execute(f"RELEASE {name}")
+                except BaseException:
+                    conn.execute(f"ROLLBACK TO {name}")
+                    conn.execute(f"RELEASE {name}")
+                    raise
                 finally:
                     self._depth -= 1
                 return

@@ -141,6 +141,12 @@ def test_transaction_is_all_or_nothing(lib: Library) -> None:
         lib.add_dmp(dmp_doc(seed=1), name="a", origin="demonstration")
         lib.add_dmp(dmp_doc(seed=2), name="b", origin="demonstration")
     assert len(lib.list_dmps()) == 2
+    with lib.transaction():
+        lib.add_dmp(dmp_doc(seed=3), name="c", origin="demonstration")
+        with pytest.raises(RuntimeError), lib.transaction():  # inner part undone alone
+            lib.add_dmp(dmp_doc(seed=4), name="d", origin="demonstration")
+            raise RuntimeError("inner")
+    assert [d.name for d in lib.list_dmps()] == ["a", "b", "c"]
 
 
 def test_delete_refuses_dependents_then_trash_and_restore(lib: Library) -> None:
