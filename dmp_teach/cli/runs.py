@@ -123,7 +123,11 @@ def run_demo(args: argparse.Namespace) -> int:
         )
         if session.correction is not None:
             files = write_figures(
-                session, robot, out, title=f"Scenario {args.scenario}, seed {args.seed}"
+                session,
+                robot,
+                out,
+                title=f"Scenario {args.scenario}, seed {args.seed}",
+                on_warning=lambda text: print(f"dmp-teach demo: {text}", file=sys.stderr),
             )
             for f in files:
                 print(f"wrote {f}")

@@ -63,10 +63,14 @@ Events
 Attributes for plots (``None`` when not known)
     ``dmp`` / ``dmp_id`` / ``dmp_parent_id`` (current DMP), ``demonstration`` /
     ``demonstration_id``, ``reference`` (the rollout streamed), ``evaluation`` /
-    ``evaluation_id`` (the executed motion; ``deficient`` is the same once rejected),
-    ``corrective`` / ``corrective_id``, ``mark_sample`` / ``mark_time``, ``correction`` (the
-    engine's result: ``cut_index``, ``mark_index``, ``y_dr``, ``y_m``, ``y_cr``, ``merged``),
-    ``correction_id``, ``task_result`` / ``proposed_success`` / ``evaluation_stopped``.
+    ``evaluation_id`` (the executed motion of the *latest* evaluation), ``deficient`` /
+    ``deficient_id`` (the rejected evaluation being, or last, corrected — kept after the
+    modified DMP is evaluated, so plots can show deficient and resulting together; cleared by a
+    new demonstration, undo, select_dmp, reset), ``corrective`` / ``corrective_id``,
+    ``mark_sample`` / ``mark_time``, ``correction`` (the engine's result: ``cut_index``,
+    ``auto_cut_index``, ``mark_index``, ``y_dr``, ``y_m``, ``y_cr``, ``merged``, ``gap``,
+    ``lam``), ``correction_id``, ``task_result`` / ``proposed_success`` /
+    ``evaluation_stopped``, ``resume_note``.
 
 Threading
     One thread owns the session and fires every trigger (the TUI's worker). Only
@@ -84,7 +88,8 @@ Persistence
 
 Headless runs
     :mod:`.scripted` runs the whole loop with the simulation's virtual operator
-    (``run_trial``), used by ``dmp-teach demo`` / ``experiment`` and the tests.
+    (``make_sim_session``, ``run_trial``, ``write_figures``), used by ``dmp-teach demo`` /
+    ``experiment`` and the tests; :mod:`.plots` draws the paper-style figures.
 """
 
 from dmp_teach.workflow.events import (

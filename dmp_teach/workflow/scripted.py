@@ -21,7 +21,7 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
 
-from dmp_teach.errors import DmpTeachError
+from dmp_teach.errors import DmpTeachError, RenderingUnavailable
 from dmp_teach.robot import TaskResult
 from dmp_teach.workflow import machine as m
 from dmp_teach.workflow.session import TeachingSession
@@ -194,12 +194,20 @@ def make_sim_session(
     return robot, operator, session
 
 
-def write_figures(session: TeachingSession, robot: Any, out: Any, *, title: str = "") -> list[Any]:
+def write_figures(
+    session: TeachingSession,
+    robot: Any,
+    out: Any,
+    *,
+    title: str = "",
+    on_warning: Callable[[str], None] | None = None,
+) -> list[Any]:
     """The paper-style figures of the session's last correction, and the storyboard.
 
     Writes ``joints.png`` and ``tool_path.png`` (deficient / corrective / modified /
     resulting, both separation points) and ``storyboard.png`` (the simulation's picture panels)
-    into directory ``out``; returns the paths written.
+    into directory ``out``; returns the paths written. Without offscreen rendering the
+    storyboard is skipped with ``on_warning(message)`` (raised when ``on_warning`` is None).
     """
     from pathlib import Path
 
@@ -239,7 +247,12 @@ def write_figures(session: TeachingSession, robot: Any, out: Any, *, title: str 
             )
         )
     if hasattr(robot, "model"):
-        files.append(write_storyboard(session, robot, out / "storyboard.png", title=title))
+        try:
+            files.append(write_storyboard(session, robot, out / "storyboard.png", title=title))
+        except RenderingUnavailable as exc:
+            if on_warning is None:
+                raise
+            on_warning(f"no storyboard: {exc}")
     return files
 
 

@@ -61,3 +61,20 @@ def test_experiment_json_and_temporary_library(
 def test_experiment_rejects_zero_trials(capsys: pytest.CaptureFixture[str]) -> None:
     assert main(["experiment", "--scenario", "A", "--trials", "0"]) == 2
     assert "--trials must be at least 1" in capsys.readouterr().err
+
+
+def test_demo_without_offscreen_rendering_still_plots(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch
+) -> None:
+    from dmp_teach.errors import RenderingUnavailable
+    from dmp_teach.sim import render
+
+    def no_gl(*_a: object, **_k: object) -> None:
+        raise RenderingUnavailable("offscreen rendering is not available (test)")
+
+    monkeypatch.setattr(render, "Camera", no_gl)
+    out = tmp_path / "figs"
+    args = ["demo", "--scenario", "A", "--db", str(tmp_path / "l.sqlite"), "--out", str(out)]
+    assert main(args) == 0
+    assert "no storyboard: offscreen rendering is not available" in capsys.readouterr().err
+    assert (out / "tool_path.png").exists() and not (out / "storyboard.png").exists()
