@@ -30,11 +30,15 @@ API (all ids are ``int``; every write is one committed transaction)::
         lib.get_trajectory(tr.id)                 # TrajectoryRecord; .to_trajectory()
         lib.list_trajectories(dmp_id=None, kind=None)         # list[TrajectorySummary]
         # corrections (stores the resulting DMP and merged trajectory in the same transaction)
-        cr = lib.add_correction(parent_dmp_id=..., deficient_id=..., corrective_id=...,
+        cr = lib.add_correction(parent_dmp_id=None, deficient_id=..., corrective_id=...,
                                 mark_time=..., mark_sample=..., auto_cut=..., final_cut=...,
-                                lam=..., cut_time=None, limits=None,
+                                lam=..., cut_time=None, gap=None, suggested_mark=False,
+                                limits=None,
                                 result_dmp=new_dmp, result_name=None, result_context=None,
                                 merged=merged_traj, note="")     # or result_dmp_id=, merged_id=
+        cr = lib.add_correction_result(result, deficient_id=..., corrective_id=...,
+                                       parent_dmp_id=None, name=None, context=None,
+                                       limits=None, note="")   # a dmp.correct() result
         lib.get_correction(cr.id); lib.list_corrections(dmp_id=None)
         # the workflow's session (whole state each time + optional event, one transaction)
         s = lib.save_session(state="idle", session_id=None, ids={"current_dmp_id": None},
@@ -57,8 +61,8 @@ context: DmpContext, parameters: DmpParameters, content_hash, deleted_at``),
 description``), :class:`DmpParameters` (exactly ``DMP.to_dict()``), :class:`TrajectoryRecord`
 (``id, kind, joint_names, t, y, yd, ydd, created_at, dmp_id, source, note, deleted_at``),
 :class:`CorrectionRecord` (``id, created_at, parent_dmp_id, deficient_id, corrective_id,
-mark_time, mark_sample, auto_cut, final_cut, cut_time, lam, limits, result_dmp_id, merged_id,
-note``), :class:`SessionRecord` (``id, state, ids, pending_mark: PendingMark(time, sample),
+mark_time, mark_sample, suggested_mark, auto_cut, final_cut, cut_time, gap, lam, limits,
+result_dmp_id, merged_id, note``), :class:`SessionRecord` (``id, state, ids, pending_mark: PendingMark(time, sample),
 data, created_at, updated_at, events: tuple[SessionEvent(seq, at, name, from_state, to_state,
 data)]``).
 """

@@ -38,6 +38,7 @@ from urllib.request import pathname2url
 import numpy as np
 import platformdirs
 
+from dmp_teach.dmp.correction import CorrectionResult
 from dmp_teach.dmp.trajectory import TRAJECTORY_KINDS, Trajectory
 from dmp_teach.errors import InvalidParameters, InvalidRecord, RecordNotFound, StorageError
 from dmp_teach.storage.models import (
@@ -122,7 +123,7 @@ CREATE TABLE trajectory_data (
 CREATE TABLE corrections (
     id            INTEGER PRIMARY KEY AUTOINCREMENT,
     created_at    TEXT NOT NULL,
-    parent_dmp_id INTEGER NOT NULL REFERENCES dmps(id),
+    parent_dmp_id INTEGER REFERENCES dmps(id),
     deficient_id  INTEGER NOT NULL REFERENCES trajectories(id),
     corrective_id INTEGER NOT NULL REFERENCES trajectories(id),
     result_dmp_id INTEGER REFERENCES dmps(id),
@@ -1038,7 +1039,7 @@ class Library:
     def add_correction(
         self,
         *,
-        parent_dmp_id: int,
+        parent_dmp_id: int | None,
         deficient_id: int,
         corrective_id: int,
         mark_time: float,
@@ -1047,6 +1048,8 @@ class Library:
         final_cut: int,
         lam: float,
         cut_time: float | None = None,
+        gap: float | None = None,
+        suggested_mark: bool = False,
         limits: Mapping[str, Any] | None = None,
         result_dmp_id: int | None = None,
         result_dmp: Any = None,
@@ -1081,6 +1084,8 @@ class Library:
                 "auto_cut": auto_cut,
                 "final_cut": final_cut,
                 "cut_time": cut_time,
+                "gap": gap,
+                "suggested_mark": suggested_mark,
                 "lam": lam,
                 "limits": None if limits is None else _jsonable(limits),
                 "result_dmp_id": result_dmp_id,
@@ -1090,7 +1095,10 @@ class Library:
             "correction record",
         )
         with self._write() as conn:
-            self._require(conn, "dmps", parent_dmp_id, "parent DMP")
+            parent = None
+            if parent_dmp_id is not None:
+                self._require(conn, "dmps", parent_dmp_id, "parent DMP")
+                parent = self.get_dmp(parent_dmp_id, include_deleted=True)
             self._require(conn, "trajectories", deficient_id, "deficient trajectory")
             self._require(conn, "trajectories", corrective_id, "corrective trajectory")
             if result_dmp_id is not None:
@@ -1098,13 +1106,14 @@ class Library:
             if merged_id is not None:
                 self._require(conn, "trajectories", merged_id, "merged trajectory")
             if result_dmp is not None:
-                parent = self.get_dmp(parent_dmp_id, include_deleted=True)
+                if result_context is None and parent is not None:
+                    result_context = parent.context
                 stored = self.add_dmp(
                     result_dmp,
-                    name=result_name or parent.name,
+                    name=result_name or (parent.name if parent else "corrected DMP"),
                     origin="correction",
                     parent_id=parent_dmp_id,
-                    context=result_context if result_context is not None else parent.context,
+                    context=result_context,
                 )
                 draft = draft.model_copy(update={"result_dmp_id": stored.id})
             if merged is not None:
@@ -1127,6 +1136,41 @@ class Library:
             )
             assert cur.lastrowid is not None
             return draft.model_copy(update={"id": int(cur.lastrowid)})
+
+    def add_correction_result(
+        self,
+        result: CorrectionResult,
+        *,
+        deficient_id: int,
+        corrective_id: int,
+        parent_dmp_id: int | None = None,
+        name: str | None = None,
+        context: DmpContext | Mapping[str, Any] | None = None,
+        limits: Mapping[str, Any] | None = None,
+        note: str = "",
+    ) -> CorrectionRecord:
+        """Store what :func:`dmp_teach.dmp.correct` produced, in one transaction: the modified
+        DMP (``origin="correction"``, parent ``parent_dmp_id``), the merged trajectory and the
+        correction record (mark, automatic and final cut, ``lam``, ``gap``, ``limits``)."""
+        return self.add_correction(
+            parent_dmp_id=parent_dmp_id,
+            deficient_id=deficient_id,
+            corrective_id=corrective_id,
+            mark_time=float(result.mark_time),
+            mark_sample=int(result.mark_index),
+            suggested_mark=bool(result.suggested),
+            auto_cut=int(result.auto_cut_index),
+            final_cut=int(result.cut_index),
+            cut_time=float(result.cut_time),
+            gap=float(result.gap),
+            lam=float(result.lam),
+            limits=limits,
+            result_dmp=result.dmp,
+            result_name=name,
+            result_context=context,
+            merged=result.merged,
+            note=note,
+        )
 
     def _correction_from_row(self, row: tuple[Any, ...]) -> CorrectionRecord:
         id_, text = row

@@ -393,21 +393,27 @@ class CorrectionRecord(_Record):
 
     ``auto_cut`` is the automatic cut ``M = argmin_k ||y_d[k] - y_cr[0]||`` (sample index in the
     deficient trajectory); ``final_cut`` the index actually used (differs when the operator
-    overrode it with a cut time). ``mark_time``/``mark_sample`` locate the separation mark in
-    the corrective recording. ``limits`` are the limits passed to the smoothing QP, as JSON
-    (e.g. ``{"position_lower": [...], "position_upper": [...], "velocity": [...]}``).
+    overrode it with a cut time); ``cut_time`` the deficient-clock time of the final cut.
+    ``mark_time``/``mark_sample`` locate the separation mark in the corrective recording
+    (``suggested_mark``: it was suggested, not pressed). ``gap`` is the paper's ``d_m =
+    ||y_d[M_auto] - y_cr[0]||`` (rad). ``limits`` are the limits given to the smoothing QP, as
+    JSON (``{"position_lower": [...], "position_upper": [...], "velocity": [...]}``).
+    ``parent_dmp_id`` is ``None`` when the deficient motion did not come from a stored DMP
+    (e.g. ``dmp-teach modify`` on CSV files).
     """
 
     id: int
     created_at: AwareDatetime
-    parent_dmp_id: int
+    parent_dmp_id: int | None = None
     deficient_id: int
     corrective_id: int
     mark_time: float = Field(allow_inf_nan=False)
     mark_sample: int = Field(ge=0)
+    suggested_mark: bool = False
     auto_cut: int = Field(ge=0)
     final_cut: int = Field(ge=0)
     cut_time: float | None = None
+    gap: float | None = None
     lam: float = Field(ge=0, allow_inf_nan=False)
     limits: dict[str, Any] | None = None
     result_dmp_id: int | None = None

@@ -76,3 +76,42 @@ def test_derive_uses_the_engines_goal_and_tau_change(tmp_path: Path, fitted: DMP
         assert new.to_dmp().rollout(0.004).y.tobytes() == expected.y.tobytes()
         assert lib.get_dmp(base.id).parameters.tau == fitted.tau  # the old one stays
         assert [s.dmp.id for s in lib.lineage(new.id)] == [base.id, new.id]
+
+
+def test_correction_result_is_stored_with_its_dmp_and_merged(tmp_path: Path, fitted: DMP) -> None:
+    from dmp_teach.dmp import Trajectory, correct
+
+    deficient = fitted.rollout(0.004).with_kind("deficient")
+    y_d, n = deficient.y, deficient.n_samples
+    k = int(0.6 * n)
+    back = y_d[::-1][: n - k]  # lead the arm back along the faulty path to sample k
+    new_goal = y_d[-1] + 0.05
+    ramp = np.linspace(0.0, 1.0, 400)[:, None]
+    forward = y_d[k] + ramp * (new_goal - y_d[k])
+    y_c = np.vstack([back, forward[1:]])
+    t_c = np.arange(y_c.shape[0]) * 0.004
+    corrective = Trajectory(t_c, y_c, fitted.joint_names, "corrective")
+    mark_time = float(t_c[back.shape[0] - 1])
+    result = correct(deficient, corrective, mark_time, lam=100.0)
+    with Library.open(tmp_path / "lib.sqlite3") as lib:
+        parent = lib.add_dmp(fitted, name="demo", origin="demonstration")
+        d = lib.add_trajectory(deficient, dmp_id=parent.id)
+        c = lib.add_trajectory(corrective)
+        rec = lib.add_correction_result(
+            result, deficient_id=d.id, corrective_id=c.id, parent_dmp_id=parent.id
+        )
+        assert rec.auto_cut == result.auto_cut_index and rec.final_cut == result.cut_index
+        assert rec.mark_sample == result.mark_index and rec.lam == 100.0
+        assert rec.gap == pytest.approx(result.gap) and not rec.suggested_mark
+        new = lib.get_dmp(rec.result_dmp_id or 0)
+        assert new.origin == "correction" and new.parent_id == parent.id
+        assert new.to_dmp().rollout(0.004).y.tobytes() == result.dmp.rollout(0.004).y.tobytes()
+        merged = lib.get_trajectory(rec.merged_id or 0)
+        assert merged.kind == "merged" and merged.y.tobytes() == result.merged.y.tobytes()
+        steps = lib.lineage(new.id)
+        assert [s.dmp.id for s in steps] == [parent.id, new.id]
+        assert steps[1].correction == rec
+        # a correction of motions that did not come from a stored DMP (files)
+        orphan = lib.add_correction_result(result, deficient_id=d.id, corrective_id=c.id)
+        assert orphan.parent_dmp_id is None
+        assert lib.get_dmp(orphan.result_dmp_id or 0).name == "corrected DMP"
