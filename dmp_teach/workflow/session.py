@@ -534,8 +534,24 @@ class TeachingSession:
         return sample
 
     def finish_correction(self) -> str:
-        """Stop recording, save the corrective demonstration, then modify the DMP (automatic)."""
+        """Stop recording, save the corrective demonstration, then modify the DMP (automatic).
+
+        Raises
+        ------
+        CorrectionError
+            Nothing was recorded after the mark yet; the recording goes on, nothing changes.
+        """
         self._require("finish_correction")
+        assert self.mark_sample is not None
+        newest = int(self.robot.recording_sample())
+        if self.mark_sample >= newest - 1:
+            message = (
+                f"cannot finish the correction yet: the separation mark (sample {self.mark_sample})"
+                f" is at the end of the recording (sample {newest}); lead the arm along the right "
+                "ending first, then press f (the recording goes on)"
+            )
+            self._log(message, "warning")
+            raise CorrectionError(message)
         recording = self.robot.stop_lead_through().with_kind("corrective")
         self.corrective = recording
         self.corrective_id = self._save_recording(recording, "corrective", dmp_id=self.dmp_id)

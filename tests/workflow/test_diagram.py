@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import subprocess
 import sys
+from pathlib import Path
 
 from dmp_teach.workflow import diagram
 from dmp_teach.workflow import machine as m
@@ -27,11 +28,15 @@ def test_every_transition_is_drawn() -> None:
     assert "creating_dmp --> ready: (fitted, automatic)" in text
 
 
-def test_check_mode_detects_a_stale_file(tmp_path) -> None:  # type: ignore[no-untyped-def]
+def test_check_mode_detects_a_stale_file(tmp_path: Path) -> None:
     path = tmp_path / "d.md"
     path.write_text("old\n")
-    cmd = [sys.executable, "-m", "dmp_teach.workflow.diagram", str(path)]
-    assert subprocess.run([*cmd, "--check"], capture_output=True).returncode == 1
-    assert subprocess.run(cmd, capture_output=True).returncode == 0
-    assert subprocess.run([*cmd, "--check"], capture_output=True).returncode == 0
+    assert diagram.main([str(path), "--check"]) == 1
+    assert diagram.main([str(path)]) == 0
+    assert diagram.main([str(path), "--check"]) == 0
     assert path.read_text() == diagram.document()
+
+
+def test_module_entry_point_checks_the_committed_file() -> None:
+    cmd = [sys.executable, "-m", "dmp_teach.workflow.diagram", "--check"]
+    assert subprocess.run(cmd, capture_output=True).returncode == 0

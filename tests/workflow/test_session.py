@@ -158,6 +158,9 @@ def test_finish_correction_needs_a_mark(session: TeachingSession, robot: FakeRob
         session.mark_separation(20)
     assert session.mark_sample == 19
     assert "f" in session.next_step()
+    with pytest.raises(CorrectionError, match="lead the arm along the right ending first"):
+        session.finish_correction()
+    assert session.state == "correcting" and robot.lead_through
 
 
 def test_limit_violation_refused_before_robot_moves(
