@@ -1,9 +1,342 @@
-"""`dmp-teach` subcommands: files (being written; registers nothing yet)."""
+"""`dmp-teach fit | rollout | modify`: DMPs from and to files (CSV recordings, JSON DMPs).
+
+File formats: ``docs/formats.md`` (CSV ``dmp-teach/csv`` v1, DMP JSON ``dmp-teach/dmp`` v1).
+"""
 
 from __future__ import annotations
 
 import argparse
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+
+from dmp_teach.cli.common import parse_floats
+from dmp_teach.dmp import DMP, CorrectionResult, Trajectory, correct, read_csv, write_csv
+from dmp_teach.errors import DmpTeachError, InvalidParameters
+
+# --------------------------------------------------------------------------------------------
+# DMP JSON files
+# --------------------------------------------------------------------------------------------
+
+
+def load_dmp(path: str | Path) -> DMP:
+    """Read a DMP JSON file (``dmp-teach/dmp``); clear errors for every user mistake."""
+    p = Path(path)
+    try:
+        text = p.read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise InvalidParameters(f"{p}: no such file") from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise InvalidParameters(f"{p}: cannot read ({exc})") from None
+    try:
+        data = json.loads(text)
+    except json.JSONDecodeError as exc:
+        raise InvalidParameters(
+            f"{p}: not valid JSON (line {exc.lineno}, column {exc.colno}: {exc.msg})"
+        ) from None
+    try:
+        return DMP.from_dict(data)
+    except InvalidParameters as exc:
+        raise InvalidParameters(f"{p}: {exc}") from None
+
+
+def save_dmp(path: str | Path, dmp: DMP) -> None:
+    """Write ``dmp`` as a DMP JSON file (floats round-trip exactly)."""
+    p = Path(path)
+    try:
+        p.write_text(json.dumps(dmp.to_dict(), indent=1) + "\n", encoding="utf-8")
+    except OSError as exc:
+        raise DmpTeachError(f"{p}: cannot write ({exc.strerror or exc})") from None
+
+
+# --------------------------------------------------------------------------------------------
+# parsers
+# --------------------------------------------------------------------------------------------
+
+
+def _positive_float(text: str) -> float:
+    try:
+        v = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
+    if not (math.isfinite(v) and v > 0):
+        raise argparse.ArgumentTypeError(f"expected a positive number, got {text!r}")
+    return v
+
+
+def _nonneg_float(text: str) -> float:
+    try:
+        v = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
+    if not (math.isfinite(v) and v >= 0):
+        raise argparse.ArgumentTypeError(f"expected a number >= 0, got {text!r}")
+    return v
+
+
+def _finite_float(text: str) -> float:
+    try:
+        v = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
+    if not math.isfinite(v):
+        raise argparse.ArgumentTypeError(f"expected a finite number, got {text!r}")
+    return v
+
+
+def _positive_int(text: str) -> int:
+    try:
+        v = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a whole number, got {text!r}") from None
+    if v < 1:
+        raise argparse.ArgumentTypeError(f"expected a positive whole number, got {text!r}")
+    return v
+
+
+def add_fit_options(parser: argparse.ArgumentParser) -> None:
+    """``--basis`` and ``--method`` (shared by ``fit`` and ``modify``)."""
+    parser.add_argument(
+        "--basis",
+        type=_positive_int,
+        default=50,
+        metavar="N",
+        help="Gaussian basis functions per joint (default 50)",
+    )
+    parser.add_argument(
+        "--method",
+        choices=("lstsq", "lwr"),
+        default="lstsq",
+        help="weight fit: global least squares (default) or the paper's locally weighted "
+        "regression",
+    )
 
 
 def register(sub: argparse._SubParsersAction, root: argparse.ArgumentParser) -> None:
-    """Add this module's subcommands to ``sub``."""
+    """Add ``fit``, ``rollout`` and ``modify`` to ``sub``."""
+    p = sub.add_parser(
+        "fit",
+        help="fit a DMP to a demonstration CSV",
+        description="Fit a DMP to a recorded demonstration (CSV: header 't,<joint>,...').",
+    )
+    p.add_argument("demo", metavar="DEMO.csv", help="demonstration recording")
+    p.add_argument("-o", "--output", required=True, metavar="DMP.json", help="DMP file to write")
+    add_fit_options(p)
+    p.add_argument(
+        "--smoothing-window",
+        type=_nonneg_float,
+        default=0.1,
+        metavar="S",
+        help="Savitzky-Golay differentiator window in seconds (default 0.1; 0 = none)",
+    )
+    p.set_defaults(func=cmd_fit)
+
+    p = sub.add_parser(
+        "rollout",
+        help="generate the trajectory of a DMP as CSV",
+        description="Roll a DMP out into a trajectory CSV (optionally with a new goal or tau).",
+    )
+    p.add_argument("dmp", metavar="DMP.json", help="DMP file")
+    p.add_argument("-o", "--output", required=True, metavar="TRAJ.csv", help="CSV to write")
+    p.add_argument(
+        "--dt", type=_positive_float, default=0.004, metavar="S", help="sample period (0.004)"
+    )
+    p.add_argument("--goal", metavar="q1,q2,...", help="new goal, one value per joint (rad)")
+    p.add_argument("--start", metavar="q1,q2,...", help="new start y0, one value per joint")
+    p.add_argument("--tau", type=_positive_float, metavar="S", help="new duration tau in seconds")
+    p.add_argument(
+        "--duration",
+        type=_nonneg_float,
+        metavar="S",
+        help="length of the rollout in seconds (default: tau)",
+    )
+    p.set_defaults(func=cmd_rollout)
+
+    p = sub.add_parser(
+        "modify",
+        help="correct a DMP from a deficient and a corrective recording",
+        description=(
+            "Interpret a corrective demonstration (Karlsson et al. 2017): keep the deficient "
+            "motion up to the sample nearest the mark, smooth the junction, append the "
+            "corrective part from the mark on, and fit the modified DMP."
+        ),
+    )
+    p.add_argument("--deficient", required=True, metavar="D.csv", help="deficient recording")
+    p.add_argument("--corrective", required=True, metavar="C.csv", help="corrective recording")
+    p.add_argument(
+        "--mark-time",
+        type=_finite_float,
+        metavar="T",
+        help="separation mark (s, corrective clock); omitted: a suggestion is used and printed",
+    )
+    p.add_argument(
+        "--cut-time",
+        type=_finite_float,
+        metavar="T2",
+        help="keep the deficient motion up to the sample nearest T2 instead of the automatic cut",
+    )
+    p.add_argument(
+        "--smoothing",
+        type=_nonneg_float,
+        metavar="LAMBDA",
+        help="smoothing weight lambda (default (0.2 s / sample period)^4)",
+    )
+    p.add_argument("-o", "--output", required=True, metavar="NEW.json", help="DMP file to write")
+    p.add_argument("--merged-out", metavar="MERGED.csv", help="also write the merged trajectory")
+    p.add_argument("--plot", metavar="FIG.png", help="draw the correction (matplotlib)")
+    add_fit_options(p)
+    p.set_defaults(func=cmd_modify)
+
+
+# --------------------------------------------------------------------------------------------
+# commands
+# --------------------------------------------------------------------------------------------
+
+
+def cmd_fit(args: argparse.Namespace) -> int:
+    """``dmp-teach fit``."""
+    demo = read_csv(args.demo, "demonstration")
+    dmp = DMP.fit_trajectory(
+        demo, n_basis=args.basis, method=args.method, smoothing_window=args.smoothing_window
+    )
+    save_dmp(args.output, dmp)
+    print(dmp.summary())
+    print(f"wrote {args.output}")
+    return 0
+
+
+def _vector(text: str | None, n: int, what: str) -> np.ndarray | None:
+    if text is None:
+        return None
+    v = parse_floats(text, what)
+    if v.shape[0] != n:
+        raise InvalidParameters(f"{what} needs {n} values (one per joint), got {v.shape[0]}")
+    return v
+
+
+def cmd_rollout(args: argparse.Namespace) -> int:
+    """``dmp-teach rollout``."""
+    dmp = load_dmp(args.dmp)
+    goal = _vector(args.goal, dmp.n_dims, "--goal")
+    y0 = _vector(args.start, dmp.n_dims, "--start")
+    traj = dmp.rollout(dt=args.dt, goal=goal, y0=y0, tau=args.tau, duration=args.duration)
+    write_csv(args.output, traj)
+    print(
+        f"wrote {args.output}: {traj.n_samples} samples x {traj.n_dims} joints, "
+        f"{traj.duration:.4g} s at dt = {args.dt:g} s"
+    )
+    return 0
+
+
+def cmd_modify(args: argparse.Namespace) -> int:
+    """``dmp-teach modify``."""
+    deficient = read_csv(args.deficient, "deficient")
+    corrective = read_csv(args.corrective, "corrective")
+    result = correct(
+        deficient,
+        corrective,
+        args.mark_time,
+        lam=args.smoothing,
+        cut_time=args.cut_time,
+        n_basis=args.basis,
+        method=args.method,
+    )
+    print(result.summary())
+    save_dmp(args.output, result.dmp)
+    print(f"wrote {args.output}")
+    if args.merged_out:
+        write_csv(args.merged_out, result.merged)
+        print(f"wrote {args.merged_out}")
+    if args.plot:
+        plot_correction(result, deficient, corrective, args.plot)
+        print(f"wrote {args.plot}")
+    return 0
+
+
+# --------------------------------------------------------------------------------------------
+# the correction figure
+# --------------------------------------------------------------------------------------------
+
+
+def plot_correction(
+    result: CorrectionResult, deficient: Trajectory, corrective: Trajectory, path: str | Path
+) -> None:
+    """Draw the paper's zoomed correction figure and the per-joint time series.
+
+    Left: the two joints the correction changes most, as a path — deficient
+    ``y_d``, corrective ``y_c``, the retained and smoothed ``y_m``, the retained corrective
+    ``y_cr``, the two separation points (automatic cut on ``y_d``, mark on ``y_c``) and the
+    modified DMP's rollout. Right: every joint over time (merged trajectory vs rollout).
+    """
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    names = deficient.joint_names
+    # the two joints the correction changes most (corrective end vs deficient end)
+    change = np.abs(corrective.y[-1] - deficient.y[-1]) + 1e-3 * np.ptp(corrective.y, axis=0)
+    order = np.argsort(change)[::-1]
+    a, b = (int(order[0]), int(order[1])) if len(order) > 1 else (0, 0)
+    rollout = result.dmp.rollout(dt=deficient.sample_period)
+    fig, (ax, ax2) = plt.subplots(1, 2, figsize=(12, 5.2), constrained_layout=True)
+
+    def path_xy(y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        if a == b:
+            return np.arange(y.shape[0]) * deficient.sample_period, y[:, a]
+        return y[:, a], y[:, b]
+
+    ax.plot(*path_xy(deficient.y), color="0.55", lw=2.5, label="deficient $y_d$")
+    ax.plot(*path_xy(corrective.y), color="tab:orange", lw=1.2, ls="--", label="corrective $y_c$")
+    ax.plot(*path_xy(result.y_dr), color="0.25", lw=1.0, ls=":", label="retained $y_{dr}$")
+    ax.plot(*path_xy(result.y_m), color="tab:purple", lw=2.0, label="smoothed $y_m$")
+    ax.plot(*path_xy(result.y_cr), color="tab:red", lw=2.0, label="retained $y_{cr}$")
+    ax.plot(*path_xy(rollout.y), color="tab:green", lw=1.0, alpha=0.9, label="modified DMP")
+    cut = deficient.y[result.auto_cut_index]
+    mark = corrective.y[result.mark_index]
+    cx, cy = path_xy(cut[None, :])
+    mx, my = path_xy(mark[None, :])
+    ax.plot(cx, cy, "o", ms=10, mfc="none", mec="green", mew=2.5, label="cut $M$ (automatic)")
+    ax.plot(mx, my, "s", ms=10, mfc="none", mec="blue", mew=2.5, label="mark (operator)")
+    if result.cut_index != result.auto_cut_index:
+        kx, ky = path_xy(deficient.y[result.cut_index][None, :])
+        ax.plot(kx, ky, "D", ms=9, mfc="none", mec="black", mew=2, label="cut (given)")
+    # zoom: the corrective recording and the junction, with a margin
+    zoom = np.vstack([corrective.y, result.y_m[-max(len(result.y_m) // 4, 2) :]])
+    zx, zy = path_xy(zoom)
+    if a != b:
+        pad_x = 0.08 * (np.ptp(zx) or 1e-3)
+        pad_y = 0.08 * (np.ptp(zy) or 1e-3)
+        ax.set_xlim(zx.min() - pad_x, zx.max() + pad_x)
+        ax.set_ylim(zy.min() - pad_y, zy.max() + pad_y)
+        ax.set_xlabel(f"{names[a]} (rad)")
+        ax.set_ylabel(f"{names[b]} (rad)")
+    ax.set_title(
+        "correction, zoomed (joint space)" + (" — SUGGESTED mark" if result.suggested else "")
+    )
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8, loc="best")
+
+    colors = plt.get_cmap("tab10")
+    for j in range(deficient.n_dims):
+        c = colors(j % 10)
+        ax2.plot(
+            result.merged.t - result.merged.t[0], result.merged.y[:, j], color=c, lw=2.2, alpha=0.35
+        )
+        ax2.plot(rollout.t, rollout.y[:, j], color=c, lw=1.0, label=names[j])
+    t_cut = result.cut_time - result.merged.t[0]
+    ax2.axvline(t_cut, color="green", ls="--", lw=1)
+    ax2.text(t_cut, ax2.get_ylim()[1], " junction", color="green", va="top", fontsize=8)
+    ax2.set_xlabel("t (s)")
+    ax2.set_ylabel("joint position (rad)")
+    ax2.set_title("merged trajectory (thick) and modified DMP rollout (thin)")
+    ax2.grid(alpha=0.3)
+    ax2.legend(fontsize=7, ncol=2, loc="best")
+    try:
+        fig.savefig(path, dpi=110)
+    except OSError as exc:
+        raise DmpTeachError(f"{path}: cannot write the figure ({exc.strerror or exc})") from None
+    finally:
+        plt.close(fig)

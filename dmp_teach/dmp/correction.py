@@ -62,7 +62,7 @@ Mark suggestion
 Without a mark, :func:`suggest_mark` proposes the end of the backward motion along ``y_d``:
 for every corrective sample the nearest deficient sample index is found (k-d tree); among the
 corrective samples within ``max_gap`` of ``y_d``, the one that reached *furthest back* along
-``y_d`` (smallest nearest index; the last one if the operator paused there) is the suggestion.
+``y_d`` (smallest nearest index; of several, the one closest to ``y_d``) is the suggestion.
 """
 
 from __future__ import annotations
@@ -314,7 +314,7 @@ def smooth_junction_osqp(
             solver.update(q=q, l=lo, u=hi)
         x0 = np.clip(warm[:m, j], lower[j], upper[j])
         solver.warm_start(x=x0, y=np.zeros(a.shape[0]))
-        res = solver.solve()
+        res = solver.solve(raise_error=False)
         iterations += int(res.info.iter)
         status.append(str(res.info.status))
         if res.info.status_val not in (1, 2) or res.x is None or not np.all(np.isfinite(res.x)):
@@ -623,7 +623,8 @@ def suggest_mark(
     if not np.any(near):
         raise _never_near_error(deficient, corrective, max_gap, "cannot suggest a mark")
     deepest = int(np.min(idx[near]))
-    k = int(np.flatnonzero(near & (idx == deepest))[-1])
+    candidates = np.flatnonzero(near & (idx == deepest))
+    k = int(candidates[np.argmin(dist[candidates])])
     return MarkSuggestion(
         index=k,
         time=float(corrective.t[k]),

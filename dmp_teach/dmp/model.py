@@ -53,6 +53,12 @@ and the weights solve, per joint, either
   ``w_i = s^T Gamma_i f_target / s^T Gamma_i s``, ``s_k = x_k (g - y0)``,
   ``Gamma_i = diag(psi_i(x_k))``.
 
+Both fits also ask for ``f = 0`` on ``TAIL_FRACTION * N`` phase samples over
+``(tau, 1.5 tau]`` (the demonstration continued at rest at its goal): without them the bases
+nearest the end are fitted only where ``x >= 0.01`` and need large weights, which the rollout
+then extrapolates once the phase decays further — the motion would drift away from the goal
+after ``t = tau`` (measured: 1.4e-2 rad at ``1.2 tau``) before converging.
+
 Global least squares is the default because it is far more accurate with the same bases
 (measured: ~4e-4 rad vs ~3e-2 rad RMSE on a 10 s, 250 Hz joint trajectory with 50 bases; LWR
 fits every basis independently and cannot represent the overlap between neighbours).
@@ -115,6 +121,10 @@ DEFAULT_ALPHA_X = math.log(100.0)
 DEFAULT_N_BASIS = 50
 DEFAULT_OVERLAP = 1.0
 DEFAULT_SCALE_THRESHOLD = 0.1
+TAIL = 0.5
+"""The fit also asks for ``f = 0`` over ``(tau, (1 + TAIL) tau]`` (rest at the goal)."""
+TAIL_FRACTION = 0.2
+"""Number of those rest samples relative to the demonstration's samples."""
 MIN_SAMPLES = 5
 """Fewest samples a demonstration may have."""
 
@@ -547,6 +557,12 @@ class DMP:
                 scale[j] = amplitude[j]
         f_target = tau * tau * ydd - alpha_z * (beta_z * (goal - y_s) - tau * yd)
         x = np.exp(-alpha_x * (t_u - t_u[0]) / tau)
+        # rest after the end: f = 0 for t in (tau, (1 + TAIL) tau], so that the bases near the
+        # end are not extrapolated with large weights once the phase decays past the data
+        n_tail = max(int(TAIL_FRACTION * x.shape[0]), 2)
+        x_tail = np.exp(-alpha_x * (1.0 + TAIL * np.arange(1, n_tail + 1) / n_tail))
+        x = np.concatenate([x, x_tail])
+        f_target = np.vstack([f_target, np.zeros((n_tail, traj.n_dims))])
 
         if method == "lstsq":
             phi = basis_matrix(x, centers, widths)
