@@ -1,9 +1,172 @@
-"""`dmp-teach` subcommands: sim (being written; registers nothing yet)."""
+"""`dmp-teach sim ...`: pictures of the simulated cell, and the interactive MuJoCo viewer.
+
+* ``dmp-teach sim render --scenario A|B -o FILE.png [--camera NAME] [--size WxH]``
+  — the cell at the scenario's start pose (``--viewer``: open MuJoCo's viewer instead).
+* ``dmp-teach sim storyboard --scenario A|B [--seed S] -o FILE.png [--camera NAME]``
+  — runs one trial with the virtual operator (deficient demonstration → DMP → evaluation →
+  correction → modified DMP → evaluation) and writes the four panels: start, failure,
+  correction at the separation mark, result.
+"""
 
 from __future__ import annotations
 
 import argparse
+import time
+
+import numpy as np
+
+from dmp_teach.errors import DmpTeachError, RenderingUnavailable
 
 
 def register(sub: argparse._SubParsersAction, root: argparse.ArgumentParser) -> None:
-    """Add this module's subcommands to ``sub``."""
+    """Add ``sim render`` and ``sim storyboard``."""
+    sim = sub.add_parser("sim", help="the simulated cell: pictures and the viewer")
+    sim_sub = sim.add_subparsers(dest="sim_command", metavar="SIM_COMMAND")
+    sim.set_defaults(func=lambda args: (sim.print_help(), 2)[1])
+
+    render = sim_sub.add_parser(
+        "render", help="write a PNG of a scenario's cell (or open the viewer with --viewer)"
+    )
+    _common(render)
+    render.add_argument("-o", "--output", metavar="FILE.png", help="output PNG file")
+    render.add_argument(
+        "--viewer",
+        action="store_true",
+        help="open MuJoCo's interactive viewer (needs a display); the arm is in lead-through: "
+        "drag it with Ctrl + right mouse button",
+    )
+    render.set_defaults(func=_render)
+
+    board = sim_sub.add_parser(
+        "storyboard", help="run one trial with the virtual operator and write its picture panels"
+    )
+    _common(board)
+    board.add_argument("-o", "--output", metavar="FILE.png", required=True, help="output PNG")
+    board.add_argument("--seed", type=int, default=0, help="virtual operator seed (default 0)")
+    board.set_defaults(func=_storyboard)
+
+
+def _common(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--scenario", choices=("A", "B"), default="A", help="cell (default A)")
+    p.add_argument(
+        "--camera",
+        default="overview",
+        help="scene camera: overview (default), closeup, side, or free",
+    )
+    p.add_argument("--size", default="800x600", help="image size WxH in pixels (default 800x600)")
+
+
+def _size(text: str) -> tuple[int, int]:
+    try:
+        w, h = (int(v) for v in text.lower().split("x"))
+    except ValueError as exc:
+        raise DmpTeachError(f"--size must look like 800x600, got {text!r}") from exc
+    return w, h
+
+
+def _render(args: argparse.Namespace) -> int:
+    from dmp_teach.sim import SimRobot
+    from dmp_teach.sim.render import render_robot, save_png
+
+    robot = SimRobot(args.scenario)
+    if args.viewer:
+        return _viewer(robot)
+    if not args.output:
+        raise DmpTeachError("give an output file with -o FILE.png (or use --viewer)")
+    path = save_png(render_robot(robot, args.camera, _size(args.size)), args.output)
+    print(f"wrote {path}")
+    return 0
+
+
+def _viewer(robot: object) -> int:
+    import os
+
+    from dmp_teach.sim import SimRobot
+
+    assert isinstance(robot, SimRobot)
+    if not os.environ.get("DISPLAY") and not os.environ.get("WAYLAND_DISPLAY"):
+        raise RenderingUnavailable(
+            "the interactive viewer needs a display (DISPLAY is not set); "
+            "use `dmp-teach sim render -o FILE.png` for a picture instead"
+        )
+    try:
+        import mujoco.viewer
+    except Exception as exc:
+        raise RenderingUnavailable(f"MuJoCo's viewer is unavailable: {exc}") from exc
+    robot.start_lead_through()
+    # Drag with the mouse: the viewer's perturbation force moves the compliant arm, and the
+    # hand target follows the tcp so the soft weld does not pull it back.
+    robot.data.eq_active[robot.model.equality("hand_weld").id] = 0
+    print("viewer open: Ctrl + right-drag a link to lead the arm; close the window to quit")
+    with mujoco.viewer.launch_passive(robot.model, robot.data) as view:
+        while view.is_running():
+            t0 = time.perf_counter()
+            with view.lock():
+                robot.advance(0.02)
+            view.sync()
+            time.sleep(max(0.0, 0.02 - (time.perf_counter() - t0)))
+    rec = robot.stop_lead_through()
+    print(f"recorded {rec.n_samples} samples ({rec.duration:.1f} s)")
+    return 0
+
+
+def _storyboard(args: argparse.Namespace) -> int:
+    import mujoco
+
+    from dmp_teach.dmp import DMP, correct
+    from dmp_teach.sim import SimRobot, VirtualOperator
+    from dmp_teach.sim.render import Camera, storyboard
+
+    robot = SimRobot(args.scenario, seed=args.seed)
+    op = VirtualOperator(robot, seed=args.seed)
+    robot.reset(op.start_configuration())
+    robot.start_lead_through()
+    op.demonstrate()
+    demo = robot.stop_lead_through()
+    dmp = DMP.fit(demo.t, demo.y, joint_names=demo.joint_names)
+    robot.reset(op.start_configuration())
+    deficient = robot.execute(dmp.rollout(y0=robot.read_state().q))
+    first = robot.task_result()
+    robot.start_lead_through()
+    mark = op.correct(deficient)
+    corrective = robot.stop_lead_through()
+    result = correct(deficient, corrective, float(corrective.t[mark]))
+    robot.reset(op.start_configuration())
+    final = robot.execute(result.dmp.rollout(y0=robot.read_state().q))
+    last = robot.task_result()
+    t_hit = first.details.get("first_collision_s")
+    k_fail = deficient.nearest_sample(float(t_hit)) if isinstance(t_hit, float) else -1
+    tips_d = robot.site_positions(deficient.y, "peg_tip")
+    tips_c = robot.site_positions(corrective.y, "peg_tip")
+    tips_f = robot.site_positions(final.y, "peg_tip")
+    red, blue, green = (0.9, 0.1, 0.1, 1.0), (0.1, 0.35, 0.95, 1.0), (0.1, 0.75, 0.2, 1.0)
+    frames = [
+        ("the evaluation starts", deficient.y[0], []),
+        (
+            "deficient DMP: " + first.summary.split(";")[0],
+            deficient.y[k_fail],
+            [(tips_d[: len(tips_d) if k_fail < 0 else k_fail + 1], red)],
+        ),
+        (
+            "correction: at the separation mark",
+            corrective.y[mark],
+            [(tips_d, red), (tips_c[: mark + 1], blue)],
+        ),
+        ("modified DMP: " + last.summary.split(";")[0], final.y[-1], [(tips_f, green)]),
+    ]
+    w, h = _size(args.size)
+    cam = Camera(robot.model, w, h)
+    data = mujoco.MjData(robot.model)
+    panels = []
+    try:
+        for caption, q, paths in frames:
+            data.qpos[: len(q)] = np.asarray(q)
+            mujoco.mj_forward(robot.model, data)
+            panels.append((caption, cam.render(data, args.camera, paths)))
+    finally:
+        cam.close()
+    title = f"Scenario {args.scenario}, seed {args.seed}"
+    path = storyboard(panels, args.output, title=title, columns=4)
+    print(f"{title}: initial {first.summary}; final {last.summary}")
+    print(f"wrote {path}")
+    return 0

@@ -9,6 +9,7 @@ says what to install.
 
 from __future__ import annotations
 
+import itertools
 import os
 from collections.abc import Sequence
 from pathlib import Path
@@ -26,6 +27,30 @@ if TYPE_CHECKING:
 Image = NDArray[np.uint8]
 
 DEFAULT_SIZE = (640, 480)
+
+
+def _offscreen_backend() -> None:
+    """Use the backend named by ``MUJOCO_GL`` even if mujoco was imported before it was set.
+
+    mujoco picks its GL context class when first imported; a process that imported mujoco
+    before :mod:`dmp_teach.sim` set ``MUJOCO_GL=egl`` would otherwise try GLFW (a window).
+    """
+    want = os.environ.get("MUJOCO_GL", "").lower().strip()
+    if want not in ("egl", "osmesa"):
+        return
+    try:
+        from mujoco.rendering.classic import gl_context
+    except ImportError:  # older layout: nothing to fix
+        return
+    if getattr(gl_context, "_MUJOCO_GL", want) == want:
+        return
+    os.environ.setdefault("PYOPENGL_PLATFORM", want)
+    if want == "egl":
+        from mujoco.egl import GLContext
+    else:
+        from mujoco.osmesa import GLContext
+    gl_context.GLContext = GLContext  # type: ignore[attr-defined]
+    gl_context._MUJOCO_GL = want  # type: ignore[attr-defined]
 
 
 class Camera:
@@ -46,6 +71,7 @@ class Camera:
                 "choose a smaller one"
             )
         try:
+            _offscreen_backend()
             self.renderer = mujoco.Renderer(model, height=height, width=width)
         except Exception as exc:  # any GL failure: say what to do
             backend = os.environ.get("MUJOCO_GL", "(unset)")
@@ -60,8 +86,17 @@ class Camera:
         self.model = model
         self.option = mujoco.MjvOption()
 
-    def render(self, data: mujoco.MjData, camera: str | int = "overview") -> Image:
-        """RGB image, shape (height, width, 3), of ``data`` seen from ``camera``."""
+    def render(
+        self,
+        data: mujoco.MjData,
+        camera: str | int = "overview",
+        paths: Sequence[tuple[NDArray[np.float64], Sequence[float]]] = (),
+    ) -> Image:
+        """RGB image, shape (height, width, 3), of ``data`` seen from ``camera``.
+
+        ``paths`` are polylines drawn into the scene: ``(points (N, 3), rgba (4,))`` each,
+        e.g. the peg-tip path of a trajectory (``SimRobot.site_positions``).
+        """
         if isinstance(camera, str) and camera != "free":
             try:
                 cam: str | int = self.model.camera(camera).id
@@ -73,11 +108,38 @@ class Camera:
         else:
             cam = -1 if camera == "free" else camera
         self.renderer.update_scene(data, camera=cam, scene_option=self.option)
+        for points, rgba in paths:
+            _add_polyline(self.renderer.scene, np.asarray(points, dtype=float), rgba)
         return np.asarray(self.renderer.render(), dtype=np.uint8).copy()
 
     def close(self) -> None:
         """Release the GL context."""
         self.renderer.close()
+
+
+def _add_polyline(
+    scene: mujoco.MjvScene,
+    points: NDArray[np.float64],
+    rgba: Sequence[float],
+    width: float = 0.0025,
+) -> None:
+    """Append ``points`` (N, 3) to ``scene`` as capsule segments (at most 400)."""
+    if points.shape[0] < 2:
+        return
+    step = max(1, points.shape[0] // 400)
+    pts = points[::step]
+    if (points.shape[0] - 1) % step:
+        pts = np.vstack([pts, points[-1:]])
+    color = np.asarray(rgba, dtype=np.float32)
+    eye = np.eye(3).ravel()
+    zero = np.zeros(3)
+    for a, b in itertools.pairwise(pts):
+        if scene.ngeom >= scene.maxgeom:
+            return
+        geom = scene.geoms[scene.ngeom]
+        mujoco.mjv_initGeom(geom, mujoco.mjtGeom.mjGEOM_CAPSULE, zero, zero, eye, color)
+        mujoco.mjv_connector(geom, mujoco.mjtGeom.mjGEOM_CAPSULE, width, a, b)
+        scene.ngeom += 1
 
 
 def render_robot(

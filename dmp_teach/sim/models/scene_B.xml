@@ -35,7 +35,7 @@
            diffuse="0.6 0.6 0.6"/>
     <geom name="table" type="box" pos="0.3 0 -0.02" size="0.45 0.6 0.02" material="table"
           contype="1" conaffinity="2"/>
-    <camera name="overview" mode="fixed" pos="1.2 0.0 0.66" xyaxes="0 1 0 -0.47 0 0.88"/>
+    <camera name="overview" mode="fixed" pos="1.1 0.0 0.56" xyaxes="0 1 0 -0.36 0 0.93" fovy="50"/>
     <camera name="closeup" mode="fixed" pos="0.5911 0.2443 0.25" xyaxes="0 1 0 -0.55 0 0.835"/>
     <camera name="side" mode="fixed" pos="0.35 -1.0 0.45" xyaxes="1 0 0 0 0.35 0.94"/>
     <body name="case_left" pos="0.2911 0.2443 0" childclass="case">
