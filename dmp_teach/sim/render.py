@@ -49,8 +49,8 @@ def _offscreen_backend() -> None:
         from mujoco.egl import GLContext
     else:
         from mujoco.osmesa import GLContext
-    gl_context.GLContext = GLContext  # type: ignore[attr-defined]
-    gl_context._MUJOCO_GL = want  # type: ignore[attr-defined]
+    gl_context.GLContext = GLContext
+    gl_context._MUJOCO_GL = want
 
 
 class Camera:
