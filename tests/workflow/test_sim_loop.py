@@ -59,12 +59,24 @@ def test_paper_trial(scenario: str, seed: int, library: Library) -> None:
     robot.close()
 
 
-def test_undo_on_the_simulation_brings_back_the_deficient_motion(library: Library) -> None:
-    robot, operator, session = make_sim_session("A", 1, library)
-    result = run_trial(session, operator, seed=1)
+def test_repeated_correction_and_undo_on_the_simulation(library: Library) -> None:
+    robot, operator, session = make_sim_session("A", 4, library)
+    result = run_trial(session, operator, seed=4)
     assert result.ok
+    first, second = result.dmp_ids
+    # correct the corrected DMP once more (the operator demonstrates the ending again)
+    session.evaluate()
+    session.reject()
+    session.mark_separation(operator.correct(session.evaluation))
+    session.finish_correction()
+    third = session.dmp_id
+    assert [s.dmp.id for s in library.lineage(third)] == [first, second, third]  # type: ignore[arg-type]
+    session.evaluate()
+    assert session.task_result is not None and session.task_result.success
+    # undo twice: back to the DMP of the deficient demonstration, which fails again
     session.undo()
-    assert session.dmp_id == result.dmp_ids[0]
+    session.undo()
+    assert session.dmp_id == first and not session.may_undo()
     session.evaluate()
     assert session.task_result is not None and not session.task_result.success
     robot.close()
