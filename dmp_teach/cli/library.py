@@ -21,6 +21,7 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import sys
 import tempfile
 from datetime import datetime
 from pathlib import Path
@@ -104,6 +105,96 @@ def register(sub: argparse._SubParsersAction, root: argparse.ArgumentParser) -> 
 
     p = command("info", "the library file, its schema version and record counts")
     p.set_defaults(func=cmd_info)
+
+
+# -- `--save` for the file commands (fit, modify) ------------------------------------------
+
+
+def add_save_options(parser: argparse.ArgumentParser, *, parent: bool = False) -> None:
+    """``--save``, ``--db``, ``--name``, ``--note`` (and ``--parent ID``) for a file command."""
+    group = parser.add_argument_group("library")
+    group.add_argument(
+        "--save", action="store_true", help="also store the result in the DMP library"
+    )
+    add_db_option(parser)
+    group.add_argument("--name", default=None, help="name in the library (default: file name)")
+    group.add_argument("--note", default=None, help="operator note stored with the DMP")
+    if parent:
+        group.add_argument(
+            "--parent",
+            metavar="ID",
+            default=None,
+            help="library id of the DMP whose motion was deficient (records the lineage)",
+        )
+
+
+def save_fit(args: argparse.Namespace, dmp: Any, demonstration: Any, *, source: Path) -> int:
+    """Store a fitted DMP and its demonstration (one transaction); print and return its id."""
+    with _open(args, create=True) as lib, lib.transaction():
+        rec = lib.add_dmp(
+            dmp,
+            name=args.name or source.stem,
+            origin="demonstration",
+            context={
+                "operator_note": args.note or "",
+                "description": f"dmp-teach fit {source.name}",
+            },
+        )
+        demo = lib.add_trajectory(
+            demonstration.with_kind("demonstration"),
+            dmp_id=rec.id,
+            source=f"file {source.name}",
+        )
+        print(
+            f"saved DMP {rec.id} ({rec.name}) and demonstration trajectory {demo.id} in {lib.path}",
+            file=sys.stderr,
+        )
+    return rec.id
+
+
+def save_modify(
+    args: argparse.Namespace,
+    result: Any,
+    deficient: Any,
+    corrective: Any,
+    *,
+    sources: tuple[Path, Path],
+) -> int:
+    """Store a correction (deficient, corrective, merged, new DMP, correction record) in one
+    transaction; print and return the new DMP's id."""
+    parent_id = None if getattr(args, "parent", None) is None else _id(args.parent)
+    with _open(args, create=True) as lib, lib.transaction():
+        parent = None if parent_id is None else lib.get_dmp(parent_id)
+        d = lib.add_trajectory(
+            deficient.with_kind("deficient"), dmp_id=parent_id, source=f"file {sources[0].name}"
+        )
+        c = lib.add_trajectory(corrective.with_kind("corrective"), source=f"file {sources[1].name}")
+        ctx = parent.context if parent is not None else None
+        if args.note is not None or ctx is None:
+            base = ctx.model_dump() if ctx is not None else {}
+            base["operator_note"] = args.note or ""
+            base.setdefault("description", f"dmp-teach modify {sources[1].name}")
+            ctx_arg: Any = base
+        else:
+            ctx_arg = ctx
+        rec = lib.add_correction_result(
+            result,
+            deficient_id=d.id,
+            corrective_id=c.id,
+            parent_dmp_id=parent_id,
+            name=args.name or (parent.name if parent is not None else sources[1].stem),
+            context=ctx_arg,
+        )
+        where = lib.path
+    assert rec.result_dmp_id is not None
+    print(
+        f"saved DMP {rec.result_dmp_id} (correction {rec.id}"
+        + ("" if parent_id is None else f" of DMP {parent_id}")
+        + f"; trajectories {d.id} deficient, {c.id} corrective, {rec.merged_id} merged) "
+        f"in {where}",
+        file=sys.stderr,
+    )
+    return rec.result_dmp_id
 
 
 def _help(parser: argparse.ArgumentParser) -> int:

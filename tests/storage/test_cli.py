@@ -211,3 +211,45 @@ def test_info(capsys: pytest.CaptureFixture[str], filled: Path) -> None:
     info = json.loads(out)
     assert info["dmps"] == 2 and info["trajectories"] == 2 and info["corrections"] == 1
     assert info["schema_version"] == 1
+
+
+def test_save_helpers_store_fit_and_modify_results(
+    capsys: pytest.CaptureFixture[str], tmp_path: Path
+) -> None:
+    import argparse
+
+    from dmp_teach.cli.library import save_fit, save_modify
+    from dmp_teach.dmp import Trajectory, correct
+
+    db = tmp_path / "lib.sqlite3"
+    t = np.linspace(0.0, 2.0, 500)
+    demo = Trajectory(t, np.c_[np.sin(t), 0.3 * t], ("a", "b"))
+    dmp = DMP.fit(demo.t, demo.y, n_basis=20, joint_names=demo.joint_names)
+    args = argparse.Namespace(db=str(db), name=None, note="by hand", parent=None)
+    dmp_id = save_fit(args, dmp, demo, source=Path("peg_demo.csv"))
+    assert "saved DMP 1 (peg_demo)" in capsys.readouterr().err
+    deficient = dmp.rollout(0.004).with_kind("deficient")
+    k = 300
+    back = deficient.y[::-1][: deficient.n_samples - k]
+    fwd = deficient.y[k] + np.linspace(0, 1, 200)[:, None] * np.array([0.05, 0.05])
+    y_c = np.vstack([back, fwd[1:]])
+    t_c = np.arange(y_c.shape[0]) * 0.004
+    corrective = Trajectory(t_c, y_c, ("a", "b"), "corrective")
+    result = correct(deficient, corrective, float(t_c[back.shape[0] - 1]))
+    args.parent = str(dmp_id)
+    args.note = None
+    new_id = save_modify(
+        args, result, deficient, corrective, sources=(Path("d.csv"), Path("c.csv"))
+    )
+    assert f"saved DMP {new_id} (correction 1 of DMP 1" in capsys.readouterr().err
+    with Library.open(db) as lib:
+        fitted = lib.get_dmp(dmp_id)
+        assert fitted.context.operator_note == "by hand" and fitted.origin == "demonstration"
+        assert [s.kind for s in lib.list_trajectories(dmp_id=dmp_id)] == [
+            "demonstration",
+            "deficient",
+        ]
+        new = lib.get_dmp(new_id)
+        assert new.parent_id == dmp_id and new.name == "peg_demo"
+        assert new.context.operator_note == "by hand"  # inherited from the parent
+        assert [s.dmp.id for s in lib.lineage(new_id)] == [dmp_id, new_id]
