@@ -152,7 +152,7 @@ def test_default_lam_and_cut_time_override() -> None:
 
 
 def test_suggested_mark_is_where_backward_motion_ends() -> None:
-    deficient, corrective, mark, k_back = scenario_a_pair()
+    deficient, corrective, _, k_back = scenario_a_pair()
     s = suggest_mark(deficient, corrective)
     assert abs(s.index - 399) <= 10
     assert abs(s.deficient_index - k_back) <= 5
@@ -169,7 +169,7 @@ def test_errors() -> None:
     with pytest.raises(CorrectionError, match="last sample"):
         correct(deficient, corrective, float(corrective.t[-1]))
     far = Trajectory(corrective.t, corrective.y + 1.0, corrective.joint_names, "corrective")
-    with pytest.raises(CorrectionError, match=r"never comes within .* closest approach 1\.6"):
+    with pytest.raises(CorrectionError, match=r"never comes within .*closest approach 1\.6"):
         correct(deficient, far, mark)
     with pytest.raises(CorrectionError, match="never comes within"):
         suggest_mark(deficient, far)
