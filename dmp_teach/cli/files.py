@@ -13,6 +13,7 @@ from pathlib import Path
 import numpy as np
 
 from dmp_teach.cli.common import parse_floats
+from dmp_teach.cli.library import add_save_options, save_fit, save_modify
 from dmp_teach.dmp import DMP, CorrectionResult, Trajectory, correct, read_csv, write_csv
 from dmp_teach.errors import DmpTeachError, InvalidParameters
 
@@ -131,6 +132,7 @@ def register(sub: argparse._SubParsersAction, root: argparse.ArgumentParser) -> 
         metavar="S",
         help="Savitzky-Golay differentiator window in seconds (default 0.1; 0 = none)",
     )
+    add_save_options(p)
     p.set_defaults(func=cmd_fit)
 
     p = sub.add_parser(
@@ -187,6 +189,7 @@ def register(sub: argparse._SubParsersAction, root: argparse.ArgumentParser) -> 
     p.add_argument("--merged-out", metavar="MERGED.csv", help="also write the merged trajectory")
     p.add_argument("--plot", metavar="FIG.png", help="draw the correction (matplotlib)")
     add_fit_options(p)
+    add_save_options(p, parent=True)
     p.set_defaults(func=cmd_modify)
 
 
@@ -204,6 +207,8 @@ def cmd_fit(args: argparse.Namespace) -> int:
     save_dmp(args.output, dmp)
     print(dmp.summary())
     print(f"wrote {args.output}")
+    if args.save:
+        save_fit(args, dmp, demo, source=Path(args.demo))
     return 0
 
 
@@ -252,6 +257,14 @@ def cmd_modify(args: argparse.Namespace) -> int:
     if args.plot:
         plot_correction(result, deficient, corrective, args.plot)
         print(f"wrote {args.plot}")
+    if args.save:
+        save_modify(
+            args,
+            result,
+            deficient,
+            corrective,
+            sources=(Path(args.deficient), Path(args.corrective)),
+        )
     return 0
 
 

@@ -117,15 +117,38 @@ def add_save_options(parser: argparse.ArgumentParser, *, parent: bool = False) -
         "--save", action="store_true", help="also store the result in the DMP library"
     )
     add_db_option(parser)
-    group.add_argument("--name", default=None, help="name in the library (default: file name)")
-    group.add_argument("--note", default=None, help="operator note stored with the DMP")
+    group.add_argument(
+        "--name",
+        default=None,
+        action=_ImpliesSave,
+        help="name in the library (default: the file name; implies --save)",
+    )
+    group.add_argument(
+        "--note", default=None, action=_ImpliesSave, help="operator note (implies --save)"
+    )
     if parent:
         group.add_argument(
             "--parent",
             metavar="ID",
             default=None,
-            help="library id of the DMP whose motion was deficient (records the lineage)",
+            action=_ImpliesSave,
+            help="library id of the DMP whose motion was deficient: records the lineage "
+            "(implies --save)",
         )
+
+
+class _ImpliesSave(argparse.Action):
+    """Store the value and set ``save=True``."""
+
+    def __call__(
+        self,
+        parser: argparse.ArgumentParser,
+        namespace: argparse.Namespace,
+        values: Any,
+        option_string: str | None = None,
+    ) -> None:
+        setattr(namespace, self.dest, values)
+        namespace.save = True
 
 
 def save_fit(args: argparse.Namespace, dmp: Any, demonstration: Any, *, source: Path) -> int:

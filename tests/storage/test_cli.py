@@ -253,3 +253,46 @@ def test_save_helpers_store_fit_and_modify_results(
         assert new.parent_id == dmp_id and new.name == "peg_demo"
         assert new.context.operator_note == "by hand"  # inherited from the parent
         assert [s.dmp.id for s in lib.lineage(new_id)] == [dmp_id, new_id]
+
+
+def test_fit_and_modify_save_into_the_library(
+    capsys: pytest.CaptureFixture[str], tmp_path: Path
+) -> None:
+    from dmp_teach.dmp import Trajectory, write_csv
+
+    db = ["--db", str(tmp_path / "lib.sqlite3")]
+    t = np.arange(0, 750) * 0.004
+    demo = Trajectory(t, np.c_[np.sin(t), 0.3 * t, np.cos(t)], ("a", "b", "c"))
+    write_csv(tmp_path / "demo.csv", demo)
+    code, _, err = run(
+        capsys, "fit", str(tmp_path / "demo.csv"), "-o", str(tmp_path / "d.json"), "--save", *db
+    )
+    assert code == 0 and "saved DMP 1 (demo)" in err
+    dmp = DMP.from_dict(json.loads((tmp_path / "d.json").read_text()))
+    deficient = dmp.rollout(0.004).with_kind("deficient")
+    k = 400
+    back = deficient.y[::-1][: deficient.n_samples - k]
+    fwd = deficient.y[k] + np.linspace(0, 1, 250)[:, None] * np.array([0.05, -0.04, 0.03])
+    y_c = np.vstack([back, fwd[1:]])
+    corrective = Trajectory(np.arange(y_c.shape[0]) * 0.004, y_c, ("a", "b", "c"))
+    write_csv(tmp_path / "def.csv", deficient)
+    write_csv(tmp_path / "cor.csv", corrective)
+    mark = f"{(back.shape[0] - 1) * 0.004:.3f}"
+    argv = ["modify", "--deficient", str(tmp_path / "def.csv")]
+    argv += ["--corrective", str(tmp_path / "cor.csv"), "--mark-time", mark]
+    argv += ["-o", str(tmp_path / "new.json"), "--parent", "1", "--note", "fixed the end", *db]
+    code, _, err = run(capsys, *argv)  # --parent / --note imply --save
+    assert code == 0 and "saved DMP 2 (correction 1 of DMP 1" in err
+    code, out, _ = run(capsys, "library", "history", "2", "--json", *db)
+    steps = json.loads(out)
+    assert [s["dmp"]["id"] for s in steps] == [1, 2]
+    assert steps[1]["correction"]["deficient_id"] == 2
+    assert steps[1]["dmp"]["operator_note"] == "fixed the end"
+    with Library.open(tmp_path / "lib.sqlite3") as lib:
+        saved = lib.get_dmp(2).to_dmp()
+        written = DMP.from_dict(json.loads((tmp_path / "new.json").read_text()))
+        assert saved.rollout(0.004).y.tobytes() == written.rollout(0.004).y.tobytes()
+        kinds = [s.kind for s in lib.list_trajectories()]
+        assert kinds == ["demonstration", "deficient", "corrective", "merged"]
+    code, _, err = run(capsys, *argv[:-2], "--parent", "99", *db)
+    assert code == 2 and "no DMP with id 99" in err and err.count("\n") == 1
