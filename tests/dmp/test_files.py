@@ -1,0 +1,177 @@
+"""CSV files and the `dmp-teach fit | rollout | modify` commands."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from dmp_teach.cli import main
+from dmp_teach.dmp import DMP, Trajectory, read_csv, write_csv
+from dmp_teach.errors import InvalidTrajectory
+
+from .conftest import scenario_a_pair, smooth_demo
+
+
+def test_csv_round_trip_is_exact(tmp_path: Path) -> None:
+    demo = smooth_demo(n_dims=3, noise=1e-4)
+    write_csv(tmp_path / "d.csv", demo)
+    back = read_csv(tmp_path / "d.csv", "demonstration")
+    assert back.joint_names == demo.joint_names
+    assert np.array_equal(back.t, demo.t) and np.array_equal(back.y, demo.y)
+
+
+@pytest.mark.parametrize(
+    ("text", "message"),
+    [
+        ("", "empty file"),
+        ("time,a\n0,1\n", "must start with 't'"),
+        ("t\n0\n", "no joint columns"),
+        ("t,a,a\n0,1,2\n", "appears twice"),
+        ("t,a\n", "no samples"),
+        ("t,a,b\n0,1,2\n0.1,1\n", "line 3: 2 values"),
+        ("t,a,b\n0,1,2\n0.1,1,x\n", r"line 3, column 3 \(b\): 'x' is not a number"),
+        ("t,a\n0,1\n0.1,nan\n", "not finite"),
+        ("t,a\n0,1\n0,2\n", "strictly increasing"),
+    ],
+)
+def test_csv_errors(tmp_path: Path, text: str, message: str) -> None:
+    p = tmp_path / "bad.csv"
+    p.write_text(text)
+    with pytest.raises(InvalidTrajectory, match=message):
+        read_csv(p)
+
+
+def test_csv_missing_file_and_comments(tmp_path: Path) -> None:
+    with pytest.raises(InvalidTrajectory, match="no such file"):
+        read_csv(tmp_path / "nope.csv")
+    p = tmp_path / "c.csv"
+    p.write_text("# recorded on robot 1\nt,a\n0,1\n0.1,2\n")
+    assert read_csv(p).joint_names == ("a",)
+
+
+def _write_pair(tmp_path: Path) -> tuple[Path, Path, float]:
+    deficient, corrective, mark, _ = scenario_a_pair(n_dims=3)
+    d, c = tmp_path / "d.csv", tmp_path / "c.csv"
+    write_csv(d, deficient)
+    write_csv(c, corrective)
+    return d, c, mark
+
+
+def test_cli_fit_rollout_modify(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    demo = smooth_demo(n_dims=3)
+    write_csv(tmp_path / "demo.csv", demo)
+    dmp_file = tmp_path / "dmp.json"
+    assert main(["fit", str(tmp_path / "demo.csv"), "-o", str(dmp_file), "--basis", "30"]) == 0
+    out = capsys.readouterr().out
+    assert "30 Gaussian bases" in out and "wrote" in out
+    data = json.loads(dmp_file.read_text())
+    assert data["format"] == "dmp-teach/dmp" and data["version"] == 1
+    assert np.array_equal(
+        DMP.from_dict(data).rollout().y, DMP.fit_trajectory(demo, n_basis=30).rollout().y
+    )
+
+    traj_file = tmp_path / "r.csv"
+    goal = "0.1,0.2,0.3"
+    assert (
+        main(
+            [
+                "rollout",
+                str(dmp_file),
+                "-o",
+                str(traj_file),
+                "--dt",
+                "0.01",
+                "--goal",
+                goal,
+                "--tau",
+                "5",
+            ]
+        )
+        == 0
+    )
+    ro = read_csv(traj_file)
+    assert ro.n_samples == 501 and ro.duration == pytest.approx(5.0)
+    np.testing.assert_allclose(ro.y[-1], [0.1, 0.2, 0.3], atol=0.02)
+
+    d, c, mark = _write_pair(tmp_path)
+    new, merged, fig = tmp_path / "new.json", tmp_path / "m.csv", tmp_path / "fig.png"
+    args = ["modify", "--deficient", str(d), "--corrective", str(c), "--mark-time", str(mark)]
+    args += ["-o", str(new), "--merged-out", str(merged), "--plot", str(fig)]
+    assert main(args) == 0
+    out = capsys.readouterr().out
+    assert "cut: deficient sample" in out and "SUGGESTION" not in out
+    assert DMP.from_dict(json.loads(new.read_text())).n_dims == 3
+    m = read_csv(merged)
+    np.testing.assert_array_equal(m.y[-1], read_csv(c).y[-1])
+    assert fig.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+    # no mark: a suggestion, reported as such
+    assert main(["modify", "--deficient", str(d), "--corrective", str(c), "-o", str(new)]) == 0
+    assert "SUGGESTION" in capsys.readouterr().out
+
+
+@pytest.mark.parametrize(
+    ("argv", "message"),
+    [
+        (["fit", "{tmp}/missing.csv", "-o", "{tmp}/x.json"], "no such file"),
+        (["rollout", "{tmp}/bad.json", "-o", "{tmp}/x.csv"], "not valid JSON"),
+        (["rollout", "{tmp}/dmp.json", "-o", "{tmp}/x.csv", "--goal", "1,2"], "needs 3 values"),
+        (["rollout", "{tmp}/dmp.json", "-o", "{tmp}/x.csv", "--goal", "a,b,c"], "comma-separated"),
+        (
+            [
+                "modify",
+                "--deficient",
+                "{tmp}/d.csv",
+                "--corrective",
+                "{tmp}/c.csv",
+                "--mark-time",
+                "999",
+                "-o",
+                "{tmp}/n.json",
+            ],
+            "outside the corrective recording",
+        ),
+    ],
+)
+def test_cli_user_mistakes_are_one_line(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], argv: list[str], message: str
+) -> None:
+    _write_pair(tmp_path)
+    (tmp_path / "bad.json").write_text("{not json")
+    DMP.fit_trajectory(smooth_demo(n_dims=3))
+    from dmp_teach.cli.files import save_dmp
+
+    save_dmp(tmp_path / "dmp.json", DMP.fit_trajectory(smooth_demo(n_dims=3)))
+    code = main([a.format(tmp=tmp_path) for a in argv])
+    err = capsys.readouterr().err
+    assert code == 2
+    assert message in err and err.count("\n") == 1 and "Traceback" not in err
+
+
+def test_real_command_subprocess(tmp_path: Path) -> None:
+    demo = smooth_demo(n_dims=2)
+    write_csv(tmp_path / "demo.csv", demo)
+    exe = Path(sys.executable).with_name("dmp-teach")
+    cmd = [str(exe)] if exe.exists() else [sys.executable, "-m", "dmp_teach"]
+    ok = subprocess.run(
+        [*cmd, "fit", str(tmp_path / "demo.csv"), "-o", str(tmp_path / "d.json")],
+        capture_output=True,
+        text=True,
+        check=False,
+    )
+    assert ok.returncode == 0, ok.stderr
+    bad = subprocess.run(
+        [*cmd, "fit", str(tmp_path / "nope.csv"), "-o", str(tmp_path / "d.json")],
+        capture_output=True,
+        text=True,
+        check=False,
+    )
+    assert bad.returncode == 2
+    assert bad.stderr.strip().startswith("dmp-teach: error:") and "Traceback" not in bad.stderr
+    t = Trajectory(demo.t, demo.y, demo.joint_names)
+    assert read_csv(tmp_path / "demo.csv").n_samples == t.n_samples
