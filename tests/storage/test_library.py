@@ -11,6 +11,8 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
 
 from dmp_teach.errors import InvalidRecord, RecordNotFound, StorageError
 from dmp_teach.storage import Library, default_library_path
@@ -404,3 +406,41 @@ def test_default_path_and_env_var(tmp_path: Path, monkeypatch: pytest.MonkeyPatc
     assert default_library_path() == tmp_path / "env.sqlite3"
     with Library.open() as lib:
         assert lib.path == tmp_path / "env.sqlite3"
+
+
+_finite = st.floats(allow_nan=False, allow_infinity=False, width=64)
+
+
+@settings(
+    max_examples=25, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture]
+)
+@given(
+    n_dims=st.integers(1, 8),
+    n_basis=st.integers(1, 60),
+    special=st.lists(
+        st.sampled_from([0.0, -0.0, 5e-324, -1e308, 1e308, 1 / 3, np.nextafter(1.0, 2.0)]),
+        min_size=1,
+        max_size=5,
+    ),
+    tau=st.floats(1e-6, 1e6),
+    data=st.data(),
+)
+def test_any_parameters_round_trip_bit_exactly(
+    lib: Library,
+    n_dims: int,
+    n_basis: int,
+    special: list[float],
+    tau: float,
+    data: st.DataObject,
+) -> None:
+    doc = dmp_doc(n_dims=n_dims, n_basis=n_basis)
+    weights = np.array(
+        data.draw(st.lists(_finite, min_size=n_dims * n_basis, max_size=n_dims * n_basis))
+    ).reshape(n_dims, n_basis)
+    weights.flat[: len(special)] = special[: weights.size]
+    doc["weights"] = weights.tolist()
+    doc["tau"] = tau
+    rec = lib.add_dmp(doc, name="p", origin="import")
+    back = lib.get_dmp(rec.id).parameters
+    assert back.weights.tobytes() == weights.tobytes()  # incl. -0.0 and subnormals
+    assert back.tau == tau and back.to_dmp_dict() == rec.parameters.to_dmp_dict()
