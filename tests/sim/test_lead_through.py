@@ -1,0 +1,150 @@
+"""Lead-through: the recording follows the hand; jog; realtime thread; determinism."""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+import pytest
+
+from dmp_teach.errors import RobotError
+from dmp_teach.sim import HandPath, SimRobot, VirtualOperator, plan
+from dmp_teach.sim.kinematics import DOWN_QUAT
+
+
+def straight_hand(robot: SimRobot, delta: np.ndarray, duration: float) -> HandPath:
+    tip0 = robot.site_position("peg_tip")
+    pts = np.array([tip0, tip0 + delta])
+    return HandPath(robot.time, pts, np.array([0.0]), np.array([duration]))
+
+
+def test_recording_follows_the_hand() -> None:
+    robot = SimRobot("A")
+    robot.start_lead_through()
+    assert robot.recording_sample() == 0
+    hand = straight_hand(robot, np.array([-0.05, -0.2, -0.1]), 2.0)
+    robot.set_hand(hand)
+    lags = []
+    for _ in range(25):
+        robot.advance(0.1)
+        lags.append(np.linalg.norm(robot.hand_target()[0] - robot.tcp_pose()[0]))
+    rec = robot.stop_lead_through()
+    assert rec.kind == "demonstration" and rec.joint_names == robot.joint_names
+    assert rec.n_samples == 1 + 625 and rec.sample_period == pytest.approx(0.004)
+    assert max(lags) < 0.012  # the soft weld lags a moving hand by a few mm (measured ~6 mm)
+    assert lags[-1] < 5e-4  # and converges when the hand stops
+    tips = robot.site_positions(rec.y)
+    np.testing.assert_allclose(tips[-1], hand.points[-1], atol=5e-4)
+    # the recording is the measured motion: starts where the arm was
+    np.testing.assert_allclose(tips[0], hand.points[0], atol=1e-4)
+    assert robot.recording_sample() == -1 and robot.recording() is None
+
+
+def test_contacts_block_the_compliant_arm() -> None:
+    robot = SimRobot("A")
+    robot.reset(robot.ik_tip(robot.hole_entry + [0.0, -0.04, 0.02]))
+    robot.start_lead_through()
+    robot.set_hand(straight_hand(robot, np.array([0.0, 0.0, -0.04]), 0.8))  # 20 mm into the top
+    robot.advance(1.2)
+    rec = robot.stop_lead_through()
+    tip = robot.site_positions(rec.y[-1:])[0]
+    assert robot.hole_entry[2] - 0.003 < tip[2] < robot.hole_entry[2] + 0.002
+
+
+def test_recording_copy_and_sample_index_while_recording() -> None:
+    robot = SimRobot("B")
+    robot.start_lead_through()
+    robot.advance(0.2)
+    assert robot.recording_sample() == 50
+    copy = robot.recording()
+    assert copy is not None and copy.n_samples == 51
+    robot.advance(0.2)
+    assert copy.n_samples == 51  # a copy, not a view
+    assert robot.stop_lead_through().n_samples == 101
+
+
+def test_jog_moves_the_hand_and_the_arm_follows() -> None:
+    robot = SimRobot("A")
+    with pytest.raises(RobotError, match="lead-through"):
+        robot.jog(0.01, 0, 0)
+    robot.start_lead_through()
+    p0 = robot.tcp_pose()[0]
+    for _ in range(4):
+        robot.jog(0.0, 0.005, -0.0025)
+    robot.advance(0.6)
+    np.testing.assert_allclose(robot.tcp_pose()[0] - p0, [0.0, 0.02, -0.01], atol=5e-4)
+    robot.jog(0.5, 0, 0)  # a huge step is limited to 50 mm from the tcp
+    assert np.linalg.norm(robot.hand_target()[0] - robot.tcp_pose()[0]) <= 0.05 + 1e-9
+    robot.stop_lead_through()
+
+
+def test_same_seed_same_recording_bit_identical() -> None:
+    def demo(seed: int) -> np.ndarray:
+        robot = SimRobot("A", seed=seed)
+        op = VirtualOperator(robot, seed=seed)
+        robot.reset(op.start_configuration())
+        robot.start_lead_through()
+        op.demonstrate()
+        return robot.stop_lead_through().y
+
+    a, b, c = demo(3), demo(3), demo(4)
+    assert a.shape == b.shape and np.array_equal(a, b)
+    assert not (a.shape == c.shape and np.array_equal(a, c))
+
+
+def test_plan_is_human_like_but_reaches_its_goal() -> None:
+    rng = np.random.default_rng(0)
+    pts = np.array([[0.3, 0.1, 0.2], [0.3, 0.0, 0.15], [0.3, -0.1, 0.1]])
+    path = plan(rng, 1.0, pts, np.array([1.0, 1.0]))
+    np.testing.assert_allclose(path.tip(1.0), pts[0])
+    np.testing.assert_allclose(path.tip(path.end + 1.0), path.points[-1])
+    assert np.linalg.norm(path.points[-1] - pts[-1]) < 0.01  # jittered via points
+    pos, quat = path(1.5)
+    assert pos.shape == (3,) and np.allclose(quat, DOWN_QUAT)
+    ts = np.linspace(1.0, path.end, 50)
+    batch, _ = path.sample(ts)
+    np.testing.assert_allclose(batch[7], path(ts[7])[0])
+    speed = np.linalg.norm(np.diff(batch, axis=0), axis=1)
+    assert speed[0] < speed[20] and speed[-1] < speed[20]  # bell-shaped speed profile
+
+
+def test_realtime_mode_runs_the_physics_in_a_thread() -> None:
+    robot = SimRobot("A", realtime_factor=10.0)
+    robot.start_lead_through()
+    t0 = time.perf_counter()
+    time.sleep(0.15)
+    assert robot.recording_sample() > 100  # ~1.5 s of sim time has passed on its own
+    robot.jog(0.0, -0.01, 0.0)
+    sim0 = robot.time
+    robot.advance(0.5)  # waits for the thread
+    assert robot.time >= sim0 + 0.5 - 1e-6
+    wall = time.perf_counter() - t0
+    rec = robot.stop_lead_through()
+    # paced: simulated time runs at ~10x the wall clock (never faster; slower on a busy CPU)
+    assert 2.0 < rec.duration / wall <= 10.5
+    assert rec.n_samples > 150
+
+
+def test_realtime_correction_waits_for_the_mark() -> None:
+    from dmp_teach.dmp import DMP
+
+    robot = SimRobot("A", realtime_factor=None)
+    op = VirtualOperator(robot, seed=1)
+    robot.reset(op.start_configuration())
+    robot.start_lead_through()
+    op.demonstrate()
+    demo = robot.stop_lead_through()
+    dmp = DMP.fit(demo.t, demo.y, joint_names=demo.joint_names)
+    executed = robot.execute(dmp.rollout(y0=robot.read_state().q))
+    robot.realtime_factor = 40.0
+    robot.start_lead_through()
+    run = op.correct_async(executed, wait_for_mark=True)
+    time.sleep(0.3)  # the backward motion takes ~2 s sim = 0.05 s wall; then the hand waits
+    assert not run.done()
+    before = robot.recording_sample()
+    op.press_mark()
+    mark = run.wait(timeout=20)
+    assert mark >= before
+    rec = robot.stop_lead_through()
+    tips = robot.site_positions(rec.y)
+    assert tips[-1, 2] < robot.hole_entry[2] - 0.015  # the ending was demonstrated: inserted

@@ -1,0 +1,87 @@
+"""Offscreen rendering (must work here: EGL or OSMesa is part of the setup; no skipping)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import matplotlib.image as mpimg
+import mujoco
+import numpy as np
+import pytest
+
+from dmp_teach.cli import main
+from dmp_teach.errors import RenderingUnavailable
+from dmp_teach.sim import Camera, SimRobot, render_robot, save_png, storyboard
+
+
+def test_render_a_small_image_of_each_scene(tmp_path: Path) -> None:
+    for scenario in ("A", "B"):
+        robot = SimRobot(scenario)
+        img = render_robot(robot, "overview", (96, 72))
+        assert img.shape == (72, 96, 3) and img.dtype == np.uint8
+        assert img.std() > 10  # not a blank frame
+        yellow = (img[..., 0] > 180) & (img[..., 1] > 140) & (img[..., 2] < 80)
+        assert yellow.sum() > 10  # the yellow case(s) are in view
+    save_png(img, tmp_path / "b.png")
+    assert mpimg.imread(tmp_path / "b.png").shape[:2] == (72, 96)
+
+
+def test_paths_are_drawn_and_unknown_cameras_refused() -> None:
+    robot = SimRobot("A")
+    cam = Camera(robot.model, 80, 60)
+    try:
+        plain = cam.render(robot.data, "closeup")
+        line = np.array([robot.hole_entry + [0, -0.05, 0.02], robot.hole_entry + [0, 0.05, 0.02]])
+        drawn = cam.render(robot.data, "closeup", [(line, (0.0, 0.0, 1.0, 1.0))])
+        assert np.abs(drawn.astype(int) - plain).sum() > 0
+        with pytest.raises(RenderingUnavailable, match="overview"):
+            cam.render(robot.data, "nope")
+    finally:
+        cam.close()
+    with pytest.raises(RenderingUnavailable, match="size"):
+        Camera(robot.model, 5000, 10)
+
+
+def test_storyboard_writes_captioned_panels(tmp_path: Path) -> None:
+    robot = SimRobot("B")
+    frames = []
+    data = mujoco.MjData(robot.model)
+    cam = Camera(robot.model, 64, 48)
+    for caption in ("start", "failure", "correction", "success"):
+        frames.append((caption, cam.render(data, "overview")))
+    cam.close()
+    out = storyboard(frames, tmp_path / "story.png", title="test")
+    img = mpimg.imread(out)
+    assert img.shape[1] > 3 * img.shape[0]  # four panels in a row
+
+
+def test_cli_sim_render(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    out = tmp_path / "cell.png"
+    assert main(["sim", "render", "--scenario", "B", "-o", str(out), "--size", "64x48"]) == 0
+    assert mpimg.imread(out).shape[:2] == (48, 64)
+    assert main(["sim", "render", "--scenario", "A", "-o", str(out), "--camera", "x"]) == 2
+    assert "no camera 'x'" in capsys.readouterr().err
+    assert main(["sim", "render", "--scenario", "A", "--size", "big"]) == 2
+
+
+def test_cli_sim_storyboard(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    out = tmp_path / "board.png"
+    assert (
+        main(
+            [
+                "sim",
+                "storyboard",
+                "--scenario",
+                "A",
+                "--seed",
+                "2",
+                "-o",
+                str(out),
+                "--size",
+                "96x72",
+            ]
+        )
+        == 0
+    )
+    text = capsys.readouterr().out
+    assert "final inserted" in text and out.is_file()
