@@ -86,7 +86,11 @@ def run(args: argparse.Namespace) -> int:
         )
         from dmp_teach.cli import main
 
-        return main(["demo", "--scenario", scenario, "--seed", str(seed)])
+        argv = ["demo", "--scenario", scenario, "--seed", str(seed)]
+        db = getattr(args, "tui_db", None)
+        if db is not None:
+            argv += ["--db", str(db)]
+        return main(argv)
     speed = float(getattr(args, "tui_speed", 1.0))
     if not speed > 0:
         raise DmpTeachError(f"--speed must be a positive factor, got {speed}")

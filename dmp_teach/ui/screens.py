@@ -63,7 +63,7 @@ class MainScreen(Screen[None]):
         Binding("space", "mark", "Mark", key_display="space"),
         Binding("f", "finish_correction", "Finish corr."),
         Binding("u", "undo", "Undo"),
-        Binding("escape", "stop", "Stop robot", key_display="esc"),
+        Binding("escape", "stop", "Stop", key_display="esc"),
         Binding("escape", "abort", "Abort", key_display="esc"),
         Binding("l", "library", "Library"),
         Binding("j", "next_joint", "Joint", show=False),
@@ -131,12 +131,26 @@ class MainScreen(Screen[None]):
     def _arm_text(self, view: SessionView) -> str:
         app = self.teach_app
         if view.lead_through:
-            who = "virtual operator" if app.operator is not None else "you (arrow keys, PgUp/PgDn)"
             rec = app.live.trajectory
             n = rec.n_samples if rec is not None else 0
-            line = f"lead-through · led by {who}\nrecording: {n} samples"
+            line = f"lead-through, compliant arm\nrecording: {n} samples"
             if app.live.mark_sample is not None:
                 line += f"\nmark at sample {app.live.mark_sample}"
+            if app.operator is None:
+                line += "\nyou lead the arm: arrows x/y, PgUp/PgDn z"
+            elif app.operator_task is not None and view.state == "correcting":
+                if app.live.mark_sample is None:
+                    line += (
+                        "\nvirtual operator: back along the faulty path; it waits there "
+                        "for your space"
+                    )
+                else:
+                    line += "\nvirtual operator: demonstrating the right ending"
+            elif app.operator_task is not None:
+                line += "\nvirtual operator: leading the arm"
+            elif app.operator_done is not None:
+                key = "d" if app.operator_done == "demonstration" else "f"
+                line += f"\nvirtual operator: done, press {key}"
             return line
         if view.state == "evaluating":
             return "executing the DMP at 250 Hz"

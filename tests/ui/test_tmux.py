@@ -1,0 +1,126 @@
+"""The real ``dmp-teach`` command in a real terminal (tmux), driven with send-keys.
+
+Needs tmux: when it is missing this test FAILS (it is not skipped) -- the setup installs it.
+"""
+
+from __future__ import annotations
+
+import os
+import re
+import shlex
+import shutil
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from dmp_teach.storage import Library
+
+TMUX = shutil.which("tmux") or ("/usr/bin/tmux" if Path("/usr/bin/tmux").exists() else None)
+
+
+class Terminal:
+    """One detached tmux session (on its own server socket) running a command."""
+
+    def __init__(self, command: str, name: str) -> None:
+        if TMUX is None:
+            pytest.fail(
+                "tmux is not installed; the TUI's terminal test needs it (apt-get install tmux)"
+            )
+        self.base = [TMUX, "-L", f"{name}-{os.getpid()}"]
+        self.name = name
+        subprocess.run(
+            [*self.base, "new-session", "-d", "-s", name, "-x", "120", "-y", "40", command],
+            check=True,
+        )
+
+    def screen(self) -> str:
+        out = subprocess.run(
+            [*self.base, "capture-pane", "-p", "-t", self.name],
+            check=True,
+            capture_output=True,
+            text=True,
+        )
+        return out.stdout
+
+    def send(self, *keys: str) -> None:
+        subprocess.run([*self.base, "send-keys", "-t", self.name, *keys], check=True)
+
+    def wait_for(self, pattern: str, timeout: float = 60.0) -> re.Match[str]:
+        end = time.monotonic() + timeout
+        while True:
+            text = self.screen()
+            match = re.search(pattern, text)
+            if match:
+                return match
+            if time.monotonic() > end:
+                raise AssertionError(f"{pattern!r} never appeared; the screen:\n{text}")
+            time.sleep(0.1)
+
+    def close(self) -> None:
+        subprocess.run([*self.base, "kill-server"], check=False, capture_output=True)
+
+
+@pytest.fixture
+def command(tmp_path: Path) -> str:
+    db = tmp_path / "lib.db"
+    env = (
+        f"-u COLUMNS -u LINES DMP_TEACH_DB={shlex.quote(str(db))} MUJOCO_GL=egl TERM=xterm-256color"
+    )
+    run = f"{shlex.quote(sys.executable)} -m dmp_teach --scenario A --seed 2 --speed 1000"
+    return f"env {env} {run}; echo EXIT-STATUS $?; sleep 30"
+
+
+def test_teach_and_correct_in_a_real_terminal(command: str, tmp_path: Path) -> None:
+    term = Terminal(command, "dmpteach")
+    try:
+        term.wait_for(r"IDLE")
+        term.wait_for(r"Press d and lead the arm")
+        term.wait_for(r"d Demonstrate  e Evaluate")
+        term.send("d")
+        term.wait_for(r"DEMONSTRATING")
+        term.wait_for(r"d Finish demo")
+        term.wait_for(r"virtual operator: demonstration done")
+        term.send("d")
+        term.wait_for(r"Press e to evaluate DMP 1")
+        term.send("e")
+        term.wait_for(r"YOUR VERDICT")
+        term.wait_for(r"task failed")
+        term.send("r")
+        term.wait_for(r"CORRECTING")
+        # the virtual operator leads back along the faulty path and waits for the mark
+        term.wait_for(r"recording: (1[5-9]\d\d|[2-9]\d{3}|\d{5,}) samples")
+        term.send("Space")
+        marked = term.wait_for(r"mark at sample (\d+)")
+        mark = int(marked.group(1))
+        term.wait_for(r"Separation marked at sample " + str(mark))
+        term.wait_for(r"virtual operator: correction done")
+        term.send("f")
+        term.wait_for(r"Press e to evaluate DMP 2")
+        term.wait_for(r"DMP 2  \(parent: DMP 1\)")
+        term.wait_for(rf"mark {mark}")  # the plot's legend: where the mark landed
+        term.send("q")
+        term.wait_for(r"EXIT-STATUS 0")
+    finally:
+        term.close()
+
+    library = Library(tmp_path / "lib.db")
+    try:
+        (correction,) = library.list_corrections()
+        assert correction.mark_sample == mark
+        assert [d.origin for d in library.list_dmps()] == ["demonstration", "correction"]
+        assert library.latest_session().state == "ready"
+    finally:
+        library.close()
+
+    # reopening continues the session from the library
+    term = Terminal(command, "dmpteach2")
+    try:
+        term.wait_for(r"resumed session \d+ in 'ready'")
+        term.wait_for(r"Press e to evaluate DMP 2")
+        term.send("q")
+        term.wait_for(r"EXIT-STATUS 0")
+    finally:
+        term.close()
