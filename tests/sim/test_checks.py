@@ -18,23 +18,23 @@ def place(robot: SimRobot, tip: np.ndarray) -> None:
 
 def test_insertion_depth_lateral_and_hold() -> None:
     entry = np.array([0.3, -0.1, 0.07])
-    inside = np.tile(entry + [0.001, 0.0, -0.025], (60, 1))
+    inside = np.tile(entry + np.array([0.001, 0.0, -0.025]), (60, 1))
     ok, depth, lateral = check_insertion(inside, entry)
     assert ok and abs(depth - 0.025) < 1e-12 and abs(lateral - 0.001) < 1e-12
-    shallow = np.tile(entry + [0.0, 0.0, -0.010], (60, 1))
+    shallow = np.tile(entry + np.array([0.0, 0.0, -0.010]), (60, 1))
     assert not check_insertion(shallow, entry)[0]
-    off = np.tile(entry + [0.006, 0.0, -0.025], (60, 1))
+    off = np.tile(entry + np.array([0.006, 0.0, -0.025]), (60, 1))
     assert not check_insertion(off, entry)[0]
     # inserted only for the last 20 ticks: not "held"
-    brief = np.vstack([np.tile(entry + [0, 0, 0.02], (40, 1)), inside[:20]])
+    brief = np.vstack([np.tile(entry + np.array([0, 0, 0.02]), (40, 1)), inside[:20]])
     assert not check_insertion(brief, entry)[0]
-    d, r = insertion_state(entry + [0.003, 0.004, -0.01], entry)
+    d, r = insertion_state(entry + np.array([0.003, 0.004, -0.01]), entry)
     np.testing.assert_allclose([d[0], r[0]], [0.01, 0.005])
 
 
 def test_peg_placed_in_the_hole_is_inserted_without_collision() -> None:
     robot = SimRobot("A")
-    place(robot, robot.hole_entry + [0.0, 0.0, -0.025])
+    place(robot, robot.hole_entry + np.array([0.0, 0.0, -0.025]))
     tip = robot.site_position("peg_tip")
     assert check_insertion(np.tile(tip, (60, 1)), robot.hole_entry)[0]
     assert collision_contacts(robot.data, robot.roles) == []
@@ -43,7 +43,7 @@ def test_peg_placed_in_the_hole_is_inserted_without_collision() -> None:
 def test_peg_against_the_hole_wall_is_an_allowed_contact() -> None:
     robot = SimRobot("A")
     # push the peg 1 mm into the +x wall of the hole (half-width 11.5 mm, peg radius 9.5 mm)
-    place(robot, robot.hole_entry + [0.0030, 0.0, -0.02])
+    place(robot, robot.hole_entry + np.array([0.0030, 0.0, -0.02]))
     geoms = np.asarray(robot.data.contact.geom)[: robot.data.ncon]
     assert robot.data.ncon > 0
     world = [g for pair in geoms for g in pair if not robot.roles.arm[g]]
@@ -53,7 +53,7 @@ def test_peg_against_the_hole_wall_is_an_allowed_contact() -> None:
 
 def test_peg_on_the_case_top_next_to_the_hole_is_a_collision() -> None:
     robot = SimRobot("A")
-    place(robot, robot.hole_entry + [0.0, -0.04, -0.001])  # 40 mm past, 1 mm into the top
+    place(robot, robot.hole_entry + np.array([0.0, -0.04, -0.001]))  # 40 mm past, 1 mm into the top
     hits = collision_contacts(robot.data, robot.roles)
     assert ("peg_shaft", "case_A_top_ny") in hits
 
@@ -62,7 +62,7 @@ def test_obstacle_button_contact_in_b_and_removing_it() -> None:
     robot = SimRobot("B")
     mid = robot.case_positions()["mid"]
     # tip beside the obstacle head, 12 mm below its top: the peg touches it sideways
-    place(robot, mid + [0.0, -0.022, 0.028])
+    place(robot, mid + np.array([0.0, -0.022, 0.028]))
     hits = {b for _, b in collision_contacts(robot.data, robot.roles)}
     assert "obstacle_mid_head" in hits
     robot.obstacle_present = False
@@ -97,9 +97,9 @@ def test_execute_into_the_case_top_reports_collision_and_stuck() -> None:
     robot = SimRobot("A")
     from dmp_teach.dmp.trajectory import Trajectory
 
-    q0 = robot.ik_tip(robot.hole_entry + [0.0, -0.04, 0.03])
+    q0 = robot.ik_tip(robot.hole_entry + np.array([0.0, -0.04, 0.03]))
     robot.reset(q0)
-    q1 = robot.ik_tip(robot.hole_entry + [0.0, -0.04, -0.03])  # 30 mm into the case top
+    q1 = robot.ik_tip(robot.hole_entry + np.array([0.0, -0.04, -0.03]))  # 30 mm into the case top
     t = np.arange(0, 1.5, 0.004)
     s = np.clip(t / 1.0, 0, 1)
     y = q0 + (q1 - q0) * (10 * s**3 - 15 * s**4 + 6 * s**5)[:, None]

@@ -42,7 +42,7 @@ def test_recording_follows_the_hand() -> None:
 
 def test_contacts_block_the_compliant_arm() -> None:
     robot = SimRobot("A")
-    robot.reset(robot.ik_tip(robot.hole_entry + [0.0, -0.04, 0.02]))
+    robot.reset(robot.ik_tip(robot.hole_entry + np.array([0.0, -0.04, 0.02])))
     robot.start_lead_through()
     robot.set_hand(straight_hand(robot, np.array([0.0, 0.0, -0.04]), 0.8))  # 20 mm into the top
     robot.advance(1.2)

@@ -31,7 +31,12 @@ def test_paths_are_drawn_and_unknown_cameras_refused() -> None:
     cam = Camera(robot.model, 80, 60)
     try:
         plain = cam.render(robot.data, "closeup")
-        line = np.array([robot.hole_entry + [0, -0.05, 0.02], robot.hole_entry + [0, 0.05, 0.02]])
+        line = np.array(
+            [
+                robot.hole_entry + np.array([0, -0.05, 0.02]),
+                robot.hole_entry + np.array([0, 0.05, 0.02]),
+            ]
+        )
         drawn = cam.render(robot.data, "closeup", [(line, (0.0, 0.0, 1.0, 1.0))])
         assert np.abs(drawn.astype(int) - plain).sum() > 0
         with pytest.raises(RenderingUnavailable, match="overview"):
