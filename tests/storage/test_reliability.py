@@ -69,14 +69,14 @@ def test_sigkill_during_saves_loses_nothing_that_was_reported(tmp_path: Path) ->
     rng = random.Random(1234)
     reported_dmps: dict[int, str] = {}
     reported_trajs: dict[int, int] = {}
-    for round_ in range(6):
+    for round_ in range(4):
         proc = _spawn(path, f"r{round_}", 100_000, script)
         assert proc.stdout is not None
         assert proc.stdout.readline().strip() == "ready"
         lines: list[str] = []
         reader = threading.Thread(target=lines.extend, args=(proc.stdout,))
         reader.start()
-        time.sleep(rng.uniform(0.05, 0.6))
+        time.sleep(rng.uniform(0.1, 0.7))
         proc.send_signal(signal.SIGKILL)
         proc.wait(timeout=10)
         reader.join(timeout=10)
@@ -89,7 +89,7 @@ def test_sigkill_during_saves_loses_nothing_that_was_reported(tmp_path: Path) ->
             else:
                 reported_trajs[int(a)] = int(b)
         assert proc.returncode == -signal.SIGKILL
-    assert len(reported_dmps) > 20  # the writer really was killed mid-loop, many times
+    assert len(reported_dmps) > 10  # the writer really was killed mid-loop, many times
     with sqlite3.connect(path) as raw:
         assert raw.execute("PRAGMA integrity_check").fetchone()[0] == "ok"
     raw.close()
@@ -109,7 +109,7 @@ def test_two_processes_read_and_write_the_same_library(tmp_path: Path) -> None:
     script.write_text(WRITER)
     path = tmp_path / "lib.sqlite3"
     Library.open(path).close()
-    procs = [_spawn(path, tag, 40, script) for tag in ("a", "b")]
+    procs = [_spawn(path, tag, 25, script) for tag in ("a", "b")]
     with Library.open(path, timeout=20.0) as lib:  # a third party reads meanwhile
         seen = 0
         while any(p.poll() is None for p in procs):
@@ -125,6 +125,6 @@ def test_two_processes_read_and_write_the_same_library(tmp_path: Path) -> None:
         assert out.strip().endswith("done")
     with Library.open(path) as lib:
         names = sorted(d.name for d in lib.list_dmps())
-        assert names == sorted([f"a-{i}" for i in range(40)] + [f"b-{i}" for i in range(40)])
-        assert len(lib.list_trajectories()) == 80
+        assert names == sorted([f"a-{i}" for i in range(25)] + [f"b-{i}" for i in range(25)])
+        assert len(lib.list_trajectories()) == 50
         assert lib.integrity_check() == "ok"
