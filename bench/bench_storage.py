@@ -117,6 +117,24 @@ def run(quick: bool) -> list[Row]:
                 )
             )
 
+            def open_and_list() -> None:
+                with Library.open(db) as fresh:
+                    fresh.list_dmps()
+
+            ours = best_time(open_and_list, repeat=repeat)
+            rows.append(
+                Row(
+                    f"storage: open the file + list {n:,} (what `library list` does)",
+                    "ms",
+                    ours * 1e3,
+                    theirs * 1e3,
+                    "JSON file per DMP",
+                    theirs / ours,
+                    "< 200 ms",
+                    ours < 0.200,
+                )
+            )
+
             ids = random.Random(1).sample(range(1, n + 1), 200)
             ours = best_time(lambda: [lib.get_dmp(i) for i in ids], repeat=repeat) / len(ids)
             theirs = best_time(lambda: [_peer_load(peer, i) for i in ids], repeat=repeat) / len(ids)

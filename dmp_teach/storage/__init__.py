@@ -62,9 +62,9 @@ description``), :class:`DmpParameters` (exactly ``DMP.to_dict()``), :class:`Traj
 (``id, kind, joint_names, t, y, yd, ydd, created_at, dmp_id, source, note, deleted_at``),
 :class:`CorrectionRecord` (``id, created_at, parent_dmp_id, deficient_id, corrective_id,
 mark_time, mark_sample, suggested_mark, auto_cut, final_cut, cut_time, gap, lam, limits,
-result_dmp_id, merged_id, note``), :class:`SessionRecord` (``id, state, ids, pending_mark: PendingMark(time, sample),
-data, created_at, updated_at, events: tuple[SessionEvent(seq, at, name, from_state, to_state,
-data)]``).
+result_dmp_id, merged_id, note``), :class:`SessionRecord` (``id, state, ids,
+pending_mark: PendingMark(time, sample), data, created_at, updated_at,
+events: tuple[SessionEvent(seq, at, name, from_state, to_state, data)]``).
 """
 
 from dmp_teach.storage.library import (
