@@ -436,8 +436,8 @@ class TeachingSession:
         except DmpTeachError as exc:
             self._log(f"evaluation refused: {exc}", "warning")
             raise
-        self.reference = reference
         self._clear_evaluation()
+        self.reference = reference
         self._fire("evaluate", dmp_id=self.dmp_id)
         with self._automatic("the evaluation"):
             self._stop.clear()

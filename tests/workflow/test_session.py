@@ -75,6 +75,13 @@ def test_full_loop_with_correction(
     session.evaluate()
     assert session.state == "awaiting_verdict"
     assert session.proposed_success is False
+    # the reference streamed: the DMP's rollout at the robot's control rate, from its y0
+    ref = session.reference
+    assert ref is not None and ref.kind == "rollout"
+    assert ref.sample_period == pytest.approx(1 / robot.control_rate)
+    assert robot.executed[-1] is ref
+    np.testing.assert_allclose(ref.y[0], session.dmp.y0)  # type: ignore[union-attr]
+    np.testing.assert_allclose(robot.resets[-1], session.dmp.y0)  # type: ignore[union-attr]
     assert "failed" in session.next_step()
     (result,) = recorder.of(EvaluationResult)
     assert result.task is not None and not result.task.success
