@@ -625,7 +625,10 @@ class TeachingSession:
         """Start over: stop any recording (saved), move the robot home, no current DMP."""
         self._require("reset")
         self._stop_recording_if_any("reset")
-        self.robot.reset()
+        try:
+            self.robot.reset()
+        except DmpTeachError as exc:  # start over anyway: the session must not stay stuck
+            self._log(f"the robot did not move home: {exc}", "warning")
         self.dmp = None
         self.dmp_id = None
         self.dmp_parent_id = None

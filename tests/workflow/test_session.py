@@ -16,6 +16,7 @@ from dmp_teach.workflow import (
     DmpChanged,
     ErrorOccurred,
     EvaluationResult,
+    LogLine,
     MarkPlaced,
     RecordingSaved,
     StateChanged,
@@ -279,3 +280,18 @@ def test_listener_order_and_dmp_changed(
     assert [e.origin for e in recorder.of(DmpChanged)] == ["demonstration"]
     remove = session.add_listener(lambda e: None)
     remove()
+
+
+def test_reset_when_the_robot_refuses_to_move_home(
+    session: TeachingSession, robot: FakeRobot, recorder: Recorder, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    demonstrate(session, robot)
+    session.start_demonstration()
+
+    def refuse(q: object = None) -> None:
+        raise RobotError("emergency stop pressed")
+
+    monkeypatch.setattr(robot, "reset", refuse)
+    assert session.reset() == "idle"
+    assert not robot.lead_through
+    assert any("emergency stop" in e.text for e in recorder.of(LogLine))
