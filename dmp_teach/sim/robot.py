@@ -62,6 +62,8 @@ LEAD_THROUGH_DAMPING = 0.12
 #: null-space posture stiffness in lead-through (Nm/rad, the same for every joint so that the
 #: equilibrium is the IK's null-space condition ``(I - J^+ J)(q_n - q) = 0``).
 NULL_SPACE_STIFFNESS = 10.0
+#: the null-space torque is recomputed every this many ticks (zero-order hold, 16 ms)
+NULL_SPACE_EVERY = 4
 
 
 def models_dir() -> Path:
@@ -335,6 +337,8 @@ class SimRobot:
                 if on_tick is not None and state is not None:
                     on_tick(state)
                 pacer.wait(self.time)
+            with self._lock:
+                self._check_warnings()
             if done < total:  # stopped: hold where we are
                 with self._lock:
                     self._set_ref(self.data.qpos[: self._n].copy(), zero, None)
@@ -479,6 +483,7 @@ class SimRobot:
                 poses, quats = sample(ts)
                 for k in range(n_ticks):
                     self._lead_tick(poses[k], quats[k])
+                self._check_warnings()
             return
         with self._clock:
             while self.data.time < t - 1e-9 and self._mode == "lead":
@@ -598,24 +603,32 @@ class SimRobot:
         data.qfrc_applied[:n] = self._ff[:n]
 
     def _step_tick(self) -> None:
-        """One control tick: 4 physics steps, then the stability guard."""
+        """One control tick: 4 physics steps, then the stability guard.
+
+        MuJoCo resets the state (and the clock) when it detects a diverging acceleration, so a
+        clock that did not advance by exactly one tick means instability; NaN and the MuJoCo
+        warning counters are checked every 25 ticks (0.1 s) and at the end of every command.
+        """
         data = self.data
         expected = data.time + self._tick_dt
         mujoco.mj_step(self.model, data, nstep=PHYSICS_STEPS_PER_TICK)
         self._tick_count += 1
-        if abs(data.time - expected) > 1e-6:  # MuJoCo resets the state when it diverges
+        if abs(data.time - expected) > 1e-6:
             self._raise_unstable()
         if self._tick_count % 25 == 0:
-            if not np.isfinite(data.qpos.sum() + data.qvel.sum()):
-                self._raise_unstable()
-            for i, w in enumerate(data.warning):
-                if w.number:
-                    self._raise_unstable(_WARNING_NAMES.get(i, str(i)))
+            self._check_warnings()
+
+    def _check_warnings(self) -> None:
+        data = self.data
+        if not np.isfinite(data.qpos.sum() + data.qvel.sum()):
+            self._raise_unstable()
+        counts = data.warning.number
+        if counts.any():
+            self._raise_unstable(_WARNING_NAMES.get(int(np.flatnonzero(counts)[0]), "?"))
 
     def _raise_unstable(self, warning: str | None = None) -> None:
         what = f"MuJoCo warning {warning}" if warning else "the state diverged (NaN/reset)"
-        for w in self.data.warning:
-            w.number = 0
+        self.data.warning.number[:] = 0
         raise SimulationUnstable(
             f"the physics simulation became unstable ({what}) at t={self.data.time:.3f} s; "
             "reset the robot (the last motion was probably too violent)"
@@ -637,7 +650,7 @@ class SimRobot:
                 pos, quat = self._hand_pos, self._hand_quat
         data.mocap_pos[self._hand_mocap] = pos
         data.mocap_quat[self._hand_mocap] = quat
-        if self._tick_count % 2 == 0:
+        if self._tick_count % NULL_SPACE_EVERY == 0:
             self._null_space_posture()
         self._step_tick()
         self._rec_t.append(float(data.time) - self._rec_t0)
