@@ -263,7 +263,11 @@ class Library:
         self._ensure_wal()
         version = self._user_version()
         if version < SCHEMA_VERSION:
-            self._migrate(version)
+            try:
+                self._migrate(version)
+            except BaseException:
+                self.close()
+                raise
 
     @classmethod
     def open(
