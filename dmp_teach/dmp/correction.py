@@ -82,6 +82,7 @@ from numpy.typing import ArrayLike, NDArray
 from scipy.interpolate import CubicSpline
 from scipy.spatial import cKDTree
 
+from dmp_teach.dmp._blas import one_blas_thread
 from dmp_teach.dmp.model import DMP
 from dmp_teach.dmp.smoothing import is_uniform
 from dmp_teach.dmp.trajectory import Trajectory
@@ -761,6 +762,7 @@ def _retained_corrective(corrective: Trajectory, k: int, h: float) -> tuple[Floa
     return t_new, np.asarray(y_new, float)
 
 
+@one_blas_thread
 def correct(
     deficient: Trajectory,
     corrective: Trajectory,

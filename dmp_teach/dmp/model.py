@@ -82,7 +82,8 @@ stepper use the *same* exact discretisation with a first-order hold on the input
 ``u = alpha_z beta_z g + f`` (the input is linear between samples):
 ``[y, z]_{k+1} = Phi [y, z]_k + B0 u_k + B1 u_{k+1}``, with ``Phi, B0, B1`` from the matrix
 exponential of the augmented system. The batch rollout evaluates that recurrence for all
-samples and joints at once with a log-depth prefix scan (no Python loop per sample);
+samples and joints at once (two first-order recursions in the Schur basis of ``Phi``,
+``scipy.signal.lfilter``; no Python loop per sample);
 :class:`DMPStepper` evaluates it one 250 Hz tick at a time and equals the batch rollout to
 ~1e-12.
 
@@ -103,8 +104,10 @@ from typing import Any, Literal
 
 import numpy as np
 import scipy.linalg
+import scipy.signal
 from numpy.typing import ArrayLike, NDArray
 
+from dmp_teach.dmp._blas import one_blas_thread
 from dmp_teach.dmp.smoothing import DEFAULT_WINDOW, smooth_derivatives
 from dmp_teach.dmp.trajectory import Trajectory, default_joint_names
 from dmp_teach.errors import InvalidParameters, InvalidTrajectory
@@ -200,13 +203,13 @@ def _least_squares(phi: FloatArray, rhs: FloatArray, regularization: float) -> F
     (0.3 ms for 2500 x 50 x 7); falls back to an SVD least-squares solve if the Gram matrix is
     numerically singular (e.g. fewer samples than bases).
     """
-    norms = np.sqrt(np.einsum("ij,ij->j", phi, phi))
+    gram_raw = phi.T @ phi
+    norms = np.sqrt(np.diag(gram_raw).copy())
     norms = np.where(norms > 0, norms, 1.0)
-    a = phi / norms
-    gram = a.T @ a
+    gram = gram_raw / np.outer(norms, norms)
     if regularization > 0:
         gram[np.diag_indices_from(gram)] += regularization / (norms * norms)
-    b = a.T @ rhs
+    b = (phi.T @ rhs) / norms[:, None]
     try:
         factor = scipy.linalg.cho_factor(gram, check_finite=False)
         v = scipy.linalg.cho_solve(factor, b, check_finite=False)
@@ -217,7 +220,7 @@ def _least_squares(phi: FloatArray, rhs: FloatArray, regularization: float) -> F
         if regularization > 0:
             v = scipy.linalg.solve(gram, b, assume_a="sym")
         else:
-            v = scipy.linalg.lstsq(a, rhs, lapack_driver="gelsd", check_finite=False)[0]
+            v = scipy.linalg.lstsq(phi / norms, rhs, lapack_driver="gelsd", check_finite=False)[0]
     return np.asarray(v / norms[:, None])
 
 
@@ -259,28 +262,43 @@ def _discretisation(
     return phi, b0, b1
 
 
-def _prefix_scan(phi: FloatArray, q: FloatArray) -> FloatArray:
-    """Solve ``s_k = Phi s_{k-1} + q_k`` (``s_0 = q_0``) for all k in log2(N) vector steps.
+@lru_cache(maxsize=64)
+def _schur(h_over_tau: float, alpha_z: float, beta_z: float) -> tuple[NDArray[np.complex128], ...]:
+    """Complex Schur form ``Phi = Z T Z^H`` of the discretised transformation system."""
+    phi, _, _ = _discretisation(h_over_tau, alpha_z, beta_z)
+    t, z = scipy.linalg.schur(phi, output="complex")
+    return np.asarray(t), np.asarray(z)
+
+
+def _linear_recurrence(
+    h_over_tau: float, alpha_z: float, beta_z: float, q: FloatArray
+) -> FloatArray:
+    """Solve ``s_k = Phi s_{k-1} + q_k`` (``s_0 = q_0``) for all samples and joints at once.
+
+    In the Schur basis (``Phi = Z T Z^H``, ``T`` upper triangular, ``Z`` unitary — well
+    conditioned even for the critically damped, non-diagonalisable ``Phi``) the recurrence is
+    two stable first-order recursions, evaluated by ``scipy.signal.lfilter`` (compiled, no
+    Python loop per sample).
 
     Parameters
     ----------
-    phi : array, shape (2, 2)
     q : array, shape (N, 2, n_dims)
-        Modified in place into the states ``s``.
+
+    Returns
+    -------
+    s : array, shape (N, 2, n_dims)
     """
-    n = q.shape[0]
-    p = phi.copy()
-    d = 1
-    while d < n:
-        a = q[:-d]
-        # new q[d:] = q[d:] + P @ q[:-d]; the right-hand side is evaluated before assignment
-        upd0 = p[0, 0] * a[:, 0] + p[0, 1] * a[:, 1]
-        upd1 = p[1, 0] * a[:, 0] + p[1, 1] * a[:, 1]
-        q[d:, 0] += upd0
-        q[d:, 1] += upd1
-        p = p @ p
-        d *= 2
-    return q
+    t, z = _schur(h_over_tau, alpha_z, beta_z)
+    zh = z.conj().T
+    c0 = zh[0, 0] * q[:, 0] + zh[0, 1] * q[:, 1]
+    c1 = zh[1, 0] * q[:, 0] + zh[1, 1] * q[:, 1]
+    e1 = scipy.signal.lfilter([1.0], [1.0, -t[1, 1]], c1, axis=0)
+    c0[1:] += t[0, 1] * e1[:-1]
+    e0 = scipy.signal.lfilter([1.0], [1.0, -t[0, 0]], c0, axis=0)
+    s = np.empty_like(q)
+    s[:, 0] = (z[0, 0] * e0 + z[0, 1] * e1).real
+    s[:, 1] = (z[1, 0] * e0 + z[1, 1] * e1).real
+    return s
 
 
 # --------------------------------------------------------------------------------------------
@@ -440,6 +458,7 @@ class DMP:
         smoothing_window: float = DEFAULT_WINDOW,
         scale_threshold: float = DEFAULT_SCALE_THRESHOLD,
         regularization: float = 0.0,
+        compute_rmse: bool = True,
     ) -> DMP:
         """Fit a DMP to a demonstration.
 
@@ -465,6 +484,8 @@ class DMP:
             ``|g - y0| < scale_threshold * amplitude`` selects the fixed scaling for a joint.
         regularization : float
             Optional ridge term ``regularization * ||w||²`` (lstsq only, default 0).
+        compute_rmse : bool
+            Also roll the DMP out once to store the reproduction RMSE in ``fit_info``.
 
         Returns
         -------
@@ -493,9 +514,11 @@ class DMP:
             smoothing_window=smoothing_window,
             scale_threshold=scale_threshold,
             regularization=regularization,
+            compute_rmse=compute_rmse,
         )
 
     @classmethod
+    @one_blas_thread
     def fit_trajectory(
         cls,
         traj: Trajectory,
@@ -653,6 +676,7 @@ class DMP:
         ta = self.tau if tau is None else _positive(tau, "tau")
         return np.asarray(g), np.asarray(s0), ta
 
+    @one_blas_thread
     def rollout(
         self,
         dt: float = 0.004,
@@ -694,14 +718,14 @@ class DMP:
         x = np.exp(-self.alpha_x * t / ta)
         u = self.forcing(x, g, s0)
         u += self.alpha_z * self.beta_z * g
-        phi, b0, b1 = _discretisation(dt / ta, self.alpha_z, self.beta_z)
+        _, b0, b1 = _discretisation(dt / ta, self.alpha_z, self.beta_z)
         q = np.empty((n, 2, self.n_dims))
         q[0, 0] = s0
         q[0, 1] = 0.0
         if n > 1:
             q[1:, 0] = b0[0] * u[:-1] + b1[0] * u[1:]
             q[1:, 1] = b0[1] * u[:-1] + b1[1] * u[1:]
-        s = _prefix_scan(phi, q)
+        s = _linear_recurrence(dt / ta, self.alpha_z, self.beta_z, q)
         y = s[:, 0]
         z = s[:, 1]
         yd = z / ta

@@ -1,0 +1,220 @@
+"""DMP engine vs movement_primitives (PyPI), and the correction's timing targets.
+
+One 7-joint, 10 s, 250 Hz demonstration (smooth, rest to rest, plus 1e-4 rad noise) for both
+libraries, 50 basis functions per joint for both; RMSE is against the noise-free motion.
+``movement_primitives.dmp.DMP``: ``imitate`` (fit), ``configure`` + ``open_loop`` (rollout),
+``step`` (one 250 Hz tick). Ours: ``DMP.fit(t, y, compute_rmse=False)``, ``rollout``,
+``DMPStepper.step``. Times are the best of several runs, ours and the peer interleaved in the
+same process. The correction rows use a Scenario-A-like pair with ``M = 2000`` retained
+deficient samples x 7 joints.
+"""
+
+from __future__ import annotations
+
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
+
+from common import Row, best_time
+
+from dmp_teach.dmp import DMP, Trajectory, correct, smooth_junction
+
+N_BASIS = 50
+
+
+def _min_jerk(s: np.ndarray) -> np.ndarray:
+    s = np.clip(s, 0.0, 1.0)
+    return 10 * s**3 - 15 * s**4 + 6 * s**5
+
+
+def demonstration(noise: float = 1e-4) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``t`` (2501,), noisy ``y`` and clean ``y`` (2501, 7)."""
+    t = np.arange(2501) / 250.0
+    s = _min_jerk(t / 10.0)
+    clean = np.column_stack(
+        [(0.5 + 0.1 * j) * s + 0.15 * np.sin(2 * np.pi * s * (1 + j / 3)) for j in range(7)]
+    )
+    noisy = clean + np.random.default_rng(0).normal(0.0, noise, clean.shape)
+    return t, noisy, clean
+
+
+def correction_pair() -> tuple[Trajectory, Trajectory, float]:
+    """Deficient (overshooting) motion and a corrective recording; the cut lands at M = 2000."""
+    t = np.arange(2501) / 250.0
+    s = _min_jerk(t / 10.0)
+    base = np.column_stack(
+        [(0.5 + 0.1 * j) * s + 0.1 * np.sin(2 * np.pi * s + j) for j in range(7)]
+    )
+    y_d = base * 1.08
+    back = np.linspace(2500, 2000, 400).round().astype(int)
+    y_back = y_d[back] + 0.003 * np.sin(np.linspace(0, np.pi, 400))[:, None]
+    tt = np.arange(1, 601) / 600.0
+    y_new = y_d[2000] + (base[-1] - y_d[2000]) * _min_jerk(tt)[:, None]
+    y_c = np.vstack([y_back, y_new]) + np.random.default_rng(1).normal(0, 1e-4, (1000, 7))
+    t_c = 30.0 + np.arange(1000) / 250.0
+    return (
+        Trajectory(t, y_d, kind="deficient"),
+        Trajectory(t_c, y_c, kind="corrective"),
+        float(t_c[399]),
+    )
+
+
+def run(quick: bool) -> list[Row]:
+    """The benchmark rows (see the module docstring)."""
+    from movement_primitives.dmp import DMP as PeerDMP
+
+    repeat = 3 if quick else 15
+    t, y, clean = demonstration()
+
+    def fit_ours() -> DMP:
+        return DMP.fit(t, y, n_basis=N_BASIS, compute_rmse=False)
+
+    def make_peer() -> PeerDMP:
+        return PeerDMP(n_dims=7, execution_time=10.0, dt=0.004, n_weights_per_dim=N_BASIS)
+
+    peer = make_peer()
+
+    def fit_peer() -> None:
+        peer.imitate(t, y)
+
+    t_fit_ours = best_time(fit_ours, repeat)
+    t_fit_peer = best_time(fit_peer, repeat)
+    ours = fit_ours()
+    fit_peer()
+    peer.configure(start_y=y[0], goal_y=y[-1])
+
+    def roll_ours() -> object:
+        return ours.rollout(dt=0.004)
+
+    def roll_peer() -> object:
+        return peer.open_loop()
+
+    t_roll_ours = best_time(roll_ours, repeat)
+    t_roll_peer = best_time(roll_peer, max(3, repeat // 3))
+    y_ours = ours.rollout(dt=0.004).y
+    y_peer = np.asarray(peer.open_loop()[1])[: clean.shape[0]]
+    rmse_ours = float(np.sqrt(np.mean((y_ours - clean) ** 2)))
+    rmse_peer = float(np.sqrt(np.mean((y_peer - clean) ** 2)))
+
+    n_steps = 250
+    stepper = ours.stepper(dt=0.004)
+
+    def step_ours() -> None:
+        stepper.reset()
+        for _ in range(n_steps):
+            stepper.step()
+
+    def step_peer() -> None:
+        peer.reset()
+        for _ in range(n_steps):
+            peer.step(peer.current_y, peer.current_yd)
+
+    t_step_ours = best_time(step_ours, max(3, repeat // 3)) / n_steps
+    t_step_peer = best_time(step_peer, max(3, repeat // 3)) / n_steps
+
+    deficient, corrective, mark = correction_pair()
+    res = correct(deficient, corrective, mark, n_basis=N_BASIS)
+    assert res.cut_index == 2000, res.cut_index
+    y_dr, y_end, dy_end, lam = res.y_dr, res.y_cr[0], res.y_cr[1] - res.y_cr[0], res.lam
+    t_qp = best_time(lambda: smooth_junction(y_dr, y_end, dy_end, lam), repeat * 3)
+
+    def whole() -> float:
+        t0 = time.perf_counter()
+        correct(deficient, corrective, mark, n_basis=N_BASIS)
+        return time.perf_counter() - t0
+
+    t_whole = min(whole() for _ in range(repeat))
+    # limits like a real arm's near the junction: joint 7's upper limit 1 mrad below the
+    # smoothed motion's peak (active), the others with room; OSQP for all joints
+    hi = np.maximum(res.y_m.max(axis=0) + 0.05, res.y_cr[0] + 1e-3)
+    hi[6] = max(res.y_m[:, 6].max() - 0.001, float(res.y_cr[0, 6]) + 1e-4)
+    lo = res.y_m.min(axis=0) - 0.05
+    limited = correct(
+        deficient, corrective, mark, position_limits=(lo, hi), solver="osqp", n_basis=N_BASIS
+    )
+    assert limited.max_violation <= 1e-9
+
+    def with_limits() -> float:
+        t0 = time.perf_counter()
+        correct(
+            deficient,
+            corrective,
+            mark,
+            position_limits=(lo, hi),
+            solver="osqp",
+            n_basis=N_BASIS,
+        )
+        return time.perf_counter() - t0
+
+    t_limits = min(with_limits() for _ in range(max(3, repeat // 3)))
+
+    ms = 1e3
+    peer_name = "movement_primitives"
+    return [
+        Row(
+            "dmp fit (7 joints, 2501 samples, 50 bases)",
+            "ms",
+            t_fit_ours * ms,
+            t_fit_peer * ms,
+            peer_name,
+            t_fit_peer / t_fit_ours,
+            ">= 5x faster",
+            t_fit_peer / t_fit_ours >= 5.0,
+        ),
+        Row(
+            "dmp reproduction RMSE vs noise-free motion",
+            "rad",
+            rmse_ours,
+            rmse_peer,
+            peer_name,
+            None,
+            "<= peer",
+            rmse_ours <= rmse_peer,
+        ),
+        Row(
+            "dmp full rollout (10 s at 250 Hz, 7 joints)",
+            "ms",
+            t_roll_ours * ms,
+            t_roll_peer * ms,
+            peer_name,
+            t_roll_peer / t_roll_ours,
+            ">= 20x faster",
+            t_roll_peer / t_roll_ours >= 20.0,
+        ),
+        Row(
+            "dmp online step (one 250 Hz tick)",
+            "us",
+            t_step_ours * 1e6,
+            t_step_peer * 1e6,
+            peer_name,
+            t_step_peer / t_step_ours,
+            "< 4000 us (250 Hz)",
+            t_step_ours < 4e-3,
+        ),
+        Row(
+            "correction QP, direct (M=2000 x 7)",
+            "ms",
+            t_qp * ms,
+            target="< 1 ms",
+            passed=t_qp < 1e-3,
+        ),
+        Row(
+            "correction total: cut + QP + refit",
+            "ms",
+            t_whole * ms,
+            target="< 5 ms",
+            passed=t_whole < 5e-3,
+        ),
+        Row(
+            "correction total with position limits (OSQP)",
+            "ms",
+            t_limits * ms,
+            target="< 50 ms",
+            passed=t_limits < 50e-3,
+        ),
+    ]
