@@ -110,9 +110,11 @@ class SessionStore:
     ) -> DmpRecord:
         """Store a DMP with its context; returns the record."""
         if parent_id is not None:
-            name = self.get_dmp(parent_id).name
+            root = self.get_dmp(parent_id).name.split(" · corr ")[0]
+            depth = len(self.library.lineage(parent_id))  # DMPs from the root to the parent
+            name = f"{root} · corr {depth}"
         else:
-            name = f"{robot.cell} demonstration" + (
+            name = f"{robot.cell} demo" + (
                 f" {demonstration_id}" if demonstration_id is not None else ""
             )
         context = DmpContext(

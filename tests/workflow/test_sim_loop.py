@@ -71,6 +71,7 @@ def test_repeated_correction_and_undo_on_the_simulation(library: Library) -> Non
     session.finish_correction()
     third = session.dmp_id
     assert [s.dmp.id for s in library.lineage(third)] == [first, second, third]  # type: ignore[arg-type]
+    assert library.get_dmp(third).name == library.get_dmp(first).name + " · corr 2"  # type: ignore[arg-type]
     session.evaluate()
     assert session.task_result is not None and session.task_result.success
     # undo twice: back to the DMP of the deficient demonstration, which fails again
