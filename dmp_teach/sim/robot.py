@@ -113,8 +113,8 @@ class SimRobot:
     scenario : {"A", "B"}
         Which cell.
     seed : int
-        Seed of the (tiny) sensor noise-free but otherwise randomised bits; the physics itself
-        is deterministic.
+        Recorded for the run's metadata. The simulation itself is deterministic (no noise);
+        everything random lives in :class:`~dmp_teach.sim.VirtualOperator` (its own seed).
     realtime_factor : float or None
         ``None``: synchronous, as fast as possible. ``1.0``: paced to the wall clock, with a
         background physics thread during lead-through; ``k``: ``k`` × wall clock.
