@@ -11,6 +11,8 @@ Subcommands (all take ``--db PATH`` and ``--json``)::
     dmp-teach library import FILE.json [--name N] [--as-new]
     dmp-teach library delete ID [--force]         to the trash (refuses while depended on)
     dmp-teach library restore ID                  out of the trash
+    dmp-teach library trajectories [--dmp ID] [--kind K]   stored recordings and executions
+    dmp-teach library trajectory ID -o FILE.csv   a stored trajectory as CSV (t, joints)
     dmp-teach library info                        file, schema version, record counts
 
 The library file is ``--db PATH``, else ``$DMP_TEACH_DB``, else the user data directory.
@@ -28,6 +30,8 @@ from pathlib import Path
 from typing import Any
 
 from dmp_teach.cli.common import DB_ENV_VAR, add_db_option, parse_floats, print_json
+from dmp_teach.dmp import write_csv
+from dmp_teach.dmp.trajectory import TRAJECTORY_KINDS
 from dmp_teach.errors import DmpTeachError
 from dmp_teach.storage import (
     CorrectionRecord,
@@ -102,6 +106,16 @@ def register(sub: argparse._SubParsersAction, root: argparse.ArgumentParser) -> 
     p = command("restore", "take a DMP out of the trash")
     p.add_argument("id", metavar="ID", help="DMP id")
     p.set_defaults(func=cmd_restore)
+
+    p = command("trajectories", "list the stored trajectories (recordings, executions, merged)")
+    p.add_argument("--dmp", metavar="ID", default=None, help="only those of this DMP")
+    p.add_argument("--kind", default=None, help="only this kind (demonstration, deficient, ...)")
+    p.set_defaults(func=cmd_trajectories)
+
+    p = command("trajectory", "write a stored trajectory as a CSV file (t, one column per joint)")
+    p.add_argument("id", metavar="ID", help="trajectory id")
+    p.add_argument("-o", "--output", metavar="FILE.csv", required=True, help="output file")
+    p.set_defaults(func=cmd_trajectory)
 
     p = command("info", "the library file, its schema version and record counts")
     p.set_defaults(func=cmd_info)
@@ -487,6 +501,60 @@ def cmd_restore(args: argparse.Namespace) -> int:
         print_json(_summary_json(back))
     else:
         print(f"restored DMP {dmp_id} ({back.name})")
+    return 0
+
+
+def cmd_trajectories(args: argparse.Namespace) -> int:
+    """``library trajectories``."""
+    path = resolve_library_path(args.db)
+    if args.kind is not None and args.kind not in TRAJECTORY_KINDS:
+        raise DmpTeachError(
+            f"unknown trajectory kind {args.kind!r}; use one of {', '.join(TRAJECTORY_KINDS)}"
+        )
+    if not path.exists():
+        rows = []
+    else:
+        with _open(args) as lib:
+            dmp_id = None if args.dmp is None else _id(args.dmp)
+            rows = lib.list_trajectories(dmp_id=dmp_id, kind=args.kind)
+    if args.json:
+        print_json([r.model_dump(mode="json") for r in rows])
+        return 0
+    if not rows:
+        print("no trajectories")
+        return 0
+    table = [
+        [
+            str(r.id),
+            r.kind,
+            "" if r.dmp_id is None else str(r.dmp_id),
+            _when(r.created_at),
+            str(r.n_samples),
+            str(r.n_dims),
+            f"{r.duration:.3f}",
+            _clip(r.source, 24),
+        ]
+        for r in rows
+    ]
+    print(
+        _table(table, ["ID", "KIND", "DMP", "CREATED", "SAMPLES", "JOINTS", "DURATION/s", "SOURCE"])
+    )
+    return 0
+
+
+def cmd_trajectory(args: argparse.Namespace) -> int:
+    """``library trajectory ID -o FILE.csv``."""
+    traj_id = _id(args.id)
+    with _open(args) as lib:
+        traj = lib.get_trajectory(traj_id).to_trajectory()
+    out = Path(args.output).expanduser()
+    if out.is_dir() or not out.parent.exists():
+        raise DmpTeachError(f"cannot write {out}: give a file in an existing directory")
+    write_csv(out, traj)  # the file CLI's CSV format (docs/formats.md)
+    if args.json:
+        print_json({"id": traj_id, "file": str(out), "n_samples": traj.n_samples})
+    else:
+        print(f"wrote trajectory {traj_id} ({traj.kind}, {traj.n_samples} samples) to {out}")
     return 0
 
 

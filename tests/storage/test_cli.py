@@ -296,3 +296,25 @@ def test_fit_and_modify_save_into_the_library(
         assert kinds == ["demonstration", "deficient", "corrective", "merged"]
     code, _, err = run(capsys, *argv[:-2], "--parent", "99", *db)
     assert code == 2 and "no DMP with id 99" in err and err.count("\n") == 1
+
+
+def test_trajectories_list_and_csv_export(
+    capsys: pytest.CaptureFixture[str], filled: Path, tmp_path: Path
+) -> None:
+    from dmp_teach.dmp import read_csv
+
+    db = ["--db", str(filled)]
+    code, out, _ = run(capsys, "library", "trajectories", *db)
+    assert code == 0 and "deficient" in out and "corrective" in out
+    code, out, _ = run(capsys, "library", "trajectories", "--dmp", "1", "--json", *db)
+    assert [(r["id"], r["kind"]) for r in json.loads(out)] == [(1, "deficient")]
+    code, _, err = run(capsys, "library", "trajectories", "--kind", "dance", *db)
+    assert code == 2 and "unknown trajectory kind" in err
+    out_csv = tmp_path / "def.csv"
+    code, out, _ = run(capsys, "library", "trajectory", "1", "-o", str(out_csv), *db)
+    assert code == 0 and "wrote trajectory 1" in out
+    back = read_csv(out_csv, "deficient")
+    stored = Library.open(filled).get_trajectory(1)
+    assert back.y.tobytes() == stored.y.tobytes() and back.joint_names == stored.joint_names
+    code, _, err = run(capsys, "library", "trajectory", "9", "-o", str(out_csv), *db)
+    assert code == 2 and "no trajectory with id 9" in err
