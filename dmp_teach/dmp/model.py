@@ -104,6 +104,7 @@ from typing import Any, Literal
 
 import numpy as np
 import scipy.linalg
+import scipy.linalg.blas
 import scipy.signal
 from numpy.typing import ArrayLike, NDArray
 
@@ -177,18 +178,17 @@ def basis_matrix(x: FloatArray, centers: FloatArray, widths: FloatArray) -> Floa
     -------
     array, shape (N, n_basis)
     """
-    inv = 1.0 / widths
-    d = x[:, None] * inv
+    inv = math.sqrt(0.5) / widths
+    d = np.multiply.outer(x, inv)
     d -= centers * inv
     d *= d
-    d *= -0.5
-    psi = np.exp(d, out=d)
+    psi = np.exp(np.negative(d, out=d), out=d)
     total = psi.sum(axis=1)
     far = ~(total > 1e-250)
     if np.any(far):
         # far from every centre all Gaussians underflow; normalise in log space there
         e = (x[far, None] - centers[None, :]) * inv
-        logpsi = -0.5 * e * e
+        logpsi = -e * e
         logpsi -= logpsi.max(axis=1, keepdims=True)
         psi[far] = np.exp(logpsi)
         total[far] = psi[far].sum(axis=1)
@@ -203,7 +203,9 @@ def _least_squares(phi: FloatArray, rhs: FloatArray, regularization: float) -> F
     (0.3 ms for 2500 x 50 x 7); falls back to an SVD least-squares solve if the Gram matrix is
     numerically singular (e.g. fewer samples than bases).
     """
-    gram_raw = phi.T @ phi
+    # Gram matrix by a symmetric rank-k update (half the flops of phi.T @ phi)
+    upper = scipy.linalg.blas.dsyrk(1.0, phi.T, trans=0)  # phi.T is Fortran-ordered: no copy
+    gram_raw = np.triu(upper) + np.triu(upper, 1).T
     norms = np.sqrt(np.diag(gram_raw).copy())
     norms = np.where(norms > 0, norms, 1.0)
     gram = gram_raw / np.outer(norms, norms)
