@@ -178,7 +178,7 @@ def scene_xml(scenario: str) -> str:
           contype="1" conaffinity="2"/>
     <camera name="overview" mode="fixed" {overview}/>
     <camera name="closeup" mode="fixed" {closeup}/>
-    <camera name="side" mode="fixed" pos="0.35 -1.0 0.45" xyaxes="1 0 0 0 0.35 0.94"/>
+    <camera name="side" mode="fixed" pos="0.3 -1.25 0.62" xyaxes="1 0 0 0 0.42 0.91" fovy="50"/>
 {body_text}
   </worldbody>
 </mujoco>

@@ -37,7 +37,7 @@
           contype="1" conaffinity="2"/>
     <camera name="overview" mode="fixed" pos="1.1 0.0 0.56" xyaxes="0 1 0 -0.36 0 0.93" fovy="50"/>
     <camera name="closeup" mode="fixed" pos="0.6 -0.1 0.25" xyaxes="0 1 0 -0.55 0 0.835"/>
-    <camera name="side" mode="fixed" pos="0.35 -1.0 0.45" xyaxes="1 0 0 0 0.35 0.94"/>
+    <camera name="side" mode="fixed" pos="0.3 -1.25 0.62" xyaxes="1 0 0 0 0.42 0.91" fovy="50"/>
     <body name="case_A" pos="0.3 -0.1 0" childclass="case">
       <geom name="hole_A_floor" type="box" pos="0 0 0.0175" size="0.05 0.05 0.0175"/>
       <geom name="hole_A_wall_px" type="box" pos="0.03075 0 0.0485" size="0.01925 0.05 0.0135"/>
