@@ -14,9 +14,31 @@ The embedded default robot of dmp-teach: one 7-joint arm in the spirit of an ABB
 Public API
 ----------
 ``SimRobot(scenario="A", *, seed=0, realtime_factor=None)`` implements
-:class:`dmp_teach.robot.Robot` and :class:`dmp_teach.robot.SupportsTaskCheck`.
-``VirtualOperator(robot, seed=0)`` is the scripted, human-like operator.
-``render`` / ``storyboard`` (module :mod:`dmp_teach.sim.render`) make pictures.
+:class:`dmp_teach.robot.Robot` and :class:`dmp_teach.robot.SupportsTaskCheck`:
+``name``, ``cell``, ``joint_names``, ``limits``, ``control_rate`` (250), ``read_state()``,
+``reset(q=None)``, ``execute(reference, stop=, on_tick=)``, ``task_result()``,
+``start_lead_through()``, ``recording_sample()``, ``recording()``, ``stop_lead_through()``.
+Simulation extras: ``time``, ``set_hand(hand)``, ``advance(dt)``, ``advance_until(t)``,
+``jog(dx, dy, dz)``, ``hand_target()``, ``in_lead_through``, ``obstacle_present`` (B),
+``start_configuration(offset=None)``, ``ik_tip(tip)``, ``tcp_pose(q=None)``,
+``site_positions(q, site)``, ``site_position(site)``, ``hole_entry``, ``case_positions()``,
+``last_log`` (arrays of the last execution), ``model``/``data`` (MuJoCo), ``close()``.
+
+``VirtualOperator(robot, seed=0)``: ``start_configuration()``, ``demonstrate()``,
+``correct(executed) -> mark index``, ``correct_async(executed, wait_for_mark=True)`` →
+:class:`OperatorRun` (``done()``, ``wait()``), ``press_mark()``, ``last`` (script details).
+
+Task checks (:mod:`dmp_teach.sim.checks`): ``check_insertion``, ``check_stuck``,
+``classify_geoms``, ``collision_contacts``, ``insertion_state``.
+
+Pictures (:mod:`dmp_teach.sim.render`): ``Camera(model, width, height).render(data, camera,
+paths=())``, ``render_robot(robot, camera, size)``, ``save_png(image, path)``,
+``storyboard([(caption, image), ...], path, title=, columns=)``; failures raise
+:class:`dmp_teach.errors.RenderingUnavailable`. Importing this package sets ``MUJOCO_GL=egl``
+when it is unset and there is no display.
+
+Joint order (YuMi names, kinematic order): ``yumi_joint_1_l, _2_l, _7_l, _3_l, _4_l, _5_l,
+_6_l``. Model files, geometry, controller and checks: ``docs/sim.md``.
 
 Time and threading model
 ------------------------

@@ -90,3 +90,22 @@ def test_cli_sim_storyboard(tmp_path: Path, capsys: pytest.CaptureFixture[str]) 
     )
     text = capsys.readouterr().out
     assert "final inserted" in text and out.is_file()
+
+
+def test_rendering_unavailable_is_one_clear_line(tmp_path: Path) -> None:
+    import os
+    import subprocess
+    import sys
+
+    env = {k: v for k, v in os.environ.items() if k not in ("DISPLAY", "WAYLAND_DISPLAY")}
+    env["MUJOCO_GL"] = "glfw"  # a windowing backend without a display cannot render
+    proc = subprocess.run(
+        [sys.executable, "-m", "dmp_teach", "sim", "render", "-o", str(tmp_path / "x.png")],
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+    assert proc.returncode == 2
+    assert "offscreen rendering is not available" in proc.stderr
+    assert "Traceback" not in proc.stderr
