@@ -6,8 +6,9 @@ corrective demonstration ``y_c`` (the operator leads the arm back along ``y_d`` 
 the right ending) and the separation mark (a time in ``y_c``):
 
 1. ``y_cr = y_c[mark:]`` — the retained corrective part starts at the sample nearest the mark
-   (resampled onto the deficient recording's sample period ``h`` when the corrective recording
-   has another or a non-uniform period, so that per-sample differences mean the same in both).
+   (resampled by a cubic spline onto ``round(duration / h) + 1`` samples spanning it exactly,
+   ``h`` the deficient recording's sample period, when the corrective recording has another or
+   a non-uniform period, so that per-sample differences mean the same in both).
 2. ``M = argmin_k ||y_d[k] - y_cr[0]||`` (Euclidean distance in joint space; the *automatic
    cut*), or the sample nearest ``cut_time`` when given; ``y_dr = y_d[:M+1]``.
 3. ``y_m`` solves the convex QP (per joint; the joints decouple)
@@ -746,19 +747,21 @@ def _retained_corrective(corrective: Trajectory, k: int, h: float) -> tuple[Floa
         hc = float(np.median(np.diff(t)))
         if abs(hc - h) <= 1e-3 * h and is_uniform(t):
             return t, y
-    n = math.floor((t[-1] - t[0]) / h + 1e-9) + 1
+    n = round((t[-1] - t[0]) / h) + 1
     if n < 2:
         raise CorrectionError(
             "the retained corrective part is shorter than one deficient sample period; "
             "mark an earlier point of the corrective recording"
         )
-    t_new = t[0] + np.arange(n) * h
-    kind = min(3, t.shape[0] - 1)
-    if kind >= 3:
+    # n samples spanning exactly the retained part (period within h/(2(n-1)) of h), so that
+    # the merged trajectory ends exactly where the corrective recording ends
+    t_new = np.linspace(t[0], t[-1], n)
+    if t.shape[0] >= 4:
         y_new = CubicSpline(t, y, axis=0)(t_new)
     else:
         y_new = np.column_stack([np.interp(t_new, t, y[:, j]) for j in range(y.shape[1])])
     y_new[0] = y[0]
+    y_new[-1] = y[-1]
     return t_new, np.asarray(y_new, float)
 
 

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from dmp_teach.dmp import (
     Trajectory,
@@ -201,3 +203,37 @@ def test_errors() -> None:
     bad_y[3, 1] = np.inf
     with pytest.raises(InvalidTrajectory, match="not finite"):
         Trajectory(corrective.t, bad_y)
+
+
+def test_corrective_at_another_rate_is_resampled() -> None:
+    deficient, corrective, mark, _ = scenario_a_pair(n_dims=3, noise=0.0)
+    slow = Trajectory(corrective.t[::2], corrective.y[::2], corrective.joint_names, "corrective")
+    jitter = np.random.default_rng(2).uniform(-4e-4, 4e-4, slow.n_samples)
+    jitter[0] = jitter[-1] = 0.0
+    jittery = Trajectory(slow.t + jitter, slow.y, slow.joint_names, "corrective")
+    for rec in (slow, jittery):
+        res = correct(deficient, rec, mark)
+        np.testing.assert_array_equal(res.merged.y[-1], rec.y[-1])
+        np.testing.assert_allclose(np.diff(res.merged.t), deficient.sample_period, rtol=1e-9)
+        step = res.y_cr[1] - res.y_cr[0]
+        assert np.max(np.abs(step)) < 0.01
+        m = res.cut_index
+        np.testing.assert_allclose(res.merged.y[m] - res.merged.y[m - 1], step, atol=1e-12)
+
+
+@settings(max_examples=20, deadline=None)
+@given(
+    st.integers(1, 7),
+    st.booleans(),
+    st.floats(10.0, 1e7),
+    st.integers(0, 2**16),
+)
+def test_correction_properties(n_dims: int, overshoot: bool, lam: float, seed: int) -> None:
+    deficient, corrective, mark, _ = scenario_a_pair(overshoot=overshoot, n_dims=n_dims, seed=seed)
+    res = correct(deficient, corrective, mark, lam=lam, n_basis=20)
+    m = res.cut_index
+    assert res.merged.n_samples == m + 1 + res.y_cr.shape[0] - 1
+    np.testing.assert_array_equal(res.merged.y[-1], corrective.y[-1])
+    np.testing.assert_allclose(res.y_m[-1], res.y_cr[0], atol=1e-12)
+    np.testing.assert_allclose(res.y_m[-1] - res.y_m[-2], res.y_cr[1] - res.y_cr[0], atol=1e-12)
+    assert res.dmp.n_dims == n_dims and np.all(np.isfinite(res.dmp.weights))
