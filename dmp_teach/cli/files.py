@@ -317,7 +317,8 @@ def plot_correction(
         kx, ky = path_xy(deficient.y[result.cut_index][None, :])
         ax.plot(kx, ky, "D", ms=9, mfc="none", mec="black", mew=2, label="cut (given)")
     # zoom: the corrective recording and the junction, with a margin
-    zoom = np.vstack([corrective.y, result.y_m[-max(len(result.y_m) // 4, 2) :]])
+    blend = min(len(result.y_m), max(10, int(3 * result.lam**0.25)))
+    zoom = np.vstack([corrective.y, result.y_m[-blend:], deficient.y[result.cut_index :]])
     zx, zy = path_xy(zoom)
     if a != b:
         pad_x = 0.08 * (np.ptp(zx) or 1e-3)
