@@ -95,6 +95,11 @@ def run(args: argparse.Namespace) -> int:
     if not speed > 0:
         raise DmpTeachError(f"--speed must be a positive factor, got {speed}")
     viewer = bool(getattr(args, "tui_viewer", False))
+    if viewer and not (os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")):
+        raise DmpTeachError(
+            "--viewer needs a display (neither DISPLAY nor WAYLAND_DISPLAY is set); "
+            "run without --viewer, or with X forwarding"
+        )
     lead = getattr(args, "tui_lead", None) or ("viewer" if viewer else "operator")
     if lead == "viewer" and not viewer:
         raise DmpTeachError("--lead viewer needs --viewer (the MuJoCo viewer window)")
@@ -140,7 +145,7 @@ def build_app(
     session = TeachingSession.resume(robot, library, scenario=scenario)
     closers: list[Any] = []
     if viewer:
-        closers.append(robot.open_viewer())
+        closers.append(_open_viewer(robot))
     greeting = (
         f"{session.resume_note or f'new session {session.session_id}'} · library {library.path}"
     )
@@ -165,3 +170,14 @@ def build_app(
         greeting=greeting,
     )
     return app, close
+
+
+def _open_viewer(robot: Any) -> Any:
+    """The simulation's MuJoCo viewer (an object with ``close()``)."""
+    open_viewer = getattr(robot, "open_viewer", None)
+    if open_viewer is None:
+        raise DmpTeachError(
+            "this simulation has no MuJoCo viewer support yet; run without --viewer "
+            "(the virtual operator or the keyboard lead the arm)"
+        )
+    return open_viewer()

@@ -10,6 +10,7 @@ have priority). Markers (separation points) are drawn on top as a symbol.
 
 from __future__ import annotations
 
+import itertools
 from collections.abc import Sequence
 from dataclasses import dataclass
 
@@ -95,6 +96,23 @@ def _segment_pixels(
     return np.concatenate([xs, px[-1:]]), np.concatenate([ys, py[-1:]])
 
 
+def _column_envelope(
+    px: NDArray[np.int64], py: NDArray[np.int64], px_w: int
+) -> tuple[NDArray[np.int64], NDArray[np.int64]]:
+    """Fewer points, same picture: for a long series whose ``px`` never decreases, each pixel
+    column's run of points becomes first -> min -> max -> last (the drawn dots are identical)."""
+    if px.size <= 4 * px_w or np.any(np.diff(px) < 0):
+        return px, py
+    starts = np.flatnonzero(np.r_[True, px[1:] != px[:-1]])
+    ends = np.r_[starts[1:] - 1, px.size - 1]
+    cols = px[starts]
+    ys = np.stack(
+        [py[starts], np.minimum.reduceat(py, starts), np.maximum.reduceat(py, starts), py[ends]],
+        axis=1,
+    )
+    return np.repeat(cols, 4), ys.ravel()
+
+
 def render_plot(
     series: Sequence[Series],
     markers: Sequence[Marker],
@@ -163,6 +181,7 @@ def render_plot(
         if not np.any(ok):
             continue
         px, py = to_px(s.t[ok], s.y[ok])
+        px, py = _column_envelope(px, py, px_w)
         xs, ys = _segment_pixels(px, py)
         cx, cy = xs // 2, ys // 4
         np.bitwise_or.at(bits, (cy, cx), _DOT_BITS[xs % 2, ys % 4])
@@ -180,14 +199,13 @@ def render_plot(
         else:
             line.append(" " * (_Y_LABEL_WIDTH - 1))
         line.append("┤" if r in label_rows else "│", style="dim")
-        for c in range(cols):
-            mark = marks.get((r, c))
-            if mark is not None:
-                line.append(mark.symbol, style=mark.style)
-            elif bits[r, c]:
-                line.append(chr(_BRAILLE_BASE + int(bits[r, c])), style=series[owner[r, c]].style)
-            else:
-                line.append(" ")
+        chars = [chr(_BRAILLE_BASE + int(b)) if b else " " for b in bits[r]]
+        styles = [series[k].style if k >= 0 else "" for k in owner[r]]
+        for (mr, mc), mark in marks.items():
+            if mr == r:
+                chars[mc], styles[mc] = mark.symbol, mark.style
+        for style, run in itertools.groupby(zip(chars, styles, strict=True), key=lambda cs: cs[1]):
+            line.append("".join(ch for ch, _ in run), style=style or None)
         lines.append(line)
     axis = Text(" " * (_Y_LABEL_WIDTH - 1) + "└", style="dim")
     left, right = f"{t0:.1f} s", f"{t1:.1f} s"

@@ -96,13 +96,13 @@ class MainScreen(Screen[None]):
                 yield Static("", id="arm", classes="panel")
             with Vertical(id="center"):
                 yield TrajectoryPlot(id="plot")
-                yield RichLog(id="log", markup=False, wrap=True, max_lines=500)
+                log = RichLog(id="log", markup=False, wrap=True, max_lines=500)
+                log.can_focus = False  # arrows and PgUp/PgDn jog the hand, never scroll
+                yield log
         yield Footer()
 
     def on_mount(self) -> None:
-        log = self.query_one("#log", RichLog)
-        log.can_focus = False
-        log.border_title = "events"
+        self.query_one("#log", RichLog).border_title = "events"
         self.query_one("#plot", TrajectoryPlot).border_title = "trajectories"
         self.query_one("#dmp").border_title = "DMP"
         self.query_one("#task").border_title = "task check"

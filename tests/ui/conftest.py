@@ -34,3 +34,26 @@ async def settled(pilot: Any, state: str, timeout: float = 30.0) -> None:
     await until(pilot, ok, timeout, f"state {state!r}")
     await pilot.pause(0.05)
     assert app.view.state == state
+
+
+async def press(pilot: Any, *keys: str) -> None:
+    """Like ``pilot.press`` (the same key events through the driver), without its wait for the
+    whole *process* to go idle -- which never happens while the simulation's physics thread
+    runs, so each ``pilot.press`` would stall ~2 s. Waits until the screen handled the keys."""
+    import unicodedata
+
+    from textual import events
+    from textual.keys import _character_to_key, _get_unicode_name_from_key
+
+    app = pilot.app
+    for key in keys:
+        name = _character_to_key(key) if len(key) == 1 and not key.isalnum() else key
+        try:
+            char: str | None = unicodedata.lookup(_get_unicode_name_from_key(name))
+        except KeyError:
+            char = name if len(name) == 1 else None
+        event = events.Key(name, char)
+        event.set_sender(app)
+        app._driver.send_message(event)
+        await pilot.pause(0.01)
+    await pilot.pause(0.02)

@@ -20,7 +20,7 @@ from dmp_teach.sim.robot import SimRobot
 from dmp_teach.storage import Library
 from dmp_teach.ui import make_app
 from dmp_teach.workflow import TeachingSession
-from tests.ui.conftest import FAST, settled, until
+from tests.ui.conftest import FAST, press, settled, until
 
 SIZE = (120, 40)
 
@@ -58,26 +58,26 @@ async def test_whole_loop_marks_where_the_key_was_pressed(cell: Any) -> None:
         }
 
         # demonstrate: the virtual operator leads the arm; d again finishes
-        await pilot.press("d")
+        await press(pilot, "d")
         await settled(pilot, "demonstrating")
         assert _enabled(app)["d"] == "finish_demonstration"
         await until(pilot, lambda: app.operator_task is None, what="the demonstration script")
         assert app.operator_done == "demonstration"
-        await pilot.press("d")
+        await press(pilot, "d")
         await settled(pilot, "ready")
         (dmp1,) = library.list_dmps()
         assert dmp1.origin == "demonstration"
         assert [t.kind for t in library.list_trajectories()] == ["demonstration"]
 
         # evaluate: the deficient DMP fails the task
-        await pilot.press("e")
+        await press(pilot, "e")
         await settled(pilot, "awaiting_verdict")
         assert session.task_result is not None and not session.task_result.success
         assert session.proposed_success is False
         assert {"a", "r"} <= set(_enabled(app))
 
         # reject: the corrective demonstration; the operator leads back and waits for the mark
-        await pilot.press("r")
+        await press(pilot, "r")
         await settled(pilot, "correcting")
         assert "space" in _enabled(app) and "f" not in _enabled(app)  # f needs the mark
         await until(pilot, lambda: robot.recording_sample() > 1500, what="the backward motion")
@@ -88,7 +88,7 @@ async def test_whole_loop_marks_where_the_key_was_pressed(cell: Any) -> None:
         app.bridge.call(lambda _session: gate.wait(10.0), None, "hold")
         await until(pilot, lambda: not app.bridge.idle, what="the worker to be busy")
         before = robot.recording_sample()
-        await pilot.press("space")
+        await press(pilot, "space")
         after = robot.recording_sample()
         await until(pilot, lambda: robot.recording_sample() > after + 50, what="more samples")
         gate.set()
@@ -100,7 +100,7 @@ async def test_whole_loop_marks_where_the_key_was_pressed(cell: Any) -> None:
         await until(pilot, lambda: app.operator_task is None, what="the correction script")
         await settled(pilot, "correcting")
         assert "f" in _enabled(app)
-        await pilot.press("f")
+        await press(pilot, "f")
         await settled(pilot, "ready")
 
         # stored: the corrective recording, the correction (with the stamped mark), DMP 2
@@ -123,14 +123,14 @@ async def test_whole_loop_marks_where_the_key_was_pressed(cell: Any) -> None:
         assert f"cut M {int(session.correction.cut_index)}" in labels
 
         # evaluate the modified DMP: success; accept
-        await pilot.press("e")
+        await press(pilot, "e")
         await settled(pilot, "awaiting_verdict")
         assert session.task_result is not None and session.task_result.success
-        await pilot.press("a")
+        await press(pilot, "a")
         await settled(pilot, "successful")
         assert library.latest_session().state == "successful"
         assert app.n_plot_refreshes > 10
-        await pilot.press("q")
+        await press(pilot, "q")
 
 
 async def test_keys_refused_when_not_valid(cell: Any) -> None:
@@ -151,7 +151,7 @@ async def test_keys_refused_when_not_valid(cell: Any) -> None:
         for key in ("e", "a", "r", "space", "f", "u"):
             assert footer[key] is False, key  # shown, but greyed out
         for key in ("e", "a", "r", "space", "f", "u", "escape"):
-            await pilot.press(key)
+            await press(pilot, key)
         await pilot.pause(0.2)
         assert submitted == []
         assert session.state == "idle" and app.view.state == "idle"
@@ -162,19 +162,19 @@ async def test_keys_refused_when_not_valid(cell: Any) -> None:
         app.bridge.call(lambda _session: gate.wait(10.0), None, "hold")
         await until(pilot, lambda: app.view.busy, what="the worker to be busy")
         assert {k: a.enabled for k, a in app.screen.active_bindings.items()}["d"] is False
-        await pilot.press("d")
+        await press(pilot, "d")
         gate.set()
         await settled(pilot, "idle")
         assert submitted == [] and session.state == "idle"
-        await pilot.press("d")
+        await press(pilot, "d")
         await settled(pilot, "demonstrating")
         assert submitted == []  # with the virtual operator: one call (start pose, then trigger)
         footer = {k: a.enabled for k, a in app.screen.active_bindings.items()}
         assert footer["e"] is False and footer["space"] is False
-        await pilot.press("escape")  # abort: back to idle, the recording saved as aborted
+        await press(pilot, "escape")  # abort: back to idle, the recording saved as aborted
         await settled(pilot, "idle")
         assert submitted == ["abort"]
-        await pilot.press("q")
+        await press(pilot, "q")
 
 
 async def test_engine_error_is_one_notification(cell: Any) -> None:
@@ -193,13 +193,13 @@ async def test_engine_error_is_one_notification(cell: Any) -> None:
     app = make_app(session, robot=robot, operator=operator, library=library)
     async with app.run_test(size=SIZE) as pilot:
         await settled(pilot, "idle")
-        await pilot.press("l")
+        await press(pilot, "l")
         await until(pilot, lambda: getattr(app.screen, "shown_id", None) == record.id)
-        await pilot.press("enter")
+        await press(pilot, "enter")
         await settled(pilot, "ready")
         assert session.dmp_id == record.id
         executed_before = robot.time
-        await pilot.press("e")
+        await press(pilot, "e")
         await settled(pilot, "ready")
         notes = [n.message for n in app._notifications]
         refusals = [n for n in notes if robot.joint_names[1] in n]
@@ -207,6 +207,6 @@ async def test_engine_error_is_one_notification(cell: Any) -> None:
         assert robot.time == executed_before  # nothing moved
         assert library.list_trajectories() == []
         # the app still works: the next key does its job
-        await pilot.press("d")
+        await press(pilot, "d")
         await settled(pilot, "demonstrating")
-        await pilot.press("q")
+        await press(pilot, "q")

@@ -92,3 +92,19 @@ def test_segment_pixels_are_connected() -> None:
     steps = np.maximum(np.abs(np.diff(xs)), np.abs(np.diff(ys)))
     assert steps.max() <= 1
     assert (xs[0], ys[0]) == (0, 0) and (xs[-1], ys[-1]) == (3, 12)
+
+
+def test_long_series_draws_the_same_dots_as_the_full_polyline() -> None:
+    from dmp_teach.ui import plot
+
+    rng = np.random.default_rng(0)
+    t = np.arange(20000) / 250.0
+    y = np.cumsum(rng.normal(0, 0.01, 20000))
+    fast = render_plot([Series("s", t, y, "red")], [], 80, 20)
+    original = plot._column_envelope
+    try:
+        plot._column_envelope = lambda px, py, w: (px, py)  # type: ignore[assignment]
+        full = render_plot([Series("s", t, y, "red")], [], 80, 20)
+    finally:
+        plot._column_envelope = original  # type: ignore[assignment]
+    assert [line.plain for line in fast] == [line.plain for line in full]

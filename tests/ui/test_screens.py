@@ -1,0 +1,180 @@
+"""Pilot tests of the library screen, keyboard jog, the live plot rate, restart and the CLI."""
+
+from __future__ import annotations
+
+import argparse
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pytest
+
+from dmp_teach.cli import tui
+from dmp_teach.dmp import DMP, Trajectory
+from dmp_teach.sim.robot import SimRobot
+from dmp_teach.storage import Library
+from dmp_teach.ui import make_app
+from dmp_teach.workflow import TeachingSession
+from tests.ui.conftest import FAST, press, settled, until
+
+SIZE = (120, 40)
+
+
+@pytest.fixture
+def robot() -> Any:
+    robot = SimRobot("A", seed=5, realtime_factor=FAST)
+    yield robot
+    robot.close()
+
+
+@pytest.fixture
+def library(tmp_path: Path) -> Any:
+    lib = Library(tmp_path / "lib.db")
+    yield lib
+    lib.close()
+
+
+def _dmp_for(robot: Any, shift: float = 0.2) -> Any:
+    q0 = robot.read_state().q
+    goal = q0 + shift
+    t = np.linspace(0.0, 2.0, 201)
+    s = (t / 2.0)[:, None]
+    y = q0 + (10 * s**3 - 15 * s**4 + 6 * s**5) * (goal - q0)
+    return DMP.fit_trajectory(Trajectory(t, y, robot.joint_names))
+
+
+async def test_library_edit_goal_tau_makes_a_new_version_and_select(
+    robot: Any, library: Any
+) -> None:
+    root = library.add_dmp(_dmp_for(robot), name="taught", origin="demonstration")
+    session = TeachingSession(robot, library, scenario="A")
+    app = make_app(session, robot=robot, library=library)
+    async with app.run_test(size=SIZE) as pilot:
+        await settled(pilot, "idle")
+        await press(pilot, "l")
+        await until(pilot, lambda: getattr(app.screen, "shown_id", None) == root.id)
+        await press(pilot, "g")
+        await until(pilot, lambda: type(app.screen).__name__ == "EditParamsScreen")
+        tau_input = app.screen.query_one("#tau")
+        goal_input = app.screen.query_one("#goal")
+        goal = np.asarray(root.parameters.goal) + 0.05
+        tau_input.value = "3.5"
+        goal_input.value = ", ".join(f"{g:.6f}" for g in goal[:-1])  # one value short
+        await pilot.click("#save")
+        await pilot.pause(0.1)
+        assert "goal needs 7 values" in str(app.screen.query_one("#edit-error").render())
+        goal_input.value = ", ".join(f"{g:.6f}" for g in goal)
+        await pilot.click("#save")
+        await until(pilot, lambda: len(library.list_dmps()) == 2, what="the new version")
+        new = library.list_dmps()[1]
+        assert new.parent_id == root.id and new.origin == "manual_edit"
+        record = library.get_dmp(new.id)
+        assert record.parameters.tau == pytest.approx(3.5)
+        np.testing.assert_allclose(record.parameters.goal, goal, atol=1e-6)
+        assert library.get_dmp(root.id).parameters.tau == root.parameters.tau  # old one kept
+        # the table shows the lineage, the cursor on the new version: select it to evaluate
+        await until(pilot, lambda: getattr(app.screen, "shown_id", None) == new.id)
+        rows = app.screen.rows
+        assert [r.id for r in rows] == [root.id, new.id]
+        assert rows[1].lineage.startswith("└─ ")
+        await press(pilot, "enter")
+        await settled(pilot, "ready")
+        assert session.dmp_id == new.id
+        assert "DMP 2" in str(app.main_screen.query_one("#dmp").render())
+        await press(pilot, "q")
+
+
+async def test_keyboard_jog_moves_the_hand_and_the_plot_is_live(library: Any) -> None:
+    robot = SimRobot("A", seed=5, realtime_factor=5.0)  # paced like a (fast) real session
+    request_close = robot.close
+    session = TeachingSession(robot, library, scenario="A")
+    app = make_app(session, robot=robot, operator=None, library=library)
+    async with app.run_test(size=SIZE) as pilot:
+        await settled(pilot, "idle")
+        before = robot.hand_target()[0].copy()
+        await press(pilot, "left")  # not in lead-through: nothing happens
+        assert np.allclose(robot.hand_target()[0], before)
+        await press(pilot, "d")
+        await settled(pilot, "demonstrating")
+        start = robot.hand_target()[0].copy()
+        await press(pilot, "right", "right", "up", "pageup")
+        moved = robot.hand_target()[0] - start
+        np.testing.assert_allclose(moved, [0.010, 0.005, 0.005], atol=1e-9)
+        # the live plot follows the recording at >= 10 Hz
+        n0, t0 = app.n_plot_refreshes, time.monotonic()
+        await pilot.pause(2.0)
+        rate = (app.n_plot_refreshes - n0) / (time.monotonic() - t0)
+        assert rate >= 10.0, f"live plot refreshed at {rate:.1f} Hz"
+        plot = app.main_screen.query_one("#plot")
+        assert [s.label for s in plot.series] == ["recording"]
+        assert plot.series[0].t.size > 100
+        await press(pilot, "q")
+    request_close()
+
+
+async def test_state_survives_a_restart(robot: Any, library: Any) -> None:
+    session = TeachingSession(robot, library, scenario="A")
+    app = make_app(session, robot=robot, library=library)
+    async with app.run_test(size=SIZE) as pilot:
+        await settled(pilot, "idle")
+        await press(pilot, "d")
+        await settled(pilot, "demonstrating")
+        await press(pilot, "right", "right", "pagedown")
+        await pilot.pause(0.3)
+        await press(pilot, "d")
+        await settled(pilot, "ready")
+        dmp_id = session.dmp_id
+        await press(pilot, "q")
+    app.bridge.wait_stopped(5.0)
+
+    robot2 = SimRobot("A", seed=5, realtime_factor=FAST)
+    try:
+        resumed = TeachingSession.resume(robot2, library, scenario="A")
+        app2 = make_app(resumed, robot=robot2, library=library, greeting=resumed.resume_note)
+        async with app2.run_test(size=SIZE) as pilot:
+            await settled(pilot, "ready")
+            assert resumed.dmp_id == dmp_id
+            assert f"DMP {dmp_id}" in str(app2.main_screen.query_one("#next").render())
+            assert "e" in {k for k, a in app2.screen.active_bindings.items() if a.enabled}
+            await press(pilot, "q")
+    finally:
+        robot2.close()
+
+
+def test_without_a_terminal_the_headless_demo_runs(
+    monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str], tmp_path: Path
+) -> None:
+    calls: list[list[str]] = []
+    monkeypatch.setattr(tui, "_is_terminal", lambda: False)
+    monkeypatch.setattr("dmp_teach.cli.main", lambda argv: calls.append(list(argv)) or 0)
+    args = argparse.Namespace(tui_scenario="B", tui_seed=4, tui_db=str(tmp_path / "x.db"))
+    assert tui.run(args) == 0
+    assert calls == [["demo", "--scenario", "B", "--seed", "4", "--db", str(tmp_path / "x.db")]]
+    err = capsys.readouterr().err
+    assert "needs a terminal" in err and "headless demo" in err
+
+
+def test_root_options_parse_and_subcommands_keep_theirs() -> None:
+    from dmp_teach.cli import build_parser
+
+    args = build_parser().parse_args(["--scenario", "B", "--seed", "3", "--speed", "2"])
+    assert (args.tui_scenario, args.tui_seed, args.tui_speed) == ("B", 3, 2.0)
+    assert args.func is tui.run
+    sub = build_parser().parse_args(["demo", "--scenario", "B"])
+    assert sub.func is not tui.run
+
+
+def test_tcss_ships_with_the_package() -> None:
+    import tomllib
+    from importlib import resources
+
+    from dmp_teach.ui.app import TeachApp
+
+    css = resources.files("dmp_teach.ui").joinpath(str(TeachApp.CSS_PATH))
+    assert css.is_file() and "#banner" in css.read_text()
+    pyproject = tomllib.loads((Path(__file__).parents[2] / "pyproject.toml").read_text())
+    globs = pyproject["tool"]["setuptools"]["package-data"]["dmp_teach.ui"]
+    ui_dir = Path(str(resources.files("dmp_teach.ui")))
+    shipped = {p.name for g in globs for p in ui_dir.glob(g)}
+    assert {p.name for p in ui_dir.glob("*.tcss")} <= shipped
