@@ -179,8 +179,11 @@ def run_experiment(args: argparse.Namespace) -> int:
             _progress(0, args.trials, 0, started)
             for i in range(args.trials):
                 seed = args.seed + i
-                _robot, operator, session = make_sim_session(args.scenario, seed, library)
-                results.append(run_trial(session, operator, seed=seed))
+                robot, operator, session = make_sim_session(args.scenario, seed, library)
+                try:
+                    results.append(run_trial(session, operator, seed=seed))
+                finally:
+                    robot.close()
                 _progress(i + 1, args.trials, sum(r.ok for r in results), started)
     finally:
         if tmp is not None:
