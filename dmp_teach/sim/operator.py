@@ -206,10 +206,18 @@ class VirtualOperator:
         offset = np.clip(self.rng.normal(0.0, spread, 3), -2 * spread, 2 * spread)
         return self.robot.start_configuration(offset)
 
-    def demonstrate(self) -> None:
-        """The deliberately deficient initial demonstration (robot in lead-through)."""
+    def demonstrate(self, *, deficient: bool = True) -> None:
+        """The initial demonstration (robot in lead-through).
+
+        ``deficient=True`` (default): deliberately deficient, as in the paper's experiments.
+        ``deficient=False``: the desired motion straight away (the corrective ending's path
+        from the start), e.g. for an evaluation that should succeed.
+        """
         self._require_lead()
-        if self.robot.scenario.name == "A":
+        if not deficient:
+            self.last = {"variant": "desired"}
+            self._run(self._desired_ending(self._tip_now()), hold=0.5)
+        elif self.robot.scenario.name == "A":
             self._demo_a()
         else:
             self._demo_b()
@@ -322,7 +330,12 @@ class VirtualOperator:
         mark = robot.recording_sample()
         self.last = {"mark_sample": mark, "k_good": k_good}
         # forward: the desired ending
-        p1 = self._tip_now()
+        self._run(self._desired_ending(self._tip_now()), hold=0.5)
+        return mark
+
+    def _desired_ending(self, p1: FloatArray) -> HandPath:
+        """From tip position ``p1`` (3,): the desired motion into the target hole."""
+        rng, robot = self.rng, self.robot
         if robot.scenario.name == "A":
             e = robot.hole_entry
             aim = e[:2] + rng.normal(0, 0.0015, 2)
@@ -350,9 +363,7 @@ class VirtualOperator:
             )
             dur = np.array([0.9, 1.2, 1.6, 1.4])
             self.last["high_tip_z"] = float(high)
-        fwd = plan(rng, robot.time, pts, dur, overlap=0.25, jitter=0.0015)
-        self._run(fwd, hold=0.5)
-        return mark
+        return plan(rng, robot.time, pts, dur, overlap=0.25, jitter=0.0015)
 
     def _wait_mark(self) -> None:
         while not self._mark_event.wait(0.05):

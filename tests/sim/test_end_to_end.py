@@ -45,3 +45,18 @@ def test_correction_turns_a_failing_dmp_into_a_successful_one(scenario: str, see
         mid = robot.case_positions()["mid"]
         near = np.abs(tips[:, 1] - mid[1]) < 0.03
         assert tips[near, 2].min() > 0.1095
+
+
+@pytest.mark.parametrize("scenario", ["A", "B"])
+def test_a_desired_demonstration_succeeds_directly(scenario: str) -> None:
+    robot = SimRobot(scenario)
+    op = VirtualOperator(robot, seed=5)
+    robot.reset(op.start_configuration())
+    robot.start_lead_through()
+    op.demonstrate(deficient=False)
+    demo = robot.stop_lead_through()
+    dmp = DMP.fit(demo.t, demo.y, joint_names=demo.joint_names)
+    robot.reset(op.start_configuration())
+    robot.execute(dmp.rollout(y0=robot.read_state().q))
+    result = robot.task_result()
+    assert result.success and not result.collision, result.summary
