@@ -109,3 +109,12 @@ def test_rendering_unavailable_is_one_clear_line(tmp_path: Path) -> None:
     assert proc.returncode == 2
     assert "offscreen rendering is not available" in proc.stderr
     assert "Traceback" not in proc.stderr
+
+
+def test_viewer_without_a_display_is_refused_clearly(
+    monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    monkeypatch.delenv("DISPLAY", raising=False)
+    monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
+    assert main(["sim", "render", "--scenario", "A", "--viewer"]) == 2
+    assert "needs a display" in capsys.readouterr().err
