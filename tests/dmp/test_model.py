@@ -194,3 +194,18 @@ def test_summary_and_bad_options(demo: Trajectory) -> None:
         DMP.fit(demo.t[:-1], demo.y)
     with pytest.raises(InvalidTrajectory, match="joint names"):
         DMP.fit(demo.t, demo.y, joint_names=["a"])
+
+
+def test_basis_far_from_every_centre_is_normalised() -> None:
+    from dmp_teach.dmp.model import basis_centers_widths, basis_matrix
+
+    centers, widths = basis_centers_widths(400)
+    x = np.exp(-np.log(100.0) * np.linspace(0.0, 4.0, 900))  # far beyond the last centre
+    phi = basis_matrix(x, centers, widths)
+    assert np.all(np.isfinite(phi))
+    np.testing.assert_allclose(phi.sum(axis=1), x, rtol=1e-12)
+    assert np.all(phi >= 0)
+    dmp = DMP.fit_trajectory(smooth_demo(n_dims=2), n_basis=400)
+    ro = dmp.rollout(duration=3 * dmp.tau)
+    assert np.all(np.isfinite(ro.y))
+    np.testing.assert_allclose(ro.y[-1], dmp.goal, atol=1e-3)
