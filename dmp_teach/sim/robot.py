@@ -134,6 +134,8 @@ class SimRobot:
         self.data = mujoco.MjData(self.model)
         self.kin = Kinematics(self.model)
         self._n = len(JOINT_NAMES)
+        if self.model.nv != self._n:
+            raise RobotError(f"the cell model must have exactly the {self._n} arm joints")
         for i, name in enumerate(JOINT_NAMES):
             if self.model.jnt_qposadr[self.model.joint(name).id] != i:
                 raise RobotError(f"model joint order does not match {JOINT_NAMES}")
@@ -160,8 +162,10 @@ class SimRobot:
         self._obstacle_visual_rgba = self.model.geom_rgba[self._obstacle_visual].copy()
         self._vec = np.zeros(self.model.nv)
         self._ff = np.zeros(self.model.nv)
-        self._jacp = np.zeros((3, self.model.nv))
-        self._jacr = np.zeros((3, self.model.nv))
+        self._jac = np.zeros((6, self.model.nv))
+        self._jacp = self._jac[:3]
+        self._jacr = self._jac[3:]
+        self._eps6 = 1e-6 * np.eye(6)
         self._k_null = NULL_SPACE_STIFFNESS
         self._tick_dt = PHYSICS_STEPS_PER_TICK * float(self.model.opt.timestep)
         self._lock = threading.RLock()
@@ -652,7 +656,13 @@ class SimRobot:
         data.mocap_quat[self._hand_mocap] = quat
         if self._tick_count % NULL_SPACE_EVERY == 0:
             self._null_space_posture()
-        self._step_tick()
+        expected = data.time + self._tick_dt  # _step_tick, inlined (hot loop)
+        mujoco.mj_step(self.model, data, nstep=PHYSICS_STEPS_PER_TICK)
+        self._tick_count += 1
+        if abs(data.time - expected) > 1e-6:
+            self._raise_unstable()
+        if self._tick_count % 25 == 0:
+            self._check_warnings()
         self._rec_t.append(float(data.time) - self._rec_t0)
         self._rec_q.append(data.qpos[: self._n].copy())
 
@@ -662,9 +672,9 @@ class SimRobot:
         ``tau = (I - J^T (J J^T)^-1 J) k_n (q_n - q)``."""
         n = self._n
         mujoco.mj_jacSite(self.model, self.data, self._jacp, self._jacr, self._tcp)
-        jac = np.vstack([self._jacp[:, :n], self._jacr[:, :n]])
+        jac = self._jac  # nv == n: the arm is the only articulated body
         tau0 = self._k_null * (self.scenario.q_nominal - self.data.qpos[:n])
-        proj = tau0 - jac.T @ np.linalg.solve(jac @ jac.T + 1e-6 * np.eye(6), jac @ tau0)
+        proj = tau0 - jac.T @ np.linalg.solve(jac @ jac.T + self._eps6, jac @ tau0)
         self.data.qfrc_applied[:n] = proj
 
     def _realtime_loop(self) -> None:
