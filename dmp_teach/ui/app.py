@@ -305,6 +305,9 @@ class TeachApp(App[int]):
             return
         self.live.mark_sample = sample
         self.mark_stamps.append(sample)
+        main = self.main_screen
+        if main is not None and self.view is not None:
+            main.show_view(self.view)
         if self.operator is not None and self.operator_task is not None:
             with contextlib.suppress(Exception):
                 self.operator.press_mark()

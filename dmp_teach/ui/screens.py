@@ -122,11 +122,33 @@ class MainScreen(Screen[None]):
         banner = self.query_one("#banner", Static)
         banner.update(view.title + ("  …" if view.busy else ""))
         banner.set_classes(f"state-{view.style_class}")
-        self.query_one("#next", Static).update(view.next_step)
+        self.query_one("#next", Static).update(self._next_step(view))
         self.query_one("#dmp", Static).update(view.dmp or "none yet — press d to demonstrate")
         self.query_one("#task", Static).update(_task_text(view))
         self.query_one("#arm", Static).update(self._arm_text(view))
         self.refresh_plot()
+
+    def _next_step(self, view: SessionView) -> str:
+        """The session's next step, phrased for the virtual operator when it leads the arm."""
+        app = self.teach_app
+        if app.operator is None or not view.lead_through:
+            return view.next_step
+        if app.operator_done == "demonstration" and view.state == "demonstrating":
+            return "The virtual operator has finished the demonstration: press d to finish it."
+        if app.operator_done == "correction" and view.state == "correcting":
+            return (
+                "The virtual operator has demonstrated the right ending: press f to finish the "
+                "correction (the DMP is then modified automatically)."
+            )
+        if view.state == "demonstrating":
+            return "The virtual operator leads the arm through the motion; watch the plot."
+        if view.mark_sample is None and app.live.mark_sample is None:
+            return (
+                "The virtual operator leads the arm back along the faulty path and stops where "
+                "the motion was still good. Press space there to mark the separation (it waits "
+                "for you)."
+            )
+        return view.next_step
 
     def _arm_text(self, view: SessionView) -> str:
         app = self.teach_app

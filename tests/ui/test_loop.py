@@ -25,9 +25,9 @@ from tests.ui.conftest import FAST, press, settled, until
 SIZE = (120, 40)
 
 
-@pytest.fixture
-def cell(tmp_path: Path) -> Any:
-    robot = SimRobot("A", seed=3, realtime_factor=FAST)
+@pytest.fixture(params=["A"])
+def cell(request: pytest.FixtureRequest, tmp_path: Path) -> Any:
+    robot = SimRobot(request.param, seed=3, realtime_factor=FAST)
     operator = VirtualOperator(robot, seed=3)
     library = Library(tmp_path / "lib.db")
     yield robot, operator, library
@@ -44,9 +44,11 @@ def _enabled(app: Any) -> dict[str, str]:
     }
 
 
+@pytest.mark.parametrize("cell", ["A", "B"], indirect=True)
 async def test_whole_loop_marks_where_the_key_was_pressed(cell: Any) -> None:
     robot, operator, library = cell
-    session = TeachingSession(robot, library, scenario="A")
+    scenario = robot.scenario.name
+    session = TeachingSession(robot, library, scenario=scenario)
     app = make_app(session, robot=robot, operator=operator, library=library)
     async with app.run_test(size=SIZE) as pilot:
         await settled(pilot, "idle")
@@ -111,10 +113,14 @@ async def test_whole_loop_marks_where_the_key_was_pressed(cell: Any) -> None:
         assert correction.mark_sample == stamp
         corrective = library.get_trajectory(correction.corrective_id)
         assert corrective.kind == "corrective"
-        # where the mark landed: at the end of the backward motion, peg well above the case
+        # where the mark landed: at the end of the backward motion -- A: the peg well above
+        # the case; B: back on the right, before the deficient motion was lowered
         y = np.asarray(corrective.y)
         tip = robot.site_positions(y[stamp][None, :], "peg_tip")[0]
-        assert tip[2] > CASE_TOP + 0.05
+        if scenario == "A":
+            assert tip[2] > CASE_TOP + 0.05
+        else:
+            assert tip[1] < -0.14
         assert session.correction is not None
         assert int(session.correction.mark_index) == stamp
         # the plot shows both separation points
