@@ -185,13 +185,14 @@ def basis_matrix(x: FloatArray, centers: FloatArray, widths: FloatArray) -> Floa
     d = np.multiply.outer(x, inv)
     d -= centers * inv
     d *= d
-    # far rows: every Gaussian is below exp(-CLIP) there (all would underflow together)
-    far = d.min(axis=1) >= _CLIP
     # clip so that no value (nor a product of two in the Gram matrix) is subnormal:
     # subnormals made the fit's matrix products ~3x slower; exp(-300) ~ 5e-131 is negligible
     np.minimum(d, _CLIP, out=d)
     psi = np.exp(np.negative(d, out=d), out=d)
     total = psi.sum(axis=1)
+    # far rows (nearest Gaussian below exp(-260)): the clipped entries would distort the
+    # ratios there; elsewhere they change the normalised values by < n_basis * exp(-40)
+    far = total < math.exp(40.0 - _CLIP)
     if np.any(far):
         # far from every centre all Gaussians underflow; normalise in log space there
         e = (x[far, None] - centers[None, :]) * inv
