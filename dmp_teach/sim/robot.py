@@ -150,7 +150,8 @@ class SimRobot:
         self._obstacle_geoms = np.array(
             [i for i, n in enumerate(self.roles.names) if n.startswith("obstacle_mid")], dtype=int
         )
-        self._obstacle_rgba = self.model.geom_rgba[self._obstacle_geoms].copy()
+        self._obstacle_contype = self.model.geom_contype[self._obstacle_geoms].copy()
+        self._obstacle_conaffinity = self.model.geom_conaffinity[self._obstacle_geoms].copy()
         self._obstacle_visual = np.array(
             [
                 i
@@ -506,10 +507,9 @@ class SimRobot:
         with self._lock:
             self._obstacle_present = bool(present)
             if self._obstacle_geoms.size:
-                for i, g in enumerate(self._obstacle_geoms):
-                    self.model.geom_contype[g] = 1 if present else 0
-                    self.model.geom_conaffinity[g] = 2 if present else 0
-                    self.model.geom_rgba[g] = self._obstacle_rgba[i]
+                on = 1 if present else 0
+                self.model.geom_contype[self._obstacle_geoms] = self._obstacle_contype * on
+                self.model.geom_conaffinity[self._obstacle_geoms] = self._obstacle_conaffinity * on
                 for i, g in enumerate(self._obstacle_visual):
                     rgba = self._obstacle_visual_rgba[i].copy()
                     rgba[3] = rgba[3] if present else 0.0

@@ -72,6 +72,8 @@ def test_obstacle_button_contact_in_b_and_removing_it() -> None:
     )
     robot.obstacle_present = True
     assert robot.roles.role[robot.model.geom("obstacle_mid_head").id] == ROLE_COLLISION
+    assert robot.model.geom_contype[robot.model.geom("obstacle_mid_head").id] == 1
+    assert robot.model.geom_contype[robot.model.geom("obstacle_mid_head_vis").id] == 0
 
 
 def test_holes_of_other_cases_are_not_allowed_in_b() -> None:
