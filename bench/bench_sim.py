@@ -32,7 +32,7 @@ def _raw_rtf(robot: SimRobot, seconds: float) -> float:
     data.ctrl[:7] = data.qpos[:7]
     n = round(seconds / robot.model.opt.timestep)
     best = 0.0
-    for _ in range(3):
+    for _ in range(5):
         t0 = time.perf_counter()
         mujoco.mj_step(robot.model, data, nstep=n)
         best = max(best, seconds / (time.perf_counter() - t0))
