@@ -1,6 +1,5 @@
 r"""Interpretation of a corrective demonstration (Karlsson et al., ICRA 2017).
 
-
 Given the deficient trajectory ``y_d`` (what the DMP did, shape ``(K, n_dims)``), the
 corrective demonstration ``y_c`` (the operator leads the arm back along ``y_d`` and then along
 the right ending) and the separation mark (a time in ``y_c``):
@@ -47,7 +46,9 @@ off.) The refinement:
   step is a banded Cholesky solve of the free samples;
 * with velocity limits: an active-set iteration on the KKT system (sparse LU).
 
-Either way the limits hold to 1e-12 and the multipliers have the right signs.
+Either way the limits hold to 1e-12; on convergence the multipliers have the right signs (the
+exact optimum). A refinement that has not converged after its iteration cap returns its best
+primal-feasible iterate and reports ``converged = False``.
 ``solver="auto"`` first solves directly and sends only the joints whose direct solution violates
 a limit to OSQP (a feasible direct solution is optimal for the constrained problem as well).
 
@@ -340,8 +341,11 @@ def smooth_junction_osqp(
             refinements += n_iter
             converged = converged and ok
         else:
-            x, n_iter = _refine_active_set(p, cost, a, lo, hi, q, x, np.asarray(res.y, dtype=float))
+            x, n_iter, ok = _refine_active_set(
+                p, cost, a, lo, hi, q, x, np.asarray(res.y, dtype=float)
+            )
             refinements += n_iter
+            converged = converged and ok
         out[:m, j] = x
     return out, {
         "iterations": iterations,
@@ -445,65 +449,59 @@ def _refine_active_set(
     q: FloatArray,
     x: FloatArray,
     y: FloatArray,
-    max_iter: int = 20,
-) -> tuple[FloatArray, int]:
-    """Exact solution from OSQP's approximate one by an active-set iteration.
+    max_iter: int = 60,
+) -> tuple[FloatArray, int, bool]:
+    """Exact solution from OSQP's approximate one by a primal-dual active-set iteration.
 
-    Minimises ``x^T P x / 2 + q^T x`` subject to ``lo <= A x <= hi``. The active set starts
-    from OSQP's primal slacks and dual signs; each iteration solves the equality-constrained
-    KKT system ``[P, A_w^T; A_w, 0]`` exactly (sparse LU), then adds violated rows or drops
-    rows whose multiplier has the wrong sign, until primal feasibility (1e-12) and dual
-    feasibility hold.
+    Minimises ``x^T P x / 2 + q^T x`` subject to ``lo <= A x <= hi`` (``P`` given by its upper
+    triangle, as OSQP holds it). Semismooth Newton on the KKT conditions, started from OSQP's
+    ``(x, y)``: the predicted active rows ``mu + c (A x - hi) > 0`` (upper) and
+    ``mu + c (A x - lo) < 0`` (lower) become equalities, the KKT system
+    ``[P, A_w^T; A_w, 0]`` is solved exactly (sparse LU) for ``x`` and their multipliers, and
+    the prediction is repeated until the active sets repeat and ``x`` is feasible (1e-12).
 
     Returns
     -------
     x : array, shape (m,)
+        The optimum; if not converged, the best primal-feasible iterate (or OSQP's ``x``
+        clipped to feasibility of the bounds it violates least).
     iterations : int
+    converged : bool
     """
-    scale_y = float(np.max(np.abs(y))) if y.size else 0.0
-    thr = 1e-4 * scale_y
-    upper = set(np.flatnonzero(y > thr).tolist()) if scale_y > 0 else set()
-    lower = set(np.flatnonzero(y < -thr).tolist()) if scale_y > 0 else set()
     m = x.shape[0]
     a_csr = sp.csr_matrix(a)
-    p = sp.csc_matrix(sp.triu(p) + sp.triu(p, 1).T)  # OSQP holds the upper triangle only
+    p_full = sp.csc_matrix(sp.triu(p) + sp.triu(p, 1).T)
+    c = float(np.mean(p_full.diagonal()))
+    mu = y.copy()
     best: FloatArray | None = None
+    previous: tuple[bytes, bytes] | None = None
     for it in range(1, max_iter + 1):
-        rows = sorted(upper | lower)
-        if rows:
-            aw = a_csr[rows]
-            rhs_c = np.array([hi[r] if r in upper else lo[r] for r in rows])
-            kkt = sp.bmat([[p, aw.T], [aw, None]], format="csc")
-            sol = scipy.sparse.linalg.spsolve(kkt, np.concatenate([-q, rhs_c]))
-            x = np.asarray(sol[:m])
-            mu = np.asarray(sol[m:])
-        else:
-            x = np.asarray(scipy.sparse.linalg.spsolve(sp.csc_matrix(p), -q))
-            mu = np.zeros(0)
         ax = a_csr @ x
-        over = np.flatnonzero(ax > hi + 1e-12)
-        under = np.flatnonzero(ax < lo - 1e-12)
-        if over.size or under.size:
-            upper |= set(over.tolist())
-            lower |= set(under.tolist())
-            continue
-        # multipliers: >= 0 for upper-active rows, <= 0 for lower-active rows
-        tol_mu = 1e-6 * max(float(np.max(np.abs(mu))) if mu.size else 0.0, 1e-300)
-        wrong = [
-            (abs(v), r)
-            for r, v in zip(rows, mu, strict=True)
-            if (r in upper and v < -tol_mu) or (r in lower and v > tol_mu)
-        ]
-        best = x
-        if not wrong:
-            return x, it
-        for _, r_drop in wrong:
-            upper.discard(r_drop)
-            lower.discard(r_drop)
+        up = mu + c * (ax - hi) > 0
+        down = (mu + c * (ax - lo) < 0) & ~up
+        key = (np.packbits(up).tobytes(), np.packbits(down).tobytes())
+        feasible = bool(np.all(ax <= hi + 1e-12) and np.all(ax >= lo - 1e-12))
+        if feasible:
+            best = x
+            if key == previous:
+                return x, it, True
+        previous = key
+        rows = np.flatnonzero(up | down)
+        if rows.size:
+            aw = a_csr[rows]
+            rhs_c = np.where(up[rows], hi[rows], lo[rows])
+            kkt = sp.bmat([[p_full, aw.T], [aw, None]], format="csc")
+            sol = scipy.sparse.linalg.spsolve(kkt, np.concatenate([-q, rhs_c]))
+            if not np.all(np.isfinite(sol)):
+                break  # dependent active rows: stop with the best feasible iterate
+            x = np.asarray(sol[:m])
+            mu = np.zeros_like(mu)
+            mu[rows] = sol[m:]
+        else:
+            x = np.asarray(scipy.sparse.linalg.spsolve(p_full, -q))
+            mu = np.zeros_like(mu)
     if best is not None:
-        # primal feasible (1e-12) with multipliers of the wrong sign only on nearly
-        # degenerate rows: optimal up to a negligible dual residual
-        return best, max_iter
+        return best, max_iter, False
     raise CorrectionError(
         "the smoothing QP with limits did not converge (active-set refinement); "
         "check that the limits are consistent with the recordings"
@@ -683,6 +681,8 @@ class CorrectionResult:
         Largest limit violation of ``y_m`` (0 without limits).
     timings_ms : dict
         ``cut``, ``qp``, ``fit``, ``total`` in milliseconds.
+    solver_info : dict
+        With limits: OSQP ``iterations``, ``refinements``, ``converged``, ``status``.
     """
 
     dmp: DMP
@@ -704,6 +704,7 @@ class CorrectionResult:
     solver: str
     max_violation: float
     timings_ms: dict[str, float] = field(default_factory=dict)
+    solver_info: dict[str, Any] = field(default_factory=dict)
 
     def summary(self) -> str:
         """A few human-readable lines about the correction."""
@@ -901,10 +902,11 @@ def correct(
     if solver == "direct" and has_limits:
         raise InvalidParameters("solver 'direct' cannot enforce limits; use 'auto' or 'osqp'")
     used = "direct"
+    info: dict[str, Any] = {}
     if not has_limits:
         y_m = smooth_junction(y_dr, y_end, dy_end, lam_used)
     elif solver == "osqp":
-        y_m, _ = smooth_junction_osqp(
+        y_m, info = smooth_junction_osqp(
             y_dr, y_end, dy_end, lam_used, position_limits=limits, max_step=max_step
         )
         used = "osqp"
@@ -912,7 +914,7 @@ def correct(
         y_m = smooth_junction(y_dr, y_end, dy_end, lam_used)
         bad = _violating_joints(y_m, limits, max_step)
         if bad:
-            y_o, _ = smooth_junction_osqp(
+            y_o, info = smooth_junction_osqp(
                 y_dr,
                 y_end,
                 dy_end,
@@ -952,6 +954,7 @@ def correct(
         lam=lam_used,
         solver=used,
         max_violation=violation,
+        solver_info=info,
         timings_ms={
             "cut": 1e3 * (t_cut - t_start),
             "qp": 1e3 * (t_qp - t_cut),

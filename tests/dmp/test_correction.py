@@ -114,6 +114,7 @@ def test_velocity_limits_hold() -> None:
     res = correct(deficient, corrective, mark, velocity_limits=vmax)
     assert res.solver in ("osqp", "direct+osqp")
     assert res.max_violation <= 1e-9
+    assert res.solver_info["converged"]
     assert np.all(np.abs(np.diff(res.y_m, axis=0)) <= vmax * h + 1e-9)
 
 
