@@ -318,7 +318,7 @@ def _linear_recurrence(
 
 def _as_vector(value: ArrayLike, n: int, name: str) -> FloatArray:
     try:
-        arr = np.asarray(value, dtype=float)
+        arr = np.array(value, dtype=float)  # a copy: the DMP freezes it
     except (TypeError, ValueError) as exc:
         raise InvalidParameters(f"{name} must be numbers, got {value!r}") from exc
     if arr.ndim == 0:
@@ -387,7 +387,7 @@ class DMP:
     fit_info: Mapping[str, Any] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
-        w = np.asarray(self.weights, dtype=float)
+        w = np.array(self.weights, dtype=float)
         if w.ndim == 1:
             w = w[None, :]
         if w.ndim != 2 or w.shape[0] < 1 or w.shape[1] < 1:
@@ -411,7 +411,7 @@ class DMP:
             raise InvalidParameters(
                 f"scaling must be {n_dims} entries of 'goal-start' or 'fixed', got {list(scaling)}"
             )
-        amp = np.asarray(self.amplitude, dtype=float)
+        amp = np.array(self.amplitude, dtype=float)
         amp = np.ones(n_dims) if amp.size == 0 else _as_vector(amp, n_dims, "amplitude")
         for i, m in enumerate(scaling):
             if m == "fixed" and not amp[i] > 0:

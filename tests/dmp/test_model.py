@@ -209,3 +209,13 @@ def test_basis_far_from_every_centre_is_normalised() -> None:
     ro = dmp.rollout(duration=3 * dmp.tau)
     assert np.all(np.isfinite(ro.y))
     np.testing.assert_allclose(ro.y[-1], dmp.goal, atol=1e-3)
+
+
+def test_caller_arrays_stay_writable(demo: Trajectory) -> None:
+    dmp = DMP.fit_trajectory(demo)
+    goal = dmp.goal + 0.1
+    other = dmp.with_goal(goal)
+    goal[0] = 5.0  # the caller's array is not frozen, and the DMP kept its own copy
+    assert other.goal[0] != 5.0
+    with pytest.raises(ValueError):
+        other.goal[0] = 1.0  # the DMP's arrays are read-only
