@@ -127,7 +127,7 @@ DEFAULT_OVERLAP = 1.0
 DEFAULT_SCALE_THRESHOLD = 0.1
 TAIL = 0.5
 """The fit also asks for ``f = 0`` over ``(tau, (1 + TAIL) tau]`` (rest at the goal)."""
-TAIL_FRACTION = 0.2
+TAIL_FRACTION = 0.1
 """Number of those rest samples relative to the demonstration's samples."""
 MIN_SAMPLES = 5
 """Fewest samples a demonstration may have."""
