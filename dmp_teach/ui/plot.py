@@ -121,6 +121,8 @@ def render_plot(
     *,
     title: str = "",
     empty_message: str = "nothing recorded yet",
+    x_unit: str = "s",
+    y_decimals: int = 2,
 ) -> list[Text]:
     """Draw ``series`` and ``markers`` into ``height`` lines of ``width`` cells.
 
@@ -135,6 +137,10 @@ def render_plot(
         Points drawn on top of the curves.
     width, height : int
         Size in terminal cells.
+    x_unit : str
+        Unit printed on the horizontal axis (``"s"`` for time plots).
+    y_decimals : int
+        Decimals of the vertical axis labels.
 
     Returns
     -------
@@ -144,13 +150,11 @@ def render_plot(
     height = max(int(height), 1)
     header = Text(title, style="bold")
     for s in series:
-        header.append("  ")
-        header.append("━ ", style=s.style)
-        header.append(s.label)
+        header.append(" ━", style=s.style)
+        header.append(" " + s.label)
     for m in markers:
-        header.append("  ")
-        header.append(m.symbol + " ", style=m.style)
-        header.append(m.label)
+        header.append(" " + m.symbol, style=m.style)
+        header.append(" " + m.label)
     header.truncate(width)
     lines = [header]
     rows = height - 2
@@ -195,7 +199,8 @@ def render_plot(
     for r in range(rows):
         line = Text()
         if r in label_rows:
-            line.append(f"{label_rows[r]:+{_Y_LABEL_WIDTH - 1}.2f}", style="dim")
+            label = f"{label_rows[r]:+{_Y_LABEL_WIDTH - 1}.{y_decimals}f}"
+            line.append(label[-(_Y_LABEL_WIDTH - 1) :], style="dim")
         else:
             line.append(" " * (_Y_LABEL_WIDTH - 1))
         line.append("┤" if r in label_rows else "│", style="dim")
@@ -208,7 +213,7 @@ def render_plot(
             line.append("".join(ch for ch, _ in run), style=style or None)
         lines.append(line)
     axis = Text(" " * (_Y_LABEL_WIDTH - 1) + "└", style="dim")
-    left, right = f"{t0:.1f} s", f"{t1:.1f} s"
+    left, right = f"{t0:.1f} {x_unit}", f"{t1:.1f} {x_unit}"
     mid = f"{0.5 * (t0 + t1):.1f}"
     fill = cols - len(left) - len(right)
     if fill > len(mid) + 2:
@@ -238,6 +243,8 @@ class TrajectoryPlot(Widget):
         self._markers: tuple[Marker, ...] = ()
         self._title = ""
         self._empty = "nothing recorded yet"
+        self._x_unit = "s"
+        self._y_decimals = 2
 
     @property
     def series(self) -> tuple[Series, ...]:
@@ -256,12 +263,16 @@ class TrajectoryPlot(Widget):
         *,
         title: str = "",
         empty_message: str = "nothing recorded yet",
+        x_unit: str = "s",
+        y_decimals: int = 2,
     ) -> None:
         """Replace the plotted data and repaint."""
         self._series = tuple(series)
         self._markers = tuple(markers)
         self._title = title
         self._empty = empty_message
+        self._x_unit = x_unit
+        self._y_decimals = y_decimals
         self.refresh()
 
     def render(self) -> Text:
@@ -273,5 +284,7 @@ class TrajectoryPlot(Widget):
             height,
             title=self._title,
             empty_message=self._empty,
+            x_unit=self._x_unit,
+            y_decimals=self._y_decimals,
         )
         return Text("\n").join(lines)

@@ -44,7 +44,8 @@ KEY_MAP: tuple[tuple[str, str, str], ...] = (
     ("u", "undo", "go back to the parent DMP"),
     ("escape", "abort", "cancel the current step (back to the last safe state)"),
     ("l", "-", "the DMP library: lineage, parameters, goal/tau edit, select"),
-    ("j", "-", "plot the next joint"),
+    ("j", "-", "plot the next joint (joint view)"),
+    ("t", "-", "switch the plot: tool path (side view) / joint over time"),
     ("arrows, PgUp/PgDn", "-", "jog the hand in x / y / z during lead-through"),
     ("?", "-", "this help"),
     ("q", "-", "quit (the session continues from the library next time)"),
@@ -67,6 +68,7 @@ class MainScreen(Screen[None]):
         Binding("escape", "abort", "Abort", key_display="esc"),
         Binding("l", "library", "Library"),
         Binding("j", "next_joint", "Joint", show=False),
+        Binding("t", "toggle_view", "Tool/joint view", show=False),
         Binding("left", "jog(-1,0,0)", "jog -x", show=False),
         Binding("right", "jog(1,0,0)", "jog +x", show=False),
         Binding("up", "jog(0,1,0)", "jog +y", show=False),
@@ -79,6 +81,10 @@ class MainScreen(Screen[None]):
         super().__init__()
         self.joint: int | None = None
         self._ready = False
+        self._project: Any = None
+        #: "tool" (the peg tip's path, side view) when the robot has a kinematic model, or
+        #: "joint" (one joint over time)
+        self.plot_mode = "joint"
         self._early_log: list[Notice] = []
 
     @property
@@ -102,8 +108,17 @@ class MainScreen(Screen[None]):
         yield Footer()
 
     def on_mount(self) -> None:
+        from dmp_teach.ui.tool import tool_projection
+
+        self._project = tool_projection(self.teach_app.robot)
+        if self._project is not None:
+            self.plot_mode = "tool"
         self.query_one("#log", RichLog).border_title = "events"
-        self.query_one("#plot", TrajectoryPlot).border_title = "trajectories"
+        plot = self.query_one("#plot", TrajectoryPlot)
+        plot.border_title = "trajectories"
+        plot.border_subtitle = (
+            "t: tool path / joints · j: next joint" if self._project else "j: next joint"
+        )
         self.query_one("#dmp").border_title = "DMP"
         self.query_one("#task").border_title = "task check"
         self.query_one("#arm").border_title = "arm"
@@ -185,14 +200,22 @@ class MainScreen(Screen[None]):
             return
         live = app.live.trajectory
         joint = self.joint if self.joint is not None else auto_joint(view.curves, live)
-        series, markers, title = plot_content(view, live, app.live.mark_sample, joint)
+        tool = self.plot_mode == "tool" and self._project is not None
+        project = self._project if tool else None
+        series, markers, title = plot_content(view, live, app.live.mark_sample, joint, project)
+
         empty = (
             "press d and lead the arm: the recording appears here"
             if view.state in ("idle", "ready")
             else "waiting for motion"
         )
         self.query_one("#plot", TrajectoryPlot).set_data(
-            series, markers, title=title, empty_message=empty
+            series,
+            markers,
+            title=title,
+            empty_message=empty,
+            x_unit="mm" if tool else "s",
+            y_decimals=0 if tool else 2,
         )
         if view.lead_through:
             self.query_one("#arm", Static).update(self._arm_text(view))
@@ -269,6 +292,14 @@ class MainScreen(Screen[None]):
             else 0
         )
         self.joint = (current + 1) % n
+        self.plot_mode = "joint"
+        self.refresh_plot()
+
+    def action_toggle_view(self) -> None:
+        if self._project is None:
+            self.app.notify("this robot has no kinematic model: only the joint view")
+            return
+        self.plot_mode = "joint" if self.plot_mode == "tool" else "tool"
         self.refresh_plot()
 
     def action_jog(self, dx: float, dy: float, dz: float) -> None:

@@ -7,6 +7,7 @@ series and markers of the trajectory plot. Nothing here touches a widget.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -127,9 +128,8 @@ def auto_joint(curves: Curves, live: Trajectory | None) -> int:
     return best
 
 
-def _series(label: str, traj: Trajectory, joint: int, style: str, t0: float = 0.0) -> Series:
-    j = min(joint, traj.n_dims - 1)
-    return Series(label, traj.t - traj.t[0] + t0, traj.y[:, j], style)
+Projection = Callable[[Trajectory], tuple[np.ndarray, np.ndarray]]
+"""Maps a trajectory to the (horizontal, vertical) coordinates of its samples, shape (N,)."""
 
 
 def plot_content(
@@ -137,14 +137,17 @@ def plot_content(
     live: Trajectory | None,
     live_mark: int | None,
     joint: int,
+    project: Projection | None = None,
 ) -> tuple[list[Series], list[Marker], str]:
     """Series, markers and title of the trajectory plot for ``view``.
 
-    Time axis: every trajectory starts at 0 s, except the corrective demonstration, which is
-    drawn *after* the deficient execution (what the operator did next), so that its backward
-    motion, the separation mark and the new ending read left to right in the order they
-    happened. The modified trajectory starts at 0 s like the deficient one, and the cut M sits
-    on the deficient curve where the modified one leaves it.
+    Two views. *Joint view* (``project=None``): joint ``joint`` over time; every trajectory
+    starts at 0 s, except the corrective demonstration, which is drawn *after* the deficient
+    execution (what the operator did next), so that its backward motion, the separation mark
+    and the new ending read left to right in the order they happened; the modified trajectory
+    starts at 0 s like the deficient one, and the cut M sits on the deficient curve where the
+    modified one leaves it. *Path view*: ``project(trajectory)`` gives each sample's
+    (horizontal, vertical) position, e.g. the tool's side view; time does not appear.
 
     Parameters
     ----------
@@ -153,67 +156,67 @@ def plot_content(
     live_mark : int or None
         The sample of ``live`` stamped when the mark key was pressed (not yet confirmed).
     joint : int
-        Which joint to plot (column of ``y``).
+        Which joint to plot in the joint view (column of ``y``).
+    project : callable, optional
+        The path view's projection.
     """
     c = view.curves
     if view.state not in ("demonstrating", "correcting", "evaluating"):
         live, live_mark = None, None
     series: list[Series] = []
     markers: list[Marker] = []
-    names = view.joint_names
     state = view.state
+
+    def xy(traj: Trajectory, t0: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
+        if project is not None:
+            return project(traj)
+        j = min(joint, traj.n_dims - 1)
+        return traj.t - traj.t[0] + t0, traj.y[:, j]
+
+    def add(label: str, traj: Trajectory, style: str, t0: float = 0.0) -> None:
+        x, y = xy(traj, t0)
+        series.append(Series(label, x, y, style))
+
+    def mark(label: str, traj: Trajectory, k: int, style: str, symbol: str, t0: float) -> None:
+        if 0 <= k < traj.n_samples:
+            x, y = xy(traj, t0)
+            markers.append(Marker(label, float(x[k]), float(y[k]), style, symbol))
+
     correcting = state in ("correcting", "modifying") or c.modified is not None
     if correcting and c.deficient is not None:
         d = c.deficient
-        series.append(_series("deficient", d, joint, STYLE_DEFICIENT))
+        add("deficient", d, STYLE_DEFICIENT)
         t_after = float(d.t[-1] - d.t[0])
-        corrective = c.corrective
-        mark = c.mark_index
+        corrective, mark_k = c.corrective, c.mark_index
         if state == "correcting" and live is not None:
-            corrective, mark = live, live_mark if live_mark is not None else mark
+            corrective, mark_k = live, live_mark if live_mark is not None else mark_k
         if corrective is not None:
-            series.append(_series("corrective", corrective, joint, STYLE_CORRECTIVE, t0=t_after))
-            if mark is not None and 0 <= mark < corrective.n_samples:
-                j = min(joint, corrective.n_dims - 1)
-                markers.append(
-                    Marker(
-                        f"mark {mark}",
-                        float(corrective.t[mark] - corrective.t[0]) + t_after,
-                        float(corrective.y[mark, j]),
-                        STYLE_MARK,
-                    )
-                )
+            add("corrective", corrective, STYLE_CORRECTIVE, t_after)
         if c.modified is not None:
-            series.append(_series("modified", c.modified, joint, STYLE_MODIFIED))
-        if c.cut_index is not None and 0 <= c.cut_index < d.n_samples:
-            j = min(joint, d.n_dims - 1)
-            markers.append(
-                Marker(
-                    f"cut M {c.cut_index}",
-                    float(d.t[c.cut_index] - d.t[0]),
-                    float(d.y[c.cut_index, j]),
-                    STYLE_CUT,
-                    "●",
-                )
-            )
+            add("modified", c.modified, STYLE_MODIFIED)
+        if corrective is not None and mark_k is not None:
+            mark(f"mark {mark_k}", corrective, mark_k, STYLE_MARK, "◆", t_after)
+        if c.cut_index is not None:
+            mark(f"cut M {c.cut_index}", d, c.cut_index, STYLE_CUT, "●", 0.0)
     else:
         if c.demonstration is not None:
-            series.append(_series("demonstration", c.demonstration, joint, STYLE_DEMONSTRATION))
+            add("demonstration", c.demonstration, STYLE_DEMONSTRATION)
         if c.reference is not None:
-            series.append(_series("DMP rollout", c.reference, joint, STYLE_REFERENCE))
+            add("DMP rollout", c.reference, STYLE_REFERENCE)
         if c.evaluation is not None and state != "evaluating":
-            series.append(_series("evaluation", c.evaluation, joint, STYLE_EVALUATION))
+            add("evaluation", c.evaluation, STYLE_EVALUATION)
         if live is not None:
-            label = "executing" if state == "evaluating" else "recording"
-            series.append(_series(label, live, joint, STYLE_RECORDING))
+            add("executing" if state == "evaluating" else "recording", live, STYLE_RECORDING)
+    if project is not None:
+        return series, markers, "tip y→z [mm]"
+    names = view.joint_names
     if not names:
         for traj in (live, c.deficient, c.demonstration, c.evaluation):
             if traj is not None:
                 names = traj.joint_names
                 break
     jname = names[joint] if joint < len(names) else f"q{joint + 1}"
-    title = f"joint {jname} [rad]"
-    return series, markers, title
+    return series, markers, f"{jname} [rad]"
 
 
 def _dmp_text(session: Any) -> str:

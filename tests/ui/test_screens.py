@@ -178,3 +178,22 @@ def test_tcss_ships_with_the_package() -> None:
     ui_dir = Path(str(resources.files("dmp_teach.ui")))
     shipped = {p.name for g in globs for p in ui_dir.glob(g)}
     assert {p.name for p in ui_dir.glob("*.tcss")} <= shipped
+
+
+def test_tool_projection_matches_forward_kinematics_also_when_growing(robot: Any) -> None:
+    from dmp_teach.ui.tool import tool_projection
+
+    project = tool_projection(robot)
+    assert project is not None
+    rng = np.random.default_rng(1)
+    q = robot.read_state().q + np.cumsum(rng.normal(0, 1e-3, (600, 7)), axis=0)
+    t = np.arange(600) / 250.0
+    names = robot.joint_names
+    first = Trajectory(t[:200], q[:200], names)
+    grown = Trajectory(t, q, names)  # the same recording, later (as the live plot sees it)
+    other = Trajectory(t[:400], q[:400] + 0.05, names)  # a different one of similar length
+    for traj in (first, grown, other, grown):
+        y_mm, z_mm = project(traj)
+        expected = robot.site_positions(traj.y, "peg_tip")
+        np.testing.assert_allclose(y_mm, 1e3 * expected[:, 1], atol=1e-9)
+        np.testing.assert_allclose(z_mm, 1e3 * expected[:, 2], atol=1e-9)
