@@ -296,40 +296,74 @@ def plot_correction(
     rollout = result.dmp.rollout(dt=deficient.sample_period)
     fig, (ax, ax2) = plt.subplots(1, 2, figsize=(12, 5.2), constrained_layout=True)
 
-    def path_xy(y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    h = deficient.sample_period
+    t0 = float(deficient.t[0])
+    t_junction = result.cut_time - t0
+    # one joint: plot over time instead, the corrective recording shifted so that its mark
+    # lies at the junction time
+    t_c = corrective.t - corrective.t[result.mark_index] + t_junction
+
+    def path_xy(y: np.ndarray, tt: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         if a == b:
-            return np.arange(y.shape[0]) * deficient.sample_period, y[:, a]
+            return tt, y[:, a]
         return y[:, a], y[:, b]
 
-    ax.plot(*path_xy(deficient.y), color="0.55", lw=2.5, label="deficient $y_d$")
-    ax.plot(*path_xy(corrective.y), color="tab:orange", lw=1.2, ls="--", label="corrective $y_c$")
-    ax.plot(*path_xy(result.y_dr), color="0.25", lw=1.0, ls=":", label="retained $y_{dr}$")
-    ax.plot(*path_xy(result.y_m), color="tab:purple", lw=2.0, label="smoothed $y_m$")
-    ax.plot(*path_xy(result.y_cr), color="tab:red", lw=2.0, label="retained $y_{cr}$")
-    ax.plot(*path_xy(rollout.y), color="tab:green", lw=1.0, alpha=0.9, label="modified DMP")
-    cut = deficient.y[result.auto_cut_index]
-    mark = corrective.y[result.mark_index]
-    cx, cy = path_xy(cut[None, :])
-    mx, my = path_xy(mark[None, :])
+    series = [
+        (deficient.y, deficient.t - t0, {"color": "0.55", "lw": 2.5, "label": "deficient $y_d$"}),
+        (
+            corrective.y,
+            t_c,
+            {"color": "tab:orange", "lw": 1.2, "ls": "--", "label": "corrective $y_c$"},
+        ),
+        (
+            result.y_dr,
+            result.t_dr - t0,
+            {"color": "0.25", "lw": 1.0, "ls": ":", "label": "retained $y_{dr}$"},
+        ),
+        (
+            result.y_m,
+            result.t_dr - t0,
+            {"color": "tab:purple", "lw": 2.0, "label": "smoothed $y_m$"},
+        ),
+        (
+            result.y_cr,
+            t_junction + h * np.arange(result.y_cr.shape[0]),
+            {"color": "tab:red", "lw": 2.0, "label": "retained $y_{cr}$"},
+        ),
+        (
+            rollout.y,
+            rollout.t,
+            {"color": "tab:green", "lw": 1.0, "alpha": 0.9, "label": "modified DMP"},
+        ),
+    ]
+    for y, tt, style in series:
+        ax.plot(*path_xy(y, tt), **style)
+    cut = deficient.y[result.auto_cut_index][None, :]
+    mark = corrective.y[result.mark_index][None, :]
+    cx, cy = path_xy(cut, deficient.t[result.auto_cut_index : result.auto_cut_index + 1] - t0)
+    mx, my = path_xy(mark, np.array([t_junction]))
     ax.plot(cx, cy, "o", ms=10, mfc="none", mec="green", mew=2.5, label="cut $M$ (automatic)")
     ax.plot(mx, my, "s", ms=10, mfc="none", mec="blue", mew=2.5, label="mark (operator)")
     if result.cut_index != result.auto_cut_index:
-        kx, ky = path_xy(deficient.y[result.cut_index][None, :])
+        k = result.cut_index
+        kx, ky = path_xy(deficient.y[k][None, :], deficient.t[k : k + 1] - t0)
         ax.plot(kx, ky, "D", ms=9, mfc="none", mec="black", mew=2, label="cut (given)")
-    # zoom: the corrective recording and the junction, with a margin
-    blend = min(len(result.y_m), max(10, int(3 * result.lam**0.25)))
-    zoom = np.vstack([corrective.y, result.y_m[-blend:], deficient.y[result.cut_index :]])
-    zx, zy = path_xy(zoom)
     if a != b:
+        # zoom: the corrective recording and the junction, with a margin
+        blend = min(len(result.y_m), max(10, int(3 * result.lam**0.25)))
+        zoom = np.vstack([corrective.y, result.y_m[-blend:], deficient.y[result.cut_index :]])
+        zx, zy = zoom[:, a], zoom[:, b]
         pad_x = 0.08 * (np.ptp(zx) or 1e-3)
         pad_y = 0.08 * (np.ptp(zy) or 1e-3)
         ax.set_xlim(zx.min() - pad_x, zx.max() + pad_x)
         ax.set_ylim(zy.min() - pad_y, zy.max() + pad_y)
         ax.set_xlabel(f"{names[a]} (rad)")
         ax.set_ylabel(f"{names[b]} (rad)")
-    ax.set_title(
-        "correction, zoomed (joint space)" + (" — SUGGESTED mark" if result.suggested else "")
-    )
+    else:
+        ax.set_xlabel("t (s) (corrective recording aligned at the mark)")
+        ax.set_ylabel(f"{names[a]} (rad)")
+    title = "correction, zoomed (joint space)" if a != b else "correction"
+    ax.set_title(title + (" — SUGGESTED mark" if result.suggested else ""))
     ax.grid(alpha=0.3)
     ax.legend(fontsize=8, loc="best")
 

@@ -175,3 +175,14 @@ def test_real_command_subprocess(tmp_path: Path) -> None:
     assert bad.stderr.strip().startswith("dmp-teach: error:") and "Traceback" not in bad.stderr
     t = Trajectory(demo.t, demo.y, demo.joint_names)
     assert read_csv(tmp_path / "demo.csv").n_samples == t.n_samples
+
+
+def test_cli_modify_plot_one_joint(tmp_path: Path) -> None:
+    deficient, corrective, mark, _ = scenario_a_pair(n_dims=1)
+    write_csv(tmp_path / "d.csv", deficient)
+    write_csv(tmp_path / "c.csv", corrective)
+    fig = tmp_path / "f.png"
+    argv = ["modify", "--deficient", str(tmp_path / "d.csv"), "--corrective"]
+    argv += [str(tmp_path / "c.csv"), "--cut-time", "7.9", "-o", str(tmp_path / "n.json")]
+    assert main([*argv, "--plot", str(fig), "--mark-time", str(mark)]) == 0
+    assert fig.stat().st_size > 10_000
