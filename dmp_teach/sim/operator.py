@@ -23,11 +23,11 @@ Scenario scripts (tip heights relative to the case top ``z_c`` = 70 mm; ``e`` th
 * A, correction: back along the executed motion until the tip is ~90 mm above the case, mark,
   then above the hole (±1.5 mm) and down to 30 mm deep.
 * B, initial (deficient): taught in the old cell *without* the middle button: start (above the
-  placed button at the right) → along the arc of the cases, lowered too early (tip 12–20 mm
+  placed button at the right) → along the arc of the cases, lowered too early (tip 8–12 mm
   below the top of the middle button where it stands) → 15 mm above the left hole.
 * B, correction: back along the executed motion to before the lowering (y ≤ -0.15 m), mark,
-  then over the middle button ~20 mm higher than before (≥ 8 mm clearance), above the left
-  hole and down to 30 mm deep.
+  then over the middle button 16–24 mm higher than before (8–12 mm clearance), above the
+  left hole and down to 30 mm deep.
 """
 
 from __future__ import annotations
@@ -281,7 +281,7 @@ class VirtualOperator:
         rng = self.rng
         cases = self.robot.case_positions()
         left, mid = cases["left"], cases["mid"]
-        low = OBSTACLE_TOP - rng.uniform(0.012, 0.020)
+        low = OBSTACLE_TOP - rng.uniform(0.008, 0.012)
         p0 = self._tip_now()
         arc = self._arc
         pts = np.array(
@@ -350,7 +350,7 @@ class VirtualOperator:
         else:
             cases = robot.case_positions()
             left, mid = cases["left"], cases["mid"]
-            high = OBSTACLE_TOP + rng.uniform(0.008, 0.014)
+            high = OBSTACLE_TOP + rng.uniform(0.008, 0.012)
             aim = left[:2] + rng.normal(0, 0.0015, 2)
             pts = np.array(
                 [
