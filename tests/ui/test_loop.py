@@ -15,6 +15,7 @@ import numpy as np
 import pytest
 
 from dmp_teach.dmp import DMP, Trajectory
+from dmp_teach.errors import RobotError
 from dmp_teach.sim.operator import CASE_TOP, VirtualOperator
 from dmp_teach.sim.robot import SimRobot
 from dmp_teach.storage import Library
@@ -216,3 +217,42 @@ async def test_engine_error_is_one_notification(cell: Any) -> None:
         await press(pilot, "d")
         await settled(pilot, "demonstrating")
         await press(pilot, "q")
+
+
+async def test_failure_inside_an_automatic_step_is_one_notification(
+    cell: Any, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """The robot fails while executing: the session goes to 'error' (it does not raise);
+    the operator gets one notification with the reason, and esc (abort) leads back."""
+    robot, operator, library = cell
+    library.add_dmp(_dmp_near(robot), name="fine", origin="import")
+    session = TeachingSession(robot, library, scenario="A")
+    app = make_app(session, robot=robot, operator=operator, library=library)
+
+    def broken(*args: Any, **kwargs: Any) -> Any:
+        raise RobotError("the emergency stop is pressed; release it and try again")
+
+    async with app.run_test(size=SIZE) as pilot:
+        await settled(pilot, "idle")
+        await press(pilot, "l")
+        await until(pilot, lambda: getattr(app.screen, "shown_id", None) == 1)
+        await press(pilot, "enter")
+        await settled(pilot, "ready")
+        monkeypatch.setattr(robot, "execute", broken)
+        await press(pilot, "e")
+        await settled(pilot, "error")
+        notes = [n.message for n in app._notifications if "emergency stop" in n.message]
+        assert len(notes) == 1
+        assert "ERROR" in str(app.main_screen.query_one("#banner").render())
+        assert {k for k, a in app.screen.active_bindings.items() if a.enabled} >= {"escape"}
+        await press(pilot, "escape")
+        await settled(pilot, "ready")
+        await press(pilot, "q")
+
+
+def _dmp_near(robot: Any) -> Any:
+    q0 = robot.read_state().q
+    t = np.linspace(0.0, 1.0, 101)
+    s = t[:, None]
+    y = q0 + (10 * s**3 - 15 * s**4 + 6 * s**5) * 0.05
+    return DMP.fit_trajectory(Trajectory(t, y, robot.joint_names))
