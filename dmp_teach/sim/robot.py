@@ -740,8 +740,9 @@ class SimRobot:
             if stopped:
                 parts.append("stopped by the operator")
             if not inserted:
+                where = "below" if depth >= 0 else "above"
                 parts.append(
-                    f"not inserted (tip {depth * 1000:.0f} mm below the hole entry, "
+                    f"not inserted (tip {abs(depth) * 1000:.0f} mm {where} the hole entry, "
                     f"{lateral * 1000:.0f} mm off centre)"
                 )
             summary = "; ".join(parts)
