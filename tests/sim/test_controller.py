@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import threading
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -106,7 +107,10 @@ def test_on_tick_once_per_control_period_and_stop_holds_position() -> None:
     assert np.abs(robot.read_state().q - q_stop).max() < 0.02
 
 
-def test_stability_guard_raises_on_divergence() -> None:
+def test_stability_guard_raises_on_divergence(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    monkeypatch.chdir(tmp_path)  # MuJoCo logs the warning to ./MUJOCO_LOG.TXT
     robot = SimRobot("A")
     robot.data.qvel[0] = np.nan
     with pytest.raises(SimulationUnstable, match="unstable"):
