@@ -14,7 +14,7 @@ Threads
 UI thread: key handlers, timers, widgets. Session worker thread: every trigger and library
 call, in order; it mails snapshots and wakes the UI with one :class:`SessionWoken` message per
 batch. Simulation thread(s): owned by the robot (physics, lead-through, the virtual operator);
-the UI reads the robot's lock-protected recording on a 15 Hz timer for the live plot.
+the UI reads the robot's lock-protected recording on a 20 Hz timer for the live plot.
 """
 
 from __future__ import annotations
@@ -38,7 +38,7 @@ from dmp_teach.robot import JointState
 from dmp_teach.ui.bridge import Notice, SessionBridge, Update
 from dmp_teach.ui.views import SessionView
 
-PLOT_HZ = 15.0
+PLOT_HZ = 20.0
 
 
 class SessionWoken(Message):

@@ -146,6 +146,8 @@ class MainScreen(Screen[None]):
     def _next_step(self, view: SessionView) -> str:
         """The session's next step, phrased for the virtual operator when it leads the arm."""
         app = self.teach_app
+        if view.state == "evaluating":
+            return f"{view.next_step} Press esc to stop the robot."
         if app.operator is None or not view.lead_through:
             return view.next_step
         if app.operator_done == "demonstration" and view.state == "demonstrating":
