@@ -35,11 +35,11 @@ def library(tmp_path: Path) -> Any:
     lib.close()
 
 
-def _dmp_for(robot: Any, shift: float = 0.2) -> Any:
+def _dmp_for(robot: Any, shift: float = 0.2, duration: float = 2.0) -> Any:
     q0 = robot.read_state().q
     goal = q0 + shift
-    t = np.linspace(0.0, 2.0, 201)
-    s = (t / 2.0)[:, None]
+    t = np.linspace(0.0, duration, round(100 * duration) + 1)
+    s = (t / duration)[:, None]
     y = q0 + (10 * s**3 - 15 * s**4 + 6 * s**5) * (goal - q0)
     return DMP.fit_trajectory(Trajectory(t, y, robot.joint_names))
 
@@ -197,3 +197,28 @@ def test_tool_projection_matches_forward_kinematics_also_when_growing(robot: Any
         expected = robot.site_positions(traj.y, "peg_tip")
         np.testing.assert_allclose(y_mm, 1e3 * expected[:, 1], atol=1e-9)
         np.testing.assert_allclose(z_mm, 1e3 * expected[:, 2], atol=1e-9)
+
+
+async def test_quit_while_the_robot_moves_stops_it(library: Any) -> None:
+    robot = SimRobot("A", seed=5, realtime_factor=1.0)  # wall-clock pace: a 6 s motion
+    try:
+        library.add_dmp(_dmp_for(robot, shift=0.1, duration=6.0), name="slow", origin="import")
+        session = TeachingSession(robot, library, scenario="A")
+        app = make_app(session, robot=robot, library=library)
+        async with app.run_test(size=SIZE) as pilot:
+            await settled(pilot, "idle")
+            await press(pilot, "l")
+            await until(pilot, lambda: getattr(app.screen, "shown_id", None) == 1)
+            await press(pilot, "enter")
+            await settled(pilot, "ready")
+            await press(pilot, "e")
+            await until(pilot, lambda: app.view.state == "evaluating", what="the evaluation")
+            await pilot.pause(0.3)
+            started = time.monotonic()
+            await press(pilot, "q")
+        assert app.bridge.wait_stopped(5.0)
+        assert time.monotonic() - started < 3.0  # the motion (> 5 s left) was stopped
+        assert session.evaluation_stopped is True
+        assert [t.kind for t in library.list_trajectories()] == ["evaluation"]  # saved
+    finally:
+        robot.close()
