@@ -123,6 +123,7 @@ def render_plot(
     empty_message: str = "nothing recorded yet",
     x_unit: str = "s",
     y_decimals: int = 2,
+    min_span: tuple[float, float] = (1e-9, 1e-3),
 ) -> list[Text]:
     """Draw ``series`` and ``markers`` into ``height`` lines of ``width`` cells.
 
@@ -141,6 +142,9 @@ def render_plot(
         Unit printed on the horizontal axis (``"s"`` for time plots).
     y_decimals : int
         Decimals of the vertical axis labels.
+    min_span : (float, float)
+        Smallest horizontal and vertical axis ranges, so that a nearly still signal is not
+        magnified into noise.
 
     Returns
     -------
@@ -168,9 +172,12 @@ def render_plot(
         body[rows // 2] = Text(empty_message.center(width), style="dim")
         return lines + body
     t0, t1 = t_range
-    if t1 - t0 < 1e-9:
-        t1 = t0 + 1.0
-    y0, y1 = _pad_range(*y_range)
+    if t1 - t0 < min_span[0]:
+        mid = 0.5 * (t0 + t1)
+        t0, t1 = mid - 0.5 * max(min_span[0], 1e-9), mid + 0.5 * max(min_span[0], 1e-9)
+        if t1 - t0 < 1e-9:
+            t1 = t0 + 1.0
+    y0, y1 = _pad_range(*y_range, min_span=min_span[1])
     px_w, px_h = 2 * cols, 4 * rows
 
     def to_px(t: FloatArray, y: FloatArray) -> tuple[NDArray[np.int64], NDArray[np.int64]]:
@@ -245,6 +252,7 @@ class TrajectoryPlot(Widget):
         self._empty = "nothing recorded yet"
         self._x_unit = "s"
         self._y_decimals = 2
+        self._min_span = (1e-9, 1e-3)
 
     @property
     def series(self) -> tuple[Series, ...]:
@@ -265,6 +273,7 @@ class TrajectoryPlot(Widget):
         empty_message: str = "nothing recorded yet",
         x_unit: str = "s",
         y_decimals: int = 2,
+        min_span: tuple[float, float] = (1e-9, 1e-3),
     ) -> None:
         """Replace the plotted data and repaint."""
         self._series = tuple(series)
@@ -273,6 +282,7 @@ class TrajectoryPlot(Widget):
         self._empty = empty_message
         self._x_unit = x_unit
         self._y_decimals = y_decimals
+        self._min_span = min_span
         self.refresh()
 
     def render(self) -> Text:
@@ -286,5 +296,6 @@ class TrajectoryPlot(Widget):
             empty_message=self._empty,
             x_unit=self._x_unit,
             y_decimals=self._y_decimals,
+            min_span=self._min_span,
         )
         return Text("\n").join(lines)

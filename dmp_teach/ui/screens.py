@@ -46,7 +46,7 @@ KEY_MAP: tuple[tuple[str, str, str], ...] = (
     ("l", "-", "the DMP library: lineage, parameters, goal/tau edit, select"),
     ("j", "-", "plot the next joint (joint view)"),
     ("t", "-", "switch the plot: tool path (side view) / joint over time"),
-    ("arrows, PgUp/PgDn", "-", "jog the hand in x / y / z during lead-through"),
+    ("arrows, PgUp/PgDn", "-", "jog the hand 5 mm: left/right y, up/down x, PgUp/PgDn z"),
     ("?", "-", "this help"),
     ("q", "-", "quit (the session continues from the library next time)"),
 )
@@ -69,10 +69,11 @@ class MainScreen(Screen[None]):
         Binding("l", "library", "Library"),
         Binding("j", "next_joint", "Joint", show=False),
         Binding("t", "toggle_view", "Tool/joint view", show=False),
-        Binding("left", "jog(-1,0,0)", "jog -x", show=False),
-        Binding("right", "jog(1,0,0)", "jog +x", show=False),
-        Binding("up", "jog(0,1,0)", "jog +y", show=False),
-        Binding("down", "jog(0,-1,0)", "jog -y", show=False),
+        # left/right move along the side view's horizontal axis (world y), up/down along x
+        Binding("left", "jog(0,-1,0)", "jog -y", show=False),
+        Binding("right", "jog(0,1,0)", "jog +y", show=False),
+        Binding("up", "jog(1,0,0)", "jog +x", show=False),
+        Binding("down", "jog(-1,0,0)", "jog -x", show=False),
         Binding("pageup", "jog(0,0,1)", "jog +z", show=False),
         Binding("pagedown", "jog(0,0,-1)", "jog -z", show=False),
     ]
@@ -176,7 +177,7 @@ class MainScreen(Screen[None]):
             if app.live.mark_sample is not None:
                 line += f"\nmark at sample {app.live.mark_sample}"
             if app.operator is None:
-                line += "\nyou lead the arm: arrows x/y, PgUp/PgDn z"
+                line += "\nyou lead: ←/→ y, ↑/↓ x, PgUp/PgDn z"
             elif app.operator_task is not None and view.state == "correcting":
                 if app.live.mark_sample is None:
                     line += (
@@ -218,6 +219,7 @@ class MainScreen(Screen[None]):
             empty_message=empty,
             x_unit="mm" if tool else "s",
             y_decimals=0 if tool else 2,
+            min_span=(40.0, 40.0) if tool else (1e-9, 1e-3),
         )
         if view.lead_through:
             self.query_one("#arm", Static).update(self._arm_text(view))

@@ -100,7 +100,7 @@ async def test_keyboard_jog_moves_the_hand_and_the_plot_is_live(library: Any) ->
         start = robot.hand_target()[0].copy()
         await press(pilot, "right", "right", "up", "pageup")
         moved = robot.hand_target()[0] - start
-        np.testing.assert_allclose(moved, [0.010, 0.005, 0.005], atol=1e-9)
+        np.testing.assert_allclose(moved, [0.005, 0.010, 0.005], atol=1e-9)  # ↑ x, → y, PgUp z
         # the live plot follows the recording at >= 10 Hz
         n0, t0 = app.n_plot_refreshes, time.monotonic()
         await pilot.pause(2.0)
