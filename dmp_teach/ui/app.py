@@ -208,13 +208,8 @@ class TeachApp(App[int]):
         return None
 
     def _on_state_changed(self, old: SessionView | None, new: SessionView) -> None:
-        if new.state in ("demonstrating", "correcting", "evaluating") or new.state in (
-            "idle",
-            "ready",
-        ):
-            keep_mark = old is not None and old.state == "correcting" and new.state == "modifying"
-            if not keep_mark:
-                self.live.clear()
+        if new.state in ("demonstrating", "correcting"):
+            self.live.clear()  # a new recording starts (evaluations: see _event_to_mail)
         if new.state not in ("demonstrating", "correcting"):
             self.operator_done = None
             if self.operator_task is not None and self.operator is not None:
@@ -393,10 +388,12 @@ def _run_in_thread(fn: Callable[[], Any], what: str) -> _ScriptThread:
     return thread
 
 
-def _event_to_mail(bridge: SessionBridge[Any, SessionView], event: Any) -> None:
+def _event_to_mail(bridge: SessionBridge[Any, SessionView], live: LiveBuffer, event: Any) -> None:
     """Session listener (runs in the thread that fired the trigger: the worker)."""
     from dmp_teach.workflow import events as ev
 
+    if isinstance(event, ev.StateChanged) and event.new == "evaluating":
+        live.clear()  # here, before the robot's first tick arrives, not when the UI gets to it
     if isinstance(event, ev.LogLine):
         severity = {"info": "information"}.get(event.level, event.level)
         bridge.publish(Notice(event.text, severity))
@@ -447,6 +444,6 @@ def make_app(
         greeting=greeting,
         on_exit_hook=on_exit_hook,
     )
-    session.add_listener(lambda event: _event_to_mail(bridge, event))
+    session.add_listener(lambda event: _event_to_mail(bridge, app.live, event))
     session.add_tick_listener(app.live.push)
     return app

@@ -266,9 +266,10 @@ def make_view(session: Any, busy: bool) -> SessionView:
             cut_index=None if correction is None else int(correction.cut_index),
         )
     else:
+        evaluated = session.evaluation is not None or session.reference is not None
         curves = Curves(
-            demonstration=session.demonstration if session.evaluation is None else None,
-            reference=session.reference if session.evaluation is not None else None,
+            demonstration=None if evaluated else session.demonstration,
+            reference=session.reference,
             evaluation=session.evaluation,
         )
     robot = session.robot

@@ -213,7 +213,13 @@ async def test_quit_while_the_robot_moves_stops_it(library: Any) -> None:
             await settled(pilot, "ready")
             await press(pilot, "e")
             await until(pilot, lambda: app.view.state == "evaluating", what="the evaluation")
-            await pilot.pause(0.3)
+            plot = app.main_screen.query_one("#plot")
+
+            def executing() -> int:
+                return sum(s.t.size for s in plot.series if s.label == "executing")
+
+            await until(pilot, lambda: executing() > 25, what="the live executed motion")
+            assert "DMP rollout" in [s.label for s in plot.series]
             started = time.monotonic()
             await press(pilot, "q")
         assert app.bridge.wait_stopped(5.0)
