@@ -5,6 +5,7 @@ from __future__ import annotations
 from typing import TYPE_CHECKING, Any, ClassVar
 
 from rich.text import Text
+from textual import events
 from textual.app import ComposeResult
 from textual.binding import Binding, BindingType
 from textual.containers import Horizontal, Vertical, VerticalScroll
@@ -32,6 +33,8 @@ TRIGGER_ACTIONS: dict[str, str] = {
 }
 
 JOG_STEP_M = 0.005
+#: below this terminal width the side panel shrinks and the footer hides keys not valid now
+NARROW_WIDTH = 110
 JOG_ACTIONS = ("jog",)
 
 KEY_MAP: tuple[tuple[str, str, str], ...] = (
@@ -81,6 +84,8 @@ class MainScreen(Screen[None]):
     def __init__(self) -> None:
         super().__init__()
         self.joint: int | None = None
+        #: the terminal is too narrow for every key: the footer shows only the valid ones
+        self.narrow = False
         self._ready = False
         self._project: Any = None
         #: "tool" (the peg tip's path, side view) when the robot has a kinematic model, or
@@ -130,6 +135,13 @@ class MainScreen(Screen[None]):
         view = self.teach_app.view
         if view is not None:
             self.show_view(view)
+
+    def on_resize(self, event: events.Resize) -> None:
+        narrow = event.size.width < NARROW_WIDTH
+        if narrow != self.narrow:
+            self.narrow = narrow
+            self.set_class(narrow, "narrow")
+            self.refresh_bindings()
 
     # -- drawing ---------------------------------------------------------------------------
     def show_view(self, view: SessionView) -> None:
@@ -234,14 +246,16 @@ class MainScreen(Screen[None]):
     # -- keys ------------------------------------------------------------------------------
     def check_action(self, action: str, parameters: tuple[object, ...]) -> bool | None:
         view = self.teach_app.view
+        # keys not valid now are greyed out; in a narrow terminal they are hidden instead
+        off = False if self.narrow else None
         if action == "mark":
             # the mark is stamped in the key handler, so it may queue behind a busy worker
-            return True if view is not None and "mark_separation" in view.valid else None
+            return True if view is not None and "mark_separation" in view.valid else off
         if action in TRIGGER_ACTIONS:
             ok = view is not None and view.may(TRIGGER_ACTIONS[action])
             if action == "finish_demonstration":
                 return ok  # hidden unless valid: "d" then means "start"
-            return True if ok else None  # shown greyed out when not valid now
+            return True if ok else off
         if action == "stop":
             return view is not None and view.state == "evaluating"
         if action == "jog":
