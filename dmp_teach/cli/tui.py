@@ -39,7 +39,12 @@ def register(sub: argparse._SubParsersAction, root: argparse.ArgumentParser) -> 
         help=f"library database file (default: ${DB_ENV_VAR}, else the user data directory)",
     )
     group.add_argument(
-        "--seed", dest="tui_seed", type=int, default=0, help="simulation seed (default 0)"
+        "--seed",
+        dest="tui_seed",
+        type=int,
+        default=0,
+        metavar="S",
+        help="simulation and virtual operator seed (default 0)",
     )
     group.add_argument(
         "--speed",
