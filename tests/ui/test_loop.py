@@ -83,7 +83,7 @@ async def test_whole_loop_marks_where_the_key_was_pressed(cell: Any) -> None:
         await press(pilot, "r")
         await settled(pilot, "correcting")
         assert "space" in _enabled(app) and "f" not in _enabled(app)  # f needs the mark
-        await until(pilot, lambda: robot.recording_sample() > 1500, what="the backward motion")
+        await until(pilot, lambda: robot.recording_sample() > 2500, what="the backward motion")
 
         # keep the session worker busy, so it handles the mark only later: the stamp must be
         # the sample at the key press, not at the time the worker got round to it
