@@ -205,7 +205,11 @@ class MainScreen(Screen[None]):
                 line += f"\nvirtual operator: done, press {key}"
             return line
         if view.state == "evaluating":
-            return "executing the DMP at 250 Hz"
+            line = "executing the DMP (250 Hz)"
+            live, ref = app.live.trajectory, view.curves.reference
+            if live is not None and ref is not None and live.n_samples > 1:
+                line += f"\n{live.duration:.1f} s of {ref.duration:.1f} s · esc stops"
+            return line
         return "holding position"
 
     def refresh_plot(self) -> None:
@@ -233,7 +237,7 @@ class MainScreen(Screen[None]):
             y_decimals=0 if tool else 2,
             min_span=(40.0, 40.0) if tool else (1e-9, 1e-3),
         )
-        if view.lead_through:
+        if view.lead_through or view.state == "evaluating":
             self.query_one("#arm", Static).update(self._arm_text(view))
 
     def log_line(self, line: Notice) -> None:
