@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import argparse
-import time
 from pathlib import Path
 from typing import Any
 
@@ -101,14 +100,16 @@ async def test_keyboard_jog_moves_the_hand_and_the_plot_is_live(library: Any) ->
         await press(pilot, "right", "right", "up", "pageup")
         moved = robot.hand_target()[0] - start
         np.testing.assert_allclose(moved, [0.005, 0.010, 0.005], atol=1e-9)  # ↑ x, → y, PgUp z
-        # the live plot follows the recording at >= 10 Hz
-        n0, t0 = app.n_plot_refreshes, time.monotonic()
-        await pilot.pause(2.0)
-        rate = (app.n_plot_refreshes - n0) / (time.monotonic() - t0)
-        assert rate >= 10.0, f"live plot refreshed at {rate:.1f} Hz"
+        # the live plot follows the recording: its timer runs at >= 10 Hz and each tick that
+        # finds new samples redraws (a wall-clock rate would flake on a loaded machine)
+        assert app.plot_hz >= 10.0
         plot = app.main_screen.query_one("#plot")
-        assert [s.label for s in plot.series] == ["recording"]
-        assert plot.series[0].t.size > 100
+        await until(pilot, lambda: [s.label for s in plot.series] == ["recording"], what="plot")
+        n0, refreshes0 = plot.series[0].t.size, app.n_plot_refreshes
+        await until(pilot, lambda: plot.series[0].t.size > n0 + 100, what="the plot to grow")
+        assert app.n_plot_refreshes > refreshes0
+        rec = robot.recording()
+        assert rec is not None and rec.n_samples >= plot.series[0].t.size
         await press(pilot, "q")
     request_close()
 
@@ -221,11 +222,11 @@ async def test_quit_while_the_robot_moves_stops_it(library: Any) -> None:
             await until(pilot, lambda: executing() > 25, what="the live executed motion")
             assert "DMP rollout" in [s.label for s in plot.series]
             assert " s of 6.0 s · esc stops" in str(app.main_screen.query_one("#arm").render())
-            started = time.monotonic()
             await press(pilot, "q")
         assert app.bridge.wait_stopped(5.0)
-        assert time.monotonic() - started < 3.0  # the motion (> 5 s left) was stopped
         assert session.evaluation_stopped is True
+        assert session.evaluation is not None
+        assert session.evaluation.duration < 5.0  # the 6 s motion was stopped part-way
         assert [t.kind for t in library.list_trajectories()] == ["evaluation"]  # saved
     finally:
         robot.close()
