@@ -61,3 +61,9 @@ class RobotError(DmpTeachError):
 
 class RenderingUnavailable(DmpTeachError):
     """Offscreen rendering is not possible on this machine (no EGL/OSMesa)."""
+
+
+class OutputNotWritable(DmpTeachError):
+    """An output file cannot be written where asked: the path is a directory or in a missing
+    directory, the format is not supported, or it would overwrite one of the command's inputs
+    or a dmp-teach library."""

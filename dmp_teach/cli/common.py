@@ -4,12 +4,16 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
+import os
 import sys
+from collections.abc import Iterable
+from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from dmp_teach.errors import DmpTeachError
+from dmp_teach.errors import DmpTeachError, OutputNotWritable
 
 DB_ENV_VAR = "DMP_TEACH_DB"
 
@@ -34,7 +38,110 @@ def parse_floats(text: str, what: str) -> np.ndarray:
         ) from exc
     if not values:
         raise DmpTeachError(f"{what} is empty; give comma-separated numbers like 0.1,-0.2")
+    bad = [v for v in values if not math.isfinite(v)]
+    if bad:
+        raise DmpTeachError(f"{what} must be finite numbers, got {bad[0]!r} in {text!r}")
     return np.asarray(values, dtype=float)
+
+
+def nonneg_int(text: str) -> int:
+    """argparse type: a whole number >= 0 (seeds)."""
+    try:
+        v = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a whole number, got {text!r}") from None
+    if v < 0:
+        raise argparse.ArgumentTypeError(f"expected a whole number >= 0, got {text!r}")
+    return v
+
+
+FIGURE_SUFFIXES = (".png", ".pdf", ".svg", ".jpg", ".jpeg", ".tif", ".tiff", ".webp", ".eps")
+"""Figure formats matplotlib writes here (``--plot``)."""
+
+
+def check_output(
+    path: str | os.PathLike[str],
+    *,
+    inputs: Iterable[str | os.PathLike[str] | None] = (),
+    suffixes: tuple[str, ...] | None = None,
+    what: str = "output file",
+) -> Path:
+    """Check, before any work, that an output file can be written at ``path``.
+
+    Refuses (:class:`OutputNotWritable`, one line saying what to do) an empty path, a
+    directory, a file in a missing or read-only directory, a suffix not in ``suffixes``, one of
+    the command's ``inputs`` (same file, also through links) and an existing dmp-teach library:
+    a bad command must never destroy data.
+
+    Returns
+    -------
+    Path
+        ``path`` with ``~`` expanded.
+    """
+    from dmp_teach.storage import is_library_file
+
+    if str(path).strip() == "":
+        raise OutputNotWritable(f"the {what} name is empty; give a file name")
+    p = Path(path).expanduser()
+    if p.is_dir():
+        raise OutputNotWritable(f"{p} is a directory; give a file name for the {what}")
+    parent = p.parent
+    if not parent.is_dir():
+        raise OutputNotWritable(
+            f"cannot write {p}: directory {parent} does not exist (create it first)"
+        )
+    if not os.access(parent, os.W_OK):
+        raise OutputNotWritable(f"cannot write {p}: directory {parent} is not writable")
+    if suffixes is not None and p.suffix.lower() not in suffixes:
+        raise OutputNotWritable(
+            f"{p}: unsupported {what} format {p.suffix or '(no extension)'!r}; "
+            f"name it with one of {', '.join(suffixes)}"
+        )
+    if p.exists():
+        for src in inputs:
+            if src is None:
+                continue
+            try:
+                same = os.path.samefile(p, Path(src).expanduser())
+            except OSError:
+                continue
+            if same:
+                raise OutputNotWritable(
+                    f"refusing to overwrite {p}: it is also an input of this command; "
+                    "choose another output file"
+                )
+    if is_library_file(p):
+        raise OutputNotWritable(
+            f"refusing to overwrite {p}: it is (part of) a dmp-teach library; choose another "
+            "output file"
+        )
+    return p
+
+
+def write_text(path: str | os.PathLike[str], text: str) -> Path:
+    """Write ``text`` to ``path`` atomically (a temporary file in the same directory, then
+    renamed; mode from the umask, like a plain ``open``); errors as :class:`OutputNotWritable`.
+    """
+    import tempfile
+
+    p = Path(path).expanduser()
+    try:
+        fd, tmp = tempfile.mkstemp(prefix=f".{p.name}.", dir=p.parent)
+    except OSError as exc:
+        raise OutputNotWritable(f"cannot write {p}: {exc.strerror or exc}") from None
+    try:
+        with os.fdopen(fd, "w", encoding="utf-8") as fh:
+            fh.write(text)
+            fh.flush()
+            os.fsync(fh.fileno())
+        umask = os.umask(0)
+        os.umask(umask)
+        os.chmod(tmp, 0o666 & ~umask)
+        os.replace(tmp, p)
+    except OSError as exc:
+        Path(tmp).unlink(missing_ok=True)
+        raise OutputNotWritable(f"cannot write {p}: {exc.strerror or exc}") from None
+    return p
 
 
 def print_json(obj: Any) -> None:

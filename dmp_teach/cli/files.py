@@ -12,10 +12,10 @@ from pathlib import Path
 
 import numpy as np
 
-from dmp_teach.cli.common import parse_floats
-from dmp_teach.cli.library import add_save_options, save_fit, save_modify
+from dmp_teach.cli.common import FIGURE_SUFFIXES, check_output, parse_floats, write_text
+from dmp_teach.cli.library import add_save_options, preflight_save, save_fit, save_modify
 from dmp_teach.dmp import DMP, CorrectionResult, Trajectory, correct, read_csv, write_csv
-from dmp_teach.errors import DmpTeachError, InvalidParameters
+from dmp_teach.errors import InvalidParameters, OutputNotWritable
 
 # --------------------------------------------------------------------------------------------
 # DMP JSON files
@@ -44,12 +44,8 @@ def load_dmp(path: str | Path) -> DMP:
 
 
 def save_dmp(path: str | Path, dmp: DMP) -> None:
-    """Write ``dmp`` as a DMP JSON file (floats round-trip exactly)."""
-    p = Path(path)
-    try:
-        p.write_text(json.dumps(dmp.to_dict(), indent=1) + "\n", encoding="utf-8")
-    except OSError as exc:
-        raise DmpTeachError(f"{p}: cannot write ({exc.strerror or exc})") from None
+    """Write ``dmp`` as a DMP JSON file (floats round-trip exactly; atomic replace)."""
+    write_text(path, json.dumps(dmp.to_dict(), indent=1) + "\n")
 
 
 # --------------------------------------------------------------------------------------------
@@ -150,7 +146,7 @@ def register(sub: argparse._SubParsersAction, root: argparse.ArgumentParser) -> 
     p.add_argument("--tau", type=_positive_float, metavar="S", help="new duration tau in seconds")
     p.add_argument(
         "--duration",
-        type=_nonneg_float,
+        type=_positive_float,
         metavar="S",
         help="length of the rollout in seconds (default: tau)",
     )
@@ -200,6 +196,8 @@ def register(sub: argparse._SubParsersAction, root: argparse.ArgumentParser) -> 
 
 def cmd_fit(args: argparse.Namespace) -> int:
     """``dmp-teach fit``."""
+    check_output(args.output, inputs=[args.demo], what="DMP file")
+    preflight_save(args)
     demo = read_csv(args.demo, "demonstration")
     dmp = DMP.fit_trajectory(
         demo, n_basis=args.basis, method=args.method, smoothing_window=args.smoothing_window
@@ -223,6 +221,7 @@ def _vector(text: str | None, n: int, what: str) -> np.ndarray | None:
 
 def cmd_rollout(args: argparse.Namespace) -> int:
     """``dmp-teach rollout``."""
+    check_output(args.output, inputs=[args.dmp], what="trajectory CSV")
     dmp = load_dmp(args.dmp)
     goal = _vector(args.goal, dmp.n_dims, "--goal")
     y0 = _vector(args.start, dmp.n_dims, "--start")
@@ -237,6 +236,20 @@ def cmd_rollout(args: argparse.Namespace) -> int:
 
 def cmd_modify(args: argparse.Namespace) -> int:
     """``dmp-teach modify``."""
+    inputs = [args.deficient, args.corrective]
+    outputs = [
+        check_output(args.output, inputs=inputs, what="DMP file"),
+        None if not args.merged_out else check_output(args.merged_out, inputs=inputs),
+        None
+        if not args.plot
+        else check_output(args.plot, inputs=inputs, suffixes=FIGURE_SUFFIXES, what="figure"),
+    ]
+    given = [o.resolve() for o in outputs if o is not None]
+    if len(set(given)) != len(given):
+        raise OutputNotWritable(
+            "-o, --merged-out and --plot name the same file; give each output its own file"
+        )
+    preflight_save(args)
     deficient = read_csv(args.deficient, "deficient")
     corrective = read_csv(args.corrective, "corrective")
     result = correct(
@@ -384,7 +397,8 @@ def plot_correction(
     ax2.legend(fontsize=7, ncol=2, loc="best")
     try:
         fig.savefig(path, dpi=110)
-    except OSError as exc:
-        raise DmpTeachError(f"{path}: cannot write the figure ({exc.strerror or exc})") from None
+    except (OSError, ValueError) as exc:
+        what = exc.strerror if isinstance(exc, OSError) and exc.strerror else exc
+        raise OutputNotWritable(f"{path}: cannot write the figure ({what})") from None
     finally:
         plt.close(fig)

@@ -22,17 +22,23 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
 import sys
 import tempfile
 from datetime import datetime
 from pathlib import Path
 from typing import Any
 
-from dmp_teach.cli.common import DB_ENV_VAR, add_db_option, parse_floats, print_json
+from dmp_teach.cli.common import (
+    DB_ENV_VAR,
+    add_db_option,
+    check_output,
+    parse_floats,
+    print_json,
+    write_text,
+)
 from dmp_teach.dmp import write_csv
 from dmp_teach.dmp.trajectory import TRAJECTORY_KINDS
-from dmp_teach.errors import DmpTeachError
+from dmp_teach.errors import DmpTeachError, StorageError
 from dmp_teach.storage import (
     CorrectionRecord,
     DmpRecord,
@@ -165,6 +171,35 @@ class _ImpliesSave(argparse.Action):
         namespace.save = True
 
 
+def preflight_save(args: argparse.Namespace) -> None:
+    """Before a file command does any work: with ``--save``, check that the library can be
+    used (an existing library file, or a new one can be created there) and that ``--parent``
+    exists, so that a mistake there fails before any output file is written."""
+    if not args.save:
+        return
+    parent = getattr(args, "parent", None)
+    parent_id = None if parent is None else _id(parent)
+    path = resolve_library_path(args.db)
+    if path.exists() or parent_id is not None:
+        with Library.open(args.db, create=False) as lib:
+            if parent_id is not None:
+                lib.get_dmp(parent_id)
+        return
+    folder = path.parent
+    if not folder.exists():
+        if args.db is not None:
+            raise StorageError(f"cannot create library {path}: directory {folder} does not exist")
+        return  # the default location's directory is created with the library
+    try:  # the library is created by the save; check now that it can be
+        with tempfile.TemporaryFile(dir=folder):
+            pass
+    except OSError as exc:
+        raise StorageError(
+            f"cannot create library {path}: directory {folder} is not writable "
+            f"({exc.strerror or exc}); give another path with --db or ${DB_ENV_VAR}"
+        ) from None
+
+
 def save_fit(args: argparse.Namespace, dmp: Any, demonstration: Any, *, source: Path) -> int:
     """Store a fitted DMP and its demonstration (one transaction); print and return its id."""
     with _open(args, create=True) as lib, lib.transaction():
@@ -242,11 +277,13 @@ def _help(parser: argparse.ArgumentParser) -> int:
 # -- helpers ---------------------------------------------------------------------------------
 
 
-def _id(text: str) -> int:
+def _id(text: str, what: str = "DMP") -> int:
     value = text.strip().lstrip("#")
-    if not value.isdigit():
+    if not (value.isascii() and value.isdigit()) or int(value) >= 2**63:
+        listing = "trajectories" if what == "trajectory" else "list"
         raise DmpTeachError(
-            f"a DMP id is a whole number like 7 (see `dmp-teach library list`), got {text!r}"
+            f"a {what} id is a whole number like 7 (see `dmp-teach library {listing}`), "
+            f"got {text!r}"
         )
     return int(value)
 
@@ -277,23 +314,6 @@ def _table(rows: list[list[str]], header: list[str]) -> str:
 
 def _clip(text: str, n: int = 32) -> str:
     return text if len(text) <= n else text[: n - 1] + "…"
-
-
-def _write_atomic(path: Path, text: str) -> None:
-    if path.is_dir():
-        raise DmpTeachError(f"{path} is a directory; give a file name like dmp.json")
-    if not path.parent.exists():
-        raise DmpTeachError(f"cannot write {path}: directory {path.parent} does not exist")
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", dir=path.parent)
-    try:
-        with os.fdopen(fd, "w") as fh:
-            fh.write(text)
-            fh.flush()
-            os.fsync(fh.fileno())
-        os.replace(tmp, path)
-    except OSError as exc:
-        Path(tmp).unlink(missing_ok=True)
-        raise DmpTeachError(f"cannot write {path}: {exc}") from exc
 
 
 # -- commands --------------------------------------------------------------------------------
@@ -433,10 +453,10 @@ def cmd_history(args: argparse.Namespace) -> int:
 def cmd_export(args: argparse.Namespace) -> int:
     """``library export ID -o FILE``."""
     dmp_id = _id(args.id)
+    out = check_output(args.output, inputs=[resolve_library_path(args.db)], what="DMP file")
     with _open(args) as lib:
         doc = lib.export_dmp(dmp_id)
-    out = Path(args.output).expanduser()
-    _write_atomic(out, json.dumps(doc, indent=2) + "\n")
+    write_text(out, json.dumps(doc, indent=2) + "\n")
     if args.json:
         print_json({"id": dmp_id, "file": str(out)})
     else:
@@ -544,12 +564,10 @@ def cmd_trajectories(args: argparse.Namespace) -> int:
 
 def cmd_trajectory(args: argparse.Namespace) -> int:
     """``library trajectory ID -o FILE.csv``."""
-    traj_id = _id(args.id)
+    traj_id = _id(args.id, "trajectory")
+    out = check_output(args.output, inputs=[resolve_library_path(args.db)], what="CSV file")
     with _open(args) as lib:
         traj = lib.get_trajectory(traj_id).to_trajectory()
-    out = Path(args.output).expanduser()
-    if out.is_dir() or not out.parent.exists():
-        raise DmpTeachError(f"cannot write {out}: give a file in an existing directory")
     write_csv(out, traj)  # the file CLI's CSV format (docs/formats.md)
     if args.json:
         print_json({"id": traj_id, "file": str(out), "n_samples": traj.n_samples})

@@ -89,6 +89,14 @@ def read_csv(path: str | Path, kind: TrajectoryKind = "demonstration") -> Trajec
             data[i, j] = v
     if data.shape[0] == 0:
         raise InvalidTrajectory(f"{p}: no samples after the header")
+    steps = np.diff(data[:, 0])
+    if np.any(steps <= 0):
+        k = int(np.flatnonzero(steps <= 0)[0])
+        (prev_line, _), (line, _) = rows[k + 1], rows[k + 2]
+        raise InvalidTrajectory(
+            f"{p}: line {line}: time {data[k + 1, 0]:.6g} does not come after "
+            f"{data[k, 0]:.6g} (line {prev_line}); t must be strictly increasing"
+        )
     try:
         return Trajectory(data[:, 0], data[:, 1:], tuple(names), kind)
     except InvalidTrajectory as exc:

@@ -131,6 +131,9 @@ TAIL_FRACTION = 0.1
 """Number of those rest samples relative to the demonstration's samples."""
 MIN_SAMPLES = 5
 """Fewest samples a demonstration may have."""
+MAX_N_BASIS = 2000
+"""Most Gaussian bases per joint a fit accepts (one per 0.2 s covers a 400 s motion; the
+least-squares normal matrix is ``n_basis x n_basis``)."""
 
 Method = Literal["lstsq", "lwr"]
 Scaling = Literal["goal-start", "fixed"]
@@ -557,6 +560,11 @@ class DMP:
             raise InvalidParameters(f"method must be 'lstsq' or 'lwr', got {method!r}")
         if isinstance(n_basis, bool) or not isinstance(n_basis, int | np.integer) or n_basis < 1:
             raise InvalidParameters(f"n_basis must be a positive integer, got {n_basis!r}")
+        if n_basis > MAX_N_BASIS:
+            raise InvalidParameters(
+                f"n_basis (--basis) must be at most {MAX_N_BASIS} Gaussians per joint, got "
+                f"{n_basis}; the default 50 suits a 10 s motion (about one per 0.2 s)"
+            )
         n_basis = int(n_basis)
         alpha_z = _positive(alpha_z, "alpha_z")
         beta_z = alpha_z / 4.0 if beta_z is None else _positive(beta_z, "beta_z")
@@ -631,7 +639,14 @@ class DMP:
             },
         )
         if compute_rmse:
-            rmse = dmp.reproduction_rmse(traj)
+            with np.errstate(over="ignore", invalid="ignore"):
+                rmse = dmp.reproduction_rmse(traj)
+            if not math.isfinite(rmse):
+                peak = float(np.max(np.abs(traj.y)))
+                raise InvalidTrajectory(
+                    f"the fitted DMP does not reproduce the demonstration (RMSE not finite; "
+                    f"positions up to {peak:.3g}): positions must be joint angles in rad"
+                )
             object.__setattr__(dmp, "fit_info", {**dmp.fit_info, "rmse": rmse})
         return dmp
 
@@ -722,8 +737,16 @@ class DMP:
         if not (math.isfinite(dur) and dur >= 0):
             raise InvalidParameters(f"duration must be >= 0 seconds, got {duration!r}")
         n = math.floor(dur / dt + 1e-9) + 1
+        if n < 2 and dur > 0:
+            raise InvalidParameters(
+                f"dt = {dt:g} s is longer than the rollout ({dur:g} s): it would be a single "
+                "sample; use a smaller dt"
+            )
         if n > 50_000_000 // max(self.n_dims, 1):
-            raise InvalidParameters(f"rollout of {n} samples is too long; use a larger dt")
+            raise InvalidParameters(
+                f"rollout of {n} samples ({dur:g} s at dt = {dt:g} s) is too long; use a larger "
+                "dt or a shorter duration / tau"
+            )
         t = np.arange(n, dtype=float) * dt
         x = np.exp(-self.alpha_x * t / ta)
         u = self.forcing(x, g, s0)

@@ -74,6 +74,7 @@ from dmp_teach.storage.library import (
     ImportResult,
     Library,
     default_library_path,
+    is_library_file,
     resolve_library_path,
 )
 from dmp_teach.storage.models import (
@@ -114,6 +115,7 @@ __all__ = [
     "TrajectorySummary",
     "default_library_path",
     "export_document",
+    "is_library_file",
     "parse_document",
     "resolve_library_path",
 ]

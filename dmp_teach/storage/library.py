@@ -181,6 +181,29 @@ def resolve_library_path(path: str | os.PathLike[str] | None = None) -> Path:
     return Path(path).expanduser() if path is not None else default_library_path()
 
 
+def is_library_file(path: str | os.PathLike[str]) -> bool:
+    """Whether ``path`` is an existing dmp-teach library or the name of one of its side files
+    (``-wal``, ``-shm``, ``-journal``; existing or not).
+
+    Reads only the SQLite header (never opens the database); used to refuse overwriting a
+    library with an output file.
+    """
+    p = Path(path).expanduser()
+    for suffix in ("-wal", "-shm", "-journal"):
+        if p.name.endswith(suffix) and is_library_file(p.with_name(p.name[: -len(suffix)])):
+            return True
+    try:
+        with p.open("rb") as fh:
+            head = fh.read(100)
+    except OSError:
+        return False
+    return (
+        len(head) == 100
+        and head.startswith(_SQLITE_MAGIC)
+        and int.from_bytes(head[68:72], "big", signed=True) == APPLICATION_ID
+    )
+
+
 def encode_arrays(arrays: Sequence[np.ndarray]) -> bytes:
     """Concatenated ``.npy`` documents (``np.save``), decoded by :func:`decode_arrays`."""
     buf = io.BytesIO()
@@ -202,6 +225,12 @@ def decode_arrays(blob: bytes, count: int) -> list[np.ndarray]:
 
 def _ts(value: datetime) -> str:
     return value.isoformat()
+
+
+def _overflow_error(exc: OverflowError) -> RecordNotFound:
+    return RecordNotFound(
+        f"no such record: an id must be a whole number below 2**63 (SQLite integers) ({exc})"
+    )
 
 
 def _is_busy(exc: sqlite3.Error) -> bool:
@@ -330,8 +359,11 @@ class Library:
                 conn.close()
             with suppress(FileExistsError):  # atomic; never overwrites a concurrent creator's file
                 os.link(tmp, self.path)
-        except OSError as exc:
-            raise StorageError(f"cannot create library {self.path}: {exc}") from exc
+        except (OSError, sqlite3.Error) as exc:
+            raise StorageError(
+                f"cannot create library {self.path}: {exc} (is {parent} writable? "
+                f"give another path with --db or ${DB_ENV_VAR})"
+            ) from exc
         finally:
             for suffix in ("", "-wal", "-shm"):
                 Path(f"{tmp}{suffix}").unlink(missing_ok=True)
@@ -528,6 +560,8 @@ class Library:
                     conn.execute("ROLLBACK")
                 if isinstance(exc, sqlite3.Error):
                     raise self._sql_error(exc) from exc
+                if isinstance(exc, OverflowError):
+                    raise _overflow_error(exc) from exc
                 raise
             finally:
                 self._depth = 0
@@ -546,6 +580,8 @@ class Library:
                 yield conn
             except sqlite3.Error as exc:
                 raise self._sql_error(exc) from exc
+            except OverflowError as exc:  # an id beyond SQLite's 64-bit integers
+                raise _overflow_error(exc) from exc
             finally:
                 if conn.in_transaction:
                     conn.execute("COMMIT")

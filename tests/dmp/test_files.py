@@ -12,7 +12,7 @@ import pytest
 
 from dmp_teach.cli import main
 from dmp_teach.dmp import DMP, Trajectory, read_csv, write_csv
-from dmp_teach.errors import InvalidTrajectory
+from dmp_teach.errors import InvalidParameters, InvalidTrajectory
 
 from .conftest import scenario_a_pair, smooth_demo
 
@@ -186,3 +186,94 @@ def test_cli_modify_plot_one_joint(tmp_path: Path) -> None:
     argv += [str(tmp_path / "c.csv"), "--cut-time", "7.9", "-o", str(tmp_path / "n.json")]
     assert main([*argv, "--plot", str(fig), "--mark-time", str(mark)]) == 0
     assert fig.stat().st_size > 10_000
+
+
+def test_csv_non_increasing_time_names_the_lines(tmp_path: Path) -> None:
+    p = tmp_path / "t.csv"
+    p.write_text("# comment\nt,a\n0,1\n0.1,1\n\n0.05,1\n")
+    with pytest.raises(InvalidTrajectory, match=r"line 6: time 0.05 .* \(line 4\)"):
+        read_csv(p)
+
+
+def test_fit_refuses_absurd_basis_counts_and_unfittable_values() -> None:
+    demo = smooth_demo(n_dims=2)
+    with pytest.raises(InvalidParameters, match="at most 2000"):
+        DMP.fit_trajectory(demo, n_basis=100_000)  # was a MemoryError (an n_basis^2 matrix)
+    t = np.linspace(0.0, 1.0, 50)
+    with pytest.raises(InvalidTrajectory, match="RMSE not finite"):
+        DMP.fit(t, 1e200 * t)  # was a fit with rmse = inf and an overflow warning
+
+
+def test_rollout_shorter_than_one_step_is_refused() -> None:
+    dmp = DMP.fit_trajectory(smooth_demo(n_dims=2))  # tau = 10 s
+    with pytest.raises(InvalidParameters, match="longer than the rollout"):
+        dmp.rollout(dt=100.0)  # was a single sample
+    with pytest.raises(InvalidParameters, match="longer than the rollout"):
+        dmp.rollout(tau=1e-9)
+    assert dmp.rollout(duration=0.0).n_samples == 1  # asked for explicitly: still allowed
+
+
+def _outputs_setup(tmp_path: Path) -> None:
+    from dmp_teach.cli.files import save_dmp
+
+    _write_pair(tmp_path)
+    write_csv(tmp_path / "demo.csv", smooth_demo(n_dims=3))
+    save_dmp(tmp_path / "dmp.json", DMP.fit_trajectory(smooth_demo(n_dims=3)))
+
+
+_MODIFY = ["modify", "--deficient", "{tmp}/d.csv", "--corrective", "{tmp}/c.csv"]
+
+
+@pytest.mark.parametrize(
+    ("argv", "message"),
+    [
+        # outputs that would destroy an input, before any work
+        (["fit", "{tmp}/demo.csv", "-o", "{tmp}/demo.csv"], "also an input"),
+        (["rollout", "{tmp}/dmp.json", "-o", "{tmp}/dmp.json"], "also an input"),
+        ([*_MODIFY, "-o", "{tmp}/d.csv"], "also an input"),
+        ([*_MODIFY, "-o", "{tmp}/n.json", "--merged-out", "{tmp}/c.csv"], "also an input"),
+        ([*_MODIFY, "-o", "{tmp}/n.json", "--plot", "{tmp}/d.csv"], "unsupported figure"),
+        ([*_MODIFY, "-o", "{tmp}/n.json", "--merged-out", "{tmp}/n.json"], "the same file"),
+        # unwritable outputs, before any work
+        ([*_MODIFY, "-o", "{tmp}/n.json", "--plot", "{tmp}/fig.xyz"], "unsupported figure"),
+        ([*_MODIFY, "-o", "{tmp}/n.json", "--plot", "{tmp}/fig"], "(no extension)"),
+        ([*_MODIFY, "-o", "{tmp}/n.json", "--plot", "{tmp}"], "is a directory"),
+        ([*_MODIFY, "-o", "{tmp}/n.json", "--merged-out", "{tmp}/no/m.csv"], "does not exist"),
+        (["fit", "{tmp}/demo.csv", "-o", "{tmp}/no/x.json"], "does not exist"),
+        (["fit", "{tmp}/demo.csv", "-o", "{tmp}"], "is a directory"),
+        # --save problems are found before the output is written
+        (["fit", "{tmp}/demo.csv", "-o", "{tmp}/n.json", "--save", "--db", "{tmp}/d.csv"], "not a"),
+        ([*_MODIFY, "-o", "{tmp}/n.json", "--parent", "7", "--db", "{tmp}/none.db"], "no library"),
+        ([*_MODIFY, "-o", "{tmp}/n.json", "--parent", "x"], "a DMP id is a whole number"),
+        # options
+        (["fit", "{tmp}/demo.csv", "-o", "{tmp}/n.json", "--basis", "100000"], "at most 2000"),
+        (["rollout", "{tmp}/dmp.json", "-o", "{tmp}/n.csv", "--goal", "nan,1,2"], "finite"),
+        (["rollout", "{tmp}/dmp.json", "-o", "{tmp}/n.csv", "--dt", "100"], "single sample"),
+    ],
+)
+def test_cli_bad_outputs_fail_first_and_touch_nothing(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], argv: list[str], message: str
+) -> None:
+    _outputs_setup(tmp_path)
+    before = {p.name: p.read_bytes() for p in tmp_path.iterdir() if p.is_file()}
+    code = main([a.format(tmp=tmp_path) for a in argv])
+    err = capsys.readouterr().err
+    assert code == 2
+    assert message in err and err.count("\n") == 1 and "Traceback" not in err
+    after = {p.name: p.read_bytes() for p in tmp_path.iterdir() if p.is_file()}
+    assert after == before  # no input changed, no output written
+
+
+def test_cli_output_never_overwrites_a_library(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    from dmp_teach.storage import Library
+
+    _outputs_setup(tmp_path)
+    db = tmp_path / "lib.sqlite3"
+    Library.open(db).close()
+    before = db.read_bytes()
+    for out in (db, tmp_path / "lib.sqlite3-wal"):
+        assert main(["fit", str(tmp_path / "demo.csv"), "-o", str(out)]) == 2
+        assert "dmp-teach library" in capsys.readouterr().err
+    assert db.read_bytes() == before and not (tmp_path / "lib.sqlite3-wal").exists()

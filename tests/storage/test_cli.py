@@ -144,6 +144,10 @@ def test_delete_refuses_then_force_then_restore(
         (["export", "1", "-o", "/nonexistent/dir/x.json"], "does not exist"),
         (["import", "/nonexistent.json"], "no such file"),
         (["restore", "1"], "not in the trash"),
+        (["show", "99999999999999999999999"], "a DMP id is a whole number"),  # was a traceback
+        (["trajectory", "x", "-o", "/tmp/x.csv"], "a trajectory id is a whole number"),
+        (["export", "1", "-o", "/proc/x.json"], "cannot write /proc/x.json"),  # was a traceback
+        (["set", "1", "--goal", "1,2,nan"], "--goal must be finite numbers"),
     ],
 )
 def test_user_mistakes_are_one_line_and_exit_2(
@@ -318,3 +322,31 @@ def test_trajectories_list_and_csv_export(
     assert back.y.tobytes() == stored.y.tobytes() and back.joint_names == stored.joint_names
     code, _, err = run(capsys, "library", "trajectory", "9", "-o", str(out_csv), *db)
     assert code == 2 and "no trajectory with id 9" in err
+
+
+@pytest.mark.parametrize("command", [["export", "1"], ["trajectory", "1"]])
+def test_outputs_never_overwrite_the_library(
+    capsys: pytest.CaptureFixture[str], filled: Path, command: list[str]
+) -> None:
+    before = hashlib.sha256(filled.read_bytes()).hexdigest()
+    for out in (filled, Path(f"{filled}-wal")):
+        code, _, err = run(capsys, "library", *command, "-o", str(out), "--db", str(filled))
+        assert code == 2 and err.count("\n") == 1 and "refusing to overwrite" in err
+    assert hashlib.sha256(filled.read_bytes()).hexdigest() == before  # was overwritten
+    assert len(Library.open(filled).list_dmps()) == 2
+
+
+def test_export_file_mode_follows_the_umask(
+    capsys: pytest.CaptureFixture[str], filled: Path, tmp_path: Path
+) -> None:
+    import os
+
+    old = os.umask(0o022)
+    try:
+        code, _, _ = run(
+            capsys, "library", "export", "1", "-o", str(tmp_path / "e.json"), "--db", str(filled)
+        )
+    finally:
+        os.umask(old)
+    assert code == 0
+    assert (tmp_path / "e.json").stat().st_mode & 0o777 == 0o644  # was 0o600 (mkstemp)

@@ -444,3 +444,34 @@ def test_any_parameters_round_trip_bit_exactly(
     back = lib.get_dmp(rec.id).parameters
     assert back.weights.tobytes() == weights.tobytes()  # incl. -0.0 and subnormals
     assert back.tau == tau and back.to_dmp_dict() == rec.parameters.to_dmp_dict()
+
+
+def test_ids_beyond_sqlite_integers_are_not_found(lib: Library) -> None:
+    with pytest.raises(RecordNotFound, match="below 2\\*\\*63"):
+        lib.get_dmp(10**30)  # was an OverflowError from sqlite3
+    with pytest.raises(RecordNotFound):
+        lib.get_trajectory(2**63)
+
+
+def test_uncreatable_library_is_a_storage_error(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    def refuse(*args: object, **kwargs: object) -> sqlite3.Connection:
+        raise sqlite3.OperationalError("unable to open database file")
+
+    monkeypatch.setattr(library_module.sqlite3, "connect", refuse)
+    with pytest.raises(StorageError, match=r"cannot create library .* writable"):
+        Library.open(tmp_path / "x.sqlite3")  # was a raw sqlite3.OperationalError
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_is_library_file(tmp_path: Path, lib: Library) -> None:
+    from dmp_teach.storage import is_library_file
+
+    other = tmp_path / "other.db"
+    sqlite3.connect(other).execute("CREATE TABLE t (x)").connection.close()
+    (tmp_path / "text.json").write_text("{}")
+    assert is_library_file(lib.path)
+    assert is_library_file(f"{lib.path}-wal") and is_library_file(f"{lib.path}-journal")
+    assert not is_library_file(other) and not is_library_file(tmp_path / "text.json")
+    assert not is_library_file(tmp_path / "missing.db") and not is_library_file(tmp_path)
