@@ -93,9 +93,9 @@ def check_output(
     if not os.access(parent, os.W_OK):
         raise OutputNotWritable(f"cannot write {p}: directory {parent} is not writable")
     if suffixes is not None and p.suffix.lower() not in suffixes:
+        hint = f"*{suffixes[0]}" if len(suffixes) == 1 else f"one of {', '.join(suffixes)}"
         raise OutputNotWritable(
-            f"{p}: unsupported {what} format {p.suffix or '(no extension)'!r}; "
-            f"name it with one of {', '.join(suffixes)}"
+            f"{p}: unsupported {what} format {p.suffix or '(no extension)'!r}; name it {hint}"
         )
     if p.exists():
         for src in inputs:

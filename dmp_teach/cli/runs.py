@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import statistics
 import sys
 import tempfile
@@ -23,7 +24,7 @@ import time
 from pathlib import Path
 from typing import Any
 
-from dmp_teach.cli.common import add_db_option
+from dmp_teach.cli.common import add_db_option, check_output, nonneg_int, write_text
 
 PAPER = {"A": (50, 50), "B": (50, 50)}
 """Karlsson et al. (2017), Sec. VI: successful attempts after modification / attempts."""
@@ -42,7 +43,9 @@ def register(sub: argparse._SubParsersAction, root: argparse.ArgumentParser) -> 
         ),
     )
     demo.add_argument("--scenario", choices=("A", "B"), default="A", help="cell (default A)")
-    demo.add_argument("--seed", type=int, default=0, help="virtual operator seed (default 0)")
+    demo.add_argument(
+        "--seed", type=nonneg_int, default=0, help="virtual operator seed (default 0)"
+    )
     demo.add_argument(
         "--out", type=Path, default=None, help="directory for the figures (default demo-<SCENARIO>)"
     )
@@ -61,7 +64,9 @@ def register(sub: argparse._SubParsersAction, root: argparse.ArgumentParser) -> 
     )
     exp.add_argument("--scenario", choices=("A", "B"), required=True)
     exp.add_argument("--trials", type=int, default=50, help="number of trials (default 50)")
-    exp.add_argument("--seed", type=int, default=0, help="seed of the first trial (default 0)")
+    exp.add_argument(
+        "--seed", type=nonneg_int, default=0, help="seed of the first trial (default 0)"
+    )
     exp.add_argument("--json", type=Path, default=None, metavar="OUT.json", help="write results")
     add_db_option(exp)
     exp.set_defaults(func=run_experiment)
@@ -91,8 +96,8 @@ def run_demo(args: argparse.Namespace) -> int:
     from dmp_teach.workflow.scripted import make_sim_session, run_trial, write_figures
 
     out = args.out if args.out is not None else Path(f"demo-{args.scenario}")
-    out.mkdir(parents=True, exist_ok=True)
     with Library.open(args.db) as library:
+        _make_out_dir(out)
         print(f"dmp-teach demo: scenario {args.scenario}, seed {args.seed}, library {library.path}")
         t0 = time.perf_counter()
         robot, operator, session = make_sim_session(args.scenario, args.seed, library)
@@ -134,6 +139,22 @@ def run_demo(args: argparse.Namespace) -> int:
     return 0 if result.ok else 1
 
 
+def _make_out_dir(out: Path) -> None:
+    """Create the figure directory ``out`` or say in one line why it cannot be."""
+    from dmp_teach.errors import OutputNotWritable
+
+    if out.exists() and not out.is_dir():
+        raise OutputNotWritable(f"--out {out} is a file, not a directory; give a directory")
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise OutputNotWritable(
+            f"cannot create the figure directory {out}: {exc.strerror or exc}"
+        ) from None
+    if not os.access(out, os.W_OK):
+        raise OutputNotWritable(f"cannot write figures to {out}: the directory is not writable")
+
+
 def _task_line(task: Any) -> str:
     if task is None:
         return "(not evaluated)"
@@ -166,6 +187,8 @@ def run_experiment(args: argparse.Namespace) -> int:
 
     if args.trials < 1:
         raise DmpTeachError(f"--trials must be at least 1, got {args.trials}")
+    if args.json is not None:
+        check_output(args.json, what="results file")
     tmp: tempfile.TemporaryDirectory[str] | None = None
     if args.db is None:
         tmp = tempfile.TemporaryDirectory(prefix="dmp-teach-experiment-")
@@ -199,7 +222,7 @@ def run_experiment(args: argparse.Namespace) -> int:
         "paper": {"successful": PAPER[args.scenario][0], "attempts": PAPER[args.scenario][1]},
     }
     if args.json is not None:
-        args.json.write_text(json.dumps(doc, indent=2) + "\n")
+        write_text(args.json, json.dumps(doc, indent=2) + "\n")
     _summary(args.scenario, results, wall, args.seed, args.db)
     if args.json is not None:
         print(f"wrote {args.json}")

@@ -15,6 +15,7 @@ import time
 
 import numpy as np
 
+from dmp_teach.cli.common import check_output, nonneg_int
 from dmp_teach.errors import DmpTeachError, RenderingUnavailable
 
 
@@ -42,7 +43,9 @@ def register(sub: argparse._SubParsersAction, root: argparse.ArgumentParser) -> 
     )
     _common(board)
     board.add_argument("-o", "--output", metavar="FILE.png", required=True, help="output PNG")
-    board.add_argument("--seed", type=int, default=0, help="virtual operator seed (default 0)")
+    board.add_argument(
+        "--seed", type=nonneg_int, default=0, help="virtual operator seed (default 0)"
+    )
     board.set_defaults(func=_storyboard)
 
 
@@ -68,12 +71,15 @@ def _render(args: argparse.Namespace) -> int:
     from dmp_teach.sim import SimRobot
     from dmp_teach.sim.render import render_robot, save_png
 
+    if not args.viewer:
+        if not args.output:
+            raise DmpTeachError("give an output file with -o FILE.png (or use --viewer)")
+        check_output(args.output, suffixes=(".png",), what="image")
+    size = _size(args.size)
     robot = SimRobot(args.scenario)
     if args.viewer:
         return _viewer(robot)
-    if not args.output:
-        raise DmpTeachError("give an output file with -o FILE.png (or use --viewer)")
-    path = save_png(render_robot(robot, args.camera, _size(args.size)), args.output)
+    path = save_png(render_robot(robot, args.camera, size), args.output)
     print(f"wrote {path}")
     return 0
 
@@ -117,6 +123,8 @@ def _storyboard(args: argparse.Namespace) -> int:
     from dmp_teach.sim import SimRobot, VirtualOperator
     from dmp_teach.sim.render import Camera, storyboard
 
+    check_output(args.output, suffixes=(".png",), what="storyboard image")
+    w, h = _size(args.size)
     robot = SimRobot(args.scenario, seed=args.seed)
     op = VirtualOperator(robot, seed=args.seed)
     robot.reset(op.start_configuration())
@@ -154,7 +162,6 @@ def _storyboard(args: argparse.Namespace) -> int:
         ),
         ("modified DMP: " + last.summary.split(";")[0], final.y[-1], [(tips_f, green)]),
     ]
-    w, h = _size(args.size)
     cam = Camera(robot.model, w, h)
     data = mujoco.MjData(robot.model)
     panels = []

@@ -33,13 +33,14 @@ Scenario scripts (tip heights relative to the case top ``z_c`` = 70 mm; ``e`` th
 from __future__ import annotations
 
 import threading
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
 from numpy.typing import NDArray
 
 from dmp_teach.dmp.trajectory import Trajectory
-from dmp_teach.errors import RobotError
+from dmp_teach.errors import InvalidParameters, RobotError
 from dmp_teach.sim.kinematics import DOWN_QUAT
 from dmp_teach.sim.robot import SimRobot
 
@@ -151,20 +152,67 @@ def plan(
     return HandPath(t0, pts, starts, dur, tremor)
 
 
-class OperatorRun:
-    """A correction running in a background thread (realtime mode); see ``correct_async``."""
+#: The phases of a correction run (:class:`OperatorRun`), in order. Without ``wait_for_mark``
+#: the second one is skipped (the hand presses the mark itself after a reaction time).
+PHASES: tuple[str, ...] = (
+    "leading back",
+    "waiting for the mark",
+    "demonstrating the ending",
+    "done",
+)
 
-    def __init__(self, target: object) -> None:
+
+class OperatorRun:
+    """A correction running in a background thread (realtime mode); see ``correct_async``.
+
+    Attributes
+    ----------
+    waiting_for_mark : threading.Event
+        Set exactly while the hand has arrived at the end of the backward motion and waits
+        for :meth:`VirtualOperator.press_mark` (``wait_for_mark=True``); cleared by the
+        operator's thread the moment it goes on (after the press, or when the run ends).
+    """
+
+    def __init__(self, target: Callable[[OperatorRun], int]) -> None:
         self._result: int | None = None
         self._error: BaseException | None = None
+        self._phase = PHASES[0]
+        self._changed = threading.Condition()
+        self.waiting_for_mark = threading.Event()
         self._thread = threading.Thread(target=self._run, args=(target,), daemon=True)
         self._thread.start()
 
-    def _run(self, target: object) -> None:
+    def _run(self, target: Callable[[OperatorRun], int]) -> None:
         try:
-            self._result = target()  # type: ignore[operator]
+            self._result = target(self)
         except BaseException as exc:  # handed to wait()
             self._error = exc
+        finally:
+            self.set_phase("done")
+
+    @property
+    def phase(self) -> str:
+        """The phase now: one of :data:`PHASES` (thread-safe)."""
+        with self._changed:
+            return self._phase
+
+    def set_phase(self, phase: str) -> None:
+        """Enter ``phase`` (the operator's thread; sets/clears :attr:`waiting_for_mark`)."""
+        if phase not in PHASES:
+            raise ValueError(f"unknown operator phase {phase!r}; one of {PHASES}")
+        with self._changed:
+            self._phase = phase
+            if phase == "waiting for the mark":
+                self.waiting_for_mark.set()
+            else:
+                self.waiting_for_mark.clear()
+            self._changed.notify_all()
+
+    def wait_phase(self, phase: str, timeout: float | None = None) -> bool:
+        """Block until the run has reached ``phase`` or a later one; ``False`` on timeout."""
+        k = PHASES.index(phase)
+        with self._changed:
+            return self._changed.wait_for(lambda: PHASES.index(self._phase) >= k, timeout)
 
     def done(self) -> bool:
         """Whether the scripted correction has finished."""
@@ -194,6 +242,10 @@ class VirtualOperator:
     """
 
     def __init__(self, robot: SimRobot, seed: int = 0) -> None:
+        if isinstance(seed, bool) or not isinstance(seed, int | np.integer) or seed < 0:
+            raise InvalidParameters(
+                f"the operator's seed must be a whole number >= 0, got {seed!r}"
+            )
         self.robot = robot
         self.rng = np.random.default_rng(seed)
         self._mark_event = threading.Event()
@@ -236,9 +288,13 @@ class VirtualOperator:
 
         With ``wait_for_mark`` the hand waits at the end of the backward motion until
         :meth:`press_mark` is called; the mark index is then the recording sample at that call.
+        The run's :attr:`~OperatorRun.phase` / :attr:`~OperatorRun.waiting_for_mark` say
+        exactly when it waits (see :data:`PHASES`).
         """
         self._mark_event.clear()
-        return OperatorRun(lambda: self._correct(executed, wait_for_mark=wait_for_mark))
+        return OperatorRun(
+            lambda run: self._correct(executed, wait_for_mark=wait_for_mark, run=run)
+        )
 
     def press_mark(self) -> None:
         """Tell a waiting :meth:`correct_async` run that the mark was pressed."""
@@ -303,7 +359,9 @@ class VirtualOperator:
         finally:
             self.robot.obstacle_present = present
 
-    def _correct(self, executed: Trajectory, *, wait_for_mark: bool) -> int:
+    def _correct(
+        self, executed: Trajectory, *, wait_for_mark: bool, run: OperatorRun | None = None
+    ) -> int:
         self._require_lead()
         rng, robot = self.rng, self.robot
         tips = robot.site_positions(executed.y, "peg_tip")
@@ -323,12 +381,16 @@ class VirtualOperator:
         arrive = path.end
         if wait_for_mark:
             robot.advance_until(arrive)
+            if run is not None:
+                run.set_phase("waiting for the mark")
             self._wait_mark()
         else:
             reaction = float(np.clip(rng.normal(0.2, 0.08), 0.05, 0.45))
             robot.advance_until(arrive + reaction)
         mark = robot.recording_sample()
         self.last = {"mark_sample": mark, "k_good": k_good}
+        if run is not None:
+            run.set_phase("demonstrating the ending")
         # forward: the desired ending
         self._run(self._desired_ending(self._tip_now()), hold=0.5)
         return mark

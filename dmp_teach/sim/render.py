@@ -19,7 +19,7 @@ import mujoco
 import numpy as np
 from numpy.typing import NDArray
 
-from dmp_teach.errors import RenderingUnavailable
+from dmp_teach.errors import OutputNotWritable, RenderingUnavailable
 
 if TYPE_CHECKING:
     from dmp_teach.sim.robot import SimRobot
@@ -160,9 +160,27 @@ def save_png(image: Image, path: str | Path) -> Path:
     matplotlib.use("Agg", force=False)
     import matplotlib.image as mpimg
 
+    path = _output_path(path)
+    try:
+        mpimg.imsave(path, image, format="png")
+    except OSError as exc:
+        raise OutputNotWritable(f"cannot write {path}: {exc.strerror or exc}") from None
+    return path
+
+
+def _output_path(path: str | Path) -> Path:
+    """``path`` as a ``.png`` file whose directory exists (created if needed)."""
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    mpimg.imsave(path, image)
+    if path.suffix.lower() != ".png":
+        raise OutputNotWritable(f"{path}: images are written as PNG; name the file *.png")
+    if path.is_dir():
+        raise OutputNotWritable(f"{path} is a directory; give a file name like cell.png")
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise OutputNotWritable(
+            f"cannot create the directory {path.parent}: {exc.strerror or exc}"
+        ) from None
     return path
 
 
@@ -218,8 +236,11 @@ def storyboard(
     if title:
         fig.suptitle(title, fontsize=10)
     fig.tight_layout()
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path)
-    plt.close(fig)
+    try:
+        path = _output_path(path)
+        fig.savefig(path, format="png")
+    except OSError as exc:
+        raise OutputNotWritable(f"cannot write {path}: {exc.strerror or exc}") from None
+    finally:
+        plt.close(fig)
     return path

@@ -118,3 +118,50 @@ def test_viewer_without_a_display_is_refused_clearly(
     monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
     assert main(["sim", "render", "--scenario", "A", "--viewer"]) == 2
     assert "needs a display" in capsys.readouterr().err
+
+
+def test_image_writers_refuse_bad_paths_clearly(tmp_path: Path) -> None:
+    from dmp_teach.errors import OutputNotWritable
+
+    img = np.zeros((4, 6, 3), dtype=np.uint8)
+    for bad, message in (
+        (tmp_path / "x.jpgg", "PNG"),  # was PIL's KeyError
+        (tmp_path / "x", "PNG"),  # was PIL's "unknown file extension"
+    ):
+        with pytest.raises(OutputNotWritable, match=message):
+            save_png(img, bad)
+        with pytest.raises(OutputNotWritable, match=message):
+            storyboard([("a", img)], bad)
+    (tmp_path / "d.png").mkdir()
+    with pytest.raises(OutputNotWritable, match="is a directory"):
+        save_png(img, tmp_path / "d.png")
+
+
+@pytest.mark.parametrize(
+    ("argv", "message"),
+    [
+        (["render", "-o", "{tmp}/cell"], "name it *.png"),
+        (["render", "-o", "{tmp}"], "is a directory"),
+        (["render", "-o", "{tmp}/no/cell.png"], "does not exist"),
+        (["storyboard", "-o", "{tmp}/s.xyz"], "name it *.png"),  # was a traceback after a trial
+        (["storyboard", "-o", "{tmp}/s.png", "--size", "64"], "--size must look like"),
+    ],
+)
+def test_cli_sim_bad_outputs_fail_before_any_work(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], argv: list[str], message: str
+) -> None:
+    assert main(["sim", *(a.format(tmp=tmp_path) for a in argv)]) == 2
+    err = capsys.readouterr().err
+    assert message in err and err.count("\n") == 1 and "Traceback" not in err
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_negative_operator_seed_is_refused(capsys: pytest.CaptureFixture[str]) -> None:
+    from dmp_teach.errors import InvalidParameters
+    from dmp_teach.sim import VirtualOperator
+
+    with pytest.raises(InvalidParameters, match="seed"):
+        VirtualOperator(SimRobot("A"), seed=-1)  # was numpy's ValueError
+    with pytest.raises(SystemExit):
+        main(["sim", "storyboard", "-o", "x.png", "--seed", "-1"])
+    assert "expected a whole number >= 0" in capsys.readouterr().err

@@ -78,3 +78,37 @@ def test_demo_without_offscreen_rendering_still_plots(
     assert main(args) == 0
     assert "no storyboard: offscreen rendering is not available" in capsys.readouterr().err
     assert (out / "tool_path.png").exists() and not (out / "storyboard.png").exists()
+
+
+@pytest.mark.parametrize(
+    ("argv", "message"),
+    [
+        # each was a traceback (the --json one only after all the trials had run)
+        (["experiment", "--scenario", "A", "--trials", "1", "--json", "{tmp}"], "is a directory"),
+        (["experiment", "--scenario", "A", "--trials", "1", "--json", "{tmp}/no/x.json"], "exist"),
+        (["experiment", "--scenario", "A", "--json", "{tmp}/lib.sqlite3"], "refusing to overwrite"),
+        (["demo", "--out", "{tmp}/file.txt", "--db", "{tmp}/lib.sqlite3"], "is a file"),
+        (["demo", "--out", "{tmp}/file.txt/figs", "--db", "{tmp}/lib.sqlite3"], "cannot create"),
+        (["demo", "--out", "{tmp}/figs", "--db", "{tmp}/file.txt"], "not a dmp-teach library"),
+    ],
+)
+def test_runs_bad_outputs_fail_before_any_trial(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], argv: list[str], message: str
+) -> None:
+    Library.open(tmp_path / "lib.sqlite3").close()
+    (tmp_path / "file.txt").write_text("notes\n")
+    before = {p.name: p.read_bytes() for p in tmp_path.iterdir()}
+    assert main([a.format(tmp=tmp_path) for a in argv]) == 2
+    err = capsys.readouterr().err
+    assert message in err and err.count("\n") == 1 and "Traceback" not in err
+    assert {p.name: p.read_bytes() for p in tmp_path.iterdir()} == before  # nothing created
+
+
+@pytest.mark.parametrize("command", [["demo"], ["experiment", "--scenario", "A"]])
+def test_negative_seed_is_a_usage_error(
+    capsys: pytest.CaptureFixture[str], command: list[str]
+) -> None:
+    with pytest.raises(SystemExit) as info:
+        main([*command, "--seed", "-1"])  # was numpy's ValueError traceback mid-run
+    assert info.value.code == 2
+    assert "--seed: expected a whole number >= 0" in capsys.readouterr().err
