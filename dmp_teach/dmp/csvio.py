@@ -54,6 +54,13 @@ def read_csv(path: str | Path, kind: TrajectoryKind = "demonstration") -> Trajec
         raise InvalidTrajectory(f"{p}: empty file; expected a header 't,<joint>,...' and samples")
     header_line, header = rows[0]
     header = [h.strip() for h in header]
+    if len(header) == 1:
+        sep = next((c for c in (";", "\t", "|") if c in header[0]), None)
+        if sep is not None:
+            raise InvalidTrajectory(
+                f"{p}: line {header_line}: columns are separated by {sep!r}; dmp-teach CSV files "
+                "use commas (t,<joint>,...) and '.' as the decimal point"
+            )
     if header[0] != "t":
         raise InvalidTrajectory(
             f"{p}: line {header_line}: the header must start with 't' (time in seconds), "
@@ -63,7 +70,8 @@ def read_csv(path: str | Path, kind: TrajectoryKind = "demonstration") -> Trajec
     if not names:
         raise InvalidTrajectory(f"{p}: the header has no joint columns after 't'")
     if any(not n for n in names):
-        raise InvalidTrajectory(f"{p}: line {header_line}: empty joint name in the header")
+        where = " (a trailing comma?)" if not names[-1] else ""
+        raise InvalidTrajectory(f"{p}: line {header_line}: empty joint name in the header{where}")
     if len(set(names)) != len(names):
         dup = next(n for n in names if names.count(n) > 1)
         raise InvalidTrajectory(f"{p}: line {header_line}: joint name {dup!r} appears twice")

@@ -850,6 +850,10 @@ class Library:
             if not np.isfinite(tau) or tau <= 0:
                 raise InvalidParameters(f"tau must be a positive number of seconds, got {tau}")
             dmp = dmp.with_tau(float(tau))
+        if name is not None and not name.strip():
+            raise InvalidParameters(
+                f"a DMP name must not be empty; give a name or leave it out to keep {base.name!r}"
+            )
         ctx = base.context
         if note is not None:
             ctx = ctx.model_copy(update={"operator_note": note})
@@ -883,12 +887,15 @@ class Library:
             deps = self.dependents(dmp_id)
             if not force and (deps["dmps"] or deps["trajectories"]):
                 parts = []
-                if deps["dmps"]:
-                    parts.append("DMPs " + ", ".join(map(str, deps["dmps"])))
-                if deps["trajectories"]:
-                    parts.append("trajectories " + ", ".join(map(str, deps["trajectories"])))
+                for label, ids in (("DMP", deps["dmps"]), ("trajectory", deps["trajectories"])):
+                    if ids:
+                        plural = "trajectories" if label == "trajectory" else f"{label}s"
+                        head = label if len(ids) == 1 else plural
+                        parts.append(f"{head} {', '.join(map(str, ids))}")
+                n_deps = len(deps["dmps"]) + len(deps["trajectories"])
                 raise StorageError(
-                    f"DMP {dmp_id} cannot be deleted: {' and '.join(parts)} depend on it; "
+                    f"DMP {dmp_id} cannot be deleted: {' and '.join(parts)} "
+                    f"{'depends' if n_deps == 1 else 'depend'} on it; "
                     f"use --force (force=True) to move it to the trash anyway"
                 )
             conn.execute("UPDATE dmps SET deleted_at = ? WHERE id = ?", (_ts(utcnow()), dmp_id))

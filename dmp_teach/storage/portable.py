@@ -85,6 +85,12 @@ def parse_document(doc: Any, what: str) -> tuple[DmpParameters, LibraryMeta | No
             f"{what} is not a dmp-teach DMP document (format is {doc.get('format')!r}, "
             f"expected {DMP_FORMAT!r})"
         )
+    version = doc.get("version")
+    if isinstance(version, int) and not isinstance(version, bool) and version > 1:
+        raise InvalidRecord(
+            f"{what} is a DMP document of version {version}, newer than this dmp-teach reads "
+            "(1); upgrade dmp-teach"
+        )
     body = {k: v for k, v in doc.items() if k != LIBRARY_KEY}
     params = validate_record(DmpParameters, body, what)
     meta = None

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -277,3 +278,18 @@ def test_cli_output_never_overwrites_a_library(
         assert main(["fit", str(tmp_path / "demo.csv"), "-o", str(out)]) == 2
         assert "dmp-teach library" in capsys.readouterr().err
     assert db.read_bytes() == before and not (tmp_path / "lib.sqlite3-wal").exists()
+
+
+@pytest.mark.parametrize(
+    ("text", "message"),
+    [
+        ("t;a;b\n0;1;2\n", "separated by ';'"),  # was "must start with 't', got 't;a;b'"
+        ("t\ta\n0\t1\n", "separated by '\\t'"),
+        ("t,a,\n0,1,\n", "a trailing comma"),
+    ],
+)
+def test_csv_separator_mistakes_are_named(tmp_path: Path, text: str, message: str) -> None:
+    p = tmp_path / "x.csv"
+    p.write_text(text)
+    with pytest.raises(InvalidTrajectory, match=re.escape(message)):
+        read_csv(p)

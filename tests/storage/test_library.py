@@ -14,7 +14,7 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from dmp_teach.errors import InvalidRecord, RecordNotFound, StorageError
+from dmp_teach.errors import InvalidParameters, InvalidRecord, RecordNotFound, StorageError
 from dmp_teach.storage import Library, default_library_path
 from dmp_teach.storage import library as library_module
 from dmp_teach.storage.models import DmpContext, PendingMark
@@ -155,7 +155,8 @@ def test_delete_refuses_dependents_then_trash_and_restore(lib: Library) -> None:
     root = lib.add_dmp(dmp_doc(seed=1), name="a", origin="demonstration")
     child = lib.add_dmp(dmp_doc(seed=2), name="b", origin="manual_edit", parent_id=root.id)
     traj = lib.add_trajectory(trajectory(), dmp_id=root.id)
-    with pytest.raises(StorageError, match=rf"DMPs {child.id} and trajectories {traj.id}"):
+    message = rf"DMP {child.id} and trajectory {traj.id} depend on it"
+    with pytest.raises(StorageError, match=message):
         lib.delete_dmp(root.id)
     lib.delete_dmp(child.id)
     assert [d.id for d in lib.list_dmps(trash=True)] == [child.id]
@@ -475,3 +476,12 @@ def test_is_library_file(tmp_path: Path, lib: Library) -> None:
     assert is_library_file(f"{lib.path}-wal") and is_library_file(f"{lib.path}-journal")
     assert not is_library_file(other) and not is_library_file(tmp_path / "text.json")
     assert not is_library_file(tmp_path / "missing.db") and not is_library_file(tmp_path)
+
+
+def test_newer_document_version_and_blank_names_are_refused_clearly(lib: Library) -> None:
+    with pytest.raises(InvalidRecord, match=r"version 2, newer .* upgrade dmp-teach"):
+        lib.import_dmp({**dmp_doc(), "version": 2}, name="x")  # was "Input should be 1"
+    rec = lib.add_dmp(dmp_doc(), name="peg", origin="demonstration")
+    with pytest.raises(InvalidParameters, match="name must not be empty"):
+        lib.derive_dmp(rec.id, name="  ")  # was stored with a blank name
+    assert len(lib.list_dmps()) == 1
