@@ -26,7 +26,9 @@ Simulation extras: ``time``, ``set_hand(hand)``, ``advance(dt)``, ``advance_unti
 
 ``VirtualOperator(robot, seed=0)``: ``start_configuration()``, ``demonstrate()``,
 ``correct(executed) -> mark index``, ``correct_async(executed, wait_for_mark=True)`` →
-:class:`OperatorRun` (``done()``, ``wait()``), ``press_mark()``, ``last`` (script details).
+:class:`OperatorRun` (``done()``, ``wait()``, ``phase`` — ``"leading back"``, ``"waiting for
+the mark"``, ``"demonstrating the ending"``, ``"done"`` —, the ``waiting_for_mark`` event,
+``wait_phase(phase)``), ``press_mark()``, ``last`` (script details).
 
 Task checks (:mod:`dmp_teach.sim.checks`): ``check_insertion``, ``check_stuck``,
 ``classify_geoms``, ``collision_contacts``, ``insertion_state``.
@@ -83,7 +85,9 @@ honestly. The recording is the arm's measured joint motion at 250 Hz.
 * ``op.correct_async(executed, wait_for_mark=True) -> OperatorRun`` — the same in a thread
   (realtime mode); with ``wait_for_mark`` the hand waits at the end of the backward motion until
   ``op.press_mark()`` is called (e.g. by the TUI on the key press, which stamps the mark with
-  ``robot.recording_sample()``). ``run.wait()`` joins and returns the mark index.
+  ``robot.recording_sample()``). ``run.waiting_for_mark`` (a ``threading.Event``) is set
+  exactly while the hand waits there, ``run.phase`` names the phase (thread-safe), and
+  ``run.wait()`` joins and returns the mark index.
 """
 
 import os as _os

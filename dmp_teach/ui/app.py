@@ -125,6 +125,10 @@ class TeachApp(App[int]):
         #: the virtual operator's script running now: ("demonstration" | "correction", thread)
         self.operator_task: tuple[str, Any] | None = None
         self.operator_done: str | None = None
+        #: the virtual operator's correction run (``dmp_teach.sim.OperatorRun``) and its phase
+        #: as last seen by the UI: "leading back", "waiting for the mark", ... (see PHASES)
+        self.operator_run: Any = None
+        self.operator_phase: str | None = None
         #: every recording sample stamped by the mark key, in order (for logs and tests)
         self.mark_stamps: list[int] = []
         self._on_exit_hook = on_exit_hook
@@ -217,6 +221,8 @@ class TeachApp(App[int]):
                 with contextlib.suppress(Exception):
                     self.operator.press_mark()
                 self.operator_task = None
+            self.operator_run = None
+            self.operator_phase = None
 
     # -- live plot --------------------------------------------------------------------------
     def _tick(self) -> None:
@@ -243,6 +249,7 @@ class TeachApp(App[int]):
             main.refresh_plot()
 
     def _watch_operator(self) -> None:
+        self._watch_operator_phase()
         task = self.operator_task
         if task is None:
             return
@@ -260,6 +267,24 @@ class TeachApp(App[int]):
         main = self.main_screen
         if main is not None and self.view is not None:
             main.show_view(self.view)
+
+    def _watch_operator_phase(self) -> None:
+        """Follow the correction run's phase; say exactly when the hand waits for space."""
+        run = self.operator_run
+        phase = None if run is None else str(getattr(run, "phase", "")) or None
+        if phase == self.operator_phase:
+            return
+        self.operator_phase = phase
+        if phase == "waiting for the mark":
+            self.say("the operator is waiting: press space to mark")
+        main = self.main_screen
+        if main is not None and self.view is not None:
+            main.show_view(self.view)
+
+    def operator_waiting_for_mark(self) -> bool:
+        """The virtual operator's hand waits for the mark key right now (exact, any thread)."""
+        event = getattr(self.operator_run, "waiting_for_mark", None)
+        return bool(event is not None and event.is_set())
 
     # -- operator commands (UI thread) -------------------------------------------------------
     def fire(self, trigger: str, **kwargs: Any) -> None:
@@ -287,6 +312,7 @@ class TeachApp(App[int]):
         executed = session.evaluation
         session.reject()
         run = self.operator.correct_async(executed, wait_for_mark=True)
+        self.operator_run = run
         self.operator_task = ("correction", _run_in_thread(run.wait, "correction"))
 
     def mark(self) -> None:
@@ -304,8 +330,14 @@ class TeachApp(App[int]):
         if main is not None and self.view is not None:
             main.show_view(self.view)
         if self.operator is not None and self.operator_task is not None:
-            with contextlib.suppress(Exception):
-                self.operator.press_mark()
+            if self.operator_run is None or self.operator_waiting_for_mark():
+                with contextlib.suppress(Exception):
+                    self.operator.press_mark()  # the waiting hand goes on to the ending
+            else:  # early: marked (the last mark wins); the hand still goes back and waits
+                self.notify(
+                    "marked; the virtual operator is still leading back and will wait for "
+                    "your space where the motion was still good"
+                )
         self.bridge.submit("mark_separation", sample=sample)
         main = self.main_screen
         if main is not None:

@@ -172,6 +172,22 @@ class MainScreen(Screen[None]):
             )
         if view.state == "demonstrating":
             return "The virtual operator leads the arm through the motion; watch the plot."
+        if app.operator_phase == "waiting for the mark":
+            return (
+                "The virtual operator is waiting where the motion was still good: press space "
+                "now to mark the separation; then it demonstrates the right ending."
+            )
+        if app.operator_phase == "leading back":
+            return (
+                "The virtual operator leads the arm back along the faulty path; it stops where "
+                "the motion was still good and waits. Press space when it says it is waiting."
+            )
+        if app.operator_phase == "demonstrating the ending" and view.mark_sample is not None:
+            return (
+                f"Separation marked at sample {view.mark_sample}. The virtual operator "
+                "demonstrates the right ending; press f when it says it is done (space again "
+                "moves the mark)."
+            )
         if view.mark_sample is None and app.live.mark_sample is None:
             return (
                 "The virtual operator leads the arm back along the faulty path and stops where "
@@ -191,7 +207,11 @@ class MainScreen(Screen[None]):
             if app.operator is None:
                 line += "\nyou lead: ←/→ y, ↑/↓ x, PgUp/PgDn z"
             elif app.operator_task is not None and view.state == "correcting":
-                if app.live.mark_sample is None:
+                if app.operator_phase == "waiting for the mark":
+                    line += "\nvirtual operator: WAITING — press space to mark"
+                elif app.operator_phase == "leading back" or (
+                    app.operator_phase is None and app.live.mark_sample is None
+                ):
                     line += (
                         "\nvirtual operator: back along the faulty path; it waits there "
                         "for your space"
@@ -378,7 +398,8 @@ class HelpScreen(ModalScreen[None]):
             "     junction, append y_cr, refit).\n"
             "  4. e  evaluate the modified DMP, and so on. u goes back to the parent DMP.\n\n"
             "In the simulation the virtual operator leads the arm; during a correction it\n"
-            "waits at the end of its backward motion until you press space."
+            "waits at the end of its backward motion until you press space (the log and the\n"
+            "arm panel say 'the operator is waiting: press space to mark')."
         )
         with Vertical(id="help-box"):
             yield Label("dmp-teach — help", id="help-title")

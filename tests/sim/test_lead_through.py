@@ -148,3 +148,85 @@ def test_realtime_correction_waits_for_the_mark() -> None:
     rec = robot.stop_lead_through()
     tips = robot.site_positions(rec.y)
     assert tips[-1, 2] < robot.hole_entry[2] - 0.015  # the ending was demonstrated: inserted
+
+
+def test_correction_run_signals_exactly_when_it_waits_for_the_mark() -> None:
+    from dmp_teach.dmp import DMP
+    from dmp_teach.sim.operator import PHASES
+
+    robot = SimRobot("B", realtime_factor=None)
+    op = VirtualOperator(robot, seed=2)
+    robot.reset(op.start_configuration())
+    robot.start_lead_through()
+    op.demonstrate()
+    demo = robot.stop_lead_through()
+    dmp = DMP.fit(demo.t, demo.y, joint_names=demo.joint_names)
+    robot.reset(op.start_configuration())
+    executed = robot.execute(dmp.rollout(y0=robot.read_state().q))
+    assert not robot.task_result().success
+    robot.realtime_factor = 40.0
+    robot.start_lead_through()
+    run = op.correct_async(executed, wait_for_mark=True)
+    seen = [run.phase]
+    assert seen == ["leading back"] and not run.waiting_for_mark.is_set()
+    assert run.waiting_for_mark.wait(timeout=30)
+    seen.append(run.phase)
+    # the hand has arrived at the end of its backward motion and stays there
+    arrived = robot.time
+    pos0, _ = robot.hand_target()
+    tip0 = robot.site_position("peg_tip")
+    robot.advance(1.0)  # 1 s of simulated waiting (25 ms wall)
+    assert run.phase == "waiting for the mark" and not run.done()
+    assert robot.time >= arrived + 1.0 - 1e-6
+    pos1, _ = robot.hand_target()
+    assert np.linalg.norm(pos1 - pos0) < 1e-3  # only the tremor
+    assert np.linalg.norm(robot.site_position("peg_tip") - tip0) < 3e-3
+    assert tip0[1] <= -0.14  # B: back on the right, before the deficient motion was lowered
+    before = robot.recording_sample()
+    op.press_mark()
+    assert run.wait_phase("demonstrating the ending", timeout=10)
+    seen.append(run.phase)
+    assert not run.waiting_for_mark.is_set()
+    mark = run.wait(timeout=30)
+    seen.append(run.phase)
+    assert seen == list(PHASES)
+    assert mark >= before
+    robot.stop_lead_through()
+
+
+def test_correction_run_without_waiting_skips_that_phase_and_ends_done_on_error() -> None:
+    robot = SimRobot("A", realtime_factor=40.0)
+    op = VirtualOperator(robot, seed=0)
+    traj = robot.recording()
+    assert traj is None
+    # not in lead-through: the script fails at once; the run still ends in "done", not waiting
+    from dmp_teach.dmp import Trajectory
+
+    q = robot.read_state().q
+    executed = Trajectory(np.array([0.0, 0.1]), np.vstack([q, q]), robot.joint_names)
+    run = op.correct_async(executed, wait_for_mark=True)
+    assert run.wait_phase("done", timeout=10)
+    assert not run.waiting_for_mark.is_set()
+    with pytest.raises(RobotError, match="lead-through"):
+        run.wait(timeout=10)
+    # without wait_for_mark, the phases go straight from leading back to the ending
+    robot.start_lead_through()
+    robot.set_hand(None)
+    seen: list[str] = []
+    executed = Trajectory(
+        np.linspace(0, 1, 50),
+        np.repeat(robot.read_state().q[None, :], 50, axis=0),
+        robot.joint_names,
+    )
+    run = op.correct_async(executed, wait_for_mark=False)
+    while not run.done():
+        phase = run.phase
+        if not seen or seen[-1] != phase:
+            seen.append(phase)
+        assert not run.waiting_for_mark.is_set()
+        time.sleep(0.002)
+    run.wait()
+    seen.append(run.phase)
+    assert "waiting for the mark" not in seen
+    assert seen[-1] == "done" and seen[0] == "leading back"
+    robot.stop_lead_through()

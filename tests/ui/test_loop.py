@@ -83,7 +83,16 @@ async def test_whole_loop_marks_where_the_key_was_pressed(cell: Any) -> None:
         await press(pilot, "r")
         await settled(pilot, "correcting")
         assert "space" in _enabled(app) and "f" not in _enabled(app)  # f needs the mark
-        await until(pilot, lambda: robot.recording_sample() > 2500, what="the backward motion")
+        assert app.operator_phase in (None, "leading back")
+        await until(
+            pilot, lambda: app.operator_waiting_for_mark(), what="the operator waiting for space"
+        )
+        await until(pilot, lambda: app.operator_phase == "waiting for the mark", what="the UI")
+        assert "press space now" in str(app.main_screen.query_one("#next").render())
+        # it waits: the hand stays at the end of its backward motion until the key press
+        waiting_from = robot.recording_sample()
+        await until(pilot, lambda: robot.recording_sample() > waiting_from + 250, what="1 s")
+        assert app.operator_waiting_for_mark() and app.operator_phase == "waiting for the mark"
 
         # keep the session worker busy, so it handles the mark only later: the stamp must be
         # the sample at the key press, not at the time the worker got round to it
@@ -100,6 +109,7 @@ async def test_whole_loop_marks_where_the_key_was_pressed(cell: Any) -> None:
         assert before <= stamp <= after
         assert session.mark_sample == stamp
 
+        await until(pilot, lambda: not app.operator_waiting_for_mark(), what="the hand to go on")
         await until(pilot, lambda: app.operator_task is None, what="the correction script")
         await settled(pilot, "correcting")
         assert "f" in _enabled(app)

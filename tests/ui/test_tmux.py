@@ -91,7 +91,7 @@ def test_teach_and_correct_in_a_real_terminal(command: str, tmp_path: Path) -> N
         term.send("r")
         term.wait_for(r"CORRECTING")
         # the virtual operator leads back along the faulty path and waits for the mark
-        term.wait_for(r"recording: (2[5-9]\d\d|[3-9]\d{3}|\d{5,}) samples")
+        term.wait_for(r"the operator is waiting: press space to mark")
         term.send("Space")
         marked = term.wait_for(r"mark at sample (\d+)")
         mark = int(marked.group(1))
