@@ -44,6 +44,7 @@ from dmp_teach.storage import (
     DmpRecord,
     DmpSummary,
     Library,
+    parse_document,
     resolve_library_path,
 )
 
@@ -482,6 +483,7 @@ def cmd_import(args: argparse.Namespace) -> int:
     name = args.name
     if name is None and not (isinstance(doc, dict) and "library" in doc):
         name = path.stem
+    parse_document(doc, str(path))  # a bad document fails before a library is created
     with _open(args, create=True) as lib:
         result = lib.import_dmp(doc, name=name, as_new=args.as_new, what=str(path))
     rec = result.record

@@ -350,3 +350,14 @@ def test_export_file_mode_follows_the_umask(
         os.umask(old)
     assert code == 0
     assert (tmp_path / "e.json").stat().st_mode & 0o777 == 0o644  # was 0o600 (mkstemp)
+
+
+def test_a_bad_import_creates_no_library(
+    capsys: pytest.CaptureFixture[str], tmp_path: Path
+) -> None:
+    doc = tmp_path / "v2.json"
+    doc.write_text(json.dumps({"format": "dmp-teach/dmp", "version": 2}))
+    db = tmp_path / "new.sqlite3"
+    code, _, err = run(capsys, "library", "import", str(doc), "--db", str(db))
+    assert code == 2 and "newer than this dmp-teach reads" in err
+    assert not db.exists()  # was created (empty) before the document was checked
