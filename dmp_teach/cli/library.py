@@ -396,10 +396,12 @@ def cmd_set(args: argparse.Namespace) -> int:
     goal = None if args.goal is None else parse_floats(args.goal, "--goal")
     tau = None
     if args.tau is not None:
-        values = parse_floats(args.tau, "--tau")
-        if values.size != 1:
-            raise DmpTeachError(f"--tau is one number of seconds, got {args.tau!r}")
-        tau = float(values[0])
+        try:
+            tau = float(args.tau)
+        except ValueError:
+            raise DmpTeachError(
+                f"--tau is one number of seconds like 8 (the new duration), got {args.tau!r}"
+            ) from None
     with _open(args) as lib:
         new = lib.derive_dmp(dmp_id, goal=goal, tau=tau, name=args.name, note=args.note)
     if args.json:

@@ -140,6 +140,8 @@ def test_delete_refuses_then_force_then_restore(
         (["set", "1", "--goal", "1,2"], "goal has 2 values but DMP 1 has 3 joints"),
         (["set", "1", "--tau", "-1"], "tau must be a positive number"),
         (["set", "1", "--tau", "1,2"], "--tau is one number"),
+        (["set", "1", "--tau", "abc"], "--tau is one number of seconds like 8"),
+        (["set", "1", "--name", " "], "name must not be empty"),
         (["set", "1", "--goal", "a,b,c"], "--goal must be comma-separated numbers"),
         (["export", "1", "-o", "/nonexistent/dir/x.json"], "does not exist"),
         (["import", "/nonexistent.json"], "no such file"),
