@@ -197,6 +197,7 @@ def run_experiment(args: argparse.Namespace) -> int:
         db_path = args.db
     results = []
     started = time.perf_counter()
+    interrupted = False
     try:
         with Library.open(db_path) as library:
             _progress(0, args.trials, 0, started)
@@ -208,6 +209,17 @@ def run_experiment(args: argparse.Namespace) -> int:
                 finally:
                     robot.close()
                 _progress(i + 1, args.trials, sum(r.ok for r in results), started)
+    except KeyboardInterrupt:
+        # Ctrl-C: the finished trials are still a result; report them (exit status 130)
+        interrupted = True
+        if not results:
+            raise
+        sys.stderr.write("\n")
+        print(
+            f"dmp-teach: interrupted after {len(results)} of {args.trials} trials; "
+            "the summary covers those",
+            file=sys.stderr,
+        )
     finally:
         if tmp is not None:
             tmp.cleanup()
@@ -226,6 +238,8 @@ def run_experiment(args: argparse.Namespace) -> int:
     _summary(args.scenario, results, wall, args.seed, args.db)
     if args.json is not None:
         print(f"wrote {args.json}")
+    if interrupted:
+        return 130
     return 0
 
 

@@ -112,3 +112,27 @@ def test_negative_seed_is_a_usage_error(
         main([*command, "--seed", "-1"])  # was numpy's ValueError traceback mid-run
     assert info.value.code == 2
     assert "--seed: expected a whole number >= 0" in capsys.readouterr().err
+
+
+def test_experiment_interrupted_reports_the_finished_trials(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch
+) -> None:
+    from dmp_teach.workflow import scripted
+
+    real = scripted.run_trial
+    calls: list[int] = []
+
+    def ctrl_c_on_the_second(*args: object, **kwargs: object) -> object:
+        calls.append(1)
+        if len(calls) == 2:
+            raise KeyboardInterrupt
+        return real(*args, **kwargs)  # type: ignore[arg-type]
+
+    monkeypatch.setattr(scripted, "run_trial", ctrl_c_on_the_second)
+    out = tmp_path / "exp.json"
+    argv = ["experiment", "--scenario", "A", "--trials", "5", "--json", str(out)]
+    assert main(argv) == 130
+    captured = capsys.readouterr()
+    assert "interrupted after 1 of 5 trials" in captured.err and "Traceback" not in captured.err
+    assert "Scenario A: 1 trials" in captured.out  # the summary of what was done
+    assert [t["seed"] for t in json.loads(out.read_text())["trials"]] == [0]
