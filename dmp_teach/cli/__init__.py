@@ -20,6 +20,7 @@ import sys
 from collections.abc import Sequence
 
 from dmp_teach import __version__
+from dmp_teach.cli.common import PipeSafeStream
 from dmp_teach.errors import DmpTeachError
 
 _COMMAND_MODULES = ("files", "library", "sim", "runs", "tui")
@@ -50,6 +51,11 @@ def main(argv: Sequence[str] | None = None) -> int:
     if func is None:
         parser.print_help()
         return 2
+    saved = sys.stdout, sys.stderr
+    for name in ("stdout", "stderr"):  # a closed pipe must not abort a command half-way
+        stream = getattr(sys, name)
+        if stream is not None and not stream.isatty():
+            setattr(sys, name, PipeSafeStream(stream))
     try:
         return int(func(args) or 0)
     except DmpTeachError as exc:
@@ -60,6 +66,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         return 130
     except BrokenPipeError:
         return 0
+    finally:
+        sys.stdout, sys.stderr = saved
 
 
 if __name__ == "__main__":  # pragma: no cover

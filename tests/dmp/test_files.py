@@ -293,3 +293,26 @@ def test_csv_separator_mistakes_are_named(tmp_path: Path, text: str, message: st
     p.write_text(text)
     with pytest.raises(InvalidTrajectory, match=re.escape(message)):
         read_csv(p)
+
+
+def test_a_closed_stdout_pipe_does_not_cut_a_command_short(tmp_path: Path) -> None:
+    """`dmp-teach modify ... | head -1`: the reader goes away; the command still writes every
+    output (it used to stop at the first print after that, exit status 0, no merged file)."""
+    import os
+
+    d, c, mark = _write_pair(tmp_path)
+    read_end, write_end = os.pipe()
+    os.close(read_end)  # every write to stdout now fails with EPIPE
+    exe = Path(sys.executable).with_name("dmp-teach")
+    cmd = [str(exe)] if exe.exists() else [sys.executable, "-m", "dmp_teach"]
+    argv = ["modify", "--deficient", str(d), "--corrective", str(c), "--mark-time", str(mark)]
+    argv += ["-o", str(tmp_path / "n.json"), "--merged-out", str(tmp_path / "m.csv")]
+    try:
+        proc = subprocess.run(
+            [*cmd, *argv], stdout=write_end, stderr=subprocess.PIPE, text=True, check=False
+        )
+    finally:
+        os.close(write_end)
+    assert proc.returncode == 0 and "Traceback" not in proc.stderr
+    assert proc.stderr == ""
+    assert read_csv(tmp_path / "m.csv").n_samples > 0 and (tmp_path / "n.json").exists()
