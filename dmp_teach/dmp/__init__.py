@@ -2,9 +2,10 @@
 
 Public names (stable): :class:`DMP`, :class:`DMPStepper`, :class:`Trajectory`, :func:`correct`,
 :class:`CorrectionResult`, :class:`MarkSuggestion`, :func:`suggest_mark`, :func:`read_csv`,
-:func:`write_csv`. The formulation is documented in :mod:`dmp_teach.dmp.model`, the correction
-in :mod:`dmp_teach.dmp.correction`, the smoothing differentiator in
-:mod:`dmp_teach.dmp.smoothing`, the file formats in ``docs/formats.md``.
+:func:`write_csv`, :func:`trim_rest` and :class:`RestTrim`. The formulation is documented in
+:mod:`dmp_teach.dmp.model`, the correction in :mod:`dmp_teach.dmp.correction`, the smoothing
+differentiator in :mod:`dmp_teach.dmp.smoothing`, the rest trimming in
+:mod:`dmp_teach.dmp.rest`, the file formats in ``docs/formats.md``.
 """
 
 from dmp_teach.dmp.correction import (
@@ -18,6 +19,7 @@ from dmp_teach.dmp.correction import (
 )
 from dmp_teach.dmp.csvio import read_csv, write_csv
 from dmp_teach.dmp.model import DMP, FORMAT, FORMAT_VERSION, FORMULATION, DMPStepper
+from dmp_teach.dmp.rest import RestTrim, trim_rest
 from dmp_teach.dmp.trajectory import TRAJECTORY_KINDS, Trajectory, TrajectoryKind
 
 __all__ = [
@@ -29,6 +31,7 @@ __all__ = [
     "CorrectionResult",
     "DMPStepper",
     "MarkSuggestion",
+    "RestTrim",
     "Trajectory",
     "TrajectoryKind",
     "correct",
@@ -37,5 +40,6 @@ __all__ = [
     "smooth_junction",
     "smooth_junction_osqp",
     "suggest_mark",
+    "trim_rest",
     "write_csv",
 ]

@@ -11,8 +11,11 @@ the CLI (``dmp-teach demo`` / ``experiment``) and the tests drive it the same wa
 Public API (stable; the TUI uses exactly this)
 ----------------------------------------------
 ``TeachingSession(robot, library, *, lam=None, fit_options=None, correction_limits=True,
-start_from_dmp_y0=True, scenario=None, operator_note="")``
-    A new session (a new Session record in the library), in state ``idle``.
+start_from_dmp_y0=True, scenario=None, operator_note="", trim_rest=True)``
+    A new session (a new Session record in the library), in state ``idle``. ``trim_rest``:
+    the rest at the ends of a demonstration (and at the end of a corrective one, after the
+    mark) is removed before fitting (:func:`dmp_teach.dmp.trim_rest`); the recordings are
+    saved unchanged, and what was trimmed is logged.
 ``TeachingSession.resume(robot, library, **options)``
     Continue the library's latest session (a new one if there is none); see *Persistence*.
 

@@ -52,6 +52,11 @@ class SessionOptions:
         Stored in the DMPs' context (e.g. ``"A"``).
     operator_note : str
         Stored in the DMPs' context.
+    trim_rest : bool
+        Before fitting, remove the rest at both ends of a demonstration, and at the end of the
+        corrective demonstration (after the mark) before the correction
+        (:func:`dmp_teach.dmp.trim_rest`: joint speed <= 0.05 rad/s after smoothing, 0.2 s of
+        rest kept). The recordings are saved unchanged first; only what is fitted is trimmed.
     """
 
     lam: float | None = None
@@ -60,6 +65,7 @@ class SessionOptions:
     start_from_dmp_y0: bool = True
     scenario: str | None = None
     operator_note: str = ""
+    trim_rest: bool = True
 
 
 class _Model:
@@ -102,6 +108,7 @@ class TeachingSession:
         start_from_dmp_y0: bool = True,
         scenario: str | None = None,
         operator_note: str = "",
+        trim_rest: bool = True,
         _resume: bool = False,
     ) -> None:
         self.robot = robot
@@ -113,6 +120,7 @@ class TeachingSession:
             start_from_dmp_y0=start_from_dmp_y0,
             scenario=scenario,
             operator_note=operator_note,
+            trim_rest=trim_rest,
         )
         self._store = SessionStore(library)
         self._listeners: list[Listener] = []
@@ -649,8 +657,9 @@ class TeachingSession:
 
         assert self.demonstration is not None
         with self._automatic("creating the DMP"):
+            demonstration = self._trimmed(self.demonstration, "the demonstration")
             t0 = time.perf_counter()
-            dmp = DMP.fit_trajectory(self.demonstration, **self.options.fit_options)
+            dmp = DMP.fit_trajectory(demonstration, **self.options.fit_options)
             self.timings["fit"] = time.perf_counter() - t0
             record = self._store.add_dmp(
                 dmp,
@@ -694,6 +703,13 @@ class TeachingSession:
                 )
                 kwargs["velocity_limits"] = np.asarray(limits.velocity, float)
             kwargs.update(self.options.fit_options)
+            if self.options.trim_rest:  # only the tail: the mark's sample index stays valid
+                tail = self._trimmed(
+                    corrective.slice(self.mark_sample),
+                    "the corrective demonstration (after the mark)",
+                    start=False,
+                )
+                corrective = corrective.slice(0, self.mark_sample + tail.n_samples)
             t0 = time.perf_counter()
             result = correct(deficient, corrective, self.mark_time, **kwargs)
             modify_s = time.perf_counter() - t0
@@ -757,6 +773,17 @@ class TeachingSession:
             )
 
     # -- helpers --------------------------------------------------------------------------
+
+    def _trimmed(self, recording: Trajectory, what: str, *, start: bool = True) -> Trajectory:
+        """``recording`` without its rest at the ends (option ``trim_rest``), logged."""
+        if not self.options.trim_rest:
+            return recording
+        from dmp_teach.dmp import trim_rest
+
+        trimmed, info = trim_rest(recording, start=start)
+        if info.changed:
+            self._log(f"{info.describe()} of {what} before fitting")
+        return trimmed
 
     def _on_tick(self, state: JointState) -> None:
         for callback in list(self._tick_listeners):
