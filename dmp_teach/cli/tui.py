@@ -150,7 +150,12 @@ def build_app(
     session = TeachingSession.resume(robot, library, scenario=scenario)
     closers: list[Any] = []
     if viewer:
-        closers.append(_open_viewer(robot))
+        try:
+            closers.append(_open_viewer(robot, lead=lead == "viewer"))
+        except BaseException:
+            robot.close()
+            library.close()
+            raise
     greeting = (
         f"{session.resume_note or f'new session {session.session_id}'} · library {library.path}"
     )
@@ -177,12 +182,13 @@ def build_app(
     return app, close
 
 
-def _open_viewer(robot: Any) -> Any:
-    """The simulation's MuJoCo viewer (an object with ``close()``)."""
+def _open_viewer(robot: Any, *, lead: bool) -> Any:
+    """The robot's MuJoCo viewer (an object with ``close()``); ``lead``: the mouse drag in it
+    leads the arm in lead-through (``--lead viewer``), else it only shows the cell."""
     open_viewer = getattr(robot, "open_viewer", None)
     if open_viewer is None:
         raise DmpTeachError(
-            "this simulation has no MuJoCo viewer support yet; run without --viewer "
+            "this robot has no MuJoCo viewer; run without --viewer "
             "(the virtual operator or the keyboard lead the arm)"
         )
-    return open_viewer()
+    return open_viewer(lead=lead)

@@ -22,7 +22,10 @@ Simulation extras: ``time``, ``set_hand(hand)``, ``advance(dt)``, ``advance_unti
 ``jog(dx, dy, dz)``, ``hand_target()``, ``in_lead_through``, ``obstacle_present`` (B),
 ``start_configuration(offset=None)``, ``ik_tip(tip)``, ``tcp_pose(q=None)``,
 ``site_positions(q, site)``, ``site_position(site)``, ``hole_entry``, ``case_positions()``,
-``last_log`` (arrays of the last execution), ``model``/``data`` (MuJoCo), ``close()``.
+``last_log`` (arrays of the last execution), ``model``/``data`` (MuJoCo), ``close()``;
+``open_viewer(lead=True, sync_hz=50)`` → :class:`~dmp_teach.sim.robot.ViewerHandle` (MuJoCo's
+passive viewer, synced by the physics under the lock; with ``lead`` its mouse drag leads the arm
+in lead-through; ``RenderingUnavailable`` without a display), ``viewer``, ``viewer_leads``.
 
 ``VirtualOperator(robot, seed=0)``: ``start_configuration()``, ``demonstrate()``,
 ``correct(executed) -> mark index``, ``correct_async(executed, wait_for_mark=True)`` →

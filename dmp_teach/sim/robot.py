@@ -13,24 +13,42 @@ stopped by contacts instead of crushing through them.
 Lead-through: ``kp = 0``, ``kv`` reduced to a light damping, and the weld ``hand_weld`` between
 the mocap body ``hand`` and the tcp switched on; ``hand`` follows the operator's target pose.
 
+Viewer: :meth:`SimRobot.open_viewer` opens MuJoCo's passive viewer on the cell's own
+``model``/``data``. Every control tick (always under the simulation's lock: the realtime physics
+thread, ``execute``, ``advance``) calls :meth:`ViewerHandle.tick`, which calls the viewer's
+``sync()`` at most ``sync_hz`` times per wall-clock second. ``sync()`` copies the state to the
+viewer and writes the mouse perturbation (Ctrl + right-drag: a spring pulling the clicked link
+towards the mouse) into ``data.xfrc_applied``. When the viewer *leads* (``lead=True``), the hand
+weld is off in lead-through, so that force moves the compliant arm and the 250 Hz recording
+records it; outside lead-through the perturbation is cleared after each sync (it never pushes
+an executing arm).
+
 See :mod:`dmp_teach.sim` for the time and threading model.
 """
 
 from __future__ import annotations
 
+import contextlib
 import threading
 import time as _time
 from collections.abc import Callable
 from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
+from typing import Any
 
 import mujoco
 import numpy as np
 from numpy.typing import NDArray
 
 from dmp_teach.dmp.trajectory import Trajectory
-from dmp_teach.errors import InvalidTrajectory, LimitViolation, RobotError, SimulationUnstable
+from dmp_teach.errors import (
+    InvalidTrajectory,
+    LimitViolation,
+    RenderingUnavailable,
+    RobotError,
+    SimulationUnstable,
+)
 from dmp_teach.robot import JointLimits, JointState, TaskResult, TickCallback
 from dmp_teach.sim import checks
 from dmp_teach.sim.kinematics import DOWN_QUAT, Kinematics
@@ -64,6 +82,8 @@ LEAD_THROUGH_DAMPING = 0.12
 NULL_SPACE_STIFFNESS = 10.0
 #: the null-space torque is recomputed every this many ticks (zero-order hold, 16 ms)
 NULL_SPACE_EVERY = 4
+#: how often (per wall-clock second) the physics hands its state to an open MuJoCo viewer
+VIEWER_SYNC_HZ = 50.0
 
 
 def models_dir() -> Path:
@@ -103,6 +123,114 @@ SCENARIOS: dict[str, Scenario] = {
 }
 
 _WARNING_NAMES = {int(v): k for k, v in mujoco.mjtWarning.__members__.items() if k != "mjNWARNING"}
+
+
+def _viewer_module() -> Any:
+    """``mujoco.viewer`` (a function, so that tests can hand in a fake without a display)."""
+    import mujoco.viewer
+
+    return mujoco.viewer
+
+
+def _display_available() -> str | None:
+    """``None`` when a window can be opened here, else why not (checked without crashing:
+    MuJoCo's viewer ends the whole process when GLFW cannot open the display)."""
+    import os
+
+    if not (os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")):
+        return "neither DISPLAY nor WAYLAND_DISPLAY is set"
+    try:
+        import warnings
+
+        import glfw
+
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            if not glfw.init():
+                return f"GLFW cannot open the display {os.environ.get('DISPLAY', '')!r}"
+    except Exception as exc:  # no GLFW library
+        return f"GLFW is unavailable ({exc})"
+    return None
+
+
+class ViewerHandle:
+    """MuJoCo's passive viewer attached to a :class:`SimRobot` (see :meth:`SimRobot.open_viewer`).
+
+    Attributes
+    ----------
+    leads : bool
+        The viewer's mouse drag leads the arm in lead-through (the hand weld is off).
+    sync_hz : float
+        Most ``sync()`` calls per wall-clock second.
+    n_syncs : int
+        ``sync()`` calls so far.
+    """
+
+    def __init__(
+        self,
+        robot: SimRobot,
+        viewer: Any,
+        *,
+        leads: bool,
+        sync_hz: float,
+        threads: tuple[threading.Thread, ...] = (),
+    ) -> None:
+        self.robot = robot
+        self.viewer = viewer
+        self._threads = threads
+        self.leads = leads
+        self.sync_hz = float(sync_hz)
+        self.n_syncs = 0
+        self._period = 1.0 / self.sync_hz
+        self._next = 0.0
+        self._closed = False
+
+    def is_running(self) -> bool:
+        """Whether the window is open (the user may close it)."""
+        if self._closed:
+            return False
+        try:
+            return bool(self.viewer.is_running())
+        except Exception:
+            return False
+
+    def tick(self) -> None:
+        """Called by the physics every control tick (lock held): sync at most ``sync_hz``."""
+        now = _time.perf_counter()
+        if now >= self._next:
+            self._next = now + self._period
+            self.sync()
+
+    def sync(self) -> None:
+        """Hand the state to the viewer and take its perturbation (lock held)."""
+        if not self.is_running():
+            self.robot._viewer_gone(self)
+            return
+        self.viewer.sync()
+        self.n_syncs += 1
+        if not self.robot.in_lead_through:
+            self.robot.data.xfrc_applied[:] = 0.0
+
+    def close(self) -> None:
+        """Close the window and detach from the robot (idempotent, any thread)."""
+        if self._closed:
+            return
+        self._closed = True
+        with self.robot._lock:
+            self.robot._viewer_gone(self)
+        with contextlib.suppress(Exception):  # already closed by the user
+            self.viewer.close()
+        # let the viewer's render thread finish: a process that exits while it tears down its
+        # window crashes (SIGSEGV, MuJoCo 4.0 + GLFW); it takes ~20 ms
+        for thread in self._threads:
+            if thread is not threading.current_thread():
+                thread.join(5.0)
+
+    def __enter__(self) -> ViewerHandle:
+        return self
+
+    def __exit__(self, *_: object) -> None:
+        self.close()
 
 
 class SimRobot:
@@ -186,6 +314,7 @@ class SimRobot:
         self._collisions: list[tuple[int, str, str]] = []
         self._tick_count = 0
         self._obstacle_present = True
+        self._viewer: ViewerHandle | None = None
         self.reset()
 
     # ------------------------------------------------------------------ Robot protocol
@@ -264,6 +393,8 @@ class SimRobot:
             self.data.mocap_quat[self._hand_mocap] = quat
             for _ in range(10):
                 self._step_tick()
+            if self._viewer is not None:
+                self._viewer.sync()
 
     def execute(
         self,
@@ -351,6 +482,8 @@ class SimRobot:
             with self._lock:
                 self._mode = "idle"
                 self.data.qfrc_applied[: self._n] = 0.0
+                if self._viewer is not None:
+                    self._viewer.sync()
         done = max(done, 1)
         t = np.arange(done) / CONTROL_RATE
         self._last_log = {
@@ -378,7 +511,7 @@ class SimRobot:
             self._hand_pos, self._hand_quat = pos, quat
             self.data.mocap_pos[self._hand_mocap] = pos
             self.data.mocap_quat[self._hand_mocap] = quat
-            self.data.eq_active[self._weld] = 1
+            self.data.eq_active[self._weld] = 0 if self.viewer_leads else 1
             self._rec_t0 = float(self.data.time)
             self._rec_t = [0.0]
             self._rec_q = [self.data.qpos[: self._n].copy()]
@@ -447,6 +580,11 @@ class SimRobot:
         """
         with self._lock:
             self._require_mode("lead", "jog")
+            if self.viewer_leads:
+                raise RobotError(
+                    "the MuJoCo viewer leads the arm: Ctrl + right-drag a link there to move it "
+                    "(the keyboard jog works without --lead viewer)"
+                )
             if self._hand is not None:
                 self._hand_pos, self._hand_quat = self._eval_hand(self._hand, self.time)
                 self._hand = None
@@ -566,9 +704,101 @@ class SimRobot:
         return self._last_log
 
     def close(self) -> None:
-        """Stop a background thread, if any."""
+        """Stop a background thread and close the viewer, if any."""
         self._thread_stop.set()
         self._join_thread()
+        viewer = self._viewer
+        if viewer is not None:
+            viewer.close()
+
+    # ------------------------------------------------------------------ viewer
+    def open_viewer(
+        self, *, lead: bool = True, sync_hz: float = VIEWER_SYNC_HZ, show_ui: bool = False
+    ) -> ViewerHandle:
+        """Open MuJoCo's passive viewer on this cell (needs a display).
+
+        Parameters
+        ----------
+        lead : bool
+            The person leads the arm in the viewer: in lead-through the hand weld is off and
+            MuJoCo's mouse perturbation (double-click a link to select it, then Ctrl +
+            right-drag to pull it; Ctrl + left-drag turns it) moves the compliant arm; the
+            recording records it. ``False``: the viewer only shows the cell (the virtual
+            operator or the keyboard lead).
+        sync_hz : float
+            Most viewer syncs per wall-clock second (made by the physics, lock held).
+        show_ui : bool
+            Show the viewer's side panels.
+
+        Returns
+        -------
+        ViewerHandle
+            ``close()`` closes the window; ``n_syncs``, ``is_running()``.
+
+        Raises
+        ------
+        RenderingUnavailable
+            No display here (neither ``DISPLAY`` nor ``WAYLAND_DISPLAY``, or GLFW cannot open
+            it), or MuJoCo's viewer is unavailable.
+        RobotError
+            A viewer is open already.
+        """
+        if not sync_hz > 0:
+            raise RobotError(f"sync_hz must be positive, got {sync_hz}")
+        if self._viewer is not None and self._viewer.is_running():
+            raise RobotError("the MuJoCo viewer is open already; close it first")
+        why = _display_available()
+        if why is not None:
+            raise RenderingUnavailable(
+                f"the MuJoCo viewer needs a display ({why}); run without --viewer, or with a "
+                "display (X forwarding, or a virtual one: Xvfb)"
+            )
+        try:
+            module = _viewer_module()
+        except Exception as exc:
+            raise RenderingUnavailable(f"MuJoCo's viewer is unavailable: {exc}") from exc
+        with self._lock:
+            before = set(threading.enumerate())
+            try:
+                raw = module.launch_passive(
+                    self.model, self.data, show_left_ui=show_ui, show_right_ui=show_ui
+                )
+            except Exception as exc:
+                raise RenderingUnavailable(f"MuJoCo's viewer could not open: {exc}") from exc
+            threads = tuple(  # the viewer's render thread (mujoco.viewer names it so)
+                t for t in threading.enumerate() if t not in before and "_launch_internal" in t.name
+            )
+            view = ViewerHandle(self, raw, leads=bool(lead), sync_hz=sync_hz, threads=threads)
+            self._viewer = view
+            if lead and self._mode == "lead":
+                self.data.eq_active[self._weld] = 0
+            view.sync()
+        return view
+
+    @property
+    def viewer(self) -> ViewerHandle | None:
+        """The open viewer, if any."""
+        return self._viewer
+
+    @property
+    def viewer_leads(self) -> bool:
+        """An open viewer leads the arm in lead-through (mouse drag instead of the hand)."""
+        view = self._viewer
+        return view is not None and view.leads
+
+    def _viewer_gone(self, view: ViewerHandle) -> None:
+        """Detach ``view`` (closed by the user or by ``close()``; lock held)."""
+        if self._viewer is not view:
+            return
+        self._viewer = None
+        self.data.xfrc_applied[:] = 0.0
+        if self._mode == "lead" and view.leads:
+            # the hand takes over where the arm is now, without a jump
+            self._hand = None
+            self._hand_pos, self._hand_quat = self.tcp_pose()
+            self.data.mocap_pos[self._hand_mocap] = self._hand_pos
+            self.data.mocap_quat[self._hand_mocap] = self._hand_quat
+            self.data.eq_active[self._weld] = 1
 
     # ------------------------------------------------------------------ internals
     def _body_id(self, name: str) -> int:
@@ -621,6 +851,8 @@ class SimRobot:
             self._raise_unstable()
         if self._tick_count % 25 == 0:
             self._check_warnings()
+        if self._viewer is not None:
+            self._viewer.tick()
 
     def _check_warnings(self) -> None:
         data = self.data
@@ -663,6 +895,8 @@ class SimRobot:
             self._raise_unstable()
         if self._tick_count % 25 == 0:
             self._check_warnings()
+        if self._viewer is not None:
+            self._viewer.tick()
         self._rec_t.append(float(data.time) - self._rec_t0)
         self._rec_q.append(data.qpos[: self._n].copy())
 

@@ -204,7 +204,9 @@ class MainScreen(Screen[None]):
             line = f"lead-through, compliant arm\nrecording: {n} samples"
             if app.live.mark_sample is not None:
                 line += f"\nmark at sample {app.live.mark_sample}"
-            if app.operator is None:
+            if app.operator is None and getattr(app.robot, "viewer_leads", False):
+                line += "\nyou lead in the MuJoCo viewer: double-click a link, Ctrl+right-drag"
+            elif app.operator is None:
                 line += "\nyou lead: ←/→ y, ↑/↓ x, PgUp/PgDn z"
             elif app.operator_task is not None and view.state == "correcting":
                 if app.operator_phase == "waiting for the mark":
