@@ -266,3 +266,38 @@ def _dmp_near(robot: Any) -> Any:
     s = t[:, None]
     y = q0 + (10 * s**3 - 15 * s**4 + 6 * s**5) * 0.05
     return DMP.fit_trajectory(Trajectory(t, y, robot.joint_names))
+
+
+async def test_an_early_mark_does_not_release_the_operator(cell: Any) -> None:
+    """space while the operator still leads back: the mark is placed (the last one wins), but
+    the hand goes on back and waits; the space pressed while it waits moves the mark there."""
+    robot, operator, library = cell
+    session = TeachingSession(robot, library, scenario="A")
+    app = make_app(session, robot=robot, operator=operator, library=library)
+    async with app.run_test(size=SIZE) as pilot:
+        await settled(pilot, "idle")
+        await press(pilot, "d")
+        await until(pilot, lambda: app.operator_done == "demonstration", what="the demo")
+        await press(pilot, "d")
+        await settled(pilot, "ready")
+        await press(pilot, "e")
+        await settled(pilot, "awaiting_verdict")
+        robot.realtime_factor = 5.0  # slow enough to press space during the backward motion
+        await press(pilot, "r")
+        await until(pilot, lambda: app.operator_phase == "leading back", what="leading back")
+        await until(pilot, lambda: robot.recording_sample() > 20, what="a few samples")
+        await press(pilot, "space")
+        await until(pilot, lambda: session.mark_sample is not None, what="the early mark")
+        early = session.mark_sample
+        assert app.operator_run.phase == "leading back"  # not released by the early space
+        await until(pilot, lambda: app.operator_waiting_for_mark(), what="the hand waiting")
+        await until(pilot, lambda: app.operator_phase == "waiting for the mark", what="the UI")
+        await press(pilot, "space")
+        await until(pilot, lambda: app.operator_task is None, what="the correction script")
+        await settled(pilot, "correcting")
+        assert len(app.mark_stamps) == 2 and session.mark_sample == app.mark_stamps[1] > early
+        await press(pilot, "f")
+        await settled(pilot, "ready")
+        (correction,) = library.list_corrections()
+        assert correction.mark_sample == app.mark_stamps[1]
+        await press(pilot, "q")
