@@ -125,6 +125,13 @@ def write_text(path: str | os.PathLike[str], text: str) -> Path:
     import tempfile
 
     p = Path(path).expanduser()
+    if p.exists() and not p.is_file():  # a pipe or a device such as /dev/stdout: stream it
+        try:
+            with p.open("w", encoding="utf-8") as fh:
+                fh.write(text)
+        except OSError as exc:
+            raise OutputNotWritable(f"cannot write {p}: {exc.strerror or exc}") from None
+        return p
     try:
         fd, tmp = tempfile.mkstemp(prefix=f".{p.name}.", dir=p.parent)
     except OSError as exc:

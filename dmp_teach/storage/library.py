@@ -192,6 +192,8 @@ def is_library_file(path: str | os.PathLike[str]) -> bool:
     for suffix in ("-wal", "-shm", "-journal"):
         if p.name.endswith(suffix) and is_library_file(p.with_name(p.name[: -len(suffix)])):
             return True
+    if not p.is_file():  # never open a pipe or a device (/dev/stdout) for reading
+        return False
     try:
         with p.open("rb") as fh:
             head = fh.read(100)

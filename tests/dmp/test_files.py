@@ -316,3 +316,33 @@ def test_a_closed_stdout_pipe_does_not_cut_a_command_short(tmp_path: Path) -> No
     assert proc.returncode == 0 and "Traceback" not in proc.stderr
     assert proc.stderr == ""
     assert read_csv(tmp_path / "m.csv").n_samples > 0 and (tmp_path / "n.json").exists()
+
+
+def test_cli_outputs_can_stream_to_a_pipe(tmp_path: Path) -> None:
+    """`-o /dev/stdout` or a named pipe: written as a stream (the checks used to block reading
+    the pipe, and an atomic replace would have replaced the pipe itself)."""
+    import os
+    import threading
+
+    from dmp_teach.cli.files import save_dmp
+
+    save_dmp(tmp_path / "dmp.json", DMP.fit_trajectory(smooth_demo(n_dims=2)))
+    received: dict[str, bytes] = {}
+    for name, argv in (
+        ("csv", ["rollout", str(tmp_path / "dmp.json"), "--dt", "1", "-o"]),
+        ("json", ["fit", str(tmp_path / "demo.csv"), "-o"]),
+    ):
+        write_csv(tmp_path / "demo.csv", smooth_demo(n_dims=2))
+        fifo = tmp_path / f"{name}.pipe"
+        os.mkfifo(fifo)
+
+        def read(f: Path = fifo, n: str = name) -> None:
+            received[n] = f.read_bytes()
+
+        reader = threading.Thread(target=read)
+        reader.start()
+        assert main([*argv, str(fifo)]) == 0
+        reader.join(10)
+        assert fifo.is_fifo()  # still the pipe
+    assert received["csv"].startswith(b"t,j1,j2\n0.0,")
+    assert json.loads(received["json"])["format"] == "dmp-teach/dmp"

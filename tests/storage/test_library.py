@@ -485,3 +485,13 @@ def test_newer_document_version_and_blank_names_are_refused_clearly(lib: Library
     with pytest.raises(InvalidParameters, match="name must not be empty"):
         lib.derive_dmp(rec.id, name="  ")  # was stored with a blank name
     assert len(lib.list_dmps()) == 1
+
+
+def test_is_library_file_never_opens_a_pipe(tmp_path: Path) -> None:
+    import os
+
+    from dmp_teach.storage import is_library_file
+
+    fifo = tmp_path / "pipe"
+    os.mkfifo(fifo)
+    assert not is_library_file(fifo)  # used to block forever opening it for reading
