@@ -447,10 +447,10 @@ class Library:
             conn.execute("PRAGMA synchronous=FULL")
             conn.execute("PRAGMA cache_size=-16000")  # 16 MB: 10,000 summaries stay cached
             conn.execute("PRAGMA foreign_keys=ON")
-        except sqlite3.OperationalError as exc:
+        except sqlite3.Error as exc:
             if _is_busy(exc):
                 raise self._busy_error() from exc
-            raise StorageError(f"cannot open library {self.path}: {exc}") from exc
+            raise self._sql_error(exc, f"cannot open library {self.path}") from exc
         return conn
 
     def _ensure_wal(self) -> None:
@@ -514,10 +514,19 @@ class Library:
             f"{self.timeout:g} s; close the other dmp-teach window or try again"
         )
 
-    def _sql_error(self, exc: sqlite3.Error) -> StorageError:
+    def _sql_error(self, exc: sqlite3.Error, what: str | None = None) -> StorageError:
         if _is_busy(exc):
             return self._busy_error()
-        return StorageError(f"library {self.path}: {exc}")
+        head = what or f"library {self.path}"
+        if isinstance(exc, sqlite3.DatabaseError) and any(
+            w in str(exc).lower() for w in ("malformed", "not a database", "corrupt")
+        ):
+            return StorageError(
+                f"{head}: the file is damaged ({exc}); nothing was changed. Restore a backup, "
+                f"or salvage it with `sqlite3 {self.path} .recover`, or give another path with "
+                f"--db or ${DB_ENV_VAR}"
+            )
+        return StorageError(f"{head}: {exc}")
 
     @contextmanager
     def transaction(self) -> Iterator[sqlite3.Connection]:
@@ -577,16 +586,24 @@ class Library:
             if self._depth:
                 yield conn
                 return
+            done = False
             try:
                 conn.execute("BEGIN")
                 yield conn
+                done = True
             except sqlite3.Error as exc:
                 raise self._sql_error(exc) from exc
             except OverflowError as exc:  # an id beyond SQLite's 64-bit integers
                 raise _overflow_error(exc) from exc
             finally:
                 if conn.in_transaction:
-                    conn.execute("COMMIT")
+                    try:
+                        conn.execute("COMMIT")
+                    except sqlite3.Error as exc:  # a read-only transaction: nothing to lose
+                        with suppress(sqlite3.Error):
+                            conn.execute("ROLLBACK")
+                        if done:  # otherwise the first error is the one to report
+                            raise self._sql_error(exc) from exc
 
     # -- DMPs -------------------------------------------------------------------------------
 

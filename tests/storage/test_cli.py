@@ -363,3 +363,24 @@ def test_a_bad_import_creates_no_library(
     code, _, err = run(capsys, "library", "import", str(doc), "--db", str(db))
     assert code == 2 and "newer than this dmp-teach reads" in err
     assert not db.exists()  # was created (empty) before the document was checked
+
+
+def test_a_damaged_library_is_one_line_and_left_alone(
+    capsys: pytest.CaptureFixture[str], filled: Path, tmp_path: Path
+) -> None:
+    with Library.open(filled) as lib:  # enough pages to damage the middle of
+        for _ in range(3):
+            lib.add_trajectory(trajectory(n=2000, n_dims=7))
+    data = filled.read_bytes()
+    truncated, garbled = tmp_path / "truncated.sqlite3", tmp_path / "garbled.sqlite3"
+    truncated.write_bytes(data[:8192])
+    middle = bytearray(data)
+    middle[20_000:60_000] = b"\xab" * 40_000
+    garbled.write_bytes(bytes(middle))
+    for db in (truncated, garbled):
+        before = db.read_bytes()
+        for argv in (["info"], ["show", "1"], ["trajectory", "1", "-o", str(tmp_path / "t.csv")]):
+            code, _, err = run(capsys, "library", *argv, "--db", str(db))
+            assert code == 2, (db.name, argv, err)  # was a sqlite3.DatabaseError traceback
+            assert err.count("\n") == 1 and "the file is damaged" in err and ".recover" in err
+        assert db.read_bytes() == before
