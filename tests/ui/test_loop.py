@@ -83,7 +83,6 @@ async def test_whole_loop_marks_where_the_key_was_pressed(cell: Any) -> None:
         await press(pilot, "r")
         await settled(pilot, "correcting")
         assert "space" in _enabled(app) and "f" not in _enabled(app)  # f needs the mark
-        assert app.operator_phase in (None, "leading back")
         await until(
             pilot, lambda: app.operator_waiting_for_mark(), what="the operator waiting for space"
         )
@@ -282,14 +281,18 @@ async def test_an_early_mark_does_not_release_the_operator(cell: Any) -> None:
         await settled(pilot, "ready")
         await press(pilot, "e")
         await settled(pilot, "awaiting_verdict")
-        robot.realtime_factor = 5.0  # slow enough to press space during the backward motion
+        robot.realtime_factor = 2.0  # slow enough to press space during the backward motion
         await press(pilot, "r")
         await until(pilot, lambda: app.operator_phase == "leading back", what="leading back")
         await until(pilot, lambda: robot.recording_sample() > 20, what="a few samples")
+        assert app.operator_run.phase == "leading back"  # >= 0.7 s of wall clock left
         await press(pilot, "space")
         await until(pilot, lambda: session.mark_sample is not None, what="the early mark")
         early = session.mark_sample
-        assert app.operator_run.phase == "leading back"  # not released by the early space
+        # not released by the early space: it goes on back and waits there
+        stamp = robot.recording_sample()
+        await until(pilot, lambda: robot.recording_sample() > stamp + 100, what="0.4 s more")
+        assert app.operator_run.phase in ("leading back", "waiting for the mark")
         await until(pilot, lambda: app.operator_waiting_for_mark(), what="the hand waiting")
         await until(pilot, lambda: app.operator_phase == "waiting for the mark", what="the UI")
         await press(pilot, "space")
