@@ -16,7 +16,7 @@ import time
 import numpy as np
 
 from dmp_teach.cli.common import check_output, nonneg_int
-from dmp_teach.errors import DmpTeachError, RenderingUnavailable
+from dmp_teach.errors import DmpTeachError
 
 
 def register(sub: argparse._SubParsersAction, root: argparse.ArgumentParser) -> None:
@@ -85,32 +85,21 @@ def _render(args: argparse.Namespace) -> int:
 
 
 def _viewer(robot: object) -> int:
-    import os
-
     from dmp_teach.sim import SimRobot
 
     assert isinstance(robot, SimRobot)
-    if not os.environ.get("DISPLAY") and not os.environ.get("WAYLAND_DISPLAY"):
-        raise RenderingUnavailable(
-            "the interactive viewer needs a display (DISPLAY is not set); "
-            "use `dmp-teach sim render -o FILE.png` for a picture instead"
-        )
-    try:
-        import mujoco.viewer
-    except Exception as exc:
-        raise RenderingUnavailable(f"MuJoCo's viewer is unavailable: {exc}") from exc
+    # SimRobot.open_viewer checks the display first (MuJoCo's viewer hangs or ends the process
+    # when GLFW cannot open it) and syncs the viewer from the physics under the robot's lock.
     robot.start_lead_through()
-    # Drag with the mouse: the viewer's perturbation force moves the compliant arm, and the
-    # hand target follows the tcp so the soft weld does not pull it back.
-    robot.data.eq_active[robot.model.equality("hand_weld").id] = 0
+    view = robot.open_viewer(lead=True)
     print("viewer open: Ctrl + right-drag a link to lead the arm; close the window to quit")
-    with mujoco.viewer.launch_passive(robot.model, robot.data) as view:
+    try:
         while view.is_running():
             t0 = time.perf_counter()
-            with view.lock():
-                robot.advance(0.02)
-            view.sync()
+            robot.advance(0.02)
             time.sleep(max(0.0, 0.02 - (time.perf_counter() - t0)))
+    finally:
+        view.close()
     rec = robot.stop_lead_through()
     print(f"recorded {rec.n_samples} samples ({rec.duration:.1f} s)")
     return 0

@@ -165,3 +165,31 @@ def test_negative_operator_seed_is_refused(capsys: pytest.CaptureFixture[str]) -
     with pytest.raises(SystemExit):
         main(["sim", "storyboard", "-o", "x.png", "--seed", "-1"])
     assert "expected a whole number >= 0" in capsys.readouterr().err
+
+
+def test_cli_viewer_uses_the_robots_viewer_hook(
+    monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """`sim render --viewer` goes through SimRobot.open_viewer: a display GLFW cannot open is
+    one line (MuJoCo's own viewer hung or ended the process), and a window the user closes
+    ends the command with the recording's length."""
+    from dmp_teach.sim import robot as robot_mod
+
+    from .test_viewer import FakeViewer, FakeViewerModule
+
+    monkeypatch.setattr(robot_mod, "_display_available", lambda: "GLFW cannot open ':57'")
+    assert main(["sim", "render", "--viewer"]) == 2
+    err = capsys.readouterr().err
+    assert "needs a display (GLFW cannot open ':57')" in err and err.count("\n") == 1
+
+    class ClosedByTheUser(FakeViewer):
+        def sync(self) -> None:
+            super().sync()
+            self.running = self.syncs < 4
+
+    module = FakeViewerModule()
+    monkeypatch.setattr(module, "launch_passive", lambda m, d, **kw: ClosedByTheUser(m, d, **kw))
+    monkeypatch.setattr(robot_mod, "_viewer_module", lambda: module)
+    monkeypatch.setattr(robot_mod, "_display_available", lambda: None)
+    assert main(["sim", "render", "--viewer"]) == 0
+    assert "recorded" in capsys.readouterr().out
