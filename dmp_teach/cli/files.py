@@ -15,7 +15,7 @@ import numpy as np
 from dmp_teach.cli.common import FIGURE_SUFFIXES, check_output, parse_floats, write_text
 from dmp_teach.cli.library import add_save_options, preflight_save, save_fit, save_modify
 from dmp_teach.dmp import DMP, CorrectionResult, Trajectory, correct, read_csv, write_csv
-from dmp_teach.errors import InvalidParameters, OutputNotWritable
+from dmp_teach.errors import InvalidParameters, InvalidTrajectory, OutputNotWritable
 
 # --------------------------------------------------------------------------------------------
 # DMP JSON files
@@ -199,9 +199,12 @@ def cmd_fit(args: argparse.Namespace) -> int:
     check_output(args.output, inputs=[args.demo], what="DMP file")
     preflight_save(args)
     demo = read_csv(args.demo, "demonstration")
-    dmp = DMP.fit_trajectory(
-        demo, n_basis=args.basis, method=args.method, smoothing_window=args.smoothing_window
-    )
+    try:
+        dmp = DMP.fit_trajectory(
+            demo, n_basis=args.basis, method=args.method, smoothing_window=args.smoothing_window
+        )
+    except InvalidTrajectory as exc:  # about the recording: say which file
+        raise InvalidTrajectory(f"{args.demo}: {exc}") from None
     save_dmp(args.output, dmp)
     print(dmp.summary())
     print(f"wrote {args.output}")

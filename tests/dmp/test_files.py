@@ -219,6 +219,7 @@ def _outputs_setup(tmp_path: Path) -> None:
 
     _write_pair(tmp_path)
     write_csv(tmp_path / "demo.csv", smooth_demo(n_dims=3))
+    (tmp_path / "short.csv").write_text("t,a\n0,1\n0.1,2\n")
     save_dmp(tmp_path / "dmp.json", DMP.fit_trajectory(smooth_demo(n_dims=3)))
 
 
@@ -250,6 +251,7 @@ _MODIFY = ["modify", "--deficient", "{tmp}/d.csv", "--corrective", "{tmp}/c.csv"
         (["fit", "{tmp}/demo.csv", "-o", "{tmp}/n.json", "--basis", "100000"], "at most 2000"),
         (["rollout", "{tmp}/dmp.json", "-o", "{tmp}/n.csv", "--goal", "nan,1,2"], "finite"),
         (["rollout", "{tmp}/dmp.json", "-o", "{tmp}/n.csv", "--dt", "100"], "single sample"),
+        (["fit", "{tmp}/short.csv", "-o", "{tmp}/n.json"], "short.csv: a demonstration needs"),
     ],
 )
 def test_cli_bad_outputs_fail_first_and_touch_nothing(
