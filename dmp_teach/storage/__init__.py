@@ -20,7 +20,7 @@ API (all ids are ``int``; every write is one committed transaction)::
         lib.lineage(rec.id)                       # list[LineageStep] root ... rec, + corrections
         lib.children(rec.id)                      # list[DmpSummary]
         lib.derive_dmp(rec.id, goal=None, tau=None, name=None, note=None)  # new version
-        lib.delete_dmp(rec.id, force=False)       # to the trash; refuses while depended on
+        lib.delete_dmp(rec.id, force=False)       # to the trash; refuses while DMPs derive from it
         lib.restore_dmp(rec.id)
         lib.dependents(rec.id)                    # {"dmps": [...], "trajectories": [...]}
         lib.export_dmp(rec.id) -> dict            # portable JSON document

@@ -896,36 +896,43 @@ class Library:
     def delete_dmp(self, dmp_id: int, *, force: bool = False) -> DmpSummary:
         """Move DMP ``dmp_id`` to the trash (recoverable with :meth:`restore_dmp`).
 
-        Refuses (``StorageError``) while child DMPs or trajectories depend on it, unless
-        ``force``; forcing trashes only this DMP (children keep it as their parent).
+        Its own trajectories (``dmp_id`` links: its demonstration, evaluations, merged
+        trajectory) go to the trash with it, stamped with the same time, and come back with it.
+        Refuses (``StorageError``) while child DMPs (corrections, manual edits) depend on it,
+        unless ``force``; forcing trashes only this DMP and its trajectories (children keep it as
+        their parent, and :meth:`lineage` still shows it, marked deleted).
         """
         with self._write() as conn:
             row = self._require(conn, "dmps", int(dmp_id), "DMP")
             if row[1] is not None:
                 raise StorageError(f"DMP {dmp_id} is already in the trash")
-            deps = self.dependents(dmp_id)
-            if not force and (deps["dmps"] or deps["trajectories"]):
-                parts = []
-                for label, ids in (("DMP", deps["dmps"]), ("trajectory", deps["trajectories"])):
-                    if ids:
-                        plural = "trajectories" if label == "trajectory" else f"{label}s"
-                        head = label if len(ids) == 1 else plural
-                        parts.append(f"{head} {', '.join(map(str, ids))}")
-                n_deps = len(deps["dmps"]) + len(deps["trajectories"])
+            kids = self.dependents(dmp_id)["dmps"]
+            if kids and not force:
+                head = "DMP" if len(kids) == 1 else "DMPs"
                 raise StorageError(
-                    f"DMP {dmp_id} cannot be deleted: {' and '.join(parts)} "
-                    f"{'depends' if n_deps == 1 else 'depend'} on it; "
+                    f"DMP {dmp_id} cannot be deleted: {head} {', '.join(map(str, kids))} "
+                    f"{'depends' if len(kids) == 1 else 'depend'} on it (derived from it); "
                     f"use --force (force=True) to move it to the trash anyway"
                 )
-            conn.execute("UPDATE dmps SET deleted_at = ? WHERE id = ?", (_ts(utcnow()), dmp_id))
+            stamp = _ts(utcnow())
+            conn.execute("UPDATE dmps SET deleted_at = ? WHERE id = ?", (stamp, int(dmp_id)))
+            conn.execute(
+                "UPDATE trajectories SET deleted_at = ? WHERE dmp_id = ? AND deleted_at IS NULL",
+                (stamp, int(dmp_id)),
+            )
         return self.get_dmp(dmp_id, include_deleted=True).summary()
 
     def restore_dmp(self, dmp_id: int) -> DmpSummary:
-        """Take DMP ``dmp_id`` out of the trash."""
+        """Take DMP ``dmp_id`` out of the trash, with the trajectories trashed together with it."""
         with self._write() as conn:
             row = self._require(conn, "dmps", int(dmp_id), "DMP")
             if row[1] is None:
                 raise StorageError(f"DMP {dmp_id} is not in the trash")
+            conn.execute(
+                "UPDATE trajectories SET deleted_at = NULL WHERE dmp_id = ? AND deleted_at = "
+                "(SELECT deleted_at FROM dmps WHERE id = ?)",
+                (int(dmp_id), int(dmp_id)),
+            )
             conn.execute("UPDATE dmps SET deleted_at = NULL WHERE id = ?", (int(dmp_id),))
         return self.get_dmp(dmp_id).summary()
 

@@ -120,7 +120,7 @@ def test_delete_refuses_then_force_then_restore(
 ) -> None:
     db = ["--db", str(filled)]
     code, _, err = run(capsys, "library", "delete", "1", *db)
-    assert code == 2 and err.count("\n") == 1 and "depend on it" in err and "--force" in err
+    assert code == 2 and err.count("\n") == 1 and "DMP 2 depends on it" in err and "--force" in err
     code, out, _ = run(capsys, "library", "delete", "1", "--force", *db)
     assert code == 0 and "restore 1" in out
     code, out, _ = run(capsys, "library", "list", "--trash", "--json", *db)

@@ -155,9 +155,10 @@ def test_delete_refuses_dependents_then_trash_and_restore(lib: Library) -> None:
     root = lib.add_dmp(dmp_doc(seed=1), name="a", origin="demonstration")
     child = lib.add_dmp(dmp_doc(seed=2), name="b", origin="manual_edit", parent_id=root.id)
     traj = lib.add_trajectory(trajectory(), dmp_id=root.id)
-    message = rf"DMP {child.id} and trajectory {traj.id} depend on it"
+    message = rf"DMP {child.id} depends on it"
     with pytest.raises(StorageError, match=message):
         lib.delete_dmp(root.id)
+    assert [t.id for t in lib.list_trajectories()] == [traj.id]  # a refusal changes nothing
     lib.delete_dmp(child.id)
     assert [d.id for d in lib.list_dmps(trash=True)] == [child.id]
     assert [d.id for d in lib.list_dmps()] == [root.id]
@@ -166,6 +167,7 @@ def test_delete_refuses_dependents_then_trash_and_restore(lib: Library) -> None:
     assert lib.get_dmp(child.id, include_deleted=True).deleted
     gone = lib.delete_dmp(root.id, force=True)
     assert gone.deleted_at is not None
+    assert lib.list_trajectories() == []  # its own trajectory went to the trash with it
     with pytest.raises(StorageError, match="already in the trash"):
         lib.delete_dmp(root.id)
     lib.restore_dmp(child.id)
@@ -173,6 +175,18 @@ def test_delete_refuses_dependents_then_trash_and_restore(lib: Library) -> None:
     assert lib.lineage(child.id)[0].dmp.deleted_at is not None
     with pytest.raises(StorageError, match="not in the trash"):
         lib.restore_dmp(child.id)
+
+
+def test_a_dmp_with_only_its_own_trajectories_deletes_and_restores_with_them(
+    lib: Library,
+) -> None:
+    rec = lib.add_dmp(dmp_doc(seed=1), name="a", origin="demonstration")
+    own = [lib.add_trajectory(trajectory(), dmp_id=rec.id).id for _ in range(2)]
+    other = lib.add_trajectory(trajectory()).id
+    lib.delete_dmp(rec.id)  # no child DMP: no --force needed
+    assert [t.id for t in lib.list_trajectories()] == [other]
+    lib.restore_dmp(rec.id)
+    assert [t.id for t in lib.list_trajectories()] == [*own, other]
 
 
 def test_derive_requires_matching_goal(lib: Library) -> None:
