@@ -19,6 +19,7 @@ from dmp_teach.errors import (
     CorrectionError,
     DmpTeachError,
     InvalidTransition,
+    RecordNotFound,
     RobotError,
 )
 from dmp_teach.robot import JointState, Robot, SupportsTaskCheck, TaskResult
@@ -637,9 +638,7 @@ class TeachingSession:
             self.robot.reset()
         except DmpTeachError as exc:  # start over anyway: the session must not stay stuck
             self._log(f"the robot did not move home: {exc}", "warning")
-        self.dmp = None
-        self.dmp_id = None
-        self.dmp_parent_id = None
+        self._set_no_dmp()
         self.demonstration = None
         self.demonstration_id = None
         self._clear_evaluation()
@@ -898,9 +897,40 @@ class TeachingSession:
         }
 
     def _restore(self, record: Any) -> None:
+        saved_state = str(record.state)
+        try:
+            self._load_records(record)
+            state, note, redo = self._recovery(saved_state)
+        except RecordNotFound as exc:
+            # a record the session worked on was deleted (e.g. `library delete`) since it last
+            # ran: start from idle rather than refuse to open
+            self._set_no_dmp()
+            self._clear_evaluation()
+            self._clear_correction()
+            self.demonstration, self.demonstration_id = None, None
+            state, redo = m.IDLE, None
+            note = f"could not continue the last session ({exc}); starting from idle"
+        self.resume_note = note
+        self._machine.set_state(state, model=self._model)
+        self._store.save(
+            self.session_id, self._snapshot(), "resume", saved_state, self.state, {"note": note}
+        )
+        self._emit(ev.StateChanged(saved_state, self.state, "resume"))
+        self._log(note, "warning" if state != saved_state else "info")
+        if redo == "fit":
+            self._create_dmp()
+        elif redo == "modify":
+            self._modify()
+
+    def _set_no_dmp(self) -> None:
+        self.dmp = None
+        self.dmp_id = None
+        self.dmp_parent_id = None
+
+    def _load_records(self, record: Any) -> None:
+        """Load the records a saved session works on (:class:`RecordNotFound` if one is gone)."""
         ids: dict[str, int | None] = dict(record.ids)
         data: dict[str, Any] = dict(record.data)
-        saved_state = str(record.state)
         if ids.get("current_dmp_id") is not None:
             self._load_dmp(int(ids["current_dmp_id"]))  # type: ignore[arg-type]
         if ids.get("demonstration_id") is not None:
@@ -932,19 +962,6 @@ class TeachingSession:
         if mark is not None:
             self.mark_sample, self.mark_time = mark
         self.last_error = data.get("last_error")
-
-        state, note, redo = self._recovery(saved_state)
-        self.resume_note = note
-        self._machine.set_state(state, model=self._model)
-        self._store.save(
-            self.session_id, self._snapshot(), "resume", saved_state, self.state, {"note": note}
-        )
-        self._emit(ev.StateChanged(saved_state, self.state, "resume"))
-        self._log(note, "warning" if state != saved_state else "info")
-        if redo == "fit":
-            self._create_dmp()
-        elif redo == "modify":
-            self._modify()
 
     def _recovery(self, saved: str) -> tuple[str, str, str | None]:
         back = m.READY if self.dmp is not None else m.IDLE

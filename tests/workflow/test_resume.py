@@ -211,3 +211,24 @@ def test_sigkill_mid_demonstration(tmp_path: Path) -> None:
         assert again.state == "ready" and again.dmp_id == dmp_id
         assert "lost" in (again.resume_note or "")
         assert again.evaluate() == "awaiting_verdict"
+
+
+def test_resume_after_the_current_dmp_was_deleted_starts_from_idle(
+    session: TeachingSession, robot: FakeRobot, library: Library
+) -> None:
+    demonstrate(session, robot)
+    session.evaluate()
+    gone = session.dmp_id
+    assert gone is not None
+    library.delete_dmp(gone)  # e.g. `dmp-teach library delete` while the TUI was closed
+    lib2 = _reopen(library.path)
+    log = Recorder()
+    again = TeachingSession.resume(FakeRobot(), lib2, listener=log)
+    assert again.state == "idle" and again.dmp is None and again.evaluation is None
+    assert f"DMP {gone} is in the trash" in again.resume_note
+    assert any(isinstance(e, LogLine) and "starting from idle" in e.text for e in log.events)
+    assert lib2.load_session(again.session_id).state == "idle"  # persisted
+    lib2.restore_dmp(gone)
+    again.select_dmp(gone)  # and it carries on
+    assert again.state == "ready"
+    lib2.close()
