@@ -7,7 +7,7 @@ import json
 import math
 import os
 import sys
-from collections.abc import Iterable
+from collections.abc import Callable, Iterable
 from pathlib import Path
 from typing import Any
 
@@ -44,15 +44,58 @@ def parse_floats(text: str, what: str) -> np.ndarray:
     return np.asarray(values, dtype=float)
 
 
-def nonneg_int(text: str) -> int:
-    """argparse type: a whole number >= 0 (seeds)."""
+def _number_type(
+    convert: Callable[[str], Any], ok: Callable[[Any], bool], noun: str, expected: str
+) -> Callable[[str], Any]:
+    """An argparse ``type=``: ``convert(text)`` that must satisfy ``ok`` (else a clear usage
+    error: ``expected <expected>, got '<text>'``)."""
+
+    def parse(text: str) -> Any:
+        try:
+            value = convert(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"expected {noun}, got {text!r}") from None
+        if not ok(value):
+            raise argparse.ArgumentTypeError(f"expected {expected}, got {text!r}")
+        return value
+
+    return parse
+
+
+positive_float = _number_type(
+    float, lambda v: math.isfinite(v) and v > 0, "a number", "a positive number"
+)
+"""argparse type: a finite number > 0 (durations, sample periods)."""
+nonneg_float = _number_type(
+    float, lambda v: math.isfinite(v) and v >= 0, "a number", "a number >= 0"
+)
+"""argparse type: a finite number >= 0 (smoothing weights)."""
+finite_float = _number_type(float, math.isfinite, "a number", "a finite number")
+"""argparse type: any finite number (times)."""
+positive_int = _number_type(int, lambda v: v >= 1, "a whole number", "a positive whole number")
+"""argparse type: a whole number >= 1 (basis counts, trials)."""
+nonneg_int = _number_type(int, lambda v: v >= 0, "a whole number", "a whole number >= 0")
+"""argparse type: a whole number >= 0 (seeds)."""
+
+
+def read_json_file(
+    path: str | os.PathLike[str], *, error: type[DmpTeachError] = DmpTeachError
+) -> Any:
+    """The parsed JSON document at ``path``; ``error`` (one line naming the file) when it is
+    missing, unreadable or not JSON (with line and column)."""
+    p = Path(path).expanduser()
     try:
-        v = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a whole number, got {text!r}") from None
-    if v < 0:
-        raise argparse.ArgumentTypeError(f"expected a whole number >= 0, got {text!r}")
-    return v
+        text = p.read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise error(f"{p}: no such file") from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise error(f"{p}: cannot read ({exc})") from None
+    try:
+        return json.loads(text)
+    except json.JSONDecodeError as exc:
+        raise error(
+            f"{p}: not valid JSON (line {exc.lineno}, column {exc.colno}: {exc.msg})"
+        ) from None
 
 
 FIGURE_SUFFIXES = (".png", ".pdf", ".svg", ".jpg", ".jpeg", ".tif", ".tiff", ".webp", ".eps")

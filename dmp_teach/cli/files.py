@@ -7,12 +7,21 @@ from __future__ import annotations
 
 import argparse
 import json
-import math
 from pathlib import Path
 
 import numpy as np
 
-from dmp_teach.cli.common import FIGURE_SUFFIXES, check_output, parse_floats, write_text
+from dmp_teach.cli.common import (
+    FIGURE_SUFFIXES,
+    check_output,
+    finite_float,
+    nonneg_float,
+    parse_floats,
+    positive_float,
+    positive_int,
+    read_json_file,
+    write_text,
+)
 from dmp_teach.cli.library import add_save_options, preflight_save, save_fit, save_modify
 from dmp_teach.dmp import DMP, CorrectionResult, Trajectory, correct, read_csv, write_csv
 from dmp_teach.errors import InvalidParameters, InvalidTrajectory, OutputNotWritable
@@ -25,18 +34,7 @@ from dmp_teach.errors import InvalidParameters, InvalidTrajectory, OutputNotWrit
 def load_dmp(path: str | Path) -> DMP:
     """Read a DMP JSON file (``dmp-teach/dmp``); clear errors for every user mistake."""
     p = Path(path)
-    try:
-        text = p.read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise InvalidParameters(f"{p}: no such file") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise InvalidParameters(f"{p}: cannot read ({exc})") from None
-    try:
-        data = json.loads(text)
-    except json.JSONDecodeError as exc:
-        raise InvalidParameters(
-            f"{p}: not valid JSON (line {exc.lineno}, column {exc.colno}: {exc.msg})"
-        ) from None
+    data = read_json_file(p, error=InvalidParameters)
     try:
         return DMP.from_dict(data)
     except InvalidParameters as exc:
@@ -53,51 +51,11 @@ def save_dmp(path: str | Path, dmp: DMP) -> None:
 # --------------------------------------------------------------------------------------------
 
 
-def _positive_float(text: str) -> float:
-    try:
-        v = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
-    if not (math.isfinite(v) and v > 0):
-        raise argparse.ArgumentTypeError(f"expected a positive number, got {text!r}")
-    return v
-
-
-def _nonneg_float(text: str) -> float:
-    try:
-        v = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
-    if not (math.isfinite(v) and v >= 0):
-        raise argparse.ArgumentTypeError(f"expected a number >= 0, got {text!r}")
-    return v
-
-
-def _finite_float(text: str) -> float:
-    try:
-        v = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
-    if not math.isfinite(v):
-        raise argparse.ArgumentTypeError(f"expected a finite number, got {text!r}")
-    return v
-
-
-def _positive_int(text: str) -> int:
-    try:
-        v = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a whole number, got {text!r}") from None
-    if v < 1:
-        raise argparse.ArgumentTypeError(f"expected a positive whole number, got {text!r}")
-    return v
-
-
 def add_fit_options(parser: argparse.ArgumentParser) -> None:
     """``--basis`` and ``--method`` (shared by ``fit`` and ``modify``)."""
     parser.add_argument(
         "--basis",
-        type=_positive_int,
+        type=positive_int,
         default=50,
         metavar="N",
         help="Gaussian basis functions per joint (default 50)",
@@ -123,7 +81,7 @@ def register(sub: argparse._SubParsersAction, root: argparse.ArgumentParser) -> 
     add_fit_options(p)
     p.add_argument(
         "--smoothing-window",
-        type=_nonneg_float,
+        type=nonneg_float,
         default=0.1,
         metavar="S",
         help="Savitzky-Golay differentiator window in seconds (default 0.1; 0 = none)",
@@ -139,14 +97,14 @@ def register(sub: argparse._SubParsersAction, root: argparse.ArgumentParser) -> 
     p.add_argument("dmp", metavar="DMP.json", help="DMP file")
     p.add_argument("-o", "--output", required=True, metavar="TRAJ.csv", help="CSV to write")
     p.add_argument(
-        "--dt", type=_positive_float, default=0.004, metavar="S", help="sample period (0.004)"
+        "--dt", type=positive_float, default=0.004, metavar="S", help="sample period (0.004)"
     )
     p.add_argument("--goal", metavar="q1,q2,...", help="new goal, one value per joint (rad)")
     p.add_argument("--start", metavar="q1,q2,...", help="new start y0, one value per joint")
-    p.add_argument("--tau", type=_positive_float, metavar="S", help="new duration tau in seconds")
+    p.add_argument("--tau", type=positive_float, metavar="S", help="new duration tau in seconds")
     p.add_argument(
         "--duration",
-        type=_positive_float,
+        type=positive_float,
         metavar="S",
         help="length of the rollout in seconds (default: tau)",
     )
@@ -165,19 +123,19 @@ def register(sub: argparse._SubParsersAction, root: argparse.ArgumentParser) -> 
     p.add_argument("--corrective", required=True, metavar="C.csv", help="corrective recording")
     p.add_argument(
         "--mark-time",
-        type=_finite_float,
+        type=finite_float,
         metavar="T",
         help="separation mark (s, corrective clock); omitted: a suggestion is used and printed",
     )
     p.add_argument(
         "--cut-time",
-        type=_finite_float,
+        type=finite_float,
         metavar="T2",
         help="keep the deficient motion up to the sample nearest T2 instead of the automatic cut",
     )
     p.add_argument(
         "--smoothing",
-        type=_nonneg_float,
+        type=nonneg_float,
         metavar="LAMBDA",
         help="smoothing weight lambda (default (0.2 s / sample period)^4)",
     )

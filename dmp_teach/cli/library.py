@@ -34,6 +34,7 @@ from dmp_teach.cli.common import (
     check_output,
     parse_floats,
     print_json,
+    read_json_file,
     write_text,
 )
 from dmp_teach.dmp import write_csv
@@ -470,18 +471,7 @@ def cmd_export(args: argparse.Namespace) -> int:
 def cmd_import(args: argparse.Namespace) -> int:
     """``library import FILE``."""
     path = Path(args.file).expanduser()
-    try:
-        text = path.read_text()
-    except FileNotFoundError:
-        raise DmpTeachError(f"no such file: {path}") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise DmpTeachError(f"cannot read {path}: {exc}") from exc
-    try:
-        doc = json.loads(text)
-    except json.JSONDecodeError as exc:
-        raise DmpTeachError(
-            f"{path} is not valid JSON (line {exc.lineno}, column {exc.colno}: {exc.msg})"
-        ) from exc
+    doc = read_json_file(path)
     name = args.name
     if name is None and not (isinstance(doc, dict) and "library" in doc):
         name = path.stem
