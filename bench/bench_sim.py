@@ -22,8 +22,9 @@ import mujoco
 import numpy as np
 from common import Row
 
-from dmp_teach.dmp import DMP, Trajectory, correct
+from dmp_teach.dmp import Trajectory
 from dmp_teach.sim import SimRobot, VirtualOperator
+from dmp_teach.workflow.scripted import engine_trial
 
 
 def _raw_rtf(robot: SimRobot, seconds: float) -> float:
@@ -50,24 +51,9 @@ def _reference(robot: SimRobot, seconds: float) -> Trajectory:
 
 def _trial(scenario: str, seed: int) -> tuple[float, bool]:
     t0 = time.perf_counter()
-    robot = SimRobot(scenario, seed=seed)
-    op = VirtualOperator(robot, seed=seed)
-    robot.reset(op.start_configuration())
-    robot.start_lead_through()
-    op.demonstrate()
-    demo = robot.stop_lead_through()
-    dmp = DMP.fit(demo.t, demo.y, joint_names=demo.joint_names)
-    robot.reset(op.start_configuration())
-    deficient = robot.execute(dmp.rollout(y0=robot.read_state().q))
-    failed = not robot.task_result().success
-    robot.start_lead_through()
-    mark = op.correct(deficient)
-    corrective = robot.stop_lead_through()
-    result = correct(deficient, corrective, float(corrective.t[mark]))
-    robot.reset(op.start_configuration())
-    robot.execute(result.dmp.rollout(y0=robot.read_state().q))
-    final = robot.task_result()
-    return time.perf_counter() - t0, failed and final.success and not final.collision
+    trial = engine_trial(scenario, seed)
+    ok = not trial.first.success and trial.last.success and not trial.last.collision
+    return time.perf_counter() - t0, ok
 
 
 def run(quick: bool) -> list[Row]:

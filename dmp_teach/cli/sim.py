@@ -108,29 +108,19 @@ def _viewer(robot: object) -> int:
 def _storyboard(args: argparse.Namespace) -> int:
     import mujoco
 
-    from dmp_teach.dmp import DMP, correct
-    from dmp_teach.sim import SimRobot, VirtualOperator
     from dmp_teach.sim.render import Camera, storyboard
+    from dmp_teach.workflow.scripted import engine_trial
 
     check_output(args.output, suffixes=(".png",), what="storyboard image")
     w, h = _size(args.size)
-    robot = SimRobot(args.scenario, seed=args.seed)
-    op = VirtualOperator(robot, seed=args.seed)
-    robot.reset(op.start_configuration())
-    robot.start_lead_through()
-    op.demonstrate()
-    demo = robot.stop_lead_through()
-    dmp = DMP.fit(demo.t, demo.y, joint_names=demo.joint_names)
-    robot.reset(op.start_configuration())
-    deficient = robot.execute(dmp.rollout(y0=robot.read_state().q))
-    first = robot.task_result()
-    robot.start_lead_through()
-    mark = op.correct(deficient)
-    corrective = robot.stop_lead_through()
-    result = correct(deficient, corrective, float(corrective.t[mark]))
-    robot.reset(op.start_configuration())
-    final = robot.execute(result.dmp.rollout(y0=robot.read_state().q))
-    last = robot.task_result()
+    trial = engine_trial(args.scenario, args.seed)
+    robot, deficient, corrective, final = (
+        trial.robot,
+        trial.deficient,
+        trial.corrective,
+        trial.final,
+    )
+    first, last, mark = trial.first, trial.last, trial.mark
     t_hit = first.details.get("first_collision_s")
     k_fail = deficient.nearest_sample(float(t_hit)) if isinstance(t_hit, float) else -1
     tips_d = robot.site_positions(deficient.y, "peg_tip")

@@ -21,6 +21,7 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
 
+from dmp_teach.dmp import DMP, CorrectionResult, Trajectory, correct
 from dmp_teach.errors import DmpTeachError, RenderingUnavailable
 from dmp_teach.robot import TaskResult
 from dmp_teach.workflow import machine as m
@@ -175,6 +176,56 @@ def run_trial(
     except DmpTeachError as exc:
         result.error = f"{type(exc).__name__}: {exc}"
     return result
+
+
+@dataclass
+class EngineTrial:
+    """One paper trial run on the engine directly (no session, no library).
+
+    ``first`` / ``last`` are the task checks of the deficient DMP's and the modified DMP's
+    executions; ``mark`` is the separation mark's sample index in ``corrective``.
+    """
+
+    robot: Any
+    demonstration: Trajectory
+    dmp: DMP
+    deficient: Trajectory
+    first: TaskResult
+    corrective: Trajectory
+    mark: int
+    result: CorrectionResult
+    final: Trajectory
+    last: TaskResult
+
+
+def engine_trial(scenario: str, seed: int) -> EngineTrial:
+    """The paper's trial with the simulation and the virtual operator, straight on the engine.
+
+    Deficient demonstration → ``DMP.fit`` → execution (should fail) → corrective demonstration
+    → ``correct`` → execution of the modified DMP. Used by ``dmp-teach sim storyboard``, the
+    simulation benchmark and the simulation's end-to-end test; the session-driven version is
+    :func:`run_trial`.
+    """
+    from dmp_teach.sim import SimRobot, VirtualOperator
+
+    robot = SimRobot(scenario, seed=seed)
+    op = VirtualOperator(robot, seed=seed)
+    robot.reset(op.start_configuration())
+    robot.start_lead_through()
+    op.demonstrate()
+    demo = robot.stop_lead_through()
+    dmp = DMP.fit(demo.t, demo.y, joint_names=demo.joint_names)
+    robot.reset(op.start_configuration())
+    deficient = robot.execute(dmp.rollout(y0=robot.read_state().q))
+    first = robot.task_result()
+    robot.start_lead_through()
+    mark = op.correct(deficient)
+    corrective = robot.stop_lead_through()
+    result = correct(deficient, corrective, float(corrective.t[mark]))
+    robot.reset(op.start_configuration())
+    final = robot.execute(result.dmp.rollout(y0=robot.read_state().q))
+    last = robot.task_result()
+    return EngineTrial(robot, demo, dmp, deficient, first, corrective, mark, result, final, last)
 
 
 def make_sim_session(

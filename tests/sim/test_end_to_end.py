@@ -6,38 +6,27 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from dmp_teach.dmp import DMP, correct
+from dmp_teach.dmp import DMP
 from dmp_teach.sim import SimRobot, VirtualOperator
+from dmp_teach.workflow.scripted import engine_trial
 
 
 @pytest.mark.parametrize(("scenario", "seed"), [("A", 11), ("B", 7)])
 def test_correction_turns_a_failing_dmp_into_a_successful_one(scenario: str, seed: int) -> None:
-    robot = SimRobot(scenario, seed=seed)
-    op = VirtualOperator(robot, seed=seed)
-    robot.reset(op.start_configuration())
-    robot.start_lead_through()
-    op.demonstrate()
-    demo = robot.stop_lead_through()
-    dmp = DMP.fit(demo.t, demo.y, joint_names=demo.joint_names)
-
-    robot.reset(op.start_configuration())
-    deficient = robot.execute(dmp.rollout(y0=robot.read_state().q))
-    first = robot.task_result()
+    trial = engine_trial(scenario, seed)
+    robot, deficient, corrective, final = (
+        trial.robot,
+        trial.deficient,
+        trial.corrective,
+        trial.final,
+    )
+    first, last, mark, result = trial.first, trial.last, trial.mark, trial.result
     assert not first.success
     assert first.collision  # A: the peg lands on the case top; B: it hits the middle button
     hit = "case_A_top" if scenario == "A" else "obstacle_mid"
     assert any(g.startswith(hit) for g in first.details["collision_geoms"])  # type: ignore[attr-defined]
-
-    robot.start_lead_through()
-    mark = op.correct(deficient)
-    corrective = robot.stop_lead_through()
     assert 0 < mark < corrective.n_samples - 100
-    result = correct(deficient, corrective, float(corrective.t[mark]))
     assert 0 < result.cut_index < deficient.n_samples - 1
-
-    robot.reset(op.start_configuration())
-    final = robot.execute(result.dmp.rollout(y0=robot.read_state().q))
-    last = robot.task_result()
     assert last.success and not last.collision, last.summary
     assert last.details["depth_m"] > 0.02  # type: ignore[operator]
     if scenario == "B":  # the corrected motion passes above the middle button
