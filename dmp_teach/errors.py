@@ -4,14 +4,30 @@ Every error that a *user* can cause (bad file, bad option, a trigger that is not
 DMP that would leave the joint limits, ...) is a :class:`DmpTeachError`. The CLI and the TUI turn
 these into one clear line for the user; any other exception is a bug and may show a traceback.
 
-Messages must name what is wrong and, where possible, how to fix it.
+Messages must name what is wrong and, where possible, how to fix it. The core (``dmp``,
+``storage``, ``sim``, ``workflow``) never names a CLI flag or a key: an error about one input
+names the API parameter in ``param`` (e.g. ``param="n_basis"``), and the CLI adds the flag that
+sets it (``--basis``) to the line it prints (:func:`dmp_teach.cli.explain_error`).
 """
 
 from __future__ import annotations
 
 
 class DmpTeachError(Exception):
-    """Base class of every user-facing dmp-teach error."""
+    """Base class of every user-facing dmp-teach error.
+
+    Parameters
+    ----------
+    message : str
+        One line for the user: what is wrong and how to fix it, in the core's words.
+    param : str, optional
+        The API parameter (keyword argument, record field) the error is about, e.g. ``"tau"``
+        or ``"db_path"``. A front end that sets it from an option of its own names that option.
+    """
+
+    def __init__(self, *args: object, param: str | None = None) -> None:
+        super().__init__(*args)
+        self.param = param
 
 
 class InvalidTrajectory(DmpTeachError, ValueError):

@@ -43,6 +43,45 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _command_parser(
+    parser: argparse.ArgumentParser, args: argparse.Namespace
+) -> argparse.ArgumentParser:
+    """The (sub)parser of the command ``args`` came from (``library set`` → its own parser)."""
+    while True:
+        subs = [a for a in parser._actions if isinstance(a, argparse._SubParsersAction)]
+        chosen = getattr(args, subs[0].dest, None) if subs and subs[0].dest else None
+        if not subs or chosen is None or chosen not in subs[0].choices:
+            return parser
+        parser = subs[0].choices[chosen]
+
+
+def flag_for(param: str, parser: argparse.ArgumentParser, args: argparse.Namespace) -> str | None:
+    """The option of the running command that sets API parameter ``param``, if it has one.
+
+    An option whose ``dest`` is the parameter's name matches; a command whose option has another
+    name declares it with ``set_defaults(param_flags={"n_basis": "--basis"})``.
+    """
+    declared = getattr(args, "param_flags", None) or {}
+    if param in declared:
+        return str(declared[param])
+    for action in _command_parser(parser, args)._actions:
+        if action.dest == param and action.option_strings:
+            return max(action.option_strings, key=len)
+    return None
+
+
+def explain_error(
+    exc: DmpTeachError, parser: argparse.ArgumentParser, args: argparse.Namespace
+) -> str:
+    """The line printed for ``exc``: its message, plus the option that sets ``exc.param``."""
+    text = str(exc)
+    param = getattr(exc, "param", None)
+    flag = flag_for(param, parser, args) if param else None
+    if flag and flag not in text:
+        text = f"{text} (option {flag})"
+    return text
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``dmp-teach`` console script."""
     parser = build_parser()
@@ -59,7 +98,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         return int(func(args) or 0)
     except DmpTeachError as exc:
-        print(f"dmp-teach: error: {exc}", file=sys.stderr)
+        print(f"dmp-teach: error: {explain_error(exc, parser, args)}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
         print("dmp-teach: interrupted", file=sys.stderr)

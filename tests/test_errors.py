@@ -1,0 +1,35 @@
+"""The core names API parameters; the CLI words them as its own options."""
+
+from __future__ import annotations
+
+import argparse
+
+from dmp_teach.cli import build_parser, explain_error, flag_for
+from dmp_teach.errors import DmpTeachError, InvalidParameters
+
+
+def _args(argv: list[str]) -> tuple[argparse.ArgumentParser, argparse.Namespace]:
+    parser = build_parser()
+    return parser, parser.parse_args(argv)
+
+
+def test_param_is_kept_and_optional() -> None:
+    assert DmpTeachError("plain").param is None
+    exc = InvalidParameters("tau must be positive", param="tau")
+    assert exc.param == "tau" and str(exc) == "tau must be positive"
+
+
+def test_flag_of_the_running_subcommand_is_named() -> None:
+    parser, args = _args(["rollout", "x.json", "-o", "y.csv", "--tau", "2"])
+    assert flag_for("tau", parser, args) == "--tau"
+    assert flag_for("no_such_parameter", parser, args) is None
+    line = explain_error(InvalidParameters("tau must be positive", param="tau"), parser, args)
+    assert line == "tau must be positive (option --tau)"
+
+
+def test_declared_alias_and_no_duplicate_flag() -> None:
+    parser, args = _args(["rollout", "x.json", "-o", "y.csv"])
+    args.param_flags = {"n_basis": "--basis"}
+    assert flag_for("n_basis", parser, args) == "--basis"
+    exc = InvalidParameters("bad --basis value", param="n_basis")
+    assert explain_error(exc, parser, args) == "bad --basis value"
