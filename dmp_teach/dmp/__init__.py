@@ -2,7 +2,10 @@
 
 Public names (stable): :class:`DMP`, :class:`DMPStepper`, :class:`Trajectory`, :func:`correct`,
 :class:`CorrectionResult`, :class:`MarkSuggestion`, :func:`suggest_mark`, :func:`read_csv`,
-:func:`write_csv`, :func:`trim_rest` and :class:`RestTrim`. The formulation is documented in
+:func:`write_csv`, :func:`trim_rest`, :class:`RestTrim` and the formulation registry
+(:func:`register_formulation`, :func:`get_formulation`, :func:`load_primitive`,
+:func:`fit_primitive`, :class:`Formulation`, :class:`Primitive`; see
+:mod:`dmp_teach.dmp.formulations`). The formulation is documented in
 :mod:`dmp_teach.dmp.model`, the correction in :mod:`dmp_teach.dmp.correction`, the smoothing
 differentiator in :mod:`dmp_teach.dmp.smoothing`, the rest trimming in
 :mod:`dmp_teach.dmp.rest`, the file formats in ``docs/formats.md``.
@@ -18,11 +21,23 @@ from dmp_teach.dmp.correction import (
     suggest_mark,
 )
 from dmp_teach.dmp.csvio import read_csv, write_csv
+from dmp_teach.dmp.formulations import (
+    DEFAULT_FORMULATION,
+    Formulation,
+    Primitive,
+    fit_primitive,
+    formulation_ids,
+    get_formulation,
+    load_primitive,
+    register_formulation,
+    unregister_formulation,
+)
 from dmp_teach.dmp.model import DMP, FORMAT, FORMAT_VERSION, FORMULATION, DMPStepper
 from dmp_teach.dmp.rest import RestTrim, trim_rest
 from dmp_teach.dmp.trajectory import TRAJECTORY_KINDS, Trajectory, TrajectoryKind
 
 __all__ = [
+    "DEFAULT_FORMULATION",
     "DMP",
     "FORMAT",
     "FORMAT_VERSION",
@@ -30,16 +45,24 @@ __all__ = [
     "TRAJECTORY_KINDS",
     "CorrectionResult",
     "DMPStepper",
+    "Formulation",
     "MarkSuggestion",
+    "Primitive",
     "RestTrim",
     "Trajectory",
     "TrajectoryKind",
     "correct",
     "default_lam",
+    "fit_primitive",
+    "formulation_ids",
+    "get_formulation",
+    "load_primitive",
     "read_csv",
+    "register_formulation",
     "smooth_junction",
     "smooth_junction_osqp",
     "suggest_mark",
     "trim_rest",
+    "unregister_formulation",
     "write_csv",
 ]

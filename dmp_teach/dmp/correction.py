@@ -85,7 +85,7 @@ from scipy.interpolate import CubicSpline
 from scipy.spatial import cKDTree
 
 from dmp_teach.dmp._blas import one_blas_thread
-from dmp_teach.dmp.model import DMP
+from dmp_teach.dmp.formulations import DEFAULT_FORMULATION, Primitive, fit_primitive
 from dmp_teach.dmp.smoothing import is_uniform
 from dmp_teach.dmp.trajectory import Trajectory
 from dmp_teach.errors import CorrectionError, InvalidParameters
@@ -649,8 +649,8 @@ class CorrectionResult:
 
     Attributes
     ----------
-    dmp : DMP
-        The modified DMP, fitted to ``merged``.
+    dmp : Primitive
+        The modified DMP, fitted to ``merged`` (by the formulation ``correct()`` was given).
     merged : Trajectory
         kind ``"merged"``: ``y_m`` then ``y_cr[1:]``, shape (M + L_r, n_dims).
     cut_index : int
@@ -685,7 +685,7 @@ class CorrectionResult:
         With limits: OSQP ``iterations``, ``refinements``, ``converged``, ``status``.
     """
 
-    dmp: DMP
+    dmp: Primitive
     merged: Trajectory
     cut_index: int
     auto_cut_index: int
@@ -778,6 +778,7 @@ def correct(
     velocity_limits: ArrayLike | None = None,
     max_gap: float = DEFAULT_MAX_GAP,
     solver: Solver = "auto",
+    formulation: str | None = None,
     **fit_options: Any,
 ) -> CorrectionResult:
     """Interpret a corrective demonstration and fit the modified DMP (module docstring).
@@ -808,8 +809,13 @@ def correct(
         ``"auto"``: direct banded solve, OSQP only for joints whose direct solution violates
         a limit; ``"osqp"``: OSQP for every joint when limits are given; ``"direct"``: no
         limits allowed.
+    formulation : str, optional
+        Id of the registered formulation (:mod:`dmp_teach.dmp.formulations`) the merged
+        trajectory is refitted with; default the paper's joint-space DMP. Pass the deficient
+        DMP's ``formulation`` to keep it.
     **fit_options
-        Passed to :meth:`DMP.fit_trajectory` (``n_basis``, ``method``, gains, ...).
+        Passed to that formulation's ``fit`` (for the paper's DMP: ``n_basis``, ``method``,
+        gains, ... of :meth:`DMP.fit_trajectory`).
 
     Returns
     -------
@@ -932,8 +938,10 @@ def correct(
     t_d = deficient.t[: cut + 1]
     merged_t = np.concatenate([t_d, t_d[-1] + h * np.arange(1, y_cr.shape[0])])
     merged = Trajectory(merged_t, merged_y, deficient.joint_names, "merged")
-    fit_options.setdefault("compute_rmse", False)
-    dmp = DMP.fit_trajectory(merged, **fit_options)
+    formulation = formulation or DEFAULT_FORMULATION
+    if formulation == DEFAULT_FORMULATION:
+        fit_options.setdefault("compute_rmse", False)
+    dmp = fit_primitive(merged, formulation, **fit_options)
     t_fit = time.perf_counter()
     return CorrectionResult(
         dmp=dmp,

@@ -100,7 +100,7 @@ import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field, replace
 from functools import lru_cache
-from typing import Any, Literal
+from typing import Any, ClassVar, Literal
 
 import numpy as np
 import scipy.linalg
@@ -389,6 +389,10 @@ class DMP:
     amplitude: FloatArray = field(default_factory=lambda: np.zeros(0))
     fit_info: Mapping[str, Any] = field(default_factory=dict)
 
+    FORMULATION_ID: ClassVar[str] = FORMULATION
+    """The id written by :meth:`to_dict` and required by :meth:`from_dict` (a subclass that
+    changes the equations registers itself under its own id)."""
+
     def __post_init__(self) -> None:
         w = np.array(self.weights, dtype=float)
         if w.ndim == 1:
@@ -451,7 +455,7 @@ class DMP:
     @property
     def formulation(self) -> str:
         """The formulation id (see module docstring)."""
-        return FORMULATION
+        return self.FORMULATION_ID
 
     # ---------------------------------------------------------------- fitting
 
@@ -797,7 +801,8 @@ class DMP:
         """Human-readable parameters (the paper's DMP class could display its parameters)."""
         info = dict(self.fit_info)
         lines = [
-            f"DMP ({FORMULATION}): {self.n_dims} joints, {self.n_basis} Gaussian bases per joint",
+            f"DMP ({self.formulation}): {self.n_dims} joints, "
+            f"{self.n_basis} Gaussian bases per joint",
             f"  tau     = {self.tau:.6g} s (movement duration)",
             f"  gains   : alpha_z = {self.alpha_z:.6g}, beta_z = {self.beta_z:.6g}, "
             f"alpha_x = {self.alpha_x:.6g} (phase at t = tau: {math.exp(-self.alpha_x):.3g})",
@@ -833,7 +838,7 @@ class DMP:
         return {
             "format": FORMAT,
             "version": FORMAT_VERSION,
-            "formulation": FORMULATION,
+            "formulation": self.FORMULATION_ID,
             "joint_names": list(self.joint_names),
             "tau": float(self.tau),
             "goal": self.goal.tolist(),
@@ -874,9 +879,10 @@ class DMP:
             )
         if version < 1:
             raise InvalidParameters(f"field 'version' must be >= 1, got {version}")
-        if d.get("formulation") != FORMULATION:
+        if d.get("formulation") != cls.FORMULATION_ID:
             raise InvalidParameters(
-                f"field 'formulation' must be {FORMULATION!r}, got {d.get('formulation')!r}"
+                f"field 'formulation' must be {cls.FORMULATION_ID!r}, got {d.get('formulation')!r}",
+                param="formulation",
             )
 
         def get(name: str) -> Any:

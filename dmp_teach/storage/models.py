@@ -38,12 +38,18 @@ from pydantic import (
     PlainValidator,
     ValidationError,
     WithJsonSchema,
+    field_validator,
     model_validator,
 )
 
-from dmp_teach.dmp.model import DMP
+from dmp_teach.dmp.formulations import (
+    DEFAULT_FORMULATION,
+    Primitive,
+    get_formulation,
+    load_primitive,
+)
 from dmp_teach.dmp.trajectory import TRAJECTORY_KINDS, Trajectory, TrajectoryKind
-from dmp_teach.errors import InvalidRecord
+from dmp_teach.errors import DmpTeachError, InvalidRecord
 
 FloatArray = NDArray[np.float64]
 
@@ -165,7 +171,7 @@ class DmpParameters(_Record):
 
     format: Literal["dmp-teach/dmp"] = "dmp-teach/dmp"
     version: Literal[1] = 1
-    formulation: Literal["ijspeert2013-goal-scaled"] = "ijspeert2013-goal-scaled"
+    formulation: str = DEFAULT_FORMULATION
     joint_names: tuple[str, ...]
     tau: float = Field(gt=0, allow_inf_nan=False)
     goal: Vector
@@ -190,40 +196,24 @@ class DmpParameters(_Record):
         "amplitude",
     )
 
+    @field_validator("formulation")
+    @classmethod
+    def _registered_formulation(cls, value: str) -> str:
+        # the registry of dmp_teach.dmp.formulations decides which ids exist (not a Literal)
+        try:
+            get_formulation(value)
+        except DmpTeachError as exc:
+            raise ValueError(str(exc)) from exc
+        return value
+
     @model_validator(mode="after")
     def _check_shapes(self) -> DmpParameters:
-        n_dims, n_basis = self.weights.shape
-        problems = []
-        if n_dims < 1 or n_basis < 1:
-            problems.append(
-                f"weights: needs at least one joint and one basis, got {n_dims}x{n_basis}"
-            )
-        for name in ("goal", "y0", "amplitude"):
-            if getattr(self, name).shape != (n_dims,):
-                problems.append(
-                    f"{name}: has {getattr(self, name).shape[0]} values but weights has "
-                    f"{n_dims} rows (one per joint)"
-                )
-        for name in ("centers", "widths"):
-            if getattr(self, name).shape != (n_basis,):
-                problems.append(
-                    f"{name}: has {getattr(self, name).shape[0]} values but weights has "
-                    f"{n_basis} columns (one per basis)"
-                )
-        if len(self.joint_names) != n_dims:
-            problems.append(f"joint_names: {len(self.joint_names)} names for {n_dims} joints")
-        elif len(set(self.joint_names)) != n_dims:
-            problems.append(f"joint_names: names must be unique, got {list(self.joint_names)}")
-        if np.any(self.widths <= 0):
-            problems.append("widths: must all be > 0")
-        if len(self.scaling) != n_dims:
-            problems.append(f"scaling: {len(self.scaling)} entries for {n_dims} joints")
-        else:
-            for name, mode, amp in zip(
-                self.joint_names, self.scaling, self.amplitude, strict=False
-            ):
-                if mode == "fixed" and not amp > 0:
-                    problems.append(f"amplitude: must be > 0 for fixed-scaling joint {name}")
+        # the formulation validates its own parameters (shapes, bounds): one validator, shared
+        # with DMP.from_dict, so storage accepts exactly what the DMP engine accepts
+        document: dict[str, Any] = {name: getattr(self, name) for name in type(self).model_fields}
+        document["joint_names"] = list(self.joint_names)
+        document["scaling"] = list(self.scaling)
+        problems = get_formulation(self.formulation).check(document)
         if problems:
             raise ValueError("; ".join(problems))
         return self
@@ -295,9 +285,10 @@ class DmpRecord(_Record):
         """True while the record is in the trash."""
         return self.deleted_at is not None
 
-    def to_dmp(self) -> DMP:
-        """The :class:`dmp_teach.dmp.DMP` (rolls out bit-identically to the saved one)."""
-        return DMP.from_dict(self.parameters.to_dmp_dict())
+    def to_dmp(self) -> Primitive:
+        """The primitive of the record's formulation (a :class:`dmp_teach.dmp.DMP` for the
+        paper's), through the formulation registry; rolls out bit-identically to the saved one."""
+        return load_primitive(self.parameters.to_dmp_dict())
 
     def summary(self) -> DmpSummary:
         """This record without its arrays."""

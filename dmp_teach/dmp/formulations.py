@@ -1,0 +1,200 @@
+"""The registry of movement-primitive formulations, keyed by the formulation id that is stored.
+
+Every persisted primitive document (``DMP.to_dict()``, a library record, an exported file)
+carries a ``"formulation"`` id. This module maps that id to what the rest of dmp-teach needs to
+handle the primitive without knowing its equations:
+
+* ``fit(traj, **options)`` — a primitive fitted to a :class:`~dmp_teach.dmp.Trajectory`
+  (``correct()`` refits the merged trajectory through it);
+* ``from_dict(document)`` — the primitive back from its document (storage's ``to_dmp()``);
+* ``check(document)`` — the problems of a document's parameters, as ``"field: what"``
+  strings (an empty list: valid). Storage validates every stored and imported record with it.
+
+The fitted object satisfies :class:`Primitive` (rollout, stepper, ``to_dict``, ``tau``, ``goal``
+...). The joint-space DMP of the paper (:mod:`dmp_teach.dmp.model`) is registered here under
+:data:`~dmp_teach.dmp.model.FORMULATION`; a new formulation (e.g. a Cartesian DMP with
+quaternions) is one module that calls :func:`register_formulation` when imported, and is
+imported by ``dmp_teach/dmp/__init__.py``.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass
+from typing import Any, Protocol, runtime_checkable
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from dmp_teach.dmp.model import DMP, FORMULATION
+from dmp_teach.dmp.trajectory import Trajectory
+from dmp_teach.errors import InvalidParameters
+
+__all__ = [
+    "DEFAULT_FORMULATION",
+    "Formulation",
+    "Primitive",
+    "fit_primitive",
+    "formulation_ids",
+    "get_formulation",
+    "load_primitive",
+    "register_formulation",
+    "unregister_formulation",
+]
+
+DEFAULT_FORMULATION = FORMULATION
+"""The formulation ``fit`` and ``correct()`` use unless told otherwise."""
+
+
+@runtime_checkable
+class Primitive(Protocol):
+    """What the workflow, storage and the front ends use of a fitted primitive.
+
+    Shapes: ``goal``, ``y0`` ``(n_dims,)``; ``rollout(...)`` returns a
+    :class:`~dmp_teach.dmp.Trajectory` of shape ``(n, n_dims)``.
+    """
+
+    @property
+    def formulation(self) -> str: ...
+
+    @property
+    def n_dims(self) -> int: ...
+
+    @property
+    def n_basis(self) -> int: ...
+
+    @property
+    def tau(self) -> float: ...
+
+    @property
+    def goal(self) -> NDArray[np.float64]: ...
+
+    @property
+    def y0(self) -> NDArray[np.float64]: ...
+
+    @property
+    def joint_names(self) -> tuple[str, ...]: ...
+
+    @property
+    def fit_info(self) -> Mapping[str, Any]: ...
+
+    def rollout(
+        self,
+        dt: float = ...,
+        goal: ArrayLike | None = ...,
+        y0: ArrayLike | None = ...,
+        tau: float | None = ...,
+        *,
+        duration: float | None = ...,
+    ) -> Trajectory: ...
+
+    def with_goal(self, goal: ArrayLike) -> Primitive: ...
+
+    def with_tau(self, tau: float) -> Primitive: ...
+
+    def to_dict(self) -> dict[str, Any]: ...
+
+    def summary(self) -> str: ...
+
+
+@dataclass(frozen=True)
+class Formulation:
+    """One registered formulation.
+
+    Attributes
+    ----------
+    id : str
+        The id stored in every document of this formulation.
+    fit : callable
+        ``fit(traj, **options) -> Primitive``.
+    from_dict : callable
+        ``from_dict(document) -> Primitive``; raises
+        :class:`~dmp_teach.errors.InvalidParameters` naming the bad field.
+    check : callable
+        ``check(document) -> list[str]``: problems of the document's parameters
+        (``"weights: must be finite"``); empty when valid.
+    description : str
+        One line for people (``library show``, docs).
+    """
+
+    id: str
+    fit: Callable[..., Primitive]
+    from_dict: Callable[[Mapping[str, Any]], Primitive]
+    check: Callable[[Mapping[str, Any]], list[str]]
+    description: str = ""
+
+
+_REGISTRY: dict[str, Formulation] = {}
+
+
+def register_formulation(formulation: Formulation, *, replace: bool = False) -> None:
+    """Add ``formulation`` to the registry (``replace=True`` to overwrite an existing id)."""
+    if not isinstance(formulation.id, str) or not formulation.id:
+        raise InvalidParameters("a formulation id must be a non-empty string", param="id")
+    if formulation.id in _REGISTRY and not replace:
+        raise InvalidParameters(
+            f"formulation {formulation.id!r} is already registered", param="formulation"
+        )
+    _REGISTRY[formulation.id] = formulation
+
+
+def unregister_formulation(formulation_id: str) -> None:
+    """Remove a formulation (tests that register their own use it to clean up)."""
+    if formulation_id == DEFAULT_FORMULATION:
+        raise InvalidParameters("the default formulation cannot be unregistered")
+    _REGISTRY.pop(formulation_id, None)
+
+
+def formulation_ids() -> tuple[str, ...]:
+    """The registered ids, in registration order."""
+    return tuple(_REGISTRY)
+
+
+def get_formulation(formulation_id: object) -> Formulation:
+    """The registered formulation with this id.
+
+    Raises
+    ------
+    InvalidParameters
+        (``param="formulation"``) naming the registered ids when there is none.
+    """
+    found = _REGISTRY.get(formulation_id) if isinstance(formulation_id, str) else None
+    if found is None:
+        known = ", ".join(repr(k) for k in _REGISTRY)
+        raise InvalidParameters(
+            f"unknown DMP formulation {formulation_id!r} (this dmp-teach knows {known})",
+            param="formulation",
+        )
+    return found
+
+
+def load_primitive(document: Mapping[str, Any]) -> Primitive:
+    """The primitive of a document, by its ``"formulation"`` id (see :func:`get_formulation`)."""
+    if not isinstance(document, Mapping):
+        raise InvalidParameters(f"a DMP must be a JSON object, got {type(document).__name__}")
+    return get_formulation(document.get("formulation")).from_dict(document)
+
+
+def fit_primitive(traj: Trajectory, formulation: str | None = None, **options: Any) -> Primitive:
+    """Fit ``traj`` (shape ``(N, n_dims)``) with a registered formulation (default
+    :data:`DEFAULT_FORMULATION`); ``options`` go to its ``fit``."""
+    return get_formulation(formulation or DEFAULT_FORMULATION).fit(traj, **options)
+
+
+def _check_joint_dmp(document: Mapping[str, Any]) -> list[str]:
+    try:
+        DMP.from_dict(document)
+    except InvalidParameters as exc:
+        return [str(exc)]
+    return []
+
+
+register_formulation(
+    Formulation(
+        id=FORMULATION,
+        fit=DMP.fit_trajectory,
+        from_dict=DMP.from_dict,
+        check=_check_joint_dmp,
+        description="joint-space discrete DMP of Karlsson et al. 2017 (Ijspeert et al. 2013)",
+    )
+)
