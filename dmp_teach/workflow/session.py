@@ -19,13 +19,14 @@ from dmp_teach.errors import (
     CorrectionError,
     DmpTeachError,
     InvalidTransition,
-    RecordNotFound,
     RobotError,
 )
 from dmp_teach.robot import JointState, Robot, SupportsTaskCheck, TaskResult
 from dmp_teach.workflow import events as ev
 from dmp_teach.workflow import machine as m
+from dmp_teach.workflow.automatic import create_dmp, modify
 from dmp_teach.workflow.limits import check_limits
+from dmp_teach.workflow.recovery import restore
 from dmp_teach.workflow.store import SessionStore
 
 Listener = Callable[[ev.Event], None]
@@ -188,7 +189,7 @@ class TeachingSession:
         if listener is not None:
             session.add_listener(listener)
         session.session_id = record.id
-        session._restore(record)
+        restore(session, record)
         return session
 
     # -- listeners ------------------------------------------------------------------------
@@ -420,7 +421,7 @@ class TeachingSession:
         self.demonstration = recording
         self.demonstration_id = self._save_recording(recording, "demonstration")
         self._fire("finish_demonstration", trajectory_id=self.demonstration_id)
-        self._create_dmp()
+        create_dmp(self)
         return self.state
 
     def evaluate(self) -> str:
@@ -567,7 +568,7 @@ class TeachingSession:
         if self.mark_sample is not None:
             self.mark_time = float(recording.t[min(self.mark_sample, recording.n_samples - 1)])
         self._fire("finish_correction", trajectory_id=self.corrective_id)
-        self._modify()
+        modify(self)
         return self.state
 
     def undo(self) -> str:
@@ -650,126 +651,6 @@ class TeachingSession:
         return self.state
 
     # -- automatic steps ------------------------------------------------------------------
-
-    def _create_dmp(self) -> None:
-        from dmp_teach.dmp import DMP
-
-        assert self.demonstration is not None
-        with self._automatic("creating the DMP"):
-            demonstration = self._trimmed(self.demonstration, "the demonstration")
-            t0 = time.perf_counter()
-            dmp = DMP.fit_trajectory(demonstration, **self.options.fit_options)
-            self.timings["fit"] = time.perf_counter() - t0
-            record = self._store.add_dmp(
-                dmp,
-                origin="demonstration",
-                parent_id=None,
-                robot=self.robot,
-                scenario=self.options.scenario,
-                note=self.options.operator_note,
-                demonstration_id=self.demonstration_id,
-            )
-            self._set_dmp(record, dmp)
-            self._fire("fitted", dmp_id=self.dmp_id, fit_ms=1e3 * self.timings["fit"])
-            self._emit(ev.DmpChanged(self.dmp_id, "demonstration"))
-            self._log(
-                f"DMP {self.dmp_id} created from demonstration {self.demonstration_id} "
-                f"in {1e3 * self.timings['fit']:.1f} ms"
-            )
-
-    def _modify(self) -> None:
-        from dmp_teach.dmp import correct
-
-        deficient = self.deficient
-        corrective = self.corrective
-        assert deficient is not None and corrective is not None
-        assert self.mark_sample is not None and self.mark_time is not None
-        with self._automatic("modifying the DMP"):
-            if self.mark_sample >= corrective.n_samples - 1:
-                raise CorrectionError(
-                    f"the separation mark (sample {self.mark_sample}) is at the end of the "
-                    f"corrective recording ({corrective.n_samples} samples); mark where the "
-                    "motion was still good, before demonstrating the right ending"
-                )
-            kwargs: dict[str, Any] = {}
-            if self.options.lam is not None:
-                kwargs["lam"] = self.options.lam
-            if self.options.correction_limits:
-                limits = self.robot.limits
-                kwargs["position_limits"] = (
-                    np.asarray(limits.lower, float),
-                    np.asarray(limits.upper, float),
-                )
-                kwargs["velocity_limits"] = np.asarray(limits.velocity, float)
-            kwargs.update(self.options.fit_options)
-            if self.options.trim_rest:  # only the tail: the mark's sample index stays valid
-                tail = self._trimmed(
-                    corrective.slice(self.mark_sample),
-                    "the corrective demonstration (after the mark)",
-                    start=False,
-                )
-                corrective = corrective.slice(0, self.mark_sample + tail.n_samples)
-            t0 = time.perf_counter()
-            result = correct(deficient, corrective, self.mark_time, **kwargs)
-            modify_s = time.perf_counter() - t0
-            self.timings["modify"] = modify_s
-            parent_id = self.dmp_id
-            assert parent_id is not None
-            record = self._store.add_dmp(
-                result.dmp,
-                origin="correction",
-                parent_id=parent_id,
-                robot=self.robot,
-                scenario=self.options.scenario,
-                note=self.options.operator_note,
-            )
-            merged_id = self._store.add_trajectory(result.merged.with_kind("merged"), record.id)
-            limits_used = None
-            if self.options.correction_limits:
-                lim = self.robot.limits
-                limits_used = {
-                    "position_lower": np.asarray(lim.lower, float).tolist(),
-                    "position_upper": np.asarray(lim.upper, float).tolist(),
-                    "velocity": np.asarray(lim.velocity, float).tolist(),
-                }
-            assert self.deficient_id is not None and self.corrective_id is not None
-            self.correction_id = self._store.add_correction(
-                parent_dmp_id=parent_id,
-                deficient_id=self.deficient_id,
-                corrective_id=self.corrective_id,
-                mark_time=self.mark_time,
-                mark_sample=self.mark_sample,
-                auto_cut=int(result.auto_cut_index),
-                final_cut=int(result.cut_index),
-                lam=float(result.lam),
-                limits=limits_used,
-                result_dmp_id=record.id,
-                merged_id=merged_id,
-            )
-            self.correction = result
-            self._set_dmp(record, result.dmp)
-            self._fire(
-                "modified",
-                dmp_id=self.dmp_id,
-                correction_id=self.correction_id,
-                modify_ms=1e3 * modify_s,
-            )
-            self._emit(
-                ev.CorrectionResult(
-                    self.correction_id,
-                    record.id,
-                    parent_id,
-                    int(result.cut_index),
-                    int(result.mark_index),
-                    1e3 * modify_s,
-                )
-            )
-            self._emit(ev.DmpChanged(self.dmp_id, "correction"))
-            self._log(
-                f"DMP {self.dmp_id} made from DMP {parent_id}: kept the executed motion up to "
-                f"sample {int(result.cut_index)}, the correction from sample "
-                f"{int(result.mark_index)}, in {1e3 * modify_s:.1f} ms"
-            )
 
     # -- helpers --------------------------------------------------------------------------
 
@@ -869,6 +750,11 @@ class TeachingSession:
         verdict = "success" if self.proposed_success else "failure"
         return f"{head}; task check proposes {verdict}: {self.task_result.summary}"
 
+    def _set_no_dmp(self) -> None:
+        self.dmp = None
+        self.dmp_id = None
+        self.dmp_parent_id = None
+
     # -- persistence ----------------------------------------------------------------------
 
     def _snapshot(self) -> dict[str, Any]:
@@ -895,116 +781,6 @@ class TeachingSession:
                 "last_error": self.last_error,
             },
         }
-
-    def _restore(self, record: Any) -> None:
-        saved_state = str(record.state)
-        try:
-            self._load_records(record)
-            state, note, redo = self._recovery(saved_state)
-        except RecordNotFound as exc:
-            # a record the session worked on was deleted (e.g. `library delete`) since it last
-            # ran: start from idle rather than refuse to open
-            self._set_no_dmp()
-            self._clear_evaluation()
-            self._clear_correction()
-            self.demonstration, self.demonstration_id = None, None
-            state, redo = m.IDLE, None
-            note = f"could not continue the last session ({exc}); starting from idle"
-        self.resume_note = note
-        self._machine.set_state(state, model=self._model)
-        self._store.save(
-            self.session_id, self._snapshot(), "resume", saved_state, self.state, {"note": note}
-        )
-        self._emit(ev.StateChanged(saved_state, self.state, "resume"))
-        self._log(note, "warning" if state != saved_state else "info")
-        if redo == "fit":
-            self._create_dmp()
-        elif redo == "modify":
-            self._modify()
-
-    def _set_no_dmp(self) -> None:
-        self.dmp = None
-        self.dmp_id = None
-        self.dmp_parent_id = None
-
-    def _load_records(self, record: Any) -> None:
-        """Load the records a saved session works on (:class:`RecordNotFound` if one is gone)."""
-        ids: dict[str, int | None] = dict(record.ids)
-        data: dict[str, Any] = dict(record.data)
-        if ids.get("current_dmp_id") is not None:
-            self._load_dmp(int(ids["current_dmp_id"]))  # type: ignore[arg-type]
-        if ids.get("demonstration_id") is not None:
-            self.demonstration_id = int(ids["demonstration_id"])  # type: ignore[arg-type]
-            self.demonstration = self._store.get_trajectory(self.demonstration_id)
-        if ids.get("evaluation_id") is not None:
-            self.evaluation_id = int(ids["evaluation_id"])  # type: ignore[arg-type]
-            self.evaluation = self._store.get_trajectory(self.evaluation_id)
-            task = data.get("task") or {}
-            if "success" in task:
-                self.task_result = TaskResult(
-                    success=bool(task["success"]),
-                    collision=bool(task.get("collision", False)),
-                    stuck=bool(task.get("stuck", False)),
-                    summary=str(task.get("summary", "")),
-                )
-            self.evaluation_stopped = bool(task.get("stopped", False))
-            proposed = data.get("proposed_success")
-            self.proposed_success = None if proposed is None else bool(proposed)
-        if ids.get("deficient_id") is not None:
-            self.deficient_id = int(ids["deficient_id"])  # type: ignore[arg-type]
-            self.deficient = self._store.get_trajectory(self.deficient_id)
-        if ids.get("corrective_id") is not None:
-            self.corrective_id = int(ids["corrective_id"])  # type: ignore[arg-type]
-            self.corrective = self._store.get_trajectory(self.corrective_id)
-        if ids.get("correction_id") is not None:
-            self.correction_id = int(ids["correction_id"])  # type: ignore[arg-type]
-        mark = self._store.mark_of(record)
-        if mark is not None:
-            self.mark_sample, self.mark_time = mark
-        self.last_error = data.get("last_error")
-
-    def _recovery(self, saved: str) -> tuple[str, str, str | None]:
-        back = m.READY if self.dmp is not None else m.IDLE
-        if saved == m.DEMONSTRATING:
-            return (
-                back,
-                "the demonstration being recorded when dmp-teach stopped was lost (it was "
-                f"never finished, so never saved or used); back to '{back}'",
-                None,
-            )
-        if saved == m.CORRECTING:
-            self._clear_correction()
-            if self.evaluation is None:
-                return back, f"the corrective demonstration was lost; back to '{back}'", None
-            return (
-                m.AWAITING_VERDICT,
-                "the corrective demonstration being recorded when dmp-teach stopped was lost "
-                "(never finished, so never saved or used); back to 'awaiting_verdict': press r "
-                "to start the correction again",
-                None,
-            )
-        if saved == m.EVALUATING:
-            self._clear_evaluation()
-            return (
-                back,
-                f"the evaluation was interrupted when dmp-teach stopped; back to '{back}': "
-                "press e to evaluate again",
-                None,
-            )
-        if saved == m.CREATING_DMP:
-            if self.demonstration is None:
-                return back, f"the demonstration to fit is missing; back to '{back}'", None
-            return m.CREATING_DMP, "resuming: fitting the saved demonstration again", "fit"
-        if saved == m.MODIFYING:
-            if self.corrective is None or self.deficient is None or self.mark_sample is None:
-                self._clear_correction()
-                return back, f"the correction to apply is incomplete; back to '{back}'", None
-            return m.MODIFYING, "resuming: applying the saved correction again", "modify"
-        if saved not in m.STATES:
-            return back, f"unknown saved state {saved!r}; back to '{back}'", None
-        if saved in (m.AWAITING_VERDICT,) and self.evaluation is None:
-            return back, f"the evaluation to judge is missing; back to '{back}'", None
-        return saved, f"resumed session {self.session_id} in '{saved}'", None
 
 
 def _float_or_none(value: Any) -> float | None:

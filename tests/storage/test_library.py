@@ -17,6 +17,7 @@ from hypothesis import strategies as st
 from dmp_teach.errors import InvalidParameters, InvalidRecord, RecordNotFound, StorageError
 from dmp_teach.storage import Library, default_library_path
 from dmp_teach.storage import library as library_module
+from dmp_teach.storage import schema as schema_module
 from dmp_teach.storage.models import DmpContext, PendingMark
 
 from .conftest import dmp_doc, trajectory
@@ -351,8 +352,8 @@ def test_migration_runs_in_one_transaction_with_backup(
         conn.execute("ALTER TABLE dmps ADD COLUMN rating INTEGER")
         raise RuntimeError("migration bug")
 
-    monkeypatch.setattr(library_module, "SCHEMA_VERSION", 2)
-    monkeypatch.setattr(library_module, "MIGRATIONS", {1: broken})
+    monkeypatch.setattr(schema_module, "SCHEMA_VERSION", 2)
+    monkeypatch.setattr(schema_module, "MIGRATIONS", {1: broken})
     with pytest.raises(RuntimeError):
         Library.open(db_path)
     with sqlite3.connect(db_path) as raw:
@@ -363,12 +364,12 @@ def test_migration_runs_in_one_transaction_with_backup(
     def add_rating(conn: sqlite3.Connection) -> None:
         conn.execute("ALTER TABLE dmps ADD COLUMN rating INTEGER NOT NULL DEFAULT 0")
 
-    monkeypatch.setattr(library_module, "MIGRATIONS", {1: add_rating})
+    monkeypatch.setattr(schema_module, "MIGRATIONS", {1: add_rating})
     with Library.open(db_path) as lib:
         assert lib.schema_version == 2
         assert lib.get_dmp(1).name == "old"
     assert Path(f"{db_path}.v1.bak").exists()
-    monkeypatch.setattr(library_module, "SCHEMA_VERSION", 1)
+    monkeypatch.setattr(schema_module, "SCHEMA_VERSION", 1)
     with pytest.raises(StorageError, match="newer"):
         Library.open(db_path)
 
@@ -474,7 +475,7 @@ def test_uncreatable_library_is_a_storage_error(
     def refuse(*args: object, **kwargs: object) -> sqlite3.Connection:
         raise sqlite3.OperationalError("unable to open database file")
 
-    monkeypatch.setattr(library_module.sqlite3, "connect", refuse)
+    monkeypatch.setattr(sqlite3, "connect", refuse)
     with pytest.raises(StorageError, match=r"cannot create library .* writable"):
         Library.open(tmp_path / "x.sqlite3")  # was a raw sqlite3.OperationalError
     assert list(tmp_path.iterdir()) == []

@@ -1,0 +1,397 @@
+"""Opening, checking, creating and migrating a library file, and its transactions.
+
+:class:`LibraryConnection` is the base of :class:`dmp_teach.storage.Library`; the crash-safety
+rules are in :mod:`dmp_teach.storage.library`.
+"""
+
+from __future__ import annotations
+
+import os
+import sqlite3
+import threading
+from collections.abc import Iterator
+from contextlib import contextmanager, suppress
+from pathlib import Path
+from typing import Any, Self
+from urllib.request import pathname2url
+
+from dmp_teach.errors import RecordNotFound, StorageError
+from dmp_teach.storage import schema as _schema
+from dmp_teach.storage.models import (
+    utcnow,
+)
+from dmp_teach.storage.schema import (
+    _SCHEMA_V1,
+    _SQLITE_MAGIC,
+    APPLICATION_ID,
+    APPLICATION_NAME,
+    DB_ENV_VAR,
+    DEFAULT_TIMEOUT,
+    _is_busy,
+    _overflow_error,
+    _ts,
+    resolve_library_path,
+)
+
+
+class LibraryConnection:
+    """A dmp-teach library file (see :mod:`dmp_teach.storage`).
+
+    Parameters
+    ----------
+    path : path-like, optional
+        The SQLite file; default :func:`default_library_path` (``$DMP_TEACH_DB`` or the user
+        data directory).
+    timeout : float
+        Seconds to wait for another process's lock before ``StorageError("library is busy")``.
+    create : bool
+        Create the file (and, for the default path, its directory) when missing; otherwise a
+        missing file raises :class:`StorageError`.
+
+    The object is thread-safe (one connection behind a lock) and a context manager.
+    """
+
+    def __init__(
+        self,
+        path: str | os.PathLike[str] | None = None,
+        *,
+        timeout: float = DEFAULT_TIMEOUT,
+        create: bool = True,
+    ) -> None:
+        self.path = resolve_library_path(path)
+        self.timeout = float(timeout)
+        self._lock = threading.RLock()
+        self._depth = 0
+        if not self.path.exists():
+            if not create:
+                raise StorageError(
+                    f"no library at {self.path} (it is created by the first save, "
+                    f"e.g. `dmp-teach fit ... --save`)"
+                )
+            self._create_file(explicit=path is not None)
+        self._check_existing()
+        self._conn = self._connect()
+        self._check_identity()
+        self._ensure_wal()
+        version = self._user_version()
+        if version < _schema.SCHEMA_VERSION:
+            try:
+                self._migrate(version)
+            except BaseException:
+                self.close()
+                raise
+
+    @classmethod
+    def open(
+        cls,
+        path: str | os.PathLike[str] | None = None,
+        *,
+        timeout: float = DEFAULT_TIMEOUT,
+        create: bool = True,
+    ) -> Self:
+        """Open (or create) the library at ``path``; see :class:`Library`."""
+        return cls(path, timeout=timeout, create=create)
+
+    # -- lifecycle --------------------------------------------------------------------------
+
+    def close(self) -> None:
+        """Close the connection (idempotent)."""
+        with self._lock:
+            conn = getattr(self, "_conn", None)
+            if conn is not None:
+                conn.close()
+                self._conn = None  # type: ignore[assignment]
+
+    def __enter__(self) -> Self:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+    def __repr__(self) -> str:
+        return f"Library({str(self.path)!r})"
+
+    # -- opening, checking, creating, migrating ---------------------------------------------
+
+    def _create_file(self, *, explicit: bool) -> None:
+        parent = self.path.parent
+        if not parent.exists():
+            if explicit:
+                raise StorageError(
+                    f"cannot create library {self.path}: directory {parent} does not exist"
+                )
+            parent.mkdir(parents=True, exist_ok=True)
+        tmp = parent / f".{self.path.name}.{os.getpid()}.{threading.get_ident()}.tmp"
+        try:
+            conn = sqlite3.connect(tmp, isolation_level=None)
+            try:
+                conn.execute("PRAGMA journal_mode=WAL")
+                conn.executescript("BEGIN;" + _SCHEMA_V1)
+                conn.execute(f"PRAGMA application_id={APPLICATION_ID}")
+                conn.execute(f"PRAGMA user_version={_schema.SCHEMA_VERSION}")
+                conn.executemany(
+                    "INSERT INTO meta(key, value) VALUES (?, ?)",
+                    [
+                        ("application", APPLICATION_NAME),
+                        ("created_at", _ts(utcnow())),
+                        ("created_schema_version", str(_schema.SCHEMA_VERSION)),
+                    ],
+                )
+                conn.execute("COMMIT")
+            finally:
+                conn.close()
+            with suppress(FileExistsError):  # atomic; never overwrites a concurrent creator's file
+                os.link(tmp, self.path)
+        except (OSError, sqlite3.Error) as exc:
+            raise StorageError(
+                f"cannot create library {self.path}: {exc} (is {parent} writable? "
+                f"give another path with --db or ${DB_ENV_VAR})"
+            ) from exc
+        finally:
+            for suffix in ("", "-wal", "-shm"):
+                Path(f"{tmp}{suffix}").unlink(missing_ok=True)
+
+    def _check_existing(self) -> None:
+        """Read-only checks; never writes to the file (nor creates -wal/-shm files for a
+        file that is not ours).
+
+        The SQLite header (first 100 bytes) holds ``user_version`` at offset 60 and
+        ``application_id`` at offset 68 (big-endian). Our files always have the application id
+        in the main file (they are created complete, then linked into place). When a ``-wal``
+        file exists the version may have changed in it, so the file is then also opened
+        read-only through SQLite.
+        """
+        path = self.path
+        if path.is_dir():
+            raise StorageError(f"{path} is a directory, not a dmp-teach library file")
+        try:
+            with path.open("rb") as fh:
+                head = fh.read(100)
+        except OSError as exc:
+            raise StorageError(f"cannot read library {path}: {exc}") from exc
+        hint = f"give another path with --db or ${DB_ENV_VAR}"
+        if not head.startswith(_SQLITE_MAGIC) or len(head) < 100:
+            what = "an empty file" if not head else "not an SQLite database"
+            raise StorageError(f"{path} is not a dmp-teach library ({what}); {hint}")
+        version = int.from_bytes(head[60:64], "big", signed=True)
+        app_id = int.from_bytes(head[68:72], "big", signed=True)
+        if app_id != APPLICATION_ID:
+            raise StorageError(
+                f"{path} is an SQLite database but not a dmp-teach library "
+                f"(application_id {app_id:#x}); {hint}"
+            )
+        self._check_version(version)
+        wal = Path(f"{path}-wal")
+        if wal.exists() and wal.stat().st_size > 0:
+            uri = f"file:{pathname2url(str(path.resolve()))}?mode=ro"
+            try:
+                conn = sqlite3.connect(uri, uri=True, timeout=self.timeout)
+                try:
+                    self._check_version(int(conn.execute("PRAGMA user_version").fetchone()[0]))
+                finally:
+                    conn.close()
+            except sqlite3.Error as exc:
+                raise self._sql_error(exc) from exc
+
+    def _check_version(self, version: int) -> None:
+        if version > _schema.SCHEMA_VERSION:
+            raise StorageError(
+                f"library {self.path} has schema version {version}, newer than this dmp-teach "
+                f"understands ({_schema.SCHEMA_VERSION}); upgrade dmp-teach to use it"
+            )
+
+    def _check_identity(self) -> None:
+        """The same checks through the open connection (sees a hot WAL), before any write."""
+        conn = self._conn
+        try:
+            app_id = int(conn.execute("PRAGMA application_id").fetchone()[0])
+            version = int(conn.execute("PRAGMA user_version").fetchone()[0])
+            row = conn.execute("SELECT value FROM meta WHERE key = 'application'").fetchone()
+        except sqlite3.Error as exc:
+            self.close()
+            raise StorageError(f"{self.path} is not a usable dmp-teach library: {exc}") from exc
+        if app_id != APPLICATION_ID or row is None or row[0] != APPLICATION_NAME:
+            self.close()
+            raise StorageError(f"{self.path} is not a dmp-teach library (no meta entry)")
+        try:
+            self._check_version(version)
+        except StorageError:
+            self.close()
+            raise
+
+    def _connect(self) -> sqlite3.Connection:
+        try:
+            conn = sqlite3.connect(
+                self.path, timeout=self.timeout, isolation_level=None, check_same_thread=False
+            )
+            conn.execute(f"PRAGMA busy_timeout={int(self.timeout * 1000)}")
+            conn.execute("PRAGMA synchronous=FULL")
+            conn.execute("PRAGMA cache_size=-16000")  # 16 MB: 10,000 summaries stay cached
+            conn.execute("PRAGMA foreign_keys=ON")
+        except sqlite3.Error as exc:
+            if _is_busy(exc):
+                raise self._busy_error() from exc
+            raise self._sql_error(exc, f"cannot open library {self.path}") from exc
+        return conn
+
+    def _ensure_wal(self) -> None:
+        try:
+            mode = self._conn.execute("PRAGMA journal_mode").fetchone()[0]
+            if str(mode).lower() != "wal":
+                mode = self._conn.execute("PRAGMA journal_mode=WAL").fetchone()[0]
+        except sqlite3.Error as exc:
+            self.close()
+            raise self._sql_error(exc) from exc
+        if str(mode).lower() != "wal":
+            self.close()
+            raise StorageError(f"library {self.path}: cannot use WAL journal mode ({mode})")
+
+    def _user_version(self) -> int:
+        return int(self._conn.execute("PRAGMA user_version").fetchone()[0])
+
+    def _migrate(self, version: int) -> None:
+        backup = Path(f"{self.path}.v{version}.bak")
+        try:
+            dest = sqlite3.connect(backup)
+            try:
+                self._conn.backup(dest)
+            finally:
+                dest.close()
+        except sqlite3.Error as exc:
+            raise StorageError(f"cannot back up {self.path} before migrating: {exc}") from exc
+        with self._write() as conn:
+            current = int(conn.execute("PRAGMA user_version").fetchone()[0])
+            while current < _schema.SCHEMA_VERSION:
+                step = _schema.MIGRATIONS.get(current)
+                if step is None:
+                    raise StorageError(
+                        f"library {self.path} has schema version {current} and no migration "
+                        f"to {current + 1} exists"
+                    )
+                step(conn)
+                current += 1
+                conn.execute(f"PRAGMA user_version={current}")
+            conn.execute(
+                "INSERT OR REPLACE INTO meta(key, value) VALUES ('migrated_at', ?)",
+                (_ts(utcnow()),),
+            )
+
+    @property
+    def schema_version(self) -> int:
+        """The file's schema version (``PRAGMA user_version``)."""
+        with self._read():
+            return self._user_version()
+
+    def integrity_check(self) -> str:
+        """``PRAGMA integrity_check`` (``"ok"`` for a sound file)."""
+        with self._read() as conn:
+            return str(conn.execute("PRAGMA integrity_check").fetchone()[0])
+
+    # -- transactions -----------------------------------------------------------------------
+
+    def _busy_error(self) -> StorageError:
+        return StorageError(
+            f"library is busy: {self.path} stayed locked by another program for "
+            f"{self.timeout:g} s; close the other dmp-teach window or try again"
+        )
+
+    def _sql_error(self, exc: sqlite3.Error, what: str | None = None) -> StorageError:
+        if _is_busy(exc):
+            return self._busy_error()
+        head = what or f"library {self.path}"
+        if isinstance(exc, sqlite3.DatabaseError) and any(
+            w in str(exc).lower() for w in ("malformed", "not a database", "corrupt")
+        ):
+            return StorageError(
+                f"{head}: the file is damaged ({exc}); nothing was changed. Restore a backup, "
+                f"or salvage it with `sqlite3 {self.path} .recover`, or give another path with "
+                f"--db or ${DB_ENV_VAR}"
+            )
+        return StorageError(f"{head}: {exc}")
+
+    @contextmanager
+    def transaction(self) -> Iterator[sqlite3.Connection]:
+        """Group several writes into one transaction (all or nothing).
+
+        Nested transactions (and the write methods called inside) are savepoints: an inner
+        failure that the caller catches undoes only the inner part.
+        """
+        with self._write() as conn:
+            yield conn
+
+    @contextmanager
+    def _write(self) -> Iterator[sqlite3.Connection]:
+        with self._lock:
+            conn = self._conn
+            if conn is None:
+                raise StorageError(f"library {self.path} is closed")
+            if self._depth:  # nested: a savepoint, so a failed inner write undoes only itself
+                self._depth += 1
+                name = f"sp{self._depth}"
+                conn.execute(f"SAVEPOINT {name}")
+                try:
+                    yield conn
+                    conn.execute(f"RELEASE {name}")
+                except BaseException:
+                    conn.execute(f"ROLLBACK TO {name}")
+                    conn.execute(f"RELEASE {name}")
+                    raise
+                finally:
+                    self._depth -= 1
+                return
+            try:
+                conn.execute("BEGIN IMMEDIATE")
+            except sqlite3.Error as exc:
+                raise self._sql_error(exc) from exc
+            self._depth = 1
+            try:
+                yield conn
+                conn.execute("COMMIT")
+            except BaseException as exc:
+                if conn.in_transaction:
+                    conn.execute("ROLLBACK")
+                if isinstance(exc, sqlite3.Error):
+                    raise self._sql_error(exc) from exc
+                if isinstance(exc, OverflowError):
+                    raise _overflow_error(exc) from exc
+                raise
+            finally:
+                self._depth = 0
+
+    @contextmanager
+    def _read(self) -> Iterator[sqlite3.Connection]:
+        with self._lock:
+            conn = self._conn
+            if conn is None:
+                raise StorageError(f"library {self.path} is closed")
+            if self._depth:
+                yield conn
+                return
+            done = False
+            try:
+                conn.execute("BEGIN")
+                yield conn
+                done = True
+            except sqlite3.Error as exc:
+                raise self._sql_error(exc) from exc
+            except OverflowError as exc:  # an id beyond SQLite's 64-bit integers
+                raise _overflow_error(exc) from exc
+            finally:
+                if conn.in_transaction:
+                    try:
+                        conn.execute("COMMIT")
+                    except sqlite3.Error as exc:  # a read-only transaction: nothing to lose
+                        with suppress(sqlite3.Error):
+                            conn.execute("ROLLBACK")
+                        if done:  # otherwise the first error is the one to report
+                            raise self._sql_error(exc) from exc
+
+    @staticmethod
+    def _require(
+        conn: sqlite3.Connection, table: str, id_: int, what: str
+    ) -> sqlite3.Row | tuple[Any, ...]:
+        cols = "id, deleted_at" if table in ("dmps", "trajectories") else "id, NULL"
+        row = conn.execute(f"SELECT {cols} FROM {table} WHERE id = ?", (id_,)).fetchone()
+        if row is None:
+            raise RecordNotFound(f"{what} {id_} does not exist in the library")
+        return row

@@ -1,0 +1,365 @@
+"""DMP records: add, get, list, derive, delete/restore, export/import."""
+
+from __future__ import annotations
+
+import json
+import sqlite3
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from datetime import datetime
+from typing import Any
+
+import numpy as np
+
+from dmp_teach.errors import InvalidParameters, InvalidRecord, RecordNotFound, StorageError
+from dmp_teach.storage.connection import LibraryConnection
+from dmp_teach.storage.models import (
+    DmpContext,
+    DmpParameters,
+    DmpRecord,
+    DmpSummary,
+    utcnow,
+    validate_record,
+)
+from dmp_teach.storage.portable import export_document, parse_document
+from dmp_teach.storage.schema import (
+    _dmp_document,
+    _ts,
+    decode_arrays,
+    encode_arrays,
+)
+
+
+class DmpTables(LibraryConnection):
+    """The DMP part of :class:`dmp_teach.storage.Library`."""
+
+    # -- DMPs -------------------------------------------------------------------------------
+
+    def add_dmp(
+        self,
+        dmp: Any,
+        *,
+        name: str,
+        origin: str,
+        parent_id: int | None = None,
+        context: DmpContext | Mapping[str, Any] | None = None,
+        created_at: datetime | None = None,
+    ) -> DmpRecord:
+        """Store a DMP; one transaction. Returns the stored record (with its new id).
+
+        ``dmp`` is a :class:`dmp_teach.dmp.DMP`, its ``to_dict()`` document, or
+        :class:`DmpParameters`. ``origin`` is one of :data:`ORIGINS`. ``context`` defaults to
+        an empty context; its ``joint_names`` default to the DMP's.
+        """
+        params = validate_record(DmpParameters, _dmp_document(dmp), "DMP parameters")
+        ctx = self._context(context, params)
+        record = validate_record(
+            DmpRecord,
+            {
+                "id": 0,
+                "name": name,
+                "created_at": created_at or utcnow(),
+                "parent_id": parent_id,
+                "origin": origin,
+                "context": ctx,
+                "parameters": params,
+                "content_hash": params.content_hash(),
+            },
+            "DMP record",
+        )
+        with self._write() as conn:
+            if parent_id is not None:
+                self._require(conn, "dmps", parent_id, "parent DMP")
+            new_id = self._insert_dmp(conn, record)
+        return record.model_copy(update={"id": new_id})
+
+    @staticmethod
+    def _context(
+        context: DmpContext | Mapping[str, Any] | None, params: DmpParameters
+    ) -> DmpContext:
+        if context is None:
+            ctx = DmpContext()
+        elif isinstance(context, DmpContext):
+            ctx = context
+        else:
+            ctx = validate_record(DmpContext, dict(context), "DMP context")
+        if not ctx.joint_names:
+            ctx = ctx.model_copy(update={"joint_names": params.joint_names})
+        elif tuple(ctx.joint_names) != tuple(params.joint_names):
+            raise InvalidRecord(
+                f"context.joint_names {list(ctx.joint_names)} differ from the DMP's joint names "
+                f"{list(params.joint_names)}"
+            )
+        return ctx
+
+    def _insert_dmp(self, conn: sqlite3.Connection, record: DmpRecord) -> int:
+        params = record.parameters
+        scalars = params.model_dump(mode="json", exclude=set(DmpParameters.ARRAY_FIELDS))
+        blob = encode_arrays([getattr(params, k) for k in DmpParameters.ARRAY_FIELDS])
+        ctx = record.context
+        cur = conn.execute(
+            "INSERT INTO dmps(name, created_at, parent_id, origin, context, "
+            "n_dims, n_basis, tau, formulation, robot_model, scenario, operator_note, "
+            "content_hash, deleted_at) VALUES (?,?,?,?,?,?,?,?,?,?,?,?,?,?)",
+            (
+                record.name,
+                _ts(record.created_at),
+                record.parent_id,
+                record.origin,
+                ctx.model_dump_json(),
+                params.n_dims,
+                params.n_basis,
+                params.tau,
+                params.formulation,
+                ctx.robot_model,
+                ctx.scenario,
+                ctx.operator_note,
+                record.content_hash,
+                None if record.deleted_at is None else _ts(record.deleted_at),
+            ),
+        )
+        assert cur.lastrowid is not None
+        conn.execute(
+            "INSERT INTO dmp_data(dmp_id, params, arrays) VALUES (?,?,?)",
+            (cur.lastrowid, json.dumps(scalars), blob),
+        )
+        return int(cur.lastrowid)
+
+    _DMP_COLUMNS = (
+        "id, name, created_at, parent_id, origin, context, params, arrays, content_hash, deleted_at"
+    )
+    _DMP_FROM = "dmps JOIN dmp_data ON dmp_data.dmp_id = dmps.id"
+
+    def _dmp_from_row(self, row: tuple[Any, ...]) -> DmpRecord:
+        id_, name, created_at, parent_id, origin, context, params, blob, chash, deleted = row
+        what = f"DMP {id_} in {self.path}"
+        try:
+            doc = json.loads(params)
+            arrays = decode_arrays(blob, len(DmpParameters.ARRAY_FIELDS))
+            ctx = json.loads(context)
+        except (ValueError, OSError) as exc:
+            raise InvalidRecord(f"{what} is unreadable: {exc}") from exc
+        doc.update(zip(DmpParameters.ARRAY_FIELDS, arrays, strict=True))
+        return validate_record(
+            DmpRecord,
+            {
+                "id": id_,
+                "name": name,
+                "created_at": created_at,
+                "parent_id": parent_id,
+                "origin": origin,
+                "context": ctx,
+                "parameters": doc,
+                "content_hash": chash,
+                "deleted_at": deleted,
+            },
+            what,
+        )
+
+    def get_dmp(self, dmp_id: int, *, include_deleted: bool = False) -> DmpRecord:
+        """The DMP with id ``dmp_id`` (validated). A trashed one only with ``include_deleted``.
+
+        Raises :class:`RecordNotFound` (a ``StorageError``) if there is none.
+        """
+        with self._read() as conn:
+            row = conn.execute(
+                f"SELECT {self._DMP_COLUMNS} FROM {self._DMP_FROM} WHERE id = ?", (int(dmp_id),)
+            ).fetchone()
+        if row is None:
+            raise RecordNotFound(f"no DMP with id {dmp_id} in the library {self.path}")
+        if row[-1] is not None and not include_deleted:
+            raise RecordNotFound(
+                f"DMP {dmp_id} is in the trash; restore it with `dmp-teach library restore "
+                f"{dmp_id}`"
+            )
+        return self._dmp_from_row(row)
+
+    _SUMMARY_SQL = (
+        "SELECT id, name, origin, parent_id, created_at, n_dims, n_basis, tau, formulation, "
+        "robot_model, scenario, operator_note, deleted_at FROM dmps"
+    )
+    _SUMMARY_KEYS = (
+        "id",
+        "name",
+        "origin",
+        "parent_id",
+        "created_at",
+        "n_dims",
+        "n_basis",
+        "tau",
+        "formulation",
+        "robot_model",
+        "scenario",
+        "operator_note",
+        "deleted_at",
+    )
+
+    def _summaries(self, where: str = "", args: Sequence[Any] = ()) -> list[DmpSummary]:
+        with self._read() as conn:
+            rows = conn.execute(f"{self._SUMMARY_SQL} {where} ORDER BY id", args).fetchall()
+        keys = self._SUMMARY_KEYS
+        return [
+            validate_record(DmpSummary, dict(zip(keys, r, strict=True)), f"DMP {r[0]}")
+            for r in rows
+        ]
+
+    def list_dmps(self, *, include_deleted: bool = False, trash: bool = False) -> list[DmpSummary]:
+        """Summaries (no arrays) of the DMPs, by id. ``trash=True``: only the trashed ones."""
+        if trash:
+            return self._summaries("WHERE deleted_at IS NOT NULL")
+        if include_deleted:
+            return self._summaries()
+        return self._summaries("WHERE deleted_at IS NULL")
+
+    def children(self, dmp_id: int) -> list[DmpSummary]:
+        """DMPs (not trashed) whose parent is ``dmp_id``."""
+        return self._summaries("WHERE parent_id = ? AND deleted_at IS NULL", (int(dmp_id),))
+
+    def find_dmps_by_hash(self, content_hash: str) -> list[int]:
+        """Ids of the (not trashed) DMPs whose parameters hash to ``content_hash``."""
+        with self._read() as conn:
+            rows = conn.execute(
+                "SELECT id FROM dmps WHERE content_hash = ? AND deleted_at IS NULL ORDER BY id",
+                (content_hash,),
+            ).fetchall()
+        return [int(r[0]) for r in rows]
+
+    def derive_dmp(
+        self,
+        dmp_id: int,
+        *,
+        goal: Sequence[float] | np.ndarray | None = None,
+        tau: float | None = None,
+        name: str | None = None,
+        note: str | None = None,
+        origin: str = "manual_edit",
+    ) -> DmpRecord:
+        """A new version of DMP ``dmp_id`` (its parent) with a new goal / tau / name / note.
+
+        The goal and tau are changed through ``DMP.with_goal`` / ``DMP.with_tau`` (the DMP
+        engine's own modification), so the new record rolls out exactly like the modified DMP.
+        The old record stays.
+        """
+        base = self.get_dmp(dmp_id)
+        dmp = base.to_dmp()
+        if goal is not None:
+            g = np.asarray(goal, dtype=float).reshape(-1)
+            if g.shape != (base.parameters.n_dims,):
+                raise InvalidParameters(
+                    f"goal has {g.shape[0]} values but DMP {dmp_id} has "
+                    f"{base.parameters.n_dims} joints ({', '.join(base.parameters.joint_names)})"
+                )
+            dmp = dmp.with_goal(g)
+        if tau is not None:
+            if not np.isfinite(tau) or tau <= 0:
+                raise InvalidParameters(f"tau must be a positive number of seconds, got {tau}")
+            dmp = dmp.with_tau(float(tau))
+        if name is not None and not name.strip():
+            raise InvalidParameters(
+                f"a DMP name must not be empty; give a name or leave it out to keep {base.name!r}"
+            )
+        ctx = base.context
+        if note is not None:
+            ctx = ctx.model_copy(update={"operator_note": note})
+        return self.add_dmp(
+            dmp, name=name or base.name, origin=origin, parent_id=base.id, context=ctx
+        )
+
+    def dependents(self, dmp_id: int) -> dict[str, list[int]]:
+        """Records (not trashed) that depend on DMP ``dmp_id``: child DMPs, its trajectories."""
+        with self._read() as conn:
+            kids = conn.execute(
+                "SELECT id FROM dmps WHERE parent_id = ? AND deleted_at IS NULL ORDER BY id",
+                (int(dmp_id),),
+            ).fetchall()
+            trajs = conn.execute(
+                "SELECT id FROM trajectories WHERE dmp_id = ? AND deleted_at IS NULL ORDER BY id",
+                (int(dmp_id),),
+            ).fetchall()
+        return {"dmps": [int(r[0]) for r in kids], "trajectories": [int(r[0]) for r in trajs]}
+
+    def delete_dmp(self, dmp_id: int, *, force: bool = False) -> DmpSummary:
+        """Move DMP ``dmp_id`` to the trash (recoverable with :meth:`restore_dmp`).
+
+        Its own trajectories (``dmp_id`` links: its demonstration, evaluations, merged
+        trajectory) go to the trash with it, stamped with the same time, and come back with it.
+        Refuses (``StorageError``) while child DMPs (corrections, manual edits) depend on it,
+        unless ``force``; forcing trashes only this DMP and its trajectories (children keep it as
+        their parent, and :meth:`lineage` still shows it, marked deleted).
+        """
+        with self._write() as conn:
+            row = self._require(conn, "dmps", int(dmp_id), "DMP")
+            if row[1] is not None:
+                raise StorageError(f"DMP {dmp_id} is already in the trash")
+            kids = self.dependents(dmp_id)["dmps"]
+            if kids and not force:
+                head = "DMP" if len(kids) == 1 else "DMPs"
+                raise StorageError(
+                    f"DMP {dmp_id} cannot be deleted: {head} {', '.join(map(str, kids))} "
+                    f"{'depends' if len(kids) == 1 else 'depend'} on it (derived from it); "
+                    f"use --force (force=True) to move it to the trash anyway"
+                )
+            stamp = _ts(utcnow())
+            conn.execute("UPDATE dmps SET deleted_at = ? WHERE id = ?", (stamp, int(dmp_id)))
+            conn.execute(
+                "UPDATE trajectories SET deleted_at = ? WHERE dmp_id = ? AND deleted_at IS NULL",
+                (stamp, int(dmp_id)),
+            )
+        return self.get_dmp(dmp_id, include_deleted=True).summary()
+
+    def restore_dmp(self, dmp_id: int) -> DmpSummary:
+        """Take DMP ``dmp_id`` out of the trash, with the trajectories trashed together with it."""
+        with self._write() as conn:
+            row = self._require(conn, "dmps", int(dmp_id), "DMP")
+            if row[1] is None:
+                raise StorageError(f"DMP {dmp_id} is not in the trash")
+            conn.execute(
+                "UPDATE trajectories SET deleted_at = NULL WHERE dmp_id = ? AND deleted_at = "
+                "(SELECT deleted_at FROM dmps WHERE id = ?)",
+                (int(dmp_id), int(dmp_id)),
+            )
+            conn.execute("UPDATE dmps SET deleted_at = NULL WHERE id = ?", (int(dmp_id),))
+        return self.get_dmp(dmp_id).summary()
+
+    # -- portable documents -------------------------------------------------------------------
+
+    def export_dmp(self, dmp_id: int) -> dict[str, Any]:
+        """The portable JSON document of DMP ``dmp_id`` (:func:`.portable.export_document`)."""
+        return export_document(self.get_dmp(dmp_id))
+
+    def import_dmp(
+        self,
+        doc: Any,
+        *,
+        name: str | None = None,
+        as_new: bool = False,
+        what: str = "import document",
+    ) -> ImportResult:
+        """Store a portable document (an export, or a plain ``dmp-teach fit`` output).
+
+        The record gets ``origin="import"``, no parent, and the exported name and context.
+        If a (not trashed) DMP with the same parameters (content hash) exists, nothing is
+        stored and that record is returned with ``created=False`` — unless ``as_new``.
+        ``what`` names the source in error messages. Raises :class:`InvalidRecord`.
+        """
+        params, meta = parse_document(doc, what)
+        if not as_new:
+            existing = self.find_dmps_by_hash(params.content_hash())
+            if existing:
+                return ImportResult(record=self.get_dmp(existing[0]), created=False)
+        final_name = name or (meta.name if meta else None) or "imported DMP"
+        record = self.add_dmp(
+            params,
+            name=final_name,
+            origin="import",
+            context=meta.context if meta else None,
+        )
+        return ImportResult(record=record, created=True)
+
+
+@dataclass(frozen=True)
+class ImportResult:
+    """What :meth:`Library.import_dmp` did: the record, and whether it is new."""
+
+    record: DmpRecord
+    created: bool

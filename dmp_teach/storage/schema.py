@@ -1,0 +1,223 @@
+"""The library file's schema, its identity constants, paths and array encoding.
+
+See ``docs/library.md`` for the format; :mod:`dmp_teach.storage.library` for the API.
+"""
+
+from __future__ import annotations
+
+import io
+import os
+import sqlite3
+from collections.abc import Callable, Mapping, Sequence
+from datetime import datetime
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import platformdirs
+
+from dmp_teach.errors import RecordNotFound
+from dmp_teach.storage.models import (
+    DmpParameters,
+)
+
+#: Environment variable overriding the default library path (same name as ``cli.common``).
+DB_ENV_VAR = "DMP_TEACH_DB"
+#: ``PRAGMA application_id`` of every dmp-teach library: ASCII "DMPT".
+APPLICATION_ID = 0x444D5054
+#: ``meta`` table entry ``application``.
+APPLICATION_NAME = "dmp-teach-library"
+#: The schema version this code writes (``PRAGMA user_version``).
+SCHEMA_VERSION = 1
+#: Default seconds to wait for another process's write lock.
+DEFAULT_TIMEOUT = 5.0
+
+_SQLITE_MAGIC = b"SQLite format 3\x00"
+
+_SCHEMA_V1 = """
+CREATE TABLE meta (
+    key   TEXT PRIMARY KEY,
+    value TEXT NOT NULL
+);
+CREATE TABLE dmps (
+    id            INTEGER PRIMARY KEY AUTOINCREMENT,
+    name          TEXT NOT NULL,
+    created_at    TEXT NOT NULL,
+    parent_id     INTEGER REFERENCES dmps(id),
+    origin        TEXT NOT NULL,
+    context       TEXT NOT NULL,
+    n_dims        INTEGER NOT NULL,
+    n_basis       INTEGER NOT NULL,
+    tau           REAL NOT NULL,
+    formulation   TEXT NOT NULL,
+    robot_model   TEXT,
+    scenario      TEXT,
+    operator_note TEXT NOT NULL DEFAULT '',
+    content_hash  TEXT NOT NULL,
+    deleted_at    TEXT
+);
+CREATE INDEX dmps_parent ON dmps(parent_id);
+CREATE INDEX dmps_hash ON dmps(content_hash);
+CREATE TABLE dmp_data (
+    dmp_id INTEGER PRIMARY KEY REFERENCES dmps(id),
+    params TEXT NOT NULL,
+    arrays BLOB NOT NULL
+);
+CREATE TABLE trajectories (
+    id          INTEGER PRIMARY KEY AUTOINCREMENT,
+    kind        TEXT NOT NULL,
+    created_at  TEXT NOT NULL,
+    dmp_id      INTEGER REFERENCES dmps(id),
+    joint_names TEXT NOT NULL,
+    n_samples   INTEGER NOT NULL,
+    n_dims      INTEGER NOT NULL,
+    duration    REAL NOT NULL,
+    source      TEXT NOT NULL DEFAULT '',
+    note        TEXT NOT NULL DEFAULT '',
+    deleted_at  TEXT
+);
+CREATE INDEX trajectories_dmp ON trajectories(dmp_id);
+CREATE TABLE trajectory_data (
+    trajectory_id INTEGER PRIMARY KEY REFERENCES trajectories(id),
+    array_keys    TEXT NOT NULL,
+    arrays        BLOB NOT NULL
+);
+CREATE TABLE corrections (
+    id            INTEGER PRIMARY KEY AUTOINCREMENT,
+    created_at    TEXT NOT NULL,
+    parent_dmp_id INTEGER REFERENCES dmps(id),
+    deficient_id  INTEGER NOT NULL REFERENCES trajectories(id),
+    corrective_id INTEGER NOT NULL REFERENCES trajectories(id),
+    result_dmp_id INTEGER REFERENCES dmps(id),
+    merged_id     INTEGER REFERENCES trajectories(id),
+    record        TEXT NOT NULL
+);
+CREATE INDEX corrections_parent ON corrections(parent_dmp_id);
+CREATE INDEX corrections_result ON corrections(result_dmp_id);
+CREATE TABLE sessions (
+    id           INTEGER PRIMARY KEY AUTOINCREMENT,
+    created_at   TEXT NOT NULL,
+    updated_at   TEXT NOT NULL,
+    state        TEXT NOT NULL,
+    ids          TEXT NOT NULL,
+    pending_mark TEXT,
+    data         TEXT NOT NULL
+);
+CREATE INDEX sessions_updated ON sessions(updated_at);
+CREATE TABLE session_events (
+    session_id INTEGER NOT NULL REFERENCES sessions(id),
+    seq        INTEGER NOT NULL,
+    at         TEXT NOT NULL,
+    name       TEXT NOT NULL,
+    from_state TEXT,
+    to_state   TEXT,
+    data       TEXT NOT NULL,
+    PRIMARY KEY (session_id, seq)
+) WITHOUT ROWID;
+CREATE TRIGGER session_events_no_update BEFORE UPDATE ON session_events
+BEGIN SELECT RAISE(ABORT, 'session history is append-only'); END;
+CREATE TRIGGER session_events_no_delete BEFORE DELETE ON session_events
+BEGIN SELECT RAISE(ABORT, 'session history is append-only'); END;
+"""
+
+#: ``MIGRATIONS[v]`` upgrades a library from schema ``v`` to ``v + 1`` (run inside the
+#: migration transaction). Version 1 is the first schema, so there is none yet.
+MIGRATIONS: dict[int, Callable[[sqlite3.Connection], None]] = {}
+
+
+# --------------------------------------------------------------------------------------------
+# paths and array encoding
+# --------------------------------------------------------------------------------------------
+
+
+def default_library_path() -> Path:
+    """``$DMP_TEACH_DB`` if set, else ``<user data dir>/dmp-teach/library.sqlite3``."""
+    env = os.environ.get(DB_ENV_VAR)
+    if env:
+        return Path(env).expanduser()
+    return Path(platformdirs.user_data_dir("dmp-teach")) / "library.sqlite3"
+
+
+def resolve_library_path(path: str | os.PathLike[str] | None = None) -> Path:
+    """``path`` if given, else :func:`default_library_path`."""
+    return Path(path).expanduser() if path is not None else default_library_path()
+
+
+def is_library_file(path: str | os.PathLike[str]) -> bool:
+    """Whether ``path`` is an existing dmp-teach library or the name of one of its side files
+    (``-wal``, ``-shm``, ``-journal``; existing or not).
+
+    Reads only the SQLite header (never opens the database); used to refuse overwriting a
+    library with an output file.
+    """
+    p = Path(path).expanduser()
+    for suffix in ("-wal", "-shm", "-journal"):
+        if p.name.endswith(suffix) and is_library_file(p.with_name(p.name[: -len(suffix)])):
+            return True
+    if not p.is_file():  # never open a pipe or a device (/dev/stdout) for reading
+        return False
+    try:
+        with p.open("rb") as fh:
+            head = fh.read(100)
+    except OSError:
+        return False
+    return (
+        len(head) == 100
+        and head.startswith(_SQLITE_MAGIC)
+        and int.from_bytes(head[68:72], "big", signed=True) == APPLICATION_ID
+    )
+
+
+def encode_arrays(arrays: Sequence[np.ndarray]) -> bytes:
+    """Concatenated ``.npy`` documents (``np.save``), decoded by :func:`decode_arrays`."""
+    buf = io.BytesIO()
+    for arr in arrays:
+        np.save(buf, np.asarray(arr, dtype=np.float64), allow_pickle=False)
+    return buf.getvalue()
+
+
+def decode_arrays(blob: bytes, count: int) -> list[np.ndarray]:
+    """The ``count`` arrays of :func:`encode_arrays` (``allow_pickle=False``)."""
+    buf = io.BytesIO(blob)
+    out = []
+    for _ in range(count):
+        arr = np.load(buf, allow_pickle=False)
+        arr.setflags(write=False)
+        out.append(arr)
+    return out
+
+
+def _ts(value: datetime) -> str:
+    return value.isoformat()
+
+
+def _overflow_error(exc: OverflowError) -> RecordNotFound:
+    return RecordNotFound(
+        f"no such record: an id must be a whole number below 2**63 (SQLite integers) ({exc})"
+    )
+
+
+def _is_busy(exc: sqlite3.Error) -> bool:
+    text = str(exc).lower()
+    return "locked" in text or "busy" in text
+
+
+def _dmp_document(dmp: Any) -> Any:
+    if isinstance(dmp, DmpParameters):
+        return dmp
+    if hasattr(dmp, "to_dict"):
+        return dmp.to_dict()
+    return dmp
+
+
+def _jsonable(value: Any) -> Any:
+    """``value`` with numpy arrays/scalars turned into lists/floats (for JSON columns)."""
+    if isinstance(value, np.ndarray):
+        return value.tolist()
+    if isinstance(value, np.generic):
+        return value.item()
+    if isinstance(value, Mapping):
+        return {str(k): _jsonable(v) for k, v in value.items()}
+    if isinstance(value, list | tuple):
+        return [_jsonable(v) for v in value]
+    return value

@@ -1,0 +1,136 @@
+"""Resuming a teaching session after dmp-teach stopped (see :meth:`TeachingSession.resume`).
+
+A session that died in a lead-through state goes back to the state before it (the unfinished
+recording was never saved); one that died while fitting or modifying repeats that step from the
+saved recordings; one that died while the robot executed goes back to ``ready``.
+"""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING, Any
+
+from dmp_teach.errors import RecordNotFound
+from dmp_teach.robot import TaskResult
+from dmp_teach.workflow import events as ev
+from dmp_teach.workflow import machine as m
+from dmp_teach.workflow.automatic import create_dmp, modify
+
+if TYPE_CHECKING:
+    from dmp_teach.workflow.session import TeachingSession
+
+
+def restore(session: TeachingSession, record: Any) -> None:
+    """Put ``session`` in the state of the saved session ``record`` (a ``SessionRecord``), log
+    what was done, and repeat an interrupted automatic step."""
+    saved_state = str(record.state)
+    try:
+        load_records(session, record)
+        state, note, redo = recovery_plan(session, saved_state)
+    except RecordNotFound as exc:
+        # a record the session worked on was deleted (e.g. `library delete`) since it last
+        # ran: start from idle rather than refuse to open
+        session._set_no_dmp()
+        session._clear_evaluation()
+        session._clear_correction()
+        session.demonstration, session.demonstration_id = None, None
+        state, redo = m.IDLE, None
+        note = f"could not continue the last session ({exc}); starting from idle"
+    session.resume_note = note
+    session._machine.set_state(state, model=session._model)
+    session._store.save(
+        session.session_id,
+        session._snapshot(),
+        "resume",
+        saved_state,
+        session.state,
+        {"note": note},
+    )
+    session._emit(ev.StateChanged(saved_state, session.state, "resume"))
+    session._log(note, "warning" if state != saved_state else "info")
+    if redo == "fit":
+        create_dmp(session)
+    elif redo == "modify":
+        modify(session)
+
+
+def load_records(session: TeachingSession, record: Any) -> None:
+    """Load the records a saved session works on (:class:`RecordNotFound` if one is gone)."""
+    ids: dict[str, int | None] = dict(record.ids)
+    data: dict[str, Any] = dict(record.data)
+    if ids.get("current_dmp_id") is not None:
+        session._load_dmp(int(ids["current_dmp_id"]))  # type: ignore[arg-type]
+    if ids.get("demonstration_id") is not None:
+        session.demonstration_id = int(ids["demonstration_id"])  # type: ignore[arg-type]
+        session.demonstration = session._store.get_trajectory(session.demonstration_id)
+    if ids.get("evaluation_id") is not None:
+        session.evaluation_id = int(ids["evaluation_id"])  # type: ignore[arg-type]
+        session.evaluation = session._store.get_trajectory(session.evaluation_id)
+        task = data.get("task") or {}
+        if "success" in task:
+            session.task_result = TaskResult(
+                success=bool(task["success"]),
+                collision=bool(task.get("collision", False)),
+                stuck=bool(task.get("stuck", False)),
+                summary=str(task.get("summary", "")),
+            )
+        session.evaluation_stopped = bool(task.get("stopped", False))
+        proposed = data.get("proposed_success")
+        session.proposed_success = None if proposed is None else bool(proposed)
+    if ids.get("deficient_id") is not None:
+        session.deficient_id = int(ids["deficient_id"])  # type: ignore[arg-type]
+        session.deficient = session._store.get_trajectory(session.deficient_id)
+    if ids.get("corrective_id") is not None:
+        session.corrective_id = int(ids["corrective_id"])  # type: ignore[arg-type]
+        session.corrective = session._store.get_trajectory(session.corrective_id)
+    if ids.get("correction_id") is not None:
+        session.correction_id = int(ids["correction_id"])  # type: ignore[arg-type]
+    mark = session._store.mark_of(record)
+    if mark is not None:
+        session.mark_sample, session.mark_time = mark
+    session.last_error = data.get("last_error")
+
+
+def recovery_plan(session: TeachingSession, saved: str) -> tuple[str, str, str | None]:
+    """``(state to resume in, log line, automatic step to repeat: "fit", "modify" or None)``
+    for a session saved in state ``saved``."""
+    back = m.READY if session.dmp is not None else m.IDLE
+    if saved == m.DEMONSTRATING:
+        return (
+            back,
+            "the demonstration being recorded when dmp-teach stopped was lost (it was "
+            f"never finished, so never saved or used); back to '{back}'",
+            None,
+        )
+    if saved == m.CORRECTING:
+        session._clear_correction()
+        if session.evaluation is None:
+            return back, f"the corrective demonstration was lost; back to '{back}'", None
+        return (
+            m.AWAITING_VERDICT,
+            "the corrective demonstration being recorded when dmp-teach stopped was lost "
+            "(never finished, so never saved or used); back to 'awaiting_verdict': press r "
+            "to start the correction again",
+            None,
+        )
+    if saved == m.EVALUATING:
+        session._clear_evaluation()
+        return (
+            back,
+            f"the evaluation was interrupted when dmp-teach stopped; back to '{back}': "
+            "press e to evaluate again",
+            None,
+        )
+    if saved == m.CREATING_DMP:
+        if session.demonstration is None:
+            return back, f"the demonstration to fit is missing; back to '{back}'", None
+        return m.CREATING_DMP, "resuming: fitting the saved demonstration again", "fit"
+    if saved == m.MODIFYING:
+        if session.corrective is None or session.deficient is None or session.mark_sample is None:
+            session._clear_correction()
+            return back, f"the correction to apply is incomplete; back to '{back}'", None
+        return m.MODIFYING, "resuming: applying the saved correction again", "modify"
+    if saved not in m.STATES:
+        return back, f"unknown saved state {saved!r}; back to '{back}'", None
+    if saved in (m.AWAITING_VERDICT,) and session.evaluation is None:
+        return back, f"the evaluation to judge is missing; back to '{back}'", None
+    return saved, f"resumed session {session.session_id} in '{saved}'", None
