@@ -14,8 +14,7 @@ from typing import Any
 import numpy as np
 
 from dmp_teach.errors import DmpTeachError, OutputNotWritable
-
-DB_ENV_VAR = "DMP_TEACH_DB"
+from dmp_teach.storage import DB_ENV_VAR
 
 
 def add_db_option(parser: argparse.ArgumentParser) -> None:
@@ -26,6 +25,9 @@ def add_db_option(parser: argparse.ArgumentParser) -> None:
         default=None,
         help=f"library database file (default: ${DB_ENV_VAR}, else the user data directory)",
     )
+    # storage errors about the library file name the Library parameter `path`
+    flags = dict(parser.get_default("param_flags") or {})
+    parser.set_defaults(param_flags={**flags, "path": "--db"})
 
 
 def parse_floats(text: str, what: str) -> np.ndarray:

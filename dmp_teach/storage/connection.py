@@ -65,8 +65,8 @@ class LibraryConnection:
         if not self.path.exists():
             if not create:
                 raise StorageError(
-                    f"no library at {self.path} (it is created by the first save, "
-                    f"e.g. `dmp-teach fit ... --save`)"
+                    f"no library at {self.path} (a library is created by the first save into it)",
+                    param="path",
                 )
             self._create_file(explicit=path is not None)
         self._check_existing()
@@ -118,7 +118,8 @@ class LibraryConnection:
         if not parent.exists():
             if explicit:
                 raise StorageError(
-                    f"cannot create library {self.path}: directory {parent} does not exist"
+                    f"cannot create library {self.path}: directory {parent} does not exist",
+                    param="path",
                 )
             parent.mkdir(parents=True, exist_ok=True)
         tmp = parent / f".{self.path.name}.{os.getpid()}.{threading.get_ident()}.tmp"
@@ -145,7 +146,8 @@ class LibraryConnection:
         except (OSError, sqlite3.Error) as exc:
             raise StorageError(
                 f"cannot create library {self.path}: {exc} (is {parent} writable? "
-                f"give another path with --db or ${DB_ENV_VAR})"
+                f"give another library path, or set ${DB_ENV_VAR})",
+                param="path",
             ) from exc
         finally:
             for suffix in ("", "-wal", "-shm"):
@@ -163,22 +165,23 @@ class LibraryConnection:
         """
         path = self.path
         if path.is_dir():
-            raise StorageError(f"{path} is a directory, not a dmp-teach library file")
+            raise StorageError(f"{path} is a directory, not a dmp-teach library file", param="path")
         try:
             with path.open("rb") as fh:
                 head = fh.read(100)
         except OSError as exc:
-            raise StorageError(f"cannot read library {path}: {exc}") from exc
-        hint = f"give another path with --db or ${DB_ENV_VAR}"
+            raise StorageError(f"cannot read library {path}: {exc}", param="path") from exc
+        hint = f"give another library path, or set ${DB_ENV_VAR}"
         if not head.startswith(_SQLITE_MAGIC) or len(head) < 100:
             what = "an empty file" if not head else "not an SQLite database"
-            raise StorageError(f"{path} is not a dmp-teach library ({what}); {hint}")
+            raise StorageError(f"{path} is not a dmp-teach library ({what}); {hint}", param="path")
         version = int.from_bytes(head[60:64], "big", signed=True)
         app_id = int.from_bytes(head[68:72], "big", signed=True)
         if app_id != APPLICATION_ID:
             raise StorageError(
                 f"{path} is an SQLite database but not a dmp-teach library "
-                f"(application_id {app_id:#x}); {hint}"
+                f"(application_id {app_id:#x}); {hint}",
+                param="path",
             )
         self._check_version(version)
         wal = Path(f"{path}-wal")
@@ -304,8 +307,9 @@ class LibraryConnection:
         ):
             return StorageError(
                 f"{head}: the file is damaged ({exc}); nothing was changed. Restore a backup, "
-                f"or salvage it with `sqlite3 {self.path} .recover`, or give another path with "
-                f"--db or ${DB_ENV_VAR}"
+                f"or salvage it with `sqlite3 {self.path} .recover`, or give another library "
+                f"path, or set ${DB_ENV_VAR}",
+                param="path",
             )
         return StorageError(f"{head}: {exc}")
 

@@ -169,8 +169,7 @@ class DmpTables(LibraryConnection):
             raise RecordNotFound(f"no DMP with id {dmp_id} in the library {self.path}")
         if row[-1] is not None and not include_deleted:
             raise RecordNotFound(
-                f"DMP {dmp_id} is in the trash; restore it with `dmp-teach library restore "
-                f"{dmp_id}`"
+                f"DMP {dmp_id} is in the trash; restore it first (it keeps its id {dmp_id})"
             )
         return self._dmp_from_row(row)
 
@@ -297,7 +296,8 @@ class DmpTables(LibraryConnection):
                 raise StorageError(
                     f"DMP {dmp_id} cannot be deleted: {head} {', '.join(map(str, kids))} "
                     f"{'depends' if len(kids) == 1 else 'depend'} on it (derived from it); "
-                    f"use --force (force=True) to move it to the trash anyway"
+                    f"force the delete to move it to the trash anyway",
+                    param="force",
                 )
             stamp = _ts(utcnow())
             conn.execute("UPDATE dmps SET deleted_at = ? WHERE id = ?", (stamp, int(dmp_id)))

@@ -21,9 +21,11 @@ start_from_dmp_y0=True, scenario=None, operator_note="", trim_rest=True)``
 
 State and queries
     ``.state`` (one of :data:`STATES`), ``.valid_triggers()`` (tuple of trigger names valid
-    now, guards included), ``.may_<trigger>()`` for each trigger, ``.is_valid(name)``,
-    ``.explain_refusal(name)`` (the message a refused trigger would raise), ``.next_step()``
-    (the next step in words for the operator), ``.session_id``, ``.options``, ``.timings``
+    now, guards included), ``.is_valid(name)``, ``.explain_refusal(name)`` (why a refused
+    trigger is refused and what to do first) and ``.next_step()`` (what to do next), both an
+    :class:`Advice` (facts with the triggers to fire as ``{trigger}`` placeholders: the core
+    never names a key; ``str(advice)`` words a trigger by its name, a front end with
+    ``advice.render(word)``), ``.session_id``, ``.options``, ``.timings``
     (seconds of the last ``fit`` / ``execute`` / ``modify``), ``.last_error``.
 
 Triggers (the TUI binds keys to exactly these names; each returns the new state, except
@@ -43,7 +45,8 @@ Triggers (the TUI binds keys to exactly these names; each returns the new state,
 
 Errors
     A trigger that is not valid now raises :class:`~dmp_teach.errors.InvalidTransition`
-    ("cannot mark the separation while 'ready': press e (evaluate), then r (reject) first")
+    ("cannot mark the separation while 'ready': evaluate, then reject first", the rendered
+    :meth:`~TeachingSession.explain_refusal`)
     and changes nothing. ``evaluate`` raises :class:`~dmp_teach.errors.LimitViolation` (joint,
     time, amount) before the robot is commanded; ``mark_separation`` raises
     :class:`~dmp_teach.errors.CorrectionError` for a sample outside the recording; both change
@@ -95,6 +98,7 @@ Headless runs
     ``experiment`` and the tests; :mod:`.plots` draws the paper-style figures.
 """
 
+from dmp_teach.workflow.advice import Advice
 from dmp_teach.workflow.events import (
     CorrectionResult,
     DmpChanged,
@@ -109,7 +113,6 @@ from dmp_teach.workflow.events import (
 from dmp_teach.workflow.limits import check_limits
 from dmp_teach.workflow.machine import (
     AUTO_TRIGGERS,
-    KEY_HINTS,
     STATE_DESCRIPTIONS,
     STATES,
     TRANSITIONS,
@@ -119,11 +122,11 @@ from dmp_teach.workflow.session import SessionOptions, TeachingSession
 
 __all__ = [
     "AUTO_TRIGGERS",
-    "KEY_HINTS",
     "STATES",
     "STATE_DESCRIPTIONS",
     "TRANSITIONS",
     "TRIGGERS",
+    "Advice",
     "CorrectionResult",
     "DmpChanged",
     "ErrorOccurred",

@@ -1,4 +1,4 @@
-"""The teaching state machine: states, triggers, guards and the refusal messages.
+"""The teaching state machine: states, triggers and guards.
 
 This module is the single definition of the paper's work flow (Karlsson et al. 2017, Fig. 2)
 as a :mod:`transitions` machine. :class:`~dmp_teach.workflow.session.TeachingSession` runs it;
@@ -19,7 +19,8 @@ plus ``undo`` (back to the parent DMP), ``select_dmp`` (any DMP of the library),
 The automatic steps (:data:`AUTO_TRIGGERS`) are fired by the session itself, never by a user;
 an error in one of them leads to ``error``, which ``abort`` or ``reset`` leave.
 
-Guards (:data:`GUARDS`) are side-effect-free predicates on the session model.
+Guards (:data:`GUARDS`) are side-effect-free predicates on the session model. What a refusal
+says (in triggers, never keys) is :func:`dmp_teach.workflow.advice.refusal`.
 """
 
 from __future__ import annotations
@@ -95,19 +96,6 @@ TRIGGERS: Final[tuple[str, ...]] = (
 
 AUTO_TRIGGERS: Final[tuple[str, ...]] = ("fitted", "executed", "modified", "failed")
 """Triggers the session fires itself after an automatic step."""
-
-KEY_HINTS: Final[dict[str, str]] = {
-    "start_demonstration": "d",
-    "finish_demonstration": "d",
-    "evaluate": "e",
-    "accept": "a",
-    "reject": "r",
-    "mark_separation": "space",
-    "finish_correction": "f",
-    "undo": "u",
-    "select_dmp": "l",
-}
-"""The TUI's keys (issue 6), used to phrase refusal messages; abort/reset are named."""
 
 VERBS: Final[dict[str, str]] = {
     "start_demonstration": "start a demonstration",
@@ -210,21 +198,6 @@ def _rows(trigger: str) -> tuple[TransitionSpec, ...]:
     return tuple(s for s in TRANSITIONS if s.trigger == trigger)
 
 
-_LABELS: Final[dict[str, str]] = {
-    "start_demonstration": "demonstrate",
-    "finish_demonstration": "finish it",
-    "select_dmp": "pick a DMP",
-    "mark_separation": "mark",
-    "finish_correction": "finish the correction",
-}
-
-
-def _key(trigger: str) -> str:
-    key = KEY_HINTS.get(trigger)
-    label = _LABELS.get(trigger, trigger.replace("_", " "))
-    return f"{key} ({label})" if key else label
-
-
 _NOT_A_WAY: Final = frozenset({"reset", "abort", "failed"})
 
 
@@ -251,41 +224,3 @@ def path_to(state: str, trigger: str, max_steps: int = 4) -> list[str] | None:
             seen.add(nxt)
             queue.append((nxt, new_steps))
     return None
-
-
-def refusal_message(trigger: str, state: str, failed_guard: str | None = None) -> str:
-    """The message of :class:`~dmp_teach.errors.InvalidTransition` for ``trigger`` in ``state``.
-
-    ``failed_guard`` names the guard that stopped an otherwise valid trigger.
-    """
-    verb = VERBS.get(trigger, trigger)
-    if trigger not in TRIGGERS:
-        return f"unknown trigger {trigger!r}; valid names: {', '.join(TRIGGERS)}"
-    if failed_guard is not None:
-        return f"cannot {verb} while '{state}': {_GUARD_HINTS[failed_guard]}"
-    if state in TRANSIENT_STATES:
-        return (
-            f"cannot {verb} while '{state}': wait until the automatic step has finished "
-            f"({STATE_DESCRIPTIONS[state]})"
-        )
-    if trigger == "abort":
-        return f"nothing to abort while '{state}'"
-    if state == ERROR:
-        return f"cannot {verb} while 'error': abort or reset first"
-    steps = path_to(state, trigger)
-    if steps:
-        how = ", then ".join(_key(s) for s in steps)
-        return f"cannot {verb} while '{state}': press {how} first"
-    where = sorted({s for spec in _rows(trigger) for s in spec.source})
-    return f"cannot {verb} while '{state}': only possible while {' or '.join(where)}"
-
-
-_GUARD_HINTS: Final[dict[str, str]] = {
-    "has_dmp": "no DMP is chosen; press d to demonstrate one or l to pick one from the library",
-    "has_parent": "the current DMP is an original demonstration and has no parent to go back to",
-    "has_execution": "the evaluation recorded no motion; abort and press e to evaluate again",
-    "has_mark": (
-        "the separation is not marked yet; press space where the motion was still good "
-        "(you can mark again, the last mark wins), then f"
-    ),
-}

@@ -108,8 +108,8 @@ def recovery_plan(session: TeachingSession, saved: str) -> tuple[str, str, str |
         return (
             m.AWAITING_VERDICT,
             "the corrective demonstration being recorded when dmp-teach stopped was lost "
-            "(never finished, so never saved or used); back to 'awaiting_verdict': press r "
-            "to start the correction again",
+            "(never finished, so never saved or used); back to 'awaiting_verdict': reject "
+            "the evaluation again to start the correction again",
             None,
         )
     if saved == m.EVALUATING:
@@ -117,7 +117,7 @@ def recovery_plan(session: TeachingSession, saved: str) -> tuple[str, str, str |
         return (
             back,
             f"the evaluation was interrupted when dmp-teach stopped; back to '{back}': "
-            "press e to evaluate again",
+            "evaluate again",
             None,
         )
     if saved == m.CREATING_DMP:

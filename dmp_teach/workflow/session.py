@@ -22,8 +22,10 @@ from dmp_teach.errors import (
     RobotError,
 )
 from dmp_teach.robot import JointState, Robot, SupportsTaskCheck, TaskResult
+from dmp_teach.workflow import advice
 from dmp_teach.workflow import events as ev
 from dmp_teach.workflow import machine as m
+from dmp_teach.workflow.advice import Advice
 from dmp_teach.workflow.automatic import create_dmp, modify
 from dmp_teach.workflow.limits import check_limits
 from dmp_teach.workflow.recovery import restore
@@ -240,7 +242,7 @@ class TeachingSession:
         return tuple(t for t in m.TRIGGERS if self._may(t))
 
     def is_valid(self, trigger: str) -> bool:
-        """``trigger`` is valid right now (same as ``may_<trigger>()``)."""
+        """``trigger`` is valid right now (guards included)."""
         return trigger in m.TRIGGERS and self._may(trigger)
 
     def _may(self, trigger: str) -> bool:
@@ -251,52 +253,9 @@ class TeachingSession:
         """The machine's current state (one of :data:`~dmp_teach.workflow.machine.STATES`)."""
         return str(self._model.state)
 
-    def may_start_demonstration(self) -> bool:
-        """``start_demonstration`` is valid now."""
-        return self._may("start_demonstration")
-
-    def may_finish_demonstration(self) -> bool:
-        """``finish_demonstration`` is valid now."""
-        return self._may("finish_demonstration")
-
-    def may_evaluate(self) -> bool:
-        """``evaluate`` is valid now."""
-        return self._may("evaluate")
-
-    def may_accept(self) -> bool:
-        """``accept`` is valid now."""
-        return self._may("accept")
-
-    def may_reject(self) -> bool:
-        """``reject`` is valid now."""
-        return self._may("reject")
-
-    def may_mark_separation(self) -> bool:
-        """``mark_separation`` is valid now."""
-        return self._may("mark_separation")
-
-    def may_finish_correction(self) -> bool:
-        """``finish_correction`` is valid now."""
-        return self._may("finish_correction")
-
-    def may_undo(self) -> bool:
-        """``undo`` is valid now."""
-        return self._may("undo")
-
-    def may_select_dmp(self) -> bool:
-        """``select_dmp`` is valid now."""
-        return self._may("select_dmp")
-
-    def may_abort(self) -> bool:
-        """``abort`` is valid now."""
-        return self._may("abort")
-
-    def may_reset(self) -> bool:
-        """``reset`` is valid now."""
-        return self._may("reset")
-
-    def explain_refusal(self, trigger: str) -> str:
-        """Why ``trigger`` is refused now (the InvalidTransition message)."""
+    def explain_refusal(self, trigger: str) -> Advice:
+        """Why ``trigger`` is refused now and what to do first (``str()`` of it is the
+        :class:`~dmp_teach.errors.InvalidTransition` message)."""
         failed = None
         if trigger in m.triggers_from(self.state):
             for spec in m.TRANSITIONS:
@@ -307,57 +266,18 @@ class TeachingSession:
                 if bad:
                     failed = bad[0]
                     break
-        return m.refusal_message(trigger, self.state, failed)
+        return advice.refusal(trigger, self.state, failed)
 
     def _require(self, trigger: str) -> None:
         if not self._may(trigger):
-            message = self.explain_refusal(trigger)
+            message = str(self.explain_refusal(trigger))
             self._log(message, "warning")
             raise InvalidTransition(message)
 
-    def next_step(self) -> str:
-        """What the operator should do next, in words."""
-        s = self.state
-        name = f"DMP {self.dmp_id}" if self.dmp_id is not None else "the DMP"
-        if s == m.IDLE:
-            return (
-                "Press d and lead the arm through the whole motion (d again when done), "
-                "or l to pick a DMP from the library."
-            )
-        if s == m.DEMONSTRATING:
-            return "Lead the arm through the motion; press d when it has reached the goal."
-        if s == m.CREATING_DMP:
-            return "Fitting a DMP to the demonstration…"
-        if s == m.READY:
-            extra = " u goes back to its parent." if self.has_parent() else ""
-            return f"Press e to evaluate {name} on the robot (the arm will move).{extra}"
-        if s == m.EVALUATING:
-            return f"The robot is executing {name}; stop it if it is about to collide."
-        if s == m.AWAITING_VERDICT:
-            if self.proposed_success is None:
-                said = "The robot cannot judge the task."
-            else:
-                verdict = "succeeded" if self.proposed_success else "failed"
-                summary = f" ({self.task_result.summary})" if self.task_result else ""
-                said = f"The task check says the task {verdict}{summary}."
-            return f"{said} Press a to accept, or r to reject and demonstrate a correction."
-        if s == m.CORRECTING:
-            if self.mark_sample is None:
-                return (
-                    "Lead the arm back along the faulty path to where the motion was still "
-                    "good and press space there; then lead it along the right ending and press f."
-                )
-            return (
-                f"Separation marked at sample {self.mark_sample} (t={self.mark_time:.2f} s). "
-                "Lead the arm along the right ending and press f (space again moves the mark)."
-            )
-        if s == m.MODIFYING:
-            return "Modifying the DMP: cut, smooth, merge, fit…"
-        if s == m.SUCCESSFUL:
-            return f"{name} does the task. Press e to evaluate again, d to teach a new motion" + (
-                ", or u to go back to its parent." if self.has_parent() else "."
-            )
-        return f"Error: {self.last_error} Abort to go back, or reset to start over."
+    def next_step(self) -> Advice:
+        """What the operator should do next: facts, and the triggers to fire as placeholders
+        (:class:`~dmp_teach.workflow.advice.Advice`; ``str()`` words them by name)."""
+        return advice.next_step(self)
 
     def request_stop(self) -> None:
         """Ask a running evaluation to stop (thread-safe; the robot holds its position).
@@ -372,7 +292,7 @@ class TeachingSession:
         """Fire ``trigger`` on the machine, then ``apply`` the new data, persist, emit."""
         old = self.state
         if not self._machine.events[trigger].trigger(self._model):
-            raise InvalidTransition(self.explain_refusal(trigger))  # guarded by _require
+            raise InvalidTransition(str(self.explain_refusal(trigger)))  # guarded by _require
         if apply is not None:
             apply()
         self._store.save(self.session_id, self._snapshot(), trigger, old, self.state, data)
@@ -502,8 +422,8 @@ class TeachingSession:
         self.deficient_id = self.evaluation_id
         self._fire("reject", deficient_id=self.deficient_id)
         self._log(
-            "rejected: lead the arm back along the faulty path, press space where it was still "
-            "good, then demonstrate the right ending and press f"
+            "rejected: lead the arm back along the faulty path, mark the separation where it was "
+            "still good, then demonstrate the right ending and finish the correction"
         )
         return self.state
 
@@ -523,7 +443,7 @@ class TeachingSession:
             sample = newest
         if newest < 0:
             raise CorrectionError(
-                "nothing is recorded yet; move the arm a little, then press space again"
+                "nothing is recorded yet; move the arm a little, then mark the separation again"
             )
         sample = int(sample)
         if not 0 <= sample <= newest:
@@ -558,7 +478,7 @@ class TeachingSession:
             message = (
                 f"cannot finish the correction yet: the separation mark (sample {self.mark_sample})"
                 f" is at the end of the recording (sample {newest}); lead the arm along the right "
-                "ending first, then press f (the recording goes on)"
+                "ending first, then finish the correction (the recording goes on)"
             )
             self._log(message, "warning")
             raise CorrectionError(message)
@@ -746,7 +666,7 @@ class TeachingSession:
         else:
             head = f"evaluation finished ({duration:.2f} s of motion)"
         if self.task_result is None:
-            return f"{head}; judge it: a accept, r reject"
+            return f"{head}; judge it: accept or reject it"
         verdict = "success" if self.proposed_success else "failure"
         return f"{head}; task check proposes {verdict}: {self.task_result.summary}"
 

@@ -77,14 +77,14 @@ def test_teach_and_correct_in_a_real_terminal(command: str, tmp_path: Path) -> N
     term = Terminal(command, "dmpteach")
     try:
         term.wait_for(r"IDLE")
-        term.wait_for(r"Press d and lead the arm")
+        term.wait_for(r"No DMP yet: start demonstration")
         term.wait_for(r"d Demonstrate  e Evaluate")
         term.send("d")
         term.wait_for(r"DEMONSTRATING")
         term.wait_for(r"d Finish demo")
         term.wait_for(r"virtual operator: demonstration done")
         term.send("d")
-        term.wait_for(r"Press e to evaluate DMP 1")
+        term.wait_for(r"DMP 1 is ready: evaluate")
         term.send("e")
         term.wait_for(r"YOUR VERDICT")
         term.wait_for(r"task failed")
@@ -98,7 +98,7 @@ def test_teach_and_correct_in_a_real_terminal(command: str, tmp_path: Path) -> N
         term.wait_for(r"Separation marked at sample " + str(mark))
         term.wait_for(r"virtual operator: correction done")
         term.send("f")
-        term.wait_for(r"Press e to evaluate DMP 2")
+        term.wait_for(r"DMP 2 is ready: evaluate")
         term.wait_for(r"DMP 2  \(parent: DMP 1\)")
         term.wait_for(rf"mark {mark}")  # the plot's legend: where the mark landed
         term.send("q")
@@ -119,7 +119,7 @@ def test_teach_and_correct_in_a_real_terminal(command: str, tmp_path: Path) -> N
     term = Terminal(command, "dmpteach2")
     try:
         term.wait_for(r"resumed session \d+ in 'ready'")
-        term.wait_for(r"Press e to evaluate DMP 2")
+        term.wait_for(r"DMP 2 is ready: evaluate")
         term.send("q")
         term.wait_for(r"EXIT-STATUS 0")
     finally:

@@ -8,6 +8,7 @@ import pytest
 from transitions import MachineError
 
 from dmp_teach.workflow import machine as m
+from dmp_teach.workflow.advice import Advice, refusal
 
 # With every guard true. A missing entry means "refused".
 EXPECTED: dict[str, dict[str, str]] = {
@@ -140,20 +141,45 @@ def test_triggers_from_matches_table() -> None:
         assert m.triggers_from(state) == expected
 
 
-def test_refusal_messages_say_what_to_do() -> None:
-    msg = m.refusal_message("mark_separation", "ready")
-    assert msg == (
-        "cannot mark the separation while 'ready': press e (evaluate), then r (reject) first"
+def test_refusal_messages_say_what_to_do_in_triggers() -> None:
+    advice = refusal("mark_separation", "ready")
+    assert (
+        advice.text == "cannot mark the separation while 'ready': {evaluate}, then {reject} first"
     )
-    msg = m.refusal_message("mark_separation", "awaiting_verdict")
-    assert msg.endswith("press r (reject) first")
-    assert "wait" in m.refusal_message("accept", "evaluating")
-    assert "no separation" not in m.refusal_message("finish_correction", "correcting", "has_mark")
-    assert "space" in m.refusal_message("finish_correction", "correcting", "has_mark")
-    assert "unknown trigger" in m.refusal_message("fly", "idle")
-    assert m.refusal_message("accept", "idle") == (
-        "cannot accept the evaluation while 'idle': press l (pick a DMP), then e (evaluate) first"
+    assert advice.triggers == ("evaluate", "reject")
+    assert str(advice) == "cannot mark the separation while 'ready': evaluate, then reject first"
+    keys = {"evaluate": "e", "reject": "r"}
+    assert advice.render(lambda t: f"press {keys[t]}") == (
+        "cannot mark the separation while 'ready': press e, then press r first"
     )
-    assert m.refusal_message("evaluate", "demonstrating") == (
-        "cannot evaluate while 'demonstrating': press d (finish it) first"
+    assert str(refusal("mark_separation", "awaiting_verdict")).endswith(": reject first")
+    assert "wait" in str(refusal("accept", "evaluating"))
+    guard = refusal("finish_correction", "correcting", "has_mark")
+    assert guard.triggers == ("mark_separation", "finish_correction")
+    assert "unknown trigger" in str(refusal("fly", "idle"))
+    assert refusal("fly", "idle").triggers == ()
+    assert str(refusal("accept", "idle")) == (
+        "cannot accept the evaluation while 'idle': select dmp, then evaluate first"
     )
+    assert refusal("evaluate", "demonstrating").triggers == ("finish_demonstration",)
+    assert str(refusal("abort", "idle")) == "nothing to abort while 'idle'"
+    assert refusal("evaluate", "error").triggers == ("abort", "reset")
+
+
+def test_no_refusal_names_a_key() -> None:
+    """Every refusal of every trigger in every state (and each failed guard) is facts and
+    trigger placeholders: rendering each trigger as a marker leaves no key name behind."""
+    for state in m.STATES:
+        for trigger in m.TRIGGERS:
+            for guard in (None, *m.GUARDS):
+                advice = refusal(trigger, state, guard)
+                text = advice.render(lambda t: "<T>")
+                assert "press" not in text and "{" not in text, (state, trigger, text)
+                assert set(advice.triggers) <= set(m.TRIGGERS)
+
+
+def test_advice_renders_only_its_own_placeholders() -> None:
+    advice = Advice.of("error {x} in {evaluate}: {abort} now, {abort} again")
+    assert advice.triggers == ("evaluate", "abort")
+    assert advice.render(str.upper) == "error {x} in EVALUATE: ABORT now, ABORT again"
+    assert str(Advice("a {mark_separation}", ("mark_separation",))) == "a mark separation"

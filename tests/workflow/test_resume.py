@@ -97,7 +97,7 @@ def test_resume_mid_correction_goes_back_to_verdict(
     again = TeachingSession.resume(FakeRobot(), lib2)
     assert again.state == "awaiting_verdict"
     assert again.mark_sample is None and again.corrective is None
-    assert "press r" in (again.resume_note or "")
+    assert "reject the evaluation again" in (again.resume_note or "")
     lib2.close()
 
 

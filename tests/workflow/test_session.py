@@ -34,7 +34,9 @@ def test_new_session_is_idle_and_persisted(session: TeachingSession, library: Li
     assert session.state == "idle"
     assert session.valid_triggers() == ("start_demonstration", "select_dmp", "reset")
     assert library.load_session(session.session_id).state == "idle"
-    assert "Press d" in session.next_step()
+    step = session.next_step()
+    assert step.triggers == ("start_demonstration", "finish_demonstration", "select_dmp")
+    assert str(step).startswith("No DMP yet: start demonstration and lead the arm")
 
 
 def test_demonstration_creates_dmp(
@@ -83,7 +85,7 @@ def test_full_loop_with_correction(
     assert robot.executed[-1] is ref
     np.testing.assert_allclose(ref.y[0], session.dmp.y0)  # type: ignore[union-attr]
     np.testing.assert_allclose(robot.resets[-1], session.dmp.y0)  # type: ignore[union-attr]
-    assert "failed" in session.next_step()
+    assert "failed" in str(session.next_step())
     (result,) = recorder.of(EvaluationResult)
     assert result.task is not None and not result.task.success
     assert library.get_trajectory(result.trajectory_id).kind == "evaluation"
@@ -125,7 +127,7 @@ def test_repeated_correction_and_undo(session: TeachingSession, robot: FakeRobot
     assert (session.state, session.dmp_id, session.dmp_parent_id) == ("ready", ids[1], ids[0])
     assert session.evaluation is None and session.correction is None
     session.undo()
-    assert session.dmp_id == ids[0] and not session.may_undo()
+    assert session.dmp_id == ids[0] and not session.is_valid("undo")
     with pytest.raises(InvalidTransition, match="no parent"):
         session.undo()
 
@@ -136,7 +138,7 @@ def test_refused_trigger_changes_nothing(
     demonstrate(session, robot)
     before = _history(library, session)
     n_events = len(recorder.events)
-    with pytest.raises(InvalidTransition, match=r"mark the separation while 'ready'.*r \(reject\)"):
+    with pytest.raises(InvalidTransition, match=r"mark the separation while 'ready'.*, then reject"):
         session.mark_separation()
     with pytest.raises(InvalidTransition, match="while 'ready'"):
         session.finish_correction()
@@ -155,7 +157,7 @@ def test_finish_correction_needs_a_mark(session: TeachingSession, robot: FakeRob
     session.reject()
     assert robot.lead_through
     assert session.valid_triggers() == ("mark_separation", "abort", "reset")
-    with pytest.raises(InvalidTransition, match="press space"):
+    with pytest.raises(InvalidTransition, match="mark separation where the motion was still"):
         session.finish_correction()
     with pytest.raises(CorrectionError, match="nothing is recorded"):
         session.mark_separation()
@@ -165,7 +167,8 @@ def test_finish_correction_needs_a_mark(session: TeachingSession, robot: FakeRob
     with pytest.raises(CorrectionError, match="outside the recording"):
         session.mark_separation(20)
     assert session.mark_sample == 19
-    assert "f" in session.next_step()
+    assert session.next_step().triggers == ("finish_correction", "mark_separation")
+    assert "Separation marked at sample 19" in str(session.next_step())
     with pytest.raises(CorrectionError, match="lead the arm along the right ending first"):
         session.finish_correction()
     assert session.state == "correcting" and robot.lead_through
@@ -209,7 +212,8 @@ def test_engine_error_goes_to_error_state(
     assert err.message.startswith("creating the DMP failed:")
     assert session.last_error == err.message
     assert session.valid_triggers() == ("abort", "reset")
-    assert "Abort" in session.next_step()
+    assert session.next_step().triggers == ("abort", "reset")
+    assert str(session.next_step()).startswith("Error: creating the DMP failed:")
     assert session.abort() == "idle"
     assert session.last_error is None
 
@@ -270,7 +274,7 @@ def test_stop_request_gives_failed_proposal(session: TeachingSession, robot: Fak
     session.add_tick_listener(lambda _s: session.request_stop())
     session.evaluate()  # the fake ignores stop, but the session reports what was asked
     assert session.evaluation_stopped and session.proposed_success is False
-    assert "stopped" in session.next_step() or "failed" in session.next_step()
+    assert "stopped" in str(session.next_step()) or "failed" in str(session.next_step())
 
 
 def test_listener_order_and_dmp_changed(

@@ -77,7 +77,7 @@ def test_repeated_correction_and_undo_on_the_simulation(library: Library) -> Non
     # undo twice: back to the DMP of the deficient demonstration, which fails again
     session.undo()
     session.undo()
-    assert session.dmp_id == first and not session.may_undo()
+    assert session.dmp_id == first and not session.is_valid("undo")
     session.evaluate()
     assert session.task_result is not None and not session.task_result.success
     robot.close()
