@@ -138,7 +138,9 @@ def test_refused_trigger_changes_nothing(
     demonstrate(session, robot)
     before = _history(library, session)
     n_events = len(recorder.events)
-    with pytest.raises(InvalidTransition, match=r"mark the separation while 'ready'.*, then reject"):
+    with pytest.raises(
+        InvalidTransition, match=r"mark the separation while 'ready'.*, then reject"
+    ):
         session.mark_separation()
     with pytest.raises(InvalidTransition, match="while 'ready'"):
         session.finish_correction()
