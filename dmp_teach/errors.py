@@ -75,6 +75,11 @@ class RobotError(DmpTeachError):
     """The robot (simulated or real) refused a command or lost connection."""
 
 
+class TrialError(DmpTeachError):
+    """A scripted run (the virtual operator's trial, a headless demo) could not go on: the
+    session ended in an unexpected state, or there is nothing to draw yet."""
+
+
 class RenderingUnavailable(DmpTeachError):
     """Offscreen rendering is not possible on this machine (no EGL/OSMesa)."""
 

@@ -29,16 +29,33 @@ A real robot must provide, for its arm's joints in a fixed order:
 Everything user-facing that can go wrong raises :class:`dmp_teach.errors.RobotError` (or
 :class:`~dmp_teach.errors.LimitViolation`, :class:`~dmp_teach.errors.SimulationUnstable`).
 
-Optional: a robot that can judge the task itself (the simulation can; a real cell may have
-sensors) also implements :class:`SupportsTaskCheck`; the workflow then proposes a verdict to
-the operator instead of asking blind.
+Optional capabilities
+---------------------
+Not every robot can do everything. A capability is a small :func:`typing.runtime_checkable`
+protocol here; a front end checks it with ``isinstance(robot, SupportsX)`` and words what is
+missing, never by asking for a concrete class:
+
+* :class:`SupportsTaskCheck` — the robot judges its last execution (the simulation's insertion,
+  collision and stuck checks); the workflow then *proposes* a verdict instead of asking blind.
+* :class:`SupportsToolPath` — forward kinematics of the tool (for the tool-path plot and the
+  paper-style figures) and, where known, where the task wants the tool to go.
+* :class:`SupportsViewer` — a 3-D viewer window in which a person may lead the arm.
+* :class:`SupportsJog` — the hand target moved in small Cartesian steps (keyboard lead-through).
+* :class:`SupportsVirtualOperator` — a scripted operator that teaches and corrects by itself
+  (:class:`VirtualOperator`); the workflow's operator driver runs it.
+* :class:`SupportsRendering` — pictures of the cell (a snapshot, the paper-style storyboard).
+
+A robot is obtained by name from the robot factory, :func:`dmp_teach.robots.open_robot`; that
+module says how a driver registers.
 """
 
 from __future__ import annotations
 
 import threading
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
+from os import PathLike
+from pathlib import Path
 from typing import Protocol, runtime_checkable
 
 import numpy as np
@@ -185,4 +202,155 @@ class SupportsTaskCheck(Protocol):
 
     def task_result(self) -> TaskResult:
         """The verdict on the last :meth:`Robot.execute`."""
+        ...
+
+
+@runtime_checkable
+class ToolKinematics(Protocol):
+    """Forward kinematics of a robot's tool on its *own* state (see :class:`SupportsToolPath`)."""
+
+    def positions(self, q: FloatArray) -> FloatArray:
+        """World positions (m), shape (N, 3), of the tool tip along joint samples ``q`` (N, n)."""
+        ...
+
+
+@runtime_checkable
+class SupportsToolPath(Protocol):
+    """A robot whose tool path can be computed from joint positions."""
+
+    def tool_kinematics(self) -> ToolKinematics:
+        """A new forward-kinematics object with its own scratch state: the caller may use it
+        from its own thread while the robot moves (one object per thread)."""
+        ...
+
+    def tool_target(self) -> FloatArray | None:
+        """Where the task wants the tool tip (world, m, shape (3,)), or ``None`` if unknown."""
+        ...
+
+
+@runtime_checkable
+class ViewerWindow(Protocol):
+    """An open viewer window (see :class:`SupportsViewer`)."""
+
+    def is_running(self) -> bool:
+        """Whether the window is still open (the user may close it)."""
+        ...
+
+    def close(self) -> None:
+        """Close the window (idempotent, any thread)."""
+        ...
+
+
+@runtime_checkable
+class SupportsViewer(Protocol):
+    """A robot with a 3-D viewer window."""
+
+    def open_viewer(self, *, lead: bool = True) -> ViewerWindow:
+        """Open the viewer; with ``lead`` the person leads the arm there in lead-through.
+
+        Raises :class:`~dmp_teach.errors.RenderingUnavailable` without a display.
+        """
+        ...
+
+    @property
+    def viewer_leads(self) -> bool:
+        """An open viewer leads the arm in lead-through (instead of the hand or the keys)."""
+        ...
+
+
+@runtime_checkable
+class SupportsJog(Protocol):
+    """A robot whose lead-through hand can be moved in Cartesian steps (keyboard lead)."""
+
+    def jog(self, dx: float, dy: float, dz: float) -> None:
+        """Shift the hand target by ``(dx, dy, dz)`` m (world frame) in lead-through."""
+        ...
+
+
+@runtime_checkable
+class VirtualOperator(Protocol):
+    """A scripted operator that leads the arm of its robot (in lead-through).
+
+    The workflow's operator driver (:mod:`dmp_teach.workflow.operator`) pairs it with a
+    session; phases are named by :data:`OPERATOR_PHASES`.
+    """
+
+    def start_configuration(self) -> FloatArray:
+        """Joint positions (n,) near the task's start (they vary a little, as in the paper)."""
+        ...
+
+    def demonstrate(self, *, deficient: bool = True) -> None:
+        """The initial demonstration (deliberately deficient by default); blocks."""
+        ...
+
+    def correct(
+        self,
+        executed: Trajectory,
+        *,
+        wait_for_mark: bool = False,
+        on_phase: Callable[[str], None] | None = None,
+    ) -> int:
+        """The corrective demonstration after ``executed``; returns the mark's sample index.
+
+        Leads back along ``executed``, marks the separation (by itself after a reaction time,
+        or with ``wait_for_mark`` when :meth:`press_mark` is called), demonstrates the right
+        ending. ``on_phase(phase)`` is called (in this thread) as each phase begins.
+        """
+        ...
+
+    def press_mark(self) -> None:
+        """Release a hand waiting for the mark (any thread)."""
+        ...
+
+
+OPERATOR_PHASES: tuple[str, ...] = (
+    "demonstrating",
+    "leading back",
+    "waiting for the mark",
+    "demonstrating the ending",
+    "done",
+)
+"""The phases a virtual operator goes through: a demonstration is ``demonstrating`` → ``done``;
+a correction is ``leading back`` → (``waiting for the mark``) → ``demonstrating the ending`` →
+``done``."""
+
+
+@runtime_checkable
+class SupportsVirtualOperator(Protocol):
+    """A robot that comes with a scripted virtual operator (the simulation)."""
+
+    def virtual_operator(self, seed: int = 0) -> VirtualOperator:
+        """A new virtual operator for this robot; everything random comes from ``seed``."""
+        ...
+
+
+StoryboardFrame = tuple[str, FloatArray, Sequence[tuple[FloatArray, tuple[float, ...]]]]
+"""One storyboard panel: caption, joint positions (n,), tool paths to draw as
+``(positions (N, 3) in m, rgba)``."""
+
+
+@runtime_checkable
+class SupportsRendering(Protocol):
+    """A robot whose cell can be drawn as pictures (offscreen rendering)."""
+
+    def render_snapshot(
+        self, path: str | PathLike[str], *, camera: str = "overview", size: tuple[int, int]
+    ) -> Path:
+        """Write a PNG of the cell as it is now; returns the path written."""
+        ...
+
+    def render_storyboard(
+        self,
+        frames: Sequence[StoryboardFrame],
+        path: str | PathLike[str],
+        *,
+        camera: str = "overview",
+        size: tuple[int, int] = (480, 360),
+        title: str | None = None,
+        columns: int = 2,
+    ) -> Path:
+        """Write the panels of ``frames`` (the arm posed at each) as one PNG; returns its path.
+
+        Raises :class:`~dmp_teach.errors.RenderingUnavailable` without offscreen rendering.
+        """
         ...

@@ -30,6 +30,79 @@ def add_db_option(parser: argparse.ArgumentParser) -> None:
     parser.set_defaults(param_flags={**flags, "path": "--db"})
 
 
+def add_robot_options(
+    parser: argparse.ArgumentParser, *, dest_prefix: str = "", skip: tuple[str, ...] = ()
+) -> None:
+    """``--robot NAME`` (default ``sim``) and every registered driver's options (``--scenario``,
+    ``--host`` ...; see :mod:`dmp_teach.robots`), except the parameters in ``skip``.
+
+    ``dest_prefix`` keeps the root parser's (the TUI's) options apart from a subcommand's;
+    :func:`robot_from_args` reads them back. The drivers' modules are not imported.
+    """
+    from dmp_teach.robots import DEFAULT_ROBOT, drivers
+
+    registered = drivers()
+    group = parser.add_argument_group("robot")
+    group.add_argument(
+        "--robot",
+        dest=f"{dest_prefix}robot",
+        choices=sorted(registered),
+        default=DEFAULT_ROBOT,
+        metavar="NAME",
+        help="which robot: " + "; ".join(f"{d.name} = {d.summary}" for d in registered.values()),
+    )
+    flags: dict[str, str] = {"robot": "--robot"}
+    for entry in registered.values():
+        for option in entry.options:
+            if option.param in skip or option.param in flags:
+                continue
+            flag = "--" + option.param.replace("_", "-")
+            flags[option.param] = flag
+            group.add_argument(
+                flag,
+                dest=dest_prefix + option.param,
+                type=option.type,
+                choices=tuple(option.choices()) if option.choices is not None else None,
+                default=option.default,
+                metavar=option.metavar,
+                help=option.help,
+            )
+    parser.set_defaults(robot_dest_prefix=dest_prefix)
+    if dest_prefix:  # the option's dest is not the parameter's name: say which flag sets it
+        parser.set_defaults(param_flags=flags)
+
+
+def robot_from_args(
+    args: argparse.Namespace, *, dest_prefix: str | None = None
+) -> tuple[str, dict[str, Any]]:
+    """The robot name and its driver's options from :func:`add_robot_options`' options.
+
+    ``dest_prefix`` defaults to the one :func:`add_robot_options` recorded. Options missing
+    from ``args`` count as not given. Raises :class:`DmpTeachError` (``param=`` the option)
+    when an option of another robot is given (``--host`` with ``--robot sim``).
+    """
+    from dmp_teach.robots import DEFAULT_ROBOT, driver, drivers
+
+    prefix = getattr(args, "robot_dest_prefix", "") if dest_prefix is None else dest_prefix
+    name = str(getattr(args, f"{prefix}robot", None) or DEFAULT_ROBOT)
+    chosen = {option.param for option in driver(name).options}
+    options: dict[str, Any] = {}
+    for entry in drivers().values():
+        for option in entry.options:
+            value = getattr(args, prefix + option.param, None)
+            if value is None or option.param in options:
+                continue
+            if option.param not in chosen:
+                flag = "--" + option.param.replace("_", "-")
+                raise DmpTeachError(
+                    f"{flag} is an option of the {entry.name} robot, not of {name}; leave it "
+                    "out or choose that robot",
+                    param=option.param,
+                )
+            options[option.param] = value
+    return name, options
+
+
 def parse_floats(text: str, what: str) -> np.ndarray:
     """Parse ``"0.1,0.2,-0.3"`` into a float array; a clear error names ``what``."""
     try:

@@ -1,11 +1,12 @@
 """``dmp-teach demo`` and ``dmp-teach experiment``: the teaching loop headless, in simulation.
 
-* ``demo --scenario A|B [--seed S] [--out DIR] [--db PATH]`` — one whole loop with the virtual
-  operator, printing each step (state, what happened, timings); writes the paper-style plots
-  (``joints.png``, ``tool_path.png``) and the storyboard (``storyboard.png``) to ``DIR``
-  (default ``demo-<scenario>``) and stores every record in the library (default library;
-  ``--db`` overrides).
-* ``experiment --scenario A|B --trials N [--seed S] [--json OUT.json] [--db PATH]`` — the
+* ``demo [--robot sim] [--scenario A|B] [--seed S] [--out DIR] [--db PATH]`` — one whole loop
+  with the virtual operator, printing each step (state, the operator's phases, what happened,
+  timings); writes the paper-style plots (``joints.png``, ``tool_path.png``) and the storyboard
+  (``storyboard.png``) to ``DIR`` (default ``demo-<scenario>``) and stores every record in a
+  library in that directory (``DIR/library.sqlite3``; ``--db`` puts them elsewhere), never in
+  the user's own library.
+* ``experiment --scenario NAME --trials N [--seed S] [--json OUT.json] [--db PATH]`` — the
   paper's experiment: N trials (seeds S, S+1, …), each a new deficient demonstration → DMP →
   evaluation that must fail → corrective demonstration → modified DMP → evaluation. A progress
   bar on stderr, then a summary table next to the paper's result. The records go to a
@@ -24,10 +25,34 @@ import time
 from pathlib import Path
 from typing import Any
 
-from dmp_teach.cli.common import add_db_option, check_output, nonneg_int, write_text
+from dmp_teach.cli.common import (
+    add_db_option,
+    add_robot_options,
+    check_output,
+    nonneg_int,
+    robot_from_args,
+    write_text,
+)
+from dmp_teach.errors import DmpTeachError
 
-PAPER = {"A": (50, 50), "B": (50, 50)}
-"""Karlsson et al. (2017), Sec. VI: successful attempts after modification / attempts."""
+#: The library file ``dmp-teach demo`` keeps in its ``--out`` directory (unless ``--db``).
+DEMO_LIBRARY = "library.sqlite3"
+
+
+def paper_result(scenario: str) -> tuple[int, int]:
+    """The paper's (successful, attempts) for ``scenario``, from the scenario registry."""
+    from dmp_teach.robots.sim import scenario as get_scenario
+
+    paper = get_scenario(scenario).paper
+    return paper.successful, paper.attempts
+
+
+def _paper_line() -> str:
+    from dmp_teach.robots.sim import scenarios
+
+    return ", ".join(
+        f"{name}: {s.paper.successful} of {s.paper.attempts}" for name, s in scenarios().items()
+    )
 
 
 def register(sub: argparse._SubParsersAction, root: argparse.ArgumentParser) -> None:
@@ -39,17 +64,27 @@ def register(sub: argparse._SubParsersAction, root: argparse.ArgumentParser) -> 
             "Run the paper's teaching loop once in the simulated cell: the virtual operator "
             "teaches a deliberately deficient motion, the DMP is evaluated and rejected, the "
             "operator demonstrates a correction, the modified DMP is evaluated. Prints every "
-            "step; writes trajectory plots and a storyboard; stores everything in the library."
+            "step; writes trajectory plots and a storyboard; stores everything in a library in "
+            "the output directory (or in --db)."
         ),
     )
-    demo.add_argument("--scenario", choices=("A", "B"), default="A", help="cell (default A)")
+    add_robot_options(demo, skip=("speed",))
     demo.add_argument(
         "--seed", type=nonneg_int, default=0, help="virtual operator seed (default 0)"
     )
     demo.add_argument(
-        "--out", type=Path, default=None, help="directory for the figures (default demo-<SCENARIO>)"
+        "--out",
+        type=Path,
+        default=None,
+        help=f"directory for the figures and the demo's library {DEMO_LIBRARY} "
+        "(default demo-<SCENARIO>)",
     )
-    add_db_option(demo)
+    demo.add_argument(
+        "--db",
+        metavar="PATH",
+        default=None,
+        help=f"library database file for the records (default: OUT/{DEMO_LIBRARY})",
+    )
     demo.set_defaults(func=run_demo)
 
     exp = sub.add_parser(
@@ -57,12 +92,12 @@ def register(sub: argparse._SubParsersAction, root: argparse.ArgumentParser) -> 
         help="the paper's experiment: N correction trials in simulation, with a summary",
         description=(
             "Repeat the paper's trial N times (seeds S..S+N-1) and compare with the paper "
-            "(A: 50 of 50, B: 50 of 50). A trial counts as a success when the initial evaluation "
+            f"({_paper_line()}). A trial counts as a success when the initial evaluation "
             "failed and the evaluation of the modified DMP succeeded without collision. Records "
             "go to a temporary library unless --db is given."
         ),
     )
-    exp.add_argument("--scenario", choices=("A", "B"), required=True)
+    add_robot_options(exp, skip=("speed",))
     exp.add_argument("--trials", type=int, default=50, help="number of trials (default 50)")
     exp.add_argument(
         "--seed", type=nonneg_int, default=0, help="seed of the first trial (default 0)"
@@ -76,13 +111,15 @@ def register(sub: argparse._SubParsersAction, root: argparse.ArgumentParser) -> 
 
 
 def _printer(t0: float) -> Any:
-    from dmp_teach.workflow import LogLine, StateChanged
+    from dmp_teach.workflow import LogLine, OperatorPhase, StateChanged
 
     def on_event(event: Any) -> None:
         stamp = f"[{time.perf_counter() - t0:7.2f} s]"
         if isinstance(event, StateChanged):
             if event.old != event.new:
                 print(f"{stamp} state {event.old} -> {event.new}  ({event.trigger})", flush=True)
+        elif isinstance(event, OperatorPhase):
+            print(f"{stamp} virtual operator: {event.task}, {event.phase}", flush=True)
         elif isinstance(event, LogLine):
             prefix = "" if event.level == "info" else f"{event.level.upper()}: "
             print(f"{' ' * len(stamp)} {prefix}{event.text}", flush=True)
@@ -93,50 +130,66 @@ def _printer(t0: float) -> Any:
 def run_demo(args: argparse.Namespace) -> int:
     """``dmp-teach demo``."""
     from dmp_teach.storage import Library
-    from dmp_teach.workflow.scripted import make_sim_session, run_trial, write_figures
+    from dmp_teach.workflow.scripted import run_trial, write_figures
+    from dmp_teach.workflow.station import open_station
 
-    out = args.out if args.out is not None else Path(f"demo-{args.scenario}")
-    with Library.open(args.db) as library:
+    robot_name, robot_options = robot_from_args(args)
+    scenario = str(robot_options.setdefault("scenario", "A"))
+    robot_options["seed"] = args.seed
+    out = args.out if args.out is not None else Path(f"demo-{scenario}")
+    if args.db is None:  # the demo's own library lives in the output directory
         _make_out_dir(out)
-        print(f"dmp-teach demo: scenario {args.scenario}, seed {args.seed}, library {library.path}")
+    db = args.db if args.db is not None else out / DEMO_LIBRARY
+    with Library.open(db) as library:  # a bad --db is refused before anything is created
+        _make_out_dir(out)
+        print(f"dmp-teach demo: scenario {scenario}, seed {args.seed}, library {library.path}")
         t0 = time.perf_counter()
-        robot, operator, session = make_sim_session(args.scenario, args.seed, library)
-        session.add_listener(_printer(t0))
-        steps: list[tuple[str, float]] = []
+        station = open_station(
+            library, robot=robot_name, robot_options=robot_options, operator_seed=args.seed
+        )
+        session = station.session
+        try:
+            if station.driver is None:
+                raise DmpTeachError(
+                    f"the {robot_name} robot has no virtual operator to run the demo with",
+                    param="robot",
+                )
+            session.add_listener(_printer(t0))
 
-        def on_step(title: str) -> None:
-            steps.append((title, time.perf_counter()))
-            print(f"\n== {title}", flush=True)
+            def on_step(title: str) -> None:
+                print(f"\n== {title}", flush=True)
 
-        result = run_trial(session, operator, seed=args.seed, on_step=on_step)
-        total = time.perf_counter() - t0
-        print()
-        if result.error:
-            print(f"dmp-teach demo: the loop stopped: {result.error}", file=sys.stderr)
-        verdict = "SUCCESS" if result.ok else "NOT successful"
-        print(
-            f"result: {verdict} — initial evaluation: "
-            f"{_task_line(result.initial)}; after correction: {_task_line(result.final)}"
-        )
-        print(
-            "timings: "
-            + ", ".join(f"{k} {v:.2f} s" for k, v in result.wall_s.items())
-            + f", modify DMP {result.modify_ms:.1f} ms; total {total:.1f} s"
-        )
-        print(
-            f"records: DMPs {result.dmp_ids} (library {library.path}, session {session.session_id})"
-        )
-        if session.correction is not None:
-            files = write_figures(
-                session,
-                robot,
-                out,
-                title=f"Scenario {args.scenario}, seed {args.seed}",
-                on_warning=lambda text: print(f"dmp-teach demo: {text}", file=sys.stderr),
-            )
-            for f in files:
-                print(f"wrote {f}")
+            result = run_trial(station.driver, seed=args.seed, on_step=on_step)
+            _report_demo(result, time.perf_counter() - t0, library, session.session_id)
+            if session.correction is not None:
+                files = write_figures(
+                    session,
+                    out,
+                    title=f"Scenario {scenario}, seed {args.seed}",
+                    on_warning=lambda text: print(f"dmp-teach demo: {text}", file=sys.stderr),
+                )
+                for f in files:
+                    print(f"wrote {f}")
+        finally:
+            station.close()
     return 0 if result.ok else 1
+
+
+def _report_demo(result: Any, total: float, library: Any, session_id: int) -> None:
+    print()
+    if result.error:
+        print(f"dmp-teach demo: the loop stopped: {result.error}", file=sys.stderr)
+    verdict = "SUCCESS" if result.ok else "NOT successful"
+    print(
+        f"result: {verdict} — initial evaluation: "
+        f"{_task_line(result.initial)}; after correction: {_task_line(result.final)}"
+    )
+    print(
+        "timings: "
+        + ", ".join(f"{k} {v:.2f} s" for k, v in result.wall_s.items())
+        + f", modify DMP {result.modify_ms:.1f} ms; total {total:.1f} s"
+    )
+    print(f"records: DMPs {result.dmp_ids} (library {library.path}, session {session_id})")
 
 
 def _make_out_dir(out: Path) -> None:
@@ -181,10 +234,14 @@ def _progress(done: int, total: int, ok: int, started: float) -> None:
 
 def run_experiment(args: argparse.Namespace) -> int:
     """``dmp-teach experiment``."""
-    from dmp_teach.errors import DmpTeachError
     from dmp_teach.storage import Library
-    from dmp_teach.workflow.scripted import make_sim_session, run_trial
+    from dmp_teach.workflow import scripted
+    from dmp_teach.workflow.station import open_station
 
+    robot_name, robot_options = robot_from_args(args)
+    if "scenario" not in robot_options:
+        raise DmpTeachError("choose the scenario to run the experiment in", param="scenario")
+    scenario = str(robot_options["scenario"])
     if args.trials < 1:
         raise DmpTeachError(f"--trials must be at least 1, got {args.trials}")
     if args.json is not None:
@@ -203,11 +260,21 @@ def run_experiment(args: argparse.Namespace) -> int:
             _progress(0, args.trials, 0, started)
             for i in range(args.trials):
                 seed = args.seed + i
-                robot, operator, session = make_sim_session(args.scenario, seed, library)
+                station = open_station(
+                    library,
+                    robot=robot_name,
+                    robot_options={**robot_options, "seed": seed},
+                    operator_seed=seed,
+                )
                 try:
-                    results.append(run_trial(session, operator, seed=seed))
+                    if station.driver is None:
+                        raise DmpTeachError(
+                            f"the {robot_name} robot has no virtual operator for the experiment",
+                            param="robot",
+                        )
+                    results.append(scripted.run_trial(station.driver, seed=seed))
                 finally:
-                    robot.close()
+                    station.close()
                 _progress(i + 1, args.trials, sum(r.ok for r in results), started)
     except KeyboardInterrupt:
         # Ctrl-C: the finished trials are still a result; report them (exit status 130)
@@ -227,15 +294,15 @@ def run_experiment(args: argparse.Namespace) -> int:
     n = len(results)
     n_ok = sum(r.ok for r in results)
     doc = {
-        "scenario": args.scenario,
+        "scenario": scenario,
         "trials": [r.to_json() for r in results],
         "success_rate": n_ok / n,
         "wall_time_s": wall,
-        "paper": {"successful": PAPER[args.scenario][0], "attempts": PAPER[args.scenario][1]},
+        "paper": dict(zip(("successful", "attempts"), paper_result(scenario), strict=True)),
     }
     if args.json is not None:
         write_text(args.json, json.dumps(doc, indent=2) + "\n")
-    _summary(args.scenario, results, wall, args.seed, args.db)
+    _summary(scenario, results, wall, args.seed, args.db)
     if args.json is not None:
         print(f"wrote {args.json}")
     if interrupted:
@@ -250,7 +317,7 @@ def _summary(scenario: str, results: list[Any], wall: float, seed: int, db: Any)
     collisions = sum(r.collision for r in results)
     errors = [r for r in results if r.error]
     n_ok = sum(r.ok for r in results)
-    paper_ok, paper_n = PAPER[scenario]
+    paper_ok, paper_n = paper_result(scenario)
     ms = [r.modify_ms for r in results if r.modify_ms == r.modify_ms]
     rows = [
         ("initial evaluation failed (as intended)", f"{init_failed}/{n}", f"{paper_n}/{paper_n}"),

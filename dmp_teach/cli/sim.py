@@ -1,22 +1,27 @@
 """`dmp-teach sim ...`: pictures of the simulated cell, and the interactive MuJoCo viewer.
 
-* ``dmp-teach sim render --scenario A|B -o FILE.png [--camera NAME] [--size WxH]``
-  — the cell at the scenario's start pose (``--viewer``: open MuJoCo's viewer instead).
-* ``dmp-teach sim storyboard --scenario A|B [--seed S] -o FILE.png [--camera NAME]``
+* ``dmp-teach sim render [--robot sim] [--scenario NAME] -o FILE.png [--camera NAME]
+  [--size WxH]`` — the cell at the scenario's start pose (``--viewer``: open the robot's viewer
+  instead, the arm in lead-through).
+* ``dmp-teach sim storyboard [--scenario NAME] [--seed S] -o FILE.png [--camera NAME]``
   — runs one trial with the virtual operator (deficient demonstration → DMP → evaluation →
   correction → modified DMP → evaluation) and writes the four panels: start, failure,
   correction at the separation mark, result.
+
+The robot comes from the robot factory (:mod:`dmp_teach.robots`); what it must be able to do
+is asked with the capability protocols of :mod:`dmp_teach.robot` (rendering, a viewer, a
+virtual operator), so these commands do not name the simulation's classes.
 """
 
 from __future__ import annotations
 
 import argparse
 import time
+from typing import Any
 
-import numpy as np
-
-from dmp_teach.cli.common import check_output, nonneg_int
+from dmp_teach.cli.common import add_robot_options, check_output, nonneg_int, robot_from_args
 from dmp_teach.errors import DmpTeachError
+from dmp_teach.robot import SupportsRendering, SupportsToolPath, SupportsViewer
 
 
 def register(sub: argparse._SubParsersAction, root: argparse.ArgumentParser) -> None:
@@ -50,7 +55,7 @@ def register(sub: argparse._SubParsersAction, root: argparse.ArgumentParser) -> 
 
 
 def _common(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--scenario", choices=("A", "B"), default="A", help="cell (default A)")
+    add_robot_options(p, skip=("speed",))
     p.add_argument(
         "--camera",
         default="overview",
@@ -68,66 +73,91 @@ def _size(text: str) -> tuple[int, int]:
 
 
 def _render(args: argparse.Namespace) -> int:
-    from dmp_teach.sim import SimRobot
-    from dmp_teach.sim.render import render_robot, save_png
+    from dmp_teach.robots import open_robot
 
     if not args.viewer:
         if not args.output:
             raise DmpTeachError("give an output file with -o FILE.png (or use --viewer)")
         check_output(args.output, suffixes=(".png",), what="image")
     size = _size(args.size)
-    robot = SimRobot(args.scenario)
+    name, options = robot_from_args(args)
     if args.viewer:
-        return _viewer(robot)
-    path = save_png(render_robot(robot, args.camera, size), args.output)
+        return _viewer(open_robot(name, **options, speed=1.0), name)
+    robot = open_robot(name, **options)
+    try:
+        if not isinstance(robot, SupportsRendering):
+            raise DmpTeachError(f"the {name} robot cannot draw pictures", param="robot")
+        path = robot.render_snapshot(args.output, camera=args.camera, size=size)
+    finally:
+        _close(robot)
     print(f"wrote {path}")
     return 0
 
 
-def _viewer(robot: object) -> int:
-    from dmp_teach.sim import SimRobot
+def _close(robot: object) -> None:
+    close = getattr(robot, "close", None)
+    if close is not None:
+        close()
 
-    assert isinstance(robot, SimRobot)
-    # SimRobot.open_viewer checks the display first (MuJoCo's viewer hangs or ends the process
-    # when GLFW cannot open it) and syncs the viewer from the physics under the robot's lock.
-    robot.start_lead_through()
-    view = robot.open_viewer(lead=True)
-    print("viewer open: Ctrl + right-drag a link to lead the arm; close the window to quit")
+
+def _viewer(robot: object, name: str) -> int:
+    """The robot's viewer with the arm in lead-through (the physics runs in real time)."""
     try:
-        while view.is_running():
-            t0 = time.perf_counter()
-            robot.advance(0.02)
-            time.sleep(max(0.0, 0.02 - (time.perf_counter() - t0)))
+        if not isinstance(robot, SupportsViewer):
+            raise DmpTeachError(f"the {name} robot has no viewer", param="robot")
+        # the robot checks the display first (MuJoCo's viewer hangs or ends the process when
+        # GLFW cannot open it) and syncs the viewer from its physics under its lock
+        robot.start_lead_through()  # type: ignore[attr-defined]
+        view = robot.open_viewer(lead=True)
+        print("viewer open: Ctrl + right-drag a link to lead the arm; close the window to quit")
+        try:
+            while view.is_running():
+                time.sleep(0.02)
+        finally:
+            view.close()
+        rec = robot.stop_lead_through()  # type: ignore[attr-defined]
     finally:
-        view.close()
-    rec = robot.stop_lead_through()
+        _close(robot)
     print(f"recorded {rec.n_samples} samples ({rec.duration:.1f} s)")
     return 0
 
 
 def _storyboard(args: argparse.Namespace) -> int:
-    import mujoco
-
-    from dmp_teach.sim.render import Camera, storyboard
     from dmp_teach.workflow.scripted import engine_trial
 
     check_output(args.output, suffixes=(".png",), what="storyboard image")
-    w, h = _size(args.size)
-    trial = engine_trial(args.scenario, args.seed)
-    robot, deficient, corrective, final = (
-        trial.robot,
-        trial.deficient,
-        trial.corrective,
-        trial.final,
-    )
+    size = _size(args.size)
+    name, options = robot_from_args(args)
+    trial = engine_trial(str(options.get("scenario", "A")), args.seed, robot=name)
+    robot = trial.robot
+    title = f"Scenario {options.get('scenario', 'A')}, seed {args.seed}"
+    try:
+        if not (isinstance(robot, SupportsRendering) and isinstance(robot, SupportsToolPath)):
+            raise DmpTeachError(f"the {name} robot cannot draw a storyboard", param="robot")
+        path = robot.render_storyboard(
+            _storyboard_frames(trial, robot.tool_kinematics().positions),
+            args.output,
+            camera=args.camera,
+            size=size,
+            title=title,
+            columns=4,
+        )
+    finally:
+        _close(robot)
+    print(f"{title}: initial {trial.first.summary}; final {trial.last.summary}")
+    print(f"wrote {path}")
+    return 0
+
+
+def _storyboard_frames(trial: Any, tool: Any) -> list[Any]:
+    """The four panels of :func:`_storyboard`: caption, joints, tool paths drawn."""
+    deficient, corrective, final = trial.deficient, trial.corrective, trial.final
     first, last, mark = trial.first, trial.last, trial.mark
     t_hit = first.details.get("first_collision_s")
     k_fail = deficient.nearest_sample(float(t_hit)) if isinstance(t_hit, float) else -1
-    tips_d = robot.site_positions(deficient.y, "peg_tip")
-    tips_c = robot.site_positions(corrective.y, "peg_tip")
-    tips_f = robot.site_positions(final.y, "peg_tip")
+    tips_d, tips_c, tips_f = tool(deficient.y), tool(corrective.y), tool(final.y)
     red, blue, green = (0.9, 0.1, 0.1, 1.0), (0.1, 0.35, 0.95, 1.0), (0.1, 0.75, 0.2, 1.0)
-    frames = [
+    return [
         ("the evaluation starts", deficient.y[0], []),
         (
             "deficient DMP: " + first.summary.split(";")[0],
@@ -141,18 +171,3 @@ def _storyboard(args: argparse.Namespace) -> int:
         ),
         ("modified DMP: " + last.summary.split(";")[0], final.y[-1], [(tips_f, green)]),
     ]
-    cam = Camera(robot.model, w, h)
-    data = mujoco.MjData(robot.model)
-    panels = []
-    try:
-        for caption, q, paths in frames:
-            data.qpos[: len(q)] = np.asarray(q)
-            mujoco.mj_forward(robot.model, data)
-            panels.append((caption, cam.render(data, args.camera, paths)))
-    finally:
-        cam.close()
-    title = f"Scenario {args.scenario}, seed {args.seed}"
-    path = storyboard(panels, args.output, title=title, columns=4)
-    print(f"{title}: initial {first.summary}; final {last.summary}")
-    print(f"wrote {path}")
-    return 0

@@ -1,10 +1,14 @@
-"""`dmp-teach` with no subcommand: the operator TUI on the simulated cell.
+"""`dmp-teach` with no subcommand: the operator TUI.
 
-Options (on the root command): ``--scenario A|B`` (default A), ``--db PATH``, ``--viewer``,
-``--seed S``, ``--speed F`` (simulation speed, 1.0 = wall clock), ``--lead
-operator|keyboard|viewer`` (who moves the arm in lead-through). When stdin or stdout is not a
-terminal the TUI cannot run; a clear message says so and the headless demo runs instead
-(``dmp-teach demo``).
+Options (on the root command): ``--robot NAME`` (default ``sim``) with its driver's options
+(``--scenario A|B`` for the simulation, ...; :mod:`dmp_teach.robots`), ``--db PATH``,
+``--new-session`` (start a new session instead of resuming the library's latest),
+``--viewer``, ``--seed S`` (the virtual operator's), ``--speed F`` (the robot's speed factor;
+the simulation's clock against the wall clock, default 1.0), ``--lead operator|keyboard|viewer``
+(who moves the arm in lead-through). The robot, its virtual operator and the session are
+opened by :func:`dmp_teach.workflow.station.open_station`, the same path ``dmp-teach demo``
+takes. When stdin or stdout is not a terminal the TUI cannot run; a clear message says so and
+the headless demo runs instead (``dmp-teach demo``, its records in its own library).
 """
 
 from __future__ import annotations
@@ -15,22 +19,17 @@ import sys
 from collections.abc import Callable
 from typing import Any
 
-from dmp_teach.cli.common import DB_ENV_VAR
+from dmp_teach.cli.common import DB_ENV_VAR, add_robot_options, robot_from_args
 from dmp_teach.errors import DmpTeachError
+from dmp_teach.robots import DEFAULT_ROBOT
 
 LEADS = ("operator", "keyboard", "viewer")
 
 
 def register(sub: argparse._SubParsersAction, root: argparse.ArgumentParser) -> None:
     """Add the TUI's options to the root parser; with no subcommand ``func`` runs the TUI."""
+    add_robot_options(root, dest_prefix="tui_")
     group = root.add_argument_group("operator TUI (no subcommand)")
-    group.add_argument(
-        "--scenario",
-        dest="tui_scenario",
-        choices=("A", "B"),
-        default="A",
-        help="simulated cell: A = inadequate precision (default), B = new obstacle",
-    )
     group.add_argument(
         "--db",
         dest="tui_db",
@@ -39,20 +38,18 @@ def register(sub: argparse._SubParsersAction, root: argparse.ArgumentParser) -> 
         help=f"library database file (default: ${DB_ENV_VAR}, else the user data directory)",
     )
     group.add_argument(
+        "--new-session",
+        dest="tui_new_session",
+        action="store_true",
+        help="start a new teaching session (default: continue the library's latest)",
+    )
+    group.add_argument(
         "--seed",
         dest="tui_seed",
         type=int,
         default=0,
         metavar="S",
         help="simulation and virtual operator seed (default 0)",
-    )
-    group.add_argument(
-        "--speed",
-        dest="tui_speed",
-        type=float,
-        default=1.0,
-        metavar="F",
-        help="simulation speed relative to the wall clock (default 1.0)",
     )
     group.add_argument(
         "--viewer",
@@ -80,41 +77,30 @@ def _is_terminal() -> bool:
 
 def run(args: argparse.Namespace) -> int:
     """Open the TUI (or, without a terminal, run the headless demo)."""
-    scenario = getattr(args, "tui_scenario", "A")
+    robot, options = robot_from_args(args, dest_prefix="tui_")
     seed = int(getattr(args, "tui_seed", 0))
     if not _is_terminal():
-        print(
-            "dmp-teach: the operator TUI needs a terminal (stdin and stdout must be a tty); "
-            f"running the headless demo instead: dmp-teach demo --scenario {scenario} "
-            f"--seed {seed}",
-            file=sys.stderr,
-        )
-        from dmp_teach.cli import main
-
-        argv = ["demo", "--scenario", scenario, "--seed", str(seed)]
-        db = getattr(args, "tui_db", None)
-        if db is not None:
-            argv += ["--db", str(db)]
-        return main(argv)
-    speed = float(getattr(args, "tui_speed", 1.0))
-    if not speed > 0:
-        raise DmpTeachError(f"--speed must be a positive factor, got {speed}")
+        return _headless_demo(args, robot, options, seed)
+    speed = float(options.pop("speed", 1.0))
     viewer = bool(getattr(args, "tui_viewer", False))
     if viewer and not (os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")):
         raise DmpTeachError(
-            "--viewer needs a display (neither DISPLAY nor WAYLAND_DISPLAY is set); "
-            "run without --viewer, or with X forwarding"
+            "the viewer needs a display (neither DISPLAY nor WAYLAND_DISPLAY is set); "
+            "start without it, or with X forwarding",
+            param="viewer",
         )
     lead = getattr(args, "tui_lead", None) or ("viewer" if viewer else "operator")
     if lead == "viewer" and not viewer:
         raise DmpTeachError("--lead viewer needs --viewer (the MuJoCo viewer window)")
     app, close = build_app(
-        scenario=scenario,
+        robot=robot,
+        robot_options=options,
         db=getattr(args, "tui_db", None),
         seed=seed,
         speed=speed,
         viewer=viewer,
         lead=lead,
+        new_session=bool(getattr(args, "tui_new_session", False)),
     )
     try:
         result = app.run()
@@ -125,40 +111,74 @@ def run(args: argparse.Namespace) -> int:
     return int(result or 0)
 
 
+def _headless_demo(args: argparse.Namespace, robot: str, options: dict[str, Any], seed: int) -> int:
+    """No terminal: say so, and run ``dmp-teach demo`` with the same robot and seed."""
+    from dmp_teach.cli import main
+
+    argv = ["demo"] + ([] if robot == DEFAULT_ROBOT else ["--robot", robot])
+    for param, value in options.items():
+        if param != "speed":
+            argv += ["--" + param.replace("_", "-"), str(value)]
+    argv += ["--seed", str(seed)]
+    db = getattr(args, "tui_db", None)
+    if db is not None:
+        argv += ["--db", str(db)]
+    print(
+        "dmp-teach: the operator TUI needs a terminal (stdin and stdout must be a tty); "
+        f"running the headless demo instead: dmp-teach {' '.join(argv)}",
+        file=sys.stderr,
+    )
+    return main(argv)
+
+
 def build_app(
     *,
-    scenario: str = "A",
+    robot: str = "sim",
+    robot_options: dict[str, Any] | None = None,
     db: str | os.PathLike[str] | None = None,
     seed: int = 0,
     speed: float = 1.0,
     viewer: bool = False,
     lead: str = "operator",
+    new_session: bool = False,
 ) -> tuple[Any, Callable[[], None]]:
-    """The TUI on the simulated cell: robot, virtual operator, library, resumed session.
+    """The TUI: robot (factory), virtual operator, library, resumed (or new) session.
 
+    Opened by :func:`~dmp_teach.workflow.station.open_station`, the headless runs' path.
     Returns the app and a function that closes what it opened (call it after the app ran).
     """
-    from dmp_teach.sim.operator import VirtualOperator
-    from dmp_teach.sim.robot import SimRobot
+    from dmp_teach.robot import SupportsViewer
     from dmp_teach.storage import Library
     from dmp_teach.ui import make_app
-    from dmp_teach.workflow import TeachingSession
+    from dmp_teach.workflow.station import open_station
 
+    options = {**(robot_options or {}), "seed": seed, "speed": speed}
     library = Library(db)
-    robot = SimRobot(scenario, seed=seed, realtime_factor=speed)
-    operator = VirtualOperator(robot, seed=seed) if lead == "operator" else None
-    session = TeachingSession.resume(robot, library, scenario=scenario)
+    try:
+        station = open_station(
+            library,
+            robot=robot,
+            robot_options=options,
+            operator_seed=seed if lead == "operator" else None,
+            resume=not new_session,
+        )
+    except BaseException:
+        library.close()
+        raise
+    session = station.session
     closers: list[Any] = []
     if viewer:
         try:
-            closers.append(_open_viewer(robot, lead=lead == "viewer"))
+            if not isinstance(station.robot, SupportsViewer):
+                raise DmpTeachError(f"the {robot} robot has no viewer", param="viewer")
+            closers.append(station.robot.open_viewer(lead=lead == "viewer"))
         except BaseException:
-            robot.close()
+            station.close()
             library.close()
             raise
-    greeting = (
-        f"{session.resume_note or f'new session {session.session_id}'} · library {library.path}"
-    )
+    greeting = session.resume_note or f"new session {session.session_id}"
+    if lead == "operator" and station.operator is None:
+        lead = "keyboard"  # a robot without a virtual operator: the person leads
     who = {
         "operator": "the virtual operator leads the arm",
         "keyboard": "you lead the arm with the arrow keys and PgUp/PgDn",
@@ -168,27 +188,28 @@ def build_app(
     def close() -> None:
         for closer in closers:
             closer.close()
-        robot.close()
+        station.close()
         library.close()
 
     app = make_app(
         session,
-        robot=robot,
-        operator=operator,
+        robot=station.robot,
+        operator=station.operator,
         library=library,
-        subtitle=f"scenario {scenario} · {who}",
+        subtitle=f"{_cell_title(robot, options)} · session {session.session_id} · "
+        f"library {library.path} · {who}",
         greeting=greeting,
     )
     return app, close
 
 
-def _open_viewer(robot: Any, *, lead: bool) -> Any:
-    """The robot's MuJoCo viewer (an object with ``close()``); ``lead``: the mouse drag in it
-    leads the arm in lead-through (``--lead viewer``), else it only shows the cell."""
-    open_viewer = getattr(robot, "open_viewer", None)
-    if open_viewer is None:
-        raise DmpTeachError(
-            "this robot has no MuJoCo viewer; run without --viewer "
-            "(the virtual operator or the keyboard lead the arm)"
-        )
-    return open_viewer(lead=lead)
+def _cell_title(robot: str, options: dict[str, Any]) -> str:
+    """``scenario A (inadequate precision)`` for the simulation (from the scenario registry);
+    the robot's name otherwise."""
+    scenario = options.get("scenario")
+    if robot == "sim":
+        from dmp_teach.robots.sim import scenario as get_scenario
+
+        found = get_scenario(str(scenario or "A"))
+        return f"scenario {found.name} ({found.title})"
+    return f"robot {robot}" + (f", scenario {scenario}" if scenario else "")

@@ -13,8 +13,17 @@ The embedded default robot of dmp-teach: one 7-joint arm in the spirit of an ABB
 
 Public API
 ----------
-``SimRobot(scenario="A", *, seed=0, realtime_factor=None)`` implements
-:class:`dmp_teach.robot.Robot` and :class:`dmp_teach.robot.SupportsTaskCheck`:
+Code above the simulation opens it through the robot factory
+(``dmp_teach.robots.open_robot("sim", scenario="A")``, :mod:`dmp_teach.robots.sim`) and uses
+its capabilities through the protocols of :mod:`dmp_teach.robot`.
+
+``SimRobot(scenario="A", *, seed=0, realtime_factor=None)`` (``scenario``: a name in the
+scenario registry :mod:`dmp_teach.sim.scenarios`, or a ``Scenario``) implements
+:class:`dmp_teach.robot.Robot`, :class:`~dmp_teach.robot.SupportsTaskCheck`,
+:class:`~dmp_teach.robot.SupportsToolPath` (``tool_kinematics()``, ``tool_target()``),
+:class:`~dmp_teach.robot.SupportsViewer`, :class:`~dmp_teach.robot.SupportsJog`,
+:class:`~dmp_teach.robot.SupportsVirtualOperator` (``virtual_operator(seed)``) and
+:class:`~dmp_teach.robot.SupportsRendering` (``render_snapshot``, ``render_storyboard``):
 ``name``, ``cell``, ``joint_names``, ``limits``, ``control_rate`` (250), ``read_state()``,
 ``reset(q=None)``, ``execute(reference, stop=, on_tick=)``, ``task_result()``,
 ``start_lead_through()``, ``recording_sample()``, ``recording()``, ``stop_lead_through()``.
@@ -23,18 +32,24 @@ Simulation extras: ``time``, ``set_hand(hand)``, ``advance(dt)``, ``advance_unti
 ``start_configuration(offset=None)``, ``ik_tip(tip)``, ``tcp_pose(q=None)``,
 ``site_positions(q, site)``, ``site_position(site)``, ``hole_entry``, ``case_positions()``,
 ``last_log`` (arrays of the last execution), ``model``/``data`` (MuJoCo), ``close()``;
-``open_viewer(lead=True, sync_hz=50)`` → :class:`~dmp_teach.sim.robot.ViewerHandle` (MuJoCo's
+``open_viewer(lead=True, sync_hz=50)`` → :class:`~dmp_teach.sim.viewer.ViewerHandle` (MuJoCo's
 passive viewer, synced by the physics under the lock; with ``lead`` its mouse drag leads the arm
 in lead-through; ``RenderingUnavailable`` without a display), ``viewer``, ``viewer_leads``.
 
 ``VirtualOperator(robot, seed=0)``: ``start_configuration()``, ``demonstrate()``,
-``correct(executed) -> mark index``, ``correct_async(executed, wait_for_mark=True)`` →
+``correct(executed, wait_for_mark=False, on_phase=None) -> mark index``,
+``correct_async(executed, wait_for_mark=True)`` →
 :class:`OperatorRun` (``done()``, ``wait()``, ``phase`` — ``"leading back"``, ``"waiting for
 the mark"``, ``"demonstrating the ending"``, ``"done"`` —, the ``waiting_for_mark`` event,
 ``wait_phase(phase)``), ``press_mark()``, ``last`` (script details).
 
 Task checks (:mod:`dmp_teach.sim.checks`): ``check_insertion``, ``check_stuck``,
-``classify_geoms``, ``collision_contacts``, ``insertion_state``.
+``classify_geoms``, ``collision_contacts``, ``insertion_state``, ``judge_execution``,
+``describe_geom``.
+
+Modules: ``robot`` (``SimRobot``), ``scenarios`` (the registry, ``a``, ``b``), ``operator``
+(the virtual operator), ``hand`` (hand paths), ``checks``, ``kinematics``, ``control``
+(resampling, pacing), ``viewer``, ``render``.
 
 Pictures (:mod:`dmp_teach.sim.render`): ``Camera(model, width, height).render(data, camera,
 paths=())``, ``render_robot(robot, camera, size)``, ``save_png(image, path)``,
@@ -100,42 +115,46 @@ if "MUJOCO_GL" not in _os.environ and not _os.environ.get("DISPLAY"):
     _os.environ["MUJOCO_GL"] = "egl"
     _os.environ.setdefault("PYOPENGL_PLATFORM", "egl")
 
-from dmp_teach.sim.checks import (
-    check_insertion,
-    check_stuck,
-    classify_geoms,
-    collision_contacts,
-    insertion_state,
-)
-from dmp_teach.sim.operator import HandPath, OperatorRun, VirtualOperator, plan
-from dmp_teach.sim.render import Camera, render_robot, save_png, storyboard
-from dmp_teach.sim.robot import (
-    JOINT_NAMES,
-    SCENARIOS,
-    HandScript,
-    Scenario,
-    SimRobot,
-    models_dir,
-)
+import importlib as _importlib
+from typing import Any as _Any
 
-__all__ = [
-    "JOINT_NAMES",
-    "SCENARIOS",
-    "Camera",
-    "HandPath",
-    "HandScript",
-    "OperatorRun",
-    "Scenario",
-    "SimRobot",
-    "VirtualOperator",
-    "check_insertion",
-    "check_stuck",
-    "classify_geoms",
-    "collision_contacts",
-    "insertion_state",
-    "models_dir",
-    "plan",
-    "render_robot",
-    "save_png",
-    "storyboard",
-]
+#: public name -> module that defines it; imported on first use (PEP 562), so that the scenario
+#: registry (numpy only) can be read without loading MuJoCo.
+_EXPORTS = {
+    "check_insertion": "checks",
+    "check_stuck": "checks",
+    "classify_geoms": "checks",
+    "collision_contacts": "checks",
+    "insertion_state": "checks",
+    "judge_execution": "checks",
+    "HandPath": "hand",
+    "plan": "hand",
+    "OperatorRun": "operator",
+    "VirtualOperator": "operator",
+    "Camera": "render",
+    "render_robot": "render",
+    "save_png": "render",
+    "storyboard": "render",
+    "JOINT_NAMES": "robot",
+    "HandScript": "robot",
+    "SimRobot": "robot",
+    "models_dir": "robot",
+    "Scenario": "scenarios",
+    "ViewerHandle": "viewer",
+}
+
+
+def __getattr__(name: str) -> _Any:
+    module = _EXPORTS.get(name)
+    if module is None:
+        raise AttributeError(f"module 'dmp_teach.sim' has no attribute {name!r}")
+    value = getattr(_importlib.import_module(f"dmp_teach.sim.{module}"), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted([*globals(), *_EXPORTS])
+
+
+__all__ = sorted(_EXPORTS)

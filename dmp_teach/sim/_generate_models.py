@@ -130,12 +130,23 @@ def button_xml(name: str, x: float, y: float) -> str:
     )
 
 
-def scene_xml(scenario: str) -> str:
-    """The scene file of ``scenario``: the arm (included), the table and the cases."""
-    target, tx, ty = CASES[scenario][0]
-    bodies = [case_xml(n, x, y) for n, x, y in CASES[scenario]]
-    where = {n: (x, y) for n, x, y in CASES[scenario]}
-    bodies += [button_xml(n, *where[n]) for n in BUTTONS[scenario]]
+def scene_xml(
+    scenario: str,
+    cases: list[tuple[str, float, float]] | None = None,
+    buttons: list[str] | None = None,
+) -> str:
+    """The scene file of ``scenario``: the arm (included), the table and the cases.
+
+    ``cases`` (name, x, y; the target first) and ``buttons`` (cases with a button standing in
+    them) default to the built-in scenario's :data:`CASES` and :data:`BUTTONS`; a new scenario
+    passes its own and writes the result next to ``yumi_arm.xml``.
+    """
+    cases = CASES[scenario] if cases is None else cases
+    buttons = BUTTONS.get(scenario, []) if buttons is None else buttons
+    target, tx, ty = cases[0]
+    bodies = [case_xml(n, x, y) for n, x, y in cases]
+    where = {n: (x, y) for n, x, y in cases}
+    bodies += [button_xml(n, *where[n]) for n in buttons]
     body_text = "\n".join(bodies)
     overview = 'pos="1.1 0.0 0.56" xyaxes="0 1 0 -0.36 0 0.93" fovy="50"'
     closeup = f'pos="{_f(tx + 0.30, ty, 0.25)}" xyaxes="0 1 0 -0.55 0 0.835"'

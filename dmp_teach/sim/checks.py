@@ -15,15 +15,25 @@ on hand-placed states and reused on any execution log.
 * **Stuck** (:func:`check_stuck`): the reference runs on but the arm does not follow: the
   Cartesian distance between the tcp of the reference and the measured tcp exceeds
   ``threshold`` for at least ``min_ticks`` consecutive ticks.
+
+:func:`judge_execution` combines them into the robot's :class:`~dmp_teach.robot.TaskResult`:
+a summary in the operator's words (what was hit, in mm and seconds; :func:`describe_geom`)
+and the figures and geometry names in ``details``.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import mujoco
 import numpy as np
 from numpy.typing import NDArray
+
+from dmp_teach.robot import TaskResult
+
+if TYPE_CHECKING:
+    from dmp_teach.sim.scenarios import TaskCheck
 
 FloatArray = NDArray[np.float64]
 
@@ -180,3 +190,129 @@ def check_stuck(
         if run >= min_ticks:
             return True, k - run + 1, float(err.max())
     return False, -1, float(err.max()) if err.size else 0.0
+
+
+_SIDES = {"left": "left", "mid": "middle", "right": "right"}
+
+
+def describe_geom(name: str, target: str) -> str:
+    """A world geom in the operator's words: ``"case_A_top_ny"`` → ``"the top of the case"``.
+
+    Parameters
+    ----------
+    name : str
+        Geom name (its role prefix: ``case_<case>_top*``, ``case_<case>_*``,
+        ``hole_<case>_*``, ``obstacle_<case>*``, ``table``, ``torso``).
+    target : str
+        The task's target case; in a cell with one case it is just "the case".
+    """
+
+    def which(case: str) -> str:
+        if case == target and case not in _SIDES:
+            return "the case"
+        return f"the {_SIDES.get(case, case)} case"
+
+    parts = name.split("_")
+    if parts[0] == "case" and len(parts) >= 3:
+        where = "top" if parts[2] == "top" else "side"
+        return f"the {where} of {which(parts[1])}"
+    if parts[0] == "hole" and len(parts) >= 2:
+        return f"the hole of {which(parts[1])}"
+    if parts[0] == "obstacle" and len(parts) >= 2:
+        return f"the button in {which(parts[1])}"
+    return {"table": "the table", "torso": "the robot's body"}.get(name, name.replace("_", " "))
+
+
+def _not_inserted(depth: float, lateral: float, task_check: TaskCheck) -> str:
+    """Why the peg is not in, in mm (never "0 mm below"): beside, above, or not deep enough."""
+    mm = 1000.0
+    if lateral > task_check.max_lateral:
+        text = f"not inserted: the peg ended {lateral * mm:.0f} mm beside the hole"
+        if depth < -0.001:
+            text += f", {-depth * mm:.0f} mm above it"
+        return text
+    if depth < 0.0005:
+        return f"not inserted: the peg ended {max(-depth, 0.0) * mm:.0f} mm above the hole"
+    if depth >= task_check.min_depth:
+        return "not inserted: the peg did not stay in the hole until the end"
+    return (
+        f"not inserted: the peg went only {depth * mm:.0f} mm into the hole "
+        f"({task_check.min_depth * mm:.0f} mm needed)"
+    )
+
+
+def judge_execution(
+    tip: FloatArray,
+    entry: FloatArray,
+    reference_tcp: FloatArray,
+    measured_tcp: FloatArray,
+    collisions: list[tuple[int, str, str]],
+    *,
+    stopped: bool,
+    target: str,
+    task_check: TaskCheck,
+    rate: float,
+) -> TaskResult:
+    """The verdict on one execution: insertion, collision, stuck; worded for the operator.
+
+    Parameters
+    ----------
+    tip : array, shape (N, 3)
+        Peg tip at every control tick.
+    entry : array, shape (3,)
+        The target hole's entry.
+    reference_tcp, measured_tcp : arrays, shape (K, 3)
+        tcp of the reference and the measured tcp, every second tick (for :func:`check_stuck`).
+    collisions : list of (tick, arm geom, world geom)
+        Collision contacts seen during the execution.
+    stopped : bool
+        The execution was stopped before its end.
+    target : str
+        The target case (for the words).
+    task_check : TaskCheck
+        Insertion thresholds.
+    rate : float
+        Control rate (Hz) of ``tip``'s ticks.
+    """
+    inserted, depth, lateral = check_insertion(
+        tip,
+        entry,
+        min_depth=task_check.min_depth,
+        max_lateral=task_check.max_lateral,
+        hold_ticks=task_check.hold_ticks,
+    )
+    stuck, stuck_tick, max_err = check_stuck(
+        reference_tcp, measured_tcp, min_ticks=STUCK_TICKS // 2
+    )
+    bodies = sorted({b for _, _, b in collisions})
+    first_hit = collisions[0][0] / rate if collisions else None
+    success = inserted and not collisions and not stopped
+    if success:
+        summary = f"inserted {depth * 1000:.0f} mm deep, {lateral * 1000:.1f} mm off centre"
+    else:
+        parts = []
+        if collisions:
+            hit = list(dict.fromkeys(describe_geom(b, target) for _, _, b in collisions))
+            parts.append(f"hit {' and '.join(hit[:2])} after {first_hit:.1f} s")
+        if stuck:
+            parts.append(f"stuck after {2 * stuck_tick / rate:.1f} s")
+        if stopped:
+            parts.append("stopped by the operator")
+        if not inserted:
+            parts.append(_not_inserted(depth, lateral, task_check))
+        summary = "; ".join(parts)
+    return TaskResult(
+        success=success,
+        collision=bool(collisions),
+        stuck=stuck,
+        summary=summary,
+        details={
+            "depth_m": depth,
+            "lateral_m": lateral,
+            "inserted": inserted,
+            "max_tracking_error_m": max_err,
+            "collision_geoms": bodies,
+            "first_collision_s": first_hit,
+            "stopped": stopped,
+        },
+    )

@@ -19,11 +19,11 @@ import numpy as np
 from numpy.typing import NDArray
 
 from dmp_teach.errors import RobotError
+from dmp_teach.sim.hand import DOWN_QUAT
 
 FloatArray = NDArray[np.float64]
 
-#: tool orientation "peg pointing straight down" (tcp frame z = world -z), as a quaternion.
-DOWN_QUAT: FloatArray = np.array([0.0, 0.0, 1.0, 0.0])
+__all__ = ["DOWN_QUAT", "Kinematics", "quat_to_mat", "rotation_error"]
 
 
 def quat_to_mat(quat: FloatArray) -> FloatArray:

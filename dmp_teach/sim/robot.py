@@ -13,29 +13,20 @@ stopped by contacts instead of crushing through them.
 Lead-through: ``kp = 0``, ``kv`` reduced to a light damping, and the weld ``hand_weld`` between
 the mocap body ``hand`` and the tcp switched on; ``hand`` follows the operator's target pose.
 
-Viewer: :meth:`SimRobot.open_viewer` opens MuJoCo's passive viewer on the cell's own
-``model``/``data``. Every control tick (always under the simulation's lock: the realtime physics
-thread, ``execute``, ``advance``) calls :meth:`ViewerHandle.tick`, which calls the viewer's
-``sync()`` at most ``sync_hz`` times per wall-clock second. ``sync()`` copies the state to the
-viewer and writes the mouse perturbation (Ctrl + right-drag: a spring pulling the clicked link
-towards the mouse) into ``data.xfrc_applied``. When the viewer *leads* (``lead=True``), the hand
-weld is off in lead-through, so that force moves the compliant arm and the 250 Hz recording
-records it; outside lead-through the perturbation is cleared after each sync (it never pushes
-an executing arm).
+Viewer: :meth:`SimRobot.open_viewer` (:mod:`dmp_teach.sim.viewer`). Scenarios (scene file,
+start pose, target, task check, operator scripts): :mod:`dmp_teach.sim.scenarios`.
 
 See :mod:`dmp_teach.sim` for the time and threading model.
 """
 
 from __future__ import annotations
 
-import contextlib
 import threading
-import time as _time
-from collections.abc import Callable
-from dataclasses import dataclass
+from collections.abc import Callable, Sequence
 from importlib import resources
+from os import PathLike
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING
 
 import mujoco
 import numpy as np
@@ -49,11 +40,24 @@ from dmp_teach.errors import (
     RobotError,
     SimulationUnstable,
 )
-from dmp_teach.robot import JointLimits, JointState, TaskResult, TickCallback
-from dmp_teach.sim import checks
+from dmp_teach.robot import (
+    JointLimits,
+    JointState,
+    StoryboardFrame,
+    TaskResult,
+    TickCallback,
+)
+from dmp_teach.sim import checks, scenarios
+from dmp_teach.sim import viewer as viewer_window
+from dmp_teach.sim.control import Pacer, resample
 from dmp_teach.sim.kinematics import DOWN_QUAT, Kinematics
+from dmp_teach.sim.scenarios import Scenario
+from dmp_teach.sim.viewer import VIEWER_SYNC_HZ, ViewerHandle
 
 FloatArray = NDArray[np.float64]
+
+if TYPE_CHECKING:
+    from dmp_teach.sim.operator import VirtualOperator as VirtualOperatorType
 
 #: A hand script: robot clock (s) -> target pose of the tcp, position (3,) and quaternion (4,).
 #: A script may also have ``sample(ts) -> (pos (N, 3), quat (N, 4))`` for many times at once
@@ -82,8 +86,6 @@ LEAD_THROUGH_DAMPING = 0.12
 NULL_SPACE_STIFFNESS = 10.0
 #: the null-space torque is recomputed every this many ticks (zero-order hold, 16 ms)
 NULL_SPACE_EVERY = 4
-#: how often (per wall-clock second) the physics hands its state to an open MuJoCo viewer
-VIEWER_SYNC_HZ = 50.0
 
 
 def models_dir() -> Path:
@@ -91,155 +93,17 @@ def models_dir() -> Path:
     return Path(str(resources.files("dmp_teach.sim") / "models"))
 
 
-@dataclass(frozen=True)
-class Scenario:
-    """A cell: its scene file, target case and the start pose of the task.
-
-    Attributes
-    ----------
-    name : str
-        ``"A"`` or ``"B"``.
-    scene : str
-        File name in :func:`models_dir`.
-    target : str
-        Case whose hole is the task's target (``hole_entry_<target>`` site).
-    start_tip : array, shape (3,)
-        Nominal peg-tip position at the start of the task (world, m).
-    q_nominal : array, shape (7,)
-        Preferred posture (IK null space).
-    """
-
-    name: str
-    scene: str
-    target: str
-    start_tip: FloatArray
-    q_nominal: FloatArray
-
-
-Q_NOMINAL = np.array([0.0, -0.6, 0.0, -1.6, 0.0, 0.9, 0.0])
-SCENARIOS: dict[str, Scenario] = {
-    "A": Scenario("A", "scene_A.xml", "A", np.array([0.36, 0.15, 0.217]), Q_NOMINAL),
-    "B": Scenario("B", "scene_B.xml", "left", np.array([0.2911, -0.2443, 0.147]), Q_NOMINAL),
-}
-
 _WARNING_NAMES = {int(v): k for k, v in mujoco.mjtWarning.__members__.items() if k != "mjNWARNING"}
 
 
-def _viewer_module() -> Any:
-    """``mujoco.viewer`` (a function, so that tests can hand in a fake without a display)."""
-    import mujoco.viewer
-
-    return mujoco.viewer
-
-
-def _display_available() -> str | None:
-    """``None`` when a window can be opened here, else why not (checked without crashing:
-    MuJoCo's viewer ends the whole process when GLFW cannot open the display)."""
-    import os
-
-    if not (os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")):
-        return "neither DISPLAY nor WAYLAND_DISPLAY is set"
-    try:
-        import warnings
-
-        import glfw
-
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore")
-            if not glfw.init():
-                return f"GLFW cannot open the display {os.environ.get('DISPLAY', '')!r}"
-    except Exception as exc:  # no GLFW library
-        return f"GLFW is unavailable ({exc})"
-    return None
-
-
-class ViewerHandle:
-    """MuJoCo's passive viewer attached to a :class:`SimRobot` (see :meth:`SimRobot.open_viewer`).
-
-    Attributes
-    ----------
-    leads : bool
-        The viewer's mouse drag leads the arm in lead-through (the hand weld is off).
-    sync_hz : float
-        Most ``sync()`` calls per wall-clock second.
-    n_syncs : int
-        ``sync()`` calls so far.
-    """
-
-    def __init__(
-        self,
-        robot: SimRobot,
-        viewer: Any,
-        *,
-        leads: bool,
-        sync_hz: float,
-        threads: tuple[threading.Thread, ...] = (),
-    ) -> None:
-        self.robot = robot
-        self.viewer = viewer
-        self._threads = threads
-        self.leads = leads
-        self.sync_hz = float(sync_hz)
-        self.n_syncs = 0
-        self._period = 1.0 / self.sync_hz
-        self._next = 0.0
-        self._closed = False
-
-    def is_running(self) -> bool:
-        """Whether the window is open (the user may close it)."""
-        if self._closed:
-            return False
-        try:
-            return bool(self.viewer.is_running())
-        except Exception:
-            return False
-
-    def tick(self) -> None:
-        """Called by the physics every control tick (lock held): sync at most ``sync_hz``."""
-        now = _time.perf_counter()
-        if now >= self._next:
-            self._next = now + self._period
-            self.sync()
-
-    def sync(self) -> None:
-        """Hand the state to the viewer and take its perturbation (lock held)."""
-        if not self.is_running():
-            self.robot._viewer_gone(self)
-            return
-        self.viewer.sync()
-        self.n_syncs += 1
-        if not self.robot.in_lead_through:
-            self.robot.data.xfrc_applied[:] = 0.0
-
-    def close(self) -> None:
-        """Close the window and detach from the robot (idempotent, any thread)."""
-        if self._closed:
-            return
-        self._closed = True
-        with self.robot._lock:
-            self.robot._viewer_gone(self)
-        with contextlib.suppress(Exception):  # already closed by the user
-            self.viewer.close()
-        # let the viewer's render thread finish: a process that exits while it tears down its
-        # window crashes (SIGSEGV, MuJoCo 4.0 + GLFW); it takes ~20 ms
-        for thread in self._threads:
-            if thread is not threading.current_thread():
-                thread.join(5.0)
-
-    def __enter__(self) -> ViewerHandle:
-        return self
-
-    def __exit__(self, *_: object) -> None:
-        self.close()
-
-
 class SimRobot:
-    """The simulated YuMi-like arm in scenario ``"A"`` or ``"B"``.
+    """The simulated YuMi-like arm in one scenario's cell.
 
     Parameters
     ----------
-    scenario : {"A", "B"}
-        Which cell.
+    scenario : str or Scenario
+        Which cell: a name in the scenario registry (:mod:`dmp_teach.sim.scenarios`; ``"A"``,
+        ``"B"``) or a :class:`~dmp_teach.sim.scenarios.Scenario`.
     seed : int
         Recorded for the run's metadata. The simulation itself is deterministic (no noise);
         everything random lives in :class:`~dmp_teach.sim.VirtualOperator` (its own seed).
@@ -249,16 +113,28 @@ class SimRobot:
     """
 
     def __init__(
-        self, scenario: str = "A", *, seed: int = 0, realtime_factor: float | None = None
+        self,
+        scenario: str | Scenario = "A",
+        *,
+        seed: int = 0,
+        realtime_factor: float | None = None,
     ) -> None:
-        if scenario not in SCENARIOS:
-            raise RobotError(f"unknown scenario {scenario!r}; choose one of A, B")
         if realtime_factor is not None and not realtime_factor > 0:
-            raise RobotError(f"realtime_factor must be positive or None, got {realtime_factor}")
-        self.scenario = SCENARIOS[scenario]
+            raise RobotError(
+                f"the simulation speed must be positive, got {realtime_factor}",
+                param="realtime_factor",
+            )
+        self.scenario = scenario if isinstance(scenario, Scenario) else scenarios.get(scenario)
         self.seed = seed
         self.realtime_factor = realtime_factor
-        self.model = mujoco.MjModel.from_xml_path(str(models_dir() / self.scenario.scene))
+        scene = self.scenario.scene_path(models_dir())
+        try:
+            self.model = mujoco.MjModel.from_xml_path(str(scene))
+        except ValueError as exc:
+            raise RobotError(
+                f"scenario {self.scenario.name}: cannot load the scene {scene}: {exc}",
+                param="scenario",
+            ) from None
         self.data = mujoco.MjData(self.model)
         self.kin = Kinematics(self.model)
         self._n = len(JOINT_NAMES)
@@ -275,8 +151,14 @@ class SimRobot:
         self._tip = self.model.site("peg_tip").id
         self._entry = self.model.site(f"hole_entry_{self.scenario.target}").id
         self.roles = checks.classify_geoms(self.model, self.scenario.target)
+        removable = self.scenario.obstacle
         self._obstacle_geoms = np.array(
-            [i for i, n in enumerate(self.roles.names) if n.startswith("obstacle_mid")], dtype=int
+            [
+                i
+                for i, n in enumerate(self.roles.names)
+                if removable is not None and n.startswith(f"obstacle_{removable}")
+            ],
+            dtype=int,
         )
         self._obstacle_contype = self.model.geom_contype[self._obstacle_geoms].copy()
         self._obstacle_conaffinity = self.model.geom_conaffinity[self._obstacle_geoms].copy()
@@ -284,7 +166,8 @@ class SimRobot:
             [
                 i
                 for i in range(self.model.ngeom)
-                if self.model.geom_bodyid[i] == self._body_id("button_mid")
+                if removable is not None
+                and self.model.geom_bodyid[i] == self._body_id(f"button_{removable}")
             ],
             dtype=int,
         )
@@ -446,7 +329,7 @@ class SimRobot:
         refs = np.vstack([q_ref, np.repeat(q_ref[-1:], n_settle, axis=0)])
         self._collisions = []
         zero = np.zeros(self._n)
-        pacer = _Pacer(self.realtime_factor, self.time)
+        pacer = Pacer(self.realtime_factor, self.time)
         done = 0
         try:
             for k in range(total):
@@ -492,7 +375,7 @@ class SimRobot:
             "tip": tip[:done],
             "tcp": tcp[:done],
         }
-        self._last_result = self._evaluate(n_ref, stopped=done < total)
+        self._last_result = self._evaluate(stopped=done < total)
         return Trajectory(t, meas[:done].copy(), JOINT_NAMES, "evaluation")
 
     def task_result(self) -> TaskResult:
@@ -711,6 +594,63 @@ class SimRobot:
         if viewer is not None:
             viewer.close()
 
+    # ------------------------------------------------------------------ capabilities
+    def tool_kinematics(self) -> Kinematics:
+        """Forward kinematics on its own scratch data (:class:`~dmp_teach.robot.SupportsToolPath`):
+        ``positions(q)`` gives the peg tip (N, 3) along joint samples ``q`` (N, 7)."""
+        return _PegTip(self.model)
+
+    def tool_target(self) -> FloatArray:
+        """The target hole's entry (3,), world frame (m)."""
+        return self.hole_entry
+
+    def virtual_operator(self, seed: int = 0) -> VirtualOperatorType:
+        """A new :class:`~dmp_teach.sim.operator.VirtualOperator` for this cell."""
+        from dmp_teach.sim.operator import VirtualOperator
+
+        return VirtualOperator(self, seed=seed)
+
+    def render_snapshot(
+        self,
+        path: str | PathLike[str],
+        *,
+        camera: str = "overview",
+        size: tuple[int, int] = (800, 600),
+    ) -> Path:
+        """Write a PNG of the cell now (:mod:`dmp_teach.sim.render`); returns the path."""
+        from dmp_teach.sim import render
+
+        return render.save_png(render.render_robot(self, camera, size), Path(path))
+
+    def render_storyboard(
+        self,
+        frames: Sequence[StoryboardFrame],
+        path: str | PathLike[str],
+        *,
+        camera: str = "overview",
+        size: tuple[int, int] = (480, 360),
+        title: str | None = None,
+        columns: int = 2,
+    ) -> Path:
+        """Pose a private copy of the cell at each frame's joints, draw its tool paths, and
+        write the panels as one PNG (:func:`dmp_teach.sim.render.storyboard`).
+
+        The robot itself is not touched (its own ``data`` is not used).
+        """
+        from dmp_teach.sim import render
+
+        cam = render.Camera(self.model, *size)
+        data = mujoco.MjData(self.model)
+        panels = []
+        try:
+            for caption, q, paths in frames:
+                data.qpos[: self._n] = np.asarray(q, dtype=float)
+                mujoco.mj_forward(self.model, data)
+                panels.append((caption, cam.render(data, camera, list(paths))))
+        finally:
+            cam.close()
+        return render.storyboard(panels, Path(path), title=title, columns=columns)
+
     # ------------------------------------------------------------------ viewer
     def open_viewer(
         self, *, lead: bool = True, sync_hz: float = VIEWER_SYNC_HZ, show_ui: bool = False
@@ -747,14 +687,15 @@ class SimRobot:
             raise RobotError(f"sync_hz must be positive, got {sync_hz}")
         if self._viewer is not None and self._viewer.is_running():
             raise RobotError("the MuJoCo viewer is open already; close it first")
-        why = _display_available()
+        why = viewer_window.display_problem()
         if why is not None:
             raise RenderingUnavailable(
-                f"the MuJoCo viewer needs a display ({why}); run without --viewer, or with a "
-                "display (X forwarding, or a virtual one: Xvfb)"
+                f"the MuJoCo viewer needs a display ({why}); open it where there is one (X "
+                "forwarding, or a virtual display: Xvfb), or do without it",
+                param="viewer",
             )
         try:
-            module = _viewer_module()
+            module = viewer_window.viewer_module()
         except Exception as exc:
             raise RenderingUnavailable(f"MuJoCo's viewer is unavailable: {exc}") from exc
         with self._lock:
@@ -913,7 +854,7 @@ class SimRobot:
 
     def _realtime_loop(self) -> None:
         assert self.realtime_factor is not None
-        pacer = _Pacer(self.realtime_factor, self.time)
+        pacer = Pacer(self.realtime_factor, self.time)
         try:
             while not self._thread_stop.is_set():
                 with self._clock:
@@ -952,89 +893,25 @@ class SimRobot:
                 f"t={k / CONTROL_RATE:.2f} s ({abs(qd[k, j]):.2f} > {lim.velocity[j]:.2f} rad/s)"
             )
 
-    def _evaluate(self, n_ref: int, *, stopped: bool) -> TaskResult:
+    def _evaluate(self, *, stopped: bool) -> TaskResult:
         log = self._last_log
-        entry = self.hole_entry
-        inserted, depth, lateral = checks.check_insertion(log["tip"], entry)
         ref_tcp = self.kin.positions(log["q_ref"][::2], "tcp")
-        stuck, stuck_tick, max_err = checks.check_stuck(
-            ref_tcp, log["tcp"][::2], min_ticks=checks.STUCK_TICKS // 2
-        )
-        collision = bool(self._collisions)
-        bodies = sorted({b for _, _, b in self._collisions})
-        success = inserted and not collision and not stopped
-        if success:
-            summary = f"inserted {depth * 1000:.0f} mm deep, {lateral * 1000:.1f} mm off centre"
-        else:
-            parts = []
-            if collision:
-                parts.append("collision with " + ", ".join(bodies[:3]))
-            if stuck:
-                parts.append(f"stuck at t={2 * stuck_tick / CONTROL_RATE:.2f} s")
-            if stopped:
-                parts.append("stopped by the operator")
-            if not inserted:
-                where = "below" if depth >= 0 else "above"
-                parts.append(
-                    f"not inserted (tip {abs(depth) * 1000:.0f} mm {where} the hole entry, "
-                    f"{lateral * 1000:.0f} mm off centre)"
-                )
-            summary = "; ".join(parts)
-        return TaskResult(
-            success=success,
-            collision=collision,
-            stuck=stuck,
-            summary=summary,
-            details={
-                "depth_m": depth,
-                "lateral_m": lateral,
-                "inserted": inserted,
-                "max_tracking_error_m": max_err,
-                "collision_geoms": bodies,
-                "first_collision_s": (
-                    self._collisions[0][0] / CONTROL_RATE if self._collisions else None
-                ),
-                "stopped": stopped,
-            },
+        return checks.judge_execution(
+            log["tip"],
+            self.hole_entry,
+            ref_tcp,
+            log["tcp"][::2],
+            self._collisions,
+            stopped=stopped,
+            target=self.scenario.target,
+            task_check=self.scenario.task_check,
+            rate=CONTROL_RATE,
         )
 
 
-def resample(reference: Trajectory, rate: float) -> tuple[FloatArray, FloatArray, FloatArray]:
-    """Reference at ``rate`` Hz: positions, velocities, accelerations, each shape (K, n).
+class _PegTip(Kinematics):
+    """:class:`Kinematics` whose ``positions(q)`` follows the peg tip (a tool kinematics)."""
 
-    Linear interpolation of ``reference.y`` on ``t0 + k / rate``; the derivatives are
-    ``np.gradient`` of the resampled positions (second order, one-sided at the ends).
-    """
-    t = reference.t - reference.t[0]
-    dt = 1.0 / rate
-    k = int(np.floor(t[-1] / dt + 1e-9)) + 1
-    tk = np.arange(k) * dt
-    y = np.empty((k, reference.n_dims))
-    for j in range(reference.n_dims):
-        y[:, j] = np.interp(tk, t, reference.y[:, j])
-    if k >= 3:
-        yd = np.asarray(np.gradient(y, dt, axis=0))
-        ydd = np.asarray(np.gradient(yd, dt, axis=0))
-    else:
-        yd = np.zeros_like(y)
-        ydd = np.zeros_like(y)
-    return y, yd, ydd
-
-
-class _Pacer:
-    """Sleeps so that simulated time advances at ``factor`` × wall clock (no-op for None)."""
-
-    def __init__(self, factor: float | None, t_sim0: float) -> None:
-        self.factor = factor
-        self.t_sim0 = t_sim0
-        self.t_wall0 = _time.perf_counter()
-
-    def wait(self, t_sim: float) -> None:
-        if self.factor is None:
-            return
-        due = self.t_wall0 + (t_sim - self.t_sim0) / self.factor
-        delay = due - _time.perf_counter()
-        if delay > 0.002:
-            _time.sleep(delay)
-        elif delay < -0.5:  # fell behind (slow machine): do not try to catch up in a burst
-            self.t_wall0 += -delay
+    def positions(self, q: FloatArray, site: str = "peg_tip") -> FloatArray:
+        """World positions (N, 3) of ``site`` (default the peg tip) along ``q`` (N, 7)."""
+        return super().positions(q, site)

@@ -13,8 +13,11 @@ Threads
 -------
 UI thread: key handlers, timers, widgets. Session worker thread: every trigger and library
 call, in order; it mails snapshots and wakes the UI with one :class:`SessionWoken` message per
-batch. Simulation thread(s): owned by the robot (physics, lead-through, the virtual operator);
-the UI reads the robot's lock-protected recording on a 20 Hz timer for the live plot.
+batch. Simulation thread(s): owned by the robot (physics, lead-through); the UI reads the
+robot's lock-protected recording on a 20 Hz timer for the live plot. The virtual operator runs
+in its driver's thread (:class:`~dmp_teach.workflow.operator.OperatorDriver`) and posts its
+phases as :class:`~dmp_teach.workflow.events.OperatorPhase` events, which reach the UI thread
+as :class:`OperatorMoved` messages; the UI only shows them and stamps the mark.
 """
 
 from __future__ import annotations
@@ -34,15 +37,24 @@ from textual.worker import get_current_worker
 
 from dmp_teach.dmp.trajectory import Trajectory
 from dmp_teach.errors import DmpTeachError
-from dmp_teach.robot import JointState
+from dmp_teach.robot import JointState, SupportsJog
 from dmp_teach.ui.bridge import Notice, SessionBridge, Update
 from dmp_teach.ui.views import SessionView
+from dmp_teach.workflow.operator import OperatorDriver
 
 PLOT_HZ = 20.0
 
 
 class SessionWoken(Message):
     """The session worker has news in the bridge's mailbox (coalesced)."""
+
+
+class OperatorMoved(Message):
+    """The virtual operator entered a phase (posted from the thread that emitted the event)."""
+
+    def __init__(self, event: Any) -> None:
+        super().__init__()
+        self.event = event
 
 
 class LiveBuffer:
@@ -122,12 +134,13 @@ class TeachApp(App[int]):
         self.live = LiveBuffer()
         self.n_updates = 0
         self.n_plot_refreshes = 0
-        #: the virtual operator's script running now: ("demonstration" | "correction", thread)
-        self.operator_task: tuple[str, Any] | None = None
+        #: runs the virtual operator on the session (``None`` when a person leads)
+        self.operator_driver: OperatorDriver | None = None
+        #: the operator's script running now, as the last OperatorPhase event said:
+        #: "demonstration" | "correction" | None; and the one that finished last
+        self.operator_task: str | None = None
         self.operator_done: str | None = None
-        #: the virtual operator's correction run (``dmp_teach.sim.OperatorRun``) and its phase
-        #: as last seen by the UI: "leading back", "waiting for the mark", ... (see PHASES)
-        self.operator_run: Any = None
+        #: the correction's phase as last shown: "leading back", "waiting for the mark", ...
         self.operator_phase: str | None = None
         #: every recording sample stamped by the mark key, in order (for logs and tests)
         self.mark_stamps: list[int] = []
@@ -167,9 +180,9 @@ class TeachApp(App[int]):
         if stop is not None:
             with contextlib.suppress(Exception):
                 stop()
-        if self.operator is not None:
+        if self.operator_driver is not None:
             with contextlib.suppress(Exception):
-                self.operator.press_mark()  # release a hand waiting for the mark
+                self.operator_driver.cancel()  # release a hand waiting for the mark
         self.bridge.stop()
         if self._on_exit_hook is not None:
             with contextlib.suppress(Exception):
@@ -216,18 +229,16 @@ class TeachApp(App[int]):
             self.live.clear()  # a new recording starts (evaluations: see _event_to_mail)
         if new.state not in ("demonstrating", "correcting"):
             self.operator_done = None
-            if self.operator_task is not None and self.operator is not None:
+            if self.operator_task is not None and self.operator_driver is not None:
                 # lead-through ended early (d, f or abort): release a hand waiting for the mark
                 with contextlib.suppress(Exception):
-                    self.operator.press_mark()
-                self.operator_task = None
-            self.operator_run = None
+                    self.operator_driver.cancel()
+            self.operator_task = None
             self.operator_phase = None
 
     # -- live plot --------------------------------------------------------------------------
     def _tick(self) -> None:
         view = self.view
-        self._watch_operator()
         if view is None:
             return
         changed = False
@@ -248,43 +259,36 @@ class TeachApp(App[int]):
         if main is not None:
             main.refresh_plot()
 
-    def _watch_operator(self) -> None:
-        self._watch_operator_phase()
-        task = self.operator_task
-        if task is None:
-            return
-        what, thread = task
-        if thread.is_alive():
-            return
-        self.operator_task = None
-        error = getattr(thread, "error", None)
-        if error is not None:
-            self.say(f"virtual operator stopped: {error}", "error")
-            return
-        self.operator_done = what
-        key = "d" if what == "demonstration" else "f"
-        self.say(f"virtual operator: {what} done — press {key} to finish it")
+    # -- the virtual operator's phases (UI thread) ---------------------------------------------
+    def on_operator_moved(self, message: OperatorMoved) -> None:
+        """Show the operator's new phase; say exactly when the hand waits for space."""
+        event = message.event
+        if event.phase == "done":
+            self.operator_task = None
+            self.operator_phase = None
+            if event.error is not None:
+                self.say(f"virtual operator stopped: {event.error}", "error")
+            elif not event.stopped:
+                self.operator_done = event.task
+                key = "d" if event.task == "demonstration" else "f"
+                self.say(f"virtual operator: {event.task} done — press {key} to finish it")
+        else:
+            self.operator_task = event.task
+            self.operator_phase = event.phase if event.task == "correction" else None
+            if event.phase == "waiting for the mark":
+                self.say("the operator is waiting: press space to mark")
         main = self.main_screen
         if main is not None and self.view is not None:
             main.show_view(self.view)
 
-    def _watch_operator_phase(self) -> None:
-        """Follow the correction run's phase; say exactly when the hand waits for space."""
-        run = self.operator_run
-        phase = None if run is None else str(getattr(run, "phase", "")) or None
-        if phase == self.operator_phase:
-            return
-        self.operator_phase = phase
-        if phase == "waiting for the mark":
-            self.say("the operator is waiting: press space to mark")
-        main = self.main_screen
-        if main is not None and self.view is not None:
-            main.show_view(self.view)
+    @property
+    def operator_run(self) -> OperatorDriver | None:
+        """The driver of the running correction (``.phase`` is its phase now, exactly)."""
+        return self.operator_driver if self.operator_task == "correction" else None
 
     def operator_waiting_for_mark(self) -> bool:
         """The virtual operator's hand waits for the mark key right now (exact, any thread)."""
-        event = getattr(self.operator_run, "waiting_for_mark", None)
-        return bool(event is not None and event.is_set())
+        return self.operator_driver is not None and self.operator_driver.waiting_for_mark
 
     # -- operator commands (UI thread) -------------------------------------------------------
     def fire(self, trigger: str, **kwargs: Any) -> None:
@@ -294,26 +298,14 @@ class TeachApp(App[int]):
             return
         self.view = replace(view, busy=True)  # no double-fire before the worker answers
         self.screen.refresh_bindings()
-        if self.operator is not None and trigger == "start_demonstration":
-            self.bridge.call(self._start_operator_demo, None, trigger)
-        elif self.operator is not None and trigger == "reject":
-            self.bridge.call(self._start_operator_correction, None, trigger)
+        driver = self.operator_driver
+        if driver is not None and trigger == "start_demonstration":
+            # worker thread: start pose, lead-through; the script in the driver's thread
+            self.bridge.call(lambda _session: driver.start_demonstration(), None, trigger)
+        elif driver is not None and trigger == "reject":
+            self.bridge.call(lambda _session: driver.start_correction(), None, trigger)
         else:
             self.bridge.submit(trigger, **kwargs)
-
-    def _start_operator_demo(self, session: Any) -> None:
-        # worker thread: start pose (varies a little, as in the paper), lead-through, script
-        op = self.operator
-        self.robot.reset(op.start_configuration())
-        session.start_demonstration()
-        self.operator_task = ("demonstration", _run_in_thread(op.demonstrate, "demonstration"))
-
-    def _start_operator_correction(self, session: Any) -> None:
-        executed = session.evaluation
-        session.reject()
-        run = self.operator.correct_async(executed, wait_for_mark=True)
-        self.operator_run = run
-        self.operator_task = ("correction", _run_in_thread(run.wait, "correction"))
 
     def mark(self) -> None:
         """The separation mark: stamp the robot's newest sample *now*, then tell the worker."""
@@ -329,15 +321,13 @@ class TeachApp(App[int]):
         main = self.main_screen
         if main is not None and self.view is not None:
             main.show_view(self.view)
-        if self.operator is not None and self.operator_task is not None:
-            if self.operator_run is None or self.operator_waiting_for_mark():
-                with contextlib.suppress(Exception):
-                    self.operator.press_mark()  # the waiting hand goes on to the ending
-            else:  # early: marked (the last mark wins); the hand still goes back and waits
-                self.notify(
-                    "marked; the virtual operator is still leading back and will wait for "
-                    "your space where the motion was still good"
-                )
+        driver = self.operator_driver
+        if driver is not None and driver.task == "correction" and not driver.press_mark():
+            # early (the hand did not wait yet): marked, the last mark wins; it goes on back
+            self.notify(
+                "marked; the virtual operator is still leading back and will wait for "
+                "your space where the motion was still good"
+            )
         self.bridge.submit("mark_separation", sample=sample)
         main = self.main_screen
         if main is not None:
@@ -351,12 +341,11 @@ class TeachApp(App[int]):
         if self.operator_task is not None:
             self.notify("the virtual operator is leading the arm; wait until it is done")
             return
-        jog = getattr(self.robot, "jog", None)
-        if jog is None:
+        if not isinstance(self.robot, SupportsJog):
             self.notify("this robot cannot be jogged from the keyboard")
             return
         try:
-            jog(dx, dy, dz)
+            self.robot.jog(dx, dy, dz)
         except DmpTeachError as exc:
             self.notify(str(exc), severity="error")
 
@@ -399,29 +388,14 @@ class TeachApp(App[int]):
             main.log_line(Notice(text, severity))
 
 
-class _ScriptThread(threading.Thread):
-    def __init__(self, fn: Callable[[], Any], what: str) -> None:
-        super().__init__(name=f"operator-{what}", daemon=True)
-        self._fn = fn
-        self.error: str | None = None
-
-    def run(self) -> None:
-        try:
-            self._fn()
-        except DmpTeachError as exc:
-            self.error = str(exc)
-        except Exception as exc:  # a bug in the script must not go unnoticed
-            self.error = f"{type(exc).__name__}: {exc}"
-
-
-def _run_in_thread(fn: Callable[[], Any], what: str) -> _ScriptThread:
-    thread = _ScriptThread(fn, what)
-    thread.start()
-    return thread
-
-
-def _event_to_mail(bridge: SessionBridge[Any, SessionView], live: LiveBuffer, event: Any) -> None:
-    """Session listener (runs in the thread that fired the trigger: the worker)."""
+def _event_to_mail(
+    bridge: SessionBridge[Any, SessionView],
+    live: LiveBuffer,
+    post: Callable[[Message], object],
+    event: Any,
+) -> None:
+    """Session listener (runs in the thread that fired the trigger: the worker; the operator's
+    phases also from the operator's thread, handed on with the thread-safe ``post``)."""
     from dmp_teach.workflow import events as ev
 
     if isinstance(event, ev.StateChanged) and event.new == "evaluating":
@@ -433,6 +407,8 @@ def _event_to_mail(bridge: SessionBridge[Any, SessionView], live: LiveBuffer, ev
         bridge.notify(Notice(event.message, "error"))
     elif isinstance(event, ev.StateChanged | ev.EvaluationResult | ev.CorrectionResult):
         bridge.publish()
+    elif isinstance(event, ev.OperatorPhase):  # from the operator's thread: not the worker's
+        post(OperatorMoved(event))
 
 
 def make_app(
@@ -454,8 +430,10 @@ def make_app(
         The teaching session; from now on only the app's session worker thread touches it.
     robot : dmp_teach.robot.Robot
         The robot the session drives (read for live plots, the mark's sample and jog).
-    operator : dmp_teach.sim.VirtualOperator, optional
-        Who leads the arm in simulation. ``None``: the person (keyboard jog, or the viewer).
+    operator : dmp_teach.robot.VirtualOperator, optional
+        Who leads the arm (the robot's virtual operator, from ``robot.virtual_operator(seed)``;
+        run by a :class:`~dmp_teach.workflow.operator.OperatorDriver`). ``None``: the person
+        (keyboard jog, or the viewer).
     library : dmp_teach.storage.Library
         For the library screen.
     plot_hz : float
@@ -476,6 +454,8 @@ def make_app(
         greeting=greeting,
         on_exit_hook=on_exit_hook,
     )
-    session.add_listener(lambda event: _event_to_mail(bridge, app.live, event))
+    if operator is not None:
+        app.operator_driver = OperatorDriver(session, operator)
+    session.add_listener(lambda event: _event_to_mail(bridge, app.live, app.post_message, event))
     session.add_tick_listener(app.live.push)
     return app

@@ -63,7 +63,9 @@ Events
     :class:`EvaluationResult` (trajectory_id, task, proposed_success, stopped, execute_s),
     :class:`MarkPlaced` (sample, t), :class:`CorrectionResult` (correction_id, dmp_id,
     parent_id, cut_index, mark_index, modify_ms), :class:`ErrorOccurred` (message, error_type,
-    state). ``add_tick_listener(callback)`` receives each measured
+    state), :class:`OperatorPhase` (task, phase, stopped, error; posted by the virtual
+    operator's driver, :mod:`.operator`, possibly from its own thread via ``post_event``).
+    ``add_tick_listener(callback)`` receives each measured
     :class:`~dmp_teach.robot.JointState` during an evaluation, *from the robot's control thread*.
 
 Attributes for plots (``None`` when not known)
@@ -107,6 +109,7 @@ from dmp_teach.workflow.events import (
     Event,
     LogLine,
     MarkPlaced,
+    OperatorPhase,
     RecordingSaved,
     StateChanged,
 )
@@ -134,6 +137,7 @@ __all__ = [
     "Event",
     "LogLine",
     "MarkPlaced",
+    "OperatorPhase",
     "RecordingSaved",
     "SessionOptions",
     "StateChanged",

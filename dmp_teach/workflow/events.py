@@ -109,6 +109,25 @@ class ErrorOccurred:
     time: float = field(default_factory=_now)
 
 
+@dataclass(frozen=True)
+class OperatorPhase:
+    """The virtual operator's progress (posted by :mod:`dmp_teach.workflow.operator`).
+
+    ``task`` is ``"demonstration"`` or ``"correction"``; ``phase`` one of
+    :data:`dmp_teach.robot.OPERATOR_PHASES` (``"demonstrating"``, ``"leading back"``,
+    ``"waiting for the mark"``, ``"demonstrating the ending"``, ``"done"``). A ``"done"`` has
+    ``stopped`` when the lead-through ended under the script (the operator's d, f or esc) and
+    ``error`` (one line) when the script itself failed. Posted from the operator's own thread
+    when it runs in the background: listeners must be thread-safe for this event.
+    """
+
+    task: Literal["demonstration", "correction"]
+    phase: str
+    stopped: bool = False
+    error: str | None = None
+    time: float = field(default_factory=_now)
+
+
 Event = (
     StateChanged
     | LogLine
@@ -118,5 +137,6 @@ Event = (
     | MarkPlaced
     | CorrectionResult
     | ErrorOccurred
+    | OperatorPhase
 )
 """Any event a session emits."""

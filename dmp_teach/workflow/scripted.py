@@ -3,15 +3,18 @@
 One *trial* is the paper's experiment step list (Karlsson et al. 2017, Sec. V):
 
 1. the virtual operator teaches the deliberately deficient initial demonstration
-   (``start_demonstration`` → ``op.demonstrate()`` → ``finish_demonstration`` → DMP),
+   (``start_demonstration`` → the operator's demonstration → ``finish_demonstration`` → DMP),
 2. the DMP is evaluated (this must fail the task: the deficient trajectory),
-3. the operator rejects it and demonstrates the correction (``reject`` → ``op.correct(y_d)``
-   leads back along the executed path, marks the separation, demonstrates the right ending →
+3. the operator rejects it and demonstrates the correction (``reject`` → it leads back along
+   the executed path, marks the separation, demonstrates the right ending →
    ``mark_separation(mark)`` → ``finish_correction`` → modified DMP),
 4. the modified DMP is evaluated; the task check's verdict is confirmed (``accept`` on success).
 
-Used by ``dmp-teach demo`` / ``dmp-teach experiment`` and by the tests; the session API is the
-same one the TUI drives.
+The operator is the robot's virtual operator (:class:`~dmp_teach.robot.SupportsVirtualOperator`,
+the simulation's), run by :class:`~dmp_teach.workflow.operator.OperatorDriver`; the robot and
+the session come from :func:`~dmp_teach.workflow.station.open_station` (the robot factory),
+the same path the TUI takes. Used by ``dmp-teach demo`` / ``dmp-teach experiment`` and by the
+tests; the session API is the same one the TUI drives.
 """
 
 from __future__ import annotations
@@ -22,14 +25,29 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from dmp_teach.dmp import DMP, CorrectionResult, Trajectory, correct
-from dmp_teach.errors import DmpTeachError, RenderingUnavailable
-from dmp_teach.robot import TaskResult
+from dmp_teach.errors import DmpTeachError, RenderingUnavailable, TrialError
+from dmp_teach.robot import (
+    Robot,
+    SupportsRendering,
+    SupportsTaskCheck,
+    SupportsToolPath,
+    SupportsVirtualOperator,
+    TaskResult,
+)
+from dmp_teach.robots import open_robot
 from dmp_teach.workflow import machine as m
+from dmp_teach.workflow.operator import OperatorDriver
 from dmp_teach.workflow.session import TeachingSession
 
-
-class TrialError(DmpTeachError):
-    """A scripted trial could not go on (the session ended in an unexpected state)."""
+__all__ = [
+    "EngineTrial",
+    "TrialError",
+    "TrialResult",
+    "engine_trial",
+    "run_trial",
+    "write_figures",
+    "write_storyboard",
+]
 
 
 @dataclass
@@ -102,20 +120,18 @@ def _expect(session: TeachingSession, state: str, step: str) -> None:
 
 
 def run_trial(
-    session: TeachingSession,
-    operator: Any,
+    driver: OperatorDriver,
     *,
     seed: int = 0,
     on_step: Callable[[str], None] | None = None,
 ) -> TrialResult:
-    """Run the paper's trial on ``session`` (a sim robot) with the virtual ``operator``.
+    """Run the paper's trial on ``driver.session`` with its virtual operator.
 
     Parameters
     ----------
-    session : TeachingSession
-        On a :class:`dmp_teach.sim.SimRobot` (any state; it is reset first).
-    operator : dmp_teach.sim.VirtualOperator
-        Its ``start_configuration()``, ``demonstrate()`` and ``correct(executed) -> mark``.
+    driver : OperatorDriver
+        The session (any state; it is reset first) and the robot's virtual operator, e.g.
+        ``open_station(library, robot_options={"scenario": "A"}).driver``.
     seed : int
         Recorded in the result.
     on_step : callable, optional
@@ -127,8 +143,8 @@ def run_trial(
         A trial that failed half-way has ``error`` set (and is not ``ok``); engine errors
         are caught there, not raised.
     """
+    session = driver.session
     result = TrialResult(seed=seed)
-    robot = session.robot
     say = on_step or (lambda _title: None)
 
     def timed(name: str, fn: Callable[[], Any]) -> Any:
@@ -142,9 +158,7 @@ def run_trial(
         if session.state != m.IDLE:
             session.reset()
         say("initial (deliberately deficient) demonstration")
-        robot.reset(operator.start_configuration())
-        session.start_demonstration()
-        timed("demonstrate", operator.demonstrate)
+        timed("demonstrate", driver.demonstrate)
         timed("create_dmp", session.finish_demonstration)
         _expect(session, m.READY, "creating the DMP")
         assert session.dmp_id is not None
@@ -154,12 +168,9 @@ def run_trial(
         timed("evaluate", session.evaluate)
         _expect(session, m.AWAITING_VERDICT, "the first evaluation")
         result.initial = session.task_result
-        executed = session.evaluation
 
         say("corrective demonstration")
-        session.reject()
-        mark = timed("correct", lambda: operator.correct(executed))
-        result.mark_sample = session.mark_separation(int(mark))
+        result.mark_sample = timed("correct", driver.correct)
         timed("modify_dmp", session.finish_correction)
         _expect(session, m.READY, "modifying the DMP")
         assert session.dmp_id is not None and session.correction is not None
@@ -186,7 +197,7 @@ class EngineTrial:
     executions; ``mark`` is the separation mark's sample index in ``corrective``.
     """
 
-    robot: Any
+    robot: Robot
     demonstration: Trajectory
     dmp: DMP
     deficient: Trajectory
@@ -198,56 +209,42 @@ class EngineTrial:
     last: TaskResult
 
 
-def engine_trial(scenario: str, seed: int) -> EngineTrial:
-    """The paper's trial with the simulation and the virtual operator, straight on the engine.
+def engine_trial(scenario: str, seed: int, *, robot: str = "sim") -> EngineTrial:
+    """The paper's trial with a robot's virtual operator, straight on the engine.
 
     Deficient demonstration → ``DMP.fit`` → execution (should fail) → corrective demonstration
-    → ``correct`` → execution of the modified DMP. Used by ``dmp-teach sim storyboard``, the
-    simulation benchmark and the simulation's end-to-end test; the session-driven version is
-    :func:`run_trial`.
+    → ``correct`` → execution of the modified DMP. The robot comes from the factory
+    (``open_robot(robot, scenario=scenario, seed=seed)``) and must have a virtual operator and
+    a task check. Used by ``dmp-teach sim storyboard``, the simulation benchmark and the
+    simulation's end-to-end test; the session-driven version is :func:`run_trial`.
     """
-    from dmp_teach.sim import SimRobot, VirtualOperator
-
-    robot = SimRobot(scenario, seed=seed)
-    op = VirtualOperator(robot, seed=seed)
-    robot.reset(op.start_configuration())
-    robot.start_lead_through()
+    arm = open_robot(robot, scenario=scenario, seed=seed)
+    if not (isinstance(arm, SupportsVirtualOperator) and isinstance(arm, SupportsTaskCheck)):
+        raise TrialError(
+            f"the {robot} robot has no virtual operator and task check to run a trial with",
+            param="robot",
+        )
+    op = arm.virtual_operator(seed)
+    arm.reset(op.start_configuration())
+    arm.start_lead_through()
     op.demonstrate()
-    demo = robot.stop_lead_through()
+    demo = arm.stop_lead_through()
     dmp = DMP.fit(demo.t, demo.y, joint_names=demo.joint_names)
-    robot.reset(op.start_configuration())
-    deficient = robot.execute(dmp.rollout(y0=robot.read_state().q))
-    first = robot.task_result()
-    robot.start_lead_through()
+    arm.reset(op.start_configuration())
+    deficient = arm.execute(dmp.rollout(y0=arm.read_state().q))
+    first = arm.task_result()
+    arm.start_lead_through()
     mark = op.correct(deficient)
-    corrective = robot.stop_lead_through()
+    corrective = arm.stop_lead_through()
     result = correct(deficient, corrective, float(corrective.t[mark]))
-    robot.reset(op.start_configuration())
-    final = robot.execute(result.dmp.rollout(y0=robot.read_state().q))
-    last = robot.task_result()
-    return EngineTrial(robot, demo, dmp, deficient, first, corrective, mark, result, final, last)
-
-
-def make_sim_session(
-    scenario: str, seed: int, library: Any, **options: Any
-) -> tuple[Any, Any, TeachingSession]:
-    """A simulated robot (synchronous), its virtual operator and a new session on ``library``.
-
-    Returns ``(robot, operator, session)``; ``options`` go to :class:`TeachingSession`.
-    """
-    from dmp_teach.sim.operator import VirtualOperator
-    from dmp_teach.sim.robot import SimRobot
-
-    robot = SimRobot(scenario, seed=seed)
-    operator = VirtualOperator(robot, seed=seed)
-    options.setdefault("scenario", scenario)
-    session = TeachingSession(robot, library, **options)
-    return robot, operator, session
+    arm.reset(op.start_configuration())
+    final = arm.execute(result.dmp.rollout(y0=arm.read_state().q))
+    last = arm.task_result()
+    return EngineTrial(arm, demo, dmp, deficient, first, corrective, mark, result, final, last)
 
 
 def write_figures(
     session: TeachingSession,
-    robot: Any,
     out: Any,
     *,
     title: str = "",
@@ -255,11 +252,13 @@ def write_figures(
 ) -> list[Any]:
     """The paper-style figures of the session's last correction, and the storyboard.
 
-    Writes ``joints.png`` and ``tool_path.png`` (deficient / corrective / modified /
-    resulting, both separation points) and ``storyboard.png`` (the simulation's picture panels)
-    into directory ``out``; returns the paths written. Without offscreen rendering the
-    storyboard is skipped with ``on_warning(message)`` (raised when ``on_warning`` is None).
+    Writes ``joints.png``, ``tool_path.png`` (deficient / corrective / modified / resulting,
+    both separation points; for a robot with :class:`~dmp_teach.robot.SupportsToolPath`) and
+    ``storyboard.png`` (picture panels; :class:`~dmp_teach.robot.SupportsRendering`) into
+    directory ``out``; returns the paths written. Without offscreen rendering the storyboard is
+    skipped with ``on_warning(message)`` (raised when ``on_warning`` is None).
     """
+    robot = session.robot
     from pathlib import Path
 
     from dmp_teach.workflow import plots
@@ -283,12 +282,12 @@ def write_figures(
             out / "joints.png", deficient, session.corrective, modified, resulting, **kwargs
         )
     ]
-    if hasattr(robot, "site_positions"):
-        target = getattr(robot, "hole_entry", None)
+    if isinstance(robot, SupportsToolPath):
+        target = robot.tool_target()
         files.append(
             plots.plot_tool_path(
                 out / "tool_path.png",
-                lambda q: robot.site_positions(q, "peg_tip"),
+                robot.tool_kinematics().positions,
                 deficient,
                 session.corrective,
                 modified,
@@ -297,9 +296,9 @@ def write_figures(
                 **kwargs,
             )
         )
-    if hasattr(robot, "model"):
+    if isinstance(robot, SupportsRendering):
         try:
-            files.append(write_storyboard(session, robot, out / "storyboard.png", title=title))
+            files.append(write_storyboard(session, out / "storyboard.png", title=title))
         except RenderingUnavailable as exc:
             if on_warning is None:
                 raise
@@ -307,23 +306,25 @@ def write_figures(
     return files
 
 
-def write_storyboard(session: TeachingSession, robot: Any, path: Any, *, title: str = "") -> Any:
-    """The paper-style photo panels of the session's last correction (simulation only).
+def write_storyboard(session: TeachingSession, path: Any, *, title: str = "") -> Any:
+    """The paper-style photo panels of the session's last correction.
 
-    Panels: (a) the evaluation starts, (b) the end of the deficient execution, (c) the
-    corrective demonstration at the separation mark, (d) the end of the modified DMP's
-    execution. Frames are rendered from the recorded joint positions on a private copy of the
-    model's data; the robot itself is not touched.
+    Panels: (a) the evaluation starts, (b) the end of the deficient execution (or where it
+    first hit something), (c) the corrective demonstration at the separation mark, (d) the end
+    of the modified DMP's execution. The robot draws them
+    (:class:`~dmp_teach.robot.SupportsRendering`) from the recorded joint positions, without
+    moving.
 
     Raises
     ------
+    TrialError
+        No correction yet, or the robot cannot draw pictures.
     RenderingUnavailable
         No offscreen OpenGL context (see :mod:`dmp_teach.sim.render`).
     """
-    import mujoco
-
-    from dmp_teach.sim import render
-
+    robot = session.robot
+    if not isinstance(robot, SupportsRendering):
+        raise TrialError("this robot cannot draw pictures of its cell", param="robot")
     deficient, corrective, result = session.deficient, session.corrective, session.correction
     if deficient is None or corrective is None or result is None:
         raise TrialError("no correction to draw yet")
@@ -333,27 +334,16 @@ def write_storyboard(session: TeachingSession, robot: Any, path: Any, *, title: 
     t_hit = first.get("first_collision_s")
     if t_hit is not None:
         k_fail = deficient.nearest_sample(float(deficient.t[0]) + float(t_hit))
-    frames: list[tuple[str, Any]] = [
-        ("the evaluation starts", deficient.y[0]),
-        ("deficient DMP: " + _short(first), deficient.y[k_fail]),
-        ("correction: at the separation mark", corrective.y[int(result.mark_index)]),
+    frames: list[Any] = [
+        ("the evaluation starts", deficient.y[0], ()),
+        ("deficient DMP: " + _short(first), deficient.y[k_fail], ()),
+        ("correction: at the separation mark", corrective.y[int(result.mark_index)], ()),
     ]
     if final is not None and session.task_result is not None:
         task = session.task_result
         flags = {"success": task.success, "collision": task.collision, "stuck": task.stuck}
-        frames.append(("modified DMP: " + _short(flags), final.y[-1]))
-    camera = render.Camera(robot.model, 480, 360)
-    data = mujoco.MjData(robot.model)
-    n = len(robot.joint_names)
-    panels = []
-    try:
-        for caption, q in frames:
-            data.qpos[:n] = q
-            mujoco.mj_forward(robot.model, data)
-            panels.append((caption, camera.render(data, "overview")))
-    finally:
-        camera.close()
-    return render.storyboard(panels, path, title=title or None, columns=2)
+        frames.append(("modified DMP: " + _short(flags), final.y[-1], ()))
+    return robot.render_storyboard(frames, path, title=title or None, columns=2)
 
 
 def _task_of(session: TeachingSession) -> dict[str, Any]:

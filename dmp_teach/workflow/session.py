@@ -214,6 +214,12 @@ class TeachingSession:
         for callback in list(self._listeners):
             callback(event)
 
+    def post_event(self, event: ev.Event) -> None:
+        """Hand ``event`` to the listeners in the calling thread: for drivers that run beside
+        the session (the virtual operator's :class:`~dmp_teach.workflow.events.OperatorPhase`);
+        it changes nothing in the session."""
+        self._emit(event)
+
     def _log(self, text: str, level: str = "info") -> None:
         self._emit(ev.LogLine(text, level))  # type: ignore[arg-type]
 

@@ -173,11 +173,11 @@ def test_cli_viewer_uses_the_robots_viewer_hook(
     """`sim render --viewer` goes through SimRobot.open_viewer: a display GLFW cannot open is
     one line (MuJoCo's own viewer hung or ended the process), and a window the user closes
     ends the command with the recording's length."""
-    from dmp_teach.sim import robot as robot_mod
+    from dmp_teach.sim import viewer as viewer_mod
 
     from .test_viewer import FakeViewer, FakeViewerModule
 
-    monkeypatch.setattr(robot_mod, "_display_available", lambda: "GLFW cannot open ':57'")
+    monkeypatch.setattr(viewer_mod, "display_problem", lambda: "GLFW cannot open ':57'")
     assert main(["sim", "render", "--viewer"]) == 2
     err = capsys.readouterr().err
     assert "needs a display (GLFW cannot open ':57')" in err and err.count("\n") == 1
@@ -189,7 +189,7 @@ def test_cli_viewer_uses_the_robots_viewer_hook(
 
     module = FakeViewerModule()
     monkeypatch.setattr(module, "launch_passive", lambda m, d, **kw: ClosedByTheUser(m, d, **kw))
-    monkeypatch.setattr(robot_mod, "_viewer_module", lambda: module)
-    monkeypatch.setattr(robot_mod, "_display_available", lambda: None)
+    monkeypatch.setattr(viewer_mod, "viewer_module", lambda: module)
+    monkeypatch.setattr(viewer_mod, "display_problem", lambda: None)
     assert main(["sim", "render", "--viewer"]) == 0
     assert "recorded" in capsys.readouterr().out

@@ -16,7 +16,7 @@ import pytest
 
 from dmp_teach.errors import RenderingUnavailable, RobotError
 from dmp_teach.sim import SimRobot
-from dmp_teach.sim import robot as robot_mod
+from dmp_teach.sim import viewer as viewer_mod
 
 
 class FakeViewer:
@@ -71,8 +71,8 @@ class FakeViewerModule:
 @pytest.fixture
 def fake(monkeypatch: pytest.MonkeyPatch) -> FakeViewerModule:
     module = FakeViewerModule()
-    monkeypatch.setattr(robot_mod, "_viewer_module", lambda: module)
-    monkeypatch.setattr(robot_mod, "_display_available", lambda: None)
+    monkeypatch.setattr(viewer_mod, "viewer_module", lambda: module)
+    monkeypatch.setattr(viewer_mod, "display_problem", lambda: None)
     return module
 
 

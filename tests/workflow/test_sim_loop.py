@@ -7,16 +7,21 @@ import pytest
 
 from dmp_teach.storage import Library
 from dmp_teach.workflow import CorrectionResult, EvaluationResult, MarkPlaced
-from dmp_teach.workflow.scripted import make_sim_session, run_trial
+from dmp_teach.workflow.scripted import run_trial
+from dmp_teach.workflow.station import open_station
 from tests.workflow.conftest import Recorder
 
 
 @pytest.mark.parametrize(("scenario", "seed"), [("A", 0), ("A", 7), ("B", 3)])
 def test_paper_trial(scenario: str, seed: int, library: Library) -> None:
-    robot, operator, session = make_sim_session(scenario, seed, library)
+    station = open_station(
+        library, robot_options={"scenario": scenario, "seed": seed}, operator_seed=seed
+    )
+    session = station.session
+    assert station.driver is not None
     rec = Recorder()
     session.add_listener(rec)
-    result = run_trial(session, operator, seed=seed)
+    result = run_trial(station.driver, seed=seed)
     assert result.error is None
     # the deficient DMP failed the task, the modified one did it without collision
     assert result.initial is not None and not result.initial.success
@@ -56,12 +61,14 @@ def test_paper_trial(scenario: str, seed: int, library: Library) -> None:
         "executed",
         "accept",
     ]
-    robot.close()
+    station.close()
 
 
 def test_repeated_correction_and_undo_on_the_simulation(library: Library) -> None:
-    robot, operator, session = make_sim_session("A", 4, library)
-    result = run_trial(session, operator, seed=4)
+    station = open_station(library, robot_options={"scenario": "A", "seed": 4}, operator_seed=4)
+    session, operator = station.session, station.operator
+    assert station.driver is not None and operator is not None
+    result = run_trial(station.driver, seed=4)
     assert result.ok
     first, second = result.dmp_ids
     # correct the corrected DMP once more (the operator demonstrates the ending again)
@@ -80,4 +87,4 @@ def test_repeated_correction_and_undo_on_the_simulation(library: Library) -> Non
     assert session.dmp_id == first and not session.is_valid("undo")
     session.evaluate()
     assert session.task_result is not None and not session.task_result.success
-    robot.close()
+    station.close()

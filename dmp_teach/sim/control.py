@@ -1,0 +1,53 @@
+"""The controller's reference and clock helpers: resampling to 250 Hz, pacing to the wall clock."""
+
+from __future__ import annotations
+
+import time as _time
+
+import numpy as np
+from numpy.typing import NDArray
+
+from dmp_teach.dmp.trajectory import Trajectory
+
+FloatArray = NDArray[np.float64]
+
+
+def resample(reference: Trajectory, rate: float) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """Reference at ``rate`` Hz: positions, velocities, accelerations, each shape (K, n).
+
+    Linear interpolation of ``reference.y`` on ``t0 + k / rate``; the derivatives are
+    ``np.gradient`` of the resampled positions (second order, one-sided at the ends).
+    """
+    t = reference.t - reference.t[0]
+    dt = 1.0 / rate
+    k = int(np.floor(t[-1] / dt + 1e-9)) + 1
+    tk = np.arange(k) * dt
+    y = np.empty((k, reference.n_dims))
+    for j in range(reference.n_dims):
+        y[:, j] = np.interp(tk, t, reference.y[:, j])
+    if k >= 3:
+        yd = np.asarray(np.gradient(y, dt, axis=0))
+        ydd = np.asarray(np.gradient(yd, dt, axis=0))
+    else:
+        yd = np.zeros_like(y)
+        ydd = np.zeros_like(y)
+    return y, yd, ydd
+
+
+class Pacer:
+    """Sleeps so that simulated time advances at ``factor`` × wall clock (no-op for None)."""
+
+    def __init__(self, factor: float | None, t_sim0: float) -> None:
+        self.factor = factor
+        self.t_sim0 = t_sim0
+        self.t_wall0 = _time.perf_counter()
+
+    def wait(self, t_sim: float) -> None:
+        if self.factor is None:
+            return
+        due = self.t_wall0 + (t_sim - self.t_sim0) / self.factor
+        delay = due - _time.perf_counter()
+        if delay > 0.002:
+            _time.sleep(delay)
+        elif delay < -0.5:  # fell behind (slow machine): do not try to catch up in a burst
+            self.t_wall0 += -delay

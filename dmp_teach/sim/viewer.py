@@ -1,0 +1,133 @@
+"""MuJoCo's passive viewer attached to a :class:`~dmp_teach.sim.robot.SimRobot`.
+
+:meth:`SimRobot.open_viewer <dmp_teach.sim.robot.SimRobot.open_viewer>` opens the viewer on the
+cell's own ``model``/``data``. Every control tick (always under the simulation's lock: the
+realtime physics thread, ``execute``, ``advance``) calls :meth:`ViewerHandle.tick`, which calls
+the viewer's ``sync()`` at most ``sync_hz`` times per wall-clock second. ``sync()`` copies the
+state to the viewer and writes the mouse perturbation (Ctrl + right-drag: a spring pulling the
+clicked link towards the mouse) into ``data.xfrc_applied``. When the viewer *leads*
+(``lead=True``), the hand weld is off in lead-through, so that force moves the compliant arm and
+the 250 Hz recording records it; outside lead-through the perturbation is cleared after each
+sync (it never pushes an executing arm).
+"""
+
+from __future__ import annotations
+
+import contextlib
+import threading
+import time as _time
+from typing import TYPE_CHECKING, Any
+
+if TYPE_CHECKING:
+    from dmp_teach.sim.robot import SimRobot
+
+#: how often (per wall-clock second) the physics hands its state to an open MuJoCo viewer
+VIEWER_SYNC_HZ = 50.0
+
+
+def viewer_module() -> Any:
+    """``mujoco.viewer`` (a function, so that tests can hand in a fake without a display)."""
+    import mujoco.viewer
+
+    return mujoco.viewer
+
+
+def display_problem() -> str | None:
+    """``None`` when a window can be opened here, else why not (checked without crashing:
+    MuJoCo's viewer ends the whole process when GLFW cannot open the display)."""
+    import os
+
+    if not (os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")):
+        return "neither DISPLAY nor WAYLAND_DISPLAY is set"
+    try:
+        import warnings
+
+        import glfw
+
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            if not glfw.init():
+                return f"GLFW cannot open the display {os.environ.get('DISPLAY', '')!r}"
+    except Exception as exc:  # no GLFW library
+        return f"GLFW is unavailable ({exc})"
+    return None
+
+
+class ViewerHandle:
+    """MuJoCo's passive viewer attached to a :class:`SimRobot` (see :meth:`SimRobot.open_viewer`).
+
+    Attributes
+    ----------
+    leads : bool
+        The viewer's mouse drag leads the arm in lead-through (the hand weld is off).
+    sync_hz : float
+        Most ``sync()`` calls per wall-clock second.
+    n_syncs : int
+        ``sync()`` calls so far.
+    """
+
+    def __init__(
+        self,
+        robot: SimRobot,
+        viewer: Any,
+        *,
+        leads: bool,
+        sync_hz: float,
+        threads: tuple[threading.Thread, ...] = (),
+    ) -> None:
+        self.robot = robot
+        self.viewer = viewer
+        self._threads = threads
+        self.leads = leads
+        self.sync_hz = float(sync_hz)
+        self.n_syncs = 0
+        self._period = 1.0 / self.sync_hz
+        self._next = 0.0
+        self._closed = False
+
+    def is_running(self) -> bool:
+        """Whether the window is open (the user may close it)."""
+        if self._closed:
+            return False
+        try:
+            return bool(self.viewer.is_running())
+        except Exception:
+            return False
+
+    def tick(self) -> None:
+        """Called by the physics every control tick (lock held): sync at most ``sync_hz``."""
+        now = _time.perf_counter()
+        if now >= self._next:
+            self._next = now + self._period
+            self.sync()
+
+    def sync(self) -> None:
+        """Hand the state to the viewer and take its perturbation (lock held)."""
+        if not self.is_running():
+            self.robot._viewer_gone(self)
+            return
+        self.viewer.sync()
+        self.n_syncs += 1
+        if not self.robot.in_lead_through:
+            self.robot.data.xfrc_applied[:] = 0.0
+
+    def close(self) -> None:
+        """Close the window and detach from the robot (idempotent, any thread)."""
+        if self._closed:
+            return
+        self._closed = True
+        with self.robot._lock:
+            self.robot._viewer_gone(self)
+        with contextlib.suppress(Exception):  # already closed by the user
+            self.viewer.close()
+        # let the viewer's render thread finish: a process that exits while it tears down its
+        # window crashes (SIGSEGV, MuJoCo 4.0 + GLFW); it takes ~20 ms
+        for thread in self._threads:
+            if thread is not threading.current_thread():
+                thread.join(5.0)
+
+    def __enter__(self) -> ViewerHandle:
+        return self
+
+    def __exit__(self, *_: object) -> None:
+        self.close()
