@@ -201,7 +201,7 @@ def test_fit_refuses_absurd_basis_counts_and_unfittable_values() -> None:
     with pytest.raises(InvalidParameters, match="at most 2000"):
         DMP.fit_trajectory(demo, n_basis=100_000)  # was a MemoryError (an n_basis^2 matrix)
     t = np.linspace(0.0, 1.0, 50)
-    with pytest.raises(InvalidTrajectory, match="RMSE not finite"):
+    with pytest.raises(InvalidTrajectory, match="must be joint angles in rad"):
         DMP.fit(t, 1e200 * t)  # was a fit with rmse = inf and an overflow warning
 
 
@@ -209,8 +209,8 @@ def test_rollout_shorter_than_one_step_is_refused() -> None:
     dmp = DMP.fit_trajectory(smooth_demo(n_dims=2))  # tau = 10 s
     with pytest.raises(InvalidParameters, match="longer than the rollout"):
         dmp.rollout(dt=100.0)  # was a single sample
-    with pytest.raises(InvalidParameters, match="longer than the rollout"):
-        dmp.rollout(tau=1e-9)
+    with pytest.raises(InvalidParameters, match=r"tau = 1e-09 s is outside 0.01 … 3600 s"):
+        dmp.rollout(tau=1e-9)  # a tau out of bounds, not a dt to change
     assert dmp.rollout(duration=0.0).n_samples == 1  # asked for explicitly: still allowed
 
 
