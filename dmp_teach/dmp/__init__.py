@@ -5,7 +5,9 @@ Public names (stable): :class:`DMP`, :class:`DMPStepper`, :class:`Trajectory`, :
 :func:`write_csv`, :func:`trim_rest`, :class:`RestTrim` and the formulation registry
 (:func:`register_formulation`, :func:`get_formulation`, :func:`load_primitive`,
 :func:`fit_primitive`, :class:`Formulation`, :class:`Primitive`; see
-:mod:`dmp_teach.dmp.formulations`). The formulation is documented in
+:mod:`dmp_teach.dmp.formulations`), and the one parameter validator with its bounds
+(:func:`validate_parameters`, :func:`validate_tau`, :func:`validate_vector`, :func:`jsonable`;
+:mod:`dmp_teach.dmp.parameters`). The formulation is documented in
 :mod:`dmp_teach.dmp.model`, the correction in :mod:`dmp_teach.dmp.correction`, the smoothing
 differentiator in :mod:`dmp_teach.dmp.smoothing`, the rest trimming in
 :mod:`dmp_teach.dmp.rest`, the file formats in ``docs/formats.md``.
@@ -33,6 +35,12 @@ from dmp_teach.dmp.formulations import (
     unregister_formulation,
 )
 from dmp_teach.dmp.model import DMP, FORMAT, FORMAT_VERSION, FORMULATION, DMPStepper
+from dmp_teach.dmp.parameters import (
+    jsonable,
+    validate_parameters,
+    validate_tau,
+    validate_vector,
+)
 from dmp_teach.dmp.rest import RestTrim, trim_rest
 from dmp_teach.dmp.trajectory import TRAJECTORY_KINDS, Trajectory, TrajectoryKind
 
@@ -56,6 +64,7 @@ __all__ = [
     "fit_primitive",
     "formulation_ids",
     "get_formulation",
+    "jsonable",
     "load_primitive",
     "read_csv",
     "register_formulation",
@@ -64,5 +73,8 @@ __all__ = [
     "suggest_mark",
     "trim_rest",
     "unregister_formulation",
+    "validate_parameters",
+    "validate_tau",
+    "validate_vector",
     "write_csv",
 ]

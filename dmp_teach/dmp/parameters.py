@@ -21,7 +21,9 @@ Bounds (refused outside, with ``param=`` naming the parameter)
 ``n_basis``               1 … :data:`MAX_N_BASIS` = 2000 (as ``fit`` caps it)
 ``goal``, ``y0``          finite, ``|value| <=`` :data:`MAX_ABS_POSITION` = 1e6 (rad for joints,
                           also room for a recording in millimetres)
-``weights``               finite, ``|w| <=`` :data:`MAX_ABS_WEIGHT` = 1e12
+``weights``               finite, ``|w| <=`` :data:`MAX_ABS_WEIGHT` = 1e100 (a fit of few
+                          samples with many bases can need 1e13; 1e100 keeps every product of
+                          the rollout finite)
 ``centers``               finite, in the phase range [0, 1]
 ``widths``                finite and > 0
 ``amplitude``             finite, ``0 <= A <=`` 2e6; > 0 for a fixed-scaling joint
@@ -62,7 +64,7 @@ ALPHA_X_RANGE = (1e-3, 100.0)
 """Accepted ``alpha_x``."""
 MAX_ABS_POSITION = 1e6
 """Largest accepted ``|goal|``, ``|y0|``."""
-MAX_ABS_WEIGHT = 1e12
+MAX_ABS_WEIGHT = 1e100
 """Largest accepted ``|weights|``."""
 
 Scaling = Literal["goal-start", "fixed"]
@@ -338,7 +340,9 @@ def parameters_from_document(d: Mapping[str, Any], formulation: str) -> dict[str
     try:
         fields = validate_parameters({name: d[name] for name in _DOCUMENT_FIELDS})
     except InvalidParameters as exc:
-        raise InvalidParameters(f"field {exc.param!r}: {exc}", param=exc.param) from exc
+        text, name = str(exc), str(exc.param)
+        text = text[len(name) :] if text.startswith(name + " ") else f": {text}"
+        raise InvalidParameters(f"field {name!r}{text}", param=exc.param) from exc
     fit = d.get("fit", {})
     if not isinstance(fit, Mapping):
         raise InvalidParameters("field 'fit' must be an object", param="fit")

@@ -8,7 +8,7 @@ from __future__ import annotations
 import io
 import os
 import sqlite3
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Callable, Sequence
 from datetime import datetime
 from pathlib import Path
 from typing import Any
@@ -16,6 +16,7 @@ from typing import Any
 import numpy as np
 import platformdirs
 
+from dmp_teach.dmp.parameters import jsonable
 from dmp_teach.errors import RecordNotFound
 from dmp_teach.storage.models import (
     DmpParameters,
@@ -210,14 +211,4 @@ def _dmp_document(dmp: Any) -> Any:
     return dmp
 
 
-def _jsonable(value: Any) -> Any:
-    """``value`` with numpy arrays/scalars turned into lists/floats (for JSON columns)."""
-    if isinstance(value, np.ndarray):
-        return value.tolist()
-    if isinstance(value, np.generic):
-        return value.item()
-    if isinstance(value, Mapping):
-        return {str(k): _jsonable(v) for k, v in value.items()}
-    if isinstance(value, list | tuple):
-        return [_jsonable(v) for v in value]
-    return value
+_jsonable = jsonable  # one converter for JSON columns and DMP documents (dmp.parameters)

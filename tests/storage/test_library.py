@@ -424,8 +424,8 @@ def test_default_path_and_env_var(tmp_path: Path, monkeypatch: pytest.MonkeyPatc
         assert lib.path == tmp_path / "env.sqlite3"
 
 
-# within the DMP's parameter bounds (dmp_teach.dmp.parameters: |w| <= 1e12, tau 0.01 … 3600 s)
-_finite = st.floats(-1e12, 1e12, allow_nan=False, allow_infinity=False, width=64)
+# within the DMP's parameter bounds (dmp_teach.dmp.parameters: |w| <= 1e100, tau 0.01 … 3600 s)
+_finite = st.floats(-1e100, 1e100, allow_nan=False, allow_infinity=False, width=64)
 
 
 @settings(
@@ -435,7 +435,7 @@ _finite = st.floats(-1e12, 1e12, allow_nan=False, allow_infinity=False, width=64
     n_dims=st.integers(1, 8),
     n_basis=st.integers(1, 60),
     special=st.lists(
-        st.sampled_from([0.0, -0.0, 5e-324, -1e12, 1e12, 1 / 3, np.nextafter(1.0, 2.0)]),
+        st.sampled_from([0.0, -0.0, 5e-324, -1e100, 1e100, 1 / 3, np.nextafter(1.0, 2.0)]),
         min_size=1,
         max_size=5,
     ),

@@ -30,7 +30,7 @@ def test_parameters_accept_the_document_and_give_it_back_unchanged() -> None:
 
 
 @settings(max_examples=50, deadline=None)
-@given(st.lists(st.floats(-1e12, 1e12, width=64), min_size=4, max_size=4))  # |w| <= 1e12
+@given(st.lists(st.floats(-1e100, 1e100, width=64), min_size=4, max_size=4))  # |w| <= 1e100
 def test_float_values_round_trip_bit_exactly_through_json(values: list[float]) -> None:
     doc = dmp_doc(n_dims=2, n_basis=2)
     doc["weights"] = [values[:2], values[2:]]
@@ -60,7 +60,7 @@ def test_float_values_round_trip_bit_exactly_through_json(values: list[float]) -
         ({"tau": 1e300}, "tau"),
         ({"alpha_z": 1e300}, "alpha_z"),
         ({"goal": [1e308, 0.0, 0.0]}, "goal"),
-        ({"weights": [[1e13] * 8] * 3}, "weights"),
+        ({"weights": [[1e101] * 8] * 3}, "weights"),
         ({"weights": [[0.0] * 2001] * 3}, "n_basis"),
         ({"formulation": "cartesian"}, "formulation"),
     ],
