@@ -23,13 +23,9 @@ sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 from common import Row, best_time
 
 from dmp_teach.dmp import DMP, Trajectory, correct, smooth_junction
+from dmp_teach.dmp.profiles import min_jerk as _min_jerk
 
 N_BASIS = 50
-
-
-def _min_jerk(s: np.ndarray) -> np.ndarray:
-    s = np.clip(s, 0.0, 1.0)
-    return 10 * s**3 - 15 * s**4 + 6 * s**5
 
 
 def demonstration(noise: float = 1e-4) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

@@ -23,6 +23,7 @@ import numpy as np
 from common import Row
 
 from dmp_teach.dmp import Trajectory
+from dmp_teach.dmp.profiles import min_jerk
 from dmp_teach.sim import SimRobot, VirtualOperator
 from dmp_teach.workflow.scripted import engine_trial
 
@@ -44,8 +45,7 @@ def _reference(robot: SimRobot, seconds: float) -> Trajectory:
     q0 = robot.read_state().q
     q1 = robot.ik_tip(robot.hole_entry + np.array([0.0, 0.0, 0.05]))
     t = np.arange(0.0, seconds + 1e-9, 0.004)
-    s = t / seconds
-    y = q0 + (q1 - q0) * (10 * s**3 - 15 * s**4 + 6 * s**5)[:, None]
+    y = q0 + (q1 - q0) * min_jerk(t / seconds)[:, None]
     return Trajectory(t, y, robot.joint_names, "rollout")
 
 

@@ -22,9 +22,8 @@ See :mod:`dmp_teach.sim` for the time and threading model.
 from __future__ import annotations
 
 import threading
-from collections.abc import Callable, Sequence
+from collections.abc import Callable
 from importlib import resources
-from os import PathLike
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -36,28 +35,26 @@ from dmp_teach.dmp.trajectory import Trajectory
 from dmp_teach.errors import (
     InvalidTrajectory,
     LimitViolation,
-    RenderingUnavailable,
     RobotError,
     SimulationUnstable,
 )
 from dmp_teach.robot import (
     JointLimits,
     JointState,
-    StoryboardFrame,
     TaskResult,
     TickCallback,
 )
 from dmp_teach.sim import checks, scenarios
-from dmp_teach.sim import viewer as viewer_window
+from dmp_teach.sim.cell import CellMixin
 from dmp_teach.sim.control import Pacer, resample
 from dmp_teach.sim.kinematics import DOWN_QUAT, Kinematics
 from dmp_teach.sim.scenarios import Scenario
-from dmp_teach.sim.viewer import VIEWER_SYNC_HZ, ViewerHandle
+from dmp_teach.sim.viewer import ViewerHandle, ViewerMixin
 
 FloatArray = NDArray[np.float64]
 
 if TYPE_CHECKING:
-    from dmp_teach.sim.operator import VirtualOperator as VirtualOperatorType
+    pass
 
 #: A hand script: robot clock (s) -> target pose of the tcp, position (3,) and quaternion (4,).
 #: A script may also have ``sample(ts) -> (pos (N, 3), quat (N, 4))`` for many times at once
@@ -96,7 +93,7 @@ def models_dir() -> Path:
 _WARNING_NAMES = {int(v): k for k, v in mujoco.mjtWarning.__members__.items() if k != "mjNWARNING"}
 
 
-class SimRobot:
+class SimRobot(CellMixin, ViewerMixin):
     """The simulated YuMi-like arm in one scenario's cell.
 
     Parameters
@@ -151,27 +148,7 @@ class SimRobot:
         self._tip = self.model.site("peg_tip").id
         self._entry = self.model.site(f"hole_entry_{self.scenario.target}").id
         self.roles = checks.classify_geoms(self.model, self.scenario.target)
-        removable = self.scenario.obstacle
-        self._obstacle_geoms = np.array(
-            [
-                i
-                for i, n in enumerate(self.roles.names)
-                if removable is not None and n.startswith(f"obstacle_{removable}")
-            ],
-            dtype=int,
-        )
-        self._obstacle_contype = self.model.geom_contype[self._obstacle_geoms].copy()
-        self._obstacle_conaffinity = self.model.geom_conaffinity[self._obstacle_geoms].copy()
-        self._obstacle_visual = np.array(
-            [
-                i
-                for i in range(self.model.ngeom)
-                if removable is not None
-                and self.model.geom_bodyid[i] == self._body_id(f"button_{removable}")
-            ],
-            dtype=int,
-        )
-        self._obstacle_visual_rgba = self.model.geom_rgba[self._obstacle_visual].copy()
+        self._init_obstacle()
         self._vec = np.zeros(self.model.nv)
         self._ff = np.zeros(self.model.nv)
         self._jac = np.zeros((6, self.model.nv))
@@ -320,63 +297,76 @@ class SimRobot:
                     "reset the robot to its start (or roll out the DMP from the current state)"
                 )
             self._mode = "execute"
-        n_ref = q_ref.shape[0]
         n_settle = round(SETTLE_TIME * CONTROL_RATE)
-        total = n_ref + n_settle
-        meas = np.empty((total, self._n))
-        tip = np.empty((total, 3))
-        tcp = np.empty((total, 3))
-        refs = np.vstack([q_ref, np.repeat(q_ref[-1:], n_settle, axis=0)])
+        total = q_ref.shape[0] + n_settle
+        log = {
+            "q_ref": np.vstack([q_ref, np.repeat(q_ref[-1:], n_settle, axis=0)]),
+            "q": np.empty((total, self._n)),
+            "tip": np.empty((total, 3)),
+            "tcp": np.empty((total, 3)),
+        }
         self._collisions = []
-        zero = np.zeros(self._n)
-        pacer = Pacer(self.realtime_factor, self.time)
-        done = 0
         try:
-            for k in range(total):
-                if stop is not None and stop.is_set():
-                    break
-                with self._lock:
-                    if k < n_ref:
-                        self._set_ref(q_ref[k], qd_ref[k], qdd_ref[k])
-                    else:
-                        self._set_ref(q_ref[-1], zero, None)
-                    self._step_tick()
-                    meas[k] = self.data.qpos[: self._n]
-                    tip[k] = self.data.site_xpos[self._tip]
-                    tcp[k] = self.data.site_xpos[self._tcp]
-                    if self.data.ncon:
-                        for a, b in checks.collision_contacts(self.data, self.roles):
-                            self._collisions.append((k, a, b))
-                    state = None
-                    if on_tick is not None:
-                        state = JointState(
-                            float(self.data.time), meas[k].copy(), self.data.qvel[: self._n].copy()
-                        )
-                done = k + 1
-                if on_tick is not None and state is not None:
-                    on_tick(state)
-                pacer.wait(self.time)
-            with self._lock:
-                self._check_warnings()
-            if done < total:  # stopped: hold where we are
-                with self._lock:
-                    self._set_ref(self.data.qpos[: self._n].copy(), zero, None)
+            done = self._stream(q_ref, qd_ref, qdd_ref, log, stop=stop, on_tick=on_tick)
         finally:
             with self._lock:
                 self._mode = "idle"
                 self.data.qfrc_applied[: self._n] = 0.0
                 if self._viewer is not None:
                     self._viewer.sync()
-        done = max(done, 1)
-        t = np.arange(done) / CONTROL_RATE
-        self._last_log = {
-            "q_ref": refs[:done],
-            "q": meas[:done],
-            "tip": tip[:done],
-            "tcp": tcp[:done],
-        }
+        n = max(done, 1)
+        self._last_log = {key: value[:n] for key, value in log.items()}
         self._last_result = self._evaluate(stopped=done < total)
-        return Trajectory(t, meas[:done].copy(), JOINT_NAMES, "evaluation")
+        t = np.arange(n) / CONTROL_RATE
+        return Trajectory(t, log["q"][:n].copy(), JOINT_NAMES, "evaluation")
+
+    def _stream(
+        self,
+        q_ref: FloatArray,
+        qd_ref: FloatArray,
+        qdd_ref: FloatArray,
+        log: dict[str, FloatArray],
+        *,
+        stop: threading.Event | None,
+        on_tick: TickCallback | None,
+    ) -> int:
+        """Stream the reference (then hold its end to settle), one control tick at a time,
+        filling ``log`` (``q`` (N, 7), ``tip``/``tcp`` (N, 3)); returns the ticks done. A set
+        ``stop`` ends it early, holding where the arm is."""
+        n_ref, total = q_ref.shape[0], log["q"].shape[0]
+        meas, tip, tcp = log["q"], log["tip"], log["tcp"]
+        zero = np.zeros(self._n)
+        pacer = Pacer(self.realtime_factor, self.time)
+        done = 0
+        for k in range(total):
+            if stop is not None and stop.is_set():
+                break
+            with self._lock:
+                if k < n_ref:
+                    self._set_ref(q_ref[k], qd_ref[k], qdd_ref[k])
+                else:
+                    self._set_ref(q_ref[-1], zero, None)
+                self._step_tick()
+                meas[k] = self.data.qpos[: self._n]
+                tip[k] = self.data.site_xpos[self._tip]
+                tcp[k] = self.data.site_xpos[self._tcp]
+                if self.data.ncon:
+                    for a, b in checks.collision_contacts(self.data, self.roles):
+                        self._collisions.append((k, a, b))
+                state = None
+                if on_tick is not None:
+                    state = JointState(
+                        float(self.data.time), meas[k].copy(), self.data.qvel[: self._n].copy()
+                    )
+            done = k + 1
+            if on_tick is not None and state is not None:
+                on_tick(state)
+            pacer.wait(self.time)
+        with self._lock:
+            self._check_warnings()
+            if done < total:  # stopped: hold where we are
+                self._set_ref(self.data.qpos[: self._n].copy(), zero, None)
+        return done
 
     def task_result(self) -> TaskResult:
         """Verdict on the last :meth:`execute` (insertion, collision, stuck)."""
@@ -517,70 +507,6 @@ class SimRobot:
                     raise SimulationUnstable(str(self._thread_error))
                 self._clock.wait(0.05)
 
-    # ------------------------------------------------------------------ cell helpers
-    @property
-    def obstacle_present(self) -> bool:
-        """Scenario B: whether the button in the middle case is there (default True)."""
-        return self._obstacle_present
-
-    @obstacle_present.setter
-    def obstacle_present(self, present: bool) -> None:
-        with self._lock:
-            self._obstacle_present = bool(present)
-            if self._obstacle_geoms.size:
-                on = 1 if present else 0
-                self.model.geom_contype[self._obstacle_geoms] = self._obstacle_contype * on
-                self.model.geom_conaffinity[self._obstacle_geoms] = self._obstacle_conaffinity * on
-                for i, g in enumerate(self._obstacle_visual):
-                    rgba = self._obstacle_visual_rgba[i].copy()
-                    rgba[3] = rgba[3] if present else 0.0
-                    self.model.geom_rgba[g] = rgba
-
-    def start_configuration(self, offset: FloatArray | None = None) -> FloatArray:
-        """Joints (7,) with the peg tip at the scenario's start (+ ``offset`` (3,) m), peg down."""
-        tip = self.scenario.start_tip + (0 if offset is None else np.asarray(offset, float))
-        return self.ik_tip(tip)
-
-    def ik_tip(self, tip: FloatArray, quat: FloatArray = DOWN_QUAT) -> FloatArray:
-        """Joints (7,) putting the peg tip at ``tip`` (3,) with tcp orientation ``quat`` (4,)."""
-        q_n = self.scenario.q_nominal
-        return self.kin.ik(np.asarray(tip, float), quat, q_n, q_n, site="peg_tip")
-
-    def tcp_pose(self, q: FloatArray | None = None) -> tuple[FloatArray, FloatArray]:
-        """tcp position (3,) and quaternion (4,), now or at joints ``q``."""
-        if q is None:
-            pos = self.data.site_xpos[self._tcp].copy()
-            mat = self.data.site_xmat[self._tcp]
-        else:
-            pos, m3 = self.kin.site_pose(q, "tcp")
-            mat = m3.ravel()
-        quat = np.zeros(4)
-        mujoco.mju_mat2Quat(quat, np.asarray(mat, dtype=float))
-        return pos, quat
-
-    def site_positions(self, q: FloatArray, site: str = "peg_tip") -> FloatArray:
-        """World positions (N, 3) of ``site`` along joint samples ``q`` (N, 7)."""
-        return self.kin.positions(q, site)
-
-    def site_position(self, site: str) -> FloatArray:
-        """World position (3,) of ``site`` now (e.g. ``"peg_tip"``, ``"hole_entry_A"``)."""
-        with self._lock:
-            return self.data.site(site).xpos.copy()
-
-    @property
-    def hole_entry(self) -> FloatArray:
-        """Target hole entry (3,) in the world frame."""
-        return self.data.site_xpos[self._entry].copy()
-
-    def case_positions(self) -> dict[str, FloatArray]:
-        """Hole entries (3,) of every case in the cell, by case name."""
-        out = {}
-        for i in range(self.model.nsite):
-            name = self.model.site(i).name
-            if name.startswith("hole_entry_"):
-                out[name.removeprefix("hole_entry_")] = self.data.site_xpos[i].copy()
-        return out
-
     @property
     def last_log(self) -> dict[str, FloatArray]:
         """Arrays of the last execution: ``q_ref``, ``q`` (N, 7), ``tip``, ``tcp`` (N, 3)."""
@@ -594,160 +520,7 @@ class SimRobot:
         if viewer is not None:
             viewer.close()
 
-    # ------------------------------------------------------------------ capabilities
-    def tool_kinematics(self) -> Kinematics:
-        """Forward kinematics on its own scratch data (:class:`~dmp_teach.robot.SupportsToolPath`):
-        ``positions(q)`` gives the peg tip (N, 3) along joint samples ``q`` (N, 7)."""
-        return _PegTip(self.model)
-
-    def tool_target(self) -> FloatArray:
-        """The target hole's entry (3,), world frame (m)."""
-        return self.hole_entry
-
-    def virtual_operator(self, seed: int = 0) -> VirtualOperatorType:
-        """A new :class:`~dmp_teach.sim.operator.VirtualOperator` for this cell."""
-        from dmp_teach.sim.operator import VirtualOperator
-
-        return VirtualOperator(self, seed=seed)
-
-    def render_snapshot(
-        self,
-        path: str | PathLike[str],
-        *,
-        camera: str = "overview",
-        size: tuple[int, int] = (800, 600),
-    ) -> Path:
-        """Write a PNG of the cell now (:mod:`dmp_teach.sim.render`); returns the path."""
-        from dmp_teach.sim import render
-
-        return render.save_png(render.render_robot(self, camera, size), Path(path))
-
-    def render_storyboard(
-        self,
-        frames: Sequence[StoryboardFrame],
-        path: str | PathLike[str],
-        *,
-        camera: str = "overview",
-        size: tuple[int, int] = (480, 360),
-        title: str | None = None,
-        columns: int = 2,
-    ) -> Path:
-        """Pose a private copy of the cell at each frame's joints, draw its tool paths, and
-        write the panels as one PNG (:func:`dmp_teach.sim.render.storyboard`).
-
-        The robot itself is not touched (its own ``data`` is not used).
-        """
-        from dmp_teach.sim import render
-
-        cam = render.Camera(self.model, *size)
-        data = mujoco.MjData(self.model)
-        panels = []
-        try:
-            for caption, q, paths in frames:
-                data.qpos[: self._n] = np.asarray(q, dtype=float)
-                mujoco.mj_forward(self.model, data)
-                panels.append((caption, cam.render(data, camera, list(paths))))
-        finally:
-            cam.close()
-        return render.storyboard(panels, Path(path), title=title, columns=columns)
-
-    # ------------------------------------------------------------------ viewer
-    def open_viewer(
-        self, *, lead: bool = True, sync_hz: float = VIEWER_SYNC_HZ, show_ui: bool = False
-    ) -> ViewerHandle:
-        """Open MuJoCo's passive viewer on this cell (needs a display).
-
-        Parameters
-        ----------
-        lead : bool
-            The person leads the arm in the viewer: in lead-through the hand weld is off and
-            MuJoCo's mouse perturbation (double-click a link to select it, then Ctrl +
-            right-drag to pull it; Ctrl + left-drag turns it) moves the compliant arm; the
-            recording records it. ``False``: the viewer only shows the cell (the virtual
-            operator or the keyboard lead).
-        sync_hz : float
-            Most viewer syncs per wall-clock second (made by the physics, lock held).
-        show_ui : bool
-            Show the viewer's side panels.
-
-        Returns
-        -------
-        ViewerHandle
-            ``close()`` closes the window; ``n_syncs``, ``is_running()``.
-
-        Raises
-        ------
-        RenderingUnavailable
-            No display here (neither ``DISPLAY`` nor ``WAYLAND_DISPLAY``, or GLFW cannot open
-            it), or MuJoCo's viewer is unavailable.
-        RobotError
-            A viewer is open already.
-        """
-        if not sync_hz > 0:
-            raise RobotError(f"sync_hz must be positive, got {sync_hz}")
-        if self._viewer is not None and self._viewer.is_running():
-            raise RobotError("the MuJoCo viewer is open already; close it first")
-        why = viewer_window.display_problem()
-        if why is not None:
-            raise RenderingUnavailable(
-                f"the MuJoCo viewer needs a display ({why}); open it where there is one (X "
-                "forwarding, or a virtual display: Xvfb), or do without it",
-                param="viewer",
-            )
-        try:
-            module = viewer_window.viewer_module()
-        except Exception as exc:
-            raise RenderingUnavailable(f"MuJoCo's viewer is unavailable: {exc}") from exc
-        with self._lock:
-            before = set(threading.enumerate())
-            try:
-                raw = module.launch_passive(
-                    self.model, self.data, show_left_ui=show_ui, show_right_ui=show_ui
-                )
-            except Exception as exc:
-                raise RenderingUnavailable(f"MuJoCo's viewer could not open: {exc}") from exc
-            threads = tuple(  # the viewer's render thread (mujoco.viewer names it so)
-                t for t in threading.enumerate() if t not in before and "_launch_internal" in t.name
-            )
-            view = ViewerHandle(self, raw, leads=bool(lead), sync_hz=sync_hz, threads=threads)
-            self._viewer = view
-            if lead and self._mode == "lead":
-                self.data.eq_active[self._weld] = 0
-            view.sync()
-        return view
-
-    @property
-    def viewer(self) -> ViewerHandle | None:
-        """The open viewer, if any."""
-        return self._viewer
-
-    @property
-    def viewer_leads(self) -> bool:
-        """An open viewer leads the arm in lead-through (mouse drag instead of the hand)."""
-        view = self._viewer
-        return view is not None and view.leads
-
-    def _viewer_gone(self, view: ViewerHandle) -> None:
-        """Detach ``view`` (closed by the user or by ``close()``; lock held)."""
-        if self._viewer is not view:
-            return
-        self._viewer = None
-        self.data.xfrc_applied[:] = 0.0
-        if self._mode == "lead" and view.leads:
-            # the hand takes over where the arm is now, without a jump
-            self._hand = None
-            self._hand_pos, self._hand_quat = self.tcp_pose()
-            self.data.mocap_pos[self._hand_mocap] = self._hand_pos
-            self.data.mocap_quat[self._hand_mocap] = self._hand_quat
-            self.data.eq_active[self._weld] = 1
-
     # ------------------------------------------------------------------ internals
-    def _body_id(self, name: str) -> int:
-        try:
-            return int(self.model.body(name).id)
-        except KeyError:
-            return -2
-
     def _require_mode(self, mode: str, what: str) -> None:
         if self._mode != mode:
             now = {"idle": "idle", "lead": "in lead-through", "execute": "executing"}[self._mode]
@@ -907,11 +680,3 @@ class SimRobot:
             task_check=self.scenario.task_check,
             rate=CONTROL_RATE,
         )
-
-
-class _PegTip(Kinematics):
-    """:class:`Kinematics` whose ``positions(q)`` follows the peg tip (a tool kinematics)."""
-
-    def positions(self, q: FloatArray, site: str = "peg_tip") -> FloatArray:
-        """World positions (N, 3) of ``site`` (default the peg tip) along ``q`` (N, 7)."""
-        return super().positions(q, site)

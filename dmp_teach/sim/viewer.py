@@ -16,7 +16,12 @@ from __future__ import annotations
 import contextlib
 import threading
 import time as _time
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, cast
+
+import mujoco
+import numpy as np
+
+from dmp_teach.errors import RenderingUnavailable, RobotError
 
 if TYPE_CHECKING:
     from dmp_teach.sim.robot import SimRobot
@@ -131,3 +136,114 @@ class ViewerHandle:
 
     def __exit__(self, *_: object) -> None:
         self.close()
+
+
+class ViewerMixin:
+    """The viewer side of :class:`~dmp_teach.sim.robot.SimRobot` (the robot's model, data,
+    lock, weld and hand)."""
+
+    model: mujoco.MjModel
+    data: mujoco.MjData
+    _lock: threading.RLock
+    _mode: str
+    _weld: int
+    _hand: Any
+    _hand_pos: np.ndarray
+    _hand_quat: np.ndarray
+    _hand_mocap: int
+    _viewer: ViewerHandle | None
+
+    def open_viewer(
+        self, *, lead: bool = True, sync_hz: float = VIEWER_SYNC_HZ, show_ui: bool = False
+    ) -> ViewerHandle:
+        """Open MuJoCo's passive viewer on this cell (needs a display).
+
+        Parameters
+        ----------
+        lead : bool
+            The person leads the arm in the viewer: in lead-through the hand weld is off and
+            MuJoCo's mouse perturbation (double-click a link to select it, then Ctrl +
+            right-drag to pull it; Ctrl + left-drag turns it) moves the compliant arm; the
+            recording records it. ``False``: the viewer only shows the cell (the virtual
+            operator or the keyboard lead).
+        sync_hz : float
+            Most viewer syncs per wall-clock second (made by the physics, lock held).
+        show_ui : bool
+            Show the viewer's side panels.
+
+        Returns
+        -------
+        ViewerHandle
+            ``close()`` closes the window; ``n_syncs``, ``is_running()``.
+
+        Raises
+        ------
+        RenderingUnavailable
+            No display here (neither ``DISPLAY`` nor ``WAYLAND_DISPLAY``, or GLFW cannot open
+            it), or MuJoCo's viewer is unavailable.
+        RobotError
+            A viewer is open already.
+        """
+        if not sync_hz > 0:
+            raise RobotError(f"sync_hz must be positive, got {sync_hz}")
+        if self._viewer is not None and self._viewer.is_running():
+            raise RobotError("the MuJoCo viewer is open already; close it first")
+        why = display_problem()
+        if why is not None:
+            raise RenderingUnavailable(
+                f"the MuJoCo viewer needs a display ({why}); open it where there is one (X "
+                "forwarding, or a virtual display: Xvfb), or do without it",
+                param="viewer",
+            )
+        try:
+            module = viewer_module()
+        except Exception as exc:
+            raise RenderingUnavailable(f"MuJoCo's viewer is unavailable: {exc}") from exc
+        with self._lock:
+            before = set(threading.enumerate())
+            try:
+                raw = module.launch_passive(
+                    self.model, self.data, show_left_ui=show_ui, show_right_ui=show_ui
+                )
+            except Exception as exc:
+                raise RenderingUnavailable(f"MuJoCo's viewer could not open: {exc}") from exc
+            threads = tuple(  # the viewer's render thread (mujoco.viewer names it so)
+                t for t in threading.enumerate() if t not in before and "_launch_internal" in t.name
+            )
+            view = ViewerHandle(
+                cast("SimRobot", self),
+                raw,
+                leads=bool(lead),
+                sync_hz=sync_hz,
+                threads=threads,
+            )
+            self._viewer = view
+            if lead and self._mode == "lead":
+                self.data.eq_active[self._weld] = 0
+            view.sync()
+        return view
+
+    @property
+    def viewer(self) -> ViewerHandle | None:
+        """The open viewer, if any."""
+        return self._viewer
+
+    @property
+    def viewer_leads(self) -> bool:
+        """An open viewer leads the arm in lead-through (mouse drag instead of the hand)."""
+        view = self._viewer
+        return view is not None and view.leads
+
+    def _viewer_gone(self, view: ViewerHandle) -> None:
+        """Detach ``view`` (closed by the user or by ``close()``; lock held)."""
+        if self._viewer is not view:
+            return
+        self._viewer = None
+        self.data.xfrc_applied[:] = 0.0
+        if self._mode == "lead" and view.leads:
+            # the hand takes over where the arm is now, without a jump
+            self._hand = None
+            self._hand_pos, self._hand_quat = cast("SimRobot", self).tcp_pose()
+            self.data.mocap_pos[self._hand_mocap] = self._hand_pos
+            self.data.mocap_quat[self._hand_mocap] = self._hand_quat
+            self.data.eq_active[self._weld] = 1

@@ -1,0 +1,204 @@
+"""The cell side of :class:`~dmp_teach.sim.robot.SimRobot`: geometry, poses, capabilities.
+
+A mixin of ``SimRobot`` (it uses the robot's model, data, lock and scenario): where the cases
+and the target hole are, the removable obstacle, start configurations (IK), tcp poses, site
+positions, and the optional robot capabilities (tool kinematics, the virtual operator,
+pictures) of :mod:`dmp_teach.robot`.
+"""
+
+from __future__ import annotations
+
+import threading
+from collections.abc import Sequence
+from os import PathLike
+from pathlib import Path
+from typing import TYPE_CHECKING, cast
+
+import mujoco
+import numpy as np
+from numpy.typing import NDArray
+
+from dmp_teach.robot import StoryboardFrame
+from dmp_teach.sim.checks import GeomRoles
+from dmp_teach.sim.kinematics import DOWN_QUAT, Kinematics
+from dmp_teach.sim.scenarios import Scenario
+
+if TYPE_CHECKING:
+    from dmp_teach.sim.operator import VirtualOperator
+    from dmp_teach.sim.robot import SimRobot
+
+FloatArray = NDArray[np.float64]
+
+
+class CellMixin:
+    """Cell geometry and capabilities of :class:`~dmp_teach.sim.robot.SimRobot`."""
+
+    model: mujoco.MjModel
+    data: mujoco.MjData
+    kin: Kinematics
+    scenario: Scenario
+    roles: GeomRoles
+    _lock: threading.RLock
+    _n: int
+    _tcp: int
+    _entry: int
+    _obstacle_present: bool
+
+    def _init_obstacle(self) -> None:
+        """The scenario's removable obstacle (its collision and visual geoms), if it has one."""
+        removable = self.scenario.obstacle
+        self._obstacle_geoms = np.array(
+            [
+                i
+                for i, n in enumerate(self.roles.names)
+                if removable is not None and n.startswith(f"obstacle_{removable}")
+            ],
+            dtype=int,
+        )
+        self._obstacle_contype = self.model.geom_contype[self._obstacle_geoms].copy()
+        self._obstacle_conaffinity = self.model.geom_conaffinity[self._obstacle_geoms].copy()
+        self._obstacle_visual = np.array(
+            [
+                i
+                for i in range(self.model.ngeom)
+                if removable is not None
+                and self.model.geom_bodyid[i] == self._body_id(f"button_{removable}")
+            ],
+            dtype=int,
+        )
+        self._obstacle_visual_rgba = self.model.geom_rgba[self._obstacle_visual].copy()
+
+    def _body_id(self, name: str) -> int:
+        try:
+            return int(self.model.body(name).id)
+        except KeyError:
+            return -2
+
+    @property
+    def obstacle_present(self) -> bool:
+        """Scenario B: whether the button in the middle case is there (default True)."""
+        return self._obstacle_present
+
+    @obstacle_present.setter
+    def obstacle_present(self, present: bool) -> None:
+        with self._lock:
+            self._obstacle_present = bool(present)
+            if self._obstacle_geoms.size:
+                on = 1 if present else 0
+                self.model.geom_contype[self._obstacle_geoms] = self._obstacle_contype * on
+                self.model.geom_conaffinity[self._obstacle_geoms] = self._obstacle_conaffinity * on
+                for i, g in enumerate(self._obstacle_visual):
+                    rgba = self._obstacle_visual_rgba[i].copy()
+                    rgba[3] = rgba[3] if present else 0.0
+                    self.model.geom_rgba[g] = rgba
+
+    def start_configuration(self, offset: FloatArray | None = None) -> FloatArray:
+        """Joints (7,) with the peg tip at the scenario's start (+ ``offset`` (3,) m), peg down."""
+        tip = self.scenario.start_tip + (0 if offset is None else np.asarray(offset, float))
+        return self.ik_tip(tip)
+
+    def ik_tip(self, tip: FloatArray, quat: FloatArray = DOWN_QUAT) -> FloatArray:
+        """Joints (7,) putting the peg tip at ``tip`` (3,) with tcp orientation ``quat`` (4,)."""
+        q_n = self.scenario.q_nominal
+        return self.kin.ik(np.asarray(tip, float), quat, q_n, q_n, site="peg_tip")
+
+    def tcp_pose(self, q: FloatArray | None = None) -> tuple[FloatArray, FloatArray]:
+        """tcp position (3,) and quaternion (4,), now or at joints ``q``."""
+        if q is None:
+            pos = self.data.site_xpos[self._tcp].copy()
+            mat = self.data.site_xmat[self._tcp]
+        else:
+            pos, m3 = self.kin.site_pose(q, "tcp")
+            mat = m3.ravel()
+        quat = np.zeros(4)
+        mujoco.mju_mat2Quat(quat, np.asarray(mat, dtype=float))
+        return pos, quat
+
+    def site_positions(self, q: FloatArray, site: str = "peg_tip") -> FloatArray:
+        """World positions (N, 3) of ``site`` along joint samples ``q`` (N, 7)."""
+        return self.kin.positions(q, site)
+
+    def site_position(self, site: str) -> FloatArray:
+        """World position (3,) of ``site`` now (e.g. ``"peg_tip"``, ``"hole_entry_A"``)."""
+        with self._lock:
+            return self.data.site(site).xpos.copy()
+
+    @property
+    def hole_entry(self) -> FloatArray:
+        """Target hole entry (3,) in the world frame."""
+        return self.data.site_xpos[self._entry].copy()
+
+    def case_positions(self) -> dict[str, FloatArray]:
+        """Hole entries (3,) of every case in the cell, by case name."""
+        out = {}
+        for i in range(self.model.nsite):
+            name = self.model.site(i).name
+            if name.startswith("hole_entry_"):
+                out[name.removeprefix("hole_entry_")] = self.data.site_xpos[i].copy()
+        return out
+
+    def tool_kinematics(self) -> Kinematics:
+        """Forward kinematics on its own scratch data (:class:`~dmp_teach.robot.SupportsToolPath`):
+        ``positions(q)`` gives the peg tip (N, 3) along joint samples ``q`` (N, 7)."""
+        return _PegTip(self.model)
+
+    def tool_target(self) -> FloatArray:
+        """The target hole's entry (3,), world frame (m)."""
+        return self.hole_entry
+
+    def virtual_operator(self, seed: int = 0) -> VirtualOperator:
+        """A new :class:`~dmp_teach.sim.operator.VirtualOperator` for this cell."""
+        from dmp_teach.sim.operator import VirtualOperator
+
+        return VirtualOperator(cast("SimRobot", self), seed=seed)
+
+    def render_snapshot(
+        self,
+        path: str | PathLike[str],
+        *,
+        camera: str = "overview",
+        size: tuple[int, int] = (800, 600),
+    ) -> Path:
+        """Write a PNG of the cell now (:mod:`dmp_teach.sim.render`); returns the path."""
+        from dmp_teach.sim import render
+
+        return render.save_png(
+            render.render_robot(cast("SimRobot", self), camera, size), Path(path)
+        )
+
+    def render_storyboard(
+        self,
+        frames: Sequence[StoryboardFrame],
+        path: str | PathLike[str],
+        *,
+        camera: str = "overview",
+        size: tuple[int, int] = (480, 360),
+        title: str | None = None,
+        columns: int = 2,
+    ) -> Path:
+        """Pose a private copy of the cell at each frame's joints, draw its tool paths, and
+        write the panels as one PNG (:func:`dmp_teach.sim.render.storyboard`).
+
+        The robot itself is not touched (its own ``data`` is not used).
+        """
+        from dmp_teach.sim import render
+
+        cam = render.Camera(self.model, *size)
+        data = mujoco.MjData(self.model)
+        panels = []
+        try:
+            for caption, q, paths in frames:
+                data.qpos[: self._n] = np.asarray(q, dtype=float)
+                mujoco.mj_forward(self.model, data)
+                panels.append((caption, cam.render(data, camera, list(paths))))
+        finally:
+            cam.close()
+        return render.storyboard(panels, Path(path), title=title, columns=columns)
+
+
+class _PegTip(Kinematics):
+    """:class:`Kinematics` whose ``positions(q)`` follows the peg tip (a tool kinematics)."""
+
+    def positions(self, q: FloatArray, site: str = "peg_tip") -> FloatArray:
+        """World positions (N, 3) of ``site`` (default the peg tip) along ``q`` (N, 7)."""
+        return super().positions(q, site)
