@@ -68,7 +68,9 @@ def register(sub: argparse._SubParsersAction, root: argparse.ArgumentParser) -> 
             "with --viewer)"
         ),
     )
-    root.set_defaults(func=run)
+    flags = dict(root.get_default("param_flags") or {})
+    flags.update({"viewer": "--viewer", "lead": "--lead", "seed": "--seed"})
+    root.set_defaults(func=run, param_flags=flags)
 
 
 def _is_terminal() -> bool:

@@ -456,7 +456,7 @@ class SimRobot(CellMixin, ViewerMixin):
             if self.viewer_leads:
                 raise RobotError(
                     "the MuJoCo viewer leads the arm: Ctrl + right-drag a link there to move it "
-                    "(the keyboard jog works without --lead viewer)"
+                    "(the keyboard jog works when the viewer only shows the cell)"
                 )
             if self._hand is not None:
                 self._hand_pos, self._hand_quat = self._eval_hand(self._hand, self.time)
