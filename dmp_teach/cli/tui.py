@@ -83,7 +83,7 @@ def run(args: argparse.Namespace) -> int:
     seed = int(getattr(args, "tui_seed", 0))
     if not _is_terminal():
         return _headless_demo(args, robot, options, seed)
-    speed = float(options.pop("speed", 1.0))
+    speed = options.pop("speed", None)  # None: the robot's own default (sim: real time)
     viewer = bool(getattr(args, "tui_viewer", False))
     if viewer and not (os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")):
         raise DmpTeachError(
@@ -139,7 +139,7 @@ def build_app(
     robot_options: dict[str, Any] | None = None,
     db: str | os.PathLike[str] | None = None,
     seed: int = 0,
-    speed: float = 1.0,
+    speed: float | None = None,
     viewer: bool = False,
     lead: str = "operator",
     new_session: bool = False,
@@ -149,12 +149,12 @@ def build_app(
     Opened by :func:`~dmp_teach.workflow.station.open_station`, the headless runs' path.
     Returns the app and a function that closes what it opened (call it after the app ran).
     """
-    from dmp_teach.robot import SupportsViewer
+    from dmp_teach.robot import SupportsJog, SupportsViewer
     from dmp_teach.storage import Library
     from dmp_teach.ui import make_app
     from dmp_teach.workflow.station import open_station
 
-    options = {**(robot_options or {}), "seed": seed, "speed": speed}
+    options = {**(robot_options or {}), "seed": seed, "speed": speed, "realtime": True}
     library = Library(db)
     try:
         station = open_station(
@@ -180,11 +180,13 @@ def build_app(
             raise
     greeting = session.resume_note or f"new session {session.session_id}"
     if lead == "operator" and station.operator is None:
-        lead = "keyboard"  # a robot without a virtual operator: the person leads
+        # a robot without a virtual operator: the person leads (the keys only where it jogs)
+        lead = "keyboard" if isinstance(station.robot, SupportsJog) else "hand"
     who = {
         "operator": "the virtual operator leads the arm",
         "keyboard": "you lead the arm with the arrow keys and PgUp/PgDn",
         "viewer": "you lead the arm by dragging it in the MuJoCo viewer",
+        "hand": "you lead the arm by hand",
     }[lead]
 
     def close() -> None:

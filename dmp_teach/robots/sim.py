@@ -17,7 +17,9 @@ if TYPE_CHECKING:
     from dmp_teach.sim.scenarios import Scenario
 
 
-def open_sim(*, scenario: str = "A", seed: int = 0, speed: float | None = None) -> SimRobot:
+def open_sim(
+    *, scenario: str = "A", seed: int = 0, speed: float | None = None, realtime: bool = False
+) -> SimRobot:
     """The simulated arm in ``scenario``'s cell.
 
     Parameters
@@ -30,7 +32,12 @@ def open_sim(*, scenario: str = "A", seed: int = 0, speed: float | None = None) 
         ``None``: synchronous, as fast as possible (scripts, tests, experiments); a factor
         > 0: the simulation clock runs at ``speed`` × the wall clock, with a background physics
         thread in lead-through (the TUI; 1.0 = real time).
+    realtime : bool
+        Run against the wall clock even without a ``speed`` (then at 1.0): what an interactive
+        front end asks of every robot (a real one always is).
     """
+    if realtime and speed is None:
+        speed = 1.0
     if speed is not None and not speed > 0:
         raise RobotError(
             f"the simulation speed must be a positive factor, got {speed}", param="speed"

@@ -95,9 +95,12 @@ Persistence
     saved records; ``evaluating`` goes back to ``ready``.
 
 Headless runs
-    :mod:`.scripted` runs the whole loop with the simulation's virtual operator
-    (``make_sim_session``, ``run_trial``, ``write_figures``), used by ``dmp-teach demo`` /
-    ``experiment`` and the tests; :mod:`.plots` draws the paper-style figures.
+    :mod:`.station` opens a robot through the robot factory (:mod:`dmp_teach.robots`), its
+    virtual operator and a session (``open_station``; the TUI takes the same path);
+    :mod:`.operator` runs the virtual operator on the session and posts its phases
+    (``OperatorDriver``); :mod:`.scripted` runs the whole loop with it (``run_trial``,
+    ``engine_trial``, ``write_figures``), used by ``dmp-teach demo`` / ``experiment`` and the
+    tests; :mod:`.plots` draws the paper-style figures.
 """
 
 from dmp_teach.workflow.advice import Advice

@@ -66,8 +66,9 @@ def open_station(
     robot : str
         A driver name of :mod:`dmp_teach.robots` (default ``"sim"``).
     robot_options : dict, optional
-        Keywords for the driver's opener (``scenario``, ``speed``, ``host`` ...). ``seed`` and
-        ``speed`` are hints: left out for a driver that does not take them.
+        Keywords for the driver's opener (``scenario``, ``speed``, ``host`` ...). ``seed``,
+        ``speed`` and ``realtime`` (an interactive front end) are hints: left out for a driver
+        that does not take them.
     operator_seed : int or None
         Seed of the robot's virtual operator; ``None``: no virtual operator (a person leads).
         Ignored for a robot without one (:class:`~dmp_teach.robot.SupportsVirtualOperator`).
@@ -78,7 +79,7 @@ def open_station(
         the robot option of that name.
     """
     options = dict(robot_options or {})
-    for hint in ("seed", "speed"):
+    for hint in ("seed", "speed", "realtime"):
         if hint in options and not takes_option(robot, hint):
             del options[hint]
     opened = open_robot(robot, **options)
