@@ -100,6 +100,13 @@ def main(argv: Sequence[str] | None = None) -> int:
     except DmpTeachError as exc:
         print(f"dmp-teach: error: {explain_error(exc, parser, args)}", file=sys.stderr)
         return 2
+    except MemoryError:  # only with --force past the limits (docs/limits.md), or a tiny machine
+        print(
+            "dmp-teach: error: out of memory: the inputs or options ask for more memory than "
+            "this machine has (nothing was written; limits: docs/limits.md)",
+            file=sys.stderr,
+        )
+        return 2
     except KeyboardInterrupt:
         print("dmp-teach: interrupted", file=sys.stderr)
         return 130

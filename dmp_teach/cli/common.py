@@ -6,6 +6,7 @@ import argparse
 import json
 import math
 import os
+import re
 import sys
 from collections.abc import Callable, Iterable
 from pathlib import Path
@@ -13,7 +14,9 @@ from typing import Any
 
 import numpy as np
 
-from dmp_teach.errors import DmpTeachError, OutputNotWritable
+from dmp_teach.dmp.trajectory import Trajectory, TrajectoryKind
+from dmp_teach.errors import DmpTeachError, InvalidTrajectory, OutputNotWritable
+from dmp_teach.fsutil import check_output_path, write_atomic
 from dmp_teach.storage import DB_ENV_VAR
 
 
@@ -119,6 +122,19 @@ def parse_floats(text: str, what: str) -> np.ndarray:
     return np.asarray(values, dtype=float)
 
 
+_NUMBER_LIST = re.compile(r"^-\.?\d[\d.eE+\-, ]*$")
+
+
+def accept_negative_values(parser: argparse.ArgumentParser) -> None:
+    """Let option values that start with a negative number (``--goal -0.5,0.2``) through.
+
+    argparse takes a word that starts with ``-`` for an option unless it is a plain negative
+    number (``-0.5``); a comma-separated list of numbers is a value too. (Only valid while the
+    parser has no option that looks like a negative number, as none of ours do.)
+    """
+    parser._negative_number_matcher = _NUMBER_LIST  # type: ignore[attr-defined]
+
+
 def _number_type(
     convert: Callable[[str], Any], ok: Callable[[Any], bool], noun: str, expected: str
 ) -> Callable[[str], Any]:
@@ -153,13 +169,24 @@ nonneg_int = _number_type(int, lambda v: v >= 0, "a whole number", "a whole numb
 """argparse type: a whole number >= 0 (seeds)."""
 
 
+MAX_JSON_BYTES = 64 * 2**20
+"""Largest JSON input read (64 MiB): a DMP of 2000 bases x 50 joints is ~2.5 MB."""
+
+
 def read_json_file(
     path: str | os.PathLike[str], *, error: type[DmpTeachError] = DmpTeachError
 ) -> Any:
     """The parsed JSON document at ``path``; ``error`` (one line naming the file) when it is
-    missing, unreadable or not JSON (with line and column)."""
+    missing, unreadable, larger than :data:`MAX_JSON_BYTES`, not JSON (with line and column),
+    nested too deeply or holding a number Python refuses to convert (over 4300 digits)."""
     p = Path(path).expanduser()
     try:
+        size = p.stat().st_size
+        if p.is_file() and size > MAX_JSON_BYTES:
+            raise error(
+                f"{p}: {size / 2**20:.0f} MiB is too large for a DMP document (at most "
+                f"{MAX_JSON_BYTES // 2**20} MiB); is it the right file?"
+            )
         text = p.read_text(encoding="utf-8")
     except FileNotFoundError:
         raise error(f"{p}: no such file") from None
@@ -171,6 +198,12 @@ def read_json_file(
         raise error(
             f"{p}: not valid JSON (line {exc.lineno}, column {exc.colno}: {exc.msg})"
         ) from None
+    except RecursionError:
+        raise error(f"{p}: JSON nested too deeply to be a DMP document") from None
+    except ValueError as exc:  # e.g. an integer of more than 4300 digits
+        raise error(f"{p}: unusable JSON value ({str(exc).split(';')[0]})") from None
+    except MemoryError:
+        raise error(f"{p}: not enough memory to read this JSON document") from None
 
 
 FIGURE_SUFFIXES = (".png", ".pdf", ".svg", ".jpg", ".jpeg", ".tif", ".tiff", ".webp", ".eps")
@@ -183,13 +216,15 @@ def check_output(
     inputs: Iterable[str | os.PathLike[str] | None] = (),
     suffixes: tuple[str, ...] | None = None,
     what: str = "output file",
+    force: bool = False,
 ) -> Path:
     """Check, before any work, that an output file can be written at ``path``.
 
-    Refuses (:class:`OutputNotWritable`, one line saying what to do) an empty path, a
-    directory, a file in a missing or read-only directory, a suffix not in ``suffixes``, one of
-    the command's ``inputs`` (same file, also through links) and an existing dmp-teach library:
-    a bad command must never destroy data.
+    Refuses (:class:`OutputNotWritable`, one line saying what to do) everything
+    :func:`dmp_teach.fsutil.check_output_path` refuses (an empty name, a symbolic link, a
+    directory, a missing or read-only directory, a read-only file unless ``force``), a suffix
+    not in ``suffixes``, one of the command's ``inputs`` (same file, also through links) and
+    an existing dmp-teach library: a bad command must never destroy data.
 
     Returns
     -------
@@ -198,18 +233,7 @@ def check_output(
     """
     from dmp_teach.storage import is_library_file
 
-    if str(path).strip() == "":
-        raise OutputNotWritable(f"the {what} name is empty; give a file name")
-    p = Path(path).expanduser()
-    if p.is_dir():
-        raise OutputNotWritable(f"{p} is a directory; give a file name for the {what}")
-    parent = p.parent
-    if not parent.is_dir():
-        raise OutputNotWritable(
-            f"cannot write {p}: directory {parent} does not exist (create it first)"
-        )
-    if not os.access(parent, os.W_OK):
-        raise OutputNotWritable(f"cannot write {p}: directory {parent} is not writable")
+    p = check_output_path(path, force=force, what=what)
     if suffixes is not None and p.suffix.lower() not in suffixes:
         hint = f"*{suffixes[0]}" if len(suffixes) == 1 else f"one of {', '.join(suffixes)}"
         raise OutputNotWritable(
@@ -236,37 +260,96 @@ def check_output(
     return p
 
 
-def write_text(path: str | os.PathLike[str], text: str) -> Path:
-    """Write ``text`` to ``path`` atomically (a temporary file in the same directory, then
-    renamed; mode from the umask, like a plain ``open``); errors as :class:`OutputNotWritable`.
+def write_text(path: str | os.PathLike[str], text: str, *, force: bool = False) -> Path:
+    """Replace ``path`` whole with ``text`` (UTF-8; temporary file, fsync, rename: see
+    :mod:`dmp_teach.fsutil`); errors as :class:`OutputNotWritable`."""
+    return write_atomic(path, text, force=force)
+
+
+def add_force_option(parser: argparse.ArgumentParser) -> None:
+    """``--force``: replace read-only output files and lift the size limits of
+    ``docs/limits.md`` (the command may then need much memory and time)."""
+    parser.add_argument(
+        "--force",
+        action="store_true",
+        help="replace read-only output files and lift the input/output size limits "
+        "(docs/limits.md)",
+    )
+
+
+RECORDING_HELP = "recording: a CSV file (t,<joint>,...) or a ROS bag (.bag, .db3, .mcap)"
+
+
+def add_recording_options(parser: argparse.ArgumentParser) -> None:
+    """``--topic`` and ``--joints`` for the commands that read recordings."""
+    group = parser.add_argument_group("recordings (CSV files and ROS bags, docs/formats.md)")
+    group.add_argument(
+        "--topic",
+        metavar="NAME",
+        default=None,
+        help="ROS bags: the sensor_msgs/JointState topic (default: the bag's only one)",
+    )
+    group.add_argument(
+        "--joints",
+        metavar="J1,J2,...",
+        default=None,
+        help="the joints to use, in this order, by name (default: all of the recording)",
+    )
+
+
+def joint_names_option(text: str | None) -> tuple[str, ...] | None:
+    """``"a, b"`` → ``("a", "b")``; ``None`` stays ``None``."""
+    if text is None:
+        return None
+    names = tuple(n.strip() for n in text.split(",") if n.strip())
+    if not names:
+        raise DmpTeachError("--joints is empty; give joint names like joint1,joint2")
+    return names
+
+
+def is_recording_file(path: str | os.PathLike[str]) -> bool:
+    """Whether ``path`` names a recording (``*.csv`` or a ROS bag) rather than a JSON file."""
+    from dmp_teach.rosbag import is_bag
+
+    return Path(path).suffix.lower() == ".csv" or is_bag(path)
+
+
+def read_recording(
+    path: str | os.PathLike[str],
+    kind: TrajectoryKind,
+    args: argparse.Namespace,
+    *,
+    n_basis: int | None = None,
+) -> Trajectory:
+    """The recording at ``path`` (CSV or ROS bag, by its name), its joints chosen with
+    ``args.joints`` (and ``args.topic`` for bags), checked against the recording limits
+    (with ``n_basis``: of the fit it is for) unless ``args.force``.
+
+    Raises
+    ------
+    InvalidTrajectory
+        One line that starts with the file name.
     """
-    import tempfile
+    from dmp_teach.dmp import check_recording, read_csv
+    from dmp_teach.rosbag import is_bag, read_joint_states
 
     p = Path(path).expanduser()
-    if p.exists() and not p.is_file():  # a pipe or a device such as /dev/stdout: stream it
-        try:
-            with p.open("w", encoding="utf-8") as fh:
-                fh.write(text)
-        except OSError as exc:
-            raise OutputNotWritable(f"cannot write {p}: {exc.strerror or exc}") from None
-        return p
+    force = bool(getattr(args, "force", False))
+    joints = joint_names_option(getattr(args, "joints", None))
+    topic = getattr(args, "topic", None)
+    if is_bag(p):
+        traj = read_joint_states(p, topic=topic, joints=joints, kind=kind, force=force)
+    else:
+        if topic is not None:
+            raise DmpTeachError(f"{p}: --topic is for ROS bags; this is read as a CSV file")
+        traj = read_csv(p, kind, force=force)
     try:
-        fd, tmp = tempfile.mkstemp(prefix=f".{p.name}.", dir=p.parent)
-    except OSError as exc:
-        raise OutputNotWritable(f"cannot write {p}: {exc.strerror or exc}") from None
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8") as fh:
-            fh.write(text)
-            fh.flush()
-            os.fsync(fh.fileno())
-        umask = os.umask(0)
-        os.umask(umask)
-        os.chmod(tmp, 0o666 & ~umask)
-        os.replace(tmp, p)
-    except OSError as exc:
-        Path(tmp).unlink(missing_ok=True)
-        raise OutputNotWritable(f"cannot write {p}: {exc.strerror or exc}") from None
-    return p
+        if joints is not None and not is_bag(p):
+            traj = traj.select(joints)
+        check_recording(traj, n_basis=n_basis, force=force)
+    except InvalidTrajectory as exc:
+        raise InvalidTrajectory(f"{p}: {exc}", param=exc.param) from None
+    return traj
 
 
 def print_json(obj: Any) -> None:

@@ -7,24 +7,39 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 from pathlib import Path
+from typing import IO, Any
 
 import numpy as np
 
 from dmp_teach.cli.common import (
     FIGURE_SUFFIXES,
+    RECORDING_HELP,
+    accept_negative_values,
+    add_force_option,
+    add_recording_options,
     check_output,
     finite_float,
     nonneg_float,
     parse_floats,
     positive_float,
     positive_int,
+    print_json,
     read_json_file,
-    write_text,
+    read_recording,
 )
 from dmp_teach.cli.library import add_save_options, preflight_save, save_fit, save_modify
-from dmp_teach.dmp import DMP, CorrectionResult, Trajectory, correct, read_csv, write_csv
+from dmp_teach.dmp import (
+    DMP,
+    CorrectionResult,
+    Trajectory,
+    correct,
+)
+from dmp_teach.dmp.csvio import csv_bytes_estimate, write_rows
+from dmp_teach.dmp.model import MAX_N_BASIS
 from dmp_teach.errors import InvalidParameters, InvalidTrajectory, OutputNotWritable
+from dmp_teach.fsutil import StagedOutputs, write_atomic
 
 # --------------------------------------------------------------------------------------------
 # DMP JSON files
@@ -41,9 +56,18 @@ def load_dmp(path: str | Path) -> DMP:
         raise InvalidParameters(f"{p}: {exc}") from None
 
 
-def save_dmp(path: str | Path, dmp: DMP) -> None:
-    """Write ``dmp`` as a DMP JSON file (floats round-trip exactly; atomic replace)."""
-    write_text(path, json.dumps(dmp.to_dict(), indent=1) + "\n")
+def dmp_json(dmp: DMP) -> str:
+    """``dmp`` as the text of a DMP JSON file (floats round-trip exactly)."""
+    return json.dumps(dmp.to_dict(), indent=1) + "\n"
+
+
+def save_dmp(path: str | Path, dmp: DMP, *, force: bool = False) -> None:
+    """Write ``dmp`` as a DMP JSON file (replaced whole: temporary file, fsync, rename)."""
+    write_atomic(path, dmp_json(dmp), force=force)
+
+
+MAX_ROLLOUT_VALUES = 2_000_000
+"""Most ``samples x joints`` ``rollout`` writes unless forced (a CSV of ~45-50 MB)."""
 
 
 # --------------------------------------------------------------------------------------------
@@ -74,11 +98,14 @@ def register(sub: argparse._SubParsersAction, root: argparse.ArgumentParser) -> 
     p = sub.add_parser(
         "fit",
         help="fit a DMP to a demonstration CSV",
-        description="Fit a DMP to a recorded demonstration (CSV: header 't,<joint>,...').",
+        description="Fit a DMP to a recorded demonstration (a CSV file with the header "
+        "'t,<joint>,...' or a ROS bag of sensor_msgs/JointState).",
     )
-    p.add_argument("demo", metavar="DEMO.csv", help="demonstration recording")
+    p.add_argument("demo", metavar="DEMO", help="demonstration " + RECORDING_HELP)
     p.add_argument("-o", "--output", required=True, metavar="DMP.json", help="DMP file to write")
     add_fit_options(p)
+    add_recording_options(p)
+    add_force_option(p)
     p.add_argument(
         "--smoothing-window",
         type=nonneg_float,
@@ -108,6 +135,8 @@ def register(sub: argparse._SubParsersAction, root: argparse.ArgumentParser) -> 
         metavar="S",
         help="length of the rollout in seconds (default: tau)",
     )
+    add_force_option(p)
+    accept_negative_values(p)
     p.set_defaults(func=cmd_rollout)
 
     p = sub.add_parser(
@@ -119,8 +148,8 @@ def register(sub: argparse._SubParsersAction, root: argparse.ArgumentParser) -> 
             "corrective part from the mark on, and fit the modified DMP."
         ),
     )
-    p.add_argument("--deficient", required=True, metavar="D.csv", help="deficient recording")
-    p.add_argument("--corrective", required=True, metavar="C.csv", help="corrective recording")
+    p.add_argument("--deficient", required=True, metavar="D", help="deficient " + RECORDING_HELP)
+    p.add_argument("--corrective", required=True, metavar="C", help="corrective recording")
     p.add_argument(
         "--mark-time",
         type=finite_float,
@@ -143,6 +172,8 @@ def register(sub: argparse._SubParsersAction, root: argparse.ArgumentParser) -> 
     p.add_argument("--merged-out", metavar="MERGED.csv", help="also write the merged trajectory")
     p.add_argument("--plot", metavar="FIG.png", help="draw the correction (matplotlib)")
     add_fit_options(p)
+    add_recording_options(p)
+    add_force_option(p)
     add_save_options(p, parent=True)
     p.set_defaults(func=cmd_modify)
 
@@ -152,22 +183,41 @@ def register(sub: argparse._SubParsersAction, root: argparse.ArgumentParser) -> 
 # --------------------------------------------------------------------------------------------
 
 
-def cmd_fit(args: argparse.Namespace) -> int:
-    """``dmp-teach fit``."""
-    check_output(args.output, inputs=[args.demo], what="DMP file")
-    preflight_save(args)
-    demo = read_csv(args.demo, "demonstration")
+def _fitting(path: str, call: Any) -> Any:
+    """``call()``; an error about the recording (or its fit) names the file."""
     try:
-        dmp = DMP.fit_trajectory(
+        return call()
+    except (InvalidTrajectory, InvalidParameters) as exc:
+        if str(exc).startswith(str(path)):
+            raise
+        raise type(exc)(f"{path}: {exc}", param=exc.param) from None
+
+
+def _basis(args: argparse.Namespace) -> int | None:
+    """``--basis`` for the design-matrix bound; ``None`` above the fit's own cap, which the
+    fit refuses (with its message) before any work."""
+    return args.basis if args.basis <= MAX_N_BASIS else None
+
+
+def cmd_fit(args: argparse.Namespace) -> int:
+    """``dmp-teach fit``: every check, the fit and the library save succeed before the DMP
+    file is put in place (a failed command writes nothing)."""
+    out = check_output(args.output, inputs=[args.demo], what="DMP file", force=args.force)
+    preflight_save(args)
+    demo = read_recording(args.demo, "demonstration", args, n_basis=_basis(args))
+    dmp = _fitting(
+        args.demo,
+        lambda: DMP.fit_trajectory(
             demo, n_basis=args.basis, method=args.method, smoothing_window=args.smoothing_window
-        )
-    except InvalidTrajectory as exc:  # about the recording: say which file
-        raise InvalidTrajectory(f"{args.demo}: {exc}") from None
-    save_dmp(args.output, dmp)
+        ),
+    )
+    with StagedOutputs(force=args.force) as outputs:
+        outputs.add(out, dmp_json(dmp))
+        if args.save:
+            save_fit(args, dmp, demo, source=Path(args.demo))
+        outputs.commit()
     print(dmp.summary())
     print(f"wrote {args.output}")
-    if args.save:
-        save_fit(args, dmp, demo, source=Path(args.demo))
     return 0
 
 
@@ -180,14 +230,53 @@ def _vector(text: str | None, n: int, what: str) -> np.ndarray | None:
     return v
 
 
+def check_rollout_size(dmp: DMP, args: argparse.Namespace) -> None:
+    """Before rolling out: at least two samples, and (unless ``--force``) at most
+    :data:`MAX_ROLLOUT_VALUES` samples x joints. Messages name the option to change."""
+    tau = dmp.tau if args.tau is None else args.tau
+    duration = tau if args.duration is None else args.duration
+    dt = args.dt
+    if duration / dt + 1e-9 < 1.0:
+        which = (
+            f"--duration {duration:g} s"
+            if args.duration is not None
+            else (f"--tau {tau:g} s" if args.tau is not None else f"tau = {tau:g} s")
+        )
+        raise InvalidParameters(
+            f"{which} is shorter than one sample period (--dt {dt:g} s): the rollout would be "
+            f"a single sample; give a duration of at least {2 * dt:g} s (the DMP's tau is "
+            f"{dmp.tau:g} s)"
+        )
+    rows = duration / dt + 1.0
+    if not args.force and rows * dmp.n_dims > MAX_ROLLOUT_VALUES:
+        count = f"{rows:.3g}" if math.isfinite(rows) else "more than 1e308"
+        size = _size(csv_bytes_estimate(rows, dmp.n_dims)) if rows < 1e300 else "beyond measure"
+        raise InvalidParameters(
+            f"the rollout would be {count} samples x {dmp.n_dims} joints ({duration:.4g} s at "
+            f"--dt {dt:g} s, a CSV of about {size}); at most {MAX_ROLLOUT_VALUES:.3g} values "
+            "are written: use a larger --dt or a shorter --duration/--tau (or --force; "
+            "limits: docs/limits.md)"
+        )
+
+
+def _size(n_bytes: float) -> str:
+    for unit, scale in (("TB", 1e12), ("GB", 1e9), ("MB", 1e6), ("kB", 1e3)):
+        if n_bytes >= scale:
+            return f"{n_bytes / scale:.3g} {unit}"
+    return f"{n_bytes:.0f} bytes"
+
+
 def cmd_rollout(args: argparse.Namespace) -> int:
     """``dmp-teach rollout``."""
-    check_output(args.output, inputs=[args.dmp], what="trajectory CSV")
+    out = check_output(args.output, inputs=[args.dmp], what="trajectory CSV", force=args.force)
     dmp = load_dmp(args.dmp)
     goal = _vector(args.goal, dmp.n_dims, "--goal")
     y0 = _vector(args.start, dmp.n_dims, "--start")
+    check_rollout_size(dmp, args)
     traj = dmp.rollout(dt=args.dt, goal=goal, y0=y0, tau=args.tau, duration=args.duration)
-    write_csv(args.output, traj)
+    with StagedOutputs(force=args.force) as outputs:
+        outputs.add(out, lambda fh: write_rows(fh, traj))
+        outputs.commit()
     print(
         f"wrote {args.output}: {traj.n_samples} samples x {traj.n_dims} joints, "
         f"{traj.duration:.4g} s at dt = {args.dt:g} s"
@@ -195,24 +284,35 @@ def cmd_rollout(args: argparse.Namespace) -> int:
     return 0
 
 
-def cmd_modify(args: argparse.Namespace) -> int:
-    """``dmp-teach modify``."""
+def _modify_outputs(args: argparse.Namespace) -> list[Path | None]:
+    """The checked output paths of ``modify`` (-o, --merged-out, --plot), each distinct."""
     inputs = [args.deficient, args.corrective]
     outputs = [
-        check_output(args.output, inputs=inputs, what="DMP file"),
-        None if not args.merged_out else check_output(args.merged_out, inputs=inputs),
+        check_output(args.output, inputs=inputs, what="DMP file", force=args.force),
+        None
+        if not args.merged_out
+        else check_output(args.merged_out, inputs=inputs, force=args.force),
         None
         if not args.plot
-        else check_output(args.plot, inputs=inputs, suffixes=FIGURE_SUFFIXES, what="figure"),
+        else check_output(
+            args.plot, inputs=inputs, suffixes=FIGURE_SUFFIXES, what="figure", force=args.force
+        ),
     ]
     given = [o.resolve() for o in outputs if o is not None]
     if len(set(given)) != len(given):
         raise OutputNotWritable(
             "-o, --merged-out and --plot name the same file; give each output its own file"
         )
+    return outputs
+
+
+def cmd_modify(args: argparse.Namespace) -> int:
+    """``dmp-teach modify``: outputs are put in place only after the correction and the
+    library save succeeded (a failed command writes nothing)."""
+    out, merged_out, plot_out = _modify_outputs(args)
     preflight_save(args)
-    deficient = read_csv(args.deficient, "deficient")
-    corrective = read_csv(args.corrective, "corrective")
+    deficient = read_recording(args.deficient, "deficient", args, n_basis=_basis(args))
+    corrective = read_recording(args.corrective, "corrective", args, n_basis=_basis(args))
     result = correct(
         deficient,
         corrective,
@@ -223,21 +323,45 @@ def cmd_modify(args: argparse.Namespace) -> int:
         method=args.method,
     )
     print(result.summary())
-    save_dmp(args.output, result.dmp)
-    print(f"wrote {args.output}")
-    if args.merged_out:
-        write_csv(args.merged_out, result.merged)
-        print(f"wrote {args.merged_out}")
-    if args.plot:
-        plot_correction(result, deficient, corrective, args.plot)
-        print(f"wrote {args.plot}")
-    if args.save:
-        save_modify(
-            args,
-            result,
-            deficient,
-            corrective,
-            sources=(Path(args.deficient), Path(args.corrective)),
+    with StagedOutputs(force=args.force) as outputs:
+        outputs.add(out, dmp_json(result.dmp))
+        if merged_out is not None:
+            outputs.add(merged_out, lambda fh: write_rows(fh, result.merged))
+        if plot_out is not None:
+            fmt = plot_out.suffix[1:].lower()
+            outputs.add(
+                plot_out,
+                lambda fh: plot_correction(result, deficient, corrective, fh, fmt=fmt),
+            )
+        if args.save:
+            save_modify(
+                args,
+                result,
+                deficient,
+                corrective,
+                sources=(Path(args.deficient), Path(args.corrective)),
+            )
+        written = outputs.commit()
+    for path in written:
+        print(f"wrote {path}")
+    return 0
+
+
+def import_recording(args: argparse.Namespace, path: Path) -> int:
+    """``library import REC.csv|REC.bag``: store a recording as a demonstration trajectory
+    (no DMP; ``dmp-teach library trajectory ID -o`` gives it back as CSV)."""
+    from dmp_teach.storage import Library
+
+    traj = read_recording(path, "demonstration", args)
+    with Library.open(args.db, create=True) as lib:
+        rec = lib.add_trajectory(traj, source=f"file {path.name}", note=args.name or "")
+        where = lib.path
+    if args.json:
+        print_json({"trajectory_id": rec.id, "n_samples": traj.n_samples})
+    else:
+        print(
+            f"imported {path} as demonstration trajectory {rec.id} ({traj.n_samples} samples x "
+            f"{traj.n_dims} joints: {', '.join(traj.joint_names)}) in {where}"
         )
     return 0
 
@@ -248,7 +372,12 @@ def cmd_modify(args: argparse.Namespace) -> int:
 
 
 def plot_correction(
-    result: CorrectionResult, deficient: Trajectory, corrective: Trajectory, path: str | Path
+    result: CorrectionResult,
+    deficient: Trajectory,
+    corrective: Trajectory,
+    path: str | Path | IO[bytes],
+    *,
+    fmt: str | None = None,
 ) -> None:
     """Draw the paper's zoomed correction figure and the per-joint time series.
 
@@ -357,9 +486,10 @@ def plot_correction(
     ax2.grid(alpha=0.3)
     ax2.legend(fontsize=7, ncol=2, loc="best")
     try:
-        fig.savefig(path, dpi=110)
+        fig.savefig(path, dpi=110, format=fmt)
     except (OSError, ValueError) as exc:
         what = exc.strerror if isinstance(exc, OSError) and exc.strerror else exc
-        raise OutputNotWritable(f"{path}: cannot write the figure ({what})") from None
+        name = getattr(path, "name", path)
+        raise OutputNotWritable(f"{name}: cannot write the figure ({what})") from None
     finally:
         plt.close(fig)

@@ -31,7 +31,10 @@ from typing import Any
 from dmp_teach.cli.common import (
     DB_ENV_VAR,
     add_db_option,
+    add_force_option,
+    add_recording_options,
     check_output,
+    is_recording_file,
     parse_floats,
     print_json,
     read_json_file,
@@ -94,10 +97,19 @@ def register(sub: argparse._SubParsersAction, root: argparse.ArgumentParser) -> 
     p = command("export", "write a DMP as a portable JSON document")
     p.add_argument("id", metavar="ID", help="DMP id")
     p.add_argument("-o", "--output", metavar="FILE.json", required=True, help="output file")
+    add_force_option(p)
     p.set_defaults(func=cmd_export)
 
-    p = command("import", "add a DMP document (an export or a `dmp-teach fit` output)")
-    p.add_argument("file", metavar="FILE.json")
+    p = command(
+        "import",
+        "add a DMP document (an export or a `dmp-teach fit` output), or a recording (CSV or "
+        "ROS bag) as a demonstration trajectory",
+    )
+    p.add_argument(
+        "file", metavar="FILE", help="FILE.json, or a recording: FILE.csv / .bag / .db3 / .mcap"
+    )
+    add_recording_options(p)
+    add_force_option(p)
     p.add_argument("--name", help="name in the library (default: the exported name / file)")
     p.add_argument(
         "--as-new",
@@ -123,6 +135,7 @@ def register(sub: argparse._SubParsersAction, root: argparse.ArgumentParser) -> 
     p = command("trajectory", "write a stored trajectory as a CSV file (t, one column per joint)")
     p.add_argument("id", metavar="ID", help="trajectory id")
     p.add_argument("-o", "--output", metavar="FILE.csv", required=True, help="output file")
+    add_force_option(p)
     p.set_defaults(func=cmd_trajectory)
 
     p = command("info", "the library file, its schema version and record counts")
@@ -457,10 +470,12 @@ def cmd_history(args: argparse.Namespace) -> int:
 def cmd_export(args: argparse.Namespace) -> int:
     """``library export ID -o FILE``."""
     dmp_id = _id(args.id)
-    out = check_output(args.output, inputs=[resolve_library_path(args.db)], what="DMP file")
+    out = check_output(
+        args.output, inputs=[resolve_library_path(args.db)], what="DMP file", force=args.force
+    )
     with _open(args) as lib:
         doc = lib.export_dmp(dmp_id)
-    write_text(out, json.dumps(doc, indent=2) + "\n")
+    write_text(out, json.dumps(doc, indent=2) + "\n", force=args.force)
     if args.json:
         print_json({"id": dmp_id, "file": str(out)})
     else:
@@ -471,6 +486,10 @@ def cmd_export(args: argparse.Namespace) -> int:
 def cmd_import(args: argparse.Namespace) -> int:
     """``library import FILE``."""
     path = Path(args.file).expanduser()
+    if is_recording_file(path):  # a CSV file or a ROS bag: stored as a trajectory
+        from dmp_teach.cli.files import import_recording
+
+        return import_recording(args, path)
     doc = read_json_file(path)
     name = args.name
     if name is None and not (isinstance(doc, dict) and "library" in doc):
@@ -559,10 +578,12 @@ def cmd_trajectories(args: argparse.Namespace) -> int:
 def cmd_trajectory(args: argparse.Namespace) -> int:
     """``library trajectory ID -o FILE.csv``."""
     traj_id = _id(args.id, "trajectory")
-    out = check_output(args.output, inputs=[resolve_library_path(args.db)], what="CSV file")
+    out = check_output(
+        args.output, inputs=[resolve_library_path(args.db)], what="CSV file", force=args.force
+    )
     with _open(args) as lib:
         traj = lib.get_trajectory(traj_id).to_trajectory()
-    write_csv(out, traj)  # the file CLI's CSV format (docs/formats.md)
+    write_csv(out, traj, force=args.force)  # the file CLI's CSV format (docs/formats.md)
     if args.json:
         print_json({"id": traj_id, "file": str(out), "n_samples": traj.n_samples})
     else:

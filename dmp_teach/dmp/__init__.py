@@ -42,7 +42,14 @@ from dmp_teach.dmp.parameters import (
     validate_vector,
 )
 from dmp_teach.dmp.rest import RestTrim, trim_rest
-from dmp_teach.dmp.trajectory import TRAJECTORY_KINDS, Trajectory, TrajectoryKind
+from dmp_teach.dmp.trajectory import (
+    RECORDING_LIMITS,
+    TRAJECTORY_KINDS,
+    RecordingLimits,
+    Trajectory,
+    TrajectoryKind,
+    check_recording,
+)
 
 __all__ = [
     "DEFAULT_FORMULATION",
@@ -50,15 +57,18 @@ __all__ = [
     "FORMAT",
     "FORMAT_VERSION",
     "FORMULATION",
+    "RECORDING_LIMITS",
     "TRAJECTORY_KINDS",
     "CorrectionResult",
     "DMPStepper",
     "Formulation",
     "MarkSuggestion",
     "Primitive",
+    "RecordingLimits",
     "RestTrim",
     "Trajectory",
     "TrajectoryKind",
+    "check_recording",
     "correct",
     "default_lam",
     "fit_primitive",

@@ -7,6 +7,7 @@ same shape as ``y`` (a DMP rollout provides them, a recording does not).
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import Literal
@@ -160,6 +161,32 @@ class Trajectory:
             None if self.ydd is None else self.ydd[sl],
         )
 
+    def select(self, names: Sequence[str]) -> Trajectory:
+        """The joints ``names`` (in that order) of this trajectory.
+
+        Raises
+        ------
+        InvalidTrajectory
+            A name that is not a joint of this trajectory, or a name given twice
+            (``param="joints"``).
+        """
+        names = tuple(names)
+        missing = [n for n in names if n not in self.joint_names]
+        if missing or not names or len(set(names)) != len(names):
+            why = f"no joint {missing[0]!r}" if missing else "each joint must be named once"
+            raise InvalidTrajectory(
+                f"{why}; the joints are {', '.join(self.joint_names)}", param="joints"
+            )
+        cols = [self.joint_names.index(n) for n in names]
+        return Trajectory(
+            self.t,
+            self.y[:, cols],
+            names,
+            self.kind,
+            None if self.yd is None else self.yd[:, cols],
+            None if self.ydd is None else self.ydd[:, cols],
+        )
+
     def check_compatible(self, other: Trajectory, what: str = "trajectories") -> None:
         """Raise :class:`InvalidTrajectory` unless ``other`` has the same joints."""
         if self.n_dims != other.n_dims:
@@ -182,3 +209,137 @@ class Trajectory:
     ) -> Trajectory:
         """Build from array-likes (convenience for scripts)."""
         return cls(np.asarray(t, float), np.asarray(y, float), tuple(joint_names), kind)
+
+
+# --------------------------------------------------------------------------------------------
+# bounds on recordings (docs/limits.md)
+# --------------------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class RecordingLimits:
+    """Bounds that keep the work on one recording small (memory well under 1 GB, seconds).
+
+    The fit resamples a recording onto a uniform grid with its median sample period (see
+    :mod:`dmp_teach.dmp.smoothing`), so its cost is set by the **grid samples**
+    ``duration / median period + 1``, not by the number of rows: one wrong timestamp (a gap of
+    1e6 s at 250 Hz) asks for 2.5e8 grid samples. Every bound is checked before any work.
+    The defaults are documented in ``docs/limits.md`` with the measurements behind them.
+    """
+
+    min_rate_hz: float = 5.0
+    """Lowest median sample rate (a recording at 1 sample per second is not a motion)."""
+    max_rate_hz: float = 10_000.0
+    """Highest median sample rate (robot controllers stream at 1 kHz; 10x margin)."""
+    max_gap_s: float = 1.0
+    """Longest time between two consecutive samples."""
+    max_duration_s: float = 600.0
+    """Longest recording (10 minutes)."""
+    max_abs_time_s: float = 1e10
+    """Largest timestamp magnitude (Unix times are ~1.8e9 s)."""
+    max_abs_position: float = 1e6
+    """Largest position magnitude (rad or m; larger values are not joint positions)."""
+    max_joints: int = 256
+    """Most joints (columns)."""
+    max_grid_values: int = 2_000_000
+    """Most ``grid samples x joints`` (each array of the fit is 8 bytes times this)."""
+    max_grid_samples: int = 250_000
+    """Most grid samples (e.g. 16 min at 250 Hz, 4 min at 1 kHz)."""
+    max_design_entries: int = 12_000_000
+    """Most entries of the fit's design matrix ``1.5 x grid samples x n_basis`` (96 MB)."""
+
+
+RECORDING_LIMITS = RecordingLimits()
+"""The bounds the command line applies unless forced."""
+
+
+def grid_samples(traj: Trajectory) -> int:
+    """Samples of the uniform grid the fit resamples ``traj`` to (``duration / median
+    period + 1``, as :func:`dmp_teach.dmp.smoothing.resample_uniform`); a float-safe
+    estimate (capped at 2**62) for absurd timestamps."""
+    if traj.n_samples < 2:
+        return traj.n_samples
+    ratio = traj.duration / traj.sample_period
+    return int(min(ratio, 2.0**62)) + 1 if math.isfinite(ratio) else 2**62
+
+
+def check_recording(
+    traj: Trajectory,
+    *,
+    n_basis: int | None = None,
+    limits: RecordingLimits = RECORDING_LIMITS,
+    force: bool = False,
+) -> None:
+    """Refuse a recording whose processing would be huge, before any work is done.
+
+    Parameters
+    ----------
+    traj : Trajectory
+        The recording; ``t`` shape (N,), ``y`` shape (N, n_dims).
+    n_basis : int, optional
+        Basis functions per joint of the fit it is for (bounds the design matrix).
+    limits : RecordingLimits
+    force : bool
+        Skip every check (the caller takes the memory and time it needs).
+
+    Raises
+    ------
+    InvalidTrajectory
+        One line naming the bound, the value found and where (``param="force"``).
+    """
+    if force:
+        return
+    problem = _bound_problem(traj, n_basis, limits)
+    if problem is not None:
+        raise InvalidTrajectory(problem + " (limits: docs/limits.md)", param="force")
+
+
+def _bound_problem(traj: Trajectory, n_basis: int | None, lim: RecordingLimits) -> str | None:
+    """The first bound ``traj`` exceeds, worded for the user, or ``None``."""
+    t, y = traj.t, traj.y
+    big_t = float(np.max(np.abs(t)))
+    if big_t > lim.max_abs_time_s:
+        return f"timestamps reach {big_t:.3g} s; at most {lim.max_abs_time_s:.0e} s are accepted"
+    big_y = float(np.max(np.abs(y)))
+    if big_y > lim.max_abs_position:
+        return (
+            f"positions reach {big_y:.3g}; joint positions (rad or m) above "
+            f"{lim.max_abs_position:.0e} are refused"
+        )
+    if traj.n_dims > lim.max_joints:
+        return f"{traj.n_dims} joints; at most {lim.max_joints} are accepted"
+    if traj.n_samples < 2:
+        return None
+    steps = np.diff(t)
+    k = int(np.argmax(steps))
+    if steps[k] > lim.max_gap_s:
+        return (
+            f"{steps[k]:.4g} s pass between samples {k} and {k + 1} (t = {t[k]:.6g} and "
+            f"{t[k + 1]:.6g} s); gaps of at most {lim.max_gap_s:g} s are accepted "
+            "(a wrong timestamp? are they in seconds?)"
+        )
+    if traj.duration > lim.max_duration_s:
+        return (
+            f"the recording lasts {traj.duration:.4g} s; at most {lim.max_duration_s:g} s "
+            "are accepted (are the timestamps in seconds?)"
+        )
+    rate = 1.0 / traj.sample_period
+    if not lim.min_rate_hz <= rate <= lim.max_rate_hz:
+        return (
+            f"the median sample rate is {rate:.4g} Hz; rates from {lim.min_rate_hz:g} to "
+            f"{lim.max_rate_hz:g} Hz are accepted (are the timestamps in seconds?)"
+        )
+    n_grid = grid_samples(traj)
+    if n_grid > lim.max_grid_samples or n_grid * traj.n_dims > lim.max_grid_values:
+        return (
+            f"the recording resamples to {n_grid:.3g} samples x {traj.n_dims} joints "
+            f"(duration / median period); at most {lim.max_grid_samples:.3g} samples and "
+            f"{lim.max_grid_values:.3g} values are accepted"
+        )
+    if n_basis is not None and 1.5 * n_grid * n_basis > lim.max_design_entries:
+        return (
+            f"fitting {n_basis} basis functions to {n_grid:.3g} samples needs a "
+            f"{1.5 * n_grid * n_basis:.3g}-entry design matrix; at most "
+            f"{lim.max_design_entries:.3g} are accepted (use fewer basis functions)"
+        )
+    return None

@@ -20,6 +20,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from dmp_teach.errors import OutputNotWritable, RenderingUnavailable
+from dmp_teach.fsutil import atomic_output
 
 if TYPE_CHECKING:
     from dmp_teach.sim.robot import SimRobot
@@ -161,10 +162,8 @@ def save_png(image: Image, path: str | Path) -> Path:
     import matplotlib.image as mpimg
 
     path = _output_path(path)
-    try:
-        mpimg.imsave(path, image, format="png")
-    except OSError as exc:
-        raise OutputNotWritable(f"cannot write {path}: {exc.strerror or exc}") from None
+    with atomic_output(path) as fh:  # temp file + fsync + rename; refuses symlinks
+        mpimg.imsave(fh, image, format="png")
     return path
 
 
@@ -238,9 +237,8 @@ def storyboard(
     fig.tight_layout()
     try:
         path = _output_path(path)
-        fig.savefig(path, format="png")
-    except OSError as exc:
-        raise OutputNotWritable(f"cannot write {path}: {exc.strerror or exc}") from None
+        with atomic_output(path) as fh:  # temp file + fsync + rename; refuses symlinks
+            fig.savefig(fh, format="png")
     finally:
         plt.close(fig)
     return path

@@ -23,6 +23,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from dmp_teach.dmp.trajectory import Trajectory
+from dmp_teach.fsutil import atomic_output
 
 FloatArray = NDArray[np.float64]
 ForwardKinematics = Callable[[FloatArray], FloatArray]
@@ -122,8 +123,11 @@ def plot_joints(
         fig.suptitle(title, y=0.995, fontsize=10, x=0.01, ha="left")
     fig.tight_layout(rect=(0, 0, 1, 0.95))
     out = Path(path)
-    fig.savefig(out, dpi=110)
-    plt.close(fig)
+    try:
+        with atomic_output(out) as fh:  # temp file + fsync + rename; refuses symlinks
+            fig.savefig(fh, dpi=110, format=out.suffix[1:].lower() or "png")
+    finally:
+        plt.close(fig)
     return out
 
 
@@ -191,8 +195,11 @@ def plot_tool_path(
         fig.suptitle(title, fontsize=10, x=0.01, ha="left")
     fig.tight_layout(rect=(0, 0.1, 1, 1))
     out = Path(path)
-    fig.savefig(out, dpi=110)
-    plt.close(fig)
+    try:
+        with atomic_output(out) as fh:  # temp file + fsync + rename; refuses symlinks
+            fig.savefig(fh, dpi=110, format=out.suffix[1:].lower() or "png")
+    finally:
+        plt.close(fig)
     return out
 
 
