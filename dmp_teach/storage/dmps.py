@@ -44,12 +44,16 @@ class DmpTables(LibraryConnection):
         parent_id: int | None = None,
         context: DmpContext | Mapping[str, Any] | None = None,
         created_at: datetime | None = None,
+        trajectory_ids: Sequence[int] = (),
     ) -> DmpRecord:
         """Store a DMP; one transaction. Returns the stored record (with its new id).
 
         ``dmp`` is a :class:`dmp_teach.dmp.DMP`, its ``to_dict()`` document, or
         :class:`DmpParameters`. ``origin`` is one of :data:`ORIGINS`. ``context`` defaults to
-        an empty context; its ``joint_names`` default to the DMP's.
+        an empty context; its ``joint_names`` default to the DMP's. ``trajectory_ids``: stored
+        trajectories not linked to any DMP yet (e.g. the demonstration the DMP was fitted to)
+        that are linked to the new DMP in the same transaction (``InvalidRecord`` if one is
+        already linked to another DMP).
         """
         params = validate_record(DmpParameters, _dmp_document(dmp), "DMP parameters")
         ctx = self._context(context, params)
@@ -71,7 +75,22 @@ class DmpTables(LibraryConnection):
             if parent_id is not None:
                 self._require(conn, "dmps", parent_id, "parent DMP")
             new_id = self._insert_dmp(conn, record)
+            for trajectory_id in trajectory_ids:
+                self._link_trajectory(conn, int(trajectory_id), new_id)
         return record.model_copy(update={"id": new_id})
+
+    def _link_trajectory(self, conn: sqlite3.Connection, trajectory_id: int, dmp_id: int) -> None:
+        self._require(conn, "trajectories", trajectory_id, "trajectory")
+        (linked,) = conn.execute(
+            "SELECT dmp_id FROM trajectories WHERE id = ?", (trajectory_id,)
+        ).fetchone()
+        if linked is not None:
+            raise InvalidRecord(
+                f"trajectory {trajectory_id} already belongs to DMP {linked}; it is not linked "
+                f"to a second one",
+                param="trajectory_ids",
+            )
+        conn.execute("UPDATE trajectories SET dmp_id = ? WHERE id = ?", (dmp_id, trajectory_id))
 
     @staticmethod
     def _context(

@@ -1,6 +1,11 @@
 """The session's automatic steps: fit the demonstration, modify the DMP after a correction.
 
 Each runs inside :meth:`TeachingSession._automatic`: an error leads to the ``error`` state.
+
+Both are idempotent: what a step produces is committed in one transaction (the DMP linked to
+its demonstration; the corrected DMP, merged trajectory and correction record together), and a
+step repeated on resume first looks for what an earlier run already committed and continues
+with it instead of storing it a second time. A step's log line is written after its commit.
 """
 
 from __future__ import annotations
@@ -14,15 +19,30 @@ from dmp_teach.errors import CorrectionError
 from dmp_teach.workflow import events as ev
 
 if TYPE_CHECKING:
+    from dmp_teach.storage.models import CorrectionRecord
     from dmp_teach.workflow.session import TeachingSession
 
 
 def create_dmp(session: TeachingSession) -> None:
-    """Fit a DMP to the saved demonstration, store it, fire ``fitted`` (automatic step)."""
+    """Fit a DMP to the saved demonstration, store it, fire ``fitted`` (automatic step).
+
+    A DMP already committed for this demonstration (dmp-teach stopped after storing it) is
+    taken as it is, not fitted and stored again.
+    """
     from dmp_teach.dmp import DMP
 
-    assert session.demonstration is not None
+    assert session.demonstration is not None and session.demonstration_id is not None
     with session._automatic("creating the DMP"):
+        existing = session._store.dmp_of_demonstration(session.demonstration_id)
+        if existing is not None:
+            session._set_dmp(existing)
+            session._fire("fitted", dmp_id=session.dmp_id, resumed=True)
+            session._emit(ev.DmpChanged(session.dmp_id, "demonstration"))
+            session._log(
+                f"DMP {session.dmp_id} was already created from demonstration "
+                f"{session.demonstration_id} before dmp-teach stopped; continuing with it"
+            )
+            return
         demonstration = session._trimmed(session.demonstration, "the demonstration")
         t0 = time.perf_counter()
         dmp = DMP.fit_trajectory(demonstration, **session.options.fit_options)
@@ -47,14 +67,26 @@ def create_dmp(session: TeachingSession) -> None:
 
 def modify(session: TeachingSession) -> None:
     """Correct the current DMP with the saved deficient and corrective recordings and the mark,
-    store the result, fire ``modified`` (automatic step)."""
+    store the result in one transaction, fire ``modified`` (automatic step).
+
+    A correction of the same recordings already committed (dmp-teach stopped after storing it)
+    is taken as it is, not computed and stored again.
+    """
     from dmp_teach.dmp import correct
 
-    deficient = session.deficient
-    corrective = session.corrective
+    deficient, corrective = session.deficient, session.corrective
     assert deficient is not None and corrective is not None
     assert session.mark_sample is not None and session.mark_time is not None
+    assert session.deficient_id is not None and session.corrective_id is not None
+    parent_id = session.dmp_id
+    assert parent_id is not None
     with session._automatic("modifying the DMP"):
+        existing = session._store.find_correction(
+            parent_id, session.deficient_id, session.corrective_id
+        )
+        if existing is not None:
+            _continue_with(session, existing)
+            return
         if session.mark_sample >= corrective.n_samples - 1:
             raise CorrectionError(
                 f"the separation mark (sample {session.mark_sample}) is at the end of the "
@@ -73,32 +105,18 @@ def modify(session: TeachingSession) -> None:
         result = correct(deficient, corrective, session.mark_time, **kwargs)
         modify_s = time.perf_counter() - t0
         session.timings["modify"] = modify_s
-        parent_id = session.dmp_id
-        assert parent_id is not None
-        record = session._store.add_dmp(
-            result.dmp,
-            origin="correction",
+        correction, record = session._store.add_correction_result(
+            result,
             parent_id=parent_id,
+            deficient_id=session.deficient_id,
+            corrective_id=session.corrective_id,
             robot=session.robot,
             scenario=session.options.scenario,
             note=session.options.operator_note,
-        )
-        merged_id = session._store.add_trajectory(result.merged.with_kind("merged"), record.id)
-        assert session.deficient_id is not None and session.corrective_id is not None
-        session.correction_id = session._store.add_correction(
-            parent_dmp_id=parent_id,
-            deficient_id=session.deficient_id,
-            corrective_id=session.corrective_id,
-            mark_time=session.mark_time,
-            mark_sample=session.mark_sample,
-            auto_cut=int(result.auto_cut_index),
-            final_cut=int(result.cut_index),
-            lam=float(result.lam),
             limits=_limits_used(session),
-            result_dmp_id=record.id,
-            merged_id=merged_id,
         )
         session.correction = result
+        session.correction_id = correction.id
         session._set_dmp(record, result.dmp)
         session._fire(
             "modified",
@@ -108,7 +126,7 @@ def modify(session: TeachingSession) -> None:
         )
         session._emit(
             ev.CorrectionResult(
-                session.correction_id,
+                correction.id,
                 record.id,
                 parent_id,
                 int(result.cut_index),
@@ -122,6 +140,21 @@ def modify(session: TeachingSession) -> None:
             f"sample {int(result.cut_index)}, the correction from sample "
             f"{int(result.mark_index)}, in {1e3 * modify_s:.1f} ms"
         )
+
+
+def _continue_with(session: TeachingSession, correction: CorrectionRecord) -> None:
+    """Make the DMP of an already committed ``correction`` current and fire ``modified``."""
+    assert correction.result_dmp_id is not None
+    parent_id = session.dmp_id
+    session.correction = None  # the engine's result was not kept; the record holds its facts
+    session.correction_id = correction.id
+    session._set_dmp(session._store.get_dmp(correction.result_dmp_id))
+    session._fire("modified", dmp_id=session.dmp_id, correction_id=correction.id, resumed=True)
+    session._emit(ev.DmpChanged(session.dmp_id, "correction"))
+    session._log(
+        f"DMP {session.dmp_id} was already made from DMP {parent_id} (correction "
+        f"{correction.id}) before dmp-teach stopped; continuing with it"
+    )
 
 
 def _correction_options(session: TeachingSession) -> dict[str, Any]:

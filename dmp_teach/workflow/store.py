@@ -1,7 +1,8 @@
 """The session's use of the library (:class:`dmp_teach.storage.Library`), in one place.
 
-Every write is its own committed transaction in the library; recordings are written the moment
-the robot hands them over, before anything processes them.
+Every write is its own committed transaction in the library (a correction with its DMP and
+merged trajectory, a fitted DMP with the link to its demonstration); recordings are written the
+moment the robot hands them over, before anything processes them.
 """
 
 from __future__ import annotations
@@ -12,7 +13,13 @@ import numpy as np
 
 from dmp_teach.dmp.trajectory import Trajectory
 from dmp_teach.robot import Robot
-from dmp_teach.storage.models import DmpContext, DmpRecord, PendingMark, SessionRecord
+from dmp_teach.storage.models import (
+    CorrectionRecord,
+    DmpContext,
+    DmpRecord,
+    PendingMark,
+    SessionRecord,
+)
 
 
 class SessionStore:
@@ -97,6 +104,25 @@ class SessionStore:
         record: DmpRecord = self.library.get_dmp(dmp_id)
         return record
 
+    def dmp_of_demonstration(self, demonstration_id: int) -> DmpRecord | None:
+        """The DMP already fitted to (and linked to) stored demonstration ``demonstration_id``."""
+        dmp_id = self.library.get_trajectory(demonstration_id).dmp_id
+        return None if dmp_id is None else self.get_dmp(int(dmp_id))
+
+    def find_correction(
+        self, parent_id: int, deficient_id: int, corrective_id: int
+    ) -> CorrectionRecord | None:
+        """The committed correction of DMP ``parent_id`` made from these two recordings."""
+        for record in self.library.list_corrections(dmp_id=parent_id):
+            if (record.parent_dmp_id, record.deficient_id, record.corrective_id) == (
+                parent_id,
+                deficient_id,
+                corrective_id,
+            ):
+                found: CorrectionRecord = record
+                return found
+        return None
+
     def add_dmp(
         self,
         dmp: Any,
@@ -108,16 +134,63 @@ class SessionStore:
         note: str,
         demonstration_id: int | None = None,
     ) -> DmpRecord:
-        """Store a DMP with its context; returns the record."""
+        """Store a DMP with its context (linked to its demonstration, in the same transaction);
+        returns the record."""
+        record: DmpRecord = self.library.add_dmp(
+            dmp,
+            name=self._name(parent_id, robot, demonstration_id),
+            origin=origin,
+            parent_id=parent_id,
+            context=self._context(robot, scenario, note, parent_id, demonstration_id),
+            trajectory_ids=() if demonstration_id is None else (demonstration_id,),
+        )
+        return record
+
+    def add_correction_result(
+        self,
+        result: Any,
+        *,
+        parent_id: int,
+        deficient_id: int,
+        corrective_id: int,
+        robot: Robot,
+        scenario: str | None,
+        note: str,
+        limits: dict[str, Any] | None,
+    ) -> tuple[CorrectionRecord, DmpRecord]:
+        """Store a :func:`dmp_teach.dmp.correct` result in one transaction (the corrected DMP,
+        the merged trajectory and the correction record with mark, cuts, gap, ``lam`` and
+        ``limits``); returns the correction record and the new DMP's record."""
+        correction: CorrectionRecord = self.library.add_correction_result(
+            result,
+            deficient_id=deficient_id,
+            corrective_id=corrective_id,
+            parent_dmp_id=parent_id,
+            name=self._name(parent_id, robot, None),
+            context=self._context(robot, scenario, note, parent_id, None),
+            limits=limits,
+        )
+        assert correction.result_dmp_id is not None
+        return correction, self.get_dmp(correction.result_dmp_id)
+
+    def _name(self, parent_id: int | None, robot: Robot, demonstration_id: int | None) -> str:
         if parent_id is not None:
             root = self.get_dmp(parent_id).name.split(" · corr ")[0]
             depth = len(self.library.lineage(parent_id))  # DMPs from the root to the parent
-            name = f"{root} · corr {depth}"
-        else:
-            name = f"{robot.cell} demo" + (
-                f" {demonstration_id}" if demonstration_id is not None else ""
-            )
-        context = DmpContext(
+            return f"{root} · corr {depth}"
+        return f"{robot.cell} demo" + (
+            f" {demonstration_id}" if demonstration_id is not None else ""
+        )
+
+    @staticmethod
+    def _context(
+        robot: Robot,
+        scenario: str | None,
+        note: str,
+        parent_id: int | None,
+        demonstration_id: int | None,
+    ) -> DmpContext:
+        return DmpContext(
             robot_model=robot.name,
             joint_names=tuple(robot.joint_names),
             cell=robot.cell,
@@ -129,38 +202,3 @@ class SessionStore:
                 else (f"correction of DMP {parent_id}" if parent_id is not None else "")
             ),
         )
-        record: DmpRecord = self.library.add_dmp(
-            dmp, name=name, origin=origin, parent_id=parent_id, context=context
-        )
-        return record
-
-    def add_correction(
-        self,
-        *,
-        parent_dmp_id: int,
-        deficient_id: int,
-        corrective_id: int,
-        mark_time: float,
-        mark_sample: int,
-        auto_cut: int,
-        final_cut: int,
-        lam: float,
-        limits: dict[str, Any] | None,
-        result_dmp_id: int,
-        merged_id: int,
-    ) -> int:
-        """Store the correction record linking everything; returns its id."""
-        record = self.library.add_correction(
-            parent_dmp_id=parent_dmp_id,
-            deficient_id=deficient_id,
-            corrective_id=corrective_id,
-            mark_time=mark_time,
-            mark_sample=mark_sample,
-            auto_cut=auto_cut,
-            final_cut=final_cut,
-            lam=lam,
-            limits=limits,
-            result_dmp_id=result_dmp_id,
-            merged_id=merged_id,
-        )
-        return int(record.id)

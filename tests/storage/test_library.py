@@ -178,6 +178,18 @@ def test_delete_refuses_dependents_then_trash_and_restore(lib: Library) -> None:
         lib.restore_dmp(child.id)
 
 
+def test_add_dmp_links_its_demonstration_in_the_same_transaction(lib: Library) -> None:
+    demo = lib.add_trajectory(trajectory())
+    rec = lib.add_dmp(dmp_doc(), name="fitted", origin="demonstration", trajectory_ids=[demo.id])
+    assert lib.get_trajectory(demo.id).dmp_id == rec.id
+    with pytest.raises(InvalidRecord, match=f"already belongs to DMP {rec.id}") as info:
+        lib.add_dmp(dmp_doc(seed=1), name="again", origin="demonstration", trajectory_ids=[demo.id])
+    assert info.value.param == "trajectory_ids"
+    with pytest.raises(RecordNotFound):
+        lib.add_dmp(dmp_doc(seed=2), name="x", origin="demonstration", trajectory_ids=[999])
+    assert [d.id for d in lib.list_dmps()] == [rec.id]  # the refused ones stored nothing
+
+
 def test_a_dmp_with_only_its_own_trajectories_deletes_and_restores_with_them(
     lib: Library,
 ) -> None:
