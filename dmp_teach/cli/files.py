@@ -75,6 +75,17 @@ MAX_ROLLOUT_VALUES = 2_000_000
 # --------------------------------------------------------------------------------------------
 
 
+def _blend_seconds(text: str) -> float:
+    """argparse type of ``--blend``: seconds > 0, or ``inf``."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected seconds or 'inf', got {text!r}") from None
+    if not value > 0:
+        raise argparse.ArgumentTypeError(f"expected a positive number of seconds, got {text!r}")
+    return value
+
+
 def add_fit_options(parser: argparse.ArgumentParser) -> None:
     """``--basis`` and ``--method`` (shared by ``fit`` and ``modify``)."""
     parser.add_argument(
@@ -167,6 +178,23 @@ def register(sub: argparse._SubParsersAction, root: argparse.ArgumentParser) -> 
         type=nonneg_float,
         metavar="LAMBDA",
         help="smoothing weight lambda (default (0.2 s / sample period)^4)",
+    )
+    p.add_argument(
+        "--blend",
+        type=_blend_seconds,
+        metavar="SECONDS",
+        help="how long before the cut the junction blend may change the deficient motion "
+        "(default 0.4 s: samples more than 0.4 s before the cut are kept exactly; measured, the "
+        "blend moves samples by more than 1 mrad over the last 0.36-0.38 s); 'inf' smooths "
+        "the whole retained part as the paper's QP is written",
+    )
+    p.add_argument(
+        "--max-gap",
+        type=positive_float,
+        metavar="DIST",
+        help="largest accepted distance between the corrective recording at the mark and the "
+        "deficient motion, in the recordings' unit (default 20%% of the deficient motion's "
+        "extent)",
     )
     p.add_argument("-o", "--output", required=True, metavar="NEW.json", help="DMP file to write")
     p.add_argument("--merged-out", metavar="MERGED.csv", help="also write the merged trajectory")
@@ -319,6 +347,8 @@ def cmd_modify(args: argparse.Namespace) -> int:
         args.mark_time,
         lam=args.smoothing,
         cut_time=args.cut_time,
+        blend=args.blend,
+        max_gap=args.max_gap,
         n_basis=args.basis,
         method=args.method,
     )

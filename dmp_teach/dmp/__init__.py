@@ -41,6 +41,7 @@ from dmp_teach.dmp.parameters import (
     validate_tau,
     validate_vector,
 )
+from dmp_teach.dmp.ranges import RangeExcess, demonstrated_range, range_excess
 from dmp_teach.dmp.rest import RestTrim, trim_rest
 from dmp_teach.dmp.trajectory import (
     RECORDING_LIMITS,
@@ -64,6 +65,7 @@ __all__ = [
     "Formulation",
     "MarkSuggestion",
     "Primitive",
+    "RangeExcess",
     "RecordingLimits",
     "RestTrim",
     "Trajectory",
@@ -71,11 +73,13 @@ __all__ = [
     "check_recording",
     "correct",
     "default_lam",
+    "demonstrated_range",
     "fit_primitive",
     "formulation_ids",
     "get_formulation",
     "jsonable",
     "load_primitive",
+    "range_excess",
     "read_csv",
     "register_formulation",
     "smooth_junction",

@@ -42,6 +42,7 @@ from scipy.interpolate import CubicSpline
 from dmp_teach.dmp._blas import one_blas_thread
 from dmp_teach.dmp.formulations import DEFAULT_FORMULATION, Primitive, fit_primitive
 from dmp_teach.dmp.junction import (
+    DEFAULT_BLEND_TIME,
     constraint_violation,
     default_lam,
     smooth_junction,
@@ -53,6 +54,7 @@ from dmp_teach.dmp.marks import (
     check_pair,
     nearest,
     never_near_error,
+    resolve_max_gap,
     suggest_mark,
 )
 from dmp_teach.dmp.smoothing import is_uniform
@@ -107,6 +109,8 @@ class CorrectionResult:
         ``||y_d[M_auto] - y_cr[0]||`` (rad), the paper's ``d_m``.
     lam : float
         The smoothing weight used.
+    blend : float
+        Seconds before the cut the QP's window covered (``inf``: the whole retained part).
     solver : str
         ``"direct"``, ``"osqp"`` or ``"direct+osqp"``.
     max_violation : float
@@ -135,6 +139,7 @@ class CorrectionResult:
     lam: float
     solver: str
     max_violation: float
+    blend: float = math.inf
     timings_ms: dict[str, float] = field(default_factory=dict)
     solver_info: dict[str, Any] = field(default_factory=dict)
 
@@ -149,7 +154,8 @@ class CorrectionResult:
             + (", automatic)" if self.cut_index == self.auto_cut_index else ", given)")
         )
         lines.append(
-            f"gap d_m = {self.gap:.4g} rad; lam = {self.lam:.4g}; solver {self.solver}; "
+            f"gap d_m = {self.gap:.4g} rad; lam = {self.lam:.4g}; blend {self.blend:.3g} s; "
+            f"solver {self.solver}; "
             f"merged {self.merged.n_samples} samples ({self.merged.duration:.3f} s)"
         )
         tm = self.timings_ms
@@ -196,9 +202,10 @@ def correct(
     cut_time: float | None = None,
     position_limits: tuple[ArrayLike, ArrayLike] | None = None,
     velocity_limits: ArrayLike | None = None,
-    max_gap: float = DEFAULT_MAX_GAP,
+    max_gap: float | None = DEFAULT_MAX_GAP,
     solver: Solver = "auto",
     formulation: str | None = None,
+    blend: float | None = None,
     **fit_options: Any,
 ) -> CorrectionResult:
     """Interpret a corrective demonstration and fit the modified DMP (module docstring).
@@ -223,12 +230,20 @@ def correct(
         Joint velocity limits in **rad/s**; enforced per sample as
         ``|y_m[k+1] - y_m[k]| <= velocity_limits * h`` with ``h`` the deficient recording's
         (median) sample period.
-    max_gap : float
-        Largest accepted distance (rad) between ``y_cr[0]`` and the deficient trajectory.
+    max_gap : float, optional
+        Largest accepted distance between ``y_cr[0]`` and the deficient trajectory, in the
+        recordings' unit; default 20 % of the deficient trajectory's extent
+        (:func:`~dmp_teach.dmp.marks.default_max_gap`), so that it means the same for joint
+        angles in rad and a Cartesian recording in mm or m.
     solver : {"auto", "direct", "osqp"}
         ``"auto"``: direct banded solve, OSQP only for joints whose direct solution violates
         a limit; ``"osqp"``: OSQP for every joint when limits are given; ``"direct"``: no
         limits allowed.
+    blend : float, optional
+        Seconds before the cut that the junction blend may change (the QP's window, default
+        :data:`~dmp_teach.dmp.junction.DEFAULT_BLEND_TIME` = 0.4 s); ``math.inf`` solves the
+        QP over the whole retained part as the paper writes it. With limits that the windowed
+        blend would violate, the QP with limits is solved over the whole retained part.
     formulation : str, optional
         Id of the registered formulation (:mod:`dmp_teach.dmp.formulations`) the merged
         trajectory is refitted with; default the paper's joint-space DMP. Pass the deficient
@@ -256,10 +271,7 @@ def correct(
         raise InvalidParameters(
             f"solver must be 'auto', 'direct' or 'osqp', got {solver!r}", param="solver"
         )
-    if not (math.isfinite(max_gap) and max_gap > 0):
-        raise InvalidParameters(
-            f"max_gap must be a positive number of rad, got {max_gap!r}", param="max_gap"
-        )
+    max_gap = resolve_max_gap(deficient, max_gap)
     h = deficient.sample_period
     mark_index, suggestion = _mark_index(deficient, corrective, mark_time, max_gap)
     t_cr, y_cr = _retained_corrective(corrective, mark_index, h)
@@ -270,8 +282,9 @@ def correct(
         raise InvalidParameters(f"lam must be a finite number >= 0, got {lam!r}", param="lam")
     t_cut = time.perf_counter()
 
+    window = _window(blend, h)
     limits, max_step = _limits(position_limits, velocity_limits, deficient.n_dims, h)
-    y_m, used, info = _smooth(y_dr, y_cr, lam_used, limits, max_step, solver)
+    y_m, used, info = _smooth(y_dr, y_cr, lam_used, limits, max_step, solver, window)
     has_limits = limits is not None or max_step is not None
     violation = constraint_violation(y_m, limits, max_step) if has_limits else 0.0
     t_qp = time.perf_counter()
@@ -305,6 +318,7 @@ def correct(
         t_cr=t_cr,
         gap=gap,
         lam=lam_used,
+        blend=math.inf if window is None or used != "direct" else window * h,
         solver=used,
         max_violation=violation,
         solver_info=info,
@@ -364,8 +378,8 @@ def _cut_index(
             raise never_near_error(deficient, corrective, max_gap, "cannot correct")
         raise CorrectionError(
             f"the corrective sample at the mark (t = {corrective.t[mark_index]:.3f} s) is "
-            f"{gap:.3g} rad from the nearest deficient sample (limit {max_gap:.3g} rad); mark a "
-            "point where the arm was back on the deficient motion",
+            f"{gap:.3g} from the nearest deficient sample (limit {max_gap:.3g}); mark a point "
+            "where the arm was back on the deficient motion, or allow a larger max_gap",
             param="mark_time",
         )
     cut = auto_cut
@@ -384,6 +398,22 @@ def _cut_index(
             "nothing of the deficient motion would be kept; record a new demonstration instead"
         )
     return cut, auto_cut, gap
+
+
+def _window(blend: float | None, h: float) -> int | None:
+    """Free samples of the junction QP for ``blend`` seconds (None: the whole part)."""
+    b = DEFAULT_BLEND_TIME if blend is None else blend
+    try:
+        b = float(b)
+    except (TypeError, ValueError) as exc:
+        raise InvalidParameters(f"blend must be seconds, got {blend!r}", param="blend") from exc
+    if math.isnan(b) or b <= 0:
+        raise InvalidParameters(
+            f"blend must be a positive number of seconds (or inf), got {blend!r}", param="blend"
+        )
+    if math.isinf(b):
+        return None
+    return max(round(b / h), 1)
 
 
 def _limits(
@@ -412,8 +442,12 @@ def _smooth(
     limits: tuple[FloatArray, FloatArray] | None,
     max_step: FloatArray | None,
     solver: Solver,
+    window: int | None = None,
 ) -> tuple[FloatArray, str, dict[str, Any]]:
-    """``(y_m, solver used, solver info)``: the junction QP, with limits if given."""
+    """``(y_m, solver used, solver info)``: the junction QP, with limits if given.
+
+    Without limits (or when the windowed blend respects them) the QP is solved over the last
+    ``window`` samples; the limit-enforcing solvers work over the whole retained part."""
     y_end = y_cr[0]
     dy_end = y_cr[1] - y_cr[0]
     has_limits = limits is not None or max_step is not None
@@ -422,7 +456,11 @@ def _smooth(
             "solver 'direct' cannot enforce limits; use 'auto' or 'osqp'", param="solver"
         )
     if not has_limits:
-        return smooth_junction(y_dr, y_end, dy_end, lam), "direct", {}
+        return smooth_junction(y_dr, y_end, dy_end, lam, window), "direct", {}
+    if window is not None and solver == "auto":
+        y_w = smooth_junction(y_dr, y_end, dy_end, lam, window)
+        if not _violating_joints(y_w, limits, max_step):
+            return y_w, "direct", {}
     if solver == "osqp":
         y_m, info = smooth_junction_osqp(
             y_dr, y_end, dy_end, lam, position_limits=limits, max_step=max_step

@@ -22,9 +22,12 @@ from dmp_teach.dmp.parameters import (
     DEFAULT_N_BASIS,
     DEFAULT_OVERLAP,
     DEFAULT_SCALE_THRESHOLD,
+    DEFAULT_SCALING_SCHEME,
     MAX_ABS_POSITION,
+    SCALING_SCHEMES,
     TAU_RANGE,
     Scaling,
+    ScalingScheme,
     validate_gain,
     validate_n_basis,
 )
@@ -56,6 +59,7 @@ class FitOptions:
     smoothing_window: float = DEFAULT_WINDOW
     scale_threshold: float = DEFAULT_SCALE_THRESHOLD
     regularization: float = 0.0
+    scaling: ScalingScheme = DEFAULT_SCALING_SCHEME
 
     def checked(self) -> FitOptions:
         """The same options with every value checked (``beta_z`` defaulted to ``alpha_z/4``)."""
@@ -75,6 +79,11 @@ class FitOptions:
                     + f", got {value!r}",
                     param=name,
                 )
+        if self.scaling not in SCALING_SCHEMES:
+            raise InvalidParameters(
+                f"scaling must be 'hoffmann2009' or 'paper', got {self.scaling!r}",
+                param="scaling",
+            )
         alpha_z = validate_gain("alpha_z", self.alpha_z)
         return FitOptions(
             n_basis=validate_n_basis(self.n_basis),
@@ -86,18 +95,27 @@ class FitOptions:
             smoothing_window=float(self.smoothing_window),
             scale_threshold=float(self.scale_threshold),
             regularization=float(self.regularization),
+            scaling=self.scaling,
         )
 
 
 def choose_scaling(
-    y0: FloatArray, goal: FloatArray, amplitude: FloatArray, threshold: float
+    y0: FloatArray,
+    goal: FloatArray,
+    amplitude: FloatArray,
+    threshold: float,
+    scheme: ScalingScheme = DEFAULT_SCALING_SCHEME,
 ) -> tuple[tuple[Scaling, ...], FloatArray, FloatArray]:
-    """Per joint: the paper's ``s = g - y0``, or the fixed ``s = A`` when ``|g - y0| < t A``.
+    """Per joint: ``"hoffmann2009"`` (``s = A``) for every joint, or with ``scheme="paper"``
+    the paper's ``s = g - y0`` and the fixed ``s = A`` when ``|g - y0| < threshold A``.
 
     Returns ``(scaling, s, amplitude)``, ``s`` and ``amplitude`` of shape (n_dims,)
     (``amplitude`` 1 for a joint that does not move at all).
     """
     amplitude = amplitude.copy()
+    amplitude[~(amplitude > 1e-12)] = 1.0
+    if scheme == "hoffmann2009":
+        return ("hoffmann2009",) * y0.shape[0], amplitude.copy(), amplitude
     scaling: list[Scaling] = []
     scale = np.empty(y0.shape[0])
     for j in range(y0.shape[0]):
@@ -107,8 +125,6 @@ def choose_scaling(
             scale[j] = span
         else:
             scaling.append("fixed")
-            if not amplitude[j] > 1e-12:
-                amplitude[j] = 1.0
             scale[j] = amplitude[j]
     return tuple(scaling), scale, amplitude
 
@@ -119,23 +135,32 @@ def target_forcing(
     yd: FloatArray,
     ydd: FloatArray,
     opts: FitOptions,
+    hoffmann: NDArray[np.bool_] | None = None,
 ) -> tuple[FloatArray, FloatArray]:
     """Phases and target forcing term, with the rest samples after ``tau`` appended.
 
     ``f_target = tau² ydd - alpha_z (beta_z (g - y) - tau yd)`` at the demonstration's samples
-    (shape (N, n_dims)), then ``f = 0`` at ``TAIL_FRACTION * N`` phases over
-    ``(tau, (1 + TAIL) tau]``. Returns ``x`` (N + n_tail,) and ``f`` (N + n_tail, n_dims).
+    (shape (N, n_dims)), then the rest at the goal (``f = 0``) at ``TAIL_FRACTION * N`` phases
+    over ``(tau, (1 + TAIL) tau]``; plus ``alpha_z beta_z (g - y0) x`` everywhere for the
+    ``hoffmann`` joints (their transformation system subtracts that term). Returns ``x``
+    (N + n_tail,) and ``f`` (N + n_tail, n_dims).
     """
     assert opts.beta_z is not None
     tau = float(t[-1] - t[0])
     goal = y[-1]
     f_target = tau * tau * ydd - opts.alpha_z * (opts.beta_z * (goal - y) - tau * yd)
     x = np.exp(-opts.alpha_x * (t - t[0]) / tau)
-    # rest after the end: f = 0 for t in (tau, (1 + TAIL) tau], so that the bases near the
-    # end are not extrapolated with large weights once the phase decays past the data
+    # rest after the end: the demonstration continued at rest at its goal for t in
+    # (tau, (1 + TAIL) tau], so that the bases near the end are not extrapolated with large
+    # weights once the phase decays past the data (f = 0 there, plus the Hoffmann term below)
     n_tail = max(int(TAIL_FRACTION * x.shape[0]), 2)
     x_tail = np.exp(-opts.alpha_x * (1.0 + TAIL * np.arange(1, n_tail + 1) / n_tail))
-    return np.concatenate([x, x_tail]), np.vstack([f_target, np.zeros((n_tail, y.shape[1]))])
+    x_all = np.concatenate([x, x_tail])
+    f_all = np.vstack([f_target, np.zeros((n_tail, y.shape[1]))])
+    if hoffmann is not None and np.any(hoffmann):
+        offset = opts.alpha_z * opts.beta_z * (goal - y[0]) * hoffmann
+        f_all += np.multiply.outer(x_all, offset)
+    return x_all, f_all
 
 
 def solve_weights(
@@ -192,8 +217,11 @@ def fit_fields(traj: Trajectory, opts: FitOptions) -> dict[str, Any]:
     t_u, y_s, yd, ydd = smooth_derivatives(traj.t, traj.y, opts.smoothing_window)
     y0 = y_s[0].copy()
     goal = y_s[-1].copy()
-    scaling, scale, amplitude = choose_scaling(y0, goal, np.ptp(y_s, axis=0), opts.scale_threshold)
-    x, f_target = target_forcing(t_u, y_s, yd, ydd, opts)
+    scaling, scale, amplitude = choose_scaling(
+        y0, goal, np.ptp(y_s, axis=0), opts.scale_threshold, opts.scaling
+    )
+    hoffmann = np.array([m == "hoffmann2009" for m in scaling])
+    x, f_target = target_forcing(t_u, y_s, yd, ydd, opts, hoffmann)
     weights = solve_weights(x, f_target, scale, centers, widths, opts)
     return {
         "tau": float(t_u[-1] - t_u[0]),
@@ -215,5 +243,7 @@ def fit_fields(traj: Trajectory, opts: FitOptions) -> dict[str, Any]:
             "smoothing_window": opts.smoothing_window,
             "scale_threshold": opts.scale_threshold,
             "regularization": opts.regularization,
+            "scaling": opts.scaling,
         },
+        "y_range": np.vstack([np.min(traj.y, axis=0), np.max(traj.y, axis=0)]),
     }

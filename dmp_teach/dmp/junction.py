@@ -38,12 +38,26 @@ primal-feasible iterate and reports ``converged = False``.
 ``solver="auto"`` first solves directly and sends only the joints whose direct solution violates
 a limit to OSQP (a feasible direct solution is optimal for the constrained problem as well).
 
-Smoothing weight ``lam``
-------------------------
-The junction blend spreads over roughly ``lam ** 0.25`` samples (the cut-off of the
-second-difference smoother is ``2 arcsin(lam ** -0.25 / 2)`` rad/sample). The default
-``lam = None`` chooses ``lam = (blend_time / h) ** 4`` with :data:`DEFAULT_BLEND_TIME` = 0.2 s,
-i.e. ``lam = 50**4 = 6.25e6`` at 250 Hz, so that the blend takes about 0.2 s at any sample rate.
+The blend window and the smoothing weight ``lam``
+-------------------------------------------------
+Solved over the whole retained part (``window=None``), the QP moves *every* retained sample:
+its reach is set by ``lam ** 0.25`` samples and by the junction's offset and slope. Measured
+with ``lam = (0.2 s / h) ** 4`` on 250 Hz, 7-joint pairs (the deficient a DMP rollout, the
+corrective back along its last 30 %, a pause, a minimum-jerk new ending): the first sample moved
+by 24–70 mrad and samples changed by more than 1 mrad up to 5.6 s before the cut
+(2026-12-16, this 2-core VM). The correction therefore solves the same QP (the same objective
+and both equality constraints) over a **window**: only the last ``window`` samples before the
+junction are free, the earlier ones are kept, and position and first difference are continuous
+at the window's start (its two preceding samples enter the second differences). By default the
+window is :data:`DEFAULT_BLEND_TIME` = 0.4 s (``correct(blend=...)``); within it ``lam`` (default
+``(0.2 s / h) ** 4``, :func:`default_lam`) is large enough that the blend is the smoothest
+(minimum ``||D_2 y_m||²``) path between the two boundary states. Measured on the pairs above
+(six seeds): the first sample and every sample more than 0.5 s before the cut unchanged
+(0 mrad); samples that move by more than 1 mrad start 0.36–0.38 s before the cut (**the real
+blend width**). How smooth the junction can be depends on the data: the merged trajectory must
+go from the deficient motion's velocity at the cut to the corrective one's within the window;
+its largest second difference within ±0.5 s of the junction was 1.3–4.8x the deficient
+recording's own (``tests/dmp/test_junction_window.py`` lists them).
 """
 
 from __future__ import annotations
@@ -63,14 +77,17 @@ from dmp_teach.errors import CorrectionError, InvalidParameters
 
 FloatArray = NDArray[np.float64]
 
-DEFAULT_BLEND_TIME = 0.2
-"""Seconds over which the default ``lam`` spreads the junction blend."""
+DEFAULT_BLEND_TIME = 0.4
+"""Seconds before the cut that the correction's junction blend may change (the window)."""
+DEFAULT_LAM_TIME = 0.2
+"""``default_lam`` = ``(DEFAULT_LAM_TIME / h) ** 4``."""
 OSQP_EPS = 1e-7
 """OSQP ADMM tolerance (``eps_abs = eps_rel``) before the exact active-set refinement."""
 
 
-def default_lam(sample_period: float, blend_time: float = DEFAULT_BLEND_TIME) -> float:
-    """``(blend_time / sample_period) ** 4``: a junction blend of about ``blend_time`` s."""
+def default_lam(sample_period: float, blend_time: float = DEFAULT_LAM_TIME) -> float:
+    """``(blend_time / sample_period) ** 4``: without a window, a blend of ~``blend_time`` s
+    at the smoother's cut-off (in fact wider: see the module docstring)."""
     return float((blend_time / sample_period) ** 4)
 
 
@@ -108,7 +125,11 @@ def _check_qp_inputs(y_dr: FloatArray, y_end: FloatArray, dy_end: FloatArray, la
 
 
 def smooth_junction(
-    y_dr: FloatArray, y_end: FloatArray, dy_end: FloatArray, lam: float
+    y_dr: FloatArray,
+    y_end: FloatArray,
+    dy_end: FloatArray,
+    lam: float,
+    window: int | None = None,
 ) -> FloatArray:
     """Solve the equality-constrained smoothing QP directly (banded Cholesky).
 
@@ -122,6 +143,11 @@ def smooth_junction(
         ``y_cr[1] - y_cr[0]``: the required last per-sample difference.
     lam : float
         Weight of the second differences.
+    window : int, optional
+        Only the last ``window`` samples before the two fixed junction samples are free; the
+        earlier ones stay ``y_dr`` (the QP with the extra equalities ``y_m[k] = y_dr[k]``,
+        ``k < n - 2 - window``, so position and first difference are continuous at the
+        window's start). ``None``: every sample is free (the paper's QP as written).
 
     Returns
     -------
@@ -129,8 +155,10 @@ def smooth_junction(
     """
     _check_qp_inputs(y_dr, y_end, dy_end, lam)
     n = y_dr.shape[0]
-    m = n - 2
     fixed = np.vstack([y_end - dy_end, y_end])  # samples n-2, n-1
+    if window is not None and n - 2 - int(window) >= 2:
+        return _smooth_window(y_dr, fixed, lam, int(window))
+    m = n - 2
     diag, off1, off2 = _dtd_bands(n)
     rhs = y_dr[:m].copy()
     # coupling of the free samples with the fixed ones: (D^T D)[i, m] and [i, m+1]
@@ -145,6 +173,39 @@ def smooth_junction(
         ab[0, 2:] = lam * off2[: m - 2]
     u = scipy.linalg.solveh_banded(ab, rhs, check_finite=False)
     return np.vstack([u, fixed])
+
+
+def _smooth_window(y_dr: FloatArray, fixed: FloatArray, lam: float, window: int) -> FloatArray:
+    """The QP with only ``y_m[a : n-2]`` free (``a = n - 2 - window >= 2``), shape (n, n_dims).
+
+    On the segment ``v = y_m[a-2:]`` (length ``L = window + 4``) the first two samples are
+    ``y_dr``'s and the last two the junction's; the free ones solve
+    ``(I + lam (D^T D)_ff) u = y_dr_f - lam (D^T D)_{f,fixed} v_fixed`` (banded Cholesky).
+    """
+    n = y_dr.shape[0]
+    a = n - 2 - window
+    seg = y_dr[a - 2 :]
+    length = seg.shape[0]
+    v = np.zeros_like(seg)
+    v[:2] = seg[:2]
+    v[-2:] = fixed
+    diag, off1, off2 = _dtd_bands(length)
+    hv = diag[:, None] * v
+    hv[:-1] += off1[:, None] * v[1:]
+    hv[1:] += off1[:, None] * v[:-1]
+    hv[:-2] += off2[:, None] * v[2:]
+    hv[2:] += off2[:, None] * v[:-2]
+    rhs = seg[2:-2] - lam * hv[2:-2]
+    ab = np.zeros((3, window))
+    ab[2] = 1.0 + lam * diag[2:-2]
+    if window >= 2:
+        ab[1, 1:] = lam * off1[2:-2]
+    if window >= 3:
+        ab[0, 2:] = lam * off2[2:-2]
+    out = np.array(y_dr, dtype=float)
+    out[a : n - 2] = scipy.linalg.solveh_banded(ab, rhs, check_finite=False)
+    out[n - 2 :] = fixed
+    return out
 
 
 def _osqp_problem(

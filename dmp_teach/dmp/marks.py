@@ -8,6 +8,7 @@ corrective samples within ``max_gap`` of ``y_d``, the one that reached *furthest
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -15,12 +16,49 @@ from numpy.typing import NDArray
 from scipy.spatial import cKDTree
 
 from dmp_teach.dmp.trajectory import Trajectory
-from dmp_teach.errors import CorrectionError
+from dmp_teach.errors import CorrectionError, InvalidParameters
 
 FloatArray = NDArray[np.float64]
 
-DEFAULT_MAX_GAP = 0.2
-"""rad: largest joint-space distance between ``y_cr[0]`` and ``y_d`` that is accepted."""
+MAX_GAP_FRACTION = 0.2
+"""Default largest accepted distance between ``y_cr[0]`` and ``y_d``, as a fraction of the
+deficient trajectory's extent (:func:`default_max_gap`)."""
+DEFAULT_MAX_GAP: float | None = None
+"""``max_gap=None``: :data:`MAX_GAP_FRACTION` of the deficient trajectory's extent."""
+MAX_ABS_VALUE = 1e6
+"""Largest ``|y|`` a recording may hold for the correction (as the DMP's ``|goal|``)."""
+
+
+def trajectory_extent(y: FloatArray) -> float:
+    """The diagonal ``||max(y) - min(y)||`` of the box a trajectory (N, n_dims) spans, in the
+    recording's own unit (rad for joints, mm or m for a Cartesian recording)."""
+    return float(np.linalg.norm(np.ptp(y, axis=0)))
+
+
+def default_max_gap(deficient: Trajectory) -> float:
+    """:data:`MAX_GAP_FRACTION` of the deficient trajectory's extent (its own scale: 0.2 rad
+    for a motion spanning 1 rad, 20 mm for one spanning 100 mm); a motionless deficient
+    recording gets that fraction of ``1e-3 (1 + max |y|)``."""
+    extent = trajectory_extent(deficient.y)
+    floor = 1e-3 * (1.0 + float(np.max(np.abs(deficient.y))))
+    return MAX_GAP_FRACTION * max(extent, floor)
+
+
+def resolve_max_gap(deficient: Trajectory, max_gap: float | None) -> float:
+    """``max_gap`` checked (a positive number), or :func:`default_max_gap` when None."""
+    if max_gap is None:
+        return default_max_gap(deficient)
+    try:
+        gap = float(max_gap)
+    except (TypeError, ValueError) as exc:
+        raise InvalidParameters(
+            f"max_gap must be a positive number, got {max_gap!r}", param="max_gap"
+        ) from exc
+    if not (math.isfinite(gap) and gap > 0):
+        raise InvalidParameters(
+            f"max_gap must be a positive number, got {max_gap!r}", param="max_gap"
+        )
+    return gap
 
 
 def check_pair(deficient: Trajectory, corrective: Trajectory) -> None:
@@ -33,6 +71,14 @@ def check_pair(deficient: Trajectory, corrective: Trajectory) -> None:
         raise CorrectionError(
             f"the corrective recording needs at least 2 samples, got {corrective.n_samples}"
         )
+    for traj, what in ((deficient, "deficient"), (corrective, "corrective")):
+        peak = float(np.max(np.abs(traj.y)))
+        if peak > MAX_ABS_VALUE:
+            raise CorrectionError(
+                f"the {what} recording holds values up to {peak:.3g}, beyond ±{MAX_ABS_VALUE:g}: "
+                "positions must be joint angles in rad (or lengths in a unit that keeps them "
+                "below that)"
+            )
 
 
 @dataclass(frozen=True)
@@ -68,18 +114,26 @@ def nearest(y_d: FloatArray, points: FloatArray) -> tuple[FloatArray, NDArray[np
 def never_near_error(
     deficient: Trajectory, corrective: Trajectory, max_gap: float, what: str
 ) -> CorrectionError:
+    """The error for a corrective recording that never comes within ``max_gap`` of ``y_d``:
+    where it came closest, the limit relative to the deficient trajectory's extent, and how
+    to override the limit (``param="max_gap"``)."""
     dist, idx = nearest(deficient.y, corrective.y)
     k = int(np.argmin(dist))
+    near_t = deficient.t[min(int(idx[k]), deficient.n_samples - 1)]
+    extent = trajectory_extent(deficient.y)
+    share = f"{100 * max_gap / extent:.0f} % of" if extent > 0 else "for"
     return CorrectionError(
-        f"{what}: the corrective recording never comes within {max_gap:.3g} rad of the deficient "
-        f"trajectory (closest approach {dist[k]:.3g} rad, at t = {corrective.t[k]:.3f} s of the "
-        f"corrective recording, near t = {deficient.t[idx[k]]:.3f} s of the deficient one); lead "
-        "the arm back along the deficient motion before demonstrating the new ending"
+        f"{what}: the corrective recording never comes within {max_gap:.3g} ({share} the "
+        f"deficient trajectory's extent {extent:.3g}) of the deficient trajectory (closest "
+        f"approach {dist[k]:.3g}, at t = {corrective.t[k]:.3f} s of the corrective recording, "
+        f"near t = {near_t:.3f} s of the deficient one); lead the arm back along the deficient "
+        "motion before demonstrating the new ending, or allow a larger max_gap",
+        param="max_gap",
     )
 
 
 def suggest_mark(
-    deficient: Trajectory, corrective: Trajectory, *, max_gap: float = DEFAULT_MAX_GAP
+    deficient: Trajectory, corrective: Trajectory, *, max_gap: float | None = DEFAULT_MAX_GAP
 ) -> MarkSuggestion:
     """Suggest a separation mark: where the backward motion along ``y_d`` ends.
 
@@ -89,8 +143,10 @@ def suggest_mark(
         ``y_d``, shape (K, n_dims).
     corrective : Trajectory
         ``y_c``, shape (L, n_dims), same joints.
-    max_gap : float
-        Corrective samples farther than this (rad) from ``y_d`` are not "along" it.
+    max_gap : float, optional
+        Corrective samples farther than this from ``y_d`` (the recording's unit) are not
+        "along" it; default :func:`default_max_gap` (20 % of the deficient trajectory's
+        extent).
 
     Raises
     ------
@@ -98,6 +154,7 @@ def suggest_mark(
         If no corrective sample (except the last) comes within ``max_gap`` of ``y_d``.
     """
     check_pair(deficient, corrective)
+    max_gap = resolve_max_gap(deficient, max_gap)
     dist, idx = nearest(deficient.y, corrective.y[:-1])
     near = dist <= max_gap
     if not np.any(near):

@@ -9,7 +9,7 @@ One DMP drives ``n_dims`` joints with shared phase ``x``, gains and ``tau``. Per
     \tau \dot y &= z \\
     \tau \dot z &= \alpha_z (\beta_z (g - y) - z) + f(x) \\
     f(x) &= \frac{\sum_i \psi_i(x) w_i}{\sum_i \psi_i(x)} \; x \; s, \qquad
-        s = g - y_0 \quad\text{(the paper's scaling)} \\
+        s = g - y_0 \quad\text{(the paper's scaling; the default is in "Goal changes")} \\
     \psi_i(x) &= \exp\!\left(-\frac{(x - c_i)^2}{2 \sigma_i^2}\right) \\
     \tau \dot x &= -\alpha_x x, \qquad x(0) = 1
 
@@ -63,16 +63,48 @@ Global least squares is the default because it is far more accurate with the sam
 (measured: ~4e-4 rad vs ~3e-2 rad RMSE on a 10 s, 250 Hz joint trajectory with 50 bases; LWR
 fits every basis independently and cannot represent the overlap between neighbours).
 
-Goal equal to start (``g ≈ y0``)
---------------------------------
-A joint that returns to where it began has ``g - y0 ≈ 0``: with the paper's scaling its forcing
-term vanishes (collapsed shape) or its weights blow up. Such a joint uses a **fixed scaling**
-instead: if ``|g - y0| < scale_threshold * A`` (default ``scale_threshold = 0.1``), where ``A``
-is the joint's demonstrated amplitude ``max(y) - min(y)``, then ``s = A`` (fixed at fit time;
-``s = 1`` for a joint that does not move at all). The joint's ``scaling`` is then ``"fixed"``
-instead of ``"goal-start"``. Such a joint keeps its demonstrated shape when the goal or start
-changes (the attractor moves, the forcing term is not rescaled). ``DMP.scaling`` and
-``DMP.amplitude`` record the choice per joint.
+Goal changes: the scaling scheme (``DMP.scaling``, per joint, persisted)
+-------------------------------------------------------------------------
+The paper scales the forcing term by ``s = g - y0``. A joint whose demonstration barely moved
+but did not return exactly to its start (|g - y0| = 4 mrad over a 23 mrad range) then gets its
+forcing term multiplied by 50 when its goal moves by 0.2 rad: measured on 20 random 7-joint,
+8 s, 250 Hz demonstrations with three via points, a ±0.2 rad goal shift took the rollout up to
+1.4 rad beyond the demonstrated range + 0.5 rad (2026-12-16, this 2-core VM; the same
+demonstrations are the test ``tests/dmp/test_goal_scaling.py``). The fit therefore uses, by default
+(``scaling="hoffmann2009"``), the goal-change term of **Hoffmann, Pastor, Park and Schaal,
+"Biologically-inspired dynamical systems for movement generation: automatic real-time goal
+adaptation and obstacle avoidance", ICRA 2009** (also movement_primitives'
+``smooth_scaling``):
+
+.. math::
+
+    \tau \dot z = \alpha_z (\beta_z (g - y) - z) - \alpha_z \beta_z (g - y_0)\, x + f(x),
+    \qquad f(x) = \frac{\sum_i \psi_i(x) w_i}{\sum_i \psi_i(x)}\, x\, A
+
+with ``A`` the joint's demonstrated amplitude ``max(y) - min(y)`` fixed at fit time (it only
+normalises the weights). The forcing term is never divided by a small ``g - y0``. Why it stays
+sane: a goal change ``Δ`` changes the rollout by the response of the critically damped
+transformation system to the input ``alpha_z beta_z Δ (1 - x(t))``, which rises monotonically
+from 0 to ``alpha_z beta_z Δ``; the system's impulse response is non-negative, so the rollout
+moves by between 0 and ``Δ`` at every instant: **a goal shift of 0.2 rad moves every sample by
+at most 0.2 rad**, for any demonstration (measured: never beyond the range + 0.5 rad in the 20
+demonstrations above; the goal is reached at ``t = tau`` to 6.2e-3 rad, and a joint that returns
+to its start needs no special case). The price: the new goal is approached with a lag, to 2.5 %
+of the goal's change at ``t = tau`` and 0.25 % at ``1.5 tau`` (measured; the paper's scaling
+reaches a shifted goal at ``tau`` more closely because it rescales the whole shape).
+Reproduction is unchanged (RMSE 1.1e-4 rad there, movement_primitives 1.5e-3 rad).
+
+``scaling="paper"`` keeps the paper's scheme (below). The choice is stored per joint in
+``DMP.scaling`` (``"hoffmann2009"``, ``"goal-start"`` or ``"fixed"``), so a DMP stored with the
+paper's scaling rolls out bit-identically after this change.
+
+Goal equal to start with the paper's scaling (``g ≈ y0``)
+---------------------------------------------------------
+With ``scaling="paper"``, a joint that returns to where it began has ``g - y0 ≈ 0``: its forcing
+term would vanish (collapsed shape) or its weights blow up. Such a joint uses a **fixed
+scaling** instead: if ``|g - y0| < scale_threshold * A`` (default ``scale_threshold = 0.1``),
+``s = A`` (fixed at fit time; ``s = 1`` for a joint that does not move at all) and its
+``scaling`` is ``"fixed"``. It keeps its demonstrated shape when the goal or start changes.
 
 Rollout
 -------
@@ -113,12 +145,14 @@ from dmp_teach.dmp.parameters import (
     DEFAULT_N_BASIS,
     DEFAULT_OVERLAP,
     DEFAULT_SCALE_THRESHOLD,
+    DEFAULT_SCALING_SCHEME,
     FORMAT,
     FORMAT_VERSION,
     FORMULATION,
     MAX_N_BASIS,
     SCALINGS,
     Scaling,
+    ScalingScheme,
     jsonable,
     parameters_from_document,
     positive,
@@ -173,11 +207,14 @@ class DMP:
     alpha_z, beta_z, alpha_x : float
         Gains.
     joint_names : tuple of str, length n_dims
-    scaling : tuple of {"goal-start", "fixed"}, length n_dims
-        Forcing-term scaling per joint (see "Goal equal to start").
+    scaling : tuple of {"hoffmann2009", "goal-start", "fixed"}, length n_dims
+        Forcing-term scaling per joint (see "Goal changes" and "Goal equal to start").
     amplitude : array, shape (n_dims,)
-        The fixed scaling ``s`` of ``"fixed"`` joints (demonstrated amplitude; informative for
-        the others).
+        The fixed scaling ``s`` of ``"hoffmann2009"`` and ``"fixed"`` joints (demonstrated
+        amplitude; informative for the others).
+    y_range : array, shape (2, n_dims), optional
+        The demonstrated range per joint (row 0 the minimum, row 1 the maximum of the
+        recording), for :meth:`range_excess`; ``None`` for DMPs stored before it existed.
     fit_info : dict
         How it was fitted (method, samples, RMSE, ...); informative only.
     """
@@ -195,6 +232,7 @@ class DMP:
     scaling: tuple[Scaling, ...] = ()
     amplitude: FloatArray = field(default_factory=lambda: np.zeros(0))
     fit_info: Mapping[str, Any] = field(default_factory=dict)
+    y_range: FloatArray | None = None
 
     FORMULATION_ID: ClassVar[str] = FORMULATION
     """The id written by :meth:`to_dict` and required by :meth:`from_dict` (a subclass that
@@ -246,6 +284,7 @@ class DMP:
         scale_threshold: float = DEFAULT_SCALE_THRESHOLD,
         regularization: float = 0.0,
         compute_rmse: bool = True,
+        scaling: ScalingScheme = DEFAULT_SCALING_SCHEME,
     ) -> DMP:
         """Fit a DMP to a demonstration.
 
@@ -273,6 +312,9 @@ class DMP:
             Optional ridge term ``regularization * ||w||²`` (lstsq only, default 0).
         compute_rmse : bool
             Also roll the DMP out once to store the reproduction RMSE in ``fit_info``.
+        scaling : {"hoffmann2009", "paper"}
+            How the forcing term follows a new goal (module docstring, "Goal changes"):
+            Hoffmann et al.'s (default) or the paper's ``s = g - y0``.
 
         Returns
         -------
@@ -302,6 +344,7 @@ class DMP:
             scale_threshold=scale_threshold,
             regularization=regularization,
             compute_rmse=compute_rmse,
+            scaling=scaling,
         )
 
     @classmethod
@@ -320,6 +363,7 @@ class DMP:
         scale_threshold: float = DEFAULT_SCALE_THRESHOLD,
         regularization: float = 0.0,
         compute_rmse: bool = True,
+        scaling: ScalingScheme = DEFAULT_SCALING_SCHEME,
     ) -> DMP:
         """Fit a DMP to a :class:`Trajectory` (joint names taken from it).
 
@@ -337,6 +381,7 @@ class DMP:
             smoothing_window=smoothing_window,
             scale_threshold=scale_threshold,
             regularization=regularization,
+            scaling=scaling,
         )
         dmp = cls(**fit_fields(traj, opts))
         if compute_rmse:
@@ -369,8 +414,27 @@ class DMP:
     # ---------------------------------------------------------------- rollout
 
     def _scale(self, goal: FloatArray, y0: FloatArray) -> FloatArray:
-        fixed = np.array([m == "fixed" for m in self.scaling])
+        fixed = np.array([m != "goal-start" for m in self.scaling])
         return np.where(fixed, self.amplitude, goal - y0)
+
+    def _offset(self, goal: FloatArray, y0: FloatArray) -> FloatArray | None:
+        """``alpha_z beta_z (g - y0)`` for ``"hoffmann2009"`` joints (0 elsewhere), or None
+        when no joint has that scaling (then the rollout's arithmetic is the paper's, bit for
+        bit)."""
+        hoffmann = np.array([m == "hoffmann2009" for m in self.scaling])
+        if not np.any(hoffmann):
+            return None
+        return np.asarray(self.alpha_z * self.beta_z * (goal - y0) * hoffmann)
+
+    def drive(self, x: FloatArray, goal: FloatArray, y0: FloatArray) -> FloatArray:
+        """The input ``u(x) = alpha_z beta_z g + f(x)`` (minus ``alpha_z beta_z (g - y0) x``
+        on ``"hoffmann2009"`` joints) of the transformation system, shape (N, n_dims)."""
+        u = self.forcing(x, goal, y0)
+        u += self.alpha_z * self.beta_z * goal
+        offset = self._offset(goal, y0)
+        if offset is not None:
+            u -= np.multiply.outer(np.atleast_1d(x), offset)
+        return u
 
     def forcing(
         self, x: ArrayLike, goal: ArrayLike | None = None, y0: ArrayLike | None = None
@@ -437,8 +501,7 @@ class DMP:
         n = rollout_samples(ta if duration is None else duration, dt, self.n_dims)
         t = np.arange(n, dtype=float) * dt
         x = np.exp(-self.alpha_x * t / ta)
-        u = self.forcing(x, g, s0)
-        u += self.alpha_z * self.beta_z * g
+        u = self.drive(x, g, s0)
         _, b0, b1 = discretisation(dt / ta, self.alpha_z, self.beta_z)
         q = np.empty((n, 2, self.n_dims))
         q[0, 0] = s0
@@ -536,6 +599,7 @@ class DMP:
             "scaling": list(self.scaling),
             "amplitude": self.amplitude.tolist(),
             "fit": jsonable(self.fit_info),
+            **({} if self.y_range is None else {"y_range": self.y_range.tolist()}),
         }
 
     @classmethod
@@ -601,4 +665,5 @@ _CONSTRUCTOR_FIELDS = (
     "scaling",
     "amplitude",
     "fit_info",
+    "y_range",
 )

@@ -67,8 +67,12 @@ MAX_ABS_POSITION = 1e6
 MAX_ABS_WEIGHT = 1e100
 """Largest accepted ``|weights|``."""
 
-Scaling = Literal["goal-start", "fixed"]
-SCALINGS: tuple[Scaling, ...] = ("goal-start", "fixed")
+Scaling = Literal["goal-start", "fixed", "hoffmann2009"]
+SCALINGS: tuple[Scaling, ...] = ("goal-start", "fixed", "hoffmann2009")
+ScalingScheme = Literal["hoffmann2009", "paper"]
+SCALING_SCHEMES: tuple[ScalingScheme, ...] = ("hoffmann2009", "paper")
+DEFAULT_SCALING_SCHEME: ScalingScheme = "hoffmann2009"
+"""What ``fit`` uses unless told: see "Goal changes" in :mod:`dmp_teach.dmp.model`."""
 
 _GAIN_RANGES = {"alpha_z": GAIN_RANGE, "beta_z": GAIN_RANGE, "alpha_x": ALPHA_X_RANGE}
 
@@ -207,7 +211,8 @@ def _scaling(
     scaling = tuple(value) if value else ("goal-start",) * n_dims
     if len(scaling) != n_dims or any(m not in SCALINGS for m in scaling):
         raise InvalidParameters(
-            f"scaling must be {n_dims} entries of 'goal-start' or 'fixed', got {list(scaling)}",
+            f"scaling must be {n_dims} entries of 'goal-start', 'fixed' or 'hoffmann2009', "
+            f"got {list(scaling)}",
             param="scaling",
         )
     amp = np.array(amplitude, dtype=float) if amplitude is not None else np.zeros(0)
@@ -218,12 +223,33 @@ def _scaling(
     if np.any(amp < 0):
         raise InvalidParameters("amplitude must be >= 0", param="amplitude")
     for i, m in enumerate(scaling):
-        if m == "fixed" and not amp[i] > 0:
+        if m in ("fixed", "hoffmann2009") and not amp[i] > 0:
             raise InvalidParameters(
-                f"amplitude of fixed-scaling joint {names[i]} must be positive, got {amp[i]}",
+                f"amplitude of {m}-scaling joint {names[i]} must be positive, got {amp[i]}",
                 param="amplitude",
             )
     return scaling, amp  # type: ignore[return-value]
+
+
+def _y_range(value: Any, n_dims: int) -> FloatArray | None:
+    if value is None:
+        return None
+    try:
+        r = np.array(value, dtype=float)
+    except (TypeError, ValueError, OverflowError) as exc:
+        raise InvalidParameters("y_range must be numbers", param="y_range") from exc
+    if r.shape != (2, n_dims):
+        raise InvalidParameters(
+            f"y_range must have shape (2, {n_dims}) (minimum and maximum per joint), got {r.shape}",
+            param="y_range",
+        )
+    if not np.all(np.isfinite(r)) or np.any(np.abs(r) > MAX_ABS_POSITION):
+        raise InvalidParameters(
+            f"y_range must be finite and within ±{MAX_ABS_POSITION:g}", param="y_range"
+        )
+    if np.any(r[0] > r[1]):
+        raise InvalidParameters("y_range: a minimum is above its maximum", param="y_range")
+    return r
 
 
 def validate_parameters(fields: Mapping[str, Any]) -> dict[str, Any]:
@@ -235,7 +261,7 @@ def validate_parameters(fields: Mapping[str, Any]) -> dict[str, Any]:
         ``tau``, ``goal``, ``y0`` (n_dims,), ``weights`` (n_dims, n_basis), ``centers``,
         ``widths`` (n_basis,), ``alpha_z``, ``beta_z``, ``alpha_x``, and optionally
         ``joint_names``, ``scaling``, ``amplitude`` (defaults: ``q1…``, all ``"goal-start"``,
-        ones).
+        ones) and ``y_range`` (2, n_dims) (default None).
 
     Returns
     -------
@@ -257,7 +283,9 @@ def validate_parameters(fields: Mapping[str, Any]) -> dict[str, Any]:
         raise InvalidParameters("widths must be positive", param="widths")
     names = _joint_names(fields.get("joint_names") or (), n_dims)
     scaling, amp = _scaling(fields.get("scaling") or (), fields.get("amplitude"), n_dims, names)
+    y_range = _y_range(fields.get("y_range"), n_dims)
     return {
+        "y_range": y_range,
         "tau": validate_tau(fields["tau"]),
         "goal": validate_vector(fields["goal"], n_dims, "goal"),
         "y0": validate_vector(fields["y0"], n_dims, "y0"),
@@ -338,7 +366,9 @@ def parameters_from_document(d: Mapping[str, Any], formulation: str) -> dict[str
         if not isinstance(d[name], list | tuple):
             raise InvalidParameters(f"field {name!r} must be a list", param=name)
     try:
-        fields = validate_parameters({name: d[name] for name in _DOCUMENT_FIELDS})
+        fields = validate_parameters(
+            {name: d[name] for name in _DOCUMENT_FIELDS} | {"y_range": d.get("y_range")}
+        )
     except InvalidParameters as exc:
         text, name = str(exc), str(exc.param)
         text = text[len(name) :] if text.startswith(name + " ") else f": {text}"

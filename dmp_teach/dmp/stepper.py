@@ -56,6 +56,7 @@ class DMPStepper:
             raise InvalidParameters(f"alpha_e must be >= 0, got {alpha_e!r}", param="alpha_e")
         self.alpha_e = float(alpha_e)
         self._scale = dmp._scale(self.goal, y0_arr)
+        self._offset = dmp._offset(self.goal, y0_arr)
         self._ab = dmp.alpha_z * dmp.beta_z
         self._phi, self._b0, self._b1 = discretisation(self.dt / self.tau, dmp.alpha_z, dmp.beta_z)
         self.reset()
@@ -73,7 +74,10 @@ class DMPStepper:
 
     def _input(self, x: float) -> FloatArray:
         phi = basis_matrix(np.array([x]), self.dmp.centers, self.dmp.widths)[0]
-        return np.asarray((self.dmp.weights @ phi) * self._scale + self._ab * self.goal)
+        u = (self.dmp.weights @ phi) * self._scale + self._ab * self.goal
+        if self._offset is not None:
+            u -= x * self._offset
+        return np.asarray(u)
 
     @property
     def y(self) -> FloatArray:

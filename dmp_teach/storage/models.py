@@ -182,9 +182,10 @@ class DmpParameters(_Record):
     centers: Vector
     widths: Vector
     weights: Matrix
-    scaling: tuple[Literal["goal-start", "fixed"], ...]
+    scaling: tuple[Literal["goal-start", "fixed", "hoffmann2009"], ...]
     amplitude: Vector
     fit: dict[str, Any] = Field(default_factory=dict)
+    y_range: Matrix | None = None
 
     #: Fields held as arrays (stored as npy bytes in the library, in this order).
     ARRAY_FIELDS: ClassVar[tuple[str, ...]] = (
@@ -229,8 +230,14 @@ class DmpParameters(_Record):
         return int(self.weights.shape[1])
 
     def to_dmp_dict(self) -> dict[str, Any]:
-        """The DMP JSON document (JSON-able; what ``DMP.from_dict`` reads)."""
-        return self.model_dump(mode="json")
+        """The DMP JSON document (JSON-able; what ``DMP.from_dict`` reads).
+
+        ``y_range`` is left out when absent (DMPs fitted before it existed keep their exact
+        document and content hash)."""
+        doc = self.model_dump(mode="json")
+        if doc.get("y_range") is None:
+            doc.pop("y_range", None)
+        return doc
 
     def content_hash(self) -> str:
         """SHA-256 of the canonical JSON document: equal parameters give equal hashes."""

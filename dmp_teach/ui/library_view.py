@@ -122,6 +122,35 @@ def edit_info(library: Any, dmp_id: int) -> tuple[str, float, list[float]]:
     )
 
 
+def edit_dmp(library: Any, dmp_id: int) -> Any:
+    """The DMP of record ``dmp_id`` (for the editor's preview of the new rollout)."""
+    return library.get_dmp(int(dmp_id)).to_dmp()
+
+
+def preview_edit(dmp: Any, tau: float, goal: list[float]) -> tuple[str, bool]:
+    """The new rollout of ``dmp`` with ``tau`` and ``goal``, in words, and whether it leaves
+    the demonstrated range (:func:`dmp_teach.dmp.range_excess`; then the text warns)."""
+    from dmp_teach.dmp import range_excess
+    from dmp_teach.errors import DmpTeachError
+
+    try:
+        ro = dmp.rollout(dt=0.01, goal=goal, tau=tau)
+        excess = range_excess(dmp, ro)
+    except DmpTeachError as exc:
+        return f"no preview: {exc}", True
+    except AttributeError:  # a formulation without a demonstrated range
+        return "", False
+    span = " ".join(
+        f"{n} [{lo:+.2f}, {hi:+.2f}]"
+        for n, lo, hi in zip(dmp.joint_names, ro.y.min(axis=0), ro.y.max(axis=0), strict=True)
+    )
+    lines = [f"new rollout ({ro.duration:.2f} s), rad: {span}"]
+    lines += ["WARNING: " + e.describe() for e in excess]
+    if not excess:
+        lines.append("stays within the demonstrated range")
+    return "\n".join(lines), bool(excess)
+
+
 def new_version(library: Any, dmp_id: int, tau: float, goal: list[float]) -> int:
     """Save a new version of DMP ``dmp_id`` with ``tau`` and ``goal``; returns its id."""
     record = library.derive_dmp(int(dmp_id), goal=goal, tau=float(tau), origin="manual_edit")

@@ -420,11 +420,14 @@ class EditParamsScreen(ModalScreen[tuple[float, list[float]] | None]):
 
     BINDINGS: ClassVar[list[BindingType]] = [Binding("escape", "cancel", "Cancel")]
 
-    def __init__(self, dmp_label: str, tau: float, goal: list[float]) -> None:
+    def __init__(
+        self, dmp_label: str, tau: float, goal: list[float], dmp: object | None = None
+    ) -> None:
         super().__init__()
         self._label = dmp_label
         self._tau = tau
         self._goal = goal
+        self._dmp = dmp  # for the preview of the new rollout (range warning)
 
     def compose(self) -> ComposeResult:
         with Vertical(id="edit-box"):
@@ -434,9 +437,34 @@ class EditParamsScreen(ModalScreen[tuple[float, list[float]] | None]):
             yield Label("goal (rad, comma-separated, one per joint)")
             yield Input(", ".join(f"{g:.4f}" for g in self._goal), id="goal")
             yield Label("", id="edit-error")
+            yield Label("", id="edit-preview")
             with Horizontal(id="edit-buttons"):
                 yield Button("Save new version", variant="primary", id="save")
                 yield Button("Cancel", id="cancel")
+
+    def on_mount(self) -> None:
+        self._preview()
+
+    def on_input_changed(self, _: Input.Changed) -> None:
+        self._preview()
+
+    def _preview(self) -> None:
+        """Show the edited DMP's new rollout and warn when it leaves the demonstrated range."""
+        from dmp_teach.ui import library_view
+
+        if self._dmp is None:
+            return
+        try:
+            tau = float(self.query_one("#tau", Input).value)
+            goal = [float(v) for v in self.query_one("#goal", Input).value.split(",") if v.strip()]
+        except ValueError:
+            return
+        if len(goal) != len(self._goal) or not tau > 0:
+            return
+        text, warn = library_view.preview_edit(self._dmp, tau, goal)
+        preview = self.query_one("#edit-preview", Label)
+        preview.update(text)
+        preview.set_class(warn, "warning")
 
     def on_input_submitted(self, _: Input.Submitted) -> None:
         self._save()
@@ -582,9 +610,9 @@ class LibraryScreen(Screen[None]):
         if dmp_id is None:
             return
 
-        def open_editor(info: tuple[str, float, list[float]]) -> None:
-            label, tau, goal = info
-            self.app.push_screen(EditParamsScreen(label, tau, goal), saved)
+        def open_editor(info: tuple[str, float, list[float], object]) -> None:
+            label, tau, goal, dmp = info
+            self.app.push_screen(EditParamsScreen(label, tau, goal, dmp), saved)
 
         def saved(result: tuple[float, list[float]] | None) -> None:
             if result is None:
@@ -597,7 +625,11 @@ class LibraryScreen(Screen[None]):
             )
 
         self.teach_app.library_call(
-            lambda library: library_view.edit_info(library, dmp_id), open_editor
+            lambda library: (
+                *library_view.edit_info(library, dmp_id),
+                library_view.edit_dmp(library, dmp_id),
+            ),
+            open_editor,
         )
 
     def _edited(self, new_id: int) -> None:

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import pytest
 from hypothesis import given, settings
@@ -50,7 +52,8 @@ def test_direct_qp_equals_dense_kkt_and_meets_constraints(lam: float) -> None:
 
 def test_osqp_agrees_with_direct_when_limits_inactive() -> None:
     deficient, corrective, mark, _ = scenario_a_pair()
-    direct = correct(deficient, corrective, mark)
+    # the limit-enforcing solvers work over the whole retained part: compare that QP
+    direct = correct(deficient, corrective, mark, blend=math.inf)
     lo = np.min(direct.y_m, axis=0) - 0.5
     hi = np.max(direct.y_m, axis=0) + 0.5
     via_osqp = correct(
@@ -60,6 +63,7 @@ def test_osqp_agrees_with_direct_when_limits_inactive() -> None:
         position_limits=(lo, hi),
         velocity_limits=np.full(7, 50.0),
         solver="osqp",
+        blend=math.inf,
     )
     assert via_osqp.solver == "osqp"
     np.testing.assert_allclose(via_osqp.y_m, direct.y_m, rtol=0, atol=1e-9)

@@ -206,6 +206,9 @@ def test_negative_first_values_are_values(
     save.write_text(json.dumps(DMP.fit_trajectory(smooth_demo(n_dims=2)).to_dict()))
     out = tmp_path / "r.csv"
     argv = ["rollout", str(save), "-o", str(out), "--goal", "-0.5,0.2", "--start", "-.1,-1e-2"]
+    # 1.5 tau: with the default (Hoffmann et al.) scaling a goal change of 1 rad is reached to
+    # 2.5 % at t = tau and to 0.25 % at 1.5 tau (dmp_teach.dmp.model, "Goal changes")
+    argv += ["--duration", "15"]
     assert main(argv) == 0
     rows = out.read_text().splitlines()
     start = np.array([float(v) for v in rows[1].split(",")[1:]])

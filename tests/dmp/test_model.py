@@ -75,7 +75,8 @@ def test_noisy_fit_is_accurate(noisy_demo: Trajectory) -> None:
 
 
 def test_changed_goal_is_reached_without_large_overshoot(demo: Trajectory) -> None:
-    dmp = DMP.fit_trajectory(demo)
+    # the paper's scaling scales the shape with g - y0 (the default: test_goal_scaling.py)
+    dmp = DMP.fit_trajectory(demo, scaling="paper")
     for delta in (0.3, -0.2):
         goal = dmp.goal + delta
         ro = dmp.rollout(goal=goal, duration=1.5 * dmp.tau)
@@ -116,7 +117,7 @@ def test_goal_equal_to_start_joint_keeps_its_shape() -> None:
     s = t / t[-1]
     bump = 0.6 * np.sin(np.pi * s) ** 2  # leaves and comes back: g == y0
     ramp = 0.5 * (10 * s**3 - 15 * s**4 + 6 * s**5)
-    dmp = DMP.fit(t, np.column_stack([bump, ramp]), joint_names=["back", "ramp"])
+    dmp = DMP.fit(t, np.column_stack([bump, ramp]), joint_names=["back", "ramp"], scaling="paper")
     assert dmp.scaling == ("fixed", "goal-start")
     assert dmp.amplitude[0] == pytest.approx(0.6, rel=1e-3)
     ro = dmp.rollout(dt=0.004)
@@ -127,8 +128,11 @@ def test_goal_equal_to_start_joint_keeps_its_shape() -> None:
     assert ro2.y[:, 0].max() > 0.5
     assert ro2.y[-1, 0] == pytest.approx(0.1, abs=2e-3)
     # a joint that never moves: finite, stays put
-    flat = DMP.fit(t, np.column_stack([np.full_like(t, 0.3), ramp]))
+    flat = DMP.fit(t, np.column_stack([np.full_like(t, 0.3), ramp]), scaling="paper")
     assert flat.scaling[0] == "fixed"
+    np.testing.assert_allclose(flat.rollout().y[:, 0], 0.3, atol=1e-9)
+    flat = DMP.fit(t, np.column_stack([np.full_like(t, 0.3), ramp]))  # the default scaling
+    assert flat.amplitude[0] == 1.0
     np.testing.assert_allclose(flat.rollout().y[:, 0], 0.3, atol=1e-9)
 
 

@@ -26,13 +26,26 @@ def _demo(seed: int = 0, n_dims: int = 7, n: int = 1500) -> tuple[np.ndarray, np
 @pytest.fixture(scope="module")
 def fitted() -> DMP:
     t, y = _demo()
-    return DMP.fit(t, y, n_basis=40, joint_names=[f"joint{i}" for i in range(1, 8)])
+    # the paper's scaling (so a "fixed" joint is covered); the default scheme: test below
+    return DMP.fit(
+        t, y, n_basis=40, joint_names=[f"joint{i}" for i in range(1, 8)], scaling="paper"
+    )
 
 
 def test_parameters_model_accepts_exactly_to_dict(fitted: DMP) -> None:
     assert FORMAT_VERSION == 1  # bump DmpParameters.version together with the engine's
     doc = fitted.to_dict()
     assert "fixed" in doc["scaling"]
+    params = validate_record(DmpParameters, doc, "fit output")
+    assert params.to_dmp_dict() == json.loads(json.dumps(doc))
+    assert set(DmpParameters.model_fields) == set(doc)
+
+
+def test_parameters_model_accepts_the_default_scaling_and_y_range(fitted: DMP) -> None:
+    demo = fitted.rollout(dt=0.004)
+    dmp = DMP.fit_trajectory(demo)  # Hoffmann et al.'s scaling, y_range persisted
+    doc = dmp.to_dict()
+    assert set(doc["scaling"]) == {"hoffmann2009"} and "y_range" in doc
     params = validate_record(DmpParameters, doc, "fit output")
     assert params.to_dmp_dict() == json.loads(json.dumps(doc))
     assert set(DmpParameters.model_fields) == set(doc)

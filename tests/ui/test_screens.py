@@ -64,6 +64,15 @@ async def test_library_edit_goal_tau_makes_a_new_version_and_select(
         await pilot.pause(0.1)
         assert "goal needs 7 values" in str(app.screen.query_one("#edit-error").render())
         goal_input.value = ", ".join(f"{g:.6f}" for g in goal)
+        await pilot.pause(0.1)
+        preview = str(app.screen.query_one("#edit-preview").render())
+        assert preview.startswith("new rollout (3.50 s)")  # the edited DMP's rollout is shown
+        far = goal.copy()
+        far[0] += 2.0  # far beyond what was demonstrated: a warning, before saving
+        goal_input.value = ", ".join(f"{g:.6f}" for g in far)
+        await pilot.pause(0.1)
+        assert "WARNING: " in str(app.screen.query_one("#edit-preview").render())
+        goal_input.value = ", ".join(f"{g:.6f}" for g in goal)
         await pilot.click("#save")
         await until(pilot, lambda: len(library.list_dmps()) == 2, what="the new version")
         new = library.list_dmps()[1]
