@@ -172,3 +172,27 @@ def test_fsutil_is_a_leaf() -> None:
         [sys.executable, "-c", code], capture_output=True, text=True, timeout=60, check=True
     )
     assert proc.stdout.strip() == "['dmp_teach', 'dmp_teach.errors', 'dmp_teach.fsutil']"
+
+
+def test_session_figures_and_pictures_go_through_fsutil(tmp_path: Path) -> None:
+    import numpy as np
+
+    from dmp_teach.dmp import Trajectory
+    from dmp_teach.sim.render import save_png
+    from dmp_teach.workflow.plots import plot_joints
+
+    victim = tmp_path / "victim.png"
+    victim.write_bytes(b"keep")
+    link = tmp_path / "joints.png"
+    link.symlink_to(victim)
+    t = np.linspace(0.0, 1.0, 50)
+    traj = Trajectory(t, np.c_[t, t * t])
+    with pytest.raises(OutputNotWritable, match="symbolic link"):
+        plot_joints(link, traj)
+    with pytest.raises(OutputNotWritable, match="symbolic link"):
+        save_png(np.zeros((4, 4, 3), dtype=np.uint8), link)
+    assert victim.read_bytes() == b"keep"
+    out = plot_joints(tmp_path / "fig.png", traj)
+    assert out.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and _leftovers(tmp_path) == []
+    png = save_png(np.zeros((4, 4, 3), dtype=np.uint8), tmp_path / "cell.png")
+    assert png.read_bytes()[:4] == b"\x89PNG"

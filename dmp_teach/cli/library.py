@@ -30,6 +30,7 @@ from typing import Any
 
 from dmp_teach.cli.common import (
     DB_ENV_VAR,
+    accept_negative_values,
     add_db_option,
     add_force_option,
     add_recording_options,
@@ -88,6 +89,7 @@ def register(sub: argparse._SubParsersAction, root: argparse.ArgumentParser) -> 
     p.add_argument("--tau", metavar="S", type=str, help="new duration tau in seconds")
     p.add_argument("--name", help="name of the new version (default: the same name)")
     p.add_argument("--note", help="operator note of the new version")
+    accept_negative_values(p)  # --goal -0.5,0.2
     p.set_defaults(func=cmd_set)
 
     p = command("history", "the lineage of a DMP back to its first demonstration")

@@ -215,6 +215,14 @@ def test_negative_first_values_are_values(
     assert np.allclose(start, [-0.1, -0.01], atol=1e-12)
     goal = np.array([float(v) for v in rows[-1].split(",")[1:]])
     assert np.allclose(goal, [-0.5, 0.2], atol=1e-2)
+    demo = tmp_path / "demo.csv"
+    write_csv(demo, smooth_demo(n_dims=2))
+    db = str(tmp_path / "lib.db")
+    assert main(["fit", str(demo), "-o", str(tmp_path / "f.json"), "--db", db, "--save"]) == 0
+    assert main(["library", "set", "1", "--db", db, "--goal", "-0.5,0.2", "--json"]) == 0
+    capsys.readouterr()
+    assert main(["library", "show", "2", "--db", db, "--json"]) == 0
+    assert json.loads(capsys.readouterr().out)["parameters"]["goal"] == [-0.5, 0.2]
 
 
 def test_rollout_length_messages(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
