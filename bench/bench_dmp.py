@@ -3,10 +3,11 @@
 One 7-joint, 10 s, 250 Hz demonstration (smooth, rest to rest, plus 1e-4 rad noise) for both
 libraries, 50 basis functions per joint for both; RMSE is against the noise-free motion.
 ``movement_primitives.dmp.DMP``: ``imitate`` (fit), ``configure`` + ``open_loop`` (rollout),
-``step`` (one 250 Hz tick). Ours: ``DMP.fit(t, y, compute_rmse=False)``, ``rollout``,
-``DMPStepper.step``. Times are the best of several runs, ours and the peer interleaved in the
-same process. The correction rows use a Scenario-A-like pair with ``M = 2000`` retained
-deficient samples x 7 joints.
+``step`` (one 250 Hz tick). Ours: ``DMP.fit(t, y)`` with its defaults (what a user calls; the
+reproduction RMSE in ``fit_info`` is computed on first read, so a second row times the fit
+plus reading it), ``rollout``, ``DMPStepper.step``. Times are the best of several runs, ours
+and the peer interleaved in the same process. The correction rows use a Scenario-A-like pair
+with ``M = 2000`` retained deficient samples x 7 joints.
 """
 
 from __future__ import annotations
@@ -68,7 +69,10 @@ def run(quick: bool) -> list[Row]:
     t, y, clean = demonstration()
 
     def fit_ours() -> DMP:
-        return DMP.fit(t, y, n_basis=N_BASIS, compute_rmse=False)
+        return DMP.fit(t, y)  # the defaults (50 bases)
+
+    def fit_ours_rmse() -> float:
+        return float(DMP.fit(t, y).fit_info["rmse"])
 
     def make_peer() -> PeerDMP:
         return PeerDMP(n_dims=7, execution_time=10.0, dt=0.004, n_weights_per_dim=N_BASIS)
@@ -80,6 +84,7 @@ def run(quick: bool) -> list[Row]:
 
     t_fit_ours = best_time(fit_ours, repeat)
     t_fit_peer = best_time(fit_peer, repeat)
+    t_fit_rmse = best_time(fit_ours_rmse, repeat)
     ours = fit_ours()
     fit_peer()
     peer.configure(start_y=y[0], goal_y=y[-1])
@@ -118,6 +123,8 @@ def run(quick: bool) -> list[Row]:
     assert res.cut_index == 2000, res.cut_index
     y_dr, y_end, dy_end, lam = res.y_dr, res.y_cr[0], res.y_cr[1] - res.y_cr[0], res.lam
     t_qp = best_time(lambda: smooth_junction(y_dr, y_end, dy_end, lam), repeat * 3)
+    window = round(res.blend / deficient.sample_period)  # what correct() solves by default
+    t_qp_w = best_time(lambda: smooth_junction(y_dr, y_end, dy_end, lam, window), repeat * 3)
 
     def whole() -> float:
         t0 = time.perf_counter()
@@ -163,6 +170,14 @@ def run(quick: bool) -> list[Row]:
             t_fit_peer / t_fit_ours >= 5.0,
         ),
         Row(
+            "dmp fit + reading its reproduction RMSE (one rollout)",
+            "ms",
+            t_fit_rmse * ms,
+            t_fit_peer * ms,
+            peer_name,
+            t_fit_peer / t_fit_rmse,
+        ),
+        Row(
             "dmp reproduction RMSE vs noise-free motion",
             "rad",
             rmse_ours,
@@ -193,7 +208,14 @@ def run(quick: bool) -> list[Row]:
             t_step_ours < 4e-3,
         ),
         Row(
-            "correction QP, direct (M=2000 x 7)",
+            "correction QP, direct, default 0.4 s window (100 x 7 free)",
+            "ms",
+            t_qp_w * ms,
+            target="< 1 ms",
+            passed=t_qp_w < 1e-3,
+        ),
+        Row(
+            "correction QP, direct, whole part (M=2000 x 7)",
             "ms",
             t_qp * ms,
             target="< 1 ms",

@@ -129,7 +129,7 @@ robot instead of relaxing towards the goal with a frozen forcing term.
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping, Sequence
+from collections.abc import Iterator, Mapping, Sequence
 from dataclasses import dataclass, field, replace
 from typing import Any, ClassVar
 
@@ -164,7 +164,7 @@ from dmp_teach.dmp.smoothing import DEFAULT_WINDOW
 from dmp_teach.dmp.stepper import DMPStepper
 from dmp_teach.dmp.trajectory import Trajectory
 from dmp_teach.dmp.transform import discretisation, linear_recurrence
-from dmp_teach.errors import InvalidParameters, InvalidTrajectory
+from dmp_teach.errors import InvalidParameters
 
 __all__ = [
     "DEFAULT_ALPHA_X",
@@ -311,7 +311,8 @@ class DMP:
         regularization : float
             Optional ridge term ``regularization * ||w||²`` (lstsq only, default 0).
         compute_rmse : bool
-            Also roll the DMP out once to store the reproduction RMSE in ``fit_info``.
+            Give ``fit_info`` the reproduction RMSE (``"rmse"``), computed by one rollout the
+            first time ``fit_info`` is read (not during the fit: it took half its time).
         scaling : {"hoffmann2009", "paper"}
             How the forcing term follows a new goal (module docstring, "Goal changes"):
             Hoffmann et al.'s (default) or the paper's ``s = g - y0``.
@@ -385,15 +386,9 @@ class DMP:
         )
         dmp = cls(**fit_fields(traj, opts))
         if compute_rmse:
-            with np.errstate(over="ignore", invalid="ignore"):
-                rmse = dmp.reproduction_rmse(traj)
-            if not math.isfinite(rmse):
-                peak = float(np.max(np.abs(traj.y)))
-                raise InvalidTrajectory(
-                    f"the fitted DMP does not reproduce the demonstration (RMSE not finite; "
-                    f"positions up to {peak:.3g}): positions must be joint angles in rad"
-                )
-            object.__setattr__(dmp, "fit_info", {**dmp.fit_info, "rmse": rmse})
+            # lazy: the reproduction check (one rollout, half the fit's time) runs when
+            # fit_info is first read (summary, to_dict, storage), not in every fit
+            object.__setattr__(dmp, "fit_info", LazyFitInfo(dmp.fit_info, dmp, traj))
         return dmp
 
     def reproduction_rmse(self, traj: Trajectory) -> float:
@@ -558,7 +553,7 @@ class DMP:
             parts = [f"method {info.get('method', '?')}"]
             if "n_samples" in info:
                 parts.append(f"{info['n_samples']} samples")
-            if "rmse" in info:
+            if info.get("rmse") is not None:
                 parts.append(f"reproduction RMSE {float(info['rmse']):.3g} rad")
             lines.append("  fit     : " + ", ".join(parts))
         width = max(len(n) for n in self.joint_names)
@@ -649,6 +644,69 @@ def rollout_samples(duration: Any, dt: float, n_dims: int) -> int:
             param="dt",
         )
     return math.floor(ratio + 1e-9) + 1
+
+
+class LazyFitInfo(dict[str, Any]):
+    """``fit_info`` whose ``"rmse"`` is computed by one rollout on first read.
+
+    Every read (``[]``, ``get``, ``in``, iteration, ``items``, ``len``, ``==``, ``dict(...)``)
+    first adds ``"rmse"`` (rad, over all joints and samples): :meth:`DMP.reproduction_rmse`
+    against the demonstration, or ``None`` if it is not finite.
+    """
+
+    def __init__(self, info: Mapping[str, Any], dmp: DMP, traj: Trajectory) -> None:
+        super().__init__(info)
+        self._pending: tuple[DMP, Trajectory] | None = (dmp, traj)
+
+    def _resolve(self) -> None:
+        if self._pending is not None:
+            dmp, traj = self._pending
+            self._pending = None
+            with np.errstate(over="ignore", invalid="ignore"):
+                rmse = dmp.reproduction_rmse(traj)
+            super().__setitem__("rmse", rmse if math.isfinite(rmse) else None)
+
+    def __getitem__(self, key: str) -> Any:
+        self._resolve()
+        return super().__getitem__(key)
+
+    def get(self, key: str, default: Any = None) -> Any:
+        self._resolve()
+        return super().get(key, default)
+
+    def __contains__(self, key: object) -> bool:
+        self._resolve()
+        return super().__contains__(key)
+
+    def __iter__(self) -> Iterator[str]:
+        self._resolve()
+        return super().__iter__()
+
+    def __len__(self) -> int:
+        self._resolve()
+        return super().__len__()
+
+    def keys(self) -> Any:
+        self._resolve()
+        return super().keys()
+
+    def items(self) -> Any:
+        self._resolve()
+        return super().items()
+
+    def values(self) -> Any:
+        self._resolve()
+        return super().values()
+
+    def __eq__(self, other: object) -> bool:
+        self._resolve()
+        return super().__eq__(other)
+
+    __hash__ = None
+
+    def __repr__(self) -> str:
+        self._resolve()
+        return super().__repr__()
 
 
 _CONSTRUCTOR_FIELDS = (

@@ -17,11 +17,19 @@ with ``ẏ`` from the cubic Savitzky–Golay differentiator of :mod:`dmp_teach.d
 **0.3 s** window (:data:`REST_WINDOW`; -3 dB near 4 Hz at 250 Hz). That window is longer than the
 fitting's 0.1 s on purpose: it removes the physiological tremor of a hand holding the arm
 (8–12 Hz), which would otherwise read as motion. A sample is *moving* when
-``v_k > speed_threshold`` (default :data:`REST_SPEED` = 0.05 rad/s ≈ 3°/s; a hand at rest with
-tremor and slow drift measures ≤ 0.03 rad/s on the simulated arm, a taught motion peaks at
-0.5–1 rad/s). With ``k0`` the first and ``k1`` the last moving sample, the kept samples are those
-with ``t[k0] - margin <= t <= t[k1] + margin`` (default :data:`REST_MARGIN` = 0.2 s of rest kept
-at each end, so the motion still starts and ends at rest as a DMP needs).
+``v_k > speed_threshold`` (default :data:`REST_SPEED` = 0.05 rad/s ≈ 3°/s; a taught motion
+peaks at 0.5–1 rad/s) **and** the arm does not stay confined around it: the range
+``max_j (max - min)`` of the positions over the centred :data:`RANGE_WINDOW` = 1.0 s exceeds
+``range_threshold`` (default :data:`REST_RANGE` = 0.04 rad ≈ 2.3°). Speed alone does not
+recognise a *held* arm: a hand holding the simulated arm still sways it at ~1 Hz, which reads as
+0.03–0.09 rad/s of smoothed joint speed (measured over 6 s holds after the corrective
+demonstration, Scenario A seed 3 and B seed 8, 2026-12-16, this VM) — at the speed threshold —
+while the positions stay within 16–24 mrad. A taught motion leaves such a ball: over 1 s around
+any sample where a minimum-jerk motion of 0.1 rad or more is faster than 0.05 rad/s it covers
+more than 0.04 rad. (So a whole motion smaller than 0.04 rad counts as rest: below what a hand
+holding the arm can show.) With ``k0`` the first and ``k1`` the last moving sample, the kept
+samples are those with ``t[k0] - margin <= t <= t[k1] + margin`` (default :data:`REST_MARGIN` =
+0.2 s of rest kept at each end, so the motion still starts and ends at rest as a DMP needs).
 
 Guarantees: only the leading and trailing rest is removed — everything from the first to the
 last moving sample (pauses in the middle included) is kept unchanged; timestamps are kept (not
@@ -35,6 +43,7 @@ from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import NDArray
+from scipy.ndimage import maximum_filter1d, minimum_filter1d
 
 from dmp_teach.dmp.smoothing import smooth_derivatives
 from dmp_teach.dmp.trajectory import Trajectory
@@ -48,6 +57,10 @@ REST_MARGIN = 0.2
 """Default rest kept at each end (s)."""
 REST_WINDOW = 0.3
 """Savitzky–Golay window (s) of the speed used to detect the rest."""
+REST_RANGE = 0.04
+"""Default range (rad) the positions must exceed over :data:`RANGE_WINDOW` to be moving."""
+RANGE_WINDOW = 1.0
+"""Centred window (s) of that range."""
 MIN_KEEP = 10
 """Fewest samples :func:`trim_rest` returns (unless the input has fewer)."""
 
@@ -111,10 +124,23 @@ def joint_speed(traj: Trajectory, window: float = REST_WINDOW) -> FloatArray:
     return np.asarray(speed, dtype=float)
 
 
+def window_range(traj: Trajectory, window: float = RANGE_WINDOW) -> FloatArray:
+    """``max_j (max - min)`` of ``y`` over the centred window of ``window`` s at every
+    sample, shape (N,) (the window in samples from the median period; clipped at the ends)."""
+    n = traj.n_samples
+    if n < 2 or window <= 0:
+        return np.zeros(n)
+    w = max(round(window / traj.sample_period), 1) | 1  # odd
+    hi = maximum_filter1d(traj.y, size=w, axis=0, mode="nearest")
+    lo = minimum_filter1d(traj.y, size=w, axis=0, mode="nearest")
+    return np.asarray(np.max(hi - lo, axis=1), dtype=float)
+
+
 def trim_rest(
     traj: Trajectory,
     *,
     speed_threshold: float = REST_SPEED,
+    range_threshold: float = REST_RANGE,
     margin: float = REST_MARGIN,
     window: float = REST_WINDOW,
     start: bool = True,
@@ -128,7 +154,10 @@ def trim_rest(
     traj : Trajectory
         The recording: ``t`` (N,), ``y`` (N, n_dims) in rad.
     speed_threshold : float
-        Joint speed (rad/s, after smoothing over ``window``) above which a sample is moving.
+        Joint speed (rad/s, after smoothing over ``window``) above which a sample is moving...
+    range_threshold : float
+        ... when the positions also span more than this (rad) over the centred
+        :data:`RANGE_WINDOW` (0 disables this test).
     margin : float
         Seconds of rest kept before the first and after the last moving sample (>= 0).
     window : float
@@ -152,6 +181,8 @@ def trim_rest(
     """
     if not (np.isfinite(speed_threshold) and speed_threshold >= 0):
         raise InvalidParameters(f"speed_threshold must be >= 0 rad/s, got {speed_threshold!r}")
+    if not (np.isfinite(range_threshold) and range_threshold >= 0):
+        raise InvalidParameters(f"range_threshold must be >= 0 rad, got {range_threshold!r}")
     if not (np.isfinite(margin) and margin >= 0):
         raise InvalidParameters(f"margin must be >= 0 seconds, got {margin!r}")
     if int(min_samples) < 2:
@@ -162,7 +193,10 @@ def trim_rest(
         return traj, RestTrim(0, n, n, 0.0, 0.0, False, 0.0)
     speed = joint_speed(traj, window)
     peak = float(np.max(speed))
-    moving = np.flatnonzero(speed > speed_threshold)
+    fast = speed > speed_threshold
+    if range_threshold > 0:
+        fast &= window_range(traj) > range_threshold
+    moving = np.flatnonzero(fast)
     if moving.size == 0:
         return traj, RestTrim(0, n, n, 0.0, 0.0, False, peak)
     t = traj.t

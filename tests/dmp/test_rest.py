@@ -8,7 +8,14 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from dmp_teach.dmp import DMP, RestTrim, Trajectory, trim_rest
-from dmp_teach.dmp.rest import REST_MARGIN, REST_SPEED, REST_WINDOW, joint_speed
+from dmp_teach.dmp.rest import (
+    RANGE_WINDOW,
+    REST_MARGIN,
+    REST_RANGE,
+    REST_SPEED,
+    REST_WINDOW,
+    joint_speed,
+)
 from dmp_teach.errors import InvalidParameters
 
 RATE = 250.0
@@ -111,6 +118,21 @@ def test_no_motion_short_recordings_and_bad_options() -> None:
             trim_rest(moving, **bad)  # type: ignore[arg-type]
 
 
+def test_a_held_arm_swaying_faster_than_the_speed_threshold_is_rest() -> None:
+    """1 Hz sway of ±10 mrad (0.063 rad/s peak, above REST_SPEED) after a motion: rest."""
+    amp = np.array([0.6, -0.3])
+    traj, _, t_b = padded_min_jerk(1.0, 2.0, 8.0, amp, noise=1e-4)
+    sway = 0.010 * np.sin(2 * np.pi * 1.0 * np.clip(traj.t - t_b, 0, None))[:, None]
+    held = Trajectory(traj.t, traj.y + sway)
+    assert joint_speed(held)[held.t > t_b + 1].max() > REST_SPEED  # the old rule saw motion
+    out, info = trim_rest(held)
+    assert out.t[-1] <= t_b + REST_MARGIN + RANGE_WINDOW / 2 + 0.05
+    assert info.trimmed_end_s > 7.0
+    # without the range test, the sway would have been kept as motion
+    _, old = trim_rest(held, range_threshold=0.0)
+    assert old.trimmed_end_s < 0.5
+
+
 def test_never_fewer_than_min_samples() -> None:
     # a blip of motion much shorter than min_samples, with no margin
     traj, _, _ = padded_min_jerk(1.0, 0.02, 1.0, np.array([0.05]))
@@ -159,9 +181,14 @@ def test_properties(
     assert out.n_samples == info.stop - info.start >= min(n, 10)
     np.testing.assert_array_equal(out.t, traj.t[info.start : info.stop])
     np.testing.assert_array_equal(out.y, traj.y[info.start : info.stop])
-    # every sample whose smoothed speed exceeds the threshold is kept ...
+    # every sample whose smoothed speed exceeds the threshold while the positions span more
+    # than REST_RANGE over the centred RANGE_WINDOW (computed here sample by sample) is kept ...
     v = joint_speed(traj)
-    moving = np.flatnonzero(v > threshold)
+    half = round(RANGE_WINDOW / traj.sample_period) // 2
+    span = np.array(
+        [np.ptp(traj.y[max(k - half, 0) : k + half + 1], axis=0).max() for k in range(n)]
+    )
+    moving = np.flatnonzero((v > threshold) & (span > REST_RANGE))
     assert info.moving == bool(moving.size)
     if moving.size:
         assert info.start <= moving[0] and info.stop > moving[-1]
@@ -170,6 +197,9 @@ def test_properties(
             assert traj.t[moving[0]] - out.t[0] <= margin + 1.5 / RATE
             assert out.t[-1] - traj.t[moving[-1]] <= margin + 1.5 / RATE
     # ... and where the true motion is clearly faster than the threshold, nothing is cut
-    fast = np.flatnonzero(true_speed(traj.t, t_a, t_b, amp) > 1.5 * threshold + 0.01)
+    # (a motion smaller than REST_RANGE is a held arm's sway: rest)
+    fast = np.flatnonzero(
+        (true_speed(traj.t, t_a, t_b, amp) > 1.5 * threshold + 0.01) & (span > 1.5 * REST_RANGE)
+    )
     if fast.size:
         assert info.start <= fast[0] and info.stop > fast[-1]
