@@ -28,6 +28,8 @@ from datetime import datetime
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
 from dmp_teach.cli.common import (
     DB_ENV_VAR,
     accept_negative_values,
@@ -52,6 +54,7 @@ from dmp_teach.storage import (
     parse_document,
     resolve_library_path,
 )
+from dmp_teach.storage.text import printable
 
 
 def register(sub: argparse._SubParsersAction, root: argparse.ArgumentParser) -> None:
@@ -218,26 +221,30 @@ def preflight_save(args: argparse.Namespace) -> None:
 
 
 def save_fit(args: argparse.Namespace, dmp: Any, demonstration: Any, *, source: Path) -> int:
-    """Store a fitted DMP and its demonstration (one transaction); print and return its id."""
-    with _open(args, create=True) as lib, lib.transaction():
-        rec = lib.add_dmp(
-            dmp,
-            name=args.name or source.stem,
-            origin="demonstration",
-            context={
-                "operator_note": args.note or "",
-                "description": f"dmp-teach fit {source.name}",
-            },
-        )
-        demo = lib.add_trajectory(
-            demonstration.with_kind("demonstration"),
-            dmp_id=rec.id,
-            source=f"file {source.name}",
-        )
-        print(
-            f"saved DMP {rec.id} ({rec.name}) and demonstration trajectory {demo.id} in {lib.path}",
-            file=sys.stderr,
-        )
+    """Store a fitted DMP and its demonstration (one transaction); print (after the commit)
+    and return its id."""
+    with _open(args, create=True) as lib:
+        with lib.transaction(f"the DMP fitted to {source.name} and its demonstration"):
+            rec = lib.add_dmp(
+                dmp,
+                name=args.name or source.stem,
+                origin="demonstration",
+                context={
+                    "operator_note": args.note or "",
+                    "description": f"dmp-teach fit {source.name}",
+                },
+            )
+            demo = lib.add_trajectory(
+                demonstration.with_kind("demonstration"),
+                dmp_id=rec.id,
+                source=f"file {source.name}",
+            )
+        where = lib.path
+    print(
+        f"saved DMP {rec.id} ({printable(rec.name)}) and demonstration trajectory {demo.id} "
+        f"in {where}",
+        file=sys.stderr,
+    )
     return rec.id
 
 
@@ -250,40 +257,64 @@ def save_modify(
     sources: tuple[Path, Path],
 ) -> int:
     """Store a correction (deficient, corrective, merged, new DMP, correction record) in one
-    transaction; print and return the new DMP's id."""
+    transaction; print (after the commit) and return the new DMP's id.
+
+    With ``--parent``, a deficient recording that is already stored with the parent (e.g. the
+    demonstration it was fitted to) is referred to, not stored a second time.
+    """
     parent_id = None if getattr(args, "parent", None) is None else _id(args.parent)
-    with _open(args, create=True) as lib, lib.transaction():
-        parent = None if parent_id is None else lib.get_dmp(parent_id)
-        d = lib.add_trajectory(
-            deficient.with_kind("deficient"), dmp_id=parent_id, source=f"file {sources[0].name}"
-        )
-        c = lib.add_trajectory(corrective.with_kind("corrective"), source=f"file {sources[1].name}")
-        ctx = parent.context if parent is not None else None
-        if args.note is not None or ctx is None:
-            base = ctx.model_dump() if ctx is not None else {}
-            base["operator_note"] = args.note or ""
-            base.setdefault("description", f"dmp-teach modify {sources[1].name}")
-            ctx_arg: Any = base
-        else:
-            ctx_arg = ctx
-        rec = lib.add_correction_result(
-            result,
-            deficient_id=d.id,
-            corrective_id=c.id,
-            parent_dmp_id=parent_id,
-            name=args.name or (parent.name if parent is not None else sources[1].stem),
-            context=ctx_arg,
-        )
+    about = f"correction{'' if parent_id is None else f' of DMP {parent_id}'}: dmp-teach modify "
+    about += f"{sources[0].name} {sources[1].name}"
+    with _open(args, create=True) as lib:
+        with lib.transaction("the correction (trajectories, new DMP and correction record)"):
+            parent = None if parent_id is None else lib.get_dmp(parent_id)
+            d_id = None if parent_id is None else _stored_with(lib, parent_id, deficient)
+            if d_id is None:
+                d_id = lib.add_trajectory(
+                    deficient.with_kind("deficient"),
+                    dmp_id=parent_id,
+                    source=f"file {sources[0].name}",
+                ).id
+            c = lib.add_trajectory(
+                corrective.with_kind("corrective"), source=f"file {sources[1].name}"
+            )
+            context = parent.context.model_dump() if parent is not None else {}
+            context["description"] = about
+            if args.note is not None or parent is None:
+                context["operator_note"] = args.note or ""
+            rec = lib.add_correction_result(
+                result,
+                deficient_id=d_id,
+                corrective_id=c.id,
+                parent_dmp_id=parent_id,
+                name=args.name or (parent.name if parent is not None else sources[1].stem),
+                context=context,
+            )
         where = lib.path
     assert rec.result_dmp_id is not None
     print(
         f"saved DMP {rec.result_dmp_id} (correction {rec.id}"
         + ("" if parent_id is None else f" of DMP {parent_id}")
-        + f"; trajectories {d.id} deficient, {c.id} corrective, {rec.merged_id} merged) "
+        + f"; trajectories {d_id} deficient, {c.id} corrective, {rec.merged_id} merged) "
         f"in {where}",
         file=sys.stderr,
     )
     return rec.result_dmp_id
+
+
+def _stored_with(lib: Library, dmp_id: int, trajectory: Any) -> int | None:
+    """The id of a trajectory of DMP ``dmp_id`` with exactly ``trajectory``'s samples."""
+    for summary in lib.list_trajectories(dmp_id=dmp_id):
+        if summary.n_samples != trajectory.n_samples:
+            continue
+        stored = lib.get_trajectory(summary.id)
+        if (
+            tuple(stored.joint_names) == tuple(trajectory.joint_names)
+            and np.array_equal(stored.t, trajectory.t)
+            and np.array_equal(stored.y, trajectory.y)
+        ):
+            return summary.id
+    return None
 
 
 def _help(parser: argparse.ArgumentParser) -> int:
@@ -307,6 +338,16 @@ def _id(text: str, what: str = "DMP") -> int:
 
 def _open(args: argparse.Namespace, *, create: bool = False) -> Library:
     return Library.open(args.db, create=create)
+
+
+def _open_to_read(args: argparse.Namespace) -> Library:
+    """The library opened read-only (a reading command works in a read-only directory)."""
+    return Library.open(args.db, readonly=True)
+
+
+def _count(n: int, one: str, many: str | None = None) -> str:
+    """``"1 correction"``, ``"2 corrections"``."""
+    return f"{n} {one if n == 1 else (many or one + 's')}"
 
 
 def _when(value: datetime | None) -> str:
@@ -345,7 +386,7 @@ def cmd_list(args: argparse.Namespace) -> int:
         else:
             print(f"the library is empty (no file at {path} yet; `fit ... --save` creates it)")
         return 0
-    with _open(args) as lib:
+    with _open_to_read(args) as lib:
         rows = lib.list_dmps(include_deleted=args.all, trash=args.trash)
     if args.json:
         print_json([_summary_json(r) for r in rows])
@@ -356,7 +397,7 @@ def cmd_list(args: argparse.Namespace) -> int:
     table = [
         [
             str(r.id),
-            _clip(r.name),
+            _clip(printable(r.name)),
             r.origin,
             "" if r.parent_id is None else str(r.parent_id),
             _when(r.created_at),
@@ -374,7 +415,7 @@ def cmd_list(args: argparse.Namespace) -> int:
 def cmd_show(args: argparse.Namespace) -> int:
     """``library show ID``."""
     dmp_id = _id(args.id)
-    with _open(args) as lib:
+    with _open_to_read(args) as lib:
         rec = lib.get_dmp(dmp_id, include_deleted=True)
         kids = [k.id for k in lib.children(dmp_id)]
     if args.json:
@@ -382,7 +423,7 @@ def cmd_show(args: argparse.Namespace) -> int:
         return 0
     ctx = rec.context
     lines = [
-        f"DMP {rec.id}: {rec.name}" + ("   [in the trash]" if rec.deleted else ""),
+        f"DMP {rec.id}: {printable(rec.name)}" + ("   [in the trash]" if rec.deleted else ""),
         f"  origin    {rec.origin}"
         + ("" if rec.parent_id is None else f" (parent DMP {rec.parent_id})"),
         f"  created   {_when(rec.created_at)}",
@@ -397,9 +438,9 @@ def cmd_show(args: argparse.Namespace) -> int:
         ("about", ctx.description),
     ):
         if value:
-            lines.append(f"  {label:<9} {value}")
+            lines.append(f"  {label:<9} {printable(value)}")
     lines.append("")
-    lines.append(rec.to_dmp().summary())
+    lines.extend(printable(line) for line in rec.to_dmp().summary().split("\n"))
     print("\n".join(lines))
     return 0
 
@@ -453,7 +494,7 @@ def _correction_line(c: CorrectionRecord) -> str:
 def cmd_history(args: argparse.Namespace) -> int:
     """``library history ID``."""
     dmp_id = _id(args.id)
-    with _open(args) as lib:
+    with _open_to_read(args) as lib:
         steps = lib.lineage(dmp_id)
     if args.json:
         print_json([s.model_dump(mode="json") for s in steps])
@@ -465,7 +506,10 @@ def cmd_history(args: argparse.Namespace) -> int:
         elif d.parent_id is not None:
             print(f"  ↳ {d.origin.replace('_', ' ')} of DMP {d.parent_id}")
         flag = "  [in the trash]" if d.deleted_at is not None else ""
-        print(f"DMP {d.id}  {d.name}  ({d.origin}, {_when(d.created_at)}, tau {d.tau:.3g} s){flag}")
+        print(
+            f"DMP {d.id}  {printable(d.name)}  ({d.origin}, {_when(d.created_at)}, "
+            f"tau {d.tau:.3g} s){flag}"
+        )
     return 0
 
 
@@ -475,7 +519,7 @@ def cmd_export(args: argparse.Namespace) -> int:
     out = check_output(
         args.output, inputs=[resolve_library_path(args.db)], what="DMP file", force=args.force
     )
-    with _open(args) as lib:
+    with _open_to_read(args) as lib:
         doc = lib.export_dmp(dmp_id)
     write_text(out, json.dumps(doc, indent=2) + "\n", force=args.force)
     if args.json:
@@ -503,10 +547,11 @@ def cmd_import(args: argparse.Namespace) -> int:
     if args.json:
         print_json({"id": rec.id, "created": result.created, "name": rec.name})
     elif result.created:
-        print(f"imported {path} as DMP {rec.id} ({rec.name})")
+        print(f"imported {printable(str(path))} as DMP {rec.id} ({printable(rec.name)})")
     else:
         print(
-            f"{path} is already in the library as DMP {rec.id} ({rec.name}); nothing added "
+            f"{printable(str(path))} is already in the library as DMP {rec.id} "
+            f"({printable(rec.name)}); nothing added "
             f"(use --as-new to add a copy)"
         )
     return 0
@@ -521,7 +566,7 @@ def cmd_delete(args: argparse.Namespace) -> int:
         print_json(_summary_json(gone))
     else:
         print(
-            f"moved DMP {dmp_id} ({gone.name}) to the trash; undo with "
+            f"moved DMP {dmp_id} ({printable(gone.name)}) to the trash; undo with "
             f"`dmp-teach library restore {dmp_id}`"
         )
     return 0
@@ -535,7 +580,7 @@ def cmd_restore(args: argparse.Namespace) -> int:
     if args.json:
         print_json(_summary_json(back))
     else:
-        print(f"restored DMP {dmp_id} ({back.name})")
+        print(f"restored DMP {dmp_id} ({printable(back.name)})")
     return 0
 
 
@@ -549,7 +594,7 @@ def cmd_trajectories(args: argparse.Namespace) -> int:
     if not path.exists():
         rows = []
     else:
-        with _open(args) as lib:
+        with _open_to_read(args) as lib:
             dmp_id = None if args.dmp is None else _id(args.dmp)
             rows = lib.list_trajectories(dmp_id=dmp_id, kind=args.kind)
     if args.json:
@@ -567,7 +612,7 @@ def cmd_trajectories(args: argparse.Namespace) -> int:
             str(r.n_samples),
             str(r.n_dims),
             f"{r.duration:.3f}",
-            _clip(r.source, 24),
+            _clip(printable(r.source), 24),
         ]
         for r in rows
     ]
@@ -583,7 +628,7 @@ def cmd_trajectory(args: argparse.Namespace) -> int:
     out = check_output(
         args.output, inputs=[resolve_library_path(args.db)], what="CSV file", force=args.force
     )
-    with _open(args) as lib:
+    with _open_to_read(args) as lib:
         traj = lib.get_trajectory(traj_id).to_trajectory()
     write_csv(out, traj, force=args.force)  # the file CLI's CSV format (docs/formats.md)
     if args.json:
@@ -599,7 +644,7 @@ def cmd_info(args: argparse.Namespace) -> int:
     if not path.exists():
         info: dict[str, Any] = {"path": str(path), "exists": False}
     else:
-        with _open(args) as lib:
+        with _open_to_read(args) as lib:
             info = {
                 "path": str(path),
                 "exists": True,
@@ -616,8 +661,10 @@ def cmd_info(args: argparse.Namespace) -> int:
         print(f"{path}: no library yet (created by the first save)")
     else:
         print(
-            f"{path}\n  schema version {info['schema_version']}\n  {info['dmps']} DMPs "
-            f"({info['trash']} in the trash), {info['trajectories']} trajectories, "
-            f"{info['corrections']} corrections, {info['sessions']} sessions"
+            f"{path}\n  schema version {info['schema_version']}\n  {_count(info['dmps'], 'DMP')} "
+            f"({info['trash']} in the trash), "
+            f"{_count(info['trajectories'], 'trajectory', 'trajectories')}, "
+            f"{_count(info['corrections'], 'correction')}, "
+            f"{_count(info['sessions'], 'session')}"
         )
     return 0

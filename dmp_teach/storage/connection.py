@@ -7,6 +7,7 @@ rules are in :mod:`dmp_teach.storage.library`.
 from __future__ import annotations
 
 import os
+import shutil
 import sqlite3
 import threading
 from collections.abc import Iterator
@@ -47,6 +48,10 @@ class LibraryConnection:
     create : bool
         Create the file (and, for the default path, its directory) when missing; otherwise a
         missing file raises :class:`StorageError`.
+    readonly : bool
+        Open an existing library for reading only (``create`` is then ignored): works in a
+        read-only directory or on a read-only file system, and every write raises
+        :class:`StorageError`. Reading commands use it.
 
     The object is thread-safe (one connection behind a lock) and a context manager.
     """
@@ -57,21 +62,25 @@ class LibraryConnection:
         *,
         timeout: float = DEFAULT_TIMEOUT,
         create: bool = True,
+        readonly: bool = False,
     ) -> None:
         self.path = resolve_library_path(path)
         self.timeout = float(timeout)
+        self.readonly = bool(readonly)
         self._lock = threading.RLock()
         self._depth = 0
         if not self.path.exists():
-            if not create:
+            if not create or readonly:
                 raise StorageError(
                     f"no library at {self.path} (a library is created by the first save into it)",
                     param="path",
                 )
             self._create_file(explicit=path is not None)
         self._check_existing()
-        self._conn = self._connect()
+        self._conn = self._connect_readonly() if readonly else self._connect()
         self._check_identity()
+        if readonly:
+            return
         self._ensure_wal()
         version = self._user_version()
         if version < _schema.SCHEMA_VERSION:
@@ -88,9 +97,10 @@ class LibraryConnection:
         *,
         timeout: float = DEFAULT_TIMEOUT,
         create: bool = True,
+        readonly: bool = False,
     ) -> Self:
         """Open (or create) the library at ``path``; see :class:`Library`."""
-        return cls(path, timeout=timeout, create=create)
+        return cls(path, timeout=timeout, create=create, readonly=readonly)
 
     # -- lifecycle --------------------------------------------------------------------------
 
@@ -237,6 +247,41 @@ class LibraryConnection:
             raise self._sql_error(exc, f"cannot open library {self.path}") from exc
         return conn
 
+    def _connect_readonly(self) -> sqlite3.Connection:
+        """A read-only connection. SQLite reads a WAL library only where it can create the
+        ``-shm`` file; in a read-only directory without a ``-wal`` file (every commit is in
+        the main file) the file is opened as immutable instead."""
+        uri = f"file:{pathname2url(str(self.path.resolve()))}?mode=ro"
+        wal = Path(f"{self.path}-wal")
+        try:
+            conn = sqlite3.connect(uri, uri=True, timeout=self.timeout, check_same_thread=False)
+            conn.execute("PRAGMA schema_version").fetchone()
+        except sqlite3.OperationalError as exc:
+            if wal.exists() and wal.stat().st_size > 0:
+                raise StorageError(
+                    f"cannot read library {self.path}: its last changes are still in "
+                    f"{wal.name}, which cannot be read from this directory ({exc}); open it "
+                    f"once where the directory is writable",
+                    param="path",
+                ) from exc
+            try:
+                conn = sqlite3.connect(
+                    f"{uri}&immutable=1", uri=True, timeout=self.timeout, check_same_thread=False
+                )
+                conn.execute("PRAGMA schema_version").fetchone()
+            except sqlite3.Error as exc2:
+                raise self._sql_error(exc2, f"cannot open library {self.path}") from exc2
+        conn.isolation_level = None
+        conn.execute(f"PRAGMA busy_timeout={int(self.timeout * 1000)}")
+        if int(conn.execute("PRAGMA user_version").fetchone()[0]) < _schema.SCHEMA_VERSION:
+            conn.close()
+            raise StorageError(
+                f"library {self.path} has an older schema; open it once for writing (any save) "
+                f"to upgrade it",
+                param="path",
+            )
+        return conn
+
     def _ensure_wal(self) -> None:
         try:
             mode = self._conn.execute("PRAGMA journal_mode").fetchone()[0]
@@ -262,7 +307,7 @@ class LibraryConnection:
                 dest.close()
         except sqlite3.Error as exc:
             raise StorageError(f"cannot back up {self.path} before migrating: {exc}") from exc
-        with self._write() as conn:
+        with self._write(f"the migration of {self.path.name}") as conn:
             current = int(conn.execute("PRAGMA user_version").fetchone()[0])
             while current < _schema.SCHEMA_VERSION:
                 step = _schema.MIGRATIONS.get(current)
@@ -298,9 +343,20 @@ class LibraryConnection:
             f"{self.timeout:g} s; close the other dmp-teach window or try again"
         )
 
-    def _sql_error(self, exc: sqlite3.Error, what: str | None = None) -> StorageError:
+    def _sql_error(
+        self, exc: sqlite3.Error, what: str | None = None, unsaved: str | None = None
+    ) -> StorageError:
+        """One clear line for an SQLite error; ``unsaved`` names what a failed write was
+        saving (said when the disk is full)."""
         if _is_busy(exc):
             return self._busy_error()
+        if _is_disk_full(exc, self.path):
+            return StorageError(
+                f"disk full: {unsaved or 'the change'} was not saved in the library {self.path} "
+                f"(nothing was changed; {_free_space(self.path)} free). Free some space and try "
+                f"again",
+                param="path",
+            )
         head = what or f"library {self.path}"
         if isinstance(exc, sqlite3.DatabaseError) and any(
             w in str(exc).lower() for w in ("malformed", "not a database", "corrupt")
@@ -314,21 +370,27 @@ class LibraryConnection:
         return StorageError(f"{head}: {exc}")
 
     @contextmanager
-    def transaction(self) -> Iterator[sqlite3.Connection]:
+    def transaction(self, what: str = "the changes") -> Iterator[sqlite3.Connection]:
         """Group several writes into one transaction (all or nothing).
 
         Nested transactions (and the write methods called inside) are savepoints: an inner
-        failure that the caller catches undoes only the inner part.
+        failure that the caller catches undoes only the inner part. ``what`` names what is
+        being saved, for the message when the commit fails (e.g. the disk is full).
         """
-        with self._write() as conn:
+        with self._write(what) as conn:
             yield conn
 
     @contextmanager
-    def _write(self) -> Iterator[sqlite3.Connection]:
+    def _write(self, what: str = "the change") -> Iterator[sqlite3.Connection]:
         with self._lock:
             conn = self._conn
             if conn is None:
                 raise StorageError(f"library {self.path} is closed")
+            if self.readonly:
+                raise StorageError(
+                    f"{what} cannot be saved: the library {self.path} is open read-only",
+                    param="path",
+                )
             if self._depth:  # nested: a savepoint, so a failed inner write undoes only itself
                 self._depth += 1
                 name = f"sp{self._depth}"
@@ -346,7 +408,7 @@ class LibraryConnection:
             try:
                 conn.execute("BEGIN IMMEDIATE")
             except sqlite3.Error as exc:
-                raise self._sql_error(exc) from exc
+                raise self._sql_error(exc, unsaved=what) from exc
             self._depth = 1
             try:
                 yield conn
@@ -355,7 +417,7 @@ class LibraryConnection:
                 if conn.in_transaction:
                     conn.execute("ROLLBACK")
                 if isinstance(exc, sqlite3.Error):
-                    raise self._sql_error(exc) from exc
+                    raise self._sql_error(exc, unsaved=what) from exc
                 if isinstance(exc, OverflowError):
                     raise _overflow_error(exc) from exc
                 raise
@@ -399,3 +461,26 @@ class LibraryConnection:
         if row is None:
             raise RecordNotFound(f"{what} {id_} does not exist in the library")
         return row
+
+
+def _is_disk_full(exc: sqlite3.Error, path: Path) -> bool:
+    """SQLite's "database or disk is full", or an I/O error on a file system with (almost) no
+    space left (SQLite reports a failed write of the ``-shm``/``-wal`` file as "disk I/O
+    error"); "almost": less than 64 KiB, the size by which SQLite grows its ``-shm`` file."""
+    name = str(getattr(exc, "sqlite_errorname", ""))
+    if name.startswith("SQLITE_FULL") or "disk is full" in str(exc).lower():
+        return True
+    if name.startswith("SQLITE_IOERR") or "disk i/o error" in str(exc).lower():
+        try:
+            return shutil.disk_usage(path.parent).free < 64 * 1024
+        except OSError:
+            return False
+    return False
+
+
+def _free_space(path: Path) -> str:
+    try:
+        free = shutil.disk_usage(path.parent).free
+    except OSError:
+        return "unknown space"
+    return f"{free / 1024:.0f} KiB" if free < 1024**2 else f"{free / 1024**2:.0f} MiB"

@@ -11,6 +11,7 @@ from typing import Any
 
 import numpy as np
 
+from dmp_teach.dmp import validate_tau, validate_vector
 from dmp_teach.errors import InvalidParameters, InvalidRecord, RecordNotFound, StorageError
 from dmp_teach.storage.connection import LibraryConnection
 from dmp_teach.storage.models import (
@@ -28,6 +29,7 @@ from dmp_teach.storage.schema import (
     decode_arrays,
     encode_arrays,
 )
+from dmp_teach.storage.text import check_text, printable
 
 
 class DmpTables(LibraryConnection):
@@ -57,6 +59,8 @@ class DmpTables(LibraryConnection):
         """
         params = validate_record(DmpParameters, _dmp_document(dmp), "DMP parameters")
         ctx = self._context(context, params)
+        check_text(name, "DMP name", "name")
+        check_text(ctx.operator_note, "note", "note")
         record = validate_record(
             DmpRecord,
             {
@@ -71,7 +75,7 @@ class DmpTables(LibraryConnection):
             },
             "DMP record",
         )
-        with self._write() as conn:
+        with self._write(f"the DMP {name!r}") as conn:
             if parent_id is not None:
                 self._require(conn, "dmps", parent_id, "parent DMP")
             new_id = self._insert_dmp(conn, record)
@@ -260,21 +264,22 @@ class DmpTables(LibraryConnection):
         """
         base = self.get_dmp(dmp_id)
         dmp = base.to_dmp()
-        if goal is not None:
+        if goal is not None:  # validated as `fit` validates a DMP (dmp.validate_vector)
             g = np.asarray(goal, dtype=float).reshape(-1)
             if g.shape != (base.parameters.n_dims,):
                 raise InvalidParameters(
                     f"goal has {g.shape[0]} values but DMP {dmp_id} has "
-                    f"{base.parameters.n_dims} joints ({', '.join(base.parameters.joint_names)})"
+                    f"{base.parameters.n_dims} joints ({', '.join(base.parameters.joint_names)})",
+                    param="goal",
                 )
-            dmp = dmp.with_goal(g)
+            dmp = dmp.with_goal(validate_vector(g, base.parameters.n_dims, "goal"))
         if tau is not None:
-            if not np.isfinite(tau) or tau <= 0:
-                raise InvalidParameters(f"tau must be a positive number of seconds, got {tau}")
-            dmp = dmp.with_tau(float(tau))
+            dmp = dmp.with_tau(validate_tau(tau))
         if name is not None and not name.strip():
             raise InvalidParameters(
-                f"a DMP name must not be empty; give a name or leave it out to keep {base.name!r}"
+                f"a DMP name must not be empty; give a name or leave it out to keep "
+                f"{printable(base.name)!r}",
+                param="name",
             )
         ctx = base.context
         if note is not None:
@@ -305,7 +310,7 @@ class DmpTables(LibraryConnection):
         unless ``force``; forcing trashes only this DMP and its trajectories (children keep it as
         their parent, and :meth:`lineage` still shows it, marked deleted).
         """
-        with self._write() as conn:
+        with self._write(f"moving DMP {dmp_id} to the trash") as conn:
             row = self._require(conn, "dmps", int(dmp_id), "DMP")
             if row[1] is not None:
                 raise StorageError(f"DMP {dmp_id} is already in the trash")
@@ -328,7 +333,7 @@ class DmpTables(LibraryConnection):
 
     def restore_dmp(self, dmp_id: int) -> DmpSummary:
         """Take DMP ``dmp_id`` out of the trash, with the trajectories trashed together with it."""
-        with self._write() as conn:
+        with self._write(f"restoring DMP {dmp_id}") as conn:
             row = self._require(conn, "dmps", int(dmp_id), "DMP")
             if row[1] is None:
                 raise StorageError(f"DMP {dmp_id} is not in the trash")

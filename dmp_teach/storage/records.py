@@ -28,6 +28,7 @@ from dmp_teach.storage.schema import (
     decode_arrays,
     encode_arrays,
 )
+from dmp_teach.storage.text import check_text
 
 
 class RecordTables(DmpTables):
@@ -48,6 +49,7 @@ class RecordTables(DmpTables):
         """Store a trajectory in its own committed transaction (call it the moment a recording
         stops, before anything processes it). ``kind`` defaults to ``trajectory.kind``."""
         kind = kind or trajectory.kind
+        check_text(note, "trajectory note", "note")
         if kind not in TRAJECTORY_KINDS:
             raise InvalidRecord(
                 f"kind: unknown trajectory kind {kind!r}; use one of {', '.join(TRAJECTORY_KINDS)}"
@@ -69,7 +71,7 @@ class RecordTables(DmpTables):
             },
             "trajectory record",
         )
-        with self._write() as conn:
+        with self._write(f"the {kind} trajectory ({record.n_samples} samples)") as conn:
             if dmp_id is not None:
                 self._require(conn, "dmps", int(dmp_id), "DMP")
             new_id = self._insert_trajectory(conn, record)
@@ -249,7 +251,7 @@ class RecordTables(DmpTables):
     ) -> CorrectionRecord:
         """Check the links of ``draft``, store the resulting DMP and merged trajectory if given,
         then the record itself; all in one transaction."""
-        with self._write() as conn:
+        with self._write("the correction (its DMP, merged trajectory and record)") as conn:
             parent = None
             if draft.parent_dmp_id is not None:
                 self._require(conn, "dmps", draft.parent_dmp_id, "parent DMP")

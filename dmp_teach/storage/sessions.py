@@ -61,7 +61,7 @@ class SessionTables(LibraryConnection):
             "session record",
         )
         mark = None if draft.pending_mark is None else draft.pending_mark.model_dump_json()
-        with self._write() as conn:
+        with self._write("the session's state") as conn:
             if session_id is None:
                 cur = conn.execute(
                     "INSERT INTO sessions(created_at, updated_at, state, ids, pending_mark, data) "
@@ -113,7 +113,7 @@ class SessionTables(LibraryConnection):
     ) -> SessionEvent:
         """Append one event to a session's history (append-only); one transaction."""
         at = utcnow()
-        with self._write() as conn:
+        with self._write(f"the session event {name!r}") as conn:
             self._require(conn, "sessions", int(session_id), "session")
             seq = int(
                 conn.execute(
