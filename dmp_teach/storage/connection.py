@@ -247,6 +247,17 @@ class LibraryConnection:
             raise self._sql_error(exc, f"cannot open library {self.path}") from exc
         return conn
 
+    def _probe(self, uri: str) -> sqlite3.Connection:
+        """A connection to ``uri`` that has read the schema (SQLite opens files lazily)."""
+        conn = sqlite3.connect(uri, uri=True, timeout=self.timeout, check_same_thread=False)
+        try:
+            conn.execute("PRAGMA busy_timeout=0")
+            conn.execute("SELECT count(*) FROM sqlite_master").fetchone()
+        except sqlite3.Error:
+            conn.close()
+            raise
+        return conn
+
     def _connect_readonly(self) -> sqlite3.Connection:
         """A read-only connection. SQLite reads a WAL library only where it can create the
         ``-shm`` file; in a read-only directory without a ``-wal`` file (every commit is in
@@ -254,9 +265,10 @@ class LibraryConnection:
         uri = f"file:{pathname2url(str(self.path.resolve()))}?mode=ro"
         wal = Path(f"{self.path}-wal")
         try:
-            conn = sqlite3.connect(uri, uri=True, timeout=self.timeout, check_same_thread=False)
-            conn.execute("PRAGMA schema_version").fetchone()
+            conn = self._probe(uri)
         except sqlite3.OperationalError as exc:
+            if "unable to open" not in str(exc):
+                raise self._sql_error(exc, f"cannot open library {self.path}") from exc
             if wal.exists() and wal.stat().st_size > 0:
                 raise StorageError(
                     f"cannot read library {self.path}: its last changes are still in "
@@ -265,12 +277,11 @@ class LibraryConnection:
                     param="path",
                 ) from exc
             try:
-                conn = sqlite3.connect(
-                    f"{uri}&immutable=1", uri=True, timeout=self.timeout, check_same_thread=False
-                )
-                conn.execute("PRAGMA schema_version").fetchone()
+                conn = self._probe(f"{uri}&immutable=1")
             except sqlite3.Error as exc2:
                 raise self._sql_error(exc2, f"cannot open library {self.path}") from exc2
+        except sqlite3.Error as exc:
+            raise self._sql_error(exc, f"cannot open library {self.path}") from exc
         conn.isolation_level = None
         conn.execute(f"PRAGMA busy_timeout={int(self.timeout * 1000)}")
         if int(conn.execute("PRAGMA user_version").fetchone()[0]) < _schema.SCHEMA_VERSION:

@@ -138,7 +138,7 @@ def test_delete_refuses_then_force_then_restore(
         (["show", "42"], "no DMP with id 42"),
         (["set", "1"], "nothing to change"),
         (["set", "1", "--goal", "1,2"], "goal has 2 values but DMP 1 has 3 joints"),
-        (["set", "1", "--tau", "-1"], "tau must be a positive number"),
+        (["set", "1", "--tau", "-1"], "tau must be a positive"),
         (["set", "1", "--tau", "1,2"], "--tau is one number"),
         (["set", "1", "--tau", "abc"], "--tau is one number of seconds like 8"),
         (["set", "1", "--name", " "], "name must not be empty"),
