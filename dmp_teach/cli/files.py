@@ -102,6 +102,9 @@ def add_fit_options(parser: argparse.ArgumentParser) -> None:
         help="weight fit: global least squares (default) or the paper's locally weighted "
         "regression",
     )
+    # the engine names its parameters (param=); these options have other names
+    flags = dict(parser.get_default("param_flags") or {})
+    parser.set_defaults(param_flags={**flags, "n_basis": "--basis", "lam": "--smoothing"})
 
 
 def register(sub: argparse._SubParsersAction, root: argparse.ArgumentParser) -> None:

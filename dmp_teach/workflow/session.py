@@ -59,8 +59,9 @@ class SessionOptions:
     trim_rest : bool
         Before fitting, remove the rest at both ends of a demonstration, and at the end of the
         corrective demonstration (after the mark) before the correction
-        (:func:`dmp_teach.dmp.trim_rest`: joint speed <= 0.05 rad/s after smoothing, 0.2 s of
-        rest kept). The recordings are saved unchanged first; only what is fitted is trimmed.
+        (:func:`dmp_teach.dmp.trim_rest`: rest = joint speed <= 0.05 rad/s after smoothing or
+        positions within 0.04 rad over 1 s, as a held arm; 0.2 s of rest kept). The recordings
+        are saved unchanged first; only what is fitted is trimmed.
     """
 
     lam: float | None = None

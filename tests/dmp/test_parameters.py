@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import re
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -66,3 +67,16 @@ def test_messages_stay_short_and_do_not_blame_dt() -> None:
         dmp.with_goal([1e308, 0.0])
     assert validate_tau(2.5) == 2.5
     assert np.isfinite(dmp.rollout(tau=3600.0, dt=0.1).y).all()
+
+
+def test_the_cli_names_the_option_of_an_engine_parameter(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    from dmp_teach.cli import main
+    from dmp_teach.dmp import write_csv
+
+    write_csv(tmp_path / "demo.csv", smooth_demo(n_dims=2, duration=2.0))
+    argv = ["fit", str(tmp_path / "demo.csv"), "-o", str(tmp_path / "d.json"), "--basis", "5000"]
+    assert main(argv) == 2
+    err = capsys.readouterr().err
+    assert "n_basis must be at most 2000" in err and "(option --basis)" in err
