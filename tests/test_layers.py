@@ -1,14 +1,231 @@
-"""Architecture rules: the headless core imports without textual; layers import downwards."""
+"""Architecture rules, read from the source of every module (imports inside functions and
+``TYPE_CHECKING`` blocks count too): the headless core imports without textual; layers import
+downwards; nothing above the simulator names it except the robot factory; no import cycles.
+
+The layers, bottom up (``+ leaves`` = :data:`LEAVES`)::
+
+    errors, fsutil                  leaves (fsutil: errors only)
+    dmp                             errors, fsutil
+    robot, rosbag                   leaves + dmp
+    storage                         leaves + dmp
+    sim                             leaves + dmp + robot
+    robots                          the robot factory: may name sim
+    workflow, ui, cli               never sim; workflow never ui/cli; ui never cli
+"""
 
 from __future__ import annotations
 
+import ast
 import json
 import subprocess
 import sys
+from functools import cache
+from pathlib import Path
 
 import pytest
 
+import dmp_teach
+
+PACKAGE = "dmp_teach"
+ROOT = Path(dmp_teach.__file__).resolve().parent
 CORE = ["dmp_teach.dmp", "dmp_teach.storage", "dmp_teach.sim", "dmp_teach.workflow"]
+
+LEAVES = ("dmp_teach.errors", "dmp_teach.fsutil")
+#: layer -> the only layers of ours it may import (besides itself)
+ALLOWED: dict[str, tuple[str, ...]] = {
+    "dmp_teach.errors": (),
+    "dmp_teach.fsutil": ("dmp_teach.errors",),
+    "dmp_teach.dmp": LEAVES,
+    "dmp_teach.robot": (*LEAVES, "dmp_teach.dmp"),
+    "dmp_teach.rosbag": (*LEAVES, "dmp_teach.dmp"),
+    "dmp_teach.storage": (*LEAVES, "dmp_teach.dmp"),
+    "dmp_teach.sim": (*LEAVES, "dmp_teach.dmp", "dmp_teach.robot"),
+}
+#: layer -> layers it must never import
+FORBIDDEN: dict[str, tuple[str, ...]] = {
+    "dmp_teach.workflow": ("dmp_teach.ui", "dmp_teach.cli"),
+    "dmp_teach.robots": ("dmp_teach.ui", "dmp_teach.cli"),
+    "dmp_teach.ui": ("dmp_teach.cli",),
+}
+#: only these layers may import the simulator (everything else goes through the factory)
+SIM_USERS = ("dmp_teach.sim", "dmp_teach.robots")
+#: Modules that still import the simulator directly, by name: `cell` is moving each behind
+#: the robot factory (issue 9, item 1). Remove an entry when its module is clean -- the test
+#: below fails for an entry that no longer imports the simulator, so this list only shrinks.
+SIM_IMPORTS_BEING_MOVED = frozenset(
+    {"dmp_teach.cli.sim", "dmp_teach.cli.tui", "dmp_teach.ui.tool", "dmp_teach.workflow.scripted"}
+)
+#: only these layers may import textual
+TEXTUAL_USERS = ("dmp_teach.ui",)
+
+
+def _within(module: str, layer: str) -> bool:
+    return module == layer or module.startswith(layer + ".")
+
+
+@cache
+def modules() -> dict[str, Path]:
+    """Every module of the package by dotted name (packages by their ``__init__``)."""
+    found = {}
+    for path in sorted(ROOT.rglob("*.py")):
+        parts = path.relative_to(ROOT.parent).with_suffix("").parts
+        if parts[-1] == "__init__":
+            parts = parts[:-1]
+        found[".".join(parts)] = path
+    return found
+
+
+@cache
+def imports() -> dict[str, tuple[tuple[str, int], ...]]:
+    """module -> every (imported module, line) anywhere in its source.
+
+    ``from pkg import name`` counts as importing ``pkg.name`` when that is a module, else
+    ``pkg``; relative imports are resolved. Third-party modules appear by their full name.
+    """
+    known = modules()
+    graph: dict[str, tuple[tuple[str, int], ...]] = {}
+    for name, path in known.items():
+        is_package = path.name == "__init__.py"
+        found: list[tuple[str, int]] = []
+        for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"), str(path))):
+            if isinstance(node, ast.Import):
+                found += [(alias.name, node.lineno) for alias in node.names]
+            elif isinstance(node, ast.ImportFrom):
+                base = node.module or ""
+                if node.level:
+                    anchor = name.split(".")
+                    anchor = anchor[: len(anchor) - node.level + (1 if is_package else 0)]
+                    base = ".".join([*anchor, *([base] if base else [])])
+                for alias in node.names:
+                    sub = f"{base}.{alias.name}"
+                    found.append((sub if sub in known else base, node.lineno))
+        graph[name] = tuple(found)
+    return graph
+
+
+def _edges_from(layer: str) -> list[tuple[str, str, int]]:
+    return [
+        (src, dst, line)
+        for src, targets in imports().items()
+        if _within(src, layer)
+        for dst, line in targets
+    ]
+
+
+def _where(src: str, line: int) -> str:
+    return f"{modules()[src].relative_to(ROOT.parent)}:{line}"
+
+
+def test_the_import_reader_sees_imports_inside_functions() -> None:
+    """The rules below would be blind without this: ``cli/tui.py`` imports ``dmp_teach.ui``
+    only inside ``build_app``."""
+    assert ("dmp_teach.ui", "dmp_teach.cli.tui") in {
+        (dst, src) for src, dst, _ in _edges_from("dmp_teach.cli")
+    }
+    assert set(ALLOWED) | set(FORBIDDEN) >= {"dmp_teach.dmp", "dmp_teach.ui"}
+
+
+@pytest.mark.parametrize("layer", sorted(ALLOWED))
+def test_low_layers_import_only_what_they_may(layer: str) -> None:
+    allowed = (layer, *ALLOWED[layer])
+    bad = [
+        f"{_where(src, line)} imports {dst}"
+        for src, dst, line in _edges_from(layer)
+        if _within(dst, PACKAGE) and dst != PACKAGE and not any(_within(dst, a) for a in allowed)
+    ]
+    assert bad == [], f"{layer} may import only {', '.join(allowed)}"
+
+
+@pytest.mark.parametrize("layer", sorted(FORBIDDEN))
+def test_upper_layers_do_not_import_upwards(layer: str) -> None:
+    bad = [
+        f"{_where(src, line)} imports {dst}"
+        for src, dst, line in _edges_from(layer)
+        if any(_within(dst, f) for f in FORBIDDEN[layer])
+    ]
+    assert bad == []
+
+
+def _sim_importers() -> dict[str, list[str]]:
+    found: dict[str, list[str]] = {}
+    for src, targets in imports().items():
+        if any(_within(src, user) for user in SIM_USERS):
+            continue
+        for dst, line in targets:
+            if _within(dst, "dmp_teach.sim"):
+                found.setdefault(src, []).append(f"{_where(src, line)} imports {dst}")
+    return found
+
+
+def test_only_the_robot_factory_imports_the_simulator() -> None:
+    found = _sim_importers()
+    bad = [
+        line for src, lines in found.items() if src not in SIM_IMPORTS_BEING_MOVED for line in lines
+    ]
+    assert bad == [], "above sim, get the robot (and its capabilities) from dmp_teach.robots"
+    moved = sorted(SIM_IMPORTS_BEING_MOVED - set(found))
+    assert moved == [], f"{moved} no longer import the simulator: remove them from the list"
+
+
+def test_only_the_ui_imports_textual() -> None:
+    bad = [
+        f"{_where(src, line)} imports {dst}"
+        for src, targets in imports().items()
+        if not any(_within(src, user) for user in TEXTUAL_USERS)
+        for dst, line in targets
+        if _within(dst, "textual")
+    ]
+    assert bad == []
+
+
+def _cycles(graph: dict[str, set[str]]) -> list[list[str]]:
+    """Strongly connected components with more than one module (Tarjan)."""
+    index: dict[str, int] = {}
+    low: dict[str, int] = {}
+    stack: list[str] = []
+    on_stack: set[str] = set()
+    found: list[list[str]] = []
+
+    def visit(v: str) -> None:
+        index[v] = low[v] = len(index)
+        stack.append(v)
+        on_stack.add(v)
+        for w in sorted(graph.get(v, ())):
+            if w not in index:
+                visit(w)
+                low[v] = min(low[v], low[w])
+            elif w in on_stack:
+                low[v] = min(low[v], index[w])
+        if low[v] == index[v]:
+            component = []
+            while True:
+                w = stack.pop()
+                on_stack.discard(w)
+                component.append(w)
+                if w == v:
+                    break
+            if len(component) > 1:
+                found.append(sorted(component))
+
+    for v in sorted(graph):
+        if v not in index:
+            visit(v)
+    return found
+
+
+def test_cycle_finder_finds_a_cycle() -> None:
+    assert _cycles({"a": {"b"}, "b": {"c"}, "c": {"a"}, "d": {"a"}}) == [["a", "b", "c"]]
+    assert _cycles({"a": {"b"}, "b": set()}) == []
+
+
+def test_no_import_cycles_between_modules() -> None:
+    """A package's ``__init__`` re-exporting its modules is not a cycle; a module importing
+    its own package back (``dmp_teach.ui.app`` -> ``dmp_teach.ui``) would be."""
+    graph = {
+        src: {dst for dst, _ in targets if dst in modules() and dst != src}
+        for src, targets in imports().items()
+    }
+    assert _cycles(graph) == []
 
 
 @pytest.mark.parametrize("module", [*CORE, "dmp_teach.robot", "dmp_teach.errors"])
@@ -22,33 +239,3 @@ def test_core_imports_without_textual(module: str) -> None:
         [sys.executable, "-c", code], check=True, capture_output=True, text=True
     ).stdout
     assert json.loads(out.strip().splitlines()[-1]) == []
-
-
-FORBIDDEN = {
-    "dmp_teach.dmp": [
-        "dmp_teach.storage",
-        "dmp_teach.sim",
-        "dmp_teach.workflow",
-        "dmp_teach.ui",
-        "dmp_teach.cli",
-        "dmp_teach.robot",
-    ],
-    "dmp_teach.storage": ["dmp_teach.sim", "dmp_teach.workflow", "dmp_teach.ui", "dmp_teach.cli"],
-    "dmp_teach.sim": ["dmp_teach.storage", "dmp_teach.workflow", "dmp_teach.ui", "dmp_teach.cli"],
-    "dmp_teach.workflow": ["dmp_teach.ui", "dmp_teach.cli"],
-}
-
-
-@pytest.mark.parametrize("module", sorted(FORBIDDEN))
-def test_layers_import_only_downwards(module: str) -> None:
-    code = (
-        "import importlib, json, sys\n"
-        f"importlib.import_module({module!r})\n"
-        "print(json.dumps(sorted(sys.modules)))\n"
-    )
-    out = subprocess.run(
-        [sys.executable, "-c", code], check=True, capture_output=True, text=True
-    ).stdout
-    loaded = json.loads(out.strip().splitlines()[-1])
-    bad = [m for m in loaded for f in FORBIDDEN[module] if m == f or m.startswith(f + ".")]
-    assert bad == [], f"{module} pulls in {bad}"

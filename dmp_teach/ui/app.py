@@ -23,26 +23,35 @@ as :class:`OperatorMoved` messages; the UI only shows them and stamps the mark.
 from __future__ import annotations
 
 import contextlib
-import threading
 from collections.abc import Callable
-from dataclasses import replace
+from dataclasses import asdict, replace
+from pathlib import Path
 from typing import Any, ClassVar
 
-import numpy as np
 from textual.app import App
-from textual.binding import Binding, BindingType
+from textual.binding import BindingType
 from textual.message import Message
 from textual.screen import Screen
 from textual.worker import get_current_worker
 
-from dmp_teach.dmp.trajectory import Trajectory
 from dmp_teach.errors import DmpTeachError
-from dmp_teach.robot import JointState, SupportsJog
+from dmp_teach.robot import Robot, SupportsJog, VirtualOperator
+from dmp_teach.storage import Library
+from dmp_teach.ui import figures, keys
 from dmp_teach.ui.bridge import Notice, SessionBridge, Update
-from dmp_teach.ui.views import SessionView
+from dmp_teach.ui.dialogs import HelpScreen
+from dmp_teach.ui.host import LiveBuffer, TeachHost
+from dmp_teach.ui.screens import NARROW_WIDTH, MainScreen
+from dmp_teach.ui.views import PlotContent, SessionView, make_view
+from dmp_teach.workflow import TeachingSession
+from dmp_teach.workflow import events as ev
 from dmp_teach.workflow.operator import OperatorDriver
 
 PLOT_HZ = 20.0
+#: how long a refusal stays on screen (s)
+REFUSAL_S = 6.0
+#: states in which a new session may start (no motion, no recording in progress)
+NEW_SESSION_STATES = frozenset({"idle", "ready", "awaiting_verdict", "successful", "error"})
 
 
 class SessionWoken(Message):
@@ -52,51 +61,9 @@ class SessionWoken(Message):
 class OperatorMoved(Message):
     """The virtual operator entered a phase (posted from the thread that emitted the event)."""
 
-    def __init__(self, event: Any) -> None:
+    def __init__(self, event: ev.OperatorPhase) -> None:
         super().__init__()
         self.event = event
-
-
-class LiveBuffer:
-    """The motion in progress, for the live plot (thread-safe).
-
-    During lead-through the UI timer copies the robot's own recording into it; during an
-    evaluation the session's tick listener pushes every measured state from the robot's
-    control thread (:meth:`push`), and the timer builds the trajectory from them.
-    """
-
-    def __init__(self) -> None:
-        self._lock = threading.Lock()
-        self._t: list[float] = []
-        self._q: list[np.ndarray] = []
-        self._dirty = False
-        self.trajectory: Trajectory | None = None
-        self.mark_sample: int | None = None
-
-    def clear(self) -> None:
-        with self._lock:
-            self._t, self._q, self._dirty = [], [], False
-        self.trajectory = None
-        self.mark_sample = None
-
-    def push(self, state: JointState) -> None:
-        """Append one measured state (any thread)."""
-        with self._lock:
-            if self._t and state.t <= self._t[-1]:
-                return
-            self._t.append(float(state.t))
-            self._q.append(np.array(state.q, dtype=float))
-            self._dirty = True
-
-    def build(self, joint_names: tuple[str, ...]) -> bool:
-        """Rebuild :attr:`trajectory` from pushed states; ``True`` if it changed (UI thread)."""
-        with self._lock:
-            if not self._dirty or not self._t:
-                return False
-            t, q = np.asarray(self._t), np.asarray(self._q)
-            self._dirty = False
-        self.trajectory = Trajectory(t, q, joint_names or (), "evaluation")
-        return True
 
 
 class TeachApp(App[int]):
@@ -105,19 +72,19 @@ class TeachApp(App[int]):
     CSS_PATH = "app.tcss"
     TITLE = "dmp-teach"
     ENABLE_COMMAND_PALETTE = False
-    BINDINGS: ClassVar[list[BindingType]] = [
-        Binding("q", "quit", "Quit"),
-        Binding("question_mark", "help", "Help", key_display="?"),
-    ]
+    BINDINGS: ClassVar[list[BindingType]] = list(keys.bindings(keys.APP_KEYS))
 
     def __init__(
         self,
-        bridge: SessionBridge[Any, SessionView],
+        bridge: SessionBridge[TeachingSession, SessionView],
         *,
-        robot: Any,
-        operator: Any = None,
-        library: Any = None,
+        robot: Robot,
+        operator: VirtualOperator | None = None,
+        library: Library | None = None,
         subtitle: str = "",
+        library_label: str = "",
+        new_session: Callable[[], TeachingSession] | None = None,
+        figures_dir: Path = Path("figures"),
         plot_hz: float = PLOT_HZ,
         greeting: str | None = None,
         on_exit_hook: Callable[[], None] | None = None,
@@ -127,7 +94,10 @@ class TeachApp(App[int]):
         self.robot = robot
         self.operator = operator
         self.library = library
+        self.subtitle_base = subtitle
         self.sub_title = subtitle
+        self.library_label = library_label
+        self._new_session = new_session
         self.plot_hz = plot_hz
         self.greeting = greeting
         self.view: SessionView | None = None
@@ -146,11 +116,14 @@ class TeachApp(App[int]):
         self.mark_stamps: list[int] = []
         self._on_exit_hook = on_exit_hook
         self._shut_down = False
+        self._last_refusal: str | None = None
+        #: removes the session listeners the app added (replaced with the session)
+        self._unhook_session: list[Callable[[], None]] = []
+        #: where the p key saves PNG figures
+        self.figures_dir = figures_dir
 
     # -- lifecycle ------------------------------------------------------------------------
     def get_default_screen(self) -> Screen[Any]:
-        from dmp_teach.ui.screens import MainScreen
-
         return MainScreen()
 
     def on_mount(self) -> None:
@@ -194,8 +167,6 @@ class TeachApp(App[int]):
 
     def apply_update(self, update: Update[SessionView]) -> None:
         """Show what the worker mailed (UI thread)."""
-        from dmp_teach.ui.screens import MainScreen
-
         self.n_updates += 1
         main = self.main_screen
         if update.view is not None:
@@ -203,9 +174,11 @@ class TeachApp(App[int]):
             self.view = update.view
             if old is None or old.state != update.view.state:
                 self._on_state_changed(old, update.view)
+            if old is None or old.session_id != update.view.session_id:
+                self._show_title(update.view)
             if main is not None:
                 main.show_view(update.view)
-        if isinstance(main, MainScreen):
+        if main is not None:
             for line in update.log:
                 main.log_line(line)
         for notice in update.notices:
@@ -215,10 +188,8 @@ class TeachApp(App[int]):
         self.screen.refresh_bindings()
 
     @property
-    def main_screen(self) -> Any:
+    def main_screen(self) -> MainScreen | None:
         """The :class:`~dmp_teach.ui.screens.MainScreen` (also when covered by another)."""
-        from dmp_teach.ui.screens import MainScreen
-
         for screen in self.screen_stack:
             if isinstance(screen, MainScreen):
                 return screen
@@ -270,13 +241,14 @@ class TeachApp(App[int]):
                 self.say(f"virtual operator stopped: {event.error}", "error")
             elif not event.stopped:
                 self.operator_done = event.task
-                key = "d" if event.task == "demonstration" else "f"
-                self.say(f"virtual operator: {event.task} done — press {key} to finish it")
+                trigger = f"finish_{event.task}"
+                self.say(f"virtual operator: {event.task} done — {keys.press(trigger)}")
         else:
             self.operator_task = event.task
             self.operator_phase = event.phase if event.task == "correction" else None
             if event.phase == "waiting for the mark":
-                self.say("the operator is waiting: press space to mark")
+                key = keys.key_display("mark_separation")
+                self.say(f"the operator is waiting: press {key} to mark")
         main = self.main_screen
         if main is not None and self.view is not None:
             main.show_view(self.view)
@@ -314,7 +286,8 @@ class TeachApp(App[int]):
         if view is None or "mark_separation" not in view.valid:
             return
         if sample < 0:
-            self.notify("nothing is recorded yet; move the arm a little, then press space")
+            key = keys.key_display("mark_separation")
+            self.notify(f"nothing is recorded yet; move the arm a little, then press {key}")
             return
         self.live.mark_sample = sample
         self.mark_stamps.append(sample)
@@ -324,9 +297,9 @@ class TeachApp(App[int]):
         driver = self.operator_driver
         if driver is not None and driver.task == "correction" and not driver.press_mark():
             # early (the hand did not wait yet): marked, the last mark wins; it goes on back
-            self.notify(
+            self.say(
                 "marked; the virtual operator is still leading back and will wait for "
-                "your space where the motion was still good"
+                f"your {keys.key_display('mark_separation')} where the motion was still good"
             )
         self.bridge.submit("mark_separation", sample=sample)
         main = self.main_screen
@@ -375,29 +348,121 @@ class TeachApp(App[int]):
 
     # -- actions shared by screens -------------------------------------------------------
     def action_help(self) -> None:
-        from dmp_teach.ui.screens import HelpScreen
-
         if not isinstance(self.screen, HelpScreen):
             self.push_screen(HelpScreen())
 
     def say(self, text: str, severity: str = "information") -> None:
-        """A notification and an event-log line."""
-        self.notify(text, severity=severity)  # type: ignore[arg-type]
+        """An event-log line (not also a notification: it would cover the log and repeat it)."""
         main = self.main_screen
         if main is not None:
             main.log_line(Notice(text, severity))
 
+    def refuse(self, trigger: str) -> None:
+        """A key whose trigger is not valid now: a notification with the workflow's reason."""
+        view = self.view
+        if view is None:
+            return
+        if trigger in view.valid:
+            text = "One moment: the last step is still running."
+        else:
+            text = view.refusals.get(trigger) or f"{keys.press(trigger)} is not possible now."
+        if text == self._last_refusal:
+            return  # the same toast is still up: repeating the key does not stack them
+        self._last_refusal = text
+        self.notify(text, title="not now", severity="warning", timeout=REFUSAL_S)
+        self.set_timer(REFUSAL_S, self._forget_refusal)
+
+    def _forget_refusal(self) -> None:
+        self._last_refusal = None
+
+    def _show_title(self, view: SessionView) -> None:
+        """The title names the session and its library (in a narrow terminal: its file)."""
+        session = f"session {view.session_id}" if view.session_id is not None else "session"
+        narrow = self.size.width < NARROW_WIDTH
+        label = Path(self.library_label).name if narrow else self.library_label
+        self.title = session if narrow else f"dmp-teach · {session}"
+        self.sub_title = " · ".join(p for p in (label, self.subtitle_base) if p)
+
+    def on_resize(self) -> None:
+        if self.view is not None:
+            self._show_title(self.view)
+
+    # -- a new session -------------------------------------------------------------------
+    def new_session(self) -> None:
+        """Start a new teaching session (the old one stays in the library, resumable)."""
+        view = self.view
+        if view is None:
+            return
+        if view.busy or view.state not in NEW_SESSION_STATES:
+            self.notify(
+                "Finish or cancel the current step first; then a new session can start.",
+                title="not now",
+                severity="warning",
+            )
+            return
+        self.view = replace(view, busy=True)
+        self.bridge.call(self._swap_session, self._session_swapped, "new session")
+
+    def _swap_session(self, old: TeachingSession) -> tuple[int, int]:
+        # worker thread: the new session gets the same robot, library and options
+        new = self._make_session(old)
+        for remove in self._unhook_session:
+            remove()
+        self.bridge.session = new
+        self._unhook_session = attach(self, new)
+        return old.session_id, new.session_id
+
+    def _make_session(self, old: TeachingSession) -> TeachingSession:
+        if self._new_session is not None:
+            return self._new_session()
+        return TeachingSession(old.robot, old.library, **asdict(old.options))
+
+    def _session_swapped(self, ids: tuple[int, int]) -> None:
+        old, new = ids
+        self.live.clear()
+        self.say(f"new session {new} started; session {old} stays in the library")
+
+    # -- figures ---------------------------------------------------------------------------
+    def save_figures(self, plot: PlotContent | None) -> None:
+        """Save ``plot`` (what the plot shows) and the session's paper-style figures as PNG
+        files in :attr:`figures_dir`; say where when done (the work runs off the UI thread)."""
+        tool = figures.tool_kinematics(self.robot)
+
+        def collect(session: TeachingSession) -> figures.SessionFigures:
+            return figures.SessionFigures.of(session)
+
+        def render(data: figures.SessionFigures) -> None:
+            self.run_worker(
+                lambda: self._write_figures(plot, data, tool),
+                thread=True,
+                name="figures",
+                group="figures",
+                exit_on_error=False,
+            )
+
+        self.bridge.call(collect, render, "save figures")
+
+    def _write_figures(
+        self, plot: PlotContent | None, data: figures.SessionFigures, tool: Any
+    ) -> None:
+        try:
+            written = figures.write(self.figures_dir, plot, data, tool)
+        except (DmpTeachError, OSError) as exc:
+            self.call_from_thread(self.say, f"figures not saved: {exc}", "error")
+            return
+        names = ", ".join(p.name for p in written)
+        folder = written[0].parent if written else self.figures_dir
+        self.call_from_thread(self.say, f"saved {names} in {folder}")
+
 
 def _event_to_mail(
-    bridge: SessionBridge[Any, SessionView],
+    bridge: SessionBridge[TeachingSession, SessionView],
     live: LiveBuffer,
     post: Callable[[Message], object],
-    event: Any,
+    event: object,
 ) -> None:
     """Session listener (runs in the thread that fired the trigger: the worker; the operator's
     phases also from the operator's thread, handed on with the thread-safe ``post``)."""
-    from dmp_teach.workflow import events as ev
-
     if isinstance(event, ev.StateChanged) and event.new == "evaluating":
         live.clear()  # here, before the robot's first tick arrives, not when the UI gets to it
     if isinstance(event, ev.LogLine):
@@ -411,16 +476,45 @@ def _event_to_mail(
         post(OperatorMoved(event))
 
 
+def attach(app: TeachApp, session: TeachingSession) -> list[Callable[[], None]]:
+    """Route ``session``'s events to the app's bridge, its robot ticks to the live plot, and
+    give it the app's virtual operator (a new driver); returns the functions that undo it."""
+    bridge, live, post = app.bridge, app.live, app.post_message
+    if app.operator is not None:
+        app.operator_driver = OperatorDriver(session, app.operator)
+    return [
+        session.add_listener(lambda event: _event_to_mail(bridge, live, post, event)),
+        session.add_tick_listener(live.push),
+    ]
+
+
+def library_label(library: object) -> str:
+    """The library's file for the title (``~`` for the home directory)."""
+    path = getattr(library, "path", None)
+    if path is None:
+        return ""
+    text = str(path)
+    home = str(Path.home())
+    return "~" + text[len(home) :] if text.startswith(home + "/") else text
+
+
+def _host(app: TeachApp) -> TeachHost:
+    """mypy checks here that the app is what its screens expect."""
+    return app
+
+
 def make_app(
-    session: Any,
+    session: TeachingSession,
     *,
-    robot: Any,
-    operator: Any = None,
-    library: Any,
+    robot: Robot,
+    operator: VirtualOperator | None = None,
+    library: Library,
     subtitle: str = "",
     plot_hz: float = PLOT_HZ,
     greeting: str | None = None,
     on_exit_hook: Callable[[], None] | None = None,
+    new_session: Callable[[], TeachingSession] | None = None,
+    figures_dir: Path | None = None,
 ) -> TeachApp:
     """Build the operator TUI from injected parts.
 
@@ -435,27 +529,33 @@ def make_app(
         run by a :class:`~dmp_teach.workflow.operator.OperatorDriver`). ``None``: the person
         (keyboard jog, or the viewer).
     library : dmp_teach.storage.Library
-        For the library screen.
+        For the library screen; its file is named in the title.
     plot_hz : float
         Live-plot refresh rate (>= 10 Hz).
     greeting : str, optional
         First line of the event log (e.g. how the session was resumed).
+    new_session : callable, optional
+        Makes the session the ``n`` key starts (default: a new one with the same robot,
+        library and options).
+    figures_dir : path, optional
+        Where the ``p`` key saves PNG figures (default: ``figures`` next to the library file).
     """
-    from dmp_teach.ui.views import make_view
-
-    bridge: SessionBridge[Any, SessionView] = SessionBridge(session, make_view)
+    path = getattr(library, "path", None)
+    if figures_dir is None:
+        figures_dir = Path(path).parent / "figures" if path is not None else Path("figures")
+    bridge: SessionBridge[TeachingSession, SessionView] = SessionBridge(session, make_view)
     app = TeachApp(
         bridge,
         robot=robot,
         operator=operator,
         library=library,
         subtitle=subtitle,
+        library_label=library_label(library),
         plot_hz=plot_hz,
         greeting=greeting,
         on_exit_hook=on_exit_hook,
+        new_session=new_session,
+        figures_dir=figures_dir,
     )
-    if operator is not None:
-        app.operator_driver = OperatorDriver(session, operator)
-    session.add_listener(lambda event: _event_to_mail(bridge, app.live, app.post_message, event))
-    session.add_tick_listener(app.live.push)
+    app._unhook_session = attach(app, session)
     return app

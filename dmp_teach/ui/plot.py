@@ -11,6 +11,7 @@ have priority). Markers (separation points) are drawn on top as a symbol.
 from __future__ import annotations
 
 import itertools
+import textwrap
 from collections.abc import Sequence
 from dataclasses import dataclass
 
@@ -113,6 +114,32 @@ def _column_envelope(
     return np.repeat(cols, 4), ys.ravel()
 
 
+def _legend(
+    title: str, series: Sequence[Series], markers: Sequence[Marker], width: int, max_lines: int
+) -> list[Text]:
+    """The title and one legend entry per series and marker, flowed onto as many lines as
+    they need (at most ``max_lines``; an entry never breaks across lines)."""
+    entries = [Text(title, style="bold")] if title else []
+    for s in series:
+        entries.append(Text.assemble(("━ ", s.style), s.label))
+    for m in markers:
+        entries.append(Text.assemble((m.symbol + " ", m.style), m.label))
+    lines = [Text()]
+    for entry in entries:
+        line = lines[-1]
+        gap = 1 if line.cell_len else 0
+        if line.cell_len and line.cell_len + gap + entry.cell_len > width:
+            if len(lines) == max_lines:
+                break
+            lines.append(Text())
+            line, gap = lines[-1], 0
+        line.append(" " * gap)
+        line.append_text(entry)
+    for line in lines:
+        line.truncate(width)
+    return lines
+
+
 def render_plot(
     series: Sequence[Series],
     markers: Sequence[Marker],
@@ -127,8 +154,9 @@ def render_plot(
 ) -> list[Text]:
     """Draw ``series`` and ``markers`` into ``height`` lines of ``width`` cells.
 
-    Layout: line 0 is the title and legend, the last line the time axis, and the rows between
-    are the plot area with y-axis labels on the left.
+    Layout: the first line(s) hold the title and legend (flowed onto more lines in a narrow
+    plot), the last line the time axis, and the rows between are the plot area with y-axis
+    labels on the left.
 
     Parameters
     ----------
@@ -152,16 +180,8 @@ def render_plot(
     """
     width = max(int(width), 1)
     height = max(int(height), 1)
-    header = Text(title, style="bold")
-    for s in series:
-        header.append(" ━", style=s.style)
-        header.append(" " + s.label)
-    for m in markers:
-        header.append(" " + m.symbol, style=m.style)
-        header.append(" " + m.label)
-    header.truncate(width)
-    lines = [header]
-    rows = height - 2
+    lines = _legend(title, series, markers, width, max_lines=max(1, (height - 4) // 3))
+    rows = height - 1 - len(lines)
     cols = width - _Y_LABEL_WIDTH - 1
     if rows < 2 or cols < 4:
         return (lines + [Text("")] * height)[:height]
@@ -169,7 +189,10 @@ def render_plot(
     y_range = _finite_range([s.y for s in series] + [np.array([m.y]) for m in markers])
     if t_range is None or y_range is None:
         body = [Text("") for _ in range(rows + 1)]
-        body[rows // 2] = Text(empty_message.center(width), style="dim")
+        message = textwrap.wrap(empty_message, width) or [""]
+        top = max(0, (rows - len(message)) // 2)
+        for k, text in enumerate(message[: rows + 1 - top]):
+            body[top + k] = Text(text.center(width).rstrip(), style="dim")
         return lines + body
     t0, t1 = t_range
     if t1 - t0 < min_span[0]:
@@ -221,11 +244,13 @@ def render_plot(
         lines.append(line)
     axis = Text(" " * (_Y_LABEL_WIDTH - 1) + "└", style="dim")
     left, right = f"{t0:.1f} {x_unit}", f"{t1:.1f} {x_unit}"
-    mid = f"{0.5 * (t0 + t1):.1f}"
+    centre = f"{0.5 * (t0 + t1):.1f}"
     fill = cols - len(left) - len(right)
-    if fill > len(mid) + 2:
-        pad_l = (fill - len(mid)) // 2
-        axis.append(left + " " * pad_l + mid + " " * (fill - len(mid) - pad_l) + right, style="dim")
+    if fill > len(centre) + 2:
+        pad_l = (fill - len(centre)) // 2
+        axis.append(
+            left + " " * pad_l + centre + " " * (fill - len(centre) - pad_l) + right, style="dim"
+        )
     else:
         axis.append((left + " " * max(fill, 1) + right)[:cols], style="dim")
     lines.append(axis)

@@ -1,85 +1,50 @@
-"""The screens of the operator TUI: main (teaching), library, help, and the goal/tau editor."""
+"""The teaching screen: state, next step, task check, arm, live plot and event log.
+
+Its keys come from :data:`dmp_teach.ui.keys.MAIN_KEYS`; a key is enabled exactly when the
+worker's last snapshot says its trigger is valid. A key pressed while it is not valid is
+refused with the workflow's reason, worded with the same key table.
+"""
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING, Any, ClassVar
+from collections.abc import Callable
+from typing import ClassVar, cast
 
 from rich.text import Text
 from textual import events
 from textual.app import ComposeResult
-from textual.binding import Binding, BindingType
-from textual.containers import Horizontal, Vertical, VerticalScroll
-from textual.screen import ModalScreen, Screen
-from textual.widgets import Button, DataTable, Footer, Header, Input, Label, RichLog, Static
+from textual.binding import BindingType
+from textual.containers import Horizontal, Vertical
+from textual.screen import Screen
+from textual.widgets import Footer, Header, RichLog, Static
 
+from dmp_teach.ui import keys
 from dmp_teach.ui.bridge import Notice
+from dmp_teach.ui.dialogs import ConfirmScreen
+from dmp_teach.ui.host import TeachHost
+from dmp_teach.ui.library_screen import LibraryScreen
 from dmp_teach.ui.plot import TrajectoryPlot
-from dmp_teach.ui.views import SessionView, auto_joint, plot_content
-
-if TYPE_CHECKING:
-    from dmp_teach.ui.app import TeachApp
-
-# action -> workflow trigger (the footer's keys are exactly these triggers)
-TRIGGER_ACTIONS: dict[str, str] = {
-    "start_demonstration": "start_demonstration",
-    "finish_demonstration": "finish_demonstration",
-    "evaluate": "evaluate",
-    "accept": "accept",
-    "reject": "reject",
-    "mark": "mark_separation",
-    "finish_correction": "finish_correction",
-    "undo": "undo",
-    "abort": "abort",
-}
+from dmp_teach.ui.tool import tool_projection
+from dmp_teach.ui.views import PlotContent, Projection, SessionView, auto_joint, plot_content
 
 JOG_STEP_M = 0.005
 #: below this terminal width the side panel shrinks and the footer hides keys not valid now
 NARROW_WIDTH = 110
-JOG_ACTIONS = ("jog",)
-
-KEY_MAP: tuple[tuple[str, str, str], ...] = (
-    ("d", "start/finish_demonstration", "start a demonstration; d again finishes it"),
-    ("e", "evaluate", "the robot executes the current DMP (task check proposes a verdict)"),
-    ("a", "accept", "the evaluation was good: the DMP is successful"),
-    ("r", "reject", "the evaluation was deficient: start the corrective demonstration"),
-    ("space", "mark_separation", "mark the separation point now (the last mark wins)"),
-    ("f", "finish_correction", "finish the correction: the DMP is modified automatically"),
-    ("u", "undo", "go back to the parent DMP"),
-    ("escape", "abort", "cancel the current step (back to the last safe state)"),
-    ("l", "-", "the DMP library: lineage, parameters, goal/tau edit, select"),
-    ("j", "-", "plot the next joint (joint view)"),
-    ("t", "-", "switch the plot: tool path (side view) / joint over time"),
-    ("arrows, PgUp/PgDn", "-", "jog the hand 5 mm: left/right y, up/down x, PgUp/PgDn z"),
-    ("?", "-", "this help"),
-    ("q", "-", "quit (the session continues from the library next time)"),
-)
+#: below this terminal height the side panels drop their padding
+SHORT_HEIGHT = 32
+#: what the confirmation dialogs ask, by key id
+CONFIRM = {
+    "reset": "Start over from idle? The current step is left (an unfinished recording is "
+    "lost); the library keeps every DMP.",
+    "new_session": "Start a new teaching session? This one stays in the library and can be "
+    "resumed; the new one starts from idle.",
+}
 
 
 class MainScreen(Screen[None]):
     """State, next step, task check, live plot and event log; the teaching keys."""
 
-    BINDINGS: ClassVar[list[BindingType]] = [
-        Binding("d", "finish_demonstration", "Finish demo"),
-        Binding("d", "start_demonstration", "Demonstrate"),
-        Binding("e", "evaluate", "Evaluate"),
-        Binding("a", "accept", "Accept"),
-        Binding("r", "reject", "Reject"),
-        Binding("space", "mark", "Mark", key_display="space"),
-        Binding("f", "finish_correction", "Finish corr."),
-        Binding("u", "undo", "Undo"),
-        Binding("escape", "stop", "Stop", key_display="esc"),
-        Binding("escape", "abort", "Abort", key_display="esc"),
-        Binding("l", "library", "Library"),
-        Binding("j", "next_joint", "Joint", show=False),
-        Binding("t", "toggle_view", "Tool/joint view", show=False),
-        # left/right move along the side view's horizontal axis (world y), up/down along x
-        Binding("left", "jog(0,-1,0)", "jog -y", show=False),
-        Binding("right", "jog(0,1,0)", "jog +y", show=False),
-        Binding("up", "jog(1,0,0)", "jog +x", show=False),
-        Binding("down", "jog(-1,0,0)", "jog -x", show=False),
-        Binding("pageup", "jog(0,0,1)", "jog +z", show=False),
-        Binding("pagedown", "jog(0,0,-1)", "jog -z", show=False),
-    ]
+    BINDINGS: ClassVar[list[BindingType]] = list(keys.bindings(keys.MAIN_KEYS))
 
     def __init__(self) -> None:
         super().__init__()
@@ -87,15 +52,17 @@ class MainScreen(Screen[None]):
         #: the terminal is too narrow for every key: the footer shows only the valid ones
         self.narrow = False
         self._ready = False
-        self._project: Any = None
+        self._project: Projection | None = None
         #: "tool" (the peg tip's path, side view) when the robot has a kinematic model, or
         #: "joint" (one joint over time)
         self.plot_mode = "joint"
         self._early_log: list[Notice] = []
+        #: what the plot shows now (for saving it as a PNG)
+        self.shown: PlotContent | None = None
 
     @property
-    def teach_app(self) -> TeachApp:
-        return self.app  # type: ignore[return-value]
+    def teach_app(self) -> TeachHost:
+        return cast(TeachHost, self.app)
 
     def compose(self) -> ComposeResult:
         yield Header(show_clock=False, icon="")
@@ -114,17 +81,14 @@ class MainScreen(Screen[None]):
         yield Footer()
 
     def on_mount(self) -> None:
-        from dmp_teach.ui.tool import tool_projection
-
         self._project = tool_projection(self.teach_app.robot)
         if self._project is not None:
             self.plot_mode = "tool"
         self.query_one("#log", RichLog).border_title = "events"
         plot = self.query_one("#plot", TrajectoryPlot)
         plot.border_title = "trajectories"
-        plot.border_subtitle = (
-            "t: tool path / joints · j: next joint" if self._project else "j: next joint"
-        )
+        hint = "t: tool path / joints · j: next joint" if self._project else "j: next joint"
+        plot.border_subtitle = hint + " · p: save PNG"
         self.query_one("#dmp").border_title = "DMP"
         self.query_one("#task").border_title = "task check"
         self.query_one("#arm").border_title = "arm"
@@ -137,6 +101,7 @@ class MainScreen(Screen[None]):
             self.show_view(view)
 
     def on_resize(self, event: events.Resize) -> None:
+        self.set_class(event.size.height < SHORT_HEIGHT, "short")
         narrow = event.size.width < NARROW_WIDTH
         if narrow != self.narrow:
             self.narrow = narrow
@@ -151,7 +116,9 @@ class MainScreen(Screen[None]):
         banner.update(view.title + ("  …" if view.busy else ""))
         banner.set_classes(f"state-{view.style_class}")
         self.query_one("#next", Static).update(self._next_step(view))
-        self.query_one("#dmp", Static).update(view.dmp or "none yet — press d to demonstrate")
+        self.query_one("#dmp", Static).update(
+            view.dmp or f"none yet — {keys.press('start_demonstration')}"
+        )
         self.query_one("#task", Static).update(_task_text(view))
         self.query_one("#arm", Static).update(self._arm_text(view))
         self.refresh_plot()
@@ -159,75 +126,69 @@ class MainScreen(Screen[None]):
     def _next_step(self, view: SessionView) -> str:
         """The session's next step, phrased for the virtual operator when it leads the arm."""
         app = self.teach_app
+        p = keys.press
         if view.state == "evaluating":
-            return f"{view.next_step} Press esc to stop the robot."
+            return f"{view.next_step} {_cap(p('stop'))}."
         if app.operator is None or not view.lead_through:
             return view.next_step
         if app.operator_done == "demonstration" and view.state == "demonstrating":
-            return "The virtual operator has finished the demonstration: press d to finish it."
+            return (
+                f"The virtual operator has finished the demonstration: {p('finish_demonstration')}."
+            )
         if app.operator_done == "correction" and view.state == "correcting":
             return (
-                "The virtual operator has demonstrated the right ending: press f to finish the "
-                "correction (the DMP is then modified automatically)."
+                "The virtual operator has demonstrated the right ending: "
+                f"{p('finish_correction')} (the DMP is then modified automatically)."
             )
         if view.state == "demonstrating":
             return "The virtual operator leads the arm through the motion; watch the plot."
         if app.operator_phase == "waiting for the mark":
             return (
-                "The virtual operator is waiting where the motion was still good: press space "
-                "now to mark the separation; then it demonstrates the right ending."
+                "The virtual operator is waiting where the motion was still good: "
+                f"press {keys.key_display('mark_separation')} now to mark the separation; then it "
+                "demonstrates the right ending."
             )
-        if app.operator_phase == "leading back":
+        if app.operator_phase == "leading back" or view.mark_sample is None:
             return (
                 "The virtual operator leads the arm back along the faulty path; it stops where "
-                "the motion was still good and waits. Press space when it says it is waiting."
+                f"the motion was still good and waits for you to {p('mark_separation')}."
             )
-        if app.operator_phase == "demonstrating the ending" and view.mark_sample is not None:
-            return (
-                f"Separation marked at sample {view.mark_sample}. The virtual operator "
-                "demonstrates the right ending; press f when it says it is done (space again "
-                "moves the mark)."
-            )
-        if view.mark_sample is None and app.live.mark_sample is None:
-            return (
-                "The virtual operator leads the arm back along the faulty path and stops where "
-                "the motion was still good. Press space there to mark the separation (it waits "
-                "for you)."
-            )
-        return view.next_step
+        at = f" at {view.mark_time:.2f} s" if view.mark_time is not None else ""
+        again = keys.key_display("mark_separation")
+        return (
+            f"Separation marked{at}. The virtual operator demonstrates the right ending; then "
+            f"{p('finish_correction')} ({again} again moves the mark)."
+        )
 
     def _arm_text(self, view: SessionView) -> str:
         app = self.teach_app
         if view.lead_through:
             rec = app.live.trajectory
-            n = rec.n_samples if rec is not None else 0
-            line = f"lead-through, compliant arm\nrecording: {n} samples"
-            if app.live.mark_sample is not None:
-                line += f"\nmark at sample {app.live.mark_sample}"
+            seconds = rec.duration if rec is not None and rec.n_samples > 1 else 0.0
+            line = f"lead-through, recording {seconds:.1f} s"
+            if app.live.mark_sample is not None and rec is not None:
+                line += f"\nmark at {_mark_seconds(rec, app.live.mark_sample)}"
             if app.operator is None and getattr(app.robot, "viewer_leads", False):
                 line += "\nyou lead in the MuJoCo viewer: double-click a link, Ctrl+right-drag"
             elif app.operator is None:
                 line += "\nyou lead: ←/→ y, ↑/↓ x, PgUp/PgDn z"
             elif app.operator_task is not None and view.state == "correcting":
                 if app.operator_phase == "waiting for the mark":
-                    line += "\nvirtual operator: WAITING — press space to mark"
+                    line += f"\nvirtual operator WAITS: {keys.press('mark_separation')}"
                 elif app.operator_phase == "leading back" or (
                     app.operator_phase is None and app.live.mark_sample is None
                 ):
-                    line += (
-                        "\nvirtual operator: back along the faulty path; it waits there "
-                        "for your space"
-                    )
+                    line += "\nvirtual operator: back along the faulty path"
                 else:
-                    line += "\nvirtual operator: demonstrating the right ending"
+                    line += "\nvirtual operator: the right ending"
             elif app.operator_task is not None:
                 line += "\nvirtual operator: leading the arm"
             elif app.operator_done is not None:
-                key = "d" if app.operator_done == "demonstration" else "f"
-                line += f"\nvirtual operator: done, press {key}"
+                done = "demonstration" if app.operator_done == "demonstration" else "correction"
+                line += f"\nvirtual operator: done, {keys.press('finish_' + done)}"
             return line
         if view.state == "evaluating":
-            line = "executing the DMP (250 Hz)"
+            line = "executing the DMP"
             live, ref = app.live.trajectory, view.curves.reference
             if live is not None and ref is not None and live.n_samples > 1:
                 line += f"\n{live.duration:.1f} s of {ref.duration:.1f} s · esc stops"
@@ -241,23 +202,21 @@ class MainScreen(Screen[None]):
             return
         live = app.live.trajectory
         joint = self.joint if self.joint is not None else auto_joint(view.curves, live)
-        tool = self.plot_mode == "tool" and self._project is not None
-        project = self._project if tool else None
-        series, markers, title = plot_content(view, live, app.live.mark_sample, joint, project)
-
+        project = self._project if self.plot_mode == "tool" else None
+        self.shown = shown = plot_content(view, live, app.live.mark_sample, joint, project)
         empty = (
-            "press d and lead the arm: the recording appears here"
+            f"{keys.press('start_demonstration')}: the recording appears here"
             if view.state in ("idle", "ready")
             else "waiting for motion"
         )
         self.query_one("#plot", TrajectoryPlot).set_data(
-            series,
-            markers,
-            title=title,
+            shown.series,
+            shown.markers,
+            title=shown.title,
             empty_message=empty,
-            x_unit="mm" if tool else "s",
-            y_decimals=0 if tool else 2,
-            min_span=(40.0, 40.0) if tool else (1e-9, 1e-3),
+            x_unit=shown.x_unit,
+            y_decimals=0 if project is not None else 2,
+            min_span=(40.0, 40.0) if project is not None else (1e-9, 1e-3),
         )
         if view.lead_through or view.state == "evaluating":
             self.query_one("#arm", Static).update(self._arm_text(view))
@@ -277,10 +236,15 @@ class MainScreen(Screen[None]):
         if action == "mark":
             # the mark is stamped in the key handler, so it may queue behind a busy worker
             return True if view is not None and "mark_separation" in view.valid else off
-        if action in TRIGGER_ACTIONS:
-            ok = view is not None and view.may(TRIGGER_ACTIONS[action])
-            if action == "finish_demonstration":
+        if action == "fire":
+            trigger = str(parameters[0])
+            ok = view is not None and view.may(trigger)
+            if trigger == "finish_demonstration":
                 return ok  # hidden unless valid: "d" then means "start"
+            if trigger == "reset":
+                return ok and view is not None and view.state != "idle"  # only when it does
+            if trigger == "abort":
+                return ok  # shown only when there is something to cancel
             return True if ok else off
         if action == "stop":
             return view is not None and view.state == "evaluating"
@@ -288,41 +252,46 @@ class MainScreen(Screen[None]):
             return bool(view is not None and view.lead_through and not view.busy)
         return True
 
-    def _fire(self, trigger: str, **kwargs: Any) -> None:
-        self.teach_app.fire(trigger, **kwargs)
+    def on_key(self, event: events.Key) -> None:
+        """A teaching key pressed while none of its actions is valid: say why (the binding
+        itself is disabled, so this handler is the only thing that sees it)."""
+        meant = [k for k in keys.MAIN_KEYS if k.key == event.key and k.trigger is not None]
+        if not meant or any(self._enabled(k) for k in meant):
+            return
+        self.teach_app.refuse(str(meant[-1].trigger))
 
-    def action_start_demonstration(self) -> None:
-        self._fire("start_demonstration")
+    def _enabled(self, key: keys.Key) -> bool:
+        name, _, args = key.action.partition("(")
+        params = tuple(a.strip(" '\")") for a in args.split(",")) if args else ()
+        return bool(self.check_action(name, params))
 
-    def action_finish_demonstration(self) -> None:
-        self._fire("finish_demonstration")
-
-    def action_evaluate(self) -> None:
-        self._fire("evaluate")
-
-    def action_accept(self) -> None:
-        self._fire("accept")
-
-    def action_reject(self) -> None:
-        self._fire("reject")
+    def action_fire(self, trigger: str) -> None:
+        if trigger in CONFIRM:
+            self._confirm(trigger, lambda: self.teach_app.fire(trigger))
+            return
+        self.teach_app.fire(trigger)
 
     def action_mark(self) -> None:
         self.teach_app.mark()
 
-    def action_finish_correction(self) -> None:
-        self._fire("finish_correction")
-
-    def action_undo(self) -> None:
-        self._fire("undo")
-
     def action_stop(self) -> None:
         self.teach_app.stop_motion()
 
-    def action_abort(self) -> None:
-        self._fire("abort")
-
     def action_library(self) -> None:
         self.app.push_screen(LibraryScreen())
+
+    def action_new_session(self) -> None:
+        self._confirm("new_session", self.teach_app.new_session)
+
+    def action_save_figures(self) -> None:
+        self.teach_app.save_figures(self.shown)
+
+    def _confirm(self, what: str, then: Callable[[], None]) -> None:
+        def answered(yes: bool | None) -> None:
+            if yes:
+                then()
+
+        self.app.push_screen(ConfirmScreen(CONFIRM[what]), answered)
 
     def action_next_joint(self) -> None:
         app = self.teach_app
@@ -341,13 +310,24 @@ class MainScreen(Screen[None]):
 
     def action_toggle_view(self) -> None:
         if self._project is None:
-            self.app.notify("this robot has no kinematic model: only the joint view")
+            self.teach_app.say("this robot has no kinematic model: only the joint view")
             return
         self.plot_mode = "joint" if self.plot_mode == "tool" else "tool"
         self.refresh_plot()
 
     def action_jog(self, dx: float, dy: float, dz: float) -> None:
         self.teach_app.jog(dx * JOG_STEP_M, dy * JOG_STEP_M, dz * JOG_STEP_M)
+
+
+def _cap(text: str) -> str:
+    return text[:1].upper() + text[1:]
+
+
+def _mark_seconds(recording: object, sample: int) -> str:
+    t = getattr(recording, "t", None)
+    if t is None or not 0 <= sample < len(t):
+        return "the mark"
+    return f"{float(t[sample] - t[0]):.2f} s"
 
 
 def _task_text(view: SessionView) -> Text:
@@ -365,273 +345,11 @@ def _task_text(view: SessionView) -> Text:
         flags.append("stuck")
     if flags:
         head.append("  (" + ", ".join(flags) + ")", style="red")
-    if task.summary:
+    if task.summary and view.state != "awaiting_verdict":  # the next step quotes it then
         head.append("\n" + task.summary)
     if view.state not in ("awaiting_verdict", "successful"):
         head.append("\n(the last evaluation, before the current step)", style="dim")
     if view.state == "awaiting_verdict" and view.proposed_success is not None:
-        proposal = "accept (a)" if view.proposed_success else "reject (r)"
-        head.append(f"\nproposal: {proposal}", style="bold")
+        trigger = "accept" if view.proposed_success else "reject"
+        head.append(f"\nproposal: {keys.press(trigger)}", style="bold")
     return head
-
-
-class HelpScreen(ModalScreen[None]):
-    """The key map and the teaching loop in a few lines."""
-
-    BINDINGS: ClassVar[list[BindingType]] = [
-        Binding("escape", "dismiss_help", "Close", key_display="esc"),
-        Binding("question_mark", "dismiss_help", "Close", key_display="?", show=False),
-        Binding("q", "dismiss_help", "Close", show=False),
-    ]
-
-    def compose(self) -> ComposeResult:
-        table = Text()
-        for key, _trigger, what in KEY_MAP:
-            table.append(f"{key:>18}  ", style="bold yellow")
-            table.append(f"{what}\n")
-        loop = (
-            "The teaching loop (Karlsson et al., ICRA 2017):\n"
-            "  1. d  lead the arm through the task, d again: a DMP is fitted automatically.\n"
-            "  2. e  the robot executes the DMP; the task check proposes a verdict.\n"
-            "  3. a  accept if it did the task - or r  reject: the corrective demonstration\n"
-            "     starts. Lead the arm BACK along the faulty path; press space where the\n"
-            "     motion was still good; then lead the right ending; f finishes.\n"
-            "     The DMP is modified automatically (keep y_d up to the cut M, smooth the\n"
-            "     junction, append y_cr, refit).\n"
-            "  4. e  evaluate the modified DMP, and so on. u goes back to the parent DMP.\n\n"
-            "In the simulation the virtual operator leads the arm; during a correction it\n"
-            "waits at the end of its backward motion until you press space (the log and the\n"
-            "arm panel say 'the operator is waiting: press space to mark')."
-        )
-        with Vertical(id="help-box"):
-            yield Label("dmp-teach — help", id="help-title")
-            with VerticalScroll():
-                yield Static(table, id="help-keys")
-                yield Static(loop, id="help-loop")
-            yield Label("esc closes", id="help-hint")
-        yield Footer()
-
-    def action_dismiss_help(self) -> None:
-        self.dismiss(None)
-
-
-class EditParamsScreen(ModalScreen[tuple[float, list[float]] | None]):
-    """Edit a DMP's tau and goal; the result (a new version) is made by the caller."""
-
-    BINDINGS: ClassVar[list[BindingType]] = [Binding("escape", "cancel", "Cancel")]
-
-    def __init__(
-        self, dmp_label: str, tau: float, goal: list[float], dmp: object | None = None
-    ) -> None:
-        super().__init__()
-        self._label = dmp_label
-        self._tau = tau
-        self._goal = goal
-        self._dmp = dmp  # for the preview of the new rollout (range warning)
-
-    def compose(self) -> ComposeResult:
-        with Vertical(id="edit-box"):
-            yield Label(f"New version of {self._label}", id="edit-title")
-            yield Label("tau (s, > 0)")
-            yield Input(f"{self._tau:.4g}", id="tau")
-            yield Label("goal (rad, comma-separated, one per joint)")
-            yield Input(", ".join(f"{g:.4f}" for g in self._goal), id="goal")
-            yield Label("", id="edit-error")
-            yield Label("", id="edit-preview")
-            with Horizontal(id="edit-buttons"):
-                yield Button("Save new version", variant="primary", id="save")
-                yield Button("Cancel", id="cancel")
-
-    def on_mount(self) -> None:
-        self._preview()
-
-    def on_input_changed(self, _: Input.Changed) -> None:
-        self._preview()
-
-    def _preview(self) -> None:
-        """Show the edited DMP's new rollout and warn when it leaves the demonstrated range."""
-        from dmp_teach.ui import library_view
-
-        if self._dmp is None:
-            return
-        try:
-            tau = float(self.query_one("#tau", Input).value)
-            goal = [float(v) for v in self.query_one("#goal", Input).value.split(",") if v.strip()]
-        except ValueError:
-            return
-        if len(goal) != len(self._goal) or not tau > 0:
-            return
-        text, warn = library_view.preview_edit(self._dmp, tau, goal)
-        preview = self.query_one("#edit-preview", Label)
-        preview.update(text)
-        preview.set_class(warn, "warning")
-
-    def on_input_submitted(self, _: Input.Submitted) -> None:
-        self._save()
-
-    def on_button_pressed(self, event: Button.Pressed) -> None:
-        if event.button.id == "save":
-            self._save()
-        else:
-            self.dismiss(None)
-
-    def action_cancel(self) -> None:
-        self.dismiss(None)
-
-    def _save(self) -> None:
-        error = self.query_one("#edit-error", Label)
-        try:
-            tau = float(self.query_one("#tau", Input).value)
-            goal = [float(v) for v in self.query_one("#goal", Input).value.split(",") if v.strip()]
-        except ValueError:
-            error.update("tau and goal must be numbers (goal: comma-separated)")
-            return
-        if not tau > 0:
-            error.update("tau must be positive")
-            return
-        if len(goal) != len(self._goal):
-            error.update(f"goal needs {len(self._goal)} values, one per joint (got {len(goal)})")
-            return
-        self.dismiss((tau, goal))
-
-
-class LibraryScreen(Screen[None]):
-    """The DMP library: lineage, parameters; edit goal/tau (new version); select to evaluate."""
-
-    BINDINGS: ClassVar[list[BindingType]] = [
-        Binding("escape", "back", "Back", key_display="esc"),
-        Binding("enter", "select", "Select", priority=True),
-        Binding("g", "edit", "Edit goal/tau"),
-        Binding("l", "back", "Back", show=False),
-    ]
-
-    def __init__(self) -> None:
-        super().__init__()
-        self.rows: list[Any] = []
-        self._wanted: int | None = None
-        #: the DMP whose parameters the side panel shows
-        self.shown_id: int | None = None
-
-    @property
-    def teach_app(self) -> TeachApp:
-        return self.app  # type: ignore[return-value]
-
-    def compose(self) -> ComposeResult:
-        yield Header(show_clock=False, icon="")
-        with Horizontal(id="lib-body"):
-            yield DataTable(id="dmps", cursor_type="row", zebra_stripes=True)
-            yield Static("", id="params")
-        yield Footer()
-
-    def on_mount(self) -> None:
-        table = self.query_one("#dmps", DataTable)
-        table.border_title = "DMPs (lineage)"
-        self.query_one("#params").border_title = "parameters"
-        table.add_columns("id", "lineage", "origin", "tau [s]", "created")
-        table.focus()
-        self.reload()
-
-    def reload(self, select_id: int | None = None) -> None:
-        from dmp_teach.ui import library_view
-
-        self.teach_app.library_call(
-            library_view.list_rows, lambda rows: self._show_rows(rows, select_id)
-        )
-
-    def _show_rows(self, rows: list[Any], select_id: int | None) -> None:
-        self.rows = rows
-        table = self.query_one("#dmps", DataTable)
-        table.clear()
-        current = self.teach_app.view.dmp_id if self.teach_app.view is not None else None
-        for row in rows:
-            mark = "▶ " if row.id == current else "  "
-            table.add_row(
-                str(row.id),
-                mark + row.lineage,
-                row.origin,
-                f"{row.tau:.2f}",
-                row.created,
-                key=str(row.id),
-            )
-        if not rows:
-            self.query_one("#params", Static).update(
-                "The library is empty.\nGo back (esc) and press d to demonstrate a motion."
-            )
-            return
-        target = select_id if select_id is not None else current
-        index = next((i for i, r in enumerate(rows) if r.id == target), 0)
-        table.move_cursor(row=index)
-        self._show_params(rows[index].id)
-
-    def _selected_id(self) -> int | None:
-        table = self.query_one("#dmps", DataTable)
-        if not self.rows or table.cursor_row < 0 or table.cursor_row >= len(self.rows):
-            return None
-        return int(self.rows[table.cursor_row].id)
-
-    def on_data_table_row_highlighted(self, event: DataTable.RowHighlighted) -> None:
-        if event.row_key is not None and event.row_key.value is not None:
-            self._show_params(int(event.row_key.value))
-
-    def _show_params(self, dmp_id: int) -> None:
-        from dmp_teach.ui import library_view
-
-        self._wanted = dmp_id
-
-        def show(text: Text) -> None:
-            if self._wanted == dmp_id:  # the latest highlighted row wins
-                self.query_one("#params", Static).update(text)
-                self.shown_id = dmp_id
-
-        self.teach_app.library_call(lambda library: library_view.describe(library, dmp_id), show)
-
-    def check_action(self, action: str, parameters: tuple[object, ...]) -> bool | None:
-        if action == "select":
-            view = self.teach_app.view
-            return True if view is not None and view.may("select_dmp") and self.rows else None
-        if action == "edit":
-            return True if self.rows else None
-        return True
-
-    def action_back(self) -> None:
-        self.dismiss(None)
-
-    def action_select(self) -> None:
-        dmp_id = self._selected_id()
-        if dmp_id is None:
-            return
-        self.teach_app.fire("select_dmp", dmp_id=dmp_id)
-        self.dismiss(None)
-
-    def action_edit(self) -> None:
-        from dmp_teach.ui import library_view
-
-        dmp_id = self._selected_id()
-        if dmp_id is None:
-            return
-
-        def open_editor(info: tuple[str, float, list[float], object]) -> None:
-            label, tau, goal, dmp = info
-            self.app.push_screen(EditParamsScreen(label, tau, goal, dmp), saved)
-
-        def saved(result: tuple[float, list[float]] | None) -> None:
-            if result is None:
-                return
-            tau, goal = result
-            self.teach_app.library_call(
-                lambda library: library_view.new_version(library, dmp_id, tau, goal),
-                self._edited,
-                "edit goal/tau",
-            )
-
-        self.teach_app.library_call(
-            lambda library: (
-                *library_view.edit_info(library, dmp_id),
-                library_view.edit_dmp(library, dmp_id),
-            ),
-            open_editor,
-        )
-
-    def _edited(self, new_id: int) -> None:
-        self.teach_app.say(f"saved DMP {new_id}: a new version with the edited goal/tau")
-        self.reload(select_id=new_id)

@@ -15,7 +15,9 @@ import numpy as np
 
 from dmp_teach.dmp.trajectory import Trajectory
 from dmp_teach.robot import TaskResult
+from dmp_teach.ui.keys import words
 from dmp_teach.ui.plot import Marker, Series
+from dmp_teach.workflow.machine import TRIGGERS
 
 # state -> (title shown big, style class)
 STATE_TITLES: dict[str, tuple[str, str]] = {
@@ -98,6 +100,12 @@ class SessionView:
     curves: Curves = field(default_factory=Curves)
     joint_names: tuple[str, ...] = ()
     mark_sample: int | None = None
+    #: the mark's time in the corrective recording (s from its start)
+    mark_time: float | None = None
+    #: why each operator trigger not valid now is refused, in words
+    refusals: dict[str, str] = field(default_factory=dict)
+    #: the session and its library, for the title
+    session_id: int | None = None
 
     @property
     def title(self) -> str:
@@ -132,14 +140,26 @@ Projection = Callable[[Trajectory], tuple[np.ndarray, np.ndarray]]
 """Maps a trajectory to the (horizontal, vertical) coordinates of its samples, shape (N,)."""
 
 
+@dataclass(frozen=True, eq=False)
+class PlotContent:
+    """What the trajectory plot shows: its series, markers, title and axes."""
+
+    series: list[Series]
+    markers: list[Marker]
+    title: str
+    x_unit: str
+    x_label: str
+    y_label: str
+
+
 def plot_content(
     view: SessionView,
     live: Trajectory | None,
     live_mark: int | None,
     joint: int,
     project: Projection | None = None,
-) -> tuple[list[Series], list[Marker], str]:
-    """Series, markers and title of the trajectory plot for ``view``.
+) -> PlotContent:
+    """Series, markers, title and axes of the trajectory plot for ``view``.
 
     Two views. *Joint view* (``project=None``): joint ``joint`` over time; every trajectory
     starts at 0 s, except the corrective demonstration, which is drawn *after* the deficient
@@ -195,9 +215,11 @@ def plot_content(
         if c.modified is not None:
             add("modified", c.modified, STYLE_MODIFIED)
         if corrective is not None and mark_k is not None:
-            mark(f"mark {mark_k}", corrective, mark_k, STYLE_MARK, "◆", t_after)
+            mark(
+                f"mark {_seconds(corrective, mark_k)}", corrective, mark_k, STYLE_MARK, "◆", t_after
+            )
         if c.cut_index is not None:
-            mark(f"cut M {c.cut_index}", d, c.cut_index, STYLE_CUT, "●", 0.0)
+            mark(f"cut {_seconds(d, c.cut_index)}", d, c.cut_index, STYLE_CUT, "●", 0.0)
     else:
         if c.demonstration is not None:
             add("demonstration", c.demonstration, STYLE_DEMONSTRATION)
@@ -208,7 +230,7 @@ def plot_content(
         if live is not None:
             add("executing" if state == "evaluating" else "recording", live, STYLE_RECORDING)
     if project is not None:
-        return series, markers, "tip y→z [mm]"
+        return PlotContent(series, markers, "tip y→z [mm]", "mm", "tip y [mm]", "tip z [mm]")
     names = view.joint_names
     if not names:
         for traj in (live, c.deficient, c.demonstration, c.evaluation):
@@ -216,7 +238,27 @@ def plot_content(
                 names = traj.joint_names
                 break
     jname = names[joint] if joint < len(names) else f"q{joint + 1}"
-    return series, markers, f"{jname} [rad]"
+    return PlotContent(series, markers, f"{jname} [rad]", "s", "time [s]", f"{jname} [rad]")
+
+
+def _seconds(traj: Trajectory | None, k: int) -> str:
+    """Sample ``k`` of ``traj`` as seconds from its start ("?" when it is not there)."""
+    if traj is None or not 0 <= k < traj.n_samples:
+        return "?"
+    return f"{float(traj.t[k] - traj.t[0]):.2f} s"
+
+
+def correction_summary(correction: Any, deficient: Trajectory | None, corrective: Any) -> str:
+    """A correction in the operator's words: what was kept and where the new ending starts.
+
+    (The sample indices, ``M`` and ``lam`` are in the library view.)
+    """
+    kept = _seconds(deficient, int(correction.cut_index))
+    mark = _seconds(corrective, int(correction.mark_index))
+    return (
+        f"corrected: kept the first {kept} of the motion; your new ending starts {mark} "
+        "into the correction"
+    )
 
 
 def _dmp_text(session: Any) -> str:
@@ -231,17 +273,15 @@ def _dmp_text(session: Any) -> str:
         n_basis = getattr(dmp, "n_basis", None)
         parts = []
         if tau is not None:
-            parts.append(f"tau {float(tau):.2f} s")
+            parts.append(f"{float(tau):.2f} s long")
         if n_basis is not None:
             parts.append(f"{int(n_basis)} basis functions")
         if parts:
             lines.append(", ".join(parts))
     correction = getattr(session, "correction", None)
     if correction is not None and getattr(session, "state", "") in ("ready", "modifying"):
-        lines.append(
-            f"modified: kept y_d up to M={int(correction.cut_index)}, "
-            f"y_cr from mark {int(correction.mark_index)}"
-        )
+        deficient = getattr(session, "deficient", None) or getattr(session, "evaluation", None)
+        lines.append(correction_summary(correction, deficient, session.corrective))
     return "\n".join(lines)
 
 
@@ -273,10 +313,11 @@ def make_view(session: Any, busy: bool) -> SessionView:
             evaluation=session.evaluation,
         )
     robot = session.robot
+    valid = frozenset(session.valid_triggers())
     return SessionView(
         state=state,
-        next_step=str(session.next_step()),
-        valid=frozenset(session.valid_triggers()),
+        next_step=words(session.next_step()),
+        valid=valid,
         busy=busy,
         lead_through=state in ("demonstrating", "correcting"),
         dmp=_dmp_text(session),
@@ -286,4 +327,7 @@ def make_view(session: Any, busy: bool) -> SessionView:
         curves=curves,
         joint_names=tuple(robot.joint_names),
         mark_sample=session.mark_sample,
+        mark_time=session.mark_time,
+        refusals={t: words(session.explain_refusal(t)) for t in TRIGGERS if t not in valid},
+        session_id=getattr(session, "session_id", None),
     )

@@ -15,7 +15,8 @@ points: the operator's mark (start of ``y_cr``, on ``y_c``) and the automatic cu
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -34,6 +35,22 @@ STYLE = {
     "modified": {"color": "tab:green", "lw": 1.6, "label": "modified $y_m$ + $y_{cr}$"},
     "resulting": {"color": "black", "lw": 1.2, "ls": ":", "label": "resulting"},
 }
+
+
+CUT_LABEL = "cut $M$ (automatic, on $y_d$)"
+MARK_LABEL = "separation mark (operator, on $y_c$)"
+
+
+def save_figure(fig: Any, path: str | Path, dpi: int = 110) -> Path:
+    """Write ``fig`` at ``path`` whole or not at all (:func:`dmp_teach.fsutil.atomic_output`:
+    temp file, fsync, rename; refuses symlinks); closes the figure."""
+    out = Path(path)
+    try:
+        with atomic_output(out) as fh:
+            fig.savefig(fh, dpi=dpi, format=out.suffix[1:].lower() or "png")
+    finally:
+        _pyplot().close(fig)
+    return out
 
 
 def _pyplot() -> Any:
@@ -104,6 +121,7 @@ def plot_joints(
                 "o",
                 color="tab:green",
                 ms=5,
+                label=CUT_LABEL,
             )
         if corrective is not None and mark_index is not None:
             ax.plot(
@@ -112,23 +130,20 @@ def plot_joints(
                 "o",
                 color="tab:blue",
                 ms=5,
+                label=MARK_LABEL,
             )
-        ax.set_ylabel(f"{deficient.joint_names[j]} [rad]")
+        # panels go down the columns in the robot's joint order; the number is that order
+        ax.set_title(f"joint {j + 1}: {deficient.joint_names[j]}", fontsize=9, loc="left")
+        ax.set_ylabel("[rad]")
         ax.grid(alpha=0.3)
     for c in range(cols):
         axes[-1, c].set_xlabel("time [s]")
     handles, labels = axes[0, 0].get_legend_handles_labels()
-    fig.legend(handles, labels, loc="upper center", ncol=4, frameon=False)
+    fig.legend(handles, labels, loc="upper center", ncol=3, frameon=False)
     if title:
         fig.suptitle(title, y=0.995, fontsize=10, x=0.01, ha="left")
-    fig.tight_layout(rect=(0, 0, 1, 0.95))
-    out = Path(path)
-    try:
-        with atomic_output(out) as fh:  # temp file + fsync + rename; refuses symlinks
-            fig.savefig(fh, dpi=110, format=out.suffix[1:].lower() or "png")
-    finally:
-        plt.close(fig)
-    return out
+    fig.tight_layout(rect=(0, 0, 1, 0.92))
+    return save_figure(fig, path)
 
 
 def plot_tool_path(
@@ -166,9 +181,25 @@ def plot_tool_path(
         c = dict(curves)["corrective"]
         marks.append((c[mark_index], "tab:blue", "separation mark"))
     for ax in (side, zoom):
-        for name, p in curves:
+        for k, (name, p) in enumerate(curves):
             ax.plot(p[:, h], p[:, 2], **STYLE[name])
-            ax.plot(p[0, h], p[0, 2], "s", color=STYLE[name]["color"], ms=3)
+            first = k == 0
+            ax.plot(
+                p[0, h],
+                p[0, 2],
+                "s",
+                color=STYLE[name]["color"],
+                ms=4,
+                label="start (each path)" if first else None,
+            )
+            ax.plot(
+                p[-1, h],
+                p[-1, 2],
+                "^",
+                color=STYLE[name]["color"],
+                ms=5,
+                label="end (each path)" if first else None,
+            )
         for point, color, label in marks:
             ax.plot(point[h], point[2], "o", color=color, ms=8, mfc="none", mew=2, label=label)
         if target is not None:
@@ -193,17 +224,109 @@ def plot_tool_path(
     fig.legend(handles, labels, loc="lower center", ncol=4, frameon=False, fontsize=9)
     if title:
         fig.suptitle(title, fontsize=10, x=0.01, ha="left")
-    fig.tight_layout(rect=(0, 0.1, 1, 1))
-    out = Path(path)
-    try:
-        with atomic_output(out) as fh:  # temp file + fsync + rename; refuses symlinks
-            fig.savefig(fh, dpi=110, format=out.suffix[1:].lower() or "png")
-    finally:
-        plt.close(fig)
-    return out
+    fig.tight_layout(rect=(0, 0.12, 1, 1))
+    return save_figure(fig, path)
 
 
 def modified_trajectory(result: Any, deficient: Trajectory) -> Trajectory:
     """The engine's merged trajectory (``y_m`` then ``y_cr[1:]``) as a Trajectory from t = 0."""
     merged: Trajectory = result.merged
     return Trajectory(merged.t - merged.t[0], merged.y, deficient.joint_names, "merged")
+
+
+@dataclass(frozen=True, eq=False)
+class CorrectionCurves:
+    """The trajectories of a session's last correction, as the figures draw them.
+
+    ``resulting`` is the evaluation of the modified DMP once there is one (else ``None``).
+    """
+
+    deficient: Trajectory
+    corrective: Trajectory | None
+    modified: Trajectory
+    resulting: Trajectory | None
+    mark_index: int
+    cut_index: int
+
+    @classmethod
+    def of(cls, session: Any) -> CorrectionCurves | None:
+        """From a :class:`~dmp_teach.workflow.TeachingSession` (its thread), or ``None``
+        before its first correction."""
+        result, deficient = session.correction, session.deficient
+        if result is None or deficient is None:
+            return None
+        resulting = session.evaluation if session.evaluation is not deficient else None
+        if session.state not in ("awaiting_verdict", "successful"):
+            resulting = None
+        return cls(
+            deficient,
+            session.corrective,
+            modified_trajectory(result, deficient),
+            resulting,
+            int(result.mark_index),
+            int(result.cut_index),
+        )
+
+
+def write_correction_figures(
+    out: Path,
+    curves: CorrectionCurves,
+    fk: ForwardKinematics | None = None,
+    *,
+    target: FloatArray | None = None,
+    title: str = "",
+) -> list[Path]:
+    """``joints.png`` and (with forward kinematics ``fk``) ``tool_path.png`` in ``out``."""
+    c = curves
+    args = (c.deficient, c.corrective, c.modified, c.resulting)
+    files = [
+        plot_joints(
+            out / "joints.png", *args, mark_index=c.mark_index, cut_index=c.cut_index, title=title
+        )
+    ]
+    if fk is not None:
+        files.append(
+            plot_tool_path(
+                out / "tool_path.png",
+                fk,
+                *args,
+                mark_index=c.mark_index,
+                cut_index=c.cut_index,
+                target=target,
+                title=title,
+            )
+        )
+    return files
+
+
+Curve = tuple[str, FloatArray, FloatArray, str]
+"""(label, x (N,), y (N,), matplotlib colour)."""
+
+
+def plot_curves(
+    path: str | Path,
+    curves: Sequence[Curve],
+    points: Sequence[tuple[str, float, float, str]] = (),
+    *,
+    title: str = "",
+    x_label: str = "",
+    y_label: str = "",
+    equal_aspect: bool = False,
+) -> Path:
+    """A few labelled curves and points on one pair of axes (the TUI's plot as a PNG)."""
+    plt = _pyplot()
+    fig, ax = plt.subplots(figsize=(8, 5))
+    for label, x, y, color in curves:
+        ax.plot(x, y, color=color, lw=1.4, label=label)
+    for name, px, py, colour in points:
+        ax.plot(px, py, "o", color=colour, ms=7, mfc="none", mew=2, label=name)
+    ax.set_xlabel(x_label)
+    ax.set_ylabel(y_label)
+    if equal_aspect:
+        ax.set_aspect("equal", adjustable="datalim")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=9, loc="best")
+    if title:
+        ax.set_title(title, fontsize=10, loc="left")
+    fig.tight_layout()
+    return save_figure(fig, path)

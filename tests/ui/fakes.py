@@ -90,6 +90,9 @@ class FakeSession:
         self.evaluation: Trajectory | None = None
         self.corrective: Trajectory | None = None
         self.mark_sample: int | None = None
+        self.mark_time: float | None = None
+        self.deficient: Trajectory | None = None
+        self.session_id = 1
         self.correction: FakeCorrection | None = None
         self.task_result: TaskResult | None = None
         self.proposed_success: bool | None = None
@@ -101,7 +104,9 @@ class FakeSession:
         s = cls("ready")
         s.dmp, s.dmp_id, s.dmp_parent_id = FakeDmp(), 2, 1
         s.evaluation, s.corrective = c["deficient"], c["corrective"]
+        s.deficient = s.evaluation
         s.mark_sample = c["mark"]
+        s.mark_time = float(c["corrective"].t[c["mark"]])
         s.correction = FakeCorrection(c["merged"], c["mark"], c["cut"])
         s.task_result = TaskResult(False, stuck=True, summary="stuck on the case edge")
         return s
@@ -110,10 +115,14 @@ class FakeSession:
         return {
             "idle": ("start_demonstration", "select_dmp", "reset"),
             "ready": ("start_demonstration", "evaluate", "undo", "select_dmp", "reset"),
+            "awaiting_verdict": ("accept", "reject", "abort", "select_dmp", "reset"),
         }.get(self.state, ())
 
     def next_step(self) -> str:
         return f"next step in state {self.state}"
+
+    def explain_refusal(self, trigger: str) -> str:
+        return f"cannot {trigger.replace('_', ' ')} in state {self.state}"
 
     def add_listener(self, callback: Any) -> Any:
         return lambda: None

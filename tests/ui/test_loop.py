@@ -37,9 +37,9 @@ def cell(request: pytest.FixtureRequest, tmp_path: Path) -> Any:
 
 
 def _enabled(app: Any) -> dict[str, str]:
-    """key -> action of the footer's enabled bindings now."""
+    """key -> id of the footer's enabled bindings now (the ids of :mod:`dmp_teach.ui.keys`)."""
     return {
-        key: active.binding.action
+        key: str(active.binding.id)
         for key, active in app.screen.active_bindings.items()
         if active.enabled and active.binding.show
     }
@@ -56,6 +56,7 @@ async def test_whole_loop_marks_where_the_key_was_pressed(cell: Any) -> None:
         assert _enabled(app) == {
             "d": "start_demonstration",
             "l": "library",
+            "n": "new_session",
             "q": "quit",
             "question_mark": "help",
         }
@@ -135,8 +136,11 @@ async def test_whole_loop_marks_where_the_key_was_pressed(cell: Any) -> None:
         assert int(session.correction.mark_index) == stamp
         # the plot shows both separation points
         labels = [m.label for m in app.main_screen.query_one("#plot").markers]
-        assert f"mark {stamp}" in labels
-        assert f"cut M {int(session.correction.cut_index)}" in labels
+        t_mark = corrective.t[stamp] - corrective.t[0]  # in seconds, as the operator saw it
+        cut = int(session.correction.cut_index)
+        t_cut = session.deficient.t[cut] - session.deficient.t[0]
+        assert f"mark {t_mark:.2f} s" in labels
+        assert f"cut {t_cut:.2f} s" in labels
 
         # evaluate the modified DMP: success; accept
         await press(pilot, "e")

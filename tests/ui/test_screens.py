@@ -251,7 +251,7 @@ async def test_narrow_terminal_footer_shows_only_valid_keys(tmp_path: Path) -> N
             await until(pilot, lambda: app.view is not None and app.bridge.idle)
             await pilot.pause(0.1)
             shown = {k for k, a in app.screen.active_bindings.items() if a.binding.show}
-            assert shown == {"d", "l", "q", "question_mark"}
+            assert shown == {"d", "l", "n", "q", "question_mark"}
             await pilot.resize_terminal(120, 40)
             await pilot.pause(0.1)
             shown = {k for k, a in app.screen.active_bindings.items() if a.binding.show}

@@ -1,8 +1,9 @@
-"""Snapshot tests at a fixed terminal size (120 x 40), on deterministic data only.
+"""Snapshot tests of every screen at 80 x 24 and at 160 x 48, on deterministic data only.
 
 The session is a frozen fake with analytic trajectories (``fakes.FakeSession``) and the library
 a real one holding DMPs fitted to those trajectories, with the creation time pinned, so no
-clock, timing or simulation noise reaches the picture. Update with ``pytest --snapshot-update``.
+clock, timing or simulation noise reaches the picture. Update with ``pytest --snapshot-update``
+and look at the pictures (``snapshot_report.html``) before committing them.
 """
 
 from __future__ import annotations
@@ -13,11 +14,17 @@ from typing import Any
 import pytest
 
 from dmp_teach.dmp import DMP
+from dmp_teach.robot import TaskResult
 from dmp_teach.storage import Library
 from dmp_teach.ui import library_view, make_app
-from tests.ui.fakes import FakeRobot, FakeSession, curves
+from tests.ui.fakes import FakeDmp, FakeRobot, FakeSession, curves
 
-SIZE = (120, 40)
+SIZES = {"80x24": (80, 24), "160x48": (160, 48)}
+
+
+@pytest.fixture(params=sorted(SIZES))
+def size(request: pytest.FixtureRequest) -> tuple[int, int]:
+    return SIZES[request.param]
 
 
 @pytest.fixture
@@ -29,7 +36,9 @@ def library(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> Any:
 
 
 def _app(session: FakeSession, library: Any) -> Any:
-    return make_app(session, robot=FakeRobot(), library=library, subtitle="scenario A · test")
+    app = make_app(session, robot=FakeRobot(), library=library, subtitle="scenario A · test")
+    app.library_label = "~/lib.db"  # the tmp path differs per run
+    return app
 
 
 async def _settle(pilot: Any) -> None:
@@ -41,17 +50,49 @@ async def _settle(pilot: Any) -> None:
     await pilot.pause(0.1)
 
 
-def test_idle_main_screen(snap_compare: Any, library: Any) -> None:
-    assert snap_compare(_app(FakeSession("idle"), library), terminal_size=SIZE, run_before=_settle)
+def _verdict() -> FakeSession:
+    """Awaiting the verdict on a failed evaluation (the longest texts of the side panel)."""
+    c = curves()
+    s = FakeSession("awaiting_verdict")
+    s.dmp, s.dmp_id = FakeDmp(), 1
+    s.evaluation = c["deficient"]
+    s.task_result = TaskResult(
+        False, collision=True, summary="the peg hit the top of the case, 49 mm off the hole"
+    )
+    s.proposed_success = False
+    return s
 
 
-def test_main_screen_after_a_correction(snap_compare: Any, library: Any) -> None:
-    """Deficient, corrective and modified curves with the mark and the cut M."""
+def test_idle_main_screen(snap_compare: Any, library: Any, size: tuple[int, int]) -> None:
+    assert snap_compare(_app(FakeSession("idle"), library), terminal_size=size, run_before=_settle)
+
+
+def test_main_screen_awaiting_the_verdict(
+    snap_compare: Any, library: Any, size: tuple[int, int]
+) -> None:
+    assert snap_compare(_app(_verdict(), library), terminal_size=size, run_before=_settle)
+
+
+def test_main_screen_after_a_correction(
+    snap_compare: Any, library: Any, size: tuple[int, int]
+) -> None:
+    """Deficient, corrective and modified curves with the mark and the cut."""
     app = _app(FakeSession.after_correction(), library)
-    assert snap_compare(app, terminal_size=SIZE, run_before=_settle)
+    assert snap_compare(app, terminal_size=size, run_before=_settle)
 
 
-def test_help_screen(snap_compare: Any, library: Any) -> None:
+def test_a_refused_key_says_why(snap_compare: Any, library: Any, size: tuple[int, int]) -> None:
+    app = _app(FakeSession("idle"), library)
+
+    async def refuse(pilot: Any) -> None:
+        await _settle(pilot)
+        await pilot.press("e")
+        await pilot.pause(0.3)
+
+    assert snap_compare(app, terminal_size=size, run_before=refuse)
+
+
+def test_help_screen(snap_compare: Any, library: Any, size: tuple[int, int]) -> None:
     app = _app(FakeSession("idle"), library)
 
     async def open_help(pilot: Any) -> None:
@@ -59,13 +100,24 @@ def test_help_screen(snap_compare: Any, library: Any) -> None:
         await pilot.press("question_mark")
         await pilot.pause(0.2)
 
-    assert snap_compare(app, terminal_size=SIZE, run_before=open_help)
+    assert snap_compare(app, terminal_size=size, run_before=open_help)
 
 
-def test_library_screen(snap_compare: Any, library: Any) -> None:
+def test_new_session_confirmation(snap_compare: Any, library: Any, size: tuple[int, int]) -> None:
+    app = _app(FakeSession("idle"), library)
+
+    async def ask(pilot: Any) -> None:
+        await _settle(pilot)
+        await pilot.press("n")
+        await pilot.pause(0.2)
+
+    assert snap_compare(app, terminal_size=size, run_before=ask)
+
+
+def test_library_screen(snap_compare: Any, library: Any, size: tuple[int, int]) -> None:
     c = curves()
     dmp = DMP.fit_trajectory(c["merged"])
-    root = library.add_dmp(dmp, name="scenario-A demonstration", origin="demonstration")
+    root = library.add_dmp(dmp, name="scenario-A demo 1", origin="demonstration")
     child = library.derive_dmp(root.id, tau=6.0)
     session = FakeSession.after_correction()
     session.dmp_id = child.id
@@ -81,4 +133,4 @@ def test_library_screen(snap_compare: Any, library: Any) -> None:
                 break
         await pilot.pause(0.3)
 
-    assert snap_compare(app, terminal_size=SIZE, run_before=open_library)
+    assert snap_compare(app, terminal_size=size, run_before=open_library)

@@ -1,0 +1,232 @@
+"""The library screen (lineage, parameters, select a DMP) and the goal/tau editor."""
+
+from __future__ import annotations
+
+from typing import Any, ClassVar, cast
+
+from rich.text import Text
+from textual import events
+from textual.app import ComposeResult
+from textual.binding import Binding, BindingType
+from textual.containers import Horizontal, Vertical, VerticalScroll
+from textual.screen import ModalScreen, Screen
+from textual.widgets import Button, DataTable, Footer, Header, Input, Label, Static
+
+from dmp_teach.ui import keys, library_view
+from dmp_teach.ui.host import TeachHost
+
+#: below this width the parameters panel goes under the table
+NARROW_WIDTH = 110
+
+
+class EditParamsScreen(ModalScreen[tuple[float, list[float]] | None]):
+    """Edit a DMP's tau and goal; the result (a new version) is made by the caller."""
+
+    BINDINGS: ClassVar[list[BindingType]] = [Binding("escape", "cancel", "Cancel")]
+
+    def __init__(
+        self, dmp_label: str, tau: float, goal: list[float], dmp: object | None = None
+    ) -> None:
+        super().__init__()
+        self._label = dmp_label
+        self._tau = tau
+        self._goal = goal
+        self._dmp = dmp  # for the preview of the new rollout (range warning)
+
+    def compose(self) -> ComposeResult:
+        with Vertical(id="edit-box"):
+            yield Label(f"New version of {self._label}", id="edit-title")
+            yield Label("tau (s, > 0)")
+            yield Input(f"{self._tau:.4g}", id="tau")
+            yield Label("goal (rad, comma-separated, one per joint)")
+            yield Input(", ".join(f"{g:.4f}" for g in self._goal), id="goal")
+            yield Label("", id="edit-error")
+            yield Label("", id="edit-preview")
+            with Horizontal(id="edit-buttons"):
+                yield Button("Save new version", variant="primary", id="save")
+                yield Button("Cancel", id="cancel")
+
+    def on_mount(self) -> None:
+        self._preview()
+
+    def on_input_changed(self, _: Input.Changed) -> None:
+        self._preview()
+
+    def _preview(self) -> None:
+        """Show the edited DMP's new rollout and warn when it leaves the demonstrated range."""
+        if self._dmp is None:
+            return
+        try:
+            tau = float(self.query_one("#tau", Input).value)
+            goal = [float(v) for v in self.query_one("#goal", Input).value.split(",") if v.strip()]
+        except ValueError:
+            return
+        if len(goal) != len(self._goal) or not tau > 0:
+            return
+        text, warn = library_view.preview_edit(self._dmp, tau, goal)
+        preview = self.query_one("#edit-preview", Label)
+        preview.update(text)
+        preview.set_class(warn, "warning")
+
+    def on_input_submitted(self, _: Input.Submitted) -> None:
+        self._save()
+
+    def on_button_pressed(self, event: Button.Pressed) -> None:
+        if event.button.id == "save":
+            self._save()
+        else:
+            self.dismiss(None)
+
+    def action_cancel(self) -> None:
+        self.dismiss(None)
+
+    def _save(self) -> None:
+        error = self.query_one("#edit-error", Label)
+        try:
+            tau = float(self.query_one("#tau", Input).value)
+            goal = [float(v) for v in self.query_one("#goal", Input).value.split(",") if v.strip()]
+        except ValueError:
+            error.update("tau and goal must be numbers (goal: comma-separated)")
+            return
+        if not tau > 0:
+            error.update("tau must be positive")
+            return
+        if len(goal) != len(self._goal):
+            error.update(f"goal needs {len(self._goal)} values, one per joint (got {len(goal)})")
+            return
+        self.dismiss((tau, goal))
+
+
+class LibraryScreen(Screen[None]):
+    """The DMP library: lineage, parameters; edit goal/tau (new version); select to evaluate."""
+
+    BINDINGS: ClassVar[list[BindingType]] = list(keys.bindings(keys.LIBRARY_KEYS))
+
+    def __init__(self) -> None:
+        super().__init__()
+        self.rows: list[Any] = []
+        self._wanted: int | None = None
+        #: the DMP whose parameters the side panel shows
+        self.shown_id: int | None = None
+
+    @property
+    def teach_app(self) -> TeachHost:
+        return cast(TeachHost, self.app)
+
+    def compose(self) -> ComposeResult:
+        yield Header(show_clock=False, icon="")
+        with Horizontal(id="lib-body"):
+            yield DataTable(id="dmps", cursor_type="row", zebra_stripes=True)
+            with VerticalScroll(id="params-box"):
+                yield Static("", id="params")
+        yield Footer()
+
+    def on_mount(self) -> None:
+        table = self.query_one("#dmps", DataTable)
+        table.border_title = "DMPs (lineage)"
+        self.query_one("#params-box").border_title = "parameters"
+        table.add_columns("id", "lineage", "origin", "tau [s]", "created")
+        table.focus()
+        self.reload()
+
+    def on_resize(self, event: events.Resize) -> None:
+        self.set_class(event.size.width < NARROW_WIDTH, "narrow")
+
+    def reload(self, select_id: int | None = None) -> None:
+        self.teach_app.library_call(
+            library_view.list_rows, lambda rows: self._show_rows(rows, select_id)
+        )
+
+    def _show_rows(self, rows: list[Any], select_id: int | None) -> None:
+        self.rows = rows
+        table = self.query_one("#dmps", DataTable)
+        table.clear()
+        current = self.teach_app.view.dmp_id if self.teach_app.view is not None else None
+        for row in rows:
+            mark = "▶ " if row.id == current else "  "
+            table.add_row(
+                str(row.id),
+                mark + row.lineage,
+                row.origin,
+                f"{row.tau:.2f}",
+                row.created,
+                key=str(row.id),
+            )
+        if not rows:
+            self.query_one("#params", Static).update(
+                "The library is empty.\nGo back (esc) and press d to demonstrate a motion."
+            )
+            return
+        target = select_id if select_id is not None else current
+        index = next((i for i, r in enumerate(rows) if r.id == target), 0)
+        table.move_cursor(row=index)
+        self._show_params(rows[index].id)
+
+    def _selected_id(self) -> int | None:
+        table = self.query_one("#dmps", DataTable)
+        if not self.rows or table.cursor_row < 0 or table.cursor_row >= len(self.rows):
+            return None
+        return int(self.rows[table.cursor_row].id)
+
+    def on_data_table_row_highlighted(self, event: DataTable.RowHighlighted) -> None:
+        if event.row_key is not None and event.row_key.value is not None:
+            self._show_params(int(event.row_key.value))
+
+    def _show_params(self, dmp_id: int) -> None:
+        self._wanted = dmp_id
+
+        def show(text: Text) -> None:
+            if self._wanted == dmp_id:  # the latest highlighted row wins
+                self.query_one("#params", Static).update(text)
+                self.shown_id = dmp_id
+
+        self.teach_app.library_call(lambda library: library_view.describe(library, dmp_id), show)
+
+    def check_action(self, action: str, parameters: tuple[object, ...]) -> bool | None:
+        if action == "select":
+            view = self.teach_app.view
+            return True if view is not None and view.may("select_dmp") and self.rows else None
+        if action == "edit":
+            return True if self.rows else None
+        return True
+
+    def action_back(self) -> None:
+        self.dismiss(None)
+
+    def action_select(self) -> None:
+        dmp_id = self._selected_id()
+        if dmp_id is None:
+            return
+        self.teach_app.fire("select_dmp", dmp_id=dmp_id)
+        self.dismiss(None)
+
+    def action_edit(self) -> None:
+        dmp_id = self._selected_id()
+        if dmp_id is None:
+            return
+
+        def open_editor(info: tuple[str, float, list[float], object]) -> None:
+            label, tau, goal, dmp = info
+            self.app.push_screen(EditParamsScreen(label, tau, goal, dmp), saved)
+
+        def saved(result: tuple[float, list[float]] | None) -> None:
+            if result is None:
+                return
+            tau, goal = result
+            self.teach_app.library_call(
+                lambda library: library_view.new_version(library, dmp_id, tau, goal),
+                self._edited,
+                "edit goal/tau",
+            )
+
+        self.teach_app.library_call(
+            lambda library: (
+                *library_view.edit_info(library, dmp_id),
+                library_view.edit_dmp(library, dmp_id),
+            ),
+            open_editor,
+        )
+
+    def _edited(self, new_id: int) -> None:
+        self.teach_app.say(f"saved DMP {new_id}: a new version with the edited goal/tau")
+        self.reload(select_id=new_id)
