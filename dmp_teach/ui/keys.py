@@ -14,6 +14,8 @@ from dataclasses import dataclass
 
 from textual.binding import Binding
 
+from dmp_teach.workflow.advice import Advice
+
 
 @dataclass(frozen=True)
 class Key:
@@ -166,7 +168,7 @@ MAIN_KEYS: tuple[Key, ...] = (
         "the DMP library: lineage, parameters, edit goal/tau, pick a DMP",
         "library",
         "select_dmp",
-        "to pick a DMP from the library",
+        "to pick a DMP",
     ),
     Key(
         "save_figures",
@@ -269,11 +271,10 @@ def key_display(trigger_or_id: str) -> str:
     return key.display if key is not None else trigger_or_id.replace("_", " ")
 
 
-def words(advice: object) -> str:
+def words(advice: Advice) -> str:
     """An advice of the workflow in the TUI's words: each ``{trigger}`` filled by :func:`word`,
     the first letter a capital."""
-    render = getattr(advice, "render", None)
-    text = str(render(word)) if callable(render) else str(advice)
+    text = advice.render(word)
     return text[:1].upper() + text[1:]
 
 

@@ -75,7 +75,8 @@ class MainScreen(Screen[None]):
                 yield Static("", id="arm", classes="panel")
             with Vertical(id="center"):
                 yield TrajectoryPlot(id="plot")
-                log = RichLog(id="log", markup=False, wrap=True, max_lines=500)
+                # min_width: wrap at the log's own width (the default renders 78 columns wide)
+                log = RichLog(id="log", markup=False, wrap=True, max_lines=500, min_width=20)
                 log.can_focus = False  # arrows and PgUp/PgDn jog the hand, never scroll
                 yield log
         yield Footer()
@@ -157,7 +158,7 @@ class MainScreen(Screen[None]):
         again = keys.key_display("mark_separation")
         return (
             f"Separation marked{at}. The virtual operator demonstrates the right ending; then "
-            f"{p('finish_correction')} ({again} again moves the mark)."
+            f"{p('finish_correction')} (to move the mark: press {again} again)."
         )
 
     def _arm_text(self, view: SessionView) -> str:
@@ -345,10 +346,12 @@ def _task_text(view: SessionView) -> Text:
         flags.append("stuck")
     if flags:
         head.append("  (" + ", ".join(flags) + ")", style="red")
-    if task.summary and view.state != "awaiting_verdict":  # the next step quotes it then
-        head.append("\n" + task.summary)
     if view.state not in ("awaiting_verdict", "successful"):
-        head.append("\n(the last evaluation, before the current step)", style="dim")
+        head = Text.assemble(("last evaluation: ", "dim"), head)
+    # the next step quotes the summary while awaiting the verdict; during a step that needs
+    # the side panel's room (lead-through, execution) the headline is enough
+    if task.summary and view.state in ("ready", "successful", "idle", "error"):
+        head.append("\n" + task.summary)
     if view.state == "awaiting_verdict" and view.proposed_success is not None:
         trigger = "accept" if view.proposed_success else "reject"
         head.append(f"\nproposal: {keys.press(trigger)}", style="bold")

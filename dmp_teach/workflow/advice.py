@@ -73,9 +73,7 @@ class Advice:
 # -- refusals -----------------------------------------------------------------------------------
 
 _GUARD_HINTS: Final[dict[str, str]] = {
-    "has_dmp": (
-        "no DMP is chosen; {start_demonstration} to teach one, or {select_dmp} from the library"
-    ),
+    "has_dmp": ("no DMP is chosen; teach one ({start_demonstration}) or pick one ({select_dmp})"),
     "has_parent": "the current DMP is an original demonstration and has no parent to go back to",
     "has_execution": "the evaluation recorded no motion; {abort}, then {evaluate} again",
     "has_mark": (
@@ -146,11 +144,11 @@ def next_step(session: TeachingSession) -> Advice:
         text = _correcting_step(session)
     elif s == m.SUCCESSFUL:
         text = (
-            f"{name} does the task. {{evaluate}} it again, or {{start_demonstration}} to teach "
-            f"a new motion.{back}"
+            f"{name} does the task. {{evaluate}} it again, or teach a new motion: "
+            f"{{start_demonstration}}.{back}"
         )
     else:
-        text = f"Error: {session.last_error} {{abort}} to go back, or {{reset}} to start over."
+        text = f"Error: {session.last_error} To go back: {{abort}}; to start over: {{reset}}."
     return Advice.of(text)
 
 
@@ -171,6 +169,6 @@ def _correcting_step(session: TeachingSession) -> str:
         )
     return (
         f"Separation marked at sample {session.mark_sample} (t={session.mark_time:.2f} s). "
-        "Lead the arm along the right ending and {finish_correction} ({mark_separation} again "
-        "moves the mark)."
+        "Lead the arm along the right ending and {finish_correction} (to move the mark: "
+        "{mark_separation} again)."
     )

@@ -14,6 +14,7 @@ import numpy as np
 
 from dmp_teach.dmp.trajectory import Trajectory
 from dmp_teach.robot import JointState, TaskResult
+from dmp_teach.workflow.advice import Advice
 
 NAMES = ("j1", "j2", "j3")
 
@@ -118,11 +119,11 @@ class FakeSession:
             "awaiting_verdict": ("accept", "reject", "abort", "select_dmp", "reset"),
         }.get(self.state, ())
 
-    def next_step(self) -> str:
-        return f"next step in state {self.state}"
+    def next_step(self) -> Advice:
+        return Advice.of(f"next step in state {self.state}: {{start_demonstration}}")
 
-    def explain_refusal(self, trigger: str) -> str:
-        return f"cannot {trigger.replace('_', ' ')} in state {self.state}"
+    def explain_refusal(self, trigger: str) -> Advice:
+        return Advice.of(f"cannot {trigger.replace('_', ' ')} in state {self.state}")
 
     def add_listener(self, callback: Any) -> Any:
         return lambda: None

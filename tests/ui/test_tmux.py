@@ -24,7 +24,7 @@ TMUX = shutil.which("tmux") or ("/usr/bin/tmux" if Path("/usr/bin/tmux").exists(
 class Terminal:
     """One detached tmux session (on its own server socket) running a command."""
 
-    def __init__(self, command: str, name: str) -> None:
+    def __init__(self, command: str, name: str, size: tuple[int, int] = (80, 24)) -> None:
         if TMUX is None:
             pytest.fail(
                 "tmux is not installed; the TUI's terminal test needs it (apt-get install tmux)"
@@ -32,7 +32,18 @@ class Terminal:
         self.base = [TMUX, "-L", f"{name}-{os.getpid()}"]
         self.name = name
         subprocess.run(
-            [*self.base, "new-session", "-d", "-s", name, "-x", "120", "-y", "40", command],
+            [
+                *self.base,
+                "new-session",
+                "-d",
+                "-s",
+                name,
+                "-x",
+                str(size[0]),
+                "-y",
+                str(size[1]),
+                command,
+            ],
             check=True,
         )
 
@@ -74,17 +85,18 @@ def command(tmp_path: Path) -> str:
 
 
 def test_teach_and_correct_in_a_real_terminal(command: str, tmp_path: Path) -> None:
+    """The whole loop in the smallest terminal the TUI supports (80 x 24)."""
     term = Terminal(command, "dmpteach")
     try:
         term.wait_for(r"IDLE")
-        term.wait_for(r"No DMP yet: start demonstration")
-        term.wait_for(r"d Demonstrate  e Evaluate")
+        term.wait_for(r"No DMP yet: press d to")
+        term.wait_for(r"d Demonstrate  l Library")  # narrow: only the keys valid now
         term.send("d")
         term.wait_for(r"DEMONSTRATING")
         term.wait_for(r"d Finish demo")
         term.wait_for(r"virtual operator: demonstration done")
         term.send("d")
-        term.wait_for(r"DMP 1 is ready: evaluate")
+        term.wait_for(r"DMP 1 is ready: press e to")
         term.send("e")
         term.wait_for(r"YOUR VERDICT")
         term.wait_for(r"task failed")
@@ -93,14 +105,13 @@ def test_teach_and_correct_in_a_real_terminal(command: str, tmp_path: Path) -> N
         # the virtual operator leads back along the faulty path and waits for the mark
         term.wait_for(r"the operator is waiting: press space to mark")
         term.send("Space")
-        marked = term.wait_for(r"mark at sample (\d+)")
-        mark = int(marked.group(1))
-        term.wait_for(r"Separation marked at sample " + str(mark))
+        marked = term.wait_for(r"mark at (\d+\.\d\d) s")  # the arm panel, in seconds
+        mark = marked.group(1)
         term.wait_for(r"virtual operator: correction done")
         term.send("f")
-        term.wait_for(r"DMP 2 is ready: evaluate")
+        term.wait_for(r"DMP 2 is ready: press e to")
         term.wait_for(r"DMP 2  \(parent: DMP 1\)")
-        term.wait_for(rf"mark {mark}")  # the plot's legend: where the mark landed
+        term.wait_for(rf"mark {mark} s")  # the plot's legend: where the mark landed
         term.send("q")
         term.wait_for(r"EXIT-STATUS 0")
     finally:
@@ -109,7 +120,9 @@ def test_teach_and_correct_in_a_real_terminal(command: str, tmp_path: Path) -> N
     library = Library(tmp_path / "lib.db")
     try:
         (correction,) = library.list_corrections()
-        assert correction.mark_sample == mark
+        corrective = library.get_trajectory(correction.corrective_id)
+        k = correction.mark_sample
+        assert f"{corrective.t[k] - corrective.t[0]:.2f}" == mark  # what the screen said
         assert [d.origin for d in library.list_dmps()] == ["demonstration", "correction"]
         assert library.latest_session().state == "ready"
     finally:
@@ -119,7 +132,7 @@ def test_teach_and_correct_in_a_real_terminal(command: str, tmp_path: Path) -> N
     term = Terminal(command, "dmpteach2")
     try:
         term.wait_for(r"resumed session \d+ in 'ready'")
-        term.wait_for(r"DMP 2 is ready: evaluate")
+        term.wait_for(r"DMP 2 is ready: press e to")
         term.send("q")
         term.wait_for(r"EXIT-STATUS 0")
     finally:
