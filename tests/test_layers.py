@@ -75,30 +75,67 @@ def modules() -> dict[str, Path]:
     return found
 
 
+def _is_type_checking(node: ast.If) -> bool:
+    test = node.test
+    return (isinstance(test, ast.Name) and test.id == "TYPE_CHECKING") or (
+        isinstance(test, ast.Attribute) and test.attr == "TYPE_CHECKING"
+    )
+
+
+def _import_nodes(tree: ast.Module) -> list[tuple[ast.Import | ast.ImportFrom, str]]:
+    """Every import statement with where it runs: ``"module"`` (at import time), ``"function"``
+    (deferred into a function body) or ``"type"`` (under ``if TYPE_CHECKING:``, never run)."""
+    found: list[tuple[ast.Import | ast.ImportFrom, str]] = []
+
+    def visit(node: ast.AST, where: str) -> None:
+        for child in ast.iter_child_nodes(node):
+            here = where
+            if isinstance(child, ast.FunctionDef | ast.AsyncFunctionDef | ast.Lambda):
+                here = "function" if where == "module" else where
+            elif isinstance(child, ast.If) and _is_type_checking(child):
+                for sub in child.body:
+                    visit_one(sub, "type")
+                for sub in child.orelse:
+                    visit_one(sub, where)
+                continue
+            visit_one(child, here)
+
+    def visit_one(node: ast.AST, where: str) -> None:
+        if isinstance(node, ast.Import | ast.ImportFrom):
+            found.append((node, where))
+        else:
+            visit(node, where)
+
+    visit(tree, "module")
+    return found
+
+
 @cache
-def imports() -> dict[str, tuple[tuple[str, int], ...]]:
-    """module -> every (imported module, line) anywhere in its source.
+def imports() -> dict[str, tuple[tuple[str, int, str], ...]]:
+    """module -> every (imported module, line, where it runs) anywhere in its source.
 
     ``from pkg import name`` counts as importing ``pkg.name`` when that is a module, else
     ``pkg``; relative imports are resolved. Third-party modules appear by their full name.
+    ``where`` is ``"module"``, ``"function"`` or ``"type"`` (see :func:`_import_nodes`).
     """
     known = modules()
-    graph: dict[str, tuple[tuple[str, int], ...]] = {}
+    graph: dict[str, tuple[tuple[str, int, str], ...]] = {}
     for name, path in known.items():
         is_package = path.name == "__init__.py"
-        found: list[tuple[str, int]] = []
-        for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"), str(path))):
+        found: list[tuple[str, int, str]] = []
+        tree = ast.parse(path.read_text(encoding="utf-8"), str(path))
+        for node, where in _import_nodes(tree):
             if isinstance(node, ast.Import):
-                found += [(alias.name, node.lineno) for alias in node.names]
-            elif isinstance(node, ast.ImportFrom):
-                base = node.module or ""
-                if node.level:
-                    anchor = name.split(".")
-                    anchor = anchor[: len(anchor) - node.level + (1 if is_package else 0)]
-                    base = ".".join([*anchor, *([base] if base else [])])
-                for alias in node.names:
-                    sub = f"{base}.{alias.name}"
-                    found.append((sub if sub in known else base, node.lineno))
+                found += [(alias.name, node.lineno, where) for alias in node.names]
+                continue
+            base = node.module or ""
+            if node.level:
+                anchor = name.split(".")
+                anchor = anchor[: len(anchor) - node.level + (1 if is_package else 0)]
+                base = ".".join([*anchor, *([base] if base else [])])
+            for alias in node.names:
+                sub = f"{base}.{alias.name}"
+                found.append((sub if sub in known else base, node.lineno, where))
         graph[name] = tuple(found)
     return graph
 
@@ -108,7 +145,7 @@ def _edges_from(layer: str) -> list[tuple[str, str, int]]:
         (src, dst, line)
         for src, targets in imports().items()
         if _within(src, layer)
-        for dst, line in targets
+        for dst, line, _ in targets
     ]
 
 
@@ -151,7 +188,7 @@ def _sim_importers() -> dict[str, list[str]]:
     for src, targets in imports().items():
         if any(_within(src, user) for user in SIM_USERS):
             continue
-        for dst, line in targets:
+        for dst, line, _ in targets:
             if _within(dst, "dmp_teach.sim"):
                 found.setdefault(src, []).append(f"{_where(src, line)} imports {dst}")
     return found
@@ -172,7 +209,7 @@ def test_only_the_ui_imports_textual() -> None:
         f"{_where(src, line)} imports {dst}"
         for src, targets in imports().items()
         if not any(_within(src, user) for user in TEXTUAL_USERS)
-        for dst, line in targets
+        for dst, line, _ in targets
         if _within(dst, "textual")
     ]
     assert bad == []
@@ -218,14 +255,38 @@ def test_cycle_finder_finds_a_cycle() -> None:
     assert _cycles({"a": {"b"}, "b": set()}) == []
 
 
-def test_no_import_cycles_between_modules() -> None:
-    """A package's ``__init__`` re-exporting its modules is not a cycle; a module importing
-    its own package back (``dmp_teach.ui.app`` -> ``dmp_teach.ui``) would be."""
-    graph = {
-        src: {dst for dst, _ in targets if dst in modules() and dst != src}
+def _graph(kinds: set[str]) -> dict[str, set[str]]:
+    return {
+        src: {dst for dst, _, kind in targets if kind in kinds and dst in modules() and dst != src}
         for src, targets in imports().items()
     }
-    assert _cycles(graph) == []
+
+
+def test_the_import_reader_tells_where_an_import_runs() -> None:
+    kinds = {(dst, kind) for dst, _, kind in imports()["dmp_teach.ui.screens"]}
+    assert ("dmp_teach.ui.keys", "module") in kinds
+    tree = ast.parse(
+        "import a\nif TYPE_CHECKING:\n    import b\ndef f():\n    import c\n"
+        "class K:\n    def g(self):\n        if TYPE_CHECKING:\n            import d\n"
+    )
+    found = [(n.names[0].name, where) for n, where in _import_nodes(tree)]
+    assert found == [("a", "module"), ("b", "type"), ("c", "function"), ("d", "type")]
+
+
+def test_no_import_cycles_between_modules() -> None:
+    """No cycle among the imports that run (at import time or inside functions); and no
+    cycle at all, type-only imports included, that is dodged by deferring an import into a
+    function -- that is how ``ui/app.py`` <-> ``ui/screens.py`` used to hide. A module split
+    off a class may name the class back for types only (``if TYPE_CHECKING:``), while the
+    class imports it at the top: that is not a cycle at run time and needs no trick."""
+    assert _cycles(_graph({"module", "function"})) == []
+    deferred = _graph({"function"})
+    dodged = [
+        c
+        for c in _cycles(_graph({"module", "function", "type"}))
+        if any(dst in deferred[src] for src in c for dst in c)
+    ]
+    assert dodged == []
 
 
 @pytest.mark.parametrize("module", [*CORE, "dmp_teach.robot", "dmp_teach.errors"])
