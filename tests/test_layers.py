@@ -49,12 +49,6 @@ FORBIDDEN: dict[str, tuple[str, ...]] = {
 }
 #: only these layers may import the simulator (everything else goes through the factory)
 SIM_USERS = ("dmp_teach.sim", "dmp_teach.robots")
-#: Modules that still import the simulator directly, by name: `cell` is moving each behind
-#: the robot factory (issue 9, item 1). Remove an entry when its module is clean -- the test
-#: below fails for an entry that no longer imports the simulator, so this list only shrinks.
-SIM_IMPORTS_BEING_MOVED = frozenset(
-    {"dmp_teach.cli.sim", "dmp_teach.cli.tui", "dmp_teach.ui.tool", "dmp_teach.workflow.scripted"}
-)
 #: only these layers may import textual
 TEXTUAL_USERS = ("dmp_teach.ui",)
 
@@ -183,25 +177,15 @@ def test_upper_layers_do_not_import_upwards(layer: str) -> None:
     assert bad == []
 
 
-def _sim_importers() -> dict[str, list[str]]:
-    found: dict[str, list[str]] = {}
-    for src, targets in imports().items():
-        if any(_within(src, user) for user in SIM_USERS):
-            continue
-        for dst, line, _ in targets:
-            if _within(dst, "dmp_teach.sim"):
-                found.setdefault(src, []).append(f"{_where(src, line)} imports {dst}")
-    return found
-
-
 def test_only_the_robot_factory_imports_the_simulator() -> None:
-    found = _sim_importers()
     bad = [
-        line for src, lines in found.items() if src not in SIM_IMPORTS_BEING_MOVED for line in lines
+        f"{_where(src, line)} imports {dst}"
+        for src, targets in imports().items()
+        if not any(_within(src, user) for user in SIM_USERS)
+        for dst, line, _ in targets
+        if _within(dst, "dmp_teach.sim")
     ]
     assert bad == [], "above sim, get the robot (and its capabilities) from dmp_teach.robots"
-    moved = sorted(SIM_IMPORTS_BEING_MOVED - set(found))
-    assert moved == [], f"{moved} no longer import the simulator: remove them from the list"
 
 
 def test_only_the_ui_imports_textual() -> None:

@@ -19,12 +19,13 @@ import numpy as np
 from numpy.typing import NDArray
 
 from dmp_teach.robot import StoryboardFrame
+from dmp_teach.sim import render
 from dmp_teach.sim.checks import GeomRoles
 from dmp_teach.sim.kinematics import DOWN_QUAT, Kinematics
+from dmp_teach.sim.operator import VirtualOperator
 from dmp_teach.sim.scenarios import Scenario
 
 if TYPE_CHECKING:
-    from dmp_teach.sim.operator import VirtualOperator
     from dmp_teach.sim.robot import SimRobot
 
 FloatArray = NDArray[np.float64]
@@ -148,8 +149,6 @@ class CellMixin:
 
     def virtual_operator(self, seed: int = 0) -> VirtualOperator:
         """A new :class:`~dmp_teach.sim.operator.VirtualOperator` for this cell."""
-        from dmp_teach.sim.operator import VirtualOperator
-
         return VirtualOperator(cast("SimRobot", self), seed=seed)
 
     def render_snapshot(
@@ -160,8 +159,6 @@ class CellMixin:
         size: tuple[int, int] = (800, 600),
     ) -> Path:
         """Write a PNG of the cell now (:mod:`dmp_teach.sim.render`); returns the path."""
-        from dmp_teach.sim import render
-
         return render.save_png(
             render.render_robot(cast("SimRobot", self), camera, size), Path(path)
         )
@@ -181,8 +178,6 @@ class CellMixin:
 
         The robot itself is not touched (its own ``data`` is not used).
         """
-        from dmp_teach.sim import render
-
         cam = render.Camera(self.model, *size)
         data = mujoco.MjData(self.model)
         panels = []

@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import threading
 from collections.abc import Callable
+from typing import TYPE_CHECKING
 
 import numpy as np
 from numpy.typing import NDArray
@@ -28,8 +29,10 @@ from dmp_teach.dmp.trajectory import Trajectory
 from dmp_teach.errors import InvalidParameters, RobotError
 from dmp_teach.robot import OPERATOR_PHASES
 from dmp_teach.sim.hand import TIP_TO_TCP, HandPath, plan
-from dmp_teach.sim.robot import SimRobot
 from dmp_teach.sim.scenarios import CASE_TOP, OBSTACLE_TOP
+
+if TYPE_CHECKING:  # the robot module imports this one (SimRobot.virtual_operator)
+    from dmp_teach.sim.robot import SimRobot
 
 FloatArray = NDArray[np.float64]
 

@@ -427,13 +427,14 @@ class TeachApp(App[int]):
         """Save ``plot`` (what the plot shows) and the session's paper-style figures as PNG
         files in :attr:`figures_dir`; say where when done (the work runs off the UI thread)."""
         tool = figures.tool_kinematics(self.robot)
+        target = figures.tool_target(self.robot)
 
         def collect(session: TeachingSession) -> figures.SessionFigures:
             return figures.SessionFigures.of(session)
 
         def render(data: figures.SessionFigures) -> None:
             self.run_worker(
-                lambda: self._write_figures(plot, data, tool),
+                lambda: self._write_figures(plot, data, tool, target),
                 thread=True,
                 name="figures",
                 group="figures",
@@ -443,10 +444,14 @@ class TeachApp(App[int]):
         self.bridge.call(collect, render, "save figures")
 
     def _write_figures(
-        self, plot: PlotContent | None, data: figures.SessionFigures, tool: Any
+        self,
+        plot: PlotContent | None,
+        data: figures.SessionFigures,
+        tool: Any,
+        target: Any,
     ) -> None:
         try:
-            written = figures.write(self.figures_dir, plot, data, tool)
+            written = figures.write(self.figures_dir, plot, data, tool, target)
         except (DmpTeachError, OSError) as exc:
             self.call_from_thread(self.say, f"figures not saved: {exc}", "error")
             return

@@ -15,9 +15,7 @@ from typing import Any
 import numpy as np
 from rich.color import Color
 
-from dmp_teach.dmp.trajectory import Trajectory
-from dmp_teach.robot import Robot
-from dmp_teach.ui.tool import tool_projection
+from dmp_teach.robot import Robot, SupportsToolPath
 from dmp_teach.ui.views import PlotContent
 from dmp_teach.workflow import plots
 
@@ -37,18 +35,19 @@ class SessionFigures:
         return cls(getattr(session, "session_id", None), plots.CorrectionCurves.of(session))
 
 
-def tool_kinematics(robot: Robot) -> plots.ForwardKinematics | None:
-    """Tool-tip positions (N, 3) in m from joint samples (N, n), or ``None`` (no model)."""
-    project = tool_projection(robot)
-    if project is None:
+def tool_kinematics(robot: Robot | object) -> plots.ForwardKinematics | None:
+    """Tool-tip positions (N, 3) in m from joint samples (N, n), or ``None`` (no tool path).
+
+    A kinematics object of its own (the caller's thread only), never the robot's live state.
+    """
+    if not isinstance(robot, SupportsToolPath):
         return None
+    return robot.tool_kinematics().positions
 
-    def fk(q: FloatArray) -> FloatArray:
-        names = tuple(f"q{j}" for j in range(q.shape[1]))
-        traj = Trajectory(np.arange(q.shape[0], dtype=float), q, names)
-        return project.positions(traj)
 
-    return fk
+def tool_target(robot: Robot | object) -> FloatArray | None:
+    """Where the task wants the tool (world, m), if the robot knows."""
+    return robot.tool_target() if isinstance(robot, SupportsToolPath) else None
 
 
 def _rgb(style: str) -> str:
@@ -62,6 +61,7 @@ def write(
     plot: PlotContent | None,
     data: SessionFigures,
     fk: plots.ForwardKinematics | None,
+    target: FloatArray | None = None,
 ) -> list[Path]:
     """Write ``plot-<time>.png`` (what the plot shows) and, after a correction, ``joints.png``
     and ``tool_path.png`` into ``folder/session-<id>``; returns the files written."""
@@ -83,5 +83,5 @@ def write(
         )
     if data.curves is not None:
         title = f"session {data.session_id}" if data.session_id is not None else ""
-        written += plots.write_correction_figures(out, data.curves, fk, title=title)
+        written += plots.write_correction_figures(out, data.curves, fk, target=target, title=title)
     return written
