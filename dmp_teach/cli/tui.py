@@ -200,8 +200,8 @@ def build_app(
         robot=station.robot,
         operator=station.operator,
         library=library,
-        subtitle=f"{_cell_title(robot, options)} · session {session.session_id} · "
-        f"library {library.path} · {who}",
+        # the app's title adds the session and the library (and follows a new session)
+        subtitle=f"{_cell_title(robot, options)} · {who}",
         greeting=greeting,
     )
     return app, close

@@ -175,7 +175,7 @@ class TeachApp(App[int]):
             if old is None or old.state != update.view.state:
                 self._on_state_changed(old, update.view)
             if old is None or old.session_id != update.view.session_id:
-                self._show_title(update.view)
+                self._show_title(update.view.session_id)
             if main is not None:
                 main.show_view(update.view)
         if main is not None:
@@ -375,17 +375,17 @@ class TeachApp(App[int]):
     def _forget_refusal(self) -> None:
         self._last_refusal = None
 
-    def _show_title(self, view: SessionView) -> None:
+    def _show_title(self, session_id: int | None) -> None:
         """The title names the session and its library (in a narrow terminal: its file)."""
-        session = f"session {view.session_id}" if view.session_id is not None else "session"
-        narrow = self.size.width < NARROW_WIDTH
+        session = f"session {session_id}" if session_id is not None else "session"
+        narrow = self.is_running and self.size.width < NARROW_WIDTH
         label = Path(self.library_label).name if narrow else self.library_label
         self.title = session if narrow else f"dmp-teach · {session}"
         self.sub_title = " · ".join(p for p in (label, self.subtitle_base) if p)
 
     def on_resize(self) -> None:
         if self.view is not None:
-            self._show_title(self.view)
+            self._show_title(self.view.session_id)
 
     # -- a new session -------------------------------------------------------------------
     def new_session(self) -> None:
@@ -563,4 +563,5 @@ def make_app(
         figures_dir=figures_dir,
     )
     app._unhook_session = attach(app, session)
+    app._show_title(session.session_id)  # before the worker starts: it may still be read here
     return app

@@ -187,9 +187,10 @@ def test_the_tui_and_headless_runs_share_the_station(tmp_path: Any) -> None:
 
     app, close = tui.build_app(robot_options={"scenario": "B"}, db=tmp_path / "t.db", seed=2)
     try:
-        assert "scenario B (new obstacle)" in app.sub_title
-        assert f"session {app.bridge.session.session_id}" in app.sub_title
-        assert str(tmp_path / "t.db") in app.sub_title
+        header = f"{app.title} — {app.sub_title}"  # what the TUI's header shows
+        assert "scenario B (new obstacle)" in header
+        assert f"session {app.bridge.session.session_id}" in header
+        assert str(tmp_path / "t.db") in header
         assert app.operator_driver is not None and app.operator is not None
         assert app.robot.realtime_factor == 1.0
     finally:
