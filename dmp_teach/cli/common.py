@@ -132,7 +132,7 @@ def accept_negative_values(parser: argparse.ArgumentParser) -> None:
     number (``-0.5``); a comma-separated list of numbers is a value too. (Only valid while the
     parser has no option that looks like a negative number, as none of ours do.)
     """
-    parser._negative_number_matcher = _NUMBER_LIST  # type: ignore[attr-defined]
+    parser._negative_number_matcher = _NUMBER_LIST
 
 
 def _number_type(
@@ -311,7 +311,7 @@ def is_recording_file(path: str | os.PathLike[str]) -> bool:
     """Whether ``path`` names a recording (``*.csv`` or a ROS bag) rather than a JSON file."""
     from dmp_teach.rosbag import is_bag
 
-    return Path(path).suffix.lower() == ".csv" or is_bag(path)
+    return Path(path).suffix.lower() == ".csv" or is_bag(Path(path))
 
 
 def read_recording(

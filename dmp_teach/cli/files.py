@@ -33,6 +33,7 @@ from dmp_teach.cli.library import add_save_options, preflight_save, save_fit, sa
 from dmp_teach.dmp import (
     DMP,
     CorrectionResult,
+    Primitive,
     Trajectory,
     correct,
 )
@@ -56,7 +57,7 @@ def load_dmp(path: str | Path) -> DMP:
         raise InvalidParameters(f"{p}: {exc}") from None
 
 
-def dmp_json(dmp: DMP) -> str:
+def dmp_json(dmp: DMP | Primitive) -> str:
     """``dmp`` as the text of a DMP JSON file (floats round-trip exactly)."""
     return json.dumps(dmp.to_dict(), indent=1) + "\n"
 
@@ -315,11 +316,11 @@ def cmd_rollout(args: argparse.Namespace) -> int:
     return 0
 
 
-def _modify_outputs(args: argparse.Namespace) -> list[Path | None]:
+def _modify_outputs(args: argparse.Namespace) -> tuple[Path, Path | None, Path | None]:
     """The checked output paths of ``modify`` (-o, --merged-out, --plot), each distinct."""
     inputs = [args.deficient, args.corrective]
-    outputs = [
-        check_output(args.output, inputs=inputs, what="DMP file", force=args.force),
+    out = check_output(args.output, inputs=inputs, what="DMP file", force=args.force)
+    extra = [
         None
         if not args.merged_out
         else check_output(args.merged_out, inputs=inputs, force=args.force),
@@ -329,12 +330,12 @@ def _modify_outputs(args: argparse.Namespace) -> list[Path | None]:
             args.plot, inputs=inputs, suffixes=FIGURE_SUFFIXES, what="figure", force=args.force
         ),
     ]
-    given = [o.resolve() for o in outputs if o is not None]
+    given = [o.resolve() for o in (out, *extra) if o is not None]
     if len(set(given)) != len(given):
         raise OutputNotWritable(
             "-o, --merged-out and --plot name the same file; give each output its own file"
         )
-    return outputs
+    return out, extra[0], extra[1]
 
 
 def cmd_modify(args: argparse.Namespace) -> int:
