@@ -25,7 +25,6 @@ from dmp_teach.cli.common import (
     parse_floats,
     positive_float,
     positive_int,
-    print_json,
     read_json_file,
     read_recording,
 )
@@ -378,25 +377,6 @@ def cmd_modify(args: argparse.Namespace) -> int:
         written = outputs.commit()
     for path in written:
         print(f"wrote {path}")
-    return 0
-
-
-def import_recording(args: argparse.Namespace, path: Path) -> int:
-    """``library import REC.csv|REC.bag``: store a recording as a demonstration trajectory
-    (no DMP; ``dmp-teach library trajectory ID -o`` gives it back as CSV)."""
-    from dmp_teach.storage import Library
-
-    traj = read_recording(path, "demonstration", args)
-    with Library.open(args.db, create=True) as lib:
-        rec = lib.add_trajectory(traj, source=f"file {path.name}", note=args.name or "")
-        where = lib.path
-    if args.json:
-        print_json({"trajectory_id": rec.id, "n_samples": traj.n_samples})
-    else:
-        print(
-            f"imported {path} as demonstration trajectory {rec.id} ({traj.n_samples} samples x "
-            f"{traj.n_dims} joints: {', '.join(traj.joint_names)}) in {where}"
-        )
     return 0
 
 

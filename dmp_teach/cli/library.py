@@ -41,6 +41,7 @@ from dmp_teach.cli.common import (
     parse_floats,
     print_json,
     read_json_file,
+    read_recording,
     write_text,
 )
 from dmp_teach.dmp import write_csv
@@ -533,8 +534,6 @@ def cmd_import(args: argparse.Namespace) -> int:
     """``library import FILE``."""
     path = Path(args.file).expanduser()
     if is_recording_file(path):  # a CSV file or a ROS bag: stored as a trajectory
-        from dmp_teach.cli.files import import_recording
-
         return import_recording(args, path)
     doc = read_json_file(path)
     name = args.name
@@ -666,5 +665,24 @@ def cmd_info(args: argparse.Namespace) -> int:
             f"{_count(info['trajectories'], 'trajectory', 'trajectories')}, "
             f"{_count(info['corrections'], 'correction')}, "
             f"{_count(info['sessions'], 'session')}"
+        )
+    return 0
+
+
+def import_recording(args: argparse.Namespace, path: Path) -> int:
+    """``library import REC.csv|REC.bag``: store a recording as a demonstration trajectory
+    (no DMP; ``dmp-teach library trajectory ID -o`` gives it back as CSV)."""
+    from dmp_teach.storage import Library
+
+    traj = read_recording(path, "demonstration", args)
+    with Library.open(args.db, create=True) as lib:
+        rec = lib.add_trajectory(traj, source=f"file {path.name}", note=args.name or "")
+        where = lib.path
+    if args.json:
+        print_json({"trajectory_id": rec.id, "n_samples": traj.n_samples})
+    else:
+        print(
+            f"imported {path} as demonstration trajectory {rec.id} ({traj.n_samples} samples x "
+            f"{traj.n_dims} joints: {', '.join(traj.joint_names)}) in {where}"
         )
     return 0
