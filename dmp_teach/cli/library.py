@@ -24,6 +24,7 @@ import argparse
 import json
 import sys
 import tempfile
+from collections.abc import Callable
 from datetime import datetime
 from pathlib import Path
 from typing import Any
@@ -100,6 +101,12 @@ def register(sub: argparse._SubParsersAction, root: argparse.ArgumentParser) -> 
     p.add_argument("id", metavar="ID", help="DMP id")
     p.set_defaults(func=cmd_history)
 
+    _register_transfers(command)
+
+
+def _register_transfers(command: Callable[[str, str], argparse.ArgumentParser]) -> None:
+    """``export``, ``import``, ``delete``, ``restore``, ``trajectories``, ``trajectory``,
+    ``info`` (``command(name, help)`` adds a subcommand with ``--db`` and ``--json``)."""
     p = command("export", "write a DMP as a portable JSON document")
     p.add_argument("id", metavar="ID", help="DMP id")
     p.add_argument("-o", "--output", metavar="FILE.json", required=True, help="output file")

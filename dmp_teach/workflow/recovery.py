@@ -1,4 +1,5 @@
-"""Resuming a teaching session after dmp-teach stopped (see :meth:`TeachingSession.resume`).
+"""Persisting a teaching session (:func:`snapshot`) and resuming it after dmp-teach stopped
+(see :meth:`TeachingSession.resume`).
 
 A session that died in a lead-through state goes back to the state before it (the unfinished
 recording was never saved); one that died while fitting or modifying repeats that step from the
@@ -39,7 +40,7 @@ def restore(session: TeachingSession, record: Any) -> None:
     session._machine.set_state(state, model=session._model)
     session._store.save(
         session.session_id,
-        session._snapshot(),
+        snapshot(session),
         "resume",
         saved_state,
         session.state,
@@ -134,3 +135,51 @@ def recovery_plan(session: TeachingSession, saved: str) -> tuple[str, str, str |
     if saved in (m.AWAITING_VERDICT,) and session.evaluation is None:
         return back, f"the evaluation to judge is missing; back to '{back}'", None
     return saved, f"resumed session {session.session_id} in '{saved}'", None
+
+
+def snapshot(session: TeachingSession) -> dict[str, Any]:
+    """What is persisted after every transition."""
+    return {
+        "state": session.state,
+        "ids": {
+            "current_dmp_id": session.dmp_id,
+            "demonstration_id": session.demonstration_id,
+            "evaluation_id": session.evaluation_id,
+            "deficient_id": session.deficient_id,
+            "corrective_id": session.corrective_id,
+            "correction_id": session.correction_id,
+        },
+        "mark": None
+        if session.mark_sample is None
+        else {"sample": session.mark_sample, "time": session.mark_time},
+        "data": {
+            "robot": session.robot.name,
+            "cell": session.robot.cell,
+            "scenario": session.options.scenario,
+            "task": task_data(session) if session.evaluation is not None else None,
+            "proposed_success": session.proposed_success,
+            "last_error": session.last_error,
+        },
+    }
+
+
+def task_data(session: TeachingSession) -> dict[str, Any]:
+    """The task check of the last evaluation, as persisted and logged."""
+    task = session.task_result
+    if task is None:
+        return {"stopped": session.evaluation_stopped}
+    return {
+        "success": task.success,
+        "collision": task.collision,
+        "stuck": task.stuck,
+        "summary": task.summary,
+        "stopped": session.evaluation_stopped,
+        "first_collision_s": _float_or_none(task.details.get("first_collision_s")),
+    }
+
+
+def _float_or_none(value: Any) -> float | None:
+    try:
+        return None if value is None else float(value)
+    except (TypeError, ValueError):
+        return None

@@ -28,7 +28,7 @@ from dmp_teach.workflow import machine as m
 from dmp_teach.workflow.advice import Advice
 from dmp_teach.workflow.automatic import create_dmp, modify
 from dmp_teach.workflow.limits import check_limits
-from dmp_teach.workflow.recovery import restore
+from dmp_teach.workflow.recovery import restore, snapshot, task_data
 from dmp_teach.workflow.store import SessionStore
 
 Listener = Callable[[ev.Event], None]
@@ -168,7 +168,7 @@ class TeachingSession:
         #: What :meth:`resume` did (one line), ``None`` for a new session.
         self.resume_note: str | None = None
 
-        self.session_id: int = self._store.create(self._snapshot()) if not _resume else -1
+        self.session_id: int = self._store.create(snapshot(self)) if not _resume else -1
 
     @classmethod
     def resume(
@@ -302,7 +302,7 @@ class TeachingSession:
             raise InvalidTransition(str(self.explain_refusal(trigger)))  # guarded by _require
         if apply is not None:
             apply()
-        self._store.save(self.session_id, self._snapshot(), trigger, old, self.state, data)
+        self._store.save(self.session_id, snapshot(self), trigger, old, self.state, data)
         self._emit(ev.StateChanged(old, self.state, trigger))
 
     def _fail(self, exc: BaseException, step: str) -> None:
@@ -312,7 +312,7 @@ class TeachingSession:
         self._machine.events["failed"].trigger(self._model)
         self._store.save(
             self.session_id,
-            self._snapshot(),
+            snapshot(self),
             "failed",
             old,
             self.state,
@@ -398,7 +398,7 @@ class TeachingSession:
                 self.proposed_success = (
                     None if task is None else bool(task.success and not task.collision)
                 )
-            self._fire("executed", trajectory_id=self.evaluation_id, **self._task_data())
+            self._fire("executed", trajectory_id=self.evaluation_id, **task_data(self))
             self._emit(
                 ev.EvaluationResult(
                     self.evaluation_id,
@@ -577,8 +577,6 @@ class TeachingSession:
         self._log("reset: robot at home, no DMP chosen")
         return self.state
 
-    # -- automatic steps ------------------------------------------------------------------
-
     # -- helpers --------------------------------------------------------------------------
 
     def _trimmed(self, recording: Trajectory, what: str, *, start: bool = True) -> Trajectory:
@@ -653,19 +651,6 @@ class TeachingSession:
         self.correction = None
         self.correction_id = None
 
-    def _task_data(self) -> dict[str, Any]:
-        task = self.task_result
-        if task is None:
-            return {"stopped": self.evaluation_stopped}
-        return {
-            "success": task.success,
-            "collision": task.collision,
-            "stuck": task.stuck,
-            "summary": task.summary,
-            "stopped": self.evaluation_stopped,
-            "first_collision_s": _float_or_none(task.details.get("first_collision_s")),
-        }
-
     def _evaluation_line(self) -> str:
         duration = self.evaluation.duration if self.evaluation is not None else 0.0
         if self.evaluation_stopped:
@@ -681,37 +666,3 @@ class TeachingSession:
         self.dmp = None
         self.dmp_id = None
         self.dmp_parent_id = None
-
-    # -- persistence ----------------------------------------------------------------------
-
-    def _snapshot(self) -> dict[str, Any]:
-        """What is persisted after every transition."""
-        return {
-            "state": self.state,
-            "ids": {
-                "current_dmp_id": self.dmp_id,
-                "demonstration_id": self.demonstration_id,
-                "evaluation_id": self.evaluation_id,
-                "deficient_id": self.deficient_id,
-                "corrective_id": self.corrective_id,
-                "correction_id": self.correction_id,
-            },
-            "mark": None
-            if self.mark_sample is None
-            else {"sample": self.mark_sample, "time": self.mark_time},
-            "data": {
-                "robot": self.robot.name,
-                "cell": self.robot.cell,
-                "scenario": self.options.scenario,
-                "task": self._task_data() if self.evaluation is not None else None,
-                "proposed_success": self.proposed_success,
-                "last_error": self.last_error,
-            },
-        }
-
-
-def _float_or_none(value: Any) -> float | None:
-    try:
-        return None if value is None else float(value)
-    except (TypeError, ValueError):
-        return None
