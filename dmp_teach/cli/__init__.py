@@ -15,9 +15,11 @@ becomes one line on stderr and exit status 2; anything else is a bug and shows a
 from __future__ import annotations
 
 import argparse
+import difflib
 import importlib
 import sys
 from collections.abc import Sequence
+from typing import NoReturn
 
 from dmp_teach import __version__
 from dmp_teach.cli.common import PipeSafeStream
@@ -82,10 +84,33 @@ def explain_error(
     return text
 
 
+def suggest_option(word: str, parser: argparse.ArgumentParser) -> str | None:
+    """The option of ``parser`` nearest to the unknown ``word`` (``--goall`` → ``--goal``)."""
+    if not word.startswith("-"):
+        return None
+    flag = word.split("=", 1)[0]
+    options = [s for action in parser._actions for s in action.option_strings]
+    close = difflib.get_close_matches(flag, options, n=1, cutoff=0.6)
+    return close[0] if close else None
+
+
+def reject_unknown(
+    parser: argparse.ArgumentParser, args: argparse.Namespace, extras: Sequence[str]
+) -> NoReturn:
+    """Words no option took: the usage of the command they were given to (not the top-level
+    one) and the nearest option, then exit 2 (argparse's own way)."""
+    command = _command_parser(parser, args)
+    message = "unrecognized arguments: " + " ".join(extras)
+    hints = [f"did you mean {s}?" for s in (suggest_option(w, command) for w in extras) if s]
+    command.error("; ".join([message, *hints]))
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``dmp-teach`` console script."""
     parser = build_parser()
-    args = parser.parse_args(argv)
+    args, extras = parser.parse_known_args(argv)
+    if extras:
+        reject_unknown(parser, args, extras)
     func = getattr(args, "func", None)
     if func is None:
         parser.print_help()
