@@ -88,7 +88,7 @@ def run(quick: bool) -> list[Row]:
     all_ok = all(ok for _, ok in trials)
     return [
         Row(
-            "sim execute: 250 Hz control + 1 kHz physics (scenario B)",
+            "sim execute: 250 Hz control + 500 Hz physics (scenario B)",
             "x real time",
             best_exec,
             raw,

@@ -319,8 +319,9 @@ a correction is ``leading back`` → (``waiting for the mark``) → ``demonstrat
 class SupportsVirtualOperator(Protocol):
     """A robot that comes with a scripted virtual operator (the simulation)."""
 
-    def virtual_operator(self, seed: int = 0) -> VirtualOperator:
-        """A new virtual operator for this robot; everything random comes from ``seed``."""
+    def virtual_operator(self, seed: int = 0, noise: str | None = None) -> VirtualOperator:
+        """A new virtual operator for this robot; everything random comes from ``seed``;
+        ``noise`` names how imperfect it is (the robot's levels; ``None``: its default)."""
         ...
 
 

@@ -67,3 +67,42 @@ def scenario(name: str) -> Scenario:
     from dmp_teach.sim import scenarios as registry
 
     return registry.get(name)
+
+
+def noise_levels() -> dict[str, dict[str, object]]:
+    """The virtual operator's noise levels and their parameters (:mod:`dmp_teach.sim.human`)."""
+    from dmp_teach.sim.human import NOISE_LEVELS
+
+    return {name: level.to_json() for name, level in NOISE_LEVELS.items()}
+
+
+def default_noise() -> str:
+    """The virtual operator's default noise level (``"realistic"``)."""
+    from dmp_teach.sim.human import DEFAULT_NOISE
+
+    return DEFAULT_NOISE
+
+
+def cell_parameters() -> dict[str, object]:
+    """The simulated cell's parameters: clearance, chamfer, servo, checks (docs/sim.md)."""
+    from dmp_teach.sim import _generate_models as geometry
+    from dmp_teach.sim import checks, contact
+
+    return {
+        "clearance_mm": 1e3 * geometry.CLEARANCE,
+        "chamfer_mm": 1e3 * geometry.CHAMFER,
+        "peg_radius_mm": 1e3 * geometry.PEG_RADIUS,
+        "hole_radius_mm": 1e3 * geometry.HOLE_RADIUS,
+        "hole_sides": geometry.HOLE_SIDES,
+        "hole_depth_mm": 1e3 * geometry.HOLE_DEPTH,
+        "servo_bandwidth_hz": contact.SERVO_BANDWIDTH_HZ,
+        "tip_stiffness_n_per_mm": list(contact.TIP_STIFFNESS_N_PER_MM),
+        "physics_timestep_ms": contact.PHYSICS_TIMESTEP_MS,
+        "control_rate_hz": 250.0,
+        "min_depth_mm": 1e3 * checks.MIN_DEPTH,
+        "max_lateral_mm": 1e3 * checks.MAX_LATERAL,
+        "max_tilt_deg": contact.MAX_TILT_DEG,
+        "jam_force_n": contact.JAM_FORCE,
+        "jam_time_s": contact.JAM_TIME,
+        "jam_progress_mm": 1e3 * contact.JAM_PROGRESS,
+    }

@@ -62,9 +62,9 @@ _6_l``. Model files, geometry, controller and checks: ``docs/sim.md``.
 
 Time and threading model
 ------------------------
-The simulation has its own clock ``robot.time`` (s). Physics runs at 1 kHz (``timestep`` 1 ms);
+The simulation has its own clock ``robot.time`` (s). Physics runs at 500 Hz (``timestep`` 2 ms);
 the control/recording tick is 250 Hz: each tick sets the joint references (zero-order hold),
-calls ``mj_step`` 4 times, records the measured joints and checks stability.
+calls ``mj_step`` 2 times, records the measured joints and checks stability.
 
 **Synchronous mode** (``realtime_factor=None``, the default; scripts, tests, experiments):
 nothing runs in the background. The clock advances only inside calls that step the physics:

@@ -8,13 +8,17 @@ The shipped XML files are the source of truth at run time; this script is how th
 Geometry (metres, world frame: z up, table top at z = 0, robot torso at the origin, the arm
 works in front of it at x ≈ 0.32, y sideways, +y = robot's left):
 
-* Yellow case: 100 × 100 mm, top at ``CASE_TOP`` = 70 mm, a square hole of half-width
-  ``HOLE_HALF`` = 11.5 mm and depth 35 mm, with a 45° chamfer (``CHAMFER`` = 8 mm) at the entry
-  built from four tilted boxes; the peg is a capsule of radius ``PEG_RADIUS`` = 9.5 mm (2 mm
-  radial clearance; the chamfer captures ~±17 mm lateral error).
-* Geom names carry their role for the task checks: ``hole_<case>_*`` (inside of a hole: walls,
-  floor, chamfer — contact there is part of an insertion), ``case_<case>_*`` (case top and
-  outside), ``obstacle_*`` (buttons standing in cases), ``table``, ``torso``.
+* Yellow case: 100 × 100 mm, top at ``CASE_TOP`` = 70 mm, a round hole, 35 mm deep, with a
+  sharp edge: a ``HOLE_SIDES`` = 16-gon of inradius ``HOLE_RADIUS`` = 10 mm built from 16 box
+  slabs that also form the case top within ~18 mm of the axis (:func:`case_xml`).
+* The peg (``yumi_arm.xml``, mesh ``peg_shaft`` from :func:`peg_vertices`): a 32-gon prism of
+  radius ``PEG_RADIUS`` = 9.5 mm with a ``CHAMFER`` = 1 mm × 45° bevel at its tip: 0.5 mm
+  radial ``CLEARANCE`` (0.7 mm at the hole polygon's corners); a vertical insertion is
+  captured within clearance + chamfer = 1.5 mm of the axis.
+* Geom names carry their role for the task checks: ``hole_<case>_*`` (the hole's slabs and
+  floor: its wall and the case top right around it — contact there is part of an insertion),
+  ``case_<case>_*`` (the rest of the case), ``obstacle_*`` (buttons standing in cases),
+  ``table``, ``torso``.
 """
 
 from __future__ import annotations
@@ -26,10 +30,18 @@ MODELS = Path(__file__).resolve().parent / "models"
 
 CASE_HALF = 0.05
 CASE_TOP = 0.07
-HOLE_HALF = 0.0115
-CHAMFER = 0.008
-HOLE_DEPTH = 0.035
 PEG_RADIUS = 0.0095
+#: radial clearance between the peg and the hole (m)
+CLEARANCE = 0.0005
+HOLE_RADIUS = PEG_RADIUS + CLEARANCE
+#: 45° chamfer at the peg's tip edge (m); the hole's edge is sharp
+CHAMFER = 0.001
+HOLE_DEPTH = 0.035
+HOLE_SIDES = 16
+#: half-width of the square opening in the case that the hole's slabs fill (m)
+OPENING_HALF = 0.018
+SLAB_OUTER = 0.027
+SLAB_HALF_WIDTH = 0.0055
 #: Scenario B's cases stand on an arc of radius ``ARC_RADIUS`` around the robot's base axis
 #: (at -40°, 0°, +40°), so that the sideways motion keeps the reach and the joints move
 #: monotonically (a DMP's start-state generalisation then stays close to the demonstration).
@@ -63,45 +75,70 @@ def _f(*v: float) -> str:
     return " ".join(f"{x:.6g}" for x in v)
 
 
+#: the peg's shaft in the gripper frame (m): from ``PEG_TOP`` down to the tip at ``PEG_TIP``
+PEG_TOP = 0.065
+PEG_TIP = 0.1095
+PEG_SIDES = 32
+
+
+def peg_vertices() -> str:
+    """The peg shaft's convex mesh (``yumi_arm.xml``, asset ``peg_shaft``), as MJCF text.
+
+    A ``PEG_SIDES``-gon prism of circumradius ``PEG_RADIUS`` along the gripper's z axis from
+    ``PEG_TOP`` to the tip ``PEG_TIP``, with a ``CHAMFER`` × 45° bevel at the tip edge.
+    """
+    rings = [
+        (PEG_RADIUS, PEG_TOP),
+        (PEG_RADIUS, PEG_TIP - CHAMFER),
+        (PEG_RADIUS - CHAMFER, PEG_TIP),
+    ]
+    pts = []
+    for radius, z in rings:
+        for k in range(PEG_SIDES):
+            a = 2 * math.pi * (k + 0.5) / PEG_SIDES
+            pts.append(_f(radius * math.cos(a), radius * math.sin(a), z))
+    return "  ".join(pts)
+
+
 def case_xml(name: str, x: float, y: float) -> str:
-    """One yellow case with a chamfered square hole, as a static body."""
-    a, b, c, h = HOLE_HALF, HOLE_HALF + CHAMFER, CHAMFER, CASE_HALF
+    """One yellow case with a round, sharp-edged hole, as a static body.
+
+    The hole is a regular ``HOLE_SIDES``-gon of inradius ``HOLE_RADIUS``: one box slab per
+    side whose inner face is tangent to that circle. The slabs are wider than the polygon's
+    side, so that each one's extra width lies inside its neighbours (the hole is exactly the
+    polygon) and they cover the square opening ``OPENING_HALF`` of the four boxes that make
+    the rest of the case.
+    """
+    h, w_open, r_in = CASE_HALF, OPENING_HALF, HOLE_RADIUS
     floor_top = CASE_TOP - HOLE_DEPTH
-    wall_lo, wall_hi = floor_top, CASE_TOP - c
-    wz, wh = (wall_lo + wall_hi) / 2, (wall_hi - wall_lo) / 2
-    tz, th = CASE_TOP - c / 2, c / 2
-    t = 0.003  # chamfer box half thickness
-    s = (2**0.5) * c / 2 + 0.002  # half length along the slope (a little overlap)
-    m = (a + b) / 2
-    off = t / 2**0.5  # move the box centre below the sloped surface by its half thickness
+    outer = (h - w_open) / 2
     lines = [
         f'    <body name="case_{name}" pos="{_f(x, y, 0)}" childclass="case">',
         f'      <geom name="hole_{name}_floor" type="box" pos="{_f(0, 0, floor_top / 2)}" '
-        f'size="{_f(h, h, floor_top / 2)}"/>',
-        f'      <geom name="hole_{name}_wall_px" type="box" pos="{_f((a + h) / 2, 0, wz)}" '
-        f'size="{_f((h - a) / 2, h, wh)}"/>',
-        f'      <geom name="hole_{name}_wall_nx" type="box" pos="{_f(-(a + h) / 2, 0, wz)}" '
-        f'size="{_f((h - a) / 2, h, wh)}"/>',
-        f'      <geom name="hole_{name}_wall_py" type="box" pos="{_f(0, (a + h) / 2, wz)}" '
-        f'size="{_f(a, (h - a) / 2, wh)}"/>',
-        f'      <geom name="hole_{name}_wall_ny" type="box" pos="{_f(0, -(a + h) / 2, wz)}" '
-        f'size="{_f(a, (h - a) / 2, wh)}"/>',
-        f'      <geom name="case_{name}_top_px" type="box" pos="{_f((b + h) / 2, 0, tz)}" '
-        f'size="{_f((h - b) / 2, h, th)}"/>',
-        f'      <geom name="case_{name}_top_nx" type="box" pos="{_f(-(b + h) / 2, 0, tz)}" '
-        f'size="{_f((h - b) / 2, h, th)}"/>',
-        f'      <geom name="case_{name}_top_py" type="box" pos="{_f(0, (b + h) / 2, tz)}" '
-        f'size="{_f(b, (h - b) / 2, th)}"/>',
-        f'      <geom name="case_{name}_top_ny" type="box" pos="{_f(0, -(b + h) / 2, tz)}" '
-        f'size="{_f(b, (h - b) / 2, th)}"/>',
-        f'      <geom name="hole_{name}_chamfer_px" type="box" '
-        f'pos="{_f(m + off, 0, tz - off)}" euler="0 -45 0" size="{_f(s, b, t)}"/>',
-        f'      <geom name="hole_{name}_chamfer_nx" type="box" '
-        f'pos="{_f(-m - off, 0, tz - off)}" euler="0 45 0" size="{_f(s, b, t)}"/>',
-        f'      <geom name="hole_{name}_chamfer_py" type="box" '
-        f'pos="{_f(0, m + off, tz - off)}" euler="45 0 0" size="{_f(b, s, t)}"/>',
-        f'      <geom name="hole_{name}_chamfer_ny" type="box" '
-        f'pos="{_f(0, -m - off, tz - off)}" euler="-45 0 0" size="{_f(b, s, t)}"/>',
+        f'size="{_f(w_open, w_open, floor_top / 2)}"/>',
+    ]
+    side = CASE_TOP / 2
+    for tag, pos, size in (
+        ("px", (w_open + outer, 0, side), (outer, h, side)),
+        ("nx", (-w_open - outer, 0, side), (outer, h, side)),
+        ("py", (0, w_open + outer, side), (w_open, outer, side)),
+        ("ny", (0, -w_open - outer, side), (w_open, outer, side)),
+    ):
+        lines.append(
+            f'      <geom name="case_{name}_top_{tag}" type="box" pos="{_f(*pos)}" '
+            f'size="{_f(*size)}"/>'
+        )
+    half_depth = HOLE_DEPTH / 2
+    radial = (SLAB_OUTER - r_in) / 2
+    for k in range(HOLE_SIDES):
+        angle = 2 * math.pi * k / HOLE_SIDES
+        c = r_in + radial  # euler in radians: the arm file sets compiler angle="radian"
+        lines.append(
+            f'      <geom name="hole_{name}_wall_{k:02d}" type="box" '
+            f'pos="{_f(c * math.cos(angle), c * math.sin(angle), floor_top + half_depth)}" '
+            f'euler="0 0 {angle:.6g}" size="{_f(radial, SLAB_HALF_WIDTH, half_depth)}"/>'
+        )
+    lines += [
         f'      <site name="hole_entry_{name}" pos="{_f(0, 0, CASE_TOP)}" size="0.004" '
         f'rgba="0 0.6 1 0.6" group="4"/>',
         "    </body>",
@@ -110,14 +147,14 @@ def case_xml(name: str, x: float, y: float) -> str:
 
 
 def button_xml(name: str, x: float, y: float) -> str:
-    """A stop button standing in case ``name`` (a static obstacle), same shape as the peg."""
+    """A stop button standing in case ``name`` (a static obstacle), a cylinder like the peg."""
     tip = CASE_TOP - PLACED_DEPTH
     shaft_lo, shaft_hi = tip + PEG_RADIUS, tip + 0.0495 - 0.005
     head_lo, head_hi = tip + 0.0495, tip + 0.0695
     return "\n".join(
         [
             f'    <body name="button_{name}" pos="{_f(x, y, 0)}">',
-            f'      <geom name="obstacle_{name}_shaft" class="obstacle" type="capsule" '
+            f'      <geom name="obstacle_{name}_shaft" class="obstacle" type="cylinder" '
             f'fromto="{_f(0, 0, shaft_lo, 0, 0, shaft_hi)}" size="{PEG_RADIUS}"/>',
             f'      <geom name="obstacle_{name}_head" class="obstacle" type="box" '
             f'pos="{_f(0, 0, (head_lo + head_hi) / 2)}" size="{_f(0.015, 0.015, 0.01)}"/>',
@@ -164,10 +201,12 @@ def scene_xml(
 
   <default>
     <default class="case">
-      <geom contype="1" conaffinity="2" rgba="{YELLOW}" friction="0.4 0.005 0.0001"/>
+      <geom contype="1" conaffinity="2" rgba="{YELLOW}" friction="0.4 0.005 0.0001"
+            solref="0.004 1" solimp="0.95 0.99 0.0005"/>
     </default>
     <default class="obstacle">
-      <geom contype="1" conaffinity="2" rgba="0.15 0.15 0.15 1" friction="0.4 0.005 0.0001"/>
+      <geom contype="1" conaffinity="2" rgba="0.15 0.15 0.15 1" friction="0.4 0.005 0.0001"
+            solref="0.004 1" solimp="0.95 0.99 0.0005"/>
     </default>
     <default class="obstacle_visual">
       <geom contype="0" conaffinity="0" rgba="0.85 0.05 0.05 1" group="2"/>

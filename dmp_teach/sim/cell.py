@@ -21,6 +21,7 @@ from numpy.typing import NDArray
 from dmp_teach.robot import StoryboardFrame
 from dmp_teach.sim import render
 from dmp_teach.sim.checks import GeomRoles
+from dmp_teach.sim.human import DEFAULT_NOISE
 from dmp_teach.sim.kinematics import DOWN_QUAT, Kinematics
 from dmp_teach.sim.operator import VirtualOperator
 from dmp_teach.sim.scenarios import Scenario
@@ -147,9 +148,10 @@ class CellMixin:
         """The target hole's entry (3,), world frame (m)."""
         return self.hole_entry
 
-    def virtual_operator(self, seed: int = 0) -> VirtualOperator:
-        """A new :class:`~dmp_teach.sim.operator.VirtualOperator` for this cell."""
-        return VirtualOperator(cast("SimRobot", self), seed=seed)
+    def virtual_operator(self, seed: int = 0, noise: str | None = None) -> VirtualOperator:
+        """A new :class:`~dmp_teach.sim.operator.VirtualOperator` for this cell (``noise``: a
+        level of :data:`dmp_teach.sim.human.NOISE_LEVELS`, default ``"realistic"``)."""
+        return VirtualOperator(cast("SimRobot", self), seed=seed, noise=noise or DEFAULT_NOISE)
 
     def render_snapshot(
         self,

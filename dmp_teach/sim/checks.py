@@ -31,6 +31,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from dmp_teach.robot import TaskResult
+from dmp_teach.sim import contact
 
 if TYPE_CHECKING:
     from dmp_teach.sim.scenarios import TaskCheck
@@ -43,8 +44,8 @@ ROLE_ALLOWED = 1  # inside of the target hole
 ROLE_COLLISION = 2  # everything else in the world
 
 #: Default thresholds (m, ticks at 250 Hz).
-MIN_DEPTH = 0.015
-MAX_LATERAL = 0.004
+MIN_DEPTH = 0.025
+MAX_LATERAL = 0.001
 HOLD_TICKS = 50
 STUCK_THRESHOLD = 0.010
 STUCK_TICKS = 50
@@ -252,8 +253,12 @@ def judge_execution(
     target: str,
     task_check: TaskCheck,
     rate: float,
+    force: FloatArray | None = None,
+    axis: FloatArray | None = None,
 ) -> TaskResult:
-    """The verdict on one execution: insertion, collision, stuck; worded for the operator.
+    """The verdict on one execution: insertion, tilt, jam, collision, stuck; worded for the
+    operator. Success: inserted, the peg's axis within ``contact.MAX_TILT_DEG`` of the hole's,
+    no jam (:func:`dmp_teach.sim.contact.check_jam`), no collision, not stopped.
 
     Parameters
     ----------
@@ -273,7 +278,12 @@ def judge_execution(
         Insertion thresholds.
     rate : float
         Control rate (Hz) of ``tip``'s ticks.
+    force : array, shape (N,), optional
+        Contact force on the arm per tick (N); without it there is no jam check.
+    axis : array, shape (N, 3), optional
+        The peg's axis (tcp z) per tick; without it there is no tilt check.
     """
+
     inserted, depth, lateral = check_insertion(
         tip,
         entry,
@@ -286,14 +296,25 @@ def judge_execution(
     )
     bodies = sorted({b for _, _, b in collisions})
     first_hit = collisions[0][0] / rate if collisions else None
-    success = inserted and not collisions and not stopped
+    tilt = float(contact.tilt_deg(axis[-1:])[0]) if axis is not None and len(axis) else 0.0
+    jammed, jam_tick = (False, -1) if force is None else contact.check_jam(force, tip, rate)
+    peak = float(np.max(force)) if force is not None and len(force) else 0.0
+    upright = tilt <= contact.MAX_TILT_DEG
+    success = inserted and upright and not jammed and not collisions and not stopped
     if success:
-        summary = f"inserted {depth * 1000:.0f} mm deep, {lateral * 1000:.1f} mm off centre"
+        summary = (
+            f"inserted {depth * 1000:.0f} mm deep, {lateral * 1000:.1f} mm off centre "
+            f"(peak contact {peak:.0f} N)"
+        )
     else:
         parts = []
         if collisions:
             hit = list(dict.fromkeys(describe_geom(b, target) for _, _, b in collisions))
             parts.append(f"hit {' and '.join(hit[:2])} after {first_hit:.1f} s")
+        if jammed:
+            parts.append(f"jammed after {jam_tick / rate:.1f} s (up to {peak:.0f} N)")
+        if inserted and not upright:
+            parts.append(f"the peg ended tilted {tilt:.1f}° in the hole")
         if stuck:
             parts.append(f"stuck after {2 * stuck_tick / rate:.1f} s")
         if stopped:
@@ -310,6 +331,10 @@ def judge_execution(
             "depth_m": depth,
             "lateral_m": lateral,
             "inserted": inserted,
+            "tilt_deg": tilt,
+            "peak_force_n": peak,
+            "jammed": jammed,
+            "jam_s": jam_tick / rate if jammed else None,
             "max_tracking_error_m": max_err,
             "collision_geoms": bodies,
             "first_collision_s": first_hit,

@@ -2,18 +2,20 @@
 
 The operator plans the **hand target** (the tcp pose) in Cartesian space as minimum-jerk hand
 paths (:mod:`dmp_teach.sim.hand`); the compliant arm follows it in lead-through (see
-:mod:`dmp_teach.sim.robot`). Human imperfection: via points jittered by a few millimetres,
-durations scaled by ±15 %, a tremor and a slow drift (:func:`~dmp_teach.sim.hand.plan`), and a
-reaction time of ~0.2 s (0.05–0.45 s) between reaching the point of the separation mark and
-pressing it.
+:mod:`dmp_teach.sim.robot`). How imperfect the hand is — how far off the executed path it leads
+back, how uneven its speed, when it presses the mark, how well it knows where the hole is — is
+the operator's noise level (:mod:`dmp_teach.sim.human`: ``ideal``, ``realistic`` (default),
+``clumsy``). Into the hole it goes by feel (:class:`~dmp_teach.sim.human.FeelInsertion`,
+through :meth:`VirtualOperator.insert_by_feel`).
 
 What the operator does in a cell is the scenario's (:class:`~dmp_teach.sim.scenarios.Scenario`):
 its deficient demonstration, where the executed motion was still good (the correction leads
 back there and marks) and the desired ending. This module only runs them: the correction is
 always "back along the executed motion to the last good sample, mark, the desired ending".
 The scripts use the helpers here: :attr:`VirtualOperator.rng`, :attr:`~VirtualOperator.robot`,
-:meth:`~VirtualOperator.tip_now`, :meth:`~VirtualOperator.plan`, :meth:`~VirtualOperator.lead`
-and :attr:`~VirtualOperator.last`.
+:meth:`~VirtualOperator.tip_now`, :meth:`~VirtualOperator.plan`, :meth:`~VirtualOperator.lead`,
+:meth:`~VirtualOperator.insert_by_feel`, :attr:`~VirtualOperator.noise` and
+:attr:`~VirtualOperator.last`.
 """
 
 from __future__ import annotations
@@ -28,11 +30,12 @@ from numpy.typing import NDArray
 from dmp_teach.dmp.trajectory import Trajectory
 from dmp_teach.errors import InvalidParameters, RobotError
 from dmp_teach.robot import OPERATOR_PHASES
+from dmp_teach.sim import human
 from dmp_teach.sim.hand import TIP_TO_TCP, HandPath, plan
 from dmp_teach.sim.scenarios import CASE_TOP, OBSTACLE_TOP
 
 if TYPE_CHECKING:  # the robot module imports this one (SimRobot.virtual_operator)
-    from dmp_teach.sim.robot import SimRobot
+    from dmp_teach.sim.robot import HandScript, SimRobot
 
 FloatArray = NDArray[np.float64]
 
@@ -130,20 +133,25 @@ class VirtualOperator:
     seed : int
         Everything random (via-point jitter, speeds, tremor, reaction time, start
         configurations, overshoot or undershoot) comes from ``numpy.random.default_rng(seed)``.
+    noise : str
+        The noise level (:data:`dmp_teach.sim.human.NOISE_LEVELS`; default ``"realistic"``).
 
     Attributes
     ----------
     rng : numpy.random.Generator
         The operator's random numbers (scripts draw from it).
+    noise : dmp_teach.sim.human.OperatorNoise
+        How imperfect the hand is.
     last : dict
         Details of the last script, for logs and tests (e.g. ``{"variant": "overshoot"}``).
     """
 
-    def __init__(self, robot: SimRobot, seed: int = 0) -> None:
+    def __init__(self, robot: SimRobot, seed: int = 0, noise: str = human.DEFAULT_NOISE) -> None:
         if isinstance(seed, bool) or not isinstance(seed, int | np.integer) or seed < 0:
             raise InvalidParameters(
                 f"the operator's seed must be a whole number >= 0, got {seed!r}", param="seed"
             )
+        self.noise = human.noise_level(noise)
         self.robot = robot
         self.rng = np.random.default_rng(seed)
         self._mark_event = threading.Event()
@@ -189,31 +197,65 @@ class VirtualOperator:
         self._require_lead()
         if wait_for_mark:
             self._mark_event.clear()  # a press before the hand waits does not release it
-        rng, robot = self.rng, self.robot
+        rng, robot, noise = self.rng, self.robot, self.noise
         tips = robot.site_positions(executed.y, "peg_tip")
         good = np.flatnonzero(robot.scenario.still_good(self, tips))
         k_good = int(good[-1]) if good.size else 0
-        # backward: along the executed path, sub-sampled, from where the arm is now
+        # backward: approximately along the executed path, sub-sampled, from where the arm is
         p0 = self.tip_now()
         idx = np.linspace(len(tips) - 1, k_good, 5).round().astype(int)
-        back = np.vstack([p0, tips[idx[1:]]])
+        back = np.vstack([p0, tips[idx[1:]], 2 * tips[idx[-1]] - tips[idx[-2]]])
+        back = human.lateral_jitter(rng, back, noise.lateral_m)[:-1]
         seg = np.linalg.norm(np.diff(back, axis=0), axis=1)
         durations = np.maximum(0.35, seg / 0.12)
         phase("leading back")
-        path = self.plan(back, durations, overlap=0.35, jitter=0.003, delay=0.2)
+        path = self.plan(
+            back,
+            durations,
+            overlap=0.35,
+            jitter=0.0,
+            speed_spread=noise.speed_spread,
+            tremor_mm=noise.tremor_mm,
+            delay=0.2,
+        )
         robot.set_hand(path)
-        if wait_for_mark:
+        if wait_for_mark:  # a person at the keyboard presses it: the hand waits there
             robot.advance_until(path.end)
             phase("waiting for the mark")
             self._wait_mark()
-        else:
-            reaction = float(np.clip(rng.normal(0.2, 0.08), 0.05, 0.45))
+            mark = robot.recording_sample()
+            ending = robot.scenario.desired_ending(self, self.tip_now())
+        elif noise.mark_at_rest:
+            reaction = float(np.clip(rng.normal(noise.reaction_s, 0.08), 0.05, 0.45))
             robot.advance_until(path.end + reaction)
-        mark = robot.recording_sample()
+            mark = robot.recording_sample()
+            ending = robot.scenario.desired_ending(self, self.tip_now())
+        else:  # the hand turns without waiting; the press comes early or late
+            t_mark = path.end + float(human.clipped_normal(rng, noise.mark_error_s))
+            mark, ending = self._press_while_moving(path.end, t_mark)
         self.last = {"mark_sample": mark, "k_good": k_good}
         phase("demonstrating the ending")
-        self.lead(robot.scenario.desired_ending(self, self.tip_now()), hold=0.5)
+        self.lead(ending, hold=0.5)
+        feel = getattr(ending, "feel", ending)
+        if isinstance(feel, human.FeelInsertion):
+            self.last.update(search_s=feel.search_s, insertion=feel.phase)
         return mark
+
+    def _press_while_moving(self, t_turn: float, t_mark: float) -> tuple[int, HandScript]:
+        """Lead back until ``t_turn``, then on along the scenario's ending without a pause;
+        the mark is the recording's sample at ``t_mark`` (before or after the turn)."""
+        robot = self.robot
+        mark = -1
+        if t_mark <= t_turn:
+            robot.advance_until(t_mark)
+            mark = robot.recording_sample()
+        robot.advance_until(t_turn)
+        ending = robot.scenario.desired_ending(self, self.tip_now())
+        robot.set_hand(ending)
+        if t_mark > t_turn:
+            robot.advance_until(t_mark)
+            mark = robot.recording_sample()
+        return mark, ending
 
     def correct_async(self, executed: Trajectory, *, wait_for_mark: bool = True) -> OperatorRun:
         """:meth:`correct` in a background thread (for realtime mode).
@@ -244,10 +286,52 @@ class VirtualOperator:
         tremor_mm, delay)."""
         return plan(self.rng, self.robot.time, points, durations, **options)
 
-    def lead(self, path: HandPath, hold: float) -> None:
-        """Lead the arm along ``path``, then hold still for ``hold`` seconds."""
+    def lead(self, path: HandScript, hold: float) -> None:
+        """Lead the arm along ``path``, then hold still for ``hold`` seconds.
+
+        A script that finishes by feel (it has ``done_at``, e.g. :meth:`insert_by_feel`) is led
+        until it says it is done (it holds on its own).
+        """
         self.robot.set_hand(path)
-        self.robot.advance_until(path.end + hold)
+        if hasattr(path, "done_at"):
+            human.run_until_done(self.robot, path)
+        else:
+            self.robot.advance_until(float(getattr(path, "end", self.robot.time)) + hold)
+
+    def believed_hole(self) -> FloatArray:
+        """Where the operator believes the target hole's centre is (x, y): the true centre
+        plus ``noise.centre_m`` (std per axis, clipped at two)."""
+        e = self.robot.hole_entry
+        return np.asarray(e[:2] + human.clipped_normal(self.rng, self.noise.centre_m, 2))
+
+    def insert_by_feel(
+        self,
+        start: FloatArray,
+        aim: FloatArray,
+        *,
+        depth: float = 0.030,
+        before: HandPath | None = None,
+    ) -> HandScript:
+        """The hand's insertion into the target hole by feel, from peg-tip position ``start``.
+
+        It lowers the peg at ``aim`` (where the operator believes the hole is,
+        :meth:`believed_hole`), searches until it drops in and pushes it ``depth`` deep
+        (:class:`~dmp_teach.sim.human.FeelInsertion`). With ``before`` (a path ending at
+        ``start``) that path comes first.
+        """
+        e = self.robot.hole_entry
+        t0 = self.robot.time if before is None else before.end
+        feel = human.FeelInsertion(
+            self.robot,
+            t0,
+            start,
+            aim,
+            case_top=float(e[2]),
+            depth=depth,
+            rng=self.rng,
+            tremor_mm=self.noise.tremor_mm,
+        )
+        return feel if before is None else human.PathThenFeel(before, feel)
 
     # ------------------------------------------------------------------ internals
     def _require_lead(self) -> None:

@@ -1,6 +1,6 @@
 """``SimRobot``: the MuJoCo cell behind :class:`dmp_teach.robot.Robot`.
 
-Controller (one 250 Hz tick, zero-order hold over 4 physics steps of 1 ms)::
+Controller (one 250 Hz tick, zero-order hold over 2 physics steps of 2 ms)::
 
     tau = sat(kp (q_ref - q)) + sat(kv (qd_ref - qd)) + M(q) qdd_ref      (+ gravity compensation)
 
@@ -44,7 +44,7 @@ from dmp_teach.robot import (
     TaskResult,
     TickCallback,
 )
-from dmp_teach.sim import checks, scenarios
+from dmp_teach.sim import checks, contact, scenarios
 from dmp_teach.sim.cell import CellMixin
 from dmp_teach.sim.control import Pacer, resample
 from dmp_teach.sim.kinematics import DOWN_QUAT, Kinematics
@@ -74,10 +74,13 @@ JOINT_NAMES: tuple[str, ...] = (
 VELOCITY_LIMITS: FloatArray = np.radians([180.0, 180.0, 180.0, 180.0, 400.0, 400.0, 400.0])
 
 CONTROL_RATE = 250.0
-PHYSICS_STEPS_PER_TICK = 4
+#: physics steps per 250 Hz control tick with the arm file's 2 ms ``timestep``
+#: (:meth:`SimRobot.__init__` derives it from the model's own timestep)
+PHYSICS_STEPS_PER_TICK = 2
 SETTLE_TIME = 0.4
-#: velocity-servo gain factor in lead-through (light damping of the compliant arm).
-LEAD_THROUGH_DAMPING = 0.12
+#: velocity-servo gain factor in lead-through (light damping of the compliant arm: 5 % of the
+#: stiff servo's kv, about the joint damping 12 % of the earlier, softer servo's kv gave).
+LEAD_THROUGH_DAMPING = 0.05
 #: null-space posture stiffness in lead-through (Nm/rad, the same for every joint so that the
 #: equilibrium is the IK's null-space condition ``(I - J^+ J)(q_n - q) = 0``).
 NULL_SPACE_STIFFNESS = 10.0
@@ -156,7 +159,8 @@ class SimRobot(CellMixin, ViewerMixin):
         self._jacr = self._jac[3:]
         self._eps6 = 1e-6 * np.eye(6)
         self._k_null = NULL_SPACE_STIFFNESS
-        self._tick_dt = PHYSICS_STEPS_PER_TICK * float(self.model.opt.timestep)
+        self._steps = max(1, round(1.0 / (CONTROL_RATE * float(self.model.opt.timestep))))
+        self._tick_dt = self._steps * float(self.model.opt.timestep)
         self._lock = threading.RLock()
         self._clock = threading.Condition(self._lock)
         self._mode = "idle"  # idle | lead | execute
@@ -304,6 +308,8 @@ class SimRobot(CellMixin, ViewerMixin):
             "q": np.empty((total, self._n)),
             "tip": np.empty((total, 3)),
             "tcp": np.empty((total, 3)),
+            "force": np.zeros(total),
+            "axis": np.empty((total, 3)),
         }
         self._collisions = []
         try:
@@ -331,10 +337,12 @@ class SimRobot(CellMixin, ViewerMixin):
         on_tick: TickCallback | None,
     ) -> int:
         """Stream the reference (then hold its end to settle), one control tick at a time,
-        filling ``log`` (``q`` (N, 7), ``tip``/``tcp`` (N, 3)); returns the ticks done. A set
+        filling ``log`` (``q`` (N, 7), ``tip``/``tcp`` (N, 3), ``force`` (N,): the contact force
+        on the arm (N), ``axis`` (N, 3): the peg's axis); returns the ticks done. A set
         ``stop`` ends it early, holding where the arm is."""
         n_ref, total = q_ref.shape[0], log["q"].shape[0]
         meas, tip, tcp = log["q"], log["tip"], log["tcp"]
+        force, axis = log["force"], log["axis"]
         zero = np.zeros(self._n)
         pacer = Pacer(self.realtime_factor, self.time)
         done = 0
@@ -350,7 +358,9 @@ class SimRobot(CellMixin, ViewerMixin):
                 meas[k] = self.data.qpos[: self._n]
                 tip[k] = self.data.site_xpos[self._tip]
                 tcp[k] = self.data.site_xpos[self._tcp]
+                axis[k] = self.data.site_xmat[self._tcp].reshape(3, 3)[:, 2]
                 if self.data.ncon:
+                    force[k] = contact.arm_contact_force(self.model, self.data, self.roles.arm)
                     for a, b in checks.collision_contacts(self.data, self.roles):
                         self._collisions.append((k, a, b))
                 state = None
@@ -551,7 +561,7 @@ class SimRobot(CellMixin, ViewerMixin):
         data.qfrc_applied[:n] = self._ff[:n]
 
     def _step_tick(self) -> None:
-        """One control tick: 4 physics steps, then the stability guard.
+        """One control tick: 2 physics steps (the model's timestep), then the stability guard.
 
         MuJoCo resets the state (and the clock) when it detects a diverging acceleration, so a
         clock that did not advance by exactly one tick means instability; NaN and the MuJoCo
@@ -559,7 +569,7 @@ class SimRobot(CellMixin, ViewerMixin):
         """
         data = self.data
         expected = data.time + self._tick_dt
-        mujoco.mj_step(self.model, data, nstep=PHYSICS_STEPS_PER_TICK)
+        mujoco.mj_step(self.model, data, nstep=self._steps)
         self._tick_count += 1
         if abs(data.time - expected) > 1e-6:
             self._raise_unstable()
@@ -603,7 +613,7 @@ class SimRobot(CellMixin, ViewerMixin):
         if self._tick_count % NULL_SPACE_EVERY == 0:
             self._null_space_posture()
         expected = data.time + self._tick_dt  # _step_tick, inlined (hot loop)
-        mujoco.mj_step(self.model, data, nstep=PHYSICS_STEPS_PER_TICK)
+        mujoco.mj_step(self.model, data, nstep=self._steps)
         self._tick_count += 1
         if abs(data.time - expected) > 1e-6:
             self._raise_unstable()
@@ -675,6 +685,8 @@ class SimRobot(CellMixin, ViewerMixin):
             ref_tcp,
             log["tcp"][::2],
             self._collisions,
+            force=log["force"],
+            axis=log["axis"],
             stopped=stopped,
             target=self.scenario.target,
             task_check=self.scenario.task_check,

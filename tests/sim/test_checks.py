@@ -18,12 +18,13 @@ def place(robot: SimRobot, tip: np.ndarray) -> None:
 
 def test_insertion_depth_lateral_and_hold() -> None:
     entry = np.array([0.3, -0.1, 0.07])
-    inside = np.tile(entry + np.array([0.001, 0.0, -0.025]), (60, 1))
+    # the realistic cell's check: >= 25 mm deep, <= 1 mm off the axis (0.5 mm clearance)
+    inside = np.tile(entry + np.array([0.0005, 0.0, -0.027]), (60, 1))
     ok, depth, lateral = check_insertion(inside, entry)
-    assert ok and abs(depth - 0.025) < 1e-12 and abs(lateral - 0.001) < 1e-12
+    assert ok and abs(depth - 0.027) < 1e-12 and abs(lateral - 0.0005) < 1e-12
     shallow = np.tile(entry + np.array([0.0, 0.0, -0.010]), (60, 1))
     assert not check_insertion(shallow, entry)[0]
-    off = np.tile(entry + np.array([0.006, 0.0, -0.025]), (60, 1))
+    off = np.tile(entry + np.array([0.0015, 0.0, -0.027]), (60, 1))
     assert not check_insertion(off, entry)[0]
     # inserted only for the last 20 ticks: not "held"
     brief = np.vstack([np.tile(entry + np.array([0, 0, 0.02]), (40, 1)), inside[:20]])
@@ -34,7 +35,7 @@ def test_insertion_depth_lateral_and_hold() -> None:
 
 def test_peg_placed_in_the_hole_is_inserted_without_collision() -> None:
     robot = SimRobot("A")
-    place(robot, robot.hole_entry + np.array([0.0, 0.0, -0.025]))
+    place(robot, robot.hole_entry + np.array([0.0, 0.0, -0.027]))
     tip = robot.site_position("peg_tip")
     assert check_insertion(np.tile(tip, (60, 1)), robot.hole_entry)[0]
     assert collision_contacts(robot.data, robot.roles) == []
@@ -42,8 +43,8 @@ def test_peg_placed_in_the_hole_is_inserted_without_collision() -> None:
 
 def test_peg_against_the_hole_wall_is_an_allowed_contact() -> None:
     robot = SimRobot("A")
-    # push the peg 1 mm into the +x wall of the hole (half-width 11.5 mm, peg radius 9.5 mm)
-    place(robot, robot.hole_entry + np.array([0.0030, 0.0, -0.02]))
+    # push the peg 0.3 mm into the +x wall of the hole (radius 10 mm, peg radius 9.5 mm)
+    place(robot, robot.hole_entry + np.array([0.0008, 0.0, -0.02]))
     geoms = np.asarray(robot.data.contact.geom)[: robot.data.ncon]
     assert robot.data.ncon > 0
     world = [g for pair in geoms for g in pair if not robot.roles.arm[g]]
@@ -78,8 +79,8 @@ def test_obstacle_button_contact_in_b_and_removing_it() -> None:
 
 def test_holes_of_other_cases_are_not_allowed_in_b() -> None:
     robot = SimRobot("B")
-    assert robot.roles.role[robot.model.geom("hole_left_wall_px").id] == ROLE_ALLOWED
-    assert robot.roles.role[robot.model.geom("hole_mid_wall_px").id] == ROLE_COLLISION
+    assert robot.roles.role[robot.model.geom("hole_left_wall_00").id] == ROLE_ALLOWED
+    assert robot.roles.role[robot.model.geom("hole_mid_wall_00").id] == ROLE_COLLISION
 
 
 def test_stuck_when_the_reference_runs_on_and_the_arm_stays() -> None:

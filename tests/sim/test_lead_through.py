@@ -179,7 +179,9 @@ def test_correction_run_signals_exactly_when_it_waits_for_the_mark() -> None:
     assert run.phase == "waiting for the mark" and not run.done()
     assert robot.time >= arrived + 1.0 - 1e-6
     pos1, _ = robot.hand_target()
-    assert np.linalg.norm(pos1 - pos0) < 1e-3  # only the tremor
+    # only the tremor and the slow drift (amplitudes <= 0.2 + 0.2 + 0.5 + 0.5 mm: <= 2.8 mm
+    # peak to peak); a hand that moved on would have gone ~120 mm
+    assert np.linalg.norm(pos1 - pos0) < 3e-3
     assert np.linalg.norm(robot.site_position("peg_tip") - tip0) < 3e-3
     assert tip0[1] <= -0.14  # B: back on the right, before the deficient motion was lowered
     before = robot.recording_sample()

@@ -28,7 +28,7 @@ def test_scene_steps_10_s_holding_home_without_warnings(scene: str) -> None:
     data = mujoco.MjData(model)
     mujoco.mj_resetDataKeyframe(model, data, model.key("home").id)
     q_home = data.qpos[:7].copy()
-    mujoco.mj_step(model, data, nstep=10_000)
+    mujoco.mj_step(model, data, nstep=round(10.0 / model.opt.timestep))
     assert data.time == pytest.approx(10.0)
     assert all(w.number == 0 for w in data.warning)
     assert np.all(np.isfinite(data.qpos))

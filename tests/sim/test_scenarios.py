@@ -53,9 +53,10 @@ def _still_good(op: Any, tips: np.ndarray) -> np.ndarray:
 
 
 def _into_the_hole(op: Any, p1: np.ndarray) -> Any:
-    e = op.robot.hole_entry
-    pts = np.array([p1, [e[0], e[1], CASE_TOP + 0.05], [e[0], e[1], CASE_TOP - 0.03]])
-    return op.plan(pts, np.array([1.2, 1.4]), overlap=0.25, jitter=0.0015)
+    # the realistic cell's hole has 0.5 mm clearance: above it, then in by feel
+    aim = op.believed_hole()
+    path = op.plan(np.array([p1, [aim[0], aim[1], CASE_TOP + 0.05]]), np.array([1.2]))
+    return op.insert_by_feel(path.tip(path.end), aim, before=path)
 
 
 @pytest.fixture

@@ -117,9 +117,9 @@ def test_negative_seed_is_a_usage_error(
 def test_experiment_interrupted_reports_the_finished_trials(
     tmp_path: Path, capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch
 ) -> None:
-    from dmp_teach.workflow import scripted
+    from dmp_teach.workflow import experiment
 
-    real = scripted.run_trial
+    real = experiment.run_trial
     calls: list[int] = []
 
     def ctrl_c_on_the_second(*args: object, **kwargs: object) -> object:
@@ -128,9 +128,9 @@ def test_experiment_interrupted_reports_the_finished_trials(
             raise KeyboardInterrupt
         return real(*args, **kwargs)  # type: ignore[arg-type]
 
-    monkeypatch.setattr(scripted, "run_trial", ctrl_c_on_the_second)
+    monkeypatch.setattr(experiment, "run_trial", ctrl_c_on_the_second)
     out = tmp_path / "exp.json"
-    argv = ["experiment", "--scenario", "A", "--trials", "5", "--json", str(out)]
+    argv = ["experiment", "--scenario", "A", "--trials", "5", "--json", str(out), "--workers", "1"]
     assert main(argv) == 130
     captured = capsys.readouterr()
     assert "interrupted after 1 of 5 trials" in captured.err and "Traceback" not in captured.err

@@ -12,10 +12,12 @@
 
   <default>
     <default class="case">
-      <geom contype="1" conaffinity="2" rgba="0.95 0.78 0.1 1" friction="0.4 0.005 0.0001"/>
+      <geom contype="1" conaffinity="2" rgba="0.95 0.78 0.1 1" friction="0.4 0.005 0.0001"
+            solref="0.004 1" solimp="0.95 0.99 0.0005"/>
     </default>
     <default class="obstacle">
-      <geom contype="1" conaffinity="2" rgba="0.15 0.15 0.15 1" friction="0.4 0.005 0.0001"/>
+      <geom contype="1" conaffinity="2" rgba="0.15 0.15 0.15 1" friction="0.4 0.005 0.0001"
+            solref="0.004 1" solimp="0.95 0.99 0.0005"/>
     </default>
     <default class="obstacle_visual">
       <geom contype="0" conaffinity="0" rgba="0.85 0.05 0.05 1" group="2"/>
@@ -39,19 +41,27 @@
     <camera name="closeup" mode="fixed" pos="0.6 -0.1 0.25" xyaxes="0 1 0 -0.55 0 0.835"/>
     <camera name="side" mode="fixed" pos="0.3 -1.25 0.62" xyaxes="1 0 0 0 0.42 0.91" fovy="50"/>
     <body name="case_A" pos="0.3 -0.1 0" childclass="case">
-      <geom name="hole_A_floor" type="box" pos="0 0 0.0175" size="0.05 0.05 0.0175"/>
-      <geom name="hole_A_wall_px" type="box" pos="0.03075 0 0.0485" size="0.01925 0.05 0.0135"/>
-      <geom name="hole_A_wall_nx" type="box" pos="-0.03075 0 0.0485" size="0.01925 0.05 0.0135"/>
-      <geom name="hole_A_wall_py" type="box" pos="0 0.03075 0.0485" size="0.0115 0.01925 0.0135"/>
-      <geom name="hole_A_wall_ny" type="box" pos="0 -0.03075 0.0485" size="0.0115 0.01925 0.0135"/>
-      <geom name="case_A_top_px" type="box" pos="0.03475 0 0.066" size="0.01525 0.05 0.004"/>
-      <geom name="case_A_top_nx" type="box" pos="-0.03475 0 0.066" size="0.01525 0.05 0.004"/>
-      <geom name="case_A_top_py" type="box" pos="0 0.03475 0.066" size="0.0195 0.01525 0.004"/>
-      <geom name="case_A_top_ny" type="box" pos="0 -0.03475 0.066" size="0.0195 0.01525 0.004"/>
-      <geom name="hole_A_chamfer_px" type="box" pos="0.0176213 0 0.0638787" euler="0 -45 0" size="0.00765685 0.0195 0.003"/>
-      <geom name="hole_A_chamfer_nx" type="box" pos="-0.0176213 0 0.0638787" euler="0 45 0" size="0.00765685 0.0195 0.003"/>
-      <geom name="hole_A_chamfer_py" type="box" pos="0 0.0176213 0.0638787" euler="45 0 0" size="0.0195 0.00765685 0.003"/>
-      <geom name="hole_A_chamfer_ny" type="box" pos="0 -0.0176213 0.0638787" euler="-45 0 0" size="0.0195 0.00765685 0.003"/>
+      <geom name="hole_A_floor" type="box" pos="0 0 0.0175" size="0.018 0.018 0.0175"/>
+      <geom name="case_A_top_px" type="box" pos="0.034 0 0.035" size="0.016 0.05 0.035"/>
+      <geom name="case_A_top_nx" type="box" pos="-0.034 0 0.035" size="0.016 0.05 0.035"/>
+      <geom name="case_A_top_py" type="box" pos="0 0.034 0.035" size="0.018 0.016 0.035"/>
+      <geom name="case_A_top_ny" type="box" pos="0 -0.034 0.035" size="0.018 0.016 0.035"/>
+      <geom name="hole_A_wall_00" type="box" pos="0.0185 0 0.0525" euler="0 0 0" size="0.0085 0.0055 0.0175"/>
+      <geom name="hole_A_wall_01" type="box" pos="0.0170918 0.00707964 0.0525" euler="0 0 0.392699" size="0.0085 0.0055 0.0175"/>
+      <geom name="hole_A_wall_02" type="box" pos="0.0130815 0.0130815 0.0525" euler="0 0 0.785398" size="0.0085 0.0055 0.0175"/>
+      <geom name="hole_A_wall_03" type="box" pos="0.00707964 0.0170918 0.0525" euler="0 0 1.1781" size="0.0085 0.0055 0.0175"/>
+      <geom name="hole_A_wall_04" type="box" pos="1.1328e-18 0.0185 0.0525" euler="0 0 1.5708" size="0.0085 0.0055 0.0175"/>
+      <geom name="hole_A_wall_05" type="box" pos="-0.00707964 0.0170918 0.0525" euler="0 0 1.9635" size="0.0085 0.0055 0.0175"/>
+      <geom name="hole_A_wall_06" type="box" pos="-0.0130815 0.0130815 0.0525" euler="0 0 2.35619" size="0.0085 0.0055 0.0175"/>
+      <geom name="hole_A_wall_07" type="box" pos="-0.0170918 0.00707964 0.0525" euler="0 0 2.74889" size="0.0085 0.0055 0.0175"/>
+      <geom name="hole_A_wall_08" type="box" pos="-0.0185 2.2656e-18 0.0525" euler="0 0 3.14159" size="0.0085 0.0055 0.0175"/>
+      <geom name="hole_A_wall_09" type="box" pos="-0.0170918 -0.00707964 0.0525" euler="0 0 3.53429" size="0.0085 0.0055 0.0175"/>
+      <geom name="hole_A_wall_10" type="box" pos="-0.0130815 -0.0130815 0.0525" euler="0 0 3.92699" size="0.0085 0.0055 0.0175"/>
+      <geom name="hole_A_wall_11" type="box" pos="-0.00707964 -0.0170918 0.0525" euler="0 0 4.31969" size="0.0085 0.0055 0.0175"/>
+      <geom name="hole_A_wall_12" type="box" pos="-3.39839e-18 -0.0185 0.0525" euler="0 0 4.71239" size="0.0085 0.0055 0.0175"/>
+      <geom name="hole_A_wall_13" type="box" pos="0.00707964 -0.0170918 0.0525" euler="0 0 5.10509" size="0.0085 0.0055 0.0175"/>
+      <geom name="hole_A_wall_14" type="box" pos="0.0130815 -0.0130815 0.0525" euler="0 0 5.49779" size="0.0085 0.0055 0.0175"/>
+      <geom name="hole_A_wall_15" type="box" pos="0.0170918 -0.00707964 0.0525" euler="0 0 5.89049" size="0.0085 0.0055 0.0175"/>
       <site name="hole_entry_A" pos="0 0 0.07" size="0.004" rgba="0 0.6 1 0.6" group="4"/>
     </body>
   </worldbody>

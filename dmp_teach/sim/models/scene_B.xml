@@ -12,10 +12,12 @@
 
   <default>
     <default class="case">
-      <geom contype="1" conaffinity="2" rgba="0.95 0.78 0.1 1" friction="0.4 0.005 0.0001"/>
+      <geom contype="1" conaffinity="2" rgba="0.95 0.78 0.1 1" friction="0.4 0.005 0.0001"
+            solref="0.004 1" solimp="0.95 0.99 0.0005"/>
     </default>
     <default class="obstacle">
-      <geom contype="1" conaffinity="2" rgba="0.15 0.15 0.15 1" friction="0.4 0.005 0.0001"/>
+      <geom contype="1" conaffinity="2" rgba="0.15 0.15 0.15 1" friction="0.4 0.005 0.0001"
+            solref="0.004 1" solimp="0.95 0.99 0.0005"/>
     </default>
     <default class="obstacle_visual">
       <geom contype="0" conaffinity="0" rgba="0.85 0.05 0.05 1" group="2"/>
@@ -39,61 +41,85 @@
     <camera name="closeup" mode="fixed" pos="0.5911 0.2443 0.25" xyaxes="0 1 0 -0.55 0 0.835"/>
     <camera name="side" mode="fixed" pos="0.3 -1.25 0.62" xyaxes="1 0 0 0 0.42 0.91" fovy="50"/>
     <body name="case_left" pos="0.2911 0.2443 0" childclass="case">
-      <geom name="hole_left_floor" type="box" pos="0 0 0.0175" size="0.05 0.05 0.0175"/>
-      <geom name="hole_left_wall_px" type="box" pos="0.03075 0 0.0485" size="0.01925 0.05 0.0135"/>
-      <geom name="hole_left_wall_nx" type="box" pos="-0.03075 0 0.0485" size="0.01925 0.05 0.0135"/>
-      <geom name="hole_left_wall_py" type="box" pos="0 0.03075 0.0485" size="0.0115 0.01925 0.0135"/>
-      <geom name="hole_left_wall_ny" type="box" pos="0 -0.03075 0.0485" size="0.0115 0.01925 0.0135"/>
-      <geom name="case_left_top_px" type="box" pos="0.03475 0 0.066" size="0.01525 0.05 0.004"/>
-      <geom name="case_left_top_nx" type="box" pos="-0.03475 0 0.066" size="0.01525 0.05 0.004"/>
-      <geom name="case_left_top_py" type="box" pos="0 0.03475 0.066" size="0.0195 0.01525 0.004"/>
-      <geom name="case_left_top_ny" type="box" pos="0 -0.03475 0.066" size="0.0195 0.01525 0.004"/>
-      <geom name="hole_left_chamfer_px" type="box" pos="0.0176213 0 0.0638787" euler="0 -45 0" size="0.00765685 0.0195 0.003"/>
-      <geom name="hole_left_chamfer_nx" type="box" pos="-0.0176213 0 0.0638787" euler="0 45 0" size="0.00765685 0.0195 0.003"/>
-      <geom name="hole_left_chamfer_py" type="box" pos="0 0.0176213 0.0638787" euler="45 0 0" size="0.0195 0.00765685 0.003"/>
-      <geom name="hole_left_chamfer_ny" type="box" pos="0 -0.0176213 0.0638787" euler="-45 0 0" size="0.0195 0.00765685 0.003"/>
+      <geom name="hole_left_floor" type="box" pos="0 0 0.0175" size="0.018 0.018 0.0175"/>
+      <geom name="case_left_top_px" type="box" pos="0.034 0 0.035" size="0.016 0.05 0.035"/>
+      <geom name="case_left_top_nx" type="box" pos="-0.034 0 0.035" size="0.016 0.05 0.035"/>
+      <geom name="case_left_top_py" type="box" pos="0 0.034 0.035" size="0.018 0.016 0.035"/>
+      <geom name="case_left_top_ny" type="box" pos="0 -0.034 0.035" size="0.018 0.016 0.035"/>
+      <geom name="hole_left_wall_00" type="box" pos="0.0185 0 0.0525" euler="0 0 0" size="0.0085 0.0055 0.0175"/>
+      <geom name="hole_left_wall_01" type="box" pos="0.0170918 0.00707964 0.0525" euler="0 0 0.392699" size="0.0085 0.0055 0.0175"/>
+      <geom name="hole_left_wall_02" type="box" pos="0.0130815 0.0130815 0.0525" euler="0 0 0.785398" size="0.0085 0.0055 0.0175"/>
+      <geom name="hole_left_wall_03" type="box" pos="0.00707964 0.0170918 0.0525" euler="0 0 1.1781" size="0.0085 0.0055 0.0175"/>
+      <geom name="hole_left_wall_04" type="box" pos="1.1328e-18 0.0185 0.0525" euler="0 0 1.5708" size="0.0085 0.0055 0.0175"/>
+      <geom name="hole_left_wall_05" type="box" pos="-0.00707964 0.0170918 0.0525" euler="0 0 1.9635" size="0.0085 0.0055 0.0175"/>
+      <geom name="hole_left_wall_06" type="box" pos="-0.0130815 0.0130815 0.0525" euler="0 0 2.35619" size="0.0085 0.0055 0.0175"/>
+      <geom name="hole_left_wall_07" type="box" pos="-0.0170918 0.00707964 0.0525" euler="0 0 2.74889" size="0.0085 0.0055 0.0175"/>
+      <geom name="hole_left_wall_08" type="box" pos="-0.0185 2.2656e-18 0.0525" euler="0 0 3.14159" size="0.0085 0.0055 0.0175"/>
+      <geom name="hole_left_wall_09" type="box" pos="-0.0170918 -0.00707964 0.0525" euler="0 0 3.53429" size="0.0085 0.0055 0.0175"/>
+      <geom name="hole_left_wall_10" type="box" pos="-0.0130815 -0.0130815 0.0525" euler="0 0 3.92699" size="0.0085 0.0055 0.0175"/>
+      <geom name="hole_left_wall_11" type="box" pos="-0.00707964 -0.0170918 0.0525" euler="0 0 4.31969" size="0.0085 0.0055 0.0175"/>
+      <geom name="hole_left_wall_12" type="box" pos="-3.39839e-18 -0.0185 0.0525" euler="0 0 4.71239" size="0.0085 0.0055 0.0175"/>
+      <geom name="hole_left_wall_13" type="box" pos="0.00707964 -0.0170918 0.0525" euler="0 0 5.10509" size="0.0085 0.0055 0.0175"/>
+      <geom name="hole_left_wall_14" type="box" pos="0.0130815 -0.0130815 0.0525" euler="0 0 5.49779" size="0.0085 0.0055 0.0175"/>
+      <geom name="hole_left_wall_15" type="box" pos="0.0170918 -0.00707964 0.0525" euler="0 0 5.89049" size="0.0085 0.0055 0.0175"/>
       <site name="hole_entry_left" pos="0 0 0.07" size="0.004" rgba="0 0.6 1 0.6" group="4"/>
     </body>
     <body name="case_mid" pos="0.38 0 0" childclass="case">
-      <geom name="hole_mid_floor" type="box" pos="0 0 0.0175" size="0.05 0.05 0.0175"/>
-      <geom name="hole_mid_wall_px" type="box" pos="0.03075 0 0.0485" size="0.01925 0.05 0.0135"/>
-      <geom name="hole_mid_wall_nx" type="box" pos="-0.03075 0 0.0485" size="0.01925 0.05 0.0135"/>
-      <geom name="hole_mid_wall_py" type="box" pos="0 0.03075 0.0485" size="0.0115 0.01925 0.0135"/>
-      <geom name="hole_mid_wall_ny" type="box" pos="0 -0.03075 0.0485" size="0.0115 0.01925 0.0135"/>
-      <geom name="case_mid_top_px" type="box" pos="0.03475 0 0.066" size="0.01525 0.05 0.004"/>
-      <geom name="case_mid_top_nx" type="box" pos="-0.03475 0 0.066" size="0.01525 0.05 0.004"/>
-      <geom name="case_mid_top_py" type="box" pos="0 0.03475 0.066" size="0.0195 0.01525 0.004"/>
-      <geom name="case_mid_top_ny" type="box" pos="0 -0.03475 0.066" size="0.0195 0.01525 0.004"/>
-      <geom name="hole_mid_chamfer_px" type="box" pos="0.0176213 0 0.0638787" euler="0 -45 0" size="0.00765685 0.0195 0.003"/>
-      <geom name="hole_mid_chamfer_nx" type="box" pos="-0.0176213 0 0.0638787" euler="0 45 0" size="0.00765685 0.0195 0.003"/>
-      <geom name="hole_mid_chamfer_py" type="box" pos="0 0.0176213 0.0638787" euler="45 0 0" size="0.0195 0.00765685 0.003"/>
-      <geom name="hole_mid_chamfer_ny" type="box" pos="0 -0.0176213 0.0638787" euler="-45 0 0" size="0.0195 0.00765685 0.003"/>
+      <geom name="hole_mid_floor" type="box" pos="0 0 0.0175" size="0.018 0.018 0.0175"/>
+      <geom name="case_mid_top_px" type="box" pos="0.034 0 0.035" size="0.016 0.05 0.035"/>
+      <geom name="case_mid_top_nx" type="box" pos="-0.034 0 0.035" size="0.016 0.05 0.035"/>
+      <geom name="case_mid_top_py" type="box" pos="0 0.034 0.035" size="0.018 0.016 0.035"/>
+      <geom name="case_mid_top_ny" type="box" pos="0 -0.034 0.035" size="0.018 0.016 0.035"/>
+      <geom name="hole_mid_wall_00" type="box" pos="0.0185 0 0.0525" euler="0 0 0" size="0.0085 0.0055 0.0175"/>
+      <geom name="hole_mid_wall_01" type="box" pos="0.0170918 0.00707964 0.0525" euler="0 0 0.392699" size="0.0085 0.0055 0.0175"/>
+      <geom name="hole_mid_wall_02" type="box" pos="0.0130815 0.0130815 0.0525" euler="0 0 0.785398" size="0.0085 0.0055 0.0175"/>
+      <geom name="hole_mid_wall_03" type="box" pos="0.00707964 0.0170918 0.0525" euler="0 0 1.1781" size="0.0085 0.0055 0.0175"/>
+      <geom name="hole_mid_wall_04" type="box" pos="1.1328e-18 0.0185 0.0525" euler="0 0 1.5708" size="0.0085 0.0055 0.0175"/>
+      <geom name="hole_mid_wall_05" type="box" pos="-0.00707964 0.0170918 0.0525" euler="0 0 1.9635" size="0.0085 0.0055 0.0175"/>
+      <geom name="hole_mid_wall_06" type="box" pos="-0.0130815 0.0130815 0.0525" euler="0 0 2.35619" size="0.0085 0.0055 0.0175"/>
+      <geom name="hole_mid_wall_07" type="box" pos="-0.0170918 0.00707964 0.0525" euler="0 0 2.74889" size="0.0085 0.0055 0.0175"/>
+      <geom name="hole_mid_wall_08" type="box" pos="-0.0185 2.2656e-18 0.0525" euler="0 0 3.14159" size="0.0085 0.0055 0.0175"/>
+      <geom name="hole_mid_wall_09" type="box" pos="-0.0170918 -0.00707964 0.0525" euler="0 0 3.53429" size="0.0085 0.0055 0.0175"/>
+      <geom name="hole_mid_wall_10" type="box" pos="-0.0130815 -0.0130815 0.0525" euler="0 0 3.92699" size="0.0085 0.0055 0.0175"/>
+      <geom name="hole_mid_wall_11" type="box" pos="-0.00707964 -0.0170918 0.0525" euler="0 0 4.31969" size="0.0085 0.0055 0.0175"/>
+      <geom name="hole_mid_wall_12" type="box" pos="-3.39839e-18 -0.0185 0.0525" euler="0 0 4.71239" size="0.0085 0.0055 0.0175"/>
+      <geom name="hole_mid_wall_13" type="box" pos="0.00707964 -0.0170918 0.0525" euler="0 0 5.10509" size="0.0085 0.0055 0.0175"/>
+      <geom name="hole_mid_wall_14" type="box" pos="0.0130815 -0.0130815 0.0525" euler="0 0 5.49779" size="0.0085 0.0055 0.0175"/>
+      <geom name="hole_mid_wall_15" type="box" pos="0.0170918 -0.00707964 0.0525" euler="0 0 5.89049" size="0.0085 0.0055 0.0175"/>
       <site name="hole_entry_mid" pos="0 0 0.07" size="0.004" rgba="0 0.6 1 0.6" group="4"/>
     </body>
     <body name="case_right" pos="0.2911 -0.2443 0" childclass="case">
-      <geom name="hole_right_floor" type="box" pos="0 0 0.0175" size="0.05 0.05 0.0175"/>
-      <geom name="hole_right_wall_px" type="box" pos="0.03075 0 0.0485" size="0.01925 0.05 0.0135"/>
-      <geom name="hole_right_wall_nx" type="box" pos="-0.03075 0 0.0485" size="0.01925 0.05 0.0135"/>
-      <geom name="hole_right_wall_py" type="box" pos="0 0.03075 0.0485" size="0.0115 0.01925 0.0135"/>
-      <geom name="hole_right_wall_ny" type="box" pos="0 -0.03075 0.0485" size="0.0115 0.01925 0.0135"/>
-      <geom name="case_right_top_px" type="box" pos="0.03475 0 0.066" size="0.01525 0.05 0.004"/>
-      <geom name="case_right_top_nx" type="box" pos="-0.03475 0 0.066" size="0.01525 0.05 0.004"/>
-      <geom name="case_right_top_py" type="box" pos="0 0.03475 0.066" size="0.0195 0.01525 0.004"/>
-      <geom name="case_right_top_ny" type="box" pos="0 -0.03475 0.066" size="0.0195 0.01525 0.004"/>
-      <geom name="hole_right_chamfer_px" type="box" pos="0.0176213 0 0.0638787" euler="0 -45 0" size="0.00765685 0.0195 0.003"/>
-      <geom name="hole_right_chamfer_nx" type="box" pos="-0.0176213 0 0.0638787" euler="0 45 0" size="0.00765685 0.0195 0.003"/>
-      <geom name="hole_right_chamfer_py" type="box" pos="0 0.0176213 0.0638787" euler="45 0 0" size="0.0195 0.00765685 0.003"/>
-      <geom name="hole_right_chamfer_ny" type="box" pos="0 -0.0176213 0.0638787" euler="-45 0 0" size="0.0195 0.00765685 0.003"/>
+      <geom name="hole_right_floor" type="box" pos="0 0 0.0175" size="0.018 0.018 0.0175"/>
+      <geom name="case_right_top_px" type="box" pos="0.034 0 0.035" size="0.016 0.05 0.035"/>
+      <geom name="case_right_top_nx" type="box" pos="-0.034 0 0.035" size="0.016 0.05 0.035"/>
+      <geom name="case_right_top_py" type="box" pos="0 0.034 0.035" size="0.018 0.016 0.035"/>
+      <geom name="case_right_top_ny" type="box" pos="0 -0.034 0.035" size="0.018 0.016 0.035"/>
+      <geom name="hole_right_wall_00" type="box" pos="0.0185 0 0.0525" euler="0 0 0" size="0.0085 0.0055 0.0175"/>
+      <geom name="hole_right_wall_01" type="box" pos="0.0170918 0.00707964 0.0525" euler="0 0 0.392699" size="0.0085 0.0055 0.0175"/>
+      <geom name="hole_right_wall_02" type="box" pos="0.0130815 0.0130815 0.0525" euler="0 0 0.785398" size="0.0085 0.0055 0.0175"/>
+      <geom name="hole_right_wall_03" type="box" pos="0.00707964 0.0170918 0.0525" euler="0 0 1.1781" size="0.0085 0.0055 0.0175"/>
+      <geom name="hole_right_wall_04" type="box" pos="1.1328e-18 0.0185 0.0525" euler="0 0 1.5708" size="0.0085 0.0055 0.0175"/>
+      <geom name="hole_right_wall_05" type="box" pos="-0.00707964 0.0170918 0.0525" euler="0 0 1.9635" size="0.0085 0.0055 0.0175"/>
+      <geom name="hole_right_wall_06" type="box" pos="-0.0130815 0.0130815 0.0525" euler="0 0 2.35619" size="0.0085 0.0055 0.0175"/>
+      <geom name="hole_right_wall_07" type="box" pos="-0.0170918 0.00707964 0.0525" euler="0 0 2.74889" size="0.0085 0.0055 0.0175"/>
+      <geom name="hole_right_wall_08" type="box" pos="-0.0185 2.2656e-18 0.0525" euler="0 0 3.14159" size="0.0085 0.0055 0.0175"/>
+      <geom name="hole_right_wall_09" type="box" pos="-0.0170918 -0.00707964 0.0525" euler="0 0 3.53429" size="0.0085 0.0055 0.0175"/>
+      <geom name="hole_right_wall_10" type="box" pos="-0.0130815 -0.0130815 0.0525" euler="0 0 3.92699" size="0.0085 0.0055 0.0175"/>
+      <geom name="hole_right_wall_11" type="box" pos="-0.00707964 -0.0170918 0.0525" euler="0 0 4.31969" size="0.0085 0.0055 0.0175"/>
+      <geom name="hole_right_wall_12" type="box" pos="-3.39839e-18 -0.0185 0.0525" euler="0 0 4.71239" size="0.0085 0.0055 0.0175"/>
+      <geom name="hole_right_wall_13" type="box" pos="0.00707964 -0.0170918 0.0525" euler="0 0 5.10509" size="0.0085 0.0055 0.0175"/>
+      <geom name="hole_right_wall_14" type="box" pos="0.0130815 -0.0130815 0.0525" euler="0 0 5.49779" size="0.0085 0.0055 0.0175"/>
+      <geom name="hole_right_wall_15" type="box" pos="0.0170918 -0.00707964 0.0525" euler="0 0 5.89049" size="0.0085 0.0055 0.0175"/>
       <site name="hole_entry_right" pos="0 0 0.07" size="0.004" rgba="0 0.6 1 0.6" group="4"/>
     </body>
     <body name="button_mid" pos="0.38 0 0">
-      <geom name="obstacle_mid_shaft" class="obstacle" type="capsule" fromto="0 0 0.0495 0 0 0.0845" size="0.0095"/>
+      <geom name="obstacle_mid_shaft" class="obstacle" type="cylinder" fromto="0 0 0.0495 0 0 0.0845" size="0.0095"/>
       <geom name="obstacle_mid_head" class="obstacle" type="box" pos="0 0 0.0995" size="0.015 0.015 0.01"/>
       <geom name="obstacle_mid_head_vis" class="obstacle_visual" type="cylinder" fromto="0 0 0.0895 0 0 0.1095" size="0.016" rgba="0.15 0.15 0.15 1"/>
       <geom name="obstacle_mid_cap" class="obstacle_visual" type="cylinder" fromto="0 0 0.1055 0 0 0.1115" size="0.012"/>
     </body>
     <body name="button_right" pos="0.2911 -0.2443 0">
-      <geom name="obstacle_right_shaft" class="obstacle" type="capsule" fromto="0 0 0.0495 0 0 0.0845" size="0.0095"/>
+      <geom name="obstacle_right_shaft" class="obstacle" type="cylinder" fromto="0 0 0.0495 0 0 0.0845" size="0.0095"/>
       <geom name="obstacle_right_head" class="obstacle" type="box" pos="0 0 0.0995" size="0.015 0.015 0.01"/>
       <geom name="obstacle_right_head_vis" class="obstacle_visual" type="cylinder" fromto="0 0 0.0895 0 0 0.1095" size="0.016" rgba="0.15 0.15 0.15 1"/>
       <geom name="obstacle_right_cap" class="obstacle_visual" type="cylinder" fromto="0 0 0.1055 0 0 0.1115" size="0.012"/>

@@ -37,8 +37,8 @@ from numpy.typing import NDArray
 from dmp_teach.errors import RobotError
 
 if TYPE_CHECKING:  # the scripts' argument; importing it here would load MuJoCo
-    from dmp_teach.sim.hand import HandPath
     from dmp_teach.sim.operator import VirtualOperator
+    from dmp_teach.sim.robot import HandScript
 
 FloatArray = NDArray[np.float64]
 
@@ -58,15 +58,16 @@ class TaskCheck:
     Attributes
     ----------
     min_depth : float
-        Peg tip at least this far below the hole entry (m).
+        Peg tip at least this far below the hole entry (m): 25 mm of the operator's 30 mm.
     max_lateral : float
-        Peg tip at most this far off the hole's axis (m).
+        Peg tip at most this far off the hole's axis (m): 1 mm, beyond the 0.5 mm clearance
+        (0.7 mm at the hole polygon's corners), so only a peg in the hole passes.
     hold_ticks : int
         Both held for the last this many control ticks (250 Hz).
     """
 
-    min_depth: float = 0.015
-    max_lateral: float = 0.004
+    min_depth: float = 0.025
+    max_lateral: float = 0.001
     hold_ticks: int = 50
 
 
@@ -85,7 +86,7 @@ DemonstrationScript = Callable[["VirtualOperator"], None]
 #: the motion was still good. The correction leads back to the last such sample and marks there.
 StillGood = Callable[["VirtualOperator", FloatArray], NDArray[np.bool_]]
 #: ``ending(op, p1)``: the desired motion from peg-tip position ``p1`` (3,) into the target.
-EndingScript = Callable[["VirtualOperator", FloatArray], "HandPath"]
+EndingScript = Callable[["VirtualOperator", FloatArray], "HandScript"]
 
 
 @dataclass(frozen=True)

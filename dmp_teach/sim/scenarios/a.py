@@ -6,8 +6,9 @@ heights relative to the case top ``CASE_TOP`` = 70 mm; ``e`` the target hole ent
 * initial (deficient): start → 60 mm above a point 35–50 mm past (or, with probability 1/2,
   short of) the hole → down onto the case top (the hand presses 6 mm into it; the peg rests on
   the case).
-* correction: back along the executed motion until the tip is ~90 mm above the case, mark,
-  then above the hole (±1.5 mm) and down to 30 mm deep.
+* correction: back approximately along the executed motion until the tip is ~90 mm above the
+  case, mark, then to 50 mm above where the operator believes the hole is and into it by feel,
+  30 mm deep (:meth:`~dmp_teach.sim.operator.VirtualOperator.insert_by_feel`).
 
 Paper: 50 successful corrections of 50 attempts.
 """
@@ -22,8 +23,8 @@ from numpy.typing import NDArray
 from dmp_teach.sim.scenarios import CASE_TOP, PaperResult, Scenario, register
 
 if TYPE_CHECKING:
-    from dmp_teach.sim.hand import HandPath
     from dmp_teach.sim.operator import VirtualOperator
+    from dmp_teach.sim.robot import HandScript
 
 FloatArray = NDArray[np.float64]
 
@@ -46,13 +47,20 @@ def still_good(op: VirtualOperator, tips: FloatArray) -> NDArray[np.bool_]:
     return np.asarray(tips[:, 2] > CASE_TOP + 0.09)
 
 
-def desired_ending(op: VirtualOperator, p1: FloatArray) -> HandPath:
-    """From ``p1``: above the hole (aimed ±1.5 mm), then straight down to 30 mm deep."""
-    e = op.robot.hole_entry
-    aim = e[:2] + op.rng.normal(0, 0.0015, 2)
-    pts = np.array([p1, [aim[0], aim[1], CASE_TOP + 0.05], [aim[0], aim[1], CASE_TOP - 0.030]])
-    dur = np.array([max(0.8, float(np.linalg.norm(pts[1] - p1)) / 0.12), 1.4])
-    return op.plan(pts, dur, overlap=0.25, jitter=0.0015)
+def desired_ending(op: VirtualOperator, p1: FloatArray) -> HandScript:
+    """From ``p1``: 50 mm above the hole, then into it by feel, 30 mm deep."""
+    aim = op.believed_hole()
+    above = np.array([aim[0], aim[1], CASE_TOP + 0.05])
+    dur = np.array([max(0.8, float(np.linalg.norm(above - p1)) / 0.12)])
+    noise = op.noise
+    path = op.plan(
+        np.array([p1, above]),
+        dur,
+        jitter=0.0,
+        speed_spread=noise.speed_spread,
+        tremor_mm=noise.tremor_mm,
+    )
+    return op.insert_by_feel(path.tip(path.end), aim, depth=0.030, before=path)
 
 
 SCENARIO = register(

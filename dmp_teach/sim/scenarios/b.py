@@ -6,9 +6,9 @@ right ones. Operator scripts (tip heights; ``OBSTACLE_TOP`` the top of the middl
 * initial (deficient): taught in the old cell *without* the middle button: start (above the
   placed button at the right) → along the arc of the cases, lowered too early (tip 8–12 mm
   below the top of the middle button where it stands) → 15 mm above the left hole.
-* correction: back along the executed motion to before the lowering (y ≤ -0.15 m), mark, then
-  over the middle button 16–24 mm higher than before (8–12 mm clearance), above the left hole
-  and down to 30 mm deep.
+* correction: back approximately along the executed motion to before the lowering
+  (y ≤ -0.15 m), mark, then over the middle button 16–24 mm higher than before (8–12 mm
+  clearance), to 45 mm above the left hole and into it by feel, 30 mm deep.
 
 Paper: 50 successful corrections of 50 attempts.
 """
@@ -23,8 +23,8 @@ from numpy.typing import NDArray
 from dmp_teach.sim.scenarios import CASE_TOP, OBSTACLE_TOP, PaperResult, Scenario, register
 
 if TYPE_CHECKING:
-    from dmp_teach.sim.hand import HandPath
     from dmp_teach.sim.operator import VirtualOperator
+    from dmp_teach.sim.robot import HandScript
 
 FloatArray = NDArray[np.float64]
 
@@ -67,23 +67,31 @@ def still_good(op: VirtualOperator, tips: FloatArray) -> NDArray[np.bool_]:
     return np.asarray(tips[:, 1] <= -0.15)
 
 
-def desired_ending(op: VirtualOperator, p1: FloatArray) -> HandPath:
-    """From ``p1``: over the middle button with 8-12 mm clearance, into the left hole."""
+def desired_ending(op: VirtualOperator, p1: FloatArray) -> HandScript:
+    """From ``p1``: over the middle button with 8-12 mm clearance, into the left hole by feel."""
     cases = op.robot.case_positions()
-    left, mid = cases["left"], cases["mid"]
+    mid = cases["mid"]
     high = OBSTACLE_TOP + op.rng.uniform(0.008, 0.012)
-    aim = left[:2] + op.rng.normal(0, 0.0015, 2)
+    aim = op.believed_hole()
     pts = np.array(
         [
             p1,
             _arc(op, mid[1] - 0.10, high + 0.004),
             _arc(op, mid[1] + 0.05, high),
             [aim[0], aim[1], CASE_TOP + 0.045],
-            [aim[0], aim[1], CASE_TOP - 0.030],
         ]
     )
     op.last["high_tip_z"] = float(high)
-    return op.plan(pts, np.array([0.9, 1.2, 1.6, 1.4]), overlap=0.25, jitter=0.0015)
+    noise = op.noise
+    path = op.plan(
+        pts,
+        np.array([0.9, 1.2, 1.6]),
+        overlap=0.25,
+        jitter=0.0015,
+        speed_spread=noise.speed_spread,
+        tremor_mm=noise.tremor_mm,
+    )
+    return op.insert_by_feel(path.tip(path.end), aim, depth=0.030, before=path)
 
 
 SCENARIO = register(

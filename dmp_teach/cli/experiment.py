@@ -1,0 +1,293 @@
+"""``dmp-teach experiment``: the paper's experiment and its alternatives, in simulation.
+
+``experiment --scenario A|B|all --method paper|goal-only|append|no-smoothing|reteach|all
+--trials N [--seed S] [--operator-noise ideal|realistic|clumsy|all] [--workers K]
+[--json OUT.json] [--report DIR]``
+
+N trials per scenario and noise level (seeds S .. S+N-1), run in K worker processes (default:
+every core); every method shares each trial's deficient DMP and corrective recording
+(:mod:`dmp_teach.workflow.experiment`). A progress bar on stderr, then the summary on stdout
+(success per method with a Wilson 95 % interval, next to the paper's result). Ctrl-C stops the
+pending trials and still reports (and writes) what finished; exit status 130.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import shlex
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+from dmp_teach.cli.common import check_output, nonneg_int, positive_int, write_text
+from dmp_teach.workflow import experiment as ex
+
+
+def add_parser(sub: argparse._SubParsersAction, scenario_names: tuple[str, ...]) -> None:
+    """Add ``experiment`` to the subcommands."""
+    from dmp_teach.robots import sim
+
+    levels, default = tuple(sim.noise_levels()), sim.default_noise()
+
+    exp = sub.add_parser(
+        "experiment",
+        help="the paper's experiment: N correction trials per method in simulation, a report",
+        description=(
+            "Repeat the paper's trial N times (seeds S..S+N-1) in the realistic cell (0.5 mm "
+            "radial clearance, 1 mm chamfer, stiff position-controlled arm) with a virtual "
+            "operator, and compare the paper's correction with its alternatives on the same "
+            "trials: " + "; ".join(f"{m}: {t}" for m, t in ex.METHOD_TEXT.items()) + ". A "
+            "method succeeds when the deficient DMP failed and the method's DMP inserts the "
+            "peg without collision or jam. Success rates carry Wilson 95 % intervals."
+        ),
+    )
+    exp.add_argument(
+        "--scenario", choices=(*scenario_names, "all"), default="all", help="cell (default all)"
+    )
+    exp.add_argument(
+        "--method",
+        choices=(*ex.METHODS, "all"),
+        default="paper",
+        help="which correction method(s) to run (default paper)",
+    )
+    exp.add_argument("--trials", type=int, default=50, help="trials per scenario (default 50)")
+    exp.add_argument(
+        "--seed", type=nonneg_int, default=0, help="seed of the first trial (default 0)"
+    )
+    exp.add_argument(
+        "--operator-noise",
+        dest="noise",
+        choices=(*levels, "all"),
+        default=default,
+        help=f"how imperfect the virtual operator is (default {default}; docs/sim.md)",
+    )
+    exp.add_argument(
+        "--workers",
+        type=positive_int,
+        default=None,
+        help="worker processes (default: one per core); results do not depend on it",
+    )
+    exp.add_argument(
+        "--basis",
+        type=positive_int,
+        default=None,
+        metavar="N",
+        help="basis functions per joint of every DMP fitted in a trial (default: the fit's)",
+    )
+    exp.add_argument("--json", type=Path, default=None, metavar="OUT.json", help="write results")
+    exp.add_argument(
+        "--report",
+        type=Path,
+        default=None,
+        metavar="DIR",
+        help="write DIR/report.md, DIR/results.json and the figures",
+    )
+    exp.set_defaults(
+        func=run_experiment, param_flags={"noise": "--operator-noise", "n_basis": "--basis"}
+    )
+
+
+def _progress(total: int) -> Any:
+    from rich.console import Console
+    from rich.progress import (
+        BarColumn,
+        MofNCompleteColumn,
+        Progress,
+        TextColumn,
+        TimeElapsedColumn,
+        TimeRemainingColumn,
+    )
+
+    console = Console(file=sys.stderr)
+    return Progress(
+        TextColumn("[bold]experiment"),
+        BarColumn(),
+        MofNCompleteColumn(),
+        TextColumn("trials"),
+        TextColumn("{task.fields[ok]}"),
+        TimeElapsedColumn(),
+        TimeRemainingColumn(),
+        console=console,
+        transient=False,
+    )
+
+
+def _make_out_dir(out: Path) -> None:
+    from dmp_teach.errors import OutputNotWritable
+
+    if out.exists() and not out.is_dir():
+        raise OutputNotWritable(f"--report {out} is a file, not a directory; give a directory")
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise OutputNotWritable(
+            f"cannot create the report directory {out}: {exc.strerror or exc}"
+        ) from None
+    if not os.access(out, os.W_OK):
+        raise OutputNotWritable(f"cannot write the report to {out}: the directory is not writable")
+
+
+def run_experiment(args: argparse.Namespace) -> int:
+    """``dmp-teach experiment``."""
+    from dmp_teach.errors import DmpTeachError
+    from dmp_teach.robots import sim
+
+    if args.trials < 1:
+        raise DmpTeachError(f"--trials must be at least 1, got {args.trials}")
+    if args.json is not None:
+        check_output(args.json, what="results file")
+    if args.report is not None:
+        _make_out_dir(args.report)
+    scenarios = sim.scenario_names() if args.scenario == "all" else (args.scenario,)
+    methods = ex.parse_methods(args.method)
+    levels = sim.noise_levels()
+    noises = tuple(levels) if args.noise == "all" else (args.noise,)
+    workers = args.workers or os.cpu_count() or 1
+    specs = ex.specs_for(
+        scenarios,
+        methods,
+        args.trials,
+        args.seed,
+        noises,
+        keep_paths_first=args.report is not None,
+        n_basis=args.basis,
+    )
+    started = time.perf_counter()
+    ok_count = [0]
+    with _progress(len(specs)) as progress:
+        task = progress.add_task("trials", total=len(specs), ok="")
+
+        def done(trial: ex.Trial) -> None:
+            ok_count[0] += trial.ok(methods[0])
+            progress.update(task, advance=1, ok=f"{methods[0]} ok {ok_count[0]}")
+
+        trials, interrupted = ex.run_trials(specs, workers=min(workers, len(specs)), on_done=done)
+    wall = time.perf_counter() - started
+    if interrupted:
+        if not trials:
+            raise KeyboardInterrupt
+        print(
+            f"dmp-teach: interrupted after {len(trials)} of {len(specs)} trials; "
+            "the summary covers those",
+            file=sys.stderr,
+        )
+    cell = dict(sim.cell_parameters())
+    cell["n_basis"] = args.basis if args.basis is not None else "default"
+    noise_params = {n: levels[n] for n in noises}
+    paper = {}
+    for name in scenarios:
+        reference = sim.scenario(name).paper
+        paper[name] = (reference.successful, reference.attempts)
+    if args.json is not None:
+        doc = _json_document(trials, scenarios, methods, noises, cell, noise_params, paper)
+        doc_text = json.dumps(doc, indent=1) + "\n"
+        write_text(args.json, doc_text)
+    _summary(trials, scenarios, methods, noises, paper, wall, args.seed)
+    if args.json is not None:
+        print(f"wrote {args.json}")
+    if args.report is not None and trials:
+        from dmp_teach.workflow.report import write_report
+
+        command = "dmp-teach " + " ".join(shlex.quote(a) for a in sys.argv[1:])
+        files = write_report(
+            args.report,
+            trials,
+            scenarios,
+            methods,
+            noises,
+            cell=cell,
+            noise_params=noise_params,
+            paper=paper,
+            command=command,
+            wall_s=wall,
+            interrupted=interrupted,
+            write_text=write_text,
+        )
+        for f in files:
+            print(f"wrote {f}")
+    return 130 if interrupted else 0
+
+
+def _json_document(
+    trials: list[ex.Trial],
+    scenarios: tuple[str, ...],
+    methods: tuple[str, ...],
+    noises: tuple[str, ...],
+    cell: dict[str, Any],
+    noise_params: dict[str, Any],
+    paper: dict[str, tuple[int, int]],
+) -> dict[str, Any]:
+    """``--json``: one object per (scenario, method, noise), nested by what varies
+    (``{"operator_noise": {level: ...}}`` ⊃ ``{"scenarios": {name: ...}}`` ⊃
+    ``{"methods": {name: ...}}``; docs/formats.md)."""
+    from dmp_teach.workflow.report import method_document
+
+    def by_method(noise: str, scenario: str) -> dict[str, Any]:
+        mine = [t for t in trials if t.noise == noise and t.scenario == scenario]
+        docs = {
+            m: method_document(mine, scenario, m, noise, cell, noise_params, paper) for m in methods
+        }
+        return docs[methods[0]] if len(methods) == 1 else {"methods": docs}
+
+    def by_scenario(noise: str) -> dict[str, Any]:
+        if len(scenarios) == 1:
+            return by_method(noise, scenarios[0])
+        return {"scenarios": {s: by_method(noise, s) for s in scenarios}}
+
+    if len(noises) == 1:
+        return by_scenario(noises[0])
+    return {"operator_noise": {n: by_scenario(n) for n in noises}}
+
+
+def _summary(
+    trials: list[ex.Trial],
+    scenarios: tuple[str, ...],
+    methods: tuple[str, ...],
+    noises: tuple[str, ...],
+    paper: dict[str, tuple[int, int]],
+    wall: float,
+    seed: int,
+) -> None:
+    n_all = len(trials)
+    for noise in noises:
+        for s in scenarios:
+            mine = [t for t in trials if t.scenario == s and t.noise == noise]
+            n = len(mine)
+            if not n:
+                continue
+            paper_ok, paper_n = paper[s]
+            init_failed = sum(not t.initial_success for t in mine if t.error is None)
+            errors = sum(t.error is not None for t in mine)
+            print(f"\nScenario {s}: {n} trials (seeds {seed}..{seed + n - 1}), operator {noise}")
+            print(f"  initial evaluation failed (as intended): {init_failed}/{n}")
+            print(f"  trials that stopped with an error: {errors}/{n}")
+            w = max(len(m) for m in methods)
+            print(f"  {'method':{w}}  success   rate   Wilson 95 %   modify ms (median)")
+            for m in methods:
+                st = ex.summarize(trials, s, m, noise)
+                low, high = st["ci95"]
+                ms = sorted(
+                    t.outcomes[m].modify_ms
+                    for t in mine
+                    if m in t.outcomes and t.outcomes[m].modify_ms == t.outcomes[m].modify_ms
+                )
+                med = f"{ms[len(ms) // 2]:.1f}" if ms else "-"
+                rate = 100 * st["success_rate"]
+                print(
+                    f"  {m:{w}}  {st['successes']:>3}/{st['n']:<3}  {rate:5.1f} %"
+                    f"  {100 * low:5.1f}–{100 * high:5.1f} %   {med}"
+                )
+            print(f"  paper (Karlsson et al. 2017): {paper_ok}/{paper_n}")
+            for t in mine:
+                if not t.ok(methods[0]):
+                    o = t.outcomes.get(methods[0])
+                    why = t.error or (
+                        "initial evaluation succeeded"
+                        if t.initial_success
+                        else (o.error or o.summary if o is not None else "-")
+                    )
+                    print(f"    seed {t.seed} ({methods[0]}): not successful — {why}")
+    print(f"\nwall time {wall:.1f} s ({wall / max(n_all, 1):.2f} s per trial)")

@@ -1,0 +1,408 @@
+"""The experiment's report: ``report.md``, ``results.json`` and paper-style figures.
+
+Figures (matplotlib, Agg):
+
+* ``paths_<scenario>.png`` — the first trial's peg-tip paths like the paper's Figs. 5–7:
+  deficient (red), corrective (blue, dashed), resulting of each method (the paper's in black),
+  the hole; a side view (height against the main horizontal direction) and a top view.
+* ``success.png`` — success rate per method and scenario with Wilson 95 % whiskers.
+* ``noise.png`` — success rate against the operator-noise level per method (when more than
+  one level ran).
+"""
+
+from __future__ import annotations
+
+import json
+import platform
+import time
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from dmp_teach.workflow.experiment import METHOD_TEXT, METHODS, Trial, summarize
+
+STYLE = {
+    "deficient": {"color": "tab:red", "lw": 1.6, "label": "deficient $y_d$"},
+    "corrective": {"color": "tab:blue", "lw": 1.2, "ls": "--", "label": "corrective $y_c$"},
+}
+METHOD_STYLE = {
+    "paper": {"color": "black", "lw": 1.4},
+    "goal-only": {"color": "tab:orange", "lw": 1.0, "ls": "-."},
+    "append": {"color": "tab:purple", "lw": 1.0, "ls": ":"},
+    "no-smoothing": {"color": "tab:green", "lw": 1.0, "ls": "--"},
+    "reteach": {"color": "tab:gray", "lw": 1.0, "ls": (0, (1, 2))},
+}
+METHOD_COLOR = {m: str(s["color"]) for m, s in METHOD_STYLE.items()}
+
+
+def _pyplot() -> Any:
+    import matplotlib
+
+    matplotlib.use("Agg", force=True)
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def results_document(
+    trials: Sequence[Trial],
+    scenarios: Sequence[str],
+    methods: Sequence[str],
+    noises: Sequence[str],
+    *,
+    cell: dict[str, Any],
+    noise_params: dict[str, Any],
+    paper: dict[str, tuple[int, int]],
+    extra: dict[str, Any] | None = None,
+) -> dict[str, Any]:
+    """Everything the run measured, JSON-ready (docs/formats.md, "experiment results")."""
+    runs = []
+    for noise in noises:
+        for scenario in scenarios:
+            for method in methods:
+                mine = [t for t in trials if t.scenario == scenario and t.noise == noise]
+                runs.append(
+                    method_document(mine, scenario, method, noise, cell, noise_params, paper)
+                )
+    doc: dict[str, Any] = {"runs": runs, "cell": cell, "operator_noise_levels": noise_params}
+    doc.update(extra or {})
+    return doc
+
+
+def method_document(
+    trials: Sequence[Trial],
+    scenario: str,
+    method: str,
+    noise: str,
+    cell: dict[str, Any],
+    noise_params: dict[str, Any],
+    paper: dict[str, tuple[int, int]],
+) -> dict[str, Any]:
+    """The ``--json`` object of one scenario, method and noise level (docs/formats.md)."""
+    stats = summarize(trials, scenario, method, noise)
+    ok, attempts = paper.get(scenario, (0, 0))
+    return {
+        "scenario": scenario,
+        "method": method,
+        "operator_noise": noise,
+        "operator": noise_params.get(noise, {}),
+        "cell": cell,
+        "trials": [t.to_json(method) for t in trials if t.scenario == scenario],
+        "successes": stats["successes"],
+        "success_rate": stats["success_rate"],
+        "ci95": stats["ci95"],
+        "paper": {"successful": ok, "attempts": attempts},
+    }
+
+
+def _pct(x: float) -> str:
+    return f"{100 * x:.0f} %"
+
+
+def _median(values: list[float]) -> str:
+    finite = [v for v in values if v is not None and np.isfinite(v)]
+    return f"{float(np.median(finite)):.1f}" if finite else "–"
+
+
+def markdown(
+    trials: Sequence[Trial],
+    scenarios: Sequence[str],
+    methods: Sequence[str],
+    noises: Sequence[str],
+    *,
+    cell: dict[str, Any],
+    noise_params: dict[str, Any],
+    paper: dict[str, tuple[int, int]],
+    command: str,
+    wall_s: float,
+    figures: Sequence[str],
+    interrupted: bool = False,
+) -> str:
+    """The text of ``report.md``."""
+    n_by = {s: len({t.seed for t in trials if t.scenario == s}) for s in scenarios}
+    lines = [
+        "# dmp-teach experiment",
+        "",
+        f"Run {time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())} on "
+        f"{platform.node() or 'this machine'} ({platform.machine()}, "
+        f"{_cpu_count()} cores), {wall_s:.0f} s wall clock. Command: `{command}`.",
+        "",
+    ]
+    if interrupted:
+        lines += ["**Interrupted** (Ctrl-C): the tables cover the trials that finished.", ""]
+    lines += [
+        "A trial: deliberately deficient demonstration → DMP → execution (must fail) → "
+        "corrective demonstration → each method's new DMP → execution from the same start. "
+        "A method succeeds when its execution inserts the peg (depth reached, axis within "
+        "3°), without collision and without jamming. Intervals: Wilson 95 %.",
+        "",
+        "## Success rate",
+        "",
+    ]
+    header = "| operator | method | " + " | ".join(f"Scenario {s}" for s in scenarios) + " |"
+    lines += [header, "|" + "---|" * (2 + len(scenarios))]
+    for noise in noises:
+        for method in methods:
+            cells = []
+            for s in scenarios:
+                st = summarize(trials, s, method, noise)
+                low, high = st["ci95"]
+                cells.append(
+                    f"{st['successes']}/{st['n']} ({_pct(st['success_rate'])}, "
+                    f"{_pct(low)}–{_pct(high)})"
+                )
+            lines.append(f"| {noise} | {method} | " + " | ".join(cells) + " |")
+    paper_cells = [f"{paper[s][0]}/{paper[s][1]}" if s in paper else "–" for s in scenarios]
+    lines.append("| paper (Karlsson et al. 2017) | method | " + " | ".join(paper_cells) + " |")
+    lines += ["", "Trials per scenario: " + ", ".join(f"{s}: {n}" for s, n in n_by.items()), ""]
+    lines += ["## Methods", ""]
+    lines += [f"* `{m}` — {METHOD_TEXT[m]}" for m in methods]
+    lines += ["", "## Per-trial metrics (medians)", ""]
+    lines += _metric_table(trials, scenarios, methods, noises)
+    lines += ["", "## Failures", ""]
+    lines += _failure_lines(trials, methods)
+    lines += ["", "## The cell", ""]
+    lines += [f"* {k}: {v}" for k, v in cell.items()]
+    lines += ["", "## The operator (noise levels)", ""]
+    for noise in noises:
+        params = ", ".join(f"{k} {v}" for k, v in noise_params.get(noise, {}).items())
+        lines.append(f"* `{noise}`: {params}")
+    if figures:
+        lines += ["", "## Figures", ""]
+        lines += [f"![{Path(f).stem}]({Path(f).name})" for f in figures]
+    return "\n".join(lines) + "\n"
+
+
+def _cpu_count() -> int:
+    import os
+
+    return os.cpu_count() or 1
+
+
+def _metric_table(
+    trials: Sequence[Trial], scenarios: Sequence[str], methods: Sequence[str], noises: Sequence[str]
+) -> list[str]:
+    cols = [
+        ("depth_mm", "depth mm"),
+        ("lateral_mm", "lateral mm"),
+        ("peak_force_n", "peak force N"),
+        ("path_length_m", "path m"),
+        ("duration_s", "duration s"),
+        ("junction_acc", "junction acc rad/s²"),
+        ("junction_jerk", "junction jerk rad/s³"),
+        ("retained_change_mm", "retained change mm"),
+        ("effort_s", "operator s"),
+        ("effort_m", "operator m"),
+        ("modify_ms", "modify ms"),
+    ]
+    out = [
+        "| operator | scenario | method | " + " | ".join(c[1] for c in cols) + " |",
+        "|" + "---|" * (3 + len(cols)),
+    ]
+    for noise in noises:
+        for s in scenarios:
+            mine = [t for t in trials if t.scenario == s and t.noise == noise]
+            for m in methods:
+                outcomes = [t.outcomes[m] for t in mine if m in t.outcomes]
+                vals = [_median([getattr(o, key) for o in outcomes]) for key, _ in cols]
+                out.append(f"| {noise} | {s} | {m} | " + " | ".join(vals) + " |")
+    return out
+
+
+def _failure_lines(trials: Sequence[Trial], methods: Sequence[str], limit: int = 40) -> list[str]:
+    out = []
+    for t in trials:
+        if t.error:
+            out.append(f"* {t.noise} {t.scenario} seed {t.seed}: trial error — {t.error}")
+            continue
+        if t.initial_success:
+            out.append(f"* {t.noise} {t.scenario} seed {t.seed}: the deficient DMP succeeded")
+        for m in methods:
+            o = t.outcomes.get(m)
+            if o is not None and not t.ok(m) and m == "paper":
+                why = o.error or o.summary
+                out.append(f"* {t.noise} {t.scenario} seed {t.seed} `{m}`: {why}")
+    if not out:
+        return ["No trial of the paper's method failed."]
+    if len(out) > limit:
+        out = [*out[:limit], f"* … and {len(out) - limit} more (results.json)"]
+    return out
+
+
+# ----------------------------------------------------------------------------- figures
+
+
+def plot_paths(path: Path, trial: Trial, methods: Sequence[str], title: str) -> Path:
+    """``paths_<scenario>.png``: the trial's tip paths (side view and top view), in mm."""
+    plt = _pyplot()
+    curves: list[tuple[str, np.ndarray, dict[str, Any]]] = []
+    for key in ("deficient", "corrective"):
+        if key in trial.paths:
+            curves.append((key, trial.paths[key], dict(STYLE[key])))
+    for m in methods:
+        p = trial.paths.get(f"resulting:{m}")
+        if p is not None:
+            style = dict(METHOD_STYLE[m])
+            style["label"] = f"resulting: {m}" + (" ✓" if trial.ok(m) else " ✗")
+            curves.append((m, p, style))
+    allpts = np.vstack([c[1] for c in curves])
+    spread = np.ptp(allpts[:, :2], axis=0)
+    h = int(np.argmax(spread))  # the horizontal direction the motion mostly moves along
+    fig, axes = plt.subplots(1, 2, figsize=(11, 4.4))
+    for _, pts, style in curves:
+        axes[0].plot(1e3 * pts[:, h], 1e3 * pts[:, 2], **style)
+        axes[1].plot(
+            1e3 * pts[:, 0], 1e3 * pts[:, 1], **{k: v for k, v in style.items() if k != "label"}
+        )
+    if trial.target is not None:
+        e = 1e3 * trial.target
+        axes[0].plot(e[h], e[2], "v", color="tab:olive", ms=9, label="hole entry")
+        axes[1].plot(e[0], e[1], "o", mfc="none", color="tab:olive", ms=9)
+    axes[0].set_xlabel(f"{'xy'[h]} (mm)")
+    axes[0].set_ylabel("z (mm)")
+    axes[0].set_title("side view")
+    axes[1].set_xlabel("x (mm)")
+    axes[1].set_ylabel("y (mm)")
+    axes[1].set_title("top view")
+    axes[1].set_aspect("equal", adjustable="datalim")
+    for ax in axes:
+        ax.grid(True, alpha=0.3)
+    axes[0].legend(fontsize=7, loc="best")
+    fig.suptitle(title)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def plot_success(
+    path: Path,
+    trials: Sequence[Trial],
+    scenarios: Sequence[str],
+    methods: Sequence[str],
+    noise: str,
+) -> Path:
+    """``success.png``: success rate per method, one group per scenario, Wilson whiskers."""
+    plt = _pyplot()
+    fig, ax = plt.subplots(figsize=(8, 4))
+    width = 0.8 / max(1, len(methods))
+    for i, m in enumerate(methods):
+        xs, ys, lo, hi = [], [], [], []
+        for j, s in enumerate(scenarios):
+            st = summarize(trials, s, m, noise)
+            xs.append(j + (i - (len(methods) - 1) / 2) * width)
+            ys.append(100 * st["success_rate"])
+            lo.append(max(0.0, 100 * (st["success_rate"] - st["ci95"][0])))
+            hi.append(max(0.0, 100 * (st["ci95"][1] - st["success_rate"])))
+        ax.bar(xs, ys, width * 0.9, color=METHOD_COLOR[m], label=m, alpha=0.85)
+        ax.errorbar(xs, ys, yerr=[lo, hi], fmt="none", ecolor="black", capsize=3, lw=1)
+    ax.set_xticks(range(len(scenarios)))
+    ax.set_xticklabels([f"Scenario {s}" for s in scenarios])
+    ax.set_ylabel("success rate (%)")
+    ax.set_ylim(0, 105)
+    n = summarize(trials, scenarios[0], methods[0], noise)["n"]
+    ax.set_title(f"Success per method (operator: {noise}, {n} trials per scenario, 95 % Wilson)")
+    ax.legend(fontsize=8, ncol=len(methods), loc="upper center", bbox_to_anchor=(0.5, -0.1))
+    ax.grid(True, axis="y", alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def plot_noise(
+    path: Path,
+    trials: Sequence[Trial],
+    scenarios: Sequence[str],
+    methods: Sequence[str],
+    noises: Sequence[str],
+) -> Path:
+    """``noise.png``: success rate against the operator-noise level, one panel per scenario."""
+    plt = _pyplot()
+    fig, axes = plt.subplots(1, len(scenarios), figsize=(5 * len(scenarios), 3.8), squeeze=False)
+    for ax, s in zip(axes[0], scenarios, strict=True):
+        for m in methods:
+            ys, lo, hi = [], [], []
+            for noise in noises:
+                st = summarize(trials, s, m, noise)
+                ys.append(100 * st["success_rate"])
+                lo.append(max(0.0, 100 * (st["success_rate"] - st["ci95"][0])))
+                hi.append(max(0.0, 100 * (st["ci95"][1] - st["success_rate"])))
+            xs = np.arange(len(noises)) + 0.04 * (list(METHODS).index(m) - 2)
+            ax.errorbar(
+                xs, ys, yerr=[lo, hi], marker="o", capsize=3, color=METHOD_COLOR[m], label=m, lw=1.2
+            )
+        ax.set_xticks(range(len(noises)))
+        ax.set_xticklabels(list(noises))
+        ax.set_xlabel("operator noise")
+        ax.set_ylabel("success rate (%)")
+        ax.set_ylim(-5, 105)
+        ax.set_title(f"Scenario {s}")
+        ax.grid(True, alpha=0.3)
+    axes[0][0].legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def write_report(
+    out: Path,
+    trials: Sequence[Trial],
+    scenarios: Sequence[str],
+    methods: Sequence[str],
+    noises: Sequence[str],
+    *,
+    cell: dict[str, Any],
+    noise_params: dict[str, Any],
+    paper: dict[str, tuple[int, int]],
+    command: str,
+    wall_s: float,
+    interrupted: bool = False,
+    write_text: Any = None,
+) -> list[Path]:
+    """Write ``report.md``, ``results.json`` and the figures into ``out``; the paths written.
+
+    ``write_text(path, text)`` writes a text file whole (the CLI's safe writer; default
+    ``Path.write_text``).
+    """
+    writer = write_text or (lambda p, text: Path(p).write_text(text))
+    out.mkdir(parents=True, exist_ok=True)
+    figures: list[Path] = []
+    for s in scenarios:
+        first = next((t for t in trials if t.scenario == s and t.paths), None)
+        if first is not None:
+            title = f"Scenario {s}, seed {first.seed}, operator {first.noise}"
+            figures.append(plot_paths(out / f"paths_{s}.png", first, methods, title))
+    if trials:
+        figures.append(plot_success(out / "success.png", trials, scenarios, methods, noises[0]))
+    if len(noises) > 1 and trials:
+        figures.append(plot_noise(out / "noise.png", trials, scenarios, methods, noises))
+    doc = results_document(
+        trials,
+        scenarios,
+        methods,
+        noises,
+        cell=cell,
+        noise_params=noise_params,
+        paper=paper,
+        extra={"command": command, "wall_time_s": wall_s, "interrupted": interrupted},
+    )
+    writer(out / "results.json", json.dumps(doc, indent=1) + "\n")
+    text = markdown(
+        trials,
+        scenarios,
+        methods,
+        noises,
+        cell=cell,
+        noise_params=noise_params,
+        paper=paper,
+        command=command,
+        wall_s=wall_s,
+        figures=[str(f) for f in figures],
+        interrupted=interrupted,
+    )
+    writer(out / "report.md", text)
+    return [out / "report.md", out / "results.json", *figures]

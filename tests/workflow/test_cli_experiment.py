@@ -1,0 +1,87 @@
+"""`dmp-teach experiment` with methods, workers, JSON and the report (small, in-process)."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pytest
+
+from dmp_teach.cli import main
+
+TIMING = {"modify_ms", "wall_s"}
+
+
+def _strip(doc: dict) -> list[dict]:
+    return [{k: v for k, v in t.items() if k not in TIMING} for t in doc["trials"]]
+
+
+def test_results_do_not_depend_on_the_worker_count_and_the_report_is_written(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    base = ["experiment", "--scenario", "B", "--trials", "2", "--seed", "2", "--method", "append"]
+    one, two, report = tmp_path / "one.json", tmp_path / "two.json", tmp_path / "report"
+    assert main([*base, "--workers", "1", "--json", str(one)]) == 0
+    args = [*base, "--workers", "2", "--json", str(two), "--report", str(report)]
+    assert main(args) == 0
+    out = capsys.readouterr().out
+    assert "Wilson 95 %" in out and "paper (Karlsson et al. 2017): 50/50" in out
+    a, b = json.loads(one.read_text()), json.loads(two.read_text())
+    assert _strip(a) == _strip(b)
+    for method, doc in {"append": a}.items():
+        assert doc["scenario"] == "B" and [t["seed"] for t in doc["trials"]] == [2, 3]
+        assert doc["operator_noise"] == "realistic" and doc["method"] == method
+        assert doc["cell"]["clearance_mm"] == pytest.approx(0.5)
+        assert doc["cell"]["chamfer_mm"] == pytest.approx(1.0)
+        low, high = doc["ci95"]
+        assert 0.0 <= low <= doc["success_rate"] <= high <= 1.0
+        for trial in doc["trials"]:
+            assert set(trial) >= {"seed", "initial_success", "final_success", "collision"}
+            assert set(trial) >= {"depth_mm", "peak_force_n", "effort_s", "retained_change_mm"}
+    text = (report / "report.md").read_text()
+    assert "| realistic | append |" in text and "Wilson 95 %" in text
+    results = json.loads((report / "results.json").read_text())
+    assert [r["method"] for r in results["runs"]] == ["append"]
+    for name in ("paths_B.png", "success.png"):
+        data = (report / name).read_bytes()
+        assert data[:8] == b"\x89PNG\r\n\x1a\n" and len(data) > 10_000
+
+
+def test_json_nests_methods_scenarios_and_noise_levels() -> None:
+    from dmp_teach.cli.experiment import _json_document
+    from dmp_teach.workflow.experiment import MethodOutcome, Trial
+
+    trials = []
+    for noise in ("ideal", "clumsy"):
+        for scenario in ("A", "B"):
+            t = Trial(scenario, 0, noise)
+            t.outcomes = {
+                m: MethodOutcome(m, final_success=m == "paper") for m in ("paper", "append")
+            }
+            trials.append(t)
+    paper = {"A": (50, 50), "B": (50, 50)}
+    doc = _json_document(
+        trials, ("A", "B"), ("paper", "append"), ("ideal", "clumsy"), {}, {}, paper
+    )
+    one = doc["operator_noise"]["clumsy"]["scenarios"]["B"]["methods"]["paper"]
+    assert one["scenario"] == "B" and one["operator_noise"] == "clumsy" and one["success_rate"] == 1
+    single = _json_document(trials[:1], ("A",), ("append",), ("ideal",), {}, {}, paper)
+    assert single["method"] == "append" and single["success_rate"] == 0
+
+
+def test_bad_method_and_noise_are_usage_errors(capsys: pytest.CaptureFixture[str]) -> None:
+    for argv in (["--method", "goal"], ["--operator-noise", "sloppy"]):
+        with pytest.raises(SystemExit) as info:
+            main(["experiment", "--scenario", "A", *argv])
+        assert info.value.code == 2
+    assert "invalid choice" in capsys.readouterr().err
+
+
+def test_report_into_a_file_is_refused_before_any_trial(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    target = tmp_path / "file.txt"
+    target.write_text("notes\n")
+    assert main(["experiment", "--scenario", "A", "--report", str(target)]) == 2
+    err = capsys.readouterr().err
+    assert "is a file, not a directory" in err and err.count("\n") == 1
