@@ -89,7 +89,7 @@ StillGood = Callable[["VirtualOperator", FloatArray], NDArray[np.bool_]]
 EndingScript = Callable[["VirtualOperator", FloatArray], "HandScript"]
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)  # arrays inside: identity, not element-wise equality
 class Scenario:
     """One cell and its task.
 
