@@ -185,7 +185,7 @@ class ViewerMixin:
             A viewer is open already.
         """
         if not sync_hz > 0:
-            raise RobotError(f"sync_hz must be positive, got {sync_hz}")
+            raise RobotError(f"sync_hz must be positive, got {sync_hz}", param="sync_hz")
         if self._viewer is not None and self._viewer.is_running():
             raise RobotError("the MuJoCo viewer is open already; close it first")
         why = display_problem()
