@@ -290,11 +290,12 @@ async def test_an_early_mark_does_not_release_the_operator(cell: Any) -> None:
         await settled(pilot, "ready")
         await press(pilot, "e")
         await settled(pilot, "awaiting_verdict")
-        robot.realtime_factor = 2.0  # slow enough to press space during the backward motion
+        robot.realtime_factor = 0.5  # slow enough to press space during the backward motion,
+        # also on a loaded machine (at 2x it failed with load average ~15 on 2 cores)
         await press(pilot, "r")
         await until(pilot, lambda: app.operator_phase == "leading back", what="leading back")
         await until(pilot, lambda: robot.recording_sample() > 20, what="a few samples")
-        assert app.operator_run.phase == "leading back"  # >= 0.7 s of wall clock left
+        assert app.operator_run.phase == "leading back"  # >= 3 s of wall clock left
         await press(pilot, "space")
         await until(pilot, lambda: session.mark_sample is not None, what="the early mark")
         early = session.mark_sample
