@@ -37,7 +37,7 @@ def _judge(tip_end: list[float], collisions: list[tuple[int, str, str]], **kw: o
         collisions,
         stopped=bool(kw.get("stopped", False)),
         target="A",
-        task_check=TaskCheck(),
+        task_check=TaskCheck(min_depth=0.015, max_lateral=0.004, hold_ticks=50),
         rate=250.0,
     )
     return result.summary
