@@ -8,8 +8,10 @@ Notes for driver authors
 ------------------------
 A real robot must provide, for its arm's joints in a fixed order:
 
-* **Joint names and limits** — position limits (rad) and absolute velocity limits (rad/s).
-  The workflow refuses any DMP rollout outside them *before* anything moves.
+* **Joint names and limits** — position limits (rad), absolute velocity limits (rad/s) and,
+  where the maker documents them, acceleration (rad/s²) and jerk (rad/s³) limits. The workflow
+  refuses any DMP rollout outside them, or one that does not start at the measured state,
+  *before* anything moves (:func:`dmp_teach.workflow.check_limits`).
 * **State** — the measured joint positions and velocities, with the robot's own clock.
 * **Position streaming at the control rate** — :meth:`Robot.execute` receives a reference
   trajectory (any sample times; the driver resamples to its control period with a zero-order
@@ -76,11 +78,18 @@ class JointLimits:
         Position limits in rad.
     velocity : array, shape (n_joints,)
         Absolute velocity limits in rad/s.
+    acceleration : array, shape (n_joints,), optional
+        Absolute acceleration limits in rad/s² (``None``: not checked).
+    jerk : array, shape (n_joints,), optional
+        Absolute jerk limits in rad/s³, for robots whose interface rejects discontinuous
+        references (e.g. libfranka); ``None``: not checked.
     """
 
     lower: FloatArray
     upper: FloatArray
     velocity: FloatArray
+    acceleration: FloatArray | None = None
+    jerk: FloatArray | None = None
 
 
 @dataclass(frozen=True, eq=False)

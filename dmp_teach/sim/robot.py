@@ -72,6 +72,13 @@ JOINT_NAMES: tuple[str, ...] = (
 )
 #: Velocity limits (rad/s): YuMi 180 deg/s for axes 1, 2, 7, 3 and 400 deg/s for 4, 5, 6.
 VELOCITY_LIMITS: FloatArray = np.radians([180.0, 180.0, 180.0, 180.0, 400.0, 400.0, 400.0])
+#: Acceleration limits (rad/s²). ABB publishes none for YuMi; these are the magnitudes Franka
+#: publishes for its 7-joint arm of similar size (7.5-20 rad/s²): 15 for the four proximal axes
+#: 1, 2, 7, 3 and 20 for the wrist axes 4, 5, 6. The simulated servo could give more (its
+#: torque saturation over the worst-case joint inertia allows >= 67 rad/s² on axes 1 and 2),
+#: so the limit, not the physics, is what refuses a too-fast reference. No jerk limit: the
+#: simulated 250 Hz servo accepts a reference whose acceleration steps.
+ACCELERATION_LIMITS: FloatArray = np.array([15.0, 15.0, 15.0, 15.0, 20.0, 20.0, 20.0])
 
 CONTROL_RATE = 250.0
 #: physics steps per 250 Hz control tick with the arm file's 2 ms ``timestep``
@@ -199,11 +206,12 @@ class SimRobot(CellMixin, ViewerMixin):
 
     @property
     def limits(self) -> JointLimits:
-        """Published YuMi position ranges and velocity limits."""
+        """Published YuMi position ranges and velocity limits; :data:`ACCELERATION_LIMITS`."""
         return JointLimits(
             lower=self.model.jnt_range[: self._n, 0].copy(),
             upper=self.model.jnt_range[: self._n, 1].copy(),
             velocity=VELOCITY_LIMITS.copy(),
+            acceleration=ACCELERATION_LIMITS.copy(),
         )
 
     @property

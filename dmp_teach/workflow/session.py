@@ -363,13 +363,14 @@ class TeachingSession:
         dmp = self.dmp
         assert dmp is not None
         rate = float(self.robot.control_rate)
-        if self.options.start_from_dmp_y0:
+        measured = None if self.options.start_from_dmp_y0 else self.robot.read_state()
+        if measured is None:
             q_start = np.asarray(dmp.y0, float)
         else:
-            q_start = np.asarray(self.robot.read_state().q, float)
+            q_start = np.asarray(measured.q, float)
         reference = dmp.rollout(dt=1.0 / rate, y0=q_start).with_kind("rollout")
         try:
-            check_limits(reference, self.robot.limits)
+            check_limits(reference, self.robot.limits, start=measured)
         except DmpTeachError as exc:
             self._log(f"evaluation refused: {exc}", "warning")
             raise
