@@ -364,10 +364,7 @@ class TeachingSession:
         assert dmp is not None
         rate = float(self.robot.control_rate)
         measured = None if self.options.start_from_dmp_y0 else self.robot.read_state()
-        if measured is None:
-            q_start = np.asarray(dmp.y0, float)
-        else:
-            q_start = np.asarray(measured.q, float)
+        q_start = np.asarray(dmp.y0 if measured is None else measured.q, float)
         reference = dmp.rollout(dt=1.0 / rate, y0=q_start).with_kind("rollout")
         try:
             check_limits(reference, self.robot.limits, start=measured)

@@ -103,7 +103,7 @@ def test_reference_must_start_at_the_measured_state() -> None:
     with pytest.raises(LimitViolation, match=r"starts 0\.3000 rad away .* joint b"):
         check_limits(ref, LIM, start=far)
     moving = JointState(0.0, np.zeros(2), np.array([0.5, 0.0]))
-    with pytest.raises(LimitViolation, match="arm moves at 0.500 rad/s"):
+    with pytest.raises(LimitViolation, match=r"arm moves at 0\.500 rad/s"):
         check_limits(ref, LIM, start=moving)
 
 
@@ -135,7 +135,7 @@ def test_session_refuses_a_dmp_2_percent_over_the_velocity_limit_before_moving(
         session.select_dmp(dmp_id)
         robot.reset(q0)
         before = robot.read_state()
-        with pytest.raises(LimitViolation, match="would accelerate at .* nothing was moved"):
+        with pytest.raises(LimitViolation, match=r"would accelerate at .* nothing was moved"):
             session.evaluate()
         after = robot.read_state()
         assert after.t == before.t and np.array_equal(after.q, before.q)  # nothing stepped
