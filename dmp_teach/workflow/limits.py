@@ -5,7 +5,10 @@ velocities ``yd`` and accelerations ``ydd`` (same shape; from the DMP rollout, o
 differences when absent), the check refuses, in this order:
 
 1. a reference that does not start at the measured state (when ``start`` is given):
-   ``|y[0] - q| <= start_tol_q`` and ``|yd[0] - qd| <= start_tol_qd`` for every joint;
+   ``|y[0] - q| <= start_tol_q`` for every joint, and a velocity step the arm can take: with
+   documented accelerations, ``|yd[0] - qd| / dt <= acceleration`` (the measured state is the
+   sample one period ``dt`` before the reference, so the step is an acceleration like any
+   other), else ``|yd[0] - qd| <= start_tol_qd``;
 2. positions outside ``lower <= y[k, j] <= upper``;
 3. velocities ``|yd[k, j]| > velocity[j]``;
 4. accelerations ``|ydd[k, j]| > acceleration[j]`` (when the robot documents them);
@@ -83,7 +86,9 @@ def check_limits(
     t_rel = reference.t - reference.t[0]
     yd, ydd = _derivatives(reference)
     if start is not None:
-        _check_start(reference.y[0], yd[0], start, names, start_tol_q, start_tol_qd)
+        dt0 = float(reference.t[1] - reference.t[0]) if reference.n_samples > 1 else 1.0
+        _check_start(reference.y[0], start, names, start_tol_q)
+        _check_start_velocity(yd[0], start, names, limits.acceleration, dt0, start_tol_qd)
     _check_positions(reference.y, t_rel, limits, names, tol)
     excess_v = np.abs(yd) - np.asarray(limits.velocity, float)[None, :]
     if float(excess_v.max()) > tol:
@@ -122,16 +127,8 @@ def _jerk(ydd: FloatArray, t: FloatArray) -> FloatArray:
     return np.asarray((ydd - previous) / steps[:, None], float)
 
 
-def _check_start(
-    y0: FloatArray,
-    yd0: FloatArray,
-    start: JointState,
-    names: tuple[str, ...],
-    tol_q: float,
-    tol_qd: float,
-) -> None:
+def _check_start(y0: FloatArray, start: JointState, names: tuple[str, ...], tol_q: float) -> None:
     q = np.asarray(start.q, float)
-    qd = np.asarray(start.qd, float)
     if q.shape != y0.shape:
         raise LimitViolation(
             f"the robot reports {q.shape[0]} joints but the reference has {y0.shape[0]}; "
@@ -145,12 +142,24 @@ def _check_start(
             f"{names[j]} (allowed {tol_q:g} rad); {_NOTHING_MOVED} (move the arm to the DMP's "
             "start first, or roll the DMP out from the current position)"
         )
+
+
+def _check_start_velocity(
+    yd0: FloatArray,
+    start: JointState,
+    names: tuple[str, ...],
+    acceleration: FloatArray | None,
+    dt0: float,
+    tol_qd: float,
+) -> None:
+    qd = np.asarray(start.qd, float)
     gap_v = np.abs(yd0 - qd)
-    j = int(np.argmax(gap_v))
-    if gap_v[j] > tol_qd:
+    allowed = np.full(gap_v.shape, tol_qd) if acceleration is None else np.abs(acceleration) * dt0
+    j = int(np.argmax(gap_v - allowed))
+    if gap_v[j] > allowed[j]:
         raise LimitViolation(
             f"the reference starts at {yd0[j]:.3f} rad/s on joint {names[j]} but the arm moves "
-            f"at {qd[j]:.3f} rad/s (allowed difference {tol_qd:g} rad/s); {_NOTHING_MOVED} "
+            f"at {qd[j]:.3f} rad/s (allowed difference {allowed[j]:.3g} rad/s); {_NOTHING_MOVED} "
             "(wait until the arm is at rest)"
         )
 

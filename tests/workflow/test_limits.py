@@ -103,8 +103,15 @@ def test_reference_must_start_at_the_measured_state() -> None:
     with pytest.raises(LimitViolation, match=r"starts 0\.3000 rad away .* joint b"):
         check_limits(ref, LIM, start=far)
     moving = JointState(0.0, np.zeros(2), np.array([0.5, 0.0]))
-    with pytest.raises(LimitViolation, match=r"arm moves at 0\.500 rad/s"):
+    with pytest.raises(
+        LimitViolation, match=r"arm moves at 0\.500 rad/s .*allowed difference 0\.05 "
+    ):
         check_limits(ref, LIM, start=moving)
+    # with documented accelerations the velocity step is one: 5 rad/s² x 0.01 s = 0.05 rad/s
+    slow = JointState(0.0, np.zeros(2), np.array([0.04, 0.0]))
+    check_limits(ref, LIM_ACC, start=slow)
+    with pytest.raises(LimitViolation, match=r"arm moves at 0\.060 rad/s"):
+        check_limits(ref, LIM_ACC, start=JointState(0.0, np.zeros(2), np.array([0.06, 0.0])))
 
 
 def test_session_refuses_a_dmp_2_percent_over_the_velocity_limit_before_moving(
