@@ -80,6 +80,20 @@ class TrialError(DmpTeachError):
     session ended in an unexpected state, or there is nothing to draw yet."""
 
 
+class MotionInterrupted(RobotError):
+    """A motion or recording on the robot ended by a fault (reflex, lost connection, user stop).
+
+    ``recording`` is what was measured up to the fault (a ``Trajectory``, or ``None`` when
+    nothing was), so that the caller can save it before reporting the error; ``recoverable``
+    says whether the robot's error recovery may clear the fault.
+    """
+
+    def __init__(self, *args: object, recording: object = None, recoverable: bool = False) -> None:
+        super().__init__(*args)
+        self.recording = recording
+        self.recoverable = recoverable
+
+
 class RenderingUnavailable(DmpTeachError):
     """Offscreen rendering is not possible on this machine (no EGL/OSMesa)."""
 

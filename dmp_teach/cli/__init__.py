@@ -25,7 +25,7 @@ from dmp_teach import __version__
 from dmp_teach.cli.common import PipeSafeStream
 from dmp_teach.errors import DmpTeachError
 
-_COMMAND_MODULES = ("files", "library", "sim", "runs", "tui")
+_COMMAND_MODULES = ("files", "library", "sim", "runs", "tui", "robot")
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -38,7 +38,8 @@ How a driver registers
 3. That is all: ``dmp-teach --robot myarm --host ...`` and ``dmp-teach execute ... --robot
    myarm`` now open it. Tests: open it with ``open_robot("myarm", ...)``.
 
-The built-in drivers: ``sim`` (the MuJoCo cell, :mod:`dmp_teach.robots.sim`, the default).
+The built-in drivers: ``sim`` (the MuJoCo cell, :mod:`dmp_teach.robots.sim`, the default) and
+``franka`` (a Franka arm through franky, :mod:`dmp_teach.robots.franka`).
 """
 
 from __future__ import annotations
@@ -141,9 +142,26 @@ BUILTIN_DRIVERS: tuple[RobotDriver, ...] = (
             ),
             RobotOption(
                 "speed",
-                "robot speed factor; sim: its clock against the wall clock (TUI default 1.0)",
+                "robot speed factor; sim: its clock against the wall clock (TUI default 1.0); "
+                "franka: the execution speed 0.1-1 (a DMP's first run at most 0.25)",
                 type=float,
                 metavar="F",
+            ),
+        ),
+    ),
+    RobotDriver(
+        "franka",
+        "a Franka arm (FR3 or Panda) through franky-control (see docs/robots.md)",
+        "dmp_teach.robots.franka:open_franka",
+        options=(
+            RobotOption("host", "the Franka's FCI address (franka)", metavar="HOST"),
+            RobotOption("model", "Franka model: fr3 (default) or panda (franka)", metavar="M"),
+            RobotOption("speed", "execution speed factor 0.1-1 (franka)", type=float),
+            RobotOption(
+                "realtime",
+                "franka: require a realtime kernel: auto (default; not for a loopback host, "
+                "i.e. a simulator), enforce, ignore",
+                metavar="MODE",
             ),
         ),
     ),

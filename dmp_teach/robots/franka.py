@@ -1,0 +1,702 @@
+"""``FrankaRobot``: a Franka arm (FR3 or Panda) via franky: a :class:`~dmp_teach.robot.Robot`.
+
+Client: **franky-control** (``import franky``), not ``pylibfranka``: franky wraps libfranka with
+a Python-side motion API that runs its 1 kHz loop in C++ (a Python thread only publishes
+references, so the interpreter's pauses do not break the control loop), reports every cycle's
+state through a callback, has error recovery, and talks to **franky-sim**, which lets the tests
+run against the real network protocol without an arm.
+
+Execution (:meth:`FrankaRobot.execute`)
+    The reference (the 250 Hz DMP rollout) is played at the speed factor ``speed`` as a C²
+    cubic spline (:class:`~dmp_teach.robots.franka_stream.StreamPlan`) and tracked by franky's
+    client-side joint impedance controller with a moving reference
+    (``JointImpedanceTrackingMotion``: ``tau = K (q_r - q) + D (dq_r - dq)`` + Coriolis, gravity
+    by the arm), with position *and* velocity reference. A Python thread publishes
+    ``(q_r, dq_r)`` evaluated at the arm's own clock (+1 ms, the next cycle) about every 0.5 ms;
+    the arm's 1 kHz state arrives through the motion callback and is the recording. Why the
+    torque interface and not a joint-position motion generator: franky 2.0 has no joint
+    position motion that follows an online reference except waypoint motions, which re-plan
+    (time-optimally, to rest acceleration) at every waypoint — measured on franky-sim with one
+    waypoint per 4 ms sample: the 4 s motion took 6 s and the commanded acceleration had
+    800 rad/s² spikes. With the impedance controller (K = 3000 Nm/rad) franky-sim tracked a
+    4 s, 7-joint motion at up to 0.74 rad/s within 1.4 mrad and with K = 1000 within 4.2 mrad
+    (2026-12-16, this VM); K = 3000 on every joint became unstable on franky-sim when the
+    loaded machine delayed its packets, so the default is 1000 (:data:`STIFFNESS`). A joint
+    more than :data:`MAX_DEVIATION` from its reference stops the motion.
+    After the path, the reference is held ``SETTLE_TIME`` s, then the motion is stopped (the
+    arm holds its position). ``stop`` set during the motion: a smooth stop along the path
+    (deceleration within half the acceleration limit, at least 0.1 s), then the hold.
+Recording
+    Measured joints at the arm's 1 kHz, resampled to 250 Hz on the arm's clock (linear
+    interpolation); :attr:`FrankaRobot.last_execution` has the raw sample count, the largest raw
+    gap, the measured rates and the tracking error against the reference.
+Lead-through
+    Guiding mode: on the arm, the operator holds the enabling device and presses the guide
+    buttons at the flange; :meth:`start_lead_through` unlocks all six Cartesian directions and
+    the elbow (``set_guiding_mode``) and a thread records the measured joints; the separation
+    mark is the 250 Hz sample of the newest measured state. franky-sim does not implement the
+    guiding command (its server drops the connection on it), so ``configure_guiding=False``
+    (the default for a loopback host, i.e. a simulator) skips it and only records.
+Faults
+    Connection refused or lost, a reflex (collision, limit) or the user stop: one line
+    (:class:`~dmp_teach.errors.RobotError`; during a motion or a recording
+    :class:`~dmp_teach.errors.MotionInterrupted` carrying what was recorded), the arm left
+    holding or stopped by its own safety, and :meth:`recover` (franky's
+    ``recover_from_errors``) to clear the error. Every wait has a timeout.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import ipaddress
+import threading
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Any, TypeVar
+
+import numpy as np
+from numpy.typing import NDArray
+
+from dmp_teach.dmp.trajectory import Trajectory
+from dmp_teach.errors import InvalidTrajectory, MotionInterrupted, RobotError
+from dmp_teach.robot import JointLimits, JointState, TickCallback
+from dmp_teach.robots.franka_spec import HOME_POSE, FrankaModel, franka_model
+from dmp_teach.robots.franka_stream import StateRecorder, StreamPlan
+
+FloatArray = NDArray[np.float64]
+T = TypeVar("T")
+
+#: Recording and reference rate (Hz); the arm itself runs at 1 kHz.
+RECORD_RATE = 250.0
+#: The arm's control rate (Hz).
+ARM_RATE = 1000.0
+#: Hold after the path before the motion is stopped (s).
+SETTLE_TIME = 0.4
+#: Joint stiffness of the tracking controller (Nm/rad).
+STIFFNESS = (1000.0, 1000.0, 1000.0, 1000.0, 500.0, 500.0, 500.0)
+#: Joint inertias (kg m²) the damping is made critical for, ``D = 2 sqrt(K I)``: the diagonal of
+#: libfranka's mass matrix at the ready pose (1.4, 2.8, 1.4, 1.0, 0.04, 0.05, 0.002 read from
+#: franky-sim's model) plus the motors' reflected inertia (franky-sim's MuJoCo armature: 0.07 to
+#: 0.2), rounded up. franky's own default, ``2 sqrt(K)`` (critical for 1 kg m²), over-damps the
+#: wrist 10× and made it oscillate when packets were delayed.
+INERTIA = (1.6, 3.0, 1.6, 1.2, 0.12, 0.12, 0.08)
+#: The motion is stopped when a joint is this far (rad) from its reference (a collision, or
+#: the controller losing the arm).
+MAX_DEVIATION = 0.1
+#: Speed of the move to a start or home pose, as franky's relative dynamics factor.
+RESET_DYNAMICS = 0.1
+#: Waits (s): connecting, the first state of a motion, a state during a motion, a command.
+CONNECT_TIMEOUT = 10.0
+FIRST_STATE_TIMEOUT = 5.0
+STATE_TIMEOUT = 1.0
+COMMAND_TIMEOUT = 10.0
+#: A reference may start at most this far (rad) from the measured joints; the difference is
+#: blended out over the first ``StreamPlan.BLEND`` s (the same tolerance as check_limits').
+START_GAP = 5e-3
+
+
+def _is_loopback(host: str) -> bool:
+    try:
+        return ipaddress.ip_address(host).is_loopback
+    except ValueError:
+        return host == "localhost"
+
+
+def _import_franky() -> Any:
+    try:
+        import franky
+    except ImportError:
+        raise RobotError(
+            "the franka driver needs franky-control: pip install 'dmp-teach[franka]'"
+        ) from None
+    return franky
+
+
+@dataclass
+class ExecutionReport:
+    """Figures of the last :meth:`FrankaRobot.execute` (for ``dmp-teach execute --json``).
+
+    ``max_tracking_error_rad`` is the largest ``|q_measured - q_reference|`` over the raw
+    1 kHz samples while the path ran (reference evaluated at each sample's arm time);
+    ``arm_rate_hz`` the measured state rate on the arm's clock; ``reference_rate_hz`` the
+    reference updates per arm second; ``clock_ratio`` arm seconds per wall second (1 on a real
+    arm; franky-sim runs slower when the machine is loaded).
+    """
+
+    duration_s: float = 0.0
+    speed: float = 1.0
+    stopped: bool = False
+    max_tracking_error_rad: float = float("nan")
+    arm_rate_hz: float = 0.0
+    reference_rate_hz: float = 0.0
+    raw_samples: int = 0
+    raw_max_gap_s: float = 0.0
+    clock_ratio: float = 0.0
+    recorded_samples: int = 0
+    notes: list[str] = field(default_factory=list)
+
+
+class FrankaRobot:
+    """A Franka arm at ``host`` (FR3 or Panda), through franky.
+
+    Parameters
+    ----------
+    host : str
+        The arm's FCI address (the Control box), or the address franky-sim prints.
+    model : {"fr3", "panda"}
+        Which datasheet the joint names and limits come from.
+    speed : float or None
+        Speed factor in (0, 1] for :meth:`execute` (``None``: 1.0).
+    first_speed : float or None
+        The first execution of a reference this driver has not executed before runs at most at
+        this factor (default 0.25: a new DMP is first tried slowly); ``None``: no such rule.
+    realtime : bool or None
+        Require a realtime kernel (libfranka's ``RealtimeConfig.Enforce``); ``None``: required
+        unless ``host`` is a loopback address (a simulator).
+    configure_guiding : bool or None
+        Send ``set_guiding_mode`` when lead-through starts; ``None``: unless ``host`` is a
+        loopback address (franky-sim does not implement it).
+    confirm_motion : callable, optional
+        ``confirm_motion(description) -> bool`` is asked before every move to a pose (the
+        operator confirms the slow move to the DMP's start); ``False`` refuses the move.
+    cell : str
+        Cell identifier stored with the DMPs (``"franka-cell"``).
+    franky_module : module, optional
+        The franky module to use (default: ``import franky``); tests pass a stand-in.
+    """
+
+    def __init__(
+        self,
+        host: str,
+        *,
+        model: str = "fr3",
+        speed: float | None = None,
+        first_speed: float | None = 0.25,
+        realtime: bool | None = None,
+        configure_guiding: bool | None = None,
+        confirm_motion: Callable[[str], bool] | None = None,
+        cell: str = "franka-cell",
+        franky_module: Any = None,
+    ) -> None:
+        self._franky = _import_franky() if franky_module is None else franky_module
+        self.host = host
+        self.spec: FrankaModel = franka_model(model)
+        for name, value in (("speed", speed), ("first_speed", first_speed)):
+            if value is not None and not 0.0 < value <= 1.0:
+                raise RobotError(f"{name} must be in (0, 1], got {value}", param=name)
+        self.speed = 1.0 if speed is None else float(speed)
+        self.first_speed = first_speed
+        self.simulator = _is_loopback(host)
+        self.realtime = (not self.simulator) if realtime is None else bool(realtime)
+        self.configure_guiding = (
+            (not self.simulator) if configure_guiding is None else bool(configure_guiding)
+        )
+        self.confirm_motion = confirm_motion
+        self._cell = cell
+        self._executed: set[bytes] = set()
+        self._lock = threading.RLock()
+        self._mode = "idle"  # idle | lead | execute
+        self._lead_recorder: StateRecorder | None = None
+        self._lead_thread: threading.Thread | None = None
+        self._lead_stop = threading.Event()
+        self._lead_error: str | None = None
+        self._lead_t0 = 0.0
+        self.last_execution: ExecutionReport | None = None
+        self._t0 = 0.0  # arm time of the first state of the current execution
+        self._robot = self._connect()
+
+    # ------------------------------------------------------------------ connection
+    def _connect(self) -> Any:
+        franky = self._franky
+        config = franky.RealtimeConfig.Enforce if self.realtime else franky.RealtimeConfig.Ignore
+        try:
+            robot = self._timed(
+                lambda: franky.Robot(self.host, realtime_config=config),
+                CONNECT_TIMEOUT,
+                f"connecting to the Franka at {self.host}",
+            )
+        except RobotError as exc:
+            text = str(exc)
+            if "refused" in text.lower():
+                raise RobotError(
+                    f"cannot connect to the Franka at {self.host}: connection refused (is the "
+                    "address right, the arm's brakes open and FCI activated in Desk, or "
+                    "franky-sim running?)",
+                    param="host",
+                ) from None
+            if "realtime" in text.lower():
+                raise RobotError(
+                    f"cannot control the Franka at {self.host}: this kernel has no realtime "
+                    "scheduling (a real arm needs a PREEMPT_RT kernel; see docs/robots.md)"
+                ) from None
+            raise RobotError(f"cannot connect to the Franka at {self.host}: {text}") from None
+        return robot
+
+    def _timed(self, call: Callable[[], T], timeout: float, what: str) -> T:
+        """Run ``call`` in a helper thread; :class:`RobotError` on its error or after timeout."""
+        box: dict[str, Any] = {}
+
+        def run() -> None:
+            try:
+                box["value"] = call()
+            except BaseException as exc:  # franky's exceptions are reported as one line
+                box["error"] = exc
+
+        worker = threading.Thread(target=run, name="franka-command", daemon=True)
+        worker.start()
+        worker.join(timeout)
+        if worker.is_alive():
+            raise RobotError(f"{what}: no answer within {timeout:g} s (is the arm reachable?)")
+        if "error" in box:
+            raise RobotError(f"{what} failed: {_one_line(box['error'])}")
+        return box["value"]
+
+    def close(self) -> None:
+        """Stop any recording thread and drop the connection (the arm serves one client)."""
+        self._lead_stop.set()
+        thread = self._lead_thread
+        if thread is not None:
+            thread.join(timeout=2.0)
+        self._robot = _Closed()
+
+    # ------------------------------------------------------------------ Robot protocol
+    @property
+    def name(self) -> str:
+        """``"franka-fr3"`` or ``"franka-panda"``."""
+        return f"franka-{self.spec.name}"
+
+    @property
+    def cell(self) -> str:
+        """The cell identifier given at construction."""
+        return self._cell
+
+    @property
+    def joint_names(self) -> tuple[str, ...]:
+        """``fr3_joint1`` … ``fr3_joint7`` (or ``panda_…``)."""
+        return self.spec.joint_names
+
+    @property
+    def limits(self) -> JointLimits:
+        """The datasheet limits (position, velocity, acceleration, jerk); see franka_spec."""
+        return self.spec.limits()
+
+    @property
+    def control_rate(self) -> float:
+        """250 Hz: the reference and recording rate (the arm runs at 1 kHz)."""
+        return RECORD_RATE
+
+    @property
+    def home_pose(self) -> FloatArray:
+        """Franka's ready pose, shape (7,)."""
+        return np.array(HOME_POSE)
+
+    def read_state(self) -> JointState:
+        """The measured joints and the arm's clock."""
+        state = self._timed(lambda: self._robot.state, STATE_TIMEOUT * 5, "reading the state")
+        return JointState(
+            t=float(state.time.to_sec()), q=np.array(state.q, float), qd=np.array(state.dq, float)
+        )
+
+    def status(self) -> dict[str, Any]:
+        """What the arm reports: mode, current and last-motion errors, contacts (for the UI)."""
+        state = self._timed(lambda: self._robot.state, STATE_TIMEOUT * 5, "reading the state")
+        return {
+            "robot_mode": str(state.robot_mode.name),
+            "errors": _error_names(state.current_errors),
+            "last_motion_errors": _error_names(state.last_motion_errors),
+            "joint_contact": [bool(x) for x in np.asarray(state.joint_contact) > 0],
+            "joint_collision": [bool(x) for x in np.asarray(state.joint_collision) > 0],
+            "guiding": str(state.robot_mode.name) == "Guiding",
+        }
+
+    def recover(self) -> bool:
+        """franky's ``recover_from_errors``: True when the arm's errors were cleared."""
+        return bool(self._timed(self._robot.recover_from_errors, COMMAND_TIMEOUT, "error recovery"))
+
+    def reset(self, q: FloatArray | None = None) -> None:
+        """Move slowly (relative dynamics 0.1) to ``q`` (shape (7,)); home pose if ``None``.
+
+        Asks :attr:`confirm_motion` first when set. Raises :class:`RobotError` when the pose
+        is outside the limits, the operator declines, or the move fails or times out.
+        """
+        target = self.home_pose if q is None else np.asarray(q, float).reshape(-1)
+        lim = self.limits
+        if target.shape != (7,):
+            raise RobotError(f"a Franka pose has 7 joints, got {target.shape[0]}")
+        bad = np.flatnonzero((target < lim.lower) | (target > lim.upper))
+        if bad.size:
+            j = int(bad[0])
+            raise RobotError(
+                f"pose outside the range of {self.joint_names[j]}: {target[j]:.3f} rad not in "
+                f"[{lim.lower[j]:.3f}, {lim.upper[j]:.3f}]; nothing was moved"
+            )
+        with self._lock:
+            if self._mode != "idle":
+                raise RobotError(f"cannot move to a pose during {self._mode}")
+        current = self.read_state().q
+        distance = float(np.max(np.abs(target - current)))
+        if distance < 1e-4:
+            return
+        what = "home" if q is None else "the start pose"
+        if self.confirm_motion is not None and not self.confirm_motion(
+            f"move the arm slowly to {what} (largest joint move {distance:.2f} rad)"
+        ):
+            raise RobotError(f"the move to {what} was declined; nothing was moved")
+        # at 10 % dynamics the slowest joint covers about 0.2 rad/s: allow a generous margin
+        timeout = 10.0 + distance / 0.05
+        motion = self._franky.JointMotion(target, relative_dynamics_factor=RESET_DYNAMICS)
+        self._move_and_join(motion, timeout, f"the move to {what}")
+
+    def _move_and_join(self, motion: Any, timeout: float, what: str) -> None:
+        try:
+            self._robot.move(motion, asynchronous=True)
+            finished = self._robot.join_motion(timeout=timeout)
+        except self._franky.Exception as exc:
+            raise RobotError(f"{what} failed: {_one_line(exc)}; {_RECOVER}") from None
+        if not finished:
+            self._safe_stop()
+            raise RobotError(f"{what} did not finish within {timeout:.0f} s; the arm was stopped")
+
+    def _safe_stop(self) -> None:
+        """Stop whatever moves; swallow the preemption franky reports for it."""
+        try:
+            self._robot.stop()
+            self._robot.join_motion(timeout=2.0)
+        except self._franky.Exception:
+            pass
+
+    # ------------------------------------------------------------------ execution
+    def execute(
+        self,
+        reference: Trajectory,
+        *,
+        stop: threading.Event | None = None,
+        on_tick: TickCallback | None = None,
+    ) -> Trajectory:
+        """Stream ``reference`` at :meth:`speed_for` it, return the measured motion at 250 Hz.
+
+        Raises
+        ------
+        InvalidTrajectory
+            Not this arm's 7 joints.
+        RobotError
+            Busy, or the reference starts more than ``START_GAP`` from the measured joints.
+        MotionInterrupted
+            A reflex, the user stop or a lost connection during the motion; ``recording`` is
+            the measured motion up to it.
+        """
+        if reference.n_dims != 7:
+            raise InvalidTrajectory(
+                f"reference has {reference.n_dims} joints; a Franka arm has 7 "
+                f"({', '.join(self.joint_names)})"
+            )
+        speed = self.speed_for(reference)
+        start = self.read_state()
+        gap = float(np.max(np.abs(reference.y[0] - start.q)))
+        if gap > START_GAP:
+            raise RobotError(
+                f"the reference starts {gap:.4f} rad away from the arm's joints (allowed "
+                f"{START_GAP:g}); move to the DMP's start first (or roll the DMP out from the "
+                "current position); nothing was moved"
+            )
+        plan = StreamPlan(reference, speed, np.asarray(self.limits.acceleration), start.q)
+        with self._lock:
+            if self._mode != "idle":
+                raise RobotError(f"cannot execute during {self._mode}")
+            self._mode = "execute"
+        report = ExecutionReport(speed=speed)
+        recorder = StateRecorder()
+        try:
+            self._stream(plan, recorder, report, stop, on_tick)
+        finally:
+            with self._lock:
+                self._mode = "idle"
+        self._executed.add(_fingerprint(reference))
+        return self._finish_recording(plan, recorder, report)
+
+    def speed_for(self, reference: Trajectory) -> float:
+        """The speed factor :meth:`execute` uses for ``reference`` (``speed``, capped at
+        ``first_speed`` the first time)."""
+        if self.first_speed is None or _fingerprint(reference) in self._executed:
+            return self.speed
+        return min(self.speed, self.first_speed)
+
+    def _stream(
+        self,
+        plan: StreamPlan,
+        recorder: StateRecorder,
+        report: ExecutionReport,
+        stop: threading.Event | None,
+        on_tick: TickCallback | None,
+    ) -> None:
+        """Publish the plan's reference on the arm's clock until it has settled (or faults)."""
+        franky = self._franky
+        q0, _ = plan.reference_at(0.0)
+        stiffness = np.array(STIFFNESS)
+        damping = 2.0 * np.sqrt(stiffness * np.array(INERTIA))
+        motion = franky.JointImpedanceTrackingMotion(stiffness=stiffness, damping=damping)
+        motion.set_reference(franky.JointReference(q=q0, dq=np.zeros(7)))
+
+        def on_state(state: Any, *_: Any) -> None:
+            q, dq = np.array(state.q, float), np.array(state.dq, float)
+            t = float(state.time.to_sec())
+            recorder.add(t, q, dq)
+            if on_tick is not None:
+                on_tick(JointState(t, q, dq))
+
+        motion.register_callback(on_state)
+        try:
+            self._robot.move(motion, asynchronous=True)
+            t0 = recorder.wait_first(FIRST_STATE_TIMEOUT)
+        except (franky.Exception, RobotError) as exc:
+            self._safe_stop()
+            raise MotionInterrupted(
+                f"the motion could not start: {_one_line(exc)}; {_RECOVER}",
+                recording=None,
+                recoverable=True,
+            ) from None
+        self._t0 = t0
+        wall0 = time.monotonic()
+        updates = 0
+        while True:
+            t_arm, q_arm, _, wall_last = recorder.latest()
+            t = t_arm - t0
+            self._check_alive(recorder, plan, report, wall_last)
+            self._check_deviation(q_arm, plan, t, recorder, report)
+            if stop is not None and stop.is_set() and plan.stop_at is None:
+                plan.request_stop(t)
+                report.stopped = True
+            if plan.finished(t, SETTLE_TIME):
+                break
+            q_r, dq_r = plan.reference_at(t + 1.0 / ARM_RATE)
+            motion.set_reference(franky.JointReference(q=q_r, dq=dq_r))
+            updates += 1
+            time.sleep(0.0005)
+        self._safe_stop()
+        span = recorder.latest()[0] - t0
+        report.reference_rate_hz = updates / span if span > 0 else 0.0
+        wall = time.monotonic() - wall0
+        report.clock_ratio = span / wall if wall > 0 else 0.0
+
+    def _check_alive(
+        self, recorder: StateRecorder, plan: StreamPlan, report: ExecutionReport, wall_last: float
+    ) -> None:
+        """Raise :class:`MotionInterrupted` on a franky error or when the states stop coming."""
+        reason = None
+        try:
+            # raises the motion's error, if any (franky 2.0 returns True once the motion has
+            # ended, although its docstring says "still in motion": we only use the raise)
+            self._robot.poll_motion()
+            still_moving = bool(self._robot.is_in_control)
+        except self._franky.Exception as exc:
+            reason = f"the arm stopped the motion: {_one_line(exc)}"
+            still_moving = False
+        if reason is None and not still_moving:
+            reason = "the arm ended the motion by itself (user stop or safety)"
+        if reason is None and time.monotonic() - wall_last > STATE_TIMEOUT:
+            reason = f"the connection to the arm was lost (no state for {STATE_TIMEOUT:g} s)"
+        if reason is None:
+            return
+        self._safe_stop()
+        partial = self._finish_recording(plan, recorder, report)
+        report.notes.append(reason)
+        raise MotionInterrupted(
+            f"{reason}; the {partial.t[-1]:.2f} s measured so far were kept; {_RECOVER}",
+            recording=partial,
+            recoverable=True,
+        )
+
+    def _check_deviation(
+        self,
+        q: FloatArray,
+        plan: StreamPlan,
+        t: float,
+        recorder: StateRecorder,
+        report: ExecutionReport,
+    ) -> None:
+        """Stop and raise :class:`MotionInterrupted` when the arm is far from its reference."""
+        q_ref, _ = plan.reference_at(t)
+        deviation = np.abs(q - q_ref)
+        j = int(np.argmax(deviation))
+        if deviation[j] <= MAX_DEVIATION:
+            return
+        self._safe_stop()
+        partial = self._finish_recording(plan, recorder, report)
+        reason = (
+            f"joint {self.joint_names[j]} was {deviation[j]:.3f} rad from its reference "
+            f"(more than {MAX_DEVIATION:g} rad: blocked or not following)"
+        )
+        report.notes.append(reason)
+        raise MotionInterrupted(
+            f"the motion was stopped: {reason}; the {partial.t[-1]:.2f} s measured so far "
+            f"were kept; {_RECOVER}",
+            recording=partial,
+            recoverable=True,
+        )
+
+    def _finish_recording(
+        self, plan: StreamPlan, recorder: StateRecorder, report: ExecutionReport
+    ) -> Trajectory:
+        """The 250 Hz recording from the motion's first state; fills ``report``."""
+        t0 = self._t0
+        res = recorder.resampled(RECORD_RATE, t0)
+        if res is None:
+            raise MotionInterrupted("the arm sent no state; nothing was recorded", recording=None)
+        t_raw, q_raw = recorder.arrays()
+        t_rel = t_raw - t0
+        inside = t_rel <= plan.duration if plan.stop_at is None else t_rel <= plan.stop_at
+        if np.any(inside):
+            q_ref = np.asarray(plan.spline(np.clip(t_rel[inside], 0.0, plan.duration)))
+            report.max_tracking_error_rad = float(np.max(np.abs(q_raw[inside] - q_ref)))
+        report.duration_s = float(res.t[-1])
+        report.raw_samples = res.raw_samples
+        report.raw_max_gap_s = res.raw_max_gap_s
+        report.arm_rate_hz = res.raw_rate_hz
+        report.recorded_samples = int(res.t.size)
+        self.last_execution = report
+        return Trajectory(res.t, res.q, self.joint_names, "evaluation")
+
+    # ------------------------------------------------------------------ lead-through
+    def start_lead_through(self) -> None:
+        """Guiding mode (all directions and the elbow free) and recording of the measured joints.
+
+        On the arm the operator must hold the enabling device and press the guide buttons at
+        the flange; the arm is then gravity compensated and follows the hand.
+        """
+        with self._lock:
+            if self._mode != "idle":
+                raise RobotError(f"cannot start lead-through during {self._mode}")
+            if self.configure_guiding:
+                self._timed(
+                    lambda: self._robot.set_guiding_mode([True] * 6, True),
+                    COMMAND_TIMEOUT,
+                    "switching to guiding mode",
+                )
+            recorder = StateRecorder()
+            first = self.read_state()
+            recorder.add(first.t, first.q, first.qd)
+            self._lead_recorder = recorder
+            self._lead_t0 = first.t
+            self._lead_error = None
+            self._lead_stop.clear()
+            self._mode = "lead"
+            self._lead_thread = threading.Thread(
+                target=self._lead_loop, args=(recorder,), name="franka-lead-through", daemon=True
+            )
+            self._lead_thread.start()
+
+    def _lead_loop(self, recorder: StateRecorder) -> None:
+        """Poll the measured state (libfranka blocks until the next 1 kHz packet)."""
+        while not self._lead_stop.is_set():
+            try:
+                state = self._robot.state
+            except self._franky.Exception as exc:
+                self._lead_error = f"the connection to the arm was lost: {_one_line(exc)}"
+                return
+            recorder.add(
+                float(state.time.to_sec()), np.array(state.q, float), np.array(state.dq, float)
+            )
+            time.sleep(0.0005)
+
+    def recording_sample(self) -> int:
+        """The 250 Hz sample index of the newest measured state (``-1`` when not recording)."""
+        with self._lock:
+            recorder = self._lead_recorder
+            if self._mode != "lead" or recorder is None:
+                return -1
+            return recorder.index_at(self._lead_t0, RECORD_RATE)
+
+    def recording(self) -> Trajectory | None:
+        """The lead-through recording so far at 250 Hz (``None`` when not recording)."""
+        with self._lock:
+            recorder = self._lead_recorder if self._mode == "lead" else None
+        if recorder is None:
+            return None
+        res = recorder.resampled(RECORD_RATE, self._lead_t0)
+        if res is None:
+            return None
+        return Trajectory(res.t, res.q, self.joint_names, "demonstration")
+
+    def stop_lead_through(self) -> Trajectory:
+        """Stop recording and return it (kind ``"demonstration"``, 250 Hz).
+
+        Raises :class:`MotionInterrupted` (with the recording) when the connection was lost.
+        """
+        with self._lock:
+            if self._mode != "lead":
+                raise RobotError("lead-through is not on")
+        self._lead_stop.set()
+        thread = self._lead_thread
+        if thread is not None:
+            thread.join(timeout=2.0)
+        with self._lock:
+            recorder = self._lead_recorder
+            self._mode = "idle"
+            self._lead_recorder = None
+            self._lead_thread = None
+        assert recorder is not None
+        res = recorder.resampled(RECORD_RATE, self._lead_t0)
+        assert res is not None  # the first state was added at the start
+        rec = Trajectory(res.t, res.q, self.joint_names, "demonstration")
+        if self._lead_error is not None:
+            raise MotionInterrupted(
+                f"{self._lead_error}; the {rec.t[-1]:.2f} s recorded were kept",
+                recording=rec,
+                recoverable=False,
+            )
+        return rec
+
+    @property
+    def in_lead_through(self) -> bool:
+        """Recording a lead-through now."""
+        return self._mode == "lead"
+
+
+_RECOVER = "clear the arm's error with error recovery before the next motion"
+
+
+class _Closed:
+    """Stands in for the franky connection after :meth:`FrankaRobot.close`."""
+
+    def __getattr__(self, name: str) -> Any:
+        raise RobotError("the connection to the Franka was closed; open the robot again")
+
+
+def _one_line(exc: BaseException) -> str:
+    text = " ".join(str(exc).split()) or type(exc).__name__
+    return text.removeprefix("libfranka: ")
+
+
+def _error_names(errors: Any) -> list[str]:
+    """The set flags of a franky ``Errors`` (its ``str`` is a list like ``[joint_reflex]``)."""
+    text = str(errors).strip().strip("[]")
+    return [part.strip() for part in text.split(",") if part.strip()]
+
+
+def _fingerprint(reference: Trajectory) -> bytes:
+    """Identity of a reference for the first-execution rule (times and positions, rounded)."""
+    data = np.round(np.column_stack([reference.t - reference.t[0], reference.y]), 6)
+    return hashlib.sha256(np.ascontiguousarray(data).tobytes()).digest()
+
+
+def open_franka(
+    *,
+    host: str | None = None,
+    model: str = "fr3",
+    speed: float | None = None,
+    realtime: str | None = None,
+) -> FrankaRobot:
+    """The robot factory's opener (``--robot franka --host HOST``).
+
+    ``realtime``: ``"auto"`` (default: required unless the host is a loopback address),
+    ``"enforce"`` or ``"ignore"``.
+    """
+    if not host:
+        raise RobotError("the franka robot needs the arm's address", param="host")
+    choice = {None: None, "auto": None, "enforce": True, "ignore": False}
+    if realtime not in choice:
+        raise RobotError(
+            f"realtime must be auto, enforce or ignore, got {realtime!r}", param="realtime"
+        )
+    return FrankaRobot(host, model=model, speed=speed, realtime=choice[realtime])

@@ -1,0 +1,204 @@
+"""The pieces of streaming a joint reference to a 1 kHz arm and recording it at 250 Hz.
+
+* :class:`StreamPlan` — the reference (any sample times, usually the 250 Hz DMP rollout) played
+  at a speed factor ``speed`` (reference time ``t / speed``), as a C² cubic spline with the
+  reference's own end velocities: positions and velocities can be evaluated at any robot time
+  (the arm's 1 kHz cycle). A smooth stop is a *time warp*: from the moment ``t_s`` the stop is
+  asked for, the path parameter advances at a rate falling linearly from 1 to 0 over
+  ``T_stop`` (``tau(t) = tau_s + u - u² / (2 T_stop)``, ``u = t - t_s``), so the arm decelerates
+  along its path and halts where ``tau`` ends; the velocity reference is ``y'(tau) dtau/dt``.
+* :class:`StateRecorder` — the measured states as they arrive (1 kHz from the motion callback,
+  or a polling thread), thread safe, with the robot's clock; :meth:`StateRecorder.resampled`
+  gives the recording on a uniform 250 Hz grid (linear interpolation of the measured joints)
+  and reports the largest gap between raw samples.
+"""
+
+from __future__ import annotations
+
+import threading
+import time
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+from scipy.interpolate import CubicSpline
+
+from dmp_teach.dmp.trajectory import Trajectory
+from dmp_teach.errors import RobotError
+
+FloatArray = NDArray[np.float64]
+
+
+class StreamPlan:
+    """A reference played at ``speed`` with an optional smooth stop.
+
+    Parameters
+    ----------
+    reference : Trajectory
+        ``t`` shape ``(N,)`` (N >= 2), ``y`` shape ``(N, n)``, optional ``yd``.
+    speed : float
+        In ``(0, 1]``: the reference's duration is divided by it.
+    acceleration : array, shape (n,)
+        The deceleration budget of a smooth stop (half of it is used).
+    start_q : array, shape (n,), optional
+        The measured joints: the (small) difference ``start_q - y[0]`` is added to the
+        reference with a minimum-jerk weight falling from 1 to 0 over :attr:`BLEND` s, so the
+        first command is exactly where the arm is.
+    """
+
+    #: Duration (s) of the blend of the start offset.
+    BLEND = 0.2
+
+    def __init__(
+        self,
+        reference: Trajectory,
+        speed: float,
+        acceleration: FloatArray,
+        start_q: FloatArray | None = None,
+    ) -> None:
+        if not 0.0 < speed <= 1.0:
+            raise RobotError(f"speed must be in (0, 1], got {speed}", param="speed")
+        if reference.n_samples < 2:
+            raise RobotError("the reference needs at least two samples")
+        t = (reference.t - reference.t[0]) / speed
+        ends: tuple[tuple[int, FloatArray], tuple[int, FloatArray]] | str = "not-a-knot"
+        if reference.yd is not None:
+            yd = np.asarray(reference.yd, float) * speed
+            ends = ((1, yd[0]), (1, yd[-1]))
+        self.speed = float(speed)
+        self.duration = float(t[-1])
+        self.spline = CubicSpline(t, reference.y, axis=0, bc_type=ends)
+        self.velocity = self.spline.derivative()
+        self.acceleration = np.asarray(acceleration, float)
+        y0 = np.asarray(reference.y[0], float)
+        self.offset = np.zeros_like(y0) if start_q is None else np.asarray(start_q, float) - y0
+        self.stop_at: float | None = None
+        self.stop_tau = 0.0
+        self.stop_time = 0.0
+
+    def request_stop(self, t: float) -> None:
+        """Begin the smooth stop at plan time ``t`` (no-op when already stopping)."""
+        if self.stop_at is not None:
+            return
+        tau = min(max(t, 0.0), self.duration)
+        v = np.abs(self.velocity(tau))
+        self.stop_at, self.stop_tau = t, tau
+        self.stop_time = max(0.1, float(np.max(v / (0.5 * self.acceleration))))
+
+    def tau(self, t: float) -> tuple[float, float]:
+        """Path time and its rate ``dtau/dt`` at plan time ``t`` (clipped to the reference)."""
+        if self.stop_at is None:
+            tau, rate = t, 1.0
+        else:
+            u = min(max(t - self.stop_at, 0.0), self.stop_time)
+            tau = self.stop_tau + u - u * u / (2.0 * self.stop_time)
+            rate = 1.0 - u / self.stop_time
+        if tau <= 0.0:
+            return 0.0, rate
+        if tau >= self.duration:
+            return self.duration, 0.0
+        return tau, rate
+
+    def reference_at(self, t: float) -> tuple[FloatArray, FloatArray]:
+        """Joint positions and velocities, shape ``(n,)`` each, to command at plan time ``t``."""
+        tau, rate = self.tau(t)
+        q = np.asarray(self.spline(tau), float)
+        dq = np.asarray(self.velocity(tau) * rate, float)
+        if 0.0 <= t < self.BLEND:
+            s = t / self.BLEND
+            weight = 1.0 - (10 * s**3 - 15 * s**4 + 6 * s**5)
+            dweight = -(30 * s**2 - 60 * s**3 + 30 * s**4) / self.BLEND
+            q = q + weight * self.offset
+            dq = dq + dweight * self.offset
+        elif t < 0.0:
+            q = q + self.offset
+        return q, dq
+
+    def finished(self, t: float, settle: float) -> bool:
+        """The path has ended (or the stop has come to rest) and ``settle`` s have passed."""
+        if self.stop_at is not None:
+            return t >= self.stop_at + self.stop_time + settle
+        return t >= self.duration + settle
+
+
+@dataclass(frozen=True)
+class Resampled:
+    """A recording on a uniform grid: ``t`` (K,) from 0, ``q`` (K, n), and the raw statistics."""
+
+    t: FloatArray
+    q: FloatArray
+    raw_samples: int
+    raw_max_gap_s: float
+    raw_rate_hz: float
+
+
+class StateRecorder:
+    """Thread-safe store of measured ``(t_robot, q, dq)`` samples, in arrival order."""
+
+    def __init__(self) -> None:
+        self._lock = threading.Condition()
+        self._t: list[float] = []
+        self._q: list[FloatArray] = []
+        self._dq: list[FloatArray] = []
+        self._wall_last = 0.0
+
+    def add(self, t: float, q: FloatArray, dq: FloatArray) -> None:
+        """Append one sample (ignored when its robot time is not newer than the last)."""
+        with self._lock:
+            if self._t and t <= self._t[-1]:
+                return
+            self._t.append(float(t))
+            self._q.append(np.array(q, dtype=float))
+            self._dq.append(np.array(dq, dtype=float))
+            self._wall_last = time.monotonic()
+            self._lock.notify_all()
+
+    def wait_first(self, timeout: float) -> float:
+        """Robot time of the first sample; :class:`RobotError` when none comes in ``timeout``."""
+        with self._lock:
+            if not self._lock.wait_for(lambda: bool(self._t), timeout):
+                raise RobotError(
+                    f"the arm sent no state within {timeout:g} s of starting the motion; "
+                    "nothing was recorded (check the connection)"
+                )
+            return self._t[0]
+
+    def latest(self) -> tuple[float, FloatArray, FloatArray, float]:
+        """Newest robot time, q, dq, and the wall-clock (monotonic) time it arrived."""
+        with self._lock:
+            return self._t[-1], self._q[-1], self._dq[-1], self._wall_last
+
+    def __len__(self) -> int:
+        with self._lock:
+            return len(self._t)
+
+    def index_at(self, t0: float, rate: float) -> int:
+        """Index in the ``rate`` Hz grid from ``t0`` of the newest sample (``-1`` if none)."""
+        with self._lock:
+            if not self._t:
+                return -1
+            return int(np.floor((self._t[-1] - t0) * rate + 1e-9))
+
+    def arrays(self) -> tuple[FloatArray, FloatArray]:
+        """Copies of the raw times (M,) and joint positions (M, n)."""
+        with self._lock:
+            return np.array(self._t), np.array(self._q)
+
+    def resampled(self, rate: float, t0: float | None = None) -> Resampled | None:
+        """The recording on ``t0 + k / rate`` (``t0``: first sample), or ``None`` if empty."""
+        t_raw, q_raw = self.arrays()
+        if t_raw.size == 0:
+            return None
+        start = float(t_raw[0]) if t0 is None else float(t0)
+        span = float(t_raw[-1]) - start
+        k = int(np.floor(span * rate + 1e-9)) + 1 if span >= 0 else 1
+        grid = start + np.arange(k) / rate
+        q = np.column_stack([np.interp(grid, t_raw, q_raw[:, j]) for j in range(q_raw.shape[1])])
+        gaps = np.diff(t_raw)
+        return Resampled(
+            t=grid - start,
+            q=q,
+            raw_samples=int(t_raw.size),
+            raw_max_gap_s=float(gaps.max()) if gaps.size else 0.0,
+            raw_rate_hz=float((t_raw.size - 1) / span) if span > 0 else 0.0,
+        )

@@ -1,0 +1,229 @@
+"""A stand-in for the parts of the ``franky`` module the Franka driver uses (tests only).
+
+The fake arm runs its "1 kHz" cycle in a thread as fast as it can (``tick_s`` wall seconds per
+1 ms arm cycle) and tracks the impedance motion's reference perfectly, calling the motion's
+callbacks with each state. Faults are scripted: ``reflex_at`` (arm seconds into a motion: the
+motion ends with a ``ControlException``, like a collision reflex), ``user_stop_at`` (the motion
+ends without an error, like the user stop), ``hang_commands`` (commands never answer),
+``refuse`` (connecting is refused). Calls to ``set_guiding_mode`` are recorded.
+"""
+
+from __future__ import annotations
+
+import threading
+import time
+from types import SimpleNamespace
+from typing import Any
+
+import numpy as np
+
+
+class FrankyException(Exception):
+    """franky's base exception (``franky.Exception``)."""
+
+
+class NetworkException(FrankyException):
+    pass
+
+
+class ControlException(FrankyException):
+    pass
+
+
+class CommandException(FrankyException):
+    pass
+
+
+class RealtimeConfig:
+    Enforce = "enforce"
+    Ignore = "ignore"
+
+
+class Duration:
+    def __init__(self, ms: int) -> None:
+        self.ms = ms
+
+    def to_sec(self) -> float:
+        return self.ms / 1000.0
+
+
+class JointReference:
+    def __init__(self, q: Any = None, dq: Any = None) -> None:
+        self.q = np.zeros(7) if q is None else np.array(q, float)
+        self.dq = np.zeros(7) if dq is None else np.array(dq, float)
+
+
+class JointImpedanceTrackingMotion:
+    def __init__(self, stiffness: Any = None, **_: Any) -> None:
+        self.stiffness = stiffness
+        self._ref: JointReference | None = None
+        self.callbacks: list[Any] = []
+
+    def set_reference(self, reference: JointReference) -> None:
+        self._ref = reference
+
+    def get_reference(self) -> JointReference | None:
+        return self._ref
+
+    def register_callback(self, callback: Any) -> None:
+        self.callbacks.append(callback)
+
+
+class JointMotion:
+    def __init__(self, target: Any, relative_dynamics_factor: float = 1.0) -> None:
+        self.target = np.array(target, float)
+        self.relative_dynamics_factor = relative_dynamics_factor
+
+
+class FakeArm:
+    """The fake ``franky.Robot``."""
+
+    def __init__(self, host: str, config: FakeConfig) -> None:
+        self.host = host
+        self.cfg = config
+        self.q = np.array(config.q0, float)
+        self.dq = np.zeros(7)
+        self.ms = 0
+        self.mode = "Idle"
+        self.guiding_calls: list[tuple[list[bool], bool]] = []
+        self._motion: Any = None
+        self._thread: threading.Thread | None = None
+        self._error: BaseException | None = None
+        self._stop = threading.Event()
+        self._lock = threading.Lock()
+
+    # state
+    @property
+    def state(self) -> SimpleNamespace:
+        with self._lock:
+            if self._thread is None:  # idle: the arm's clock still runs
+                self.ms += 1
+            return self._state()
+
+    def _state(self) -> SimpleNamespace:
+        return SimpleNamespace(
+            time=Duration(self.ms),
+            q=self.q.copy(),
+            dq=self.dq.copy(),
+            robot_mode=SimpleNamespace(name=self.mode),
+            current_errors="[]",
+            last_motion_errors="[joint_reflex]" if self._error else "[]",
+            joint_contact=np.zeros(7),
+            joint_collision=np.zeros(7),
+        )
+
+    # commands
+    def _command(self) -> None:
+        if self.cfg.hang_commands:
+            time.sleep(3600)
+
+    def set_guiding_mode(self, axes: list[bool], elbow: bool) -> None:
+        self._command()
+        self.guiding_calls.append((list(axes), bool(elbow)))
+
+    def recover_from_errors(self) -> bool:
+        self._command()
+        self._error = None
+        return True
+
+    def move(self, motion: Any, asynchronous: bool = False) -> None:
+        self._motion = motion
+        self._error = None
+        self._stop.clear()
+        self.mode = "Move"
+        self._thread = threading.Thread(target=self._run, daemon=True)
+        self._thread.start()
+        if not asynchronous:
+            self.join_motion()
+
+    def _run(self) -> None:
+        motion = self._motion
+        start = self.ms
+        while not self._stop.is_set():
+            with self._lock:
+                self.ms += 1
+                t = (self.ms - start) / 1000.0
+                if self.cfg.reflex_at is not None and t >= self.cfg.reflex_at:
+                    self._error = ControlException("libfranka: Move command aborted: joint_reflex")
+                    break
+                if self.cfg.user_stop_at is not None and t >= self.cfg.user_stop_at:
+                    break
+                if isinstance(motion, JointMotion):
+                    self.q = motion.target.copy()
+                    self.dq = np.zeros(7)
+                    if t > 0.01:
+                        break
+                else:
+                    ref = motion.get_reference()
+                    if ref is not None:
+                        self.q, self.dq = ref.q.copy(), ref.dq.copy()
+                state = self._state()
+            for cb in getattr(motion, "callbacks", []):
+                cb(state, None, None, None, None)
+            time.sleep(self.cfg.tick_s)
+        self.mode = "Reflex" if self._error else "Idle"
+        self.dq = np.zeros(7)
+
+    @property
+    def is_in_control(self) -> bool:
+        return self._thread is not None and self._thread.is_alive()
+
+    def poll_motion(self) -> bool:
+        if self._error is not None:
+            error, self._error = self._error, None
+            raise error
+        return not self.is_in_control
+
+    def join_motion(self, timeout: float | None = None) -> bool:
+        thread = self._thread
+        if thread is not None:
+            thread.join(timeout)
+            if thread.is_alive():
+                return False
+            self._thread = None
+        if self._error is not None:
+            error, self._error = self._error, None
+            raise error
+        return True
+
+    def stop(self) -> None:
+        self._stop.set()
+
+
+class FakeConfig:
+    def __init__(self, **kw: Any) -> None:
+        self.q0 = kw.get("q0", (0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785))
+        self.tick_s = kw.get("tick_s", 0.0002)
+        self.reflex_at: float | None = kw.get("reflex_at")
+        self.user_stop_at: float | None = kw.get("user_stop_at")
+        self.hang_commands = kw.get("hang_commands", False)
+        self.refuse = kw.get("refuse", False)
+
+
+class FakeFranky:
+    """The module object: ``FakeFranky(...).Robot(host, realtime_config=...)`` makes the arm."""
+
+    Exception = FrankyException
+    NetworkException = NetworkException
+    ControlException = ControlException
+    CommandException = CommandException
+    RealtimeConfig = RealtimeConfig
+    JointReference = JointReference
+    JointImpedanceTrackingMotion = JointImpedanceTrackingMotion
+    JointMotion = JointMotion
+
+    def __init__(self, **kw: Any) -> None:
+        self.config = FakeConfig(**kw)
+        self.arms: list[FakeArm] = []
+        self.realtime_configs: list[str] = []
+
+    def Robot(self, host: str, realtime_config: str = RealtimeConfig.Enforce) -> FakeArm:
+        self.realtime_configs.append(realtime_config)
+        if self.config.refuse:
+            raise NetworkException(
+                "libfranka: Connection to FCI refused. Please install FCI feature or enable "
+                "FCI mode in Desk."
+            )
+        arm = FakeArm(host, self.config)
+        self.arms.append(arm)
+        return arm

@@ -1,0 +1,198 @@
+"""The Franka driver against a stand-in franky (fast, no server): what franky-sim cannot do.
+
+franky-sim has no reflexes, no user stop and no guiding mode (its server drops the connection
+on the guiding command), so these paths are tested here through the driver with
+:mod:`tests.robots.fake_franky`; everything franky-sim can do is tested against it in
+``test_franka_sim.py``.
+"""
+
+from __future__ import annotations
+
+import threading
+import time
+
+import numpy as np
+import pytest
+
+from dmp_teach.dmp.trajectory import Trajectory
+from dmp_teach.errors import MotionInterrupted, RobotError
+from dmp_teach.robots import franka as franka_module
+from dmp_teach.robots.franka import FrankaRobot
+from dmp_teach.robots.franka_spec import HOME_POSE, MODELS
+from dmp_teach.robots.franka_stream import StateRecorder, StreamPlan
+from tests.robots.fake_franky import FakeFranky
+
+
+def _robot(host: str = "127.0.0.1", **kw: object) -> tuple[FrankaRobot, FakeFranky]:
+    fake = FakeFranky(**{k: v for k, v in kw.items() if k in _FAKE_KEYS})
+    robot_kw = {k: v for k, v in kw.items() if k not in _FAKE_KEYS}
+    return FrankaRobot(host, franky_module=fake, **robot_kw), fake  # type: ignore[arg-type]
+
+
+_FAKE_KEYS = {"reflex_at", "user_stop_at", "hang_commands", "refuse", "tick_s", "q0"}
+
+
+def _bump(q0: np.ndarray, duration: float = 1.0, amp: float = 0.2) -> Trajectory:
+    """A 250 Hz there-and-back bump on every joint from ``q0`` (rest at both ends)."""
+    t = np.arange(0.0, duration + 1e-9, 0.004)
+    s = t / duration
+    shape = np.sin(np.pi * (10 * s**3 - 15 * s**4 + 6 * s**5)) ** 2
+    y = q0[None, :] + amp * shape[:, None] * np.linspace(1.0, 0.4, 7)[None, :]
+    return Trajectory(t, y, MODELS["fr3"].joint_names, "rollout", np.gradient(y, t, axis=0))
+
+
+def test_spec_limits_and_home_pose() -> None:
+    fr3 = MODELS["fr3"].limits()
+    assert MODELS["fr3"].joint_names == tuple(f"fr3_joint{i}" for i in range(1, 8))
+    assert np.allclose(fr3.velocity, [2.62, 2.62, 2.62, 2.62, 5.26, 4.18, 5.26])
+    assert np.allclose(fr3.acceleration, 10.0) and np.allclose(fr3.jerk, 5000.0)
+    panda = MODELS["panda"].limits()
+    assert np.allclose(panda.acceleration, [15, 7.5, 10, 12.5, 15, 20, 20])
+    assert np.allclose(panda.jerk, [7500, 3750, 5000, 6250, 7500, 10000, 10000])
+    home = np.array(HOME_POSE)
+    for lim in (fr3, panda):
+        assert np.all(lim.lower < home) and np.all(home < lim.upper)
+
+
+def test_loopback_means_simulator_no_realtime_no_guiding_command() -> None:
+    robot, fake = _robot("127.0.0.1")
+    assert fake.realtime_configs == ["ignore"] and not robot.configure_guiding
+    robot.start_lead_through()
+    robot.stop_lead_through()
+    assert fake.arms[0].guiding_calls == []
+    real, fake_real = _robot("10.0.0.2")
+    assert fake_real.realtime_configs == ["enforce"] and real.configure_guiding
+
+
+def test_lead_through_switches_guiding_mode_and_stamps_marks_at_250_hz() -> None:
+    robot, fake = _robot("10.0.0.2")
+    robot.start_lead_through()
+    assert fake.arms[0].guiding_calls == [([True] * 6, True)]
+    assert robot.in_lead_through
+    deadline = time.monotonic() + 10.0
+    while robot.recording_sample() < 50 and time.monotonic() < deadline:
+        time.sleep(0.01)
+    mark = robot.recording_sample()
+    partial = robot.recording()
+    assert partial is not None and mark >= 50
+    # the mark is the newest 250 Hz sample: the recording so far ends at it (or one later)
+    assert mark <= partial.n_samples - 1 <= mark + 1
+    rec = robot.stop_lead_through()
+    assert rec.kind == "demonstration" and rec.n_samples > mark
+    assert np.allclose(np.diff(rec.t), 0.004)
+    assert robot.recording_sample() == -1 and robot.recording() is None
+
+
+def test_connection_refused_is_one_line() -> None:
+    with pytest.raises(RobotError, match="connection refused") as e:
+        _robot("127.0.0.1", refuse=True)
+    assert "\n" not in str(e.value) and e.value.param == "host"
+
+
+def test_every_command_wait_has_a_timeout(monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.setattr(franka_module, "COMMAND_TIMEOUT", 0.3)
+    robot, _ = _robot("10.0.0.2", hang_commands=True)
+    t0 = time.monotonic()
+    with pytest.raises(RobotError, match=r"no answer within 0\.3 s"):
+        robot.start_lead_through()
+    with pytest.raises(RobotError, match=r"no answer within 0\.3 s"):
+        robot.recover()
+    assert time.monotonic() - t0 < 3.0
+    assert not robot.in_lead_through
+
+
+def test_execute_tracks_and_records_at_250_hz_first_run_slow() -> None:
+    robot, _ = _robot(tick_s=0.001)  # about the real arm's clock
+    ref = _bump(robot.read_state().q)
+    assert robot.speed_for(ref) == 0.25  # first execution of this reference: slow
+    out = robot.execute(ref)
+    report = robot.last_execution
+    assert report is not None and report.speed == 0.25 and not report.stopped
+    # 1 s at 0.25 -> 4 s, plus the 0.4 s hold
+    assert out.t[-1] == pytest.approx(4.0 + franka_module.SETTLE_TIME, abs=0.02)
+    assert np.allclose(np.diff(out.t), 0.004)
+    # the fake holds each published reference (Python timing on a loaded machine): it follows
+    # the 0.2 rad motion within 10 %; the real tracking figure is measured against franky-sim
+    assert report.max_tracking_error_rad < 0.02
+    assert robot.speed_for(ref) == 1.0  # executed once: full speed from now on
+
+
+def test_reflex_mid_motion_keeps_the_partial_recording() -> None:
+    robot, _ = _robot(reflex_at=0.5, speed=1.0)
+    ref = _bump(robot.read_state().q, duration=2.0)
+    with pytest.raises(MotionInterrupted, match="joint_reflex") as e:
+        robot.execute(ref)
+    rec = e.value.recording
+    assert isinstance(rec, Trajectory) and 0.4 < rec.t[-1] < 0.7
+    assert e.value.recoverable and "error recovery" in str(e.value)
+    assert robot.recover() is True
+
+
+def test_user_stop_ends_the_motion_with_a_message() -> None:
+    robot, _ = _robot(user_stop_at=0.3, speed=1.0)
+    ref = _bump(robot.read_state().q, duration=2.0)
+    with pytest.raises(MotionInterrupted, match="user stop or safety") as e:
+        robot.execute(ref)
+    assert isinstance(e.value.recording, Trajectory)
+
+
+def test_stop_event_stops_smoothly_along_the_path() -> None:
+    robot, _ = _robot(speed=1.0, tick_s=0.001)
+    ref = _bump(robot.read_state().q, duration=2.0, amp=0.4)
+    stop = threading.Event()
+    states: list[float] = []
+
+    def on_tick(state: object) -> None:
+        states.append(state.t)  # type: ignore[attr-defined]
+        if len(states) == 700:  # 0.7 s into the motion, near the peak speed
+            stop.set()
+
+    out = robot.execute(ref, stop=stop, on_tick=on_tick)
+    report = robot.last_execution
+    assert report is not None and report.stopped
+    assert out.t[-1] < 2.0  # ended before the path's end
+    # joint speeds over 20 ms windows (the fake holds each published reference: steps)
+    speed = np.abs(np.diff(out.y[::5], axis=0)) / np.diff(out.t[::5])[:, None]
+    t_mid = out.t[::5][:-1]
+    assert np.max(speed[-10:]) < 1e-3  # at rest at the end
+    v_stop = float(np.max(speed[np.searchsorted(t_mid, 0.7)]))
+    assert v_stop > 0.3  # it was moving fast when stopped
+    t_rest = float(t_mid[np.flatnonzero(np.max(speed, axis=1) > 1e-3)[-1]])
+    # decelerated within half the FR3's 10 rad/s² (the stop's budget), not in one jump
+    assert t_rest - 0.7 >= 0.9 * v_stop / (0.5 * 10.0)
+
+
+def test_reference_far_from_the_arm_is_refused_before_moving() -> None:
+    robot, fake = _robot(speed=1.0)
+    ref = _bump(robot.read_state().q + 0.05)
+    with pytest.raises(RobotError, match=r"starts 0\.0500 rad away"):
+        robot.execute(ref)
+    assert fake.arms[0]._thread is None  # no motion was started
+
+
+def test_stream_plan_blends_the_start_and_stops_within_the_budget() -> None:
+    ref = _bump(np.zeros(7), duration=1.0)
+    start = np.full(7, 0.003)
+    plan = StreamPlan(ref, 0.5, np.full(7, 10.0), start)
+    assert plan.duration == pytest.approx(2.0)
+    q, _ = plan.reference_at(0.0)
+    assert np.allclose(q, start)  # the first command is where the arm is
+    q, _ = plan.reference_at(plan.BLEND)
+    assert np.allclose(q, plan.spline(plan.BLEND))
+    plan.request_stop(1.0)
+    taus = [plan.tau(1.0 + u)[0] for u in np.linspace(0, plan.stop_time + 0.5, 200)]
+    assert np.all(np.diff(taus) >= -1e-12)
+    assert taus[-1] == pytest.approx(1.0 + plan.stop_time / 2)
+    assert plan.tau(5.0)[1] == 0.0 and plan.finished(1.0 + plan.stop_time + 0.4, 0.4)
+
+
+def test_recorder_resamples_and_reports_gaps() -> None:
+    rec = StateRecorder()
+    for ms in [*range(0, 100), *range(120, 200)]:  # a 20 ms hole
+        rec.add(ms / 1000.0, np.full(7, ms / 1000.0), np.zeros(7))
+    rec.add(0.05, np.zeros(7), np.zeros(7))  # out of order: ignored
+    res = rec.resampled(250.0)
+    assert res is not None
+    assert np.allclose(np.diff(res.t), 0.004) and res.t[-1] == pytest.approx(0.196)
+    assert np.allclose(res.q[:, 0], res.t)  # linear in time: interpolation is exact
+    assert res.raw_max_gap_s == pytest.approx(0.021) and res.raw_samples == 180

@@ -1,0 +1,208 @@
+"""The Franka driver and its commands against franky-sim (the real libfranka protocol, loopback).
+
+All tests of this module share one franky-sim (module fixture) and so run one after another
+(``--dist loadfile``); the lost-connection test starts its own server and kills it. franky-sim
+runs its 1 kHz loop in Python: on a loaded machine its clock runs slower than the wall clock
+(the driver follows the arm's clock, so the motion is the same, only slower to watch).
+"""
+
+from __future__ import annotations
+
+import json
+import threading
+import time
+from collections.abc import Iterator
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from dmp_teach.cli import main
+from dmp_teach.cli.robot import tracking_error
+from dmp_teach.dmp import DMP
+from dmp_teach.dmp.trajectory import Trajectory
+from dmp_teach.robots import open_robot
+from dmp_teach.robots.franka import SETTLE_TIME, FrankaRobot
+from dmp_teach.storage import Library
+from dmp_teach.workflow import check_limits
+from tests.robots.conftest import SimServer, franky_sim_server
+
+#: the joint displacements of the test motion (rad): every joint moves, none near its limits
+MOVE = np.array([0.5, -0.4, 0.4, -0.5, 0.6, 0.4, 0.6])
+
+
+def _min_jerk(
+    q0: np.ndarray, q1: np.ndarray, duration: float, names: tuple[str, ...]
+) -> Trajectory:
+    t = np.arange(0.0, duration + 1e-9, 0.004)
+    s = (t / duration)[:, None]
+    blend = 10 * s**3 - 15 * s**4 + 6 * s**5
+    dblend = (30 * s**2 - 60 * s**3 + 30 * s**4) / duration
+    y = q0[None, :] + (q1 - q0)[None, :] * blend
+    return Trajectory(t, y, names, "rollout", (q1 - q0)[None, :] * dblend)
+
+
+@pytest.fixture
+def arm(franky_sim: SimServer) -> Iterator[FrankaRobot]:
+    """A connection for one test (franky-sim serves one client: the CLI's needs it closed)."""
+    robot = open_robot("franka", host=franky_sim.host, speed=1.0)
+    assert isinstance(robot, FrankaRobot)
+    robot.first_speed = None  # the first-execution rule is tested with the stand-in
+    yield robot
+    robot.close()
+
+
+def test_robot_check_json(franky_sim: SimServer, capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(["robot", "check", "--robot", "franka", "--host", franky_sim.host, "--json"]) == 0
+    info = json.loads(capsys.readouterr().out)
+    assert info["connected"] is True and info["robot"] == "franka-fr3"
+    assert info["joints"] == [f"fr3_joint{i}" for i in range(1, 8)]
+    assert len(info["q"]) == 7 and info["q"][3] == pytest.approx(-1.57, abs=0.05)  # sim's pose
+    assert info["limits"]["acceleration"] == [10.0] * 7 and info["limits"]["jerk"] == [5000.0] * 7
+    assert info["control_rate_hz"] == 1000.0 and info["recording_rate_hz"] == 250.0
+    assert info["guiding"] is False and info["robot_mode"] == "Idle" and info["errors"] == []
+
+
+def test_connection_refused_is_one_line(capsys: pytest.CaptureFixture[str]) -> None:
+    t0 = time.monotonic()
+    code = main(["robot", "check", "--robot", "franka", "--host", "127.0.0.1", "--json"])
+    out, err = capsys.readouterr()
+    if code == 0:  # someone runs a franky-sim on 127.0.0.1 by hand: nothing to refuse there
+        pytest.skip("a franky-sim listens on 127.0.0.1")
+    assert code == 2 and time.monotonic() - t0 < 15
+    assert json.loads(out)["connected"] is False
+    (line,) = err.strip().splitlines()
+    assert "connection refused" in line and "(option --host)" in line
+
+
+def test_commanded_motion_recorded_at_250_hz_without_gaps(arm: FrankaRobot) -> None:
+    q0 = arm.read_state().q
+    reference = _min_jerk(q0, q0 + MOVE, 3.5, arm.joint_names)
+    check_limits(reference, arm.limits, start=arm.read_state())
+    recorded = arm.execute(reference)
+    report = arm.last_execution
+    assert report is not None and not report.stopped
+    assert np.allclose(np.diff(recorded.t), 0.004)  # a sample every 4 ms on the arm's clock
+    assert recorded.t[-1] == pytest.approx(3.5 + SETTLE_TIME, abs=0.01)
+    # the raw 1 kHz state stream behind it (libfranka keeps the newest packet: a loaded
+    # machine loses some); no hole as long as 25 samples at 1 kHz
+    assert report.raw_max_gap_s < 0.025 and report.arm_rate_hz > 800
+    assert np.abs(recorded.y[-1] - (q0 + MOVE)).max() < 5e-3
+    assert report.max_tracking_error_rad < 5e-3
+    arm.execute(_min_jerk(arm.read_state().q, q0, 3.0, arm.joint_names))  # back to the start
+
+
+def test_execute_a_dmp_fitted_from_a_recorded_motion(
+    franky_sim: SimServer, arm: FrankaRobot, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """Issue 14: a 7-joint 3-5 s motion recorded on the arm, fitted, executed at speed 1.0."""
+    q0 = arm.read_state().q
+    demo = arm.execute(_min_jerk(q0, q0 + MOVE, 3.5, arm.joint_names)).with_kind("demonstration")
+    arm.execute(_min_jerk(arm.read_state().q, q0, 3.0, arm.joint_names))
+    arm.close()  # the command below connects by itself
+    dmp = DMP.fit(demo.t, demo.y, joint_names=demo.joint_names)
+    assert 3.0 <= dmp.tau <= 5.0
+    db = tmp_path / "lib.sqlite"
+    with Library.open(db, create=True) as library:
+        dmp_id = library.add_dmp(dmp, name="recorded on franky-sim", origin="demonstration").id
+    out = tmp_path / "run.json"
+    argv = ["execute", str(dmp_id), "--robot", "franka", "--host", franky_sim.host]
+    argv += ["--speed", "1", "--yes", "--json", str(out), "--db", str(db)]
+    assert main(argv) == 0
+    result = json.loads(out.read_text())
+    assert result["stopped"] is False and result["speed"] == 1.0
+    assert result["duration_s"] == pytest.approx(dmp.tau + SETTLE_TIME, abs=0.02)
+    assert result["max_tracking_error_rad"] <= 5e-3  # the issue's target, at speed 1.0
+    assert result["arm"]["max_tracking_error_rad_1khz"] <= 5e-3
+    with Library.open(db) as library:
+        saved = library.get_trajectory(result["trajectory_id"])
+        assert saved.kind == "evaluation" and saved.dmp_id == dmp_id
+        executed = saved.to_trajectory()
+    print(json.dumps(result))  # the measured figures, in the test log
+    reference = dmp.rollout(dt=0.004, y0=executed.y[0])
+    assert tracking_error(reference, executed) == pytest.approx(
+        result["max_tracking_error_rad"], abs=2e-3
+    )
+
+
+def test_a_reference_beyond_the_limits_is_refused_before_motion(
+    franky_sim: SimServer, arm: FrankaRobot, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    before = arm.read_state()
+    names = arm.joint_names
+    arm.close()
+    fast = _min_jerk(before.q, before.q + MOVE, 0.25, names)  # 0.6 rad in 0.25 s
+    dmp = DMP.fit(fast.t, fast.y, joint_names=fast.joint_names)
+    db = tmp_path / "lib.sqlite"
+    with Library.open(db, create=True) as library:
+        dmp_id = library.add_dmp(dmp, name="too fast", origin="demonstration").id
+    argv = ["execute", str(dmp_id), "--robot", "franka", "--host", franky_sim.host]
+    argv += ["--speed", "1", "--yes", "--db", str(db)]
+    assert main(argv) == 2
+    (line,) = capsys.readouterr().err.strip().splitlines()
+    assert "nothing was moved" in line and ("rad/s" in line)
+    again = open_robot("franka", host=franky_sim.host)
+    after = again.read_state()
+    again.close()  # type: ignore[attr-defined]
+    assert np.abs(after.q - before.q).max() < 1e-3
+    with Library.open(db) as library:
+        assert library.list_trajectories() == []
+
+
+def test_lead_through_records_the_measured_joints_and_stamps_marks(arm: FrankaRobot) -> None:
+    """franky-sim has no guiding mode: the driver does not send the command to a loopback
+    host, and records what the arm measures (it stands still here)."""
+    assert not arm.configure_guiding
+    arm.start_lead_through()
+    deadline = time.monotonic() + 30
+    while arm.recording_sample() < 100 and time.monotonic() < deadline:
+        time.sleep(0.05)
+    mark = arm.recording_sample()
+    status = arm.status()
+    rec = arm.stop_lead_through()
+    assert mark >= 100 and rec.n_samples > mark and np.allclose(np.diff(rec.t), 0.004)
+    assert rec.kind == "demonstration" and status["guiding"] is False
+    assert np.abs(rec.y - rec.y[0]).max() < 1e-3
+
+
+def test_server_killed_mid_motion_gives_a_clear_error_and_a_saved_partial_recording(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch
+) -> None:
+    with franky_sim_server() as server:
+        probe = open_robot("franka", host=server.host, speed=1.0)
+        q0 = probe.read_state().q
+        names = probe.joint_names
+        probe.close()  # type: ignore[attr-defined]
+        motion = _min_jerk(q0, q0 + MOVE, 4.0, names)
+        dmp = DMP.fit(motion.t, motion.y, joint_names=names)
+        db = tmp_path / "lib.sqlite"
+        with Library.open(db, create=True) as library:
+            dmp_id = library.add_dmp(dmp, name="interrupted", origin="demonstration").id
+
+        # kill the server 1 s (arm time) into the motion: wrap execute to count the states
+        original = FrankaRobot.execute
+
+        def execute_and_kill(self: FrankaRobot, reference: Trajectory, **kw: object) -> object:
+            ticks = [0]
+
+            def on_tick(_state: object) -> None:
+                ticks[0] += 1
+                if ticks[0] == 1000:
+                    threading.Thread(target=server.kill, daemon=True).start()
+
+            return original(self, reference, stop=kw.get("stop"), on_tick=on_tick)  # type: ignore[arg-type]
+
+        monkeypatch.setattr(FrankaRobot, "execute", execute_and_kill)
+        argv = ["execute", str(dmp_id), "--robot", "franka", "--host", server.host]
+        argv += ["--speed", "1", "--yes", "--db", str(db)]
+        t0 = time.monotonic()
+        code = main(argv)
+        assert code == 2 and time.monotonic() - t0 < 60
+        (line,) = capsys.readouterr().err.strip().splitlines()
+        assert "connection to the arm was lost" in line and "saved as trajectory" in line
+        with Library.open(db) as library:
+            (summary,) = library.list_trajectories(dmp_id=dmp_id)
+            saved = library.get_trajectory(summary.id)
+        assert saved.kind == "evaluation" and saved.note.startswith("partial:")
+        partial = saved.to_trajectory()
+        assert 0.9 < partial.t[-1] < 4.0 and np.allclose(np.diff(partial.t), 0.004)
