@@ -328,6 +328,7 @@ def _run(
             "max_tracking_error_rad_1khz": report.max_tracking_error_rad,
             "arm_rate_hz": report.arm_rate_hz,
             "reference_rate_hz": report.reference_rate_hz,
+            "reference_max_gap_s": report.reference_max_gap_s,
             "raw_samples": report.raw_samples,
             "raw_max_gap_s": report.raw_max_gap_s,
             "clock_ratio": report.clock_ratio,

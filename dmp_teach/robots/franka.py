@@ -120,8 +120,10 @@ class ExecutionReport:
     ``max_tracking_error_rad`` is the largest ``|q_measured - q_reference|`` over the raw
     1 kHz samples while the path ran (reference evaluated at each sample's arm time);
     ``arm_rate_hz`` the measured state rate on the arm's clock; ``reference_rate_hz`` the
-    reference updates per arm second; ``clock_ratio`` arm seconds per wall second (1 on a real
-    arm; franky-sim runs slower when the machine is loaded).
+    reference updates per arm second and ``reference_max_gap_s`` the longest arm time between
+    two (the arm's controller holds the last reference meanwhile: a Python thread starved by a
+    loaded machine shows up here, as an error of about speed × gap); ``clock_ratio`` arm
+    seconds per wall second (1 on a real arm; franky-sim runs slower when loaded).
     """
 
     duration_s: float = 0.0
@@ -130,6 +132,7 @@ class ExecutionReport:
     max_tracking_error_rad: float = float("nan")
     arm_rate_hz: float = 0.0
     reference_rate_hz: float = 0.0
+    reference_max_gap_s: float = 0.0
     raw_samples: int = 0
     raw_max_gap_s: float = 0.0
     clock_ratio: float = 0.0
@@ -459,6 +462,7 @@ class FrankaRobot:
         self._t0 = t0
         wall0 = time.monotonic()
         updates = 0
+        last_publish = 0.0
         while True:
             t_arm, q_arm, _, wall_last = recorder.latest()
             t = t_arm - t0
@@ -472,6 +476,8 @@ class FrankaRobot:
             q_r, dq_r = plan.reference_at(t + 1.0 / ARM_RATE)
             motion.set_reference(franky.JointReference(q=q_r, dq=dq_r))
             updates += 1
+            report.reference_max_gap_s = max(report.reference_max_gap_s, t - last_publish)
+            last_publish = t
             time.sleep(0.0005)
         self._safe_stop()
         span = recorder.latest()[0] - t0

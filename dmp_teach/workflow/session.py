@@ -19,6 +19,7 @@ from dmp_teach.errors import (
     CorrectionError,
     DmpTeachError,
     InvalidTransition,
+    MotionInterrupted,
     RobotError,
 )
 from dmp_teach.robot import JointState, Robot, SupportsTaskCheck, TaskResult
@@ -344,7 +345,7 @@ class TeachingSession:
     def finish_demonstration(self) -> str:
         """Stop recording, save the demonstration, then fit the DMP (automatic)."""
         self._require("finish_demonstration")
-        recording = self.robot.stop_lead_through().with_kind("demonstration")
+        recording = self._stop_lead("demonstration")
         self.demonstration = recording
         self.demonstration_id = self._save_recording(recording, "demonstration")
         self._fire("finish_demonstration", trajectory_id=self.demonstration_id)
@@ -379,7 +380,11 @@ class TeachingSession:
             if self.options.start_from_dmp_y0:
                 self.robot.reset(q_start)
             t0 = time.perf_counter()
-            executed = self.robot.execute(reference, stop=self._stop, on_tick=self._on_tick)
+            try:
+                executed = self.robot.execute(reference, stop=self._stop, on_tick=self._on_tick)
+            except MotionInterrupted as exc:  # a fault: keep what was measured, then fail
+                self._save_partial(exc, "evaluation", self.dmp_id)
+                raise
             self.timings["execute"] = time.perf_counter() - t0
             self.evaluation_stopped = self._stop.is_set()
             self._stop.clear()
@@ -487,7 +492,7 @@ class TeachingSession:
             )
             self._log(message, "warning")
             raise CorrectionError(message)
-        recording = self.robot.stop_lead_through().with_kind("corrective")
+        recording = self._stop_lead("corrective", self.dmp_id)
         self.corrective = recording
         self.corrective_id = self._save_recording(recording, "corrective", dmp_id=self.dmp_id)
         if self.mark_sample is not None:
@@ -606,6 +611,20 @@ class TeachingSession:
             f"{trajectory.duration:.2f} s)"
         )
         return trajectory_id
+
+    def _stop_lead(self, kind: str, dmp_id: int | None = None) -> Trajectory:
+        """Stop the lead-through; a recording a fault cut short is saved before the error."""
+        try:
+            return self.robot.stop_lead_through().with_kind(kind)  # type: ignore[arg-type]
+        except MotionInterrupted as exc:
+            self._save_partial(exc, kind, dmp_id)
+            raise
+
+    def _save_partial(self, exc: MotionInterrupted, kind: str, dmp_id: int | None) -> None:
+        rec = exc.recording
+        if isinstance(rec, Trajectory) and rec.n_samples >= 2:
+            note = f"partial: {exc}"
+            self._save_recording(rec.with_kind(kind), f"partial {kind}", dmp_id, note=note)  # type: ignore[arg-type]
 
     def _stop_recording_if_any(self, why: str) -> None:
         if self.state not in m.LEAD_THROUGH_STATES:

@@ -137,29 +137,29 @@ def test_user_stop_ends_the_motion_with_a_message() -> None:
 
 
 def test_stop_event_stops_smoothly_along_the_path() -> None:
-    robot, _ = _robot(speed=1.0, tick_s=0.001)
+    robot, _ = _robot(speed=1.0, first_speed=None, tick_s=0.001)
     ref = _bump(robot.read_state().q, duration=2.0, amp=0.4)
     stop = threading.Event()
-    states: list[float] = []
+    at_stop: list[float] = []
 
-    def on_tick(state: object) -> None:
-        states.append(state.t)  # type: ignore[attr-defined]
-        if len(states) == 700:  # 0.7 s into the motion, near the peak speed
+    def on_tick(state: object) -> None:  # stop when the arm moves fast (arm time, speed)
+        speed = float(np.max(np.abs(state.qd)))  # type: ignore[attr-defined]
+        if not at_stop and speed > 0.3:
+            at_stop.extend([state.t, speed])  # type: ignore[attr-defined]
             stop.set()
 
     out = robot.execute(ref, stop=stop, on_tick=on_tick)
     report = robot.last_execution
-    assert report is not None and report.stopped
+    assert report is not None and report.stopped and at_stop
+    t_stop = at_stop[0] - robot._t0
     assert out.t[-1] < 2.0  # ended before the path's end
     # joint speeds over 20 ms windows (the fake holds each published reference: steps)
     speed = np.abs(np.diff(out.y[::5], axis=0)) / np.diff(out.t[::5])[:, None]
     t_mid = out.t[::5][:-1]
     assert np.max(speed[-10:]) < 1e-3  # at rest at the end
-    v_stop = float(np.max(speed[np.searchsorted(t_mid, 0.7)]))
-    assert v_stop > 0.3  # it was moving fast when stopped
     t_rest = float(t_mid[np.flatnonzero(np.max(speed, axis=1) > 1e-3)[-1]])
     # decelerated within half the FR3's 10 rad/s² (the stop's budget), not in one jump
-    assert t_rest - 0.7 >= 0.9 * v_stop / (0.5 * 10.0)
+    assert t_rest - t_stop >= 0.9 * at_stop[1] / (0.5 * 10.0)
 
 
 def test_reference_far_from_the_arm_is_refused_before_moving() -> None:

@@ -148,7 +148,8 @@ def test_cli_options_come_from_the_registry(two_joint: None) -> None:
     args = build_parser().parse_args(["demo", "--scenario", "B"])
     assert robot_from_args(args) == ("sim", {"scenario": "B"})
     args = build_parser().parse_args(["demo", "--host", "h1"])  # --host is not the sim's
-    with pytest.raises(DmpTeachError, match="--host is an option of the two-joint robot"):
+    # (the franka driver declares --host too: the message names the first that does)
+    with pytest.raises(DmpTeachError, match=r"--host is an option of the \S+ robot, not of sim"):
         robot_from_args(args)
     # the TUI's root options carry a prefix; its robot options parse the same way
     args = build_parser().parse_args(["--robot", "two-joint", "--host", "h2"])
