@@ -37,6 +37,8 @@ Not every robot can do everything. A capability is a small :func:`typing.runtime
 protocol here; a front end checks it with ``isinstance(robot, SupportsX)`` and words what is
 missing, never by asking for a concrete class:
 
+* :class:`SupportsArmStatus` — a real arm's own report (mode, errors, reflexes, contact) for
+  the task panel, where there is no task check.
 * :class:`SupportsTaskCheck` — the robot judges its last execution (the simulation's insertion,
   collision and stuck checks); the workflow then *proposes* a verdict instead of asking blind.
 * :class:`SupportsToolPath` — forward kinematics of the tool (for the tool-path plot and the
@@ -211,6 +213,15 @@ class SupportsTaskCheck(Protocol):
 
     def task_result(self) -> TaskResult:
         """The verdict on the last :meth:`Robot.execute`."""
+        ...
+
+
+@runtime_checkable
+class SupportsArmStatus(Protocol):
+    """A real arm that reports its own state (mode, errors, reflexes, contact) in words."""
+
+    def arm_status(self) -> str:
+        """One line, e.g. ``"Idle; no errors; no contact"`` (cheap: the UI asks often)."""
         ...
 
 

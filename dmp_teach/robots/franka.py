@@ -91,6 +91,11 @@ CONNECT_TIMEOUT = 10.0
 FIRST_STATE_TIMEOUT = 5.0
 STATE_TIMEOUT = 1.0
 COMMAND_TIMEOUT = 10.0
+#: What the operator must do on the arm in lead-through (the task panel shows it).
+LEAD_THROUGH_HINT = (
+    "guiding: hold the enabling device and press the two guide buttons at the flange, "
+    "then lead the arm"
+)
 #: A reference may start at most this far (rad) from the measured joints; the difference is
 #: blended out over the first ``StreamPlan.BLEND`` s (the same tolerance as check_limits').
 START_GAP = 5e-3
@@ -207,6 +212,8 @@ class FrankaRobot:
         self._lead_t0 = 0.0
         self.last_execution: ExecutionReport | None = None
         self._t0 = 0.0  # arm time of the first state of the current execution
+        self._status_line = ""
+        self._status_at = -1e9
         self._robot = self._connect()
 
     # ------------------------------------------------------------------ connection
@@ -312,6 +319,30 @@ class FrankaRobot:
             "joint_collision": [bool(x) for x in np.asarray(state.joint_collision) > 0],
             "guiding": str(state.robot_mode.name) == "Guiding",
         }
+
+    def arm_status(self) -> str:
+        """One line of :meth:`status` (mode, errors, contact), refreshed at most every 0.5 s
+        and not read during a motion (the last line is kept then); in lead-through what the
+        operator must do on the arm (:data:`LEAD_THROUGH_HINT`)."""
+        now = time.monotonic()
+        if self._mode == "lead":
+            return LEAD_THROUGH_HINT
+        if self._mode == "execute" or now - self._status_at < 0.5:
+            return self._status_line
+        try:
+            info = self.status()
+        except RobotError as exc:
+            self._status_line = f"no state: {exc}"
+        else:
+            errors = info["errors"] or info["last_motion_errors"]
+            contact = [n for n, c in zip(self.joint_names, info["joint_contact"], strict=True) if c]
+            self._status_line = (
+                f"{info['robot_mode']}; "
+                + ("errors: " + ", ".join(errors) if errors else "no errors")
+                + ("; contact at " + ", ".join(contact) if contact else "; no contact")
+            )
+        self._status_at = now
+        return self._status_line
 
     def recover(self) -> bool:
         """franky's ``recover_from_errors``: True when the arm's errors were cleared."""

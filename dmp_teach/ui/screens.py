@@ -333,6 +333,14 @@ def _mark_seconds(recording: object, sample: int) -> str:
 
 def _task_text(view: SessionView) -> Text:
     task = view.task
+    judged = view.state in ("awaiting_verdict", "successful")
+    if task is None and not view.task_check and (judged or view.arm_status):  # a real arm
+        text = Text("no task check on this robot: the verdict is yours", style="bold")
+        if view.state == "awaiting_verdict":
+            text.append("\naccept (a) or reject (r) what you saw the arm do")
+        if view.arm_status:
+            text.append("\narm: " + view.arm_status)
+        return text
     if task is None:
         return Text("no evaluation yet", style="dim")
     if task.success:

@@ -14,7 +14,7 @@ from typing import Any
 import numpy as np
 
 from dmp_teach.dmp.trajectory import Trajectory
-from dmp_teach.robot import TaskResult
+from dmp_teach.robot import SupportsArmStatus, SupportsTaskCheck, TaskResult
 from dmp_teach.ui.keys import words
 from dmp_teach.ui.plot import Marker, Series
 from dmp_teach.workflow.machine import TRIGGERS
@@ -84,6 +84,10 @@ class SessionView:
         The last evaluation's task check.
     proposed_success : bool or None
         What the task check proposes for the verdict.
+    task_check : bool
+        The robot judges the task itself; ``False`` (a real arm): the verdict is the operator's.
+    arm_status : str
+        What a real arm reports about itself (``SupportsArmStatus``), else "".
     curves : Curves
         What the plot shows besides the live recording.
     """
@@ -106,6 +110,8 @@ class SessionView:
     refusals: dict[str, str] = field(default_factory=dict)
     #: the session and its library, for the title
     session_id: int | None = None
+    task_check: bool = True
+    arm_status: str = ""
 
     @property
     def title(self) -> str:
@@ -330,4 +336,6 @@ def make_view(session: Any, busy: bool) -> SessionView:
         mark_time=session.mark_time,
         refusals={t: words(session.explain_refusal(t)) for t in TRIGGERS if t not in valid},
         session_id=getattr(session, "session_id", None),
+        task_check=isinstance(robot, SupportsTaskCheck),
+        arm_status=robot.arm_status() if isinstance(robot, SupportsArmStatus) else "",
     )

@@ -196,3 +196,24 @@ def test_recorder_resamples_and_reports_gaps() -> None:
     assert np.allclose(np.diff(res.t), 0.004) and res.t[-1] == pytest.approx(0.196)
     assert np.allclose(res.q[:, 0], res.t)  # linear in time: interpolation is exact
     assert res.raw_max_gap_s == pytest.approx(0.021) and res.raw_samples == 180
+
+
+def test_arm_status_line_and_the_task_panel_without_a_task_check() -> None:
+    """Issue 14: no task check on a real arm; the task panel says so and shows the arm's word."""
+    from dmp_teach.robot import SupportsArmStatus, SupportsTaskCheck
+    from dmp_teach.ui.screens import _task_text
+    from dmp_teach.ui.views import SessionView
+
+    robot, _ = _robot()
+    assert isinstance(robot, SupportsArmStatus) and not isinstance(robot, SupportsTaskCheck)
+    line = robot.arm_status()
+    assert line == "Idle; no errors; no contact"
+    view = SessionView(
+        state="awaiting_verdict", next_step="", valid=frozenset(), task_check=False, arm_status=line
+    )
+    text = _task_text(view).plain
+    assert "no task check on this robot: the verdict is yours" in text
+    assert "accept (a) or reject (r)" in text and "arm: Idle; no errors" in text
+    robot.start_lead_through()
+    assert "hold the enabling device" in robot.arm_status()
+    robot.stop_lead_through()
