@@ -526,11 +526,14 @@ class FrankaRobot:
             # ended, although its docstring says "still in motion": we only use the raise)
             self._robot.poll_motion()
             still_moving = bool(self._robot.is_in_control)
+        except self._franky.NetworkException as exc:
+            reason = f"the connection to the arm was lost ({_one_line(exc)})"
+            still_moving = False
         except self._franky.Exception as exc:
             reason = f"the arm stopped the motion: {_one_line(exc)}"
             still_moving = False
         if reason is None and not still_moving:
-            reason = "the arm ended the motion by itself (user stop or safety)"
+            reason = self._why_ended()
         if reason is None and time.monotonic() - wall_last > STATE_TIMEOUT:
             reason = f"the connection to the arm was lost (no state for {STATE_TIMEOUT:g} s)"
         if reason is None:
@@ -543,6 +546,16 @@ class FrankaRobot:
             recording=partial,
             recoverable=True,
         )
+
+    def _why_ended(self) -> str:
+        """Why a motion we did not stop has ended: the error franky reports when joined."""
+        try:
+            self._robot.join_motion(timeout=1.0)
+        except self._franky.NetworkException as exc:
+            return f"the connection to the arm was lost ({_one_line(exc)})"
+        except self._franky.Exception as exc:
+            return f"the arm stopped the motion: {_one_line(exc)}"
+        return "the arm ended the motion by itself (user stop or safety)"
 
     def _check_deviation(
         self,
