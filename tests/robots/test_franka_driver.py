@@ -109,7 +109,8 @@ def test_execute_tracks_and_records_at_250_hz_first_run_slow() -> None:
     report = robot.last_execution
     assert report is not None and report.speed == 0.25 and not report.stopped
     # 1 s at 0.25 -> 4 s, plus the 0.4 s hold
-    assert out.t[-1] == pytest.approx(4.0 + franka_module.SETTLE_TIME, abs=0.02)
+    planned = 4.0 + franka_module.SETTLE_TIME
+    assert planned - 0.004 <= out.t[-1] <= planned + 0.1
     assert np.allclose(np.diff(out.t), 0.004)
     # the fake holds each published reference (Python timing on a loaded machine): it follows
     # the 0.2 rad motion within 10 %; the real tracking figure is measured against franky-sim

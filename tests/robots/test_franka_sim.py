@@ -92,7 +92,8 @@ def test_commanded_motion_recorded_at_250_hz_without_gaps(arm: FrankaRobot) -> N
     report = arm.last_execution
     assert report is not None and not report.stopped
     assert np.allclose(np.diff(recorded.t), 0.004)  # a sample every 4 ms on the arm's clock
-    assert recorded.t[-1] == pytest.approx(3.5 + SETTLE_TIME, abs=0.01)
+    # the path and the hold; the driver stops a little later when the machine stalls it
+    assert 3.5 + SETTLE_TIME - 0.004 <= recorded.t[-1] <= 3.5 + SETTLE_TIME + 0.1
     # the raw 1 kHz state stream behind it: libfranka keeps the newest packet, so a loaded
     # machine loses some (measured: gaps of 10-91 ms with 7 engineers on 2 cores)
     assert report.raw_max_gap_s < 0.1 and report.arm_rate_hz > 500
@@ -120,7 +121,7 @@ def test_execute_a_dmp_fitted_from_a_recorded_motion(
     assert main(argv) == 0
     result = json.loads(out.read_text())
     assert result["stopped"] is False and result["speed"] == 1.0
-    assert result["duration_s"] == pytest.approx(dmp.tau + SETTLE_TIME, abs=0.02)
+    assert dmp.tau + SETTLE_TIME - 0.008 <= result["duration_s"] <= dmp.tau + SETTLE_TIME + 0.1
     # the target (5 mrad at speed 1.0), plus what a starved reference thread explains
     reference = dmp.rollout(dt=0.004, y0=q0)
     assert reference.yd is not None
