@@ -563,7 +563,7 @@ class DMP:
         )
         for j, name in enumerate(self.joint_names):
             sc = self.scaling[j]
-            sc_txt = sc if sc == "goal-start" else f"fixed (s = {self.amplitude[j]:.4g})"
+            sc_txt = sc if sc == "goal-start" else f"{sc} (s = {self.amplitude[j]:.4g})"
             lines.append(
                 f"  {name:<{width}}  {self.y0[j]:>10.5f}  {self.goal[j]:>10.5f}  "
                 f"{self.goal[j] - self.y0[j]:>10.5f}  {sc_txt:<10}  "

@@ -180,6 +180,11 @@ def test_summary_and_bad_options(demo: Trajectory) -> None:
     dmp = DMP.fit_trajectory(demo, n_basis=20)
     text = dmp.summary()
     assert "20 Gaussian bases" in text and "tau" in text and "j1" in text
+    # each joint's row names its own goal scaling (a hoffmann2009 joint is not "fixed")
+    rows = text.splitlines()[-dmp.n_dims :]
+    assert all(row.split()[4] == "hoffmann2009" for row in rows), rows
+    paper = DMP.fit_trajectory(demo, n_basis=20, scaling="paper")
+    assert "hoffmann2009" not in paper.summary()
     with pytest.raises(InvalidParameters, match="method"):
         DMP.fit_trajectory(demo, method="nope")  # type: ignore[arg-type]
     with pytest.raises(InvalidParameters, match="n_basis"):
