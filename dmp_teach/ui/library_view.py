@@ -13,6 +13,8 @@ from typing import Any
 import numpy as np
 from rich.text import Text
 
+from dmp_teach.storage.text import printable
+
 
 @dataclass(frozen=True)
 class LibraryRow:
@@ -52,7 +54,7 @@ def list_rows(library: Any) -> list[LibraryRow]:
             rows.append(
                 LibraryRow(
                     id=int(s.id),
-                    lineage=f"{prefix}{branch}{s.name}",
+                    lineage=f"{prefix}{branch}{printable(s.name)}",
                     origin=str(s.origin),
                     tau=float(s.tau),
                     n_basis=int(s.n_basis),
@@ -78,7 +80,7 @@ def describe(library: Any, dmp_id: int) -> Text:
     p = record.parameters
     ctx = record.context
     text = Text()
-    text.append(f"DMP {record.id}  {record.name}\n", style="bold")
+    text.append(f"DMP {record.id}  {printable(record.name)}\n", style="bold")
     text.append(f"origin {record.origin}")
     if record.parent_id is not None:
         text.append(f", parent DMP {record.parent_id}")
@@ -86,7 +88,7 @@ def describe(library: Any, dmp_id: int) -> Text:
     if ctx.scenario or ctx.robot_model:
         text.append(f"robot {ctx.robot_model or '?'}, scenario {ctx.scenario or '?'}\n")
     if ctx.operator_note:
-        text.append(f"note: {ctx.operator_note}\n")
+        text.append(f"note: {printable(ctx.operator_note)}\n")
     text.append("\n")
     text.append(f"formulation {p.formulation}\n")
     text.append(f"tau {p.tau:.3f} s   alpha_z {p.alpha_z:g}   beta_z {p.beta_z:g}   ")
@@ -116,7 +118,7 @@ def edit_info(library: Any, dmp_id: int) -> tuple[str, float, list[float]]:
     record = library.get_dmp(int(dmp_id))
     p = record.parameters
     return (
-        f"DMP {record.id} ({record.name})",
+        f"DMP {record.id} ({printable(record.name)})",
         float(p.tau),
         [float(g) for g in np.asarray(p.goal).ravel()],
     )
