@@ -47,12 +47,9 @@ Faults
 
 from __future__ import annotations
 
-import hashlib
-import ipaddress
 import threading
 import time
 from collections.abc import Callable
-from dataclasses import dataclass, field
 from typing import Any, TypeVar
 
 import numpy as np
@@ -63,6 +60,15 @@ from dmp_teach.errors import InvalidTrajectory, MotionInterrupted, RobotError
 from dmp_teach.robot import JointLimits, JointState, TickCallback
 from dmp_teach.robots.franka_spec import HOME_POSE, FrankaModel, franka_model
 from dmp_teach.robots.franka_stream import StateRecorder, StreamPlan
+from dmp_teach.robots.franka_support import (
+    ExecutionReport,
+    _Closed,
+    _error_names,
+    _fingerprint,
+    _import_franky,
+    _is_loopback,
+    _one_line,
+)
 
 FloatArray = NDArray[np.float64]
 T = TypeVar("T")
@@ -99,50 +105,6 @@ LEAD_THROUGH_HINT = (
 #: A reference may start at most this far (rad) from the measured joints; the difference is
 #: blended out over the first ``StreamPlan.BLEND`` s (the same tolerance as check_limits').
 START_GAP = 5e-3
-
-
-def _is_loopback(host: str) -> bool:
-    try:
-        return ipaddress.ip_address(host).is_loopback
-    except ValueError:
-        return host == "localhost"
-
-
-def _import_franky() -> Any:
-    try:
-        import franky
-    except ImportError:
-        raise RobotError(
-            "the franka driver needs franky-control: pip install 'dmp-teach[franka]'"
-        ) from None
-    return franky
-
-
-@dataclass
-class ExecutionReport:
-    """Figures of the last :meth:`FrankaRobot.execute` (for ``dmp-teach execute --json``).
-
-    ``max_tracking_error_rad`` is the largest ``|q_measured - q_reference|`` over the raw
-    1 kHz samples while the path ran (reference evaluated at each sample's arm time);
-    ``arm_rate_hz`` the measured state rate on the arm's clock; ``reference_rate_hz`` the
-    reference updates per arm second and ``reference_max_gap_s`` the longest arm time between
-    two (the arm's controller holds the last reference meanwhile: a Python thread starved by a
-    loaded machine shows up here, as an error of about speed × gap); ``clock_ratio`` arm
-    seconds per wall second (1 on a real arm; franky-sim runs slower when loaded).
-    """
-
-    duration_s: float = 0.0
-    speed: float = 1.0
-    stopped: bool = False
-    max_tracking_error_rad: float = float("nan")
-    arm_rate_hz: float = 0.0
-    reference_rate_hz: float = 0.0
-    reference_max_gap_s: float = 0.0
-    raw_samples: int = 0
-    raw_max_gap_s: float = 0.0
-    clock_ratio: float = 0.0
-    recorded_samples: int = 0
-    notes: list[str] = field(default_factory=list)
 
 
 class FrankaRobot:
@@ -704,30 +666,6 @@ class FrankaRobot:
 
 
 _RECOVER = "clear the arm's error with error recovery before the next motion"
-
-
-class _Closed:
-    """Stands in for the franky connection after :meth:`FrankaRobot.close`."""
-
-    def __getattr__(self, name: str) -> Any:
-        raise RobotError("the connection to the Franka was closed; open the robot again")
-
-
-def _one_line(exc: BaseException) -> str:
-    text = " ".join(str(exc).split()) or type(exc).__name__
-    return text.removeprefix("libfranka: ")
-
-
-def _error_names(errors: Any) -> list[str]:
-    """The set flags of a franky ``Errors`` (its ``str`` is a list like ``[joint_reflex]``)."""
-    text = str(errors).strip().strip("[]")
-    return [part.strip() for part in text.split(",") if part.strip()]
-
-
-def _fingerprint(reference: Trajectory) -> bytes:
-    """Identity of a reference for the first-execution rule (times and positions, rounded)."""
-    data = np.round(np.column_stack([reference.t - reference.t[0], reference.y]), 6)
-    return hashlib.sha256(np.ascontiguousarray(data).tobytes()).digest()
 
 
 def open_franka(
