@@ -25,7 +25,6 @@ import threading
 from collections.abc import Callable
 from importlib import resources
 from pathlib import Path
-from typing import TYPE_CHECKING
 
 import mujoco
 import numpy as np
@@ -53,8 +52,6 @@ from dmp_teach.sim.viewer import ViewerHandle, ViewerMixin
 
 FloatArray = NDArray[np.float64]
 
-if TYPE_CHECKING:
-    pass
 
 #: A hand script: robot clock (s) -> target pose of the tcp, position (3,) and quaternion (4,).
 #: A script may also have ``sample(ts) -> (pos (N, 3), quat (N, 4))`` for many times at once
