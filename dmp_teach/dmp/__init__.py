@@ -5,8 +5,10 @@ Public names (stable): :class:`DMP`, :class:`DMPStepper`, :class:`Trajectory`, :
 :func:`write_csv`, :func:`trim_rest`, :class:`RestTrim` and the formulation registry
 (:func:`register_formulation`, :func:`get_formulation`, :func:`load_primitive`,
 :func:`fit_primitive`, :class:`Formulation`, :class:`Primitive`; see
-:mod:`dmp_teach.dmp.formulations`), and the one parameter validator with its bounds
-(:func:`validate_parameters`, :func:`validate_tau`, :func:`validate_vector`, :func:`jsonable`;
+:mod:`dmp_teach.dmp.formulations`), what a primitive is for its descriptions
+(:class:`DmpFacts`, :class:`JointFacts`, :class:`FitFacts`; :mod:`dmp_teach.dmp.facts`),
+and the one parameter validator with its bounds (:func:`validate_parameters`,
+:func:`validate_tau`, :func:`validate_vector`, :func:`jsonable`;
 :mod:`dmp_teach.dmp.parameters`). The formulation is documented in
 :mod:`dmp_teach.dmp.model`, the correction in :mod:`dmp_teach.dmp.correction`, the smoothing
 differentiator in :mod:`dmp_teach.dmp.smoothing`, the rest trimming in
@@ -23,6 +25,7 @@ from dmp_teach.dmp.correction import (
     suggest_mark,
 )
 from dmp_teach.dmp.csvio import read_csv, write_csv
+from dmp_teach.dmp.facts import DmpFacts, FitFacts, JointFacts
 from dmp_teach.dmp.formulations import (
     DEFAULT_FORMULATION,
     Formulation,
@@ -62,7 +65,10 @@ __all__ = [
     "TRAJECTORY_KINDS",
     "CorrectionResult",
     "DMPStepper",
+    "DmpFacts",
+    "FitFacts",
     "Formulation",
+    "JointFacts",
     "MarkSuggestion",
     "Primitive",
     "RangeExcess",

@@ -26,6 +26,7 @@ from typing import Any, Protocol, runtime_checkable
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from dmp_teach.dmp.facts import DmpFacts
 from dmp_teach.dmp.model import DMP, FORMULATION
 from dmp_teach.dmp.trajectory import Trajectory
 from dmp_teach.errors import InvalidParameters
@@ -95,6 +96,11 @@ class Primitive(Protocol):
     def to_dict(self) -> dict[str, Any]: ...
 
     def summary(self) -> str: ...
+
+    def facts(self) -> DmpFacts:
+        """What the primitive is (:class:`~dmp_teach.dmp.facts.DmpFacts`): the one source
+        of every description of it (``summary()`` words it for the command line)."""
+        ...
 
 
 @dataclass(frozen=True)

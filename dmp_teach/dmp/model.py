@@ -138,6 +138,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from dmp_teach.dmp._blas import one_blas_thread
 from dmp_teach.dmp.basis import basis_centers_widths, basis_matrix
+from dmp_teach.dmp.facts import DmpFacts, FitFacts, JointFacts
 from dmp_teach.dmp.fit_info import LazyFitInfo
 from dmp_teach.dmp.fitting import MIN_SAMPLES, TAIL, TAIL_FRACTION, FitOptions, Method, fit_fields
 from dmp_teach.dmp.parameters import (
@@ -540,37 +541,45 @@ class DMP:
 
     # ---------------------------------------------------------------- text and files
 
-    def summary(self) -> str:
-        """Human-readable parameters (the paper's DMP class could display its parameters)."""
+    def facts(self) -> DmpFacts:
+        """What this DMP is (:class:`~dmp_teach.dmp.facts.DmpFacts`): the one source of every
+        description of it (:meth:`summary`, the TUI's panels)."""
         info = dict(self.fit_info)
-        lines = [
-            f"DMP ({self.formulation}): {self.n_dims} joints, "
-            f"{self.n_basis} Gaussian bases per joint",
-            f"  tau     = {self.tau:.6g} s (movement duration)",
-            f"  gains   : alpha_z = {self.alpha_z:.6g}, beta_z = {self.beta_z:.6g}, "
-            f"alpha_x = {self.alpha_x:.6g} (phase at t = tau: {math.exp(-self.alpha_x):.3g})",
-        ]
+        fit = None
         if info:
-            parts = [f"method {info.get('method', '?')}"]
-            if "n_samples" in info:
-                parts.append(f"{info['n_samples']} samples")
-            if info.get("rmse") is not None:
-                parts.append(f"reproduction RMSE {float(info['rmse']):.3g} rad")
-            lines.append("  fit     : " + ", ".join(parts))
-        width = max(len(n) for n in self.joint_names)
-        lines.append(
-            f"  {'joint':<{width}}  {'y0':>10}  {'goal':>10}  {'g - y0':>10}  scaling"
-            f"     {'|w| max':>9}"
-        )
-        for j, name in enumerate(self.joint_names):
-            sc = self.scaling[j]
-            sc_txt = sc if sc == "goal-start" else f"{sc} (s = {self.amplitude[j]:.4g})"
-            lines.append(
-                f"  {name:<{width}}  {self.y0[j]:>10.5f}  {self.goal[j]:>10.5f}  "
-                f"{self.goal[j] - self.y0[j]:>10.5f}  {sc_txt:<10}  "
-                f"{np.max(np.abs(self.weights[j])):>9.4g}"
+            rmse = info.get("rmse")
+            n_samples = info.get("n_samples")
+            fit = FitFacts(
+                method=str(info.get("method", "?")),
+                n_samples=None if n_samples is None else int(n_samples),
+                rmse=None if rmse is None else float(rmse),
             )
-        return "\n".join(lines)
+        joints = tuple(
+            JointFacts(
+                name=name,
+                y0=float(self.y0[j]),
+                goal=float(self.goal[j]),
+                scaling=str(self.scaling[j]),
+                amplitude=None if self.scaling[j] == "goal-start" else float(self.amplitude[j]),
+                max_weight=float(np.max(np.abs(self.weights[j]))),
+            )
+            for j, name in enumerate(self.joint_names)
+        )
+        return DmpFacts(
+            formulation=self.formulation,
+            tau=float(self.tau),
+            n_basis=self.n_basis,
+            joints=joints,
+            alpha_z=float(self.alpha_z),
+            beta_z=float(self.beta_z),
+            alpha_x=float(self.alpha_x),
+            fit=fit,
+        )
+
+    def summary(self) -> str:
+        """Human-readable parameters (the paper's DMP class could display its parameters):
+        :meth:`DmpFacts.text <dmp_teach.dmp.facts.DmpFacts.text>` of :meth:`facts`."""
+        return self.facts().text()
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-able, versioned representation (schema in ``docs/formats.md``).

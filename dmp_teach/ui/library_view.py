@@ -14,6 +14,7 @@ import numpy as np
 from rich.text import Text
 
 from dmp_teach.storage.text import printable
+from dmp_teach.ui import dmp_text
 
 
 @dataclass(frozen=True)
@@ -69,15 +70,10 @@ def list_rows(library: Any) -> list[LibraryRow]:
     return rows
 
 
-def _vec(values: Any) -> str:
-    rounded = np.round(np.asarray(values, float).ravel(), 3) + 0.0  # no "-0.000"
-    return "[" + ", ".join(f"{v:+.3f}" for v in rounded) + "]"
-
-
 def describe(library: Any, dmp_id: int) -> Text:
-    """Parameters, context and lineage of DMP ``dmp_id`` for the side panel."""
+    """Context, parameters (:func:`dmp_teach.ui.dmp_text.parameters` of the DMP's facts) and
+    lineage of DMP ``dmp_id`` for the side panel."""
     record = library.get_dmp(int(dmp_id))
-    p = record.parameters
     ctx = record.context
     text = Text()
     text.append(f"DMP {record.id}  {printable(record.name)}\n", style="bold")
@@ -90,13 +86,7 @@ def describe(library: Any, dmp_id: int) -> Text:
     if ctx.operator_note:
         text.append(f"note: {printable(ctx.operator_note)}\n")
     text.append("\n")
-    text.append(f"formulation {p.formulation}\n")
-    text.append(f"tau {p.tau:.3f} s   alpha_z {p.alpha_z:g}   beta_z {p.beta_z:g}   ")
-    text.append(f"alpha_x {p.alpha_x:g}\n")
-    text.append(f"basis functions {np.asarray(p.centers).size}\n")
-    text.append(f"joints {', '.join(p.joint_names)}\n")
-    text.append(f"y0   {_vec(p.y0)}\n")
-    text.append(f"goal {_vec(p.goal)}\n")
+    text.append(dmp_text.parameters(record.to_dmp().facts()))
     steps = library.lineage(int(dmp_id))
     if len(steps) > 1 or (steps and steps[0].correction is not None):
         text.append("\nlineage\n", style="bold")

@@ -15,6 +15,7 @@ import numpy as np
 
 from dmp_teach.dmp.trajectory import Trajectory
 from dmp_teach.robot import SupportsArmStatus, SupportsTaskCheck, TaskResult
+from dmp_teach.ui import dmp_text
 from dmp_teach.ui.keys import words
 from dmp_teach.ui.plot import Marker, Series
 from dmp_teach.workflow.machine import TRIGGERS
@@ -268,25 +269,18 @@ def correction_summary(correction: Any, deficient: Trajectory | None, corrective
 
 
 def _dmp_text(session: Any) -> str:
-    dmp_id = getattr(session, "dmp_id", None)
+    """The main screen's DMP panel: which DMP, its length (:mod:`dmp_teach.ui.dmp_text`, from
+    the DMP's facts) and, after a correction, what the correction kept."""
+    dmp_id = session.dmp_id
     if dmp_id is None:
         return ""
-    parent = getattr(session, "dmp_parent_id", None)
-    dmp = getattr(session, "dmp", None)
+    parent = session.dmp_parent_id
     lines = [f"DMP {dmp_id}" + (f"  (parent: DMP {parent})" if parent is not None else "")]
-    if dmp is not None:
-        tau = getattr(dmp, "tau", None)
-        n_basis = getattr(dmp, "n_basis", None)
-        parts = []
-        if tau is not None:
-            parts.append(f"{float(tau):.2f} s long")
-        if n_basis is not None:
-            parts.append(f"{int(n_basis)} basis functions")
-        if parts:
-            lines.append(", ".join(parts))
-    correction = getattr(session, "correction", None)
-    if correction is not None and getattr(session, "state", "") in ("ready", "modifying"):
-        deficient = getattr(session, "deficient", None) or getattr(session, "evaluation", None)
+    if session.dmp is not None:
+        lines.append(dmp_text.length(session.dmp.facts()))
+    correction = session.correction
+    if correction is not None and session.state in ("ready", "modifying"):
+        deficient = session.deficient or session.evaluation
         lines.append(correction_summary(correction, deficient, session.corrective))
     return "\n".join(lines)
 

@@ -33,6 +33,7 @@ from dmp_teach.dmp import (
     register_formulation,
     unregister_formulation,
 )
+from dmp_teach.dmp.facts import DmpFacts, JointFacts
 from dmp_teach.errors import InvalidParameters, InvalidRecord
 from dmp_teach.storage import Library
 from tests.dmp.conftest import scenario_a_pair, smooth_demo
@@ -89,6 +90,13 @@ class Keyframes:
 
     def summary(self) -> str:
         return f"keyframes: {self.n_dims} joints, {self.n_basis} keyframes, tau {self.tau:g} s"
+
+    def facts(self) -> DmpFacts:
+        joints = tuple(
+            JointFacts(name, float(a), float(b))
+            for name, a, b in zip(self.joint_names, self.y0, self.goal, strict=True)
+        )
+        return DmpFacts(KEYFRAMES, self.tau, self.n_basis, joints)
 
     def to_dict(self) -> dict[str, Any]:
         n = self.n_dims

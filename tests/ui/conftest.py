@@ -57,3 +57,19 @@ async def press(pilot: Any, *keys: str) -> None:
         app._driver.send_message(event)
         await pilot.pause(0.01)
     await pilot.pause(0.02)
+
+
+def screen_text(app: Any) -> str:
+    """The screen as plain text, one line per terminal row (what a person sees, uncoloured)."""
+    import io
+
+    from rich.console import Console
+
+    width, height = app.size
+    console = Console(
+        width=width, height=height, file=io.StringIO(), record=True, legacy_windows=False
+    )
+    console.print(
+        app.screen._compositor.render_update(full=True, screen_stack=app._background_screens)
+    )
+    return console.export_text()

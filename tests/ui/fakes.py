@@ -12,6 +12,7 @@ from typing import Any
 
 import numpy as np
 
+from dmp_teach.dmp.facts import DmpFacts, JointFacts
 from dmp_teach.dmp.trajectory import Trajectory
 from dmp_teach.robot import JointState, TaskResult
 from dmp_teach.workflow.advice import Advice
@@ -62,6 +63,10 @@ class FakeCorrection:
 class FakeDmp:
     tau: float = 4.0
     n_basis: int = 50
+
+    def facts(self) -> DmpFacts:
+        joints = tuple(JointFacts(name, 0.0, 1.0) for name in NAMES)
+        return DmpFacts("fake", self.tau, self.n_basis, joints)
 
 
 class FakeRobot:
