@@ -20,6 +20,11 @@ only when :meth:`StagedOutputs.commit` is called, so that a command can promise 
 command writes nothing": it stages its outputs, does its last fallible step (e.g. a library
 save), and commits only when everything succeeded.
 
+:class:`StagedDirectory` does the same for a whole output directory (``demo --out DIR``,
+``experiment --report DIR``): the command writes into a staging directory, and only when it
+succeeded are its files put in place (the directory renamed into place when it is new; each
+file renamed over its counterpart when it exists, the user's other files left alone).
+
 This module is a leaf: it imports only the standard library and :mod:`dmp_teach.errors`, so
 every layer may use it. Errors are :class:`~dmp_teach.errors.OutputNotWritable` with
 ``param="force"`` where ``force`` would lift the refusal.
@@ -29,6 +34,7 @@ from __future__ import annotations
 
 import errno
 import os
+import shutil
 import stat
 import tempfile
 from collections.abc import Callable, Iterator
@@ -36,7 +42,7 @@ from contextlib import contextmanager
 from pathlib import Path
 from typing import Any, BinaryIO
 
-from dmp_teach.errors import OutputNotWritable
+from dmp_teach.errors import DmpTeachError, OutputNotWritable
 
 Writer = Callable[[BinaryIO], Any]
 """A function that writes a whole output to a binary file object."""
@@ -297,3 +303,205 @@ class StagedOutputs:
             if tmp is not None:
                 tmp.unlink(missing_ok=True)
         self._staged.clear()
+
+
+# ------------------------------------------------------------------- output directories
+
+
+def _nearest_existing(p: Path) -> Path:
+    """``p`` or its nearest ancestor that exists (``p`` is absolute)."""
+    while not p.exists() and not p.is_symlink() and p != p.parent:
+        p = p.parent
+    return p
+
+
+def check_output_dir(path: str | os.PathLike[str], *, what: str = "output directory") -> Path:
+    """Refuse, before any work, an output directory dmp-teach must not write into.
+
+    Returns ``path`` made absolute (``~`` expanded). Raises :class:`OutputNotWritable` for an
+    empty name, a symbolic link (to a directory too, or dangling), an existing path that is
+    not a directory, a directory that is not writable, or — when ``path`` does not exist — an
+    ancestor that is a file or a nearest existing ancestor that is not writable.
+    """
+    if str(path).strip() == "":
+        raise OutputNotWritable(f"the {what} name is empty; give a directory")
+    p = Path(os.path.abspath(Path(path).expanduser()))
+    if p.is_symlink():
+        target = os.readlink(p)
+        dangling = "" if p.exists() else ", which does not exist"
+        raise OutputNotWritable(
+            f"refusing to write into {p}: it is a symbolic link (to {target}{dangling}); "
+            "dmp-teach does not write through links: give the real directory or remove the link"
+        )
+    if p.exists() and not p.is_dir():
+        raise OutputNotWritable(f"{p} is a file, not a directory; give a directory for the {what}")
+    base = _nearest_existing(p)
+    if not base.is_dir():
+        raise OutputNotWritable(f"cannot create the {what} {p}: {base} is a file")
+    if not os.access(base, os.W_OK | os.X_OK):
+        raise OutputNotWritable(
+            f"cannot write the {what} {p}: {'it' if base == p else f'directory {base}'} "
+            "is not writable"
+        )
+    return p
+
+
+class StagedDirectory:
+    """An output directory built aside and put in place only when the whole command succeeded.
+
+    The command writes its files under :attr:`path` (a staging directory); leaving the
+    ``with`` block normally puts them in place, leaving it by any exception (also
+    ``KeyboardInterrupt``) removes the staging directory and the target is untouched::
+
+        with StagedDirectory(out, what="report directory") as stage:
+            write_atomic(stage.path / "summary.json", text)  # any writer, any file name
+            ...                                              # a failure here writes nothing
+        print(stage.written)                                 # the files now in ``out``
+
+    What "in place" means:
+
+    * **the target does not exist**: the staging directory is built beside it (in its nearest
+      existing ancestor, so on the same file system) and renamed to the target in one atomic
+      step, after creating any missing parent directories;
+    * **the target exists**: the directory itself is kept, with everything in it the command
+      did not write (the user's other files, earlier outputs under other names). The staging
+      directory is made inside it (``.NAME.XXXX.staging``; same file system even when the
+      target is a mount point); when the block succeeded every file the command wrote is
+      checked first (none may be a symbolic link or, without ``force``, read-only; no parent
+      directory may be a link or a file), and only then renamed over its counterpart, each
+      atomically (``os.replace``: the old file or the new one, never a mix), keeping a
+      replaced file's permission bits. A file the command did not write this time is not
+      removed.
+
+    The renames of the last step cannot run out of space; if one fails anyway (the file
+    system turned read-only), the error names the files already replaced and those not.
+    Staging files are fsynced by the writers of this module; the directories are fsynced after
+    the renames. A process killed with SIGKILL can leave the hidden staging directory behind
+    (never a half-replaced file).
+
+    Parameters
+    ----------
+    path : str or path-like
+        The output directory (checked now with :func:`check_output_dir`).
+    force : bool
+        Replace existing read-only files in the target.
+    what : str
+        What the directory is, for the messages ("demo output directory", ...).
+
+    Attributes
+    ----------
+    target : Path
+        The output directory (absolute).
+    path : Path
+        The staging directory to write into (valid inside the ``with`` block).
+    written : list of Path
+        After a successful block: the files put in place, as paths in :attr:`target`.
+    """
+
+    def __init__(
+        self, path: str | os.PathLike[str], *, force: bool = False, what: str = "output directory"
+    ) -> None:
+        self.target = check_output_dir(path, what=what)
+        self.force = force
+        self.what = what
+        self.written: list[Path] = []
+        self.path = self.target  # replaced by the staging directory in __enter__
+
+    def final(self, staged: str | os.PathLike[str]) -> Path:
+        """The path in :attr:`target` that the staged file ``staged`` will have."""
+        return self.target / Path(staged).relative_to(self.path)
+
+    def __enter__(self) -> StagedDirectory:
+        self.target = check_output_dir(self.target, what=self.what)
+        home = self.target if self.target.is_dir() else _nearest_existing(self.target)
+        try:
+            made = tempfile.mkdtemp(prefix=f".{self.target.name}.", suffix=".staging", dir=home)
+        except OSError as exc:
+            raise OutputNotWritable(
+                f"cannot write the {self.what} {self.target}: {_reason(exc)}"
+            ) from None
+        self.path = Path(made)
+        return self
+
+    def __exit__(self, exc_type: object, exc: object, tb: object) -> None:
+        try:
+            if exc_type is None:
+                self._commit()
+            elif isinstance(exc, DmpTeachError) and len(exc.args) == 1:
+                # a message about a staged file names its place in the target
+                exc.args = (str(exc.args[0]).replace(str(self.path), str(self.target)),)
+        finally:
+            shutil.rmtree(self.path, ignore_errors=True)
+
+    def _staged_files(self) -> list[Path]:
+        files = []
+        for folder, dirs, names in os.walk(self.path):
+            dirs.sort()
+            for name in sorted(names):
+                f = Path(folder) / name
+                if f.is_symlink() or not f.is_file():
+                    raise OutputNotWritable(f"{self.final(f)} would not be a regular file")
+                files.append(f)
+        return files
+
+    def _commit(self) -> None:
+        files = self._staged_files()
+        if not self.target.exists() and self._move_whole():
+            self.written = [self.target / f.relative_to(self.path) for f in files]
+            return
+        check_output_dir(self.target, what=self.what)  # a link or a file since __enter__?
+        for f in files:
+            self._check_replaceable(self.final(f))
+        done: list[Path] = []
+        try:
+            for f in files:
+                dest = self.final(f)
+                dest.parent.mkdir(parents=True, exist_ok=True)
+                if dest.exists():
+                    os.chmod(f, stat.S_IMODE(os.stat(dest).st_mode))
+                os.replace(f, dest)
+                done.append(dest)
+        except OSError as exc:
+            left = [str(self.final(f)) for f in files[len(done) :]]
+            raise OutputNotWritable(
+                f"cannot write the {self.what} {self.target}: {_reason(exc)}; replaced: "
+                f"{', '.join(map(str, done)) or 'none'}; not written: {', '.join(left)}"
+            ) from None
+        for folder in sorted({d.parent for d in done}):
+            _fsync_dir(folder)
+        self.written = done
+
+    def _move_whole(self) -> bool:
+        """Rename the staging directory to the (missing) target; False when the target
+        appeared in the meantime (then the files are merged into it)."""
+        try:
+            self.target.parent.mkdir(parents=True, exist_ok=True)
+            umask = os.umask(0)
+            os.umask(umask)
+            os.chmod(self.path, 0o777 & ~umask)
+            os.rename(self.path, self.target)
+        except OSError as exc:
+            if self.target.is_dir() and not self.target.is_symlink():
+                os.chmod(self.path, 0o700)
+                return False
+            raise OutputNotWritable(
+                f"cannot create the {self.what} {self.target}: {_reason(exc)}; nothing written"
+            ) from None
+        _fsync_dir(self.target.parent)
+        return True
+
+    def _check_replaceable(self, dest: Path) -> None:
+        for folder in reversed(dest.relative_to(self.target).parents):
+            d = self.target / folder
+            if d != self.target and (d.is_symlink() or (d.exists() and not d.is_dir())):
+                raise OutputNotWritable(
+                    f"refusing to write {dest}: {d} is a symbolic link or a file; nothing "
+                    f"was written to {self.target}"
+                )
+        if dest.is_symlink() or dest.exists():
+            try:
+                check_output_path(dest, force=self.force)
+            except OutputNotWritable as exc:
+                raise OutputNotWritable(
+                    f"{exc}; nothing was written to {self.target}", param=exc.param
+                ) from None

@@ -5,7 +5,8 @@ With no subcommand it opens the operator TUI on the simulated cell. Subcommands:
 * ``fit``, ``rollout``, ``modify`` — DMPs from/to CSV and JSON files (:mod:`.files`)
 * ``library ...`` — the DMP library (:mod:`.library`)
 * ``sim ...`` — the MuJoCo cell: pictures (:mod:`.sim`)
-* ``demo``, ``experiment`` — the headless teaching loop and the paper's experiment (:mod:`.runs`)
+* ``demo``, ``experiment`` — the headless teaching loop (:mod:`.demo`) and the paper's experiment
+  (:mod:`.experiment`), registered by :mod:`.runs`
 
 Every subcommand module has ``register(subparsers)`` which adds its parsers and sets
 ``func=<callable(args) -> int>`` as the parser default. A :class:`~dmp_teach.errors.DmpTeachError`

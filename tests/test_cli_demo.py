@@ -1,0 +1,151 @@
+"""`dmp-teach demo`: a demo that fails writes nothing into its output directory."""
+
+from __future__ import annotations
+
+import shutil
+from pathlib import Path
+
+import pytest
+
+from dmp_teach.cli import main
+from dmp_teach.storage import Library
+
+
+def _tree(root: Path) -> dict[str, bytes | None]:
+    return {
+        str(p.relative_to(root)): None if p.is_dir() else p.read_bytes()
+        for p in sorted(root.rglob("*"))
+    }
+
+
+@pytest.fixture(scope="module")
+def first_run(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """The output of one successful demo, plus a file of the user's."""
+    out = tmp_path_factory.mktemp("first") / "demo-A"
+    assert main(["demo", "--scenario", "A", "--seed", "1", "--out", str(out)]) == 0
+    (out / "notes.txt").write_text("my notes on the demo\n")
+    return out
+
+
+@pytest.fixture
+def old_output(first_run: Path, tmp_path: Path) -> Path:
+    out = tmp_path / "demo-A"
+    shutil.copytree(first_run, out)
+    return out
+
+
+def _fail_in_the_figures(monkeypatch: pytest.MonkeyPatch, error: BaseException) -> None:
+    """The second figure fails (after the first one and every record were written)."""
+    from dmp_teach.workflow import plots
+
+    def broken(*_a: object, **_k: object) -> None:
+        raise error
+
+    monkeypatch.setattr(plots, "plot_tool_path", broken)
+
+
+@pytest.mark.parametrize("failure", ["disk full", "interrupt"])
+def test_a_failure_mid_way_leaves_the_old_output(
+    old_output: Path,
+    tmp_path: Path,
+    monkeypatch: pytest.MonkeyPatch,
+    capsys: pytest.CaptureFixture[str],
+    failure: str,
+) -> None:
+    from dmp_teach.errors import OutputNotWritable
+
+    error: BaseException = KeyboardInterrupt()
+    status, message = 130, "dmp-teach: interrupted"
+    if failure == "disk full":  # as fsutil reports a full disk for the second figure
+        error = OutputNotWritable(f"cannot write {tmp_path}/x: the disk is full; nothing written")
+        status, message = 2, "the disk is full"
+    before = _tree(tmp_path)
+    _fail_in_the_figures(monkeypatch, error)
+    argv = ["demo", "--scenario", "A", "--seed", "2", "--out", str(old_output)]
+    assert main(argv) == status
+    err = capsys.readouterr().err
+    assert message is not None and message in err and "Traceback" not in err
+    assert _tree(tmp_path) == before  # old figures, old library, the user's file; no staging
+    with Library.open(old_output / "library.sqlite3", readonly=True) as library:
+        assert len(library.list_dmps()) == 2  # the first run's records only
+
+
+def test_a_loop_that_stops_half_way_says_nothing_was_written(
+    old_output: Path,
+    tmp_path: Path,
+    monkeypatch: pytest.MonkeyPatch,
+    capsys: pytest.CaptureFixture[str],
+) -> None:
+    from dmp_teach.errors import DmpTeachError
+    from dmp_teach.workflow.session import TeachingSession
+
+    def refuse(self: object) -> None:
+        raise DmpTeachError("the evaluation failed (injected)")
+
+    monkeypatch.setattr(TeachingSession, "evaluate", refuse)
+    before = _tree(tmp_path)
+    assert main(["demo", "--scenario", "A", "--out", str(old_output)]) == 2
+    err = capsys.readouterr().err
+    last = err.strip().splitlines()[-1]
+    assert last.startswith("dmp-teach: error: the loop stopped: DmpTeachError: the evaluation")
+    assert f"nothing was written to {old_output}" in last and "give --db" in last
+    assert _tree(tmp_path) == before
+
+
+def test_with_db_a_stopped_loop_keeps_its_records_and_says_where(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    from dmp_teach.errors import DmpTeachError
+    from dmp_teach.workflow.session import TeachingSession
+
+    def refuse(self: object) -> None:
+        raise DmpTeachError("the evaluation failed (injected)")
+
+    monkeypatch.setattr(TeachingSession, "evaluate", refuse)
+    db, out = tmp_path / "mine.sqlite3", tmp_path / "figs"
+    assert main(["demo", "--db", str(db), "--out", str(out)]) == 2
+    last = capsys.readouterr().err.strip().splitlines()[-1]
+    assert f"the records made so far are in library {db}, session 1" in last
+    assert not out.exists()  # no figures, not even an empty directory
+    with Library.open(db, readonly=True) as library:
+        assert [d.origin for d in library.list_dmps()] == ["demonstration"]
+
+
+def test_a_library_held_open_elsewhere_is_refused_before_any_work(
+    old_output: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    wal = old_output / "library.sqlite3-wal"
+    wal.write_bytes(b"\0" * 32)  # what a program holding the library open leaves
+    before = _tree(tmp_path)
+    assert main(["demo", "--out", str(old_output)]) == 2
+    err = capsys.readouterr().err
+    assert "is open in another program" in err and err.count("\n") == 1
+    assert _tree(tmp_path) == before
+
+
+def test_a_library_changed_during_the_run_is_not_replaced(
+    old_output: Path,
+    tmp_path: Path,
+    monkeypatch: pytest.MonkeyPatch,
+    capsys: pytest.CaptureFixture[str],
+) -> None:
+    from dmp_teach.workflow import scripted
+
+    real = scripted.run_trial
+    lib = old_output / "library.sqlite3"
+
+    def another_writer(*a: object, **k: object) -> object:
+        result = real(*a, **k)  # type: ignore[arg-type]
+        with lib.open("ab") as fh:  # stands for another program's save into the old library
+            fh.write(b"\0" * 4096)
+        return result
+
+    monkeypatch.setattr(scripted, "run_trial", another_writer)
+    before = _tree(old_output)
+    assert main(["demo", "--out", str(old_output)]) == 2
+    err = capsys.readouterr().err
+    assert "was changed by another program during the run; it was not replaced" in err
+    after = _tree(old_output)
+    assert after.pop("library.sqlite3") == before.pop("library.sqlite3") + b"\0" * 4096
+    assert after == before  # the figures too
+    assert [p for p in tmp_path.rglob("*") if p.name.endswith(".staging")] == []
