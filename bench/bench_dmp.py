@@ -23,7 +23,8 @@ sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
 from common import Row, best_time
 
-from dmp_teach.dmp import DMP, Trajectory, correct, smooth_junction
+from dmp_teach.dmp import DMP, Trajectory, correct, default_lam, smooth_junction
+from dmp_teach.dmp.junction import DEFAULT_BLEND_TIME, blend_window
 from dmp_teach.dmp.profiles import min_jerk as _min_jerk
 
 N_BASIS = 50
@@ -121,10 +122,11 @@ def run(quick: bool) -> list[Row]:
     deficient, corrective, mark = correction_pair()
     res = correct(deficient, corrective, mark, n_basis=N_BASIS)
     assert res.cut_index == 2000, res.cut_index
-    y_dr, y_end, dy_end, lam = res.y_dr, res.y_cr[0], res.y_cr[1] - res.y_cr[0], res.lam
-    t_qp = best_time(lambda: smooth_junction(y_dr, y_end, dy_end, lam), repeat * 3)
-    window = round(res.blend / deficient.sample_period)  # what correct() solves by default
-    t_qp_w = best_time(lambda: smooth_junction(y_dr, y_end, dy_end, lam, window), repeat * 3)
+    y_dr, y_end, dy_end = res.y_dr, res.y_cr[0], res.y_cr[1] - res.y_cr[0]
+    lam_whole = default_lam(deficient.sample_period)  # the whole part's default
+    t_qp = best_time(lambda: smooth_junction(y_dr, y_end, dy_end, lam_whole), repeat * 3)
+    window = blend_window(res.blend, deficient.sample_period)  # what correct() solves by default
+    t_qp_w = best_time(lambda: smooth_junction(y_dr, y_end, dy_end, res.lam, window), repeat * 3)
 
     def whole() -> float:
         t0 = time.perf_counter()
@@ -208,7 +210,7 @@ def run(quick: bool) -> list[Row]:
             t_step_ours < 4e-3,
         ),
         Row(
-            "correction QP, direct, default 0.4 s window (100 x 7 free)",
+            f"correction QP, direct, default {DEFAULT_BLEND_TIME:g} s window ({window} x 7 free)",
             "ms",
             t_qp_w * ms,
             target="< 1 ms",

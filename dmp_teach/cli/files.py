@@ -180,15 +180,16 @@ def register(sub: argparse._SubParsersAction, root: argparse.ArgumentParser) -> 
         "--smoothing",
         type=nonneg_float,
         metavar="LAMBDA",
-        help="smoothing weight lambda (default (0.2 s / sample period)^4)",
+        help="smoothing weight lambda (default (blend / sample period)^4; over the whole "
+        "retained part, e.g. --blend inf, (0.2 s / sample period)^4)",
     )
     p.add_argument(
         "--blend",
         type=_blend_seconds,
         metavar="SECONDS",
         help="how long before the cut the junction blend may change the deficient motion "
-        "(default 0.4 s: samples more than 0.4 s before the cut are kept exactly; measured, the "
-        "blend moves samples by more than 1 mrad over the last 0.36-0.38 s); 'inf' smooths "
+        "(default 0.5 s: samples more than 0.5 s before the cut are kept exactly; measured, the "
+        "blend moves samples by more than 1 mrad over the last 0.45-0.47 s); 'inf' smooths "
         "the whole retained part as the paper's QP is written",
     )
     p.add_argument(

@@ -43,10 +43,12 @@ from dmp_teach.dmp._blas import one_blas_thread
 from dmp_teach.dmp.formulations import DEFAULT_FORMULATION, Primitive, fit_primitive
 from dmp_teach.dmp.junction import (
     DEFAULT_BLEND_TIME,
+    blend_window,
     constraint_violation,
     default_lam,
     smooth_junction,
     smooth_junction_osqp,
+    window_time,
 )
 from dmp_teach.dmp.marks import (
     DEFAULT_MAX_GAP,
@@ -108,9 +110,11 @@ class CorrectionResult:
     gap : float
         ``||y_d[M_auto] - y_cr[0]||`` (rad), the paper's ``d_m``.
     lam : float
-        The smoothing weight used.
+        The smoothing weight used (by default ``(blend / h) ** 4`` over the window,
+        ``(0.2 s / h) ** 4`` over the whole retained part).
     blend : float
-        Seconds before the cut the QP's window covered (``inf``: the whole retained part).
+        Seconds before the cut of the earliest sample the QP's window may change (``inf``:
+        the whole retained part).
     solver : str
         ``"direct"``, ``"osqp"`` or ``"direct+osqp"``.
     max_violation : float
@@ -220,7 +224,8 @@ def correct(
         Separation mark, a time on the corrective recording's clock; ``y_cr`` starts at the
         sample nearest it. ``None``: use :func:`suggest_mark` (``result.suggested`` is True).
     lam : float, optional
-        Smoothing weight ``lam``; default ``(0.2 s / h) ** 4`` (:func:`default_lam`).
+        Smoothing weight ``lam``; default ``(blend / h) ** 4`` over the blend window and
+        ``(0.2 s / h) ** 4`` when the whole retained part is solved (:func:`default_lam`).
     cut_time : float, optional
         Override the automatic cut: ``y_dr`` ends at (includes) the deficient sample nearest
         this time (deficient clock).
@@ -241,7 +246,7 @@ def correct(
         limits allowed.
     blend : float, optional
         Seconds before the cut that the junction blend may change (the QP's window, default
-        :data:`~dmp_teach.dmp.junction.DEFAULT_BLEND_TIME` = 0.4 s); ``math.inf`` solves the
+        :data:`~dmp_teach.dmp.junction.DEFAULT_BLEND_TIME` = 0.5 s); ``math.inf`` solves the
         QP over the whole retained part as the paper writes it. With limits that the windowed
         blend would violate, the QP with limits is solved over the whole retained part.
     formulation : str, optional
@@ -277,14 +282,14 @@ def correct(
     t_cr, y_cr = _retained_corrective(corrective, mark_index, h)
     cut, auto_cut, gap = _cut_index(deficient, corrective, mark_index, y_cr[0], cut_time, max_gap)
     y_dr = deficient.y[: cut + 1]
-    lam_used = default_lam(h) if lam is None else float(lam)
-    if not (math.isfinite(lam_used) and lam_used >= 0):
+    if lam is not None and not (math.isfinite(float(lam)) and float(lam) >= 0):
         raise InvalidParameters(f"lam must be a finite number >= 0, got {lam!r}", param="lam")
     t_cut = time.perf_counter()
 
-    window = _window(blend, h)
+    window = _window(blend, h, y_dr.shape[0])
+    lams = _lams(lam, window, h)
     limits, max_step = _limits(position_limits, velocity_limits, deficient.n_dims, h)
-    y_m, used, info = _smooth(y_dr, y_cr, lam_used, limits, max_step, solver, window)
+    y_m, used, info, windowed = _smooth(y_dr, y_cr, lams, limits, max_step, solver, window)
     has_limits = limits is not None or max_step is not None
     violation = constraint_violation(y_m, limits, max_step) if has_limits else 0.0
     t_qp = time.perf_counter()
@@ -317,8 +322,8 @@ def correct(
         t_dr=t_d,
         t_cr=t_cr,
         gap=gap,
-        lam=lam_used,
-        blend=math.inf if window is None or used != "direct" else window * h,
+        lam=lams[0] if windowed else lams[1],
+        blend=window_time(window, h) if windowed and window else math.inf,
         solver=used,
         max_violation=violation,
         solver_info=info,
@@ -400,8 +405,18 @@ def _cut_index(
     return cut, auto_cut, gap
 
 
-def _window(blend: float | None, h: float) -> int | None:
-    """Free samples of the junction QP for ``blend`` seconds (None: the whole part)."""
+def _lams(lam: float | None, window: int | None, h: float) -> tuple[float, float]:
+    """``lam`` over the window and over the whole part: the given one, or the defaults
+    ``(blend / h) ** 4`` and ``(0.2 s / h) ** 4``."""
+    if lam is not None:
+        return float(lam), float(lam)
+    lam_window = default_lam(h, window_time(window, h)) if window is not None else math.nan
+    return lam_window, default_lam(h)
+
+
+def _window(blend: float | None, h: float, n_retained: int) -> int | None:
+    """Free samples of the junction QP for ``blend`` seconds (None: the whole part, also when
+    the window would cover all of the ``n_retained`` samples but the first two)."""
     b = DEFAULT_BLEND_TIME if blend is None else blend
     try:
         b = float(b)
@@ -413,7 +428,8 @@ def _window(blend: float | None, h: float) -> int | None:
         )
     if math.isinf(b):
         return None
-    return max(round(b / h), 1)
+    window = blend_window(b, h)
+    return window if n_retained - 2 - window >= 2 else None
 
 
 def _limits(
@@ -438,16 +454,18 @@ def _limits(
 def _smooth(
     y_dr: FloatArray,
     y_cr: FloatArray,
-    lam: float,
+    lams: tuple[float, float],
     limits: tuple[FloatArray, FloatArray] | None,
     max_step: FloatArray | None,
     solver: Solver,
     window: int | None = None,
-) -> tuple[FloatArray, str, dict[str, Any]]:
-    """``(y_m, solver used, solver info)``: the junction QP, with limits if given.
+) -> tuple[FloatArray, str, dict[str, Any], bool]:
+    """``(y_m, solver used, solver info, windowed)``: the junction QP, with limits if given.
 
     Without limits (or when the windowed blend respects them) the QP is solved over the last
-    ``window`` samples; the limit-enforcing solvers work over the whole retained part."""
+    ``window`` samples with ``lams[0]`` (``windowed`` True); ``window=None`` and the
+    limit-enforcing solvers work over the whole retained part with ``lams[1]``."""
+    lam_window, lam = lams
     y_end = y_cr[0]
     dy_end = y_cr[1] - y_cr[0]
     has_limits = limits is not None or max_step is not None
@@ -456,25 +474,27 @@ def _smooth(
             "solver 'direct' cannot enforce limits; use 'auto' or 'osqp'", param="solver"
         )
     if not has_limits:
-        return smooth_junction(y_dr, y_end, dy_end, lam, window), "direct", {}
+        if window is None:
+            return smooth_junction(y_dr, y_end, dy_end, lam), "direct", {}, False
+        return smooth_junction(y_dr, y_end, dy_end, lam_window, window), "direct", {}, True
     if window is not None and solver == "auto":
-        y_w = smooth_junction(y_dr, y_end, dy_end, lam, window)
+        y_w = smooth_junction(y_dr, y_end, dy_end, lam_window, window)
         if not _violating_joints(y_w, limits, max_step):
-            return y_w, "direct", {}
+            return y_w, "direct", {}, True
     if solver == "osqp":
         y_m, info = smooth_junction_osqp(
             y_dr, y_end, dy_end, lam, position_limits=limits, max_step=max_step
         )
-        return y_m, "osqp", info
+        return y_m, "osqp", info, False
     y_m = smooth_junction(y_dr, y_end, dy_end, lam)
     bad = _violating_joints(y_m, limits, max_step)
     if not bad:
-        return y_m, "direct", {}
+        return y_m, "direct", {}, False
     y_o, info = smooth_junction_osqp(
         y_dr, y_end, dy_end, lam, position_limits=limits, max_step=max_step, joints=bad
     )
     y_m[:, bad] = y_o[:, bad]
-    return y_m, "direct+osqp", info
+    return y_m, "direct+osqp", info, False
 
 
 def _min_gap(deficient: Trajectory, corrective: Trajectory) -> float:

@@ -46,18 +46,28 @@ with ``lam = (0.2 s / h) ** 4`` on 250 Hz, 7-joint pairs (the deficient a DMP ro
 corrective back along its last 30 %, a pause, a minimum-jerk new ending): the first sample moved
 by 24–70 mrad and samples changed by more than 1 mrad up to 5.6 s before the cut
 (2026-12-16, this 2-core VM). The correction therefore solves the same QP (the same objective
-and both equality constraints) over a **window**: only the last ``window`` samples before the
-junction are free, the earlier ones are kept, and position and first difference are continuous
-at the window's start (its two preceding samples enter the second differences). By default the
-window is :data:`DEFAULT_BLEND_TIME` = 0.4 s (``correct(blend=...)``); within it ``lam`` (default
-``(0.2 s / h) ** 4``, :func:`default_lam`) is large enough that the blend is the smoothest
-(minimum ``||D_2 y_m||²``) path between the two boundary states. Measured on the pairs above
-(six seeds): the first sample and every sample more than 0.5 s before the cut unchanged
-(0 mrad); samples that move by more than 1 mrad start 0.36–0.38 s before the cut (**the real
-blend width**). How smooth the junction can be depends on the data: the merged trajectory must
-go from the deficient motion's velocity at the cut to the corrective one's within the window;
-its largest second difference within ±0.5 s of the junction was 1.3–4.8x the deficient
-recording's own (``tests/dmp/test_junction_window.py`` lists them).
+and both equality constraints) over a **window**: only the samples at most ``blend`` seconds
+before the cut are free (:func:`blend_window`: ``window = round(blend / h) - 1`` of them before
+the two fixed junction samples), the earlier ones are kept, and position and first difference
+are continuous at the window's start (its two preceding samples enter the second differences).
+By default ``blend`` = :data:`DEFAULT_BLEND_TIME` = 0.5 s (``correct(blend=...)``) and
+``lam = (blend / h) ** 4`` (:func:`default_lam`), so that the smoother's reach equals the window
+and the blend is within 1 % of the smoothest (minimum ``||D_2 y_m||²``, ``lam -> inf``) path
+between the two boundary states; over the whole part the default stays ``(0.2 s / h) ** 4``.
+
+Measured on the pairs above (``tests/dmp/junction_pairs.py``, seeds 0–5, 2026-12-16, this
+2-core VM): the first sample and every sample more than 0.5 s before the cut unchanged
+(0 mrad); samples that move by more than 1 mrad start 0.45–0.47 s before the cut (**the real
+blend width**). The largest second difference of the merged trajectory within ±0.5 s of the
+junction is 1.1–2.8x the deficient recording's own for seeds 1–5 and 3.8x for seed 0 (with the
+earlier 0.4 s window and ``(0.2 s / h) ** 4``: 1.3–4.8x, seeds 0 and 5 above 3x). The excess of
+seed 0 is not in the operator's data (the retained corrective part is at rest: its own second
+differences are 0.002x the deficient's) but in the junction itself: the deficient motion
+arrives at the cut at 0.46 rad/s (joint 3, whose own peak acceleration is 1.1 rad/s²) and must
+be at rest at the junction, within the window. The paper's objective cannot do better than its
+``lam -> inf`` limit, the discrete cubic between the boundary states (3.8x over 0.5 s); only a
+different objective could (the minimax-acceleration blend over 0.5 s, a linear programme, needs
+2.35x). ``tests/dmp/test_junction_window.py`` asserts both.
 """
 
 from __future__ import annotations
@@ -77,18 +87,34 @@ from dmp_teach.errors import CorrectionError, InvalidParameters
 
 FloatArray = NDArray[np.float64]
 
-DEFAULT_BLEND_TIME = 0.4
+DEFAULT_BLEND_TIME = 0.5
 """Seconds before the cut that the correction's junction blend may change (the window)."""
 DEFAULT_LAM_TIME = 0.2
-"""``default_lam`` = ``(DEFAULT_LAM_TIME / h) ** 4``."""
+"""``default_lam`` = ``(DEFAULT_LAM_TIME / h) ** 4`` when the QP covers the whole retained part."""
 OSQP_EPS = 1e-7
 """OSQP ADMM tolerance (``eps_abs = eps_rel``) before the exact active-set refinement."""
 
 
 def default_lam(sample_period: float, blend_time: float = DEFAULT_LAM_TIME) -> float:
-    """``(blend_time / sample_period) ** 4``: without a window, a blend of ~``blend_time`` s
-    at the smoother's cut-off (in fact wider: see the module docstring)."""
+    """``(blend_time / sample_period) ** 4``: the smoother's reach is ~``blend_time`` s.
+
+    The correction's default for its window is ``blend_time = blend``; for the whole retained
+    part (no window) ``DEFAULT_LAM_TIME`` = 0.2 s, whose real reach is far wider (module
+    docstring)."""
     return float((blend_time / sample_period) ** 4)
+
+
+def blend_window(blend_time: float, sample_period: float) -> int:
+    """Free samples of the windowed QP for a blend of ``blend_time`` seconds (at least 1).
+
+    The free samples are ``y_m[M - window - 1 : M - 1]``, so the earliest one lies
+    ``(window + 1) * sample_period`` ~ ``blend_time`` before the cut (:func:`window_time`)."""
+    return max(round(blend_time / sample_period) - 1, 1)
+
+
+def window_time(window: int, sample_period: float) -> float:
+    """Seconds before the cut of the earliest sample a ``window``-sample blend may change."""
+    return (window + 1) * sample_period
 
 
 # --------------------------------------------------------------------------------------------

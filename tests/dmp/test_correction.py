@@ -152,7 +152,10 @@ def test_default_lam_and_cut_time_override() -> None:
     deficient, corrective, mark, _ = scenario_a_pair(n_dims=2)
     res = correct(deficient, corrective, mark, cut_time=7.0)
     assert res.cut_index == deficient.nearest_sample(7.0) and res.auto_cut_index != res.cut_index
-    assert res.lam == pytest.approx(default_lam(deficient.sample_period))
+    h = deficient.sample_period
+    assert res.lam == pytest.approx((0.5 / h) ** 4)  # the default blend window's
+    whole = correct(deficient, corrective, mark, blend=math.inf)
+    assert whole.lam == pytest.approx(default_lam(h)) == pytest.approx((0.2 / h) ** 4)
     assert res.y_dr.shape == (res.cut_index + 1, 2)
     res2 = correct(deficient, corrective, mark, lam=10.0)
     assert res2.lam == 10.0
