@@ -83,6 +83,8 @@ def describe(library: Any, dmp_id: int) -> Text:
     text.append(f"\ncreated {when(record.created_at)}\n")
     if ctx.scenario or ctx.robot_model:
         text.append(f"robot {ctx.robot_model or '?'}, scenario {ctx.scenario or '?'}\n")
+    if ctx.description:
+        text.append(f"{printable(ctx.description)}\n")
     if ctx.operator_note:
         text.append(f"note: {printable(ctx.operator_note)}\n")
     text.append("\n")
@@ -92,14 +94,14 @@ def describe(library: Any, dmp_id: int) -> Text:
         text.append("\nlineage\n", style="bold")
         for step in steps:
             s = step.dmp
-            text.append(f"  DMP {s.id} ({s.origin})")
+            text.append(f"  DMP {s.id} ({s.origin})\n")
             c = step.correction
-            if c is not None:
-                text.append(
-                    f": corrected at mark sample {c.mark_sample}, cut M={c.final_cut}, "
-                    f"lam={c.lam:g}"
-                )
-            text.append("\n")
+            if c is not None:  # the technical detail the operator's log lines leave out
+                cut = "" if c.cut_time is None else f" ({c.cut_time:.2f} s)"
+                text.append(f"    mark: sample {c.mark_sample} ({c.mark_time:.2f} s)\n")
+                text.append(f"    cut M: sample {c.final_cut}{cut}\n")
+                pair = f"{c.deficient_id} and {c.corrective_id}"
+                text.append(f"    lam {c.lam:.2g}, trajectories {pair}\n")
     return text
 
 

@@ -26,6 +26,7 @@ from dmp_teach.ui.library_screen import LibraryScreen
 from dmp_teach.ui.plot import TrajectoryPlot
 from dmp_teach.ui.tool import tool_projection
 from dmp_teach.ui.views import PlotContent, Projection, SessionView, auto_joint, plot_content
+from dmp_teach.workflow.advice import seconds_into
 
 JOG_STEP_M = 0.005
 #: below this terminal width the side panel shrinks and the footer hides keys not valid now
@@ -168,7 +169,7 @@ class MainScreen(Screen[None]):
             seconds = rec.duration if rec is not None and rec.n_samples > 1 else 0.0
             line = f"lead-through, recording {seconds:.1f} s"
             if app.live.mark_sample is not None and rec is not None:
-                line += f"\nmark at {_mark_seconds(rec, app.live.mark_sample)}"
+                line += f"\nmark at {seconds_into(rec, app.live.mark_sample)}"
             if app.operator is None and getattr(app.robot, "viewer_leads", False):
                 line += "\nyou lead in the MuJoCo viewer: double-click a link, Ctrl+right-drag"
             elif app.operator is None:
@@ -322,13 +323,6 @@ class MainScreen(Screen[None]):
 
 def _cap(text: str) -> str:
     return text[:1].upper() + text[1:]
-
-
-def _mark_seconds(recording: object, sample: int) -> str:
-    t = getattr(recording, "t", None)
-    if t is None or not 0 <= sample < len(t):
-        return "the mark"
-    return f"{float(t[sample] - t[0]):.2f} s"
 
 
 def _task_text(view: SessionView) -> Text:

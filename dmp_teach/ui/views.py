@@ -18,6 +18,7 @@ from dmp_teach.robot import SupportsArmStatus, SupportsTaskCheck, TaskResult
 from dmp_teach.ui import dmp_text
 from dmp_teach.ui.keys import words
 from dmp_teach.ui.plot import Marker, Series
+from dmp_teach.workflow.advice import seconds_into
 from dmp_teach.workflow.machine import TRIGGERS
 
 # state -> (title shown big, style class)
@@ -223,10 +224,15 @@ def plot_content(
             add("modified", c.modified, STYLE_MODIFIED)
         if corrective is not None and mark_k is not None:
             mark(
-                f"mark {_seconds(corrective, mark_k)}", corrective, mark_k, STYLE_MARK, "◆", t_after
+                f"mark {seconds_into(corrective, mark_k)}",
+                corrective,
+                mark_k,
+                STYLE_MARK,
+                "◆",
+                t_after,
             )
         if c.cut_index is not None:
-            mark(f"cut {_seconds(d, c.cut_index)}", d, c.cut_index, STYLE_CUT, "●", 0.0)
+            mark(f"cut {seconds_into(d, c.cut_index)}", d, c.cut_index, STYLE_CUT, "●", 0.0)
     else:
         if c.demonstration is not None:
             add("demonstration", c.demonstration, STYLE_DEMONSTRATION)
@@ -248,20 +254,13 @@ def plot_content(
     return PlotContent(series, markers, f"{jname} [rad]", "s", "time [s]", f"{jname} [rad]")
 
 
-def _seconds(traj: Trajectory | None, k: int) -> str:
-    """Sample ``k`` of ``traj`` as seconds from its start ("?" when it is not there)."""
-    if traj is None or not 0 <= k < traj.n_samples:
-        return "?"
-    return f"{float(traj.t[k] - traj.t[0]):.2f} s"
-
-
 def correction_summary(correction: Any, deficient: Trajectory | None, corrective: Any) -> str:
     """A correction in the operator's words: what was kept and where the new ending starts.
 
     (The sample indices, ``M`` and ``lam`` are in the library view.)
     """
-    kept = _seconds(deficient, int(correction.cut_index))
-    mark = _seconds(corrective, int(correction.mark_index))
+    kept = seconds_into(deficient, int(correction.cut_index))
+    mark = seconds_into(corrective, int(correction.mark_index))
     return (
         f"corrected: kept the first {kept} of the motion; your new ending starts {mark} "
         "into the correction"

@@ -19,9 +19,18 @@ from typing import TYPE_CHECKING, Final
 from dmp_teach.workflow import machine as m
 
 if TYPE_CHECKING:
+    from dmp_teach.dmp.trajectory import Trajectory
     from dmp_teach.workflow.session import TeachingSession
 
 _PLACEHOLDER = re.compile(r"\{([a-z_]+)\}")
+
+
+def seconds_into(recording: Trajectory | None, sample: int) -> str:
+    """Sample ``sample`` of ``recording`` as the time from its start, ``"1.30 s"`` (the
+    operator's words; sample numbers stay in the library view). ``"?"`` when it is not there."""
+    if recording is None or not 0 <= sample < recording.n_samples:
+        return "? s"
+    return f"{float(recording.t[sample] - recording.t[0]):.2f} s"
 
 
 def trigger_name(trigger: str) -> str:
@@ -156,7 +165,7 @@ def _verdict_fact(session: TeachingSession) -> str:
     if session.proposed_success is None:
         return "The robot cannot judge the task."
     verdict = "succeeded" if session.proposed_success else "failed"
-    summary = f" ({session.task_result.summary})" if session.task_result else ""
+    summary = f": {session.task_result.summary}" if session.task_result else ""
     return f"The task check says the task {verdict}{summary}."
 
 
@@ -167,8 +176,9 @@ def _correcting_step(session: TeachingSession) -> str:
             "{mark_separation} there; then lead it along the right ending and "
             "{finish_correction}."
         )
+    at = seconds_into(session.robot.recording(), session.mark_sample)
     return (
-        f"Separation marked at sample {session.mark_sample} (t={session.mark_time:.2f} s). "
+        f"Separation marked {at} into the correction. "
         "Lead the arm along the right ending and {finish_correction} (to move the mark: "
         "{mark_separation} again)."
     )

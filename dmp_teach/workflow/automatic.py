@@ -17,6 +17,7 @@ import numpy as np
 
 from dmp_teach.errors import CorrectionError
 from dmp_teach.workflow import events as ev
+from dmp_teach.workflow.advice import seconds_into
 
 if TYPE_CHECKING:
     from dmp_teach.storage.models import CorrectionRecord
@@ -39,8 +40,9 @@ def create_dmp(session: TeachingSession) -> None:
             session._fire("fitted", dmp_id=session.dmp_id, resumed=True)
             session._emit(ev.DmpChanged(session.dmp_id, "demonstration"))
             session._log(
-                f"DMP {session.dmp_id} was already created from demonstration "
-                f"{session.demonstration_id} before dmp-teach stopped; continuing with it"
+                f"DMP {session.dmp_id} ({existing.name}) was already created from the "
+                f"demonstration (trajectory {session.demonstration_id}) before dmp-teach "
+                "stopped; continuing with it"
             )
             return
         demonstration = session._trimmed(session.demonstration, "the demonstration")
@@ -60,7 +62,7 @@ def create_dmp(session: TeachingSession) -> None:
         session._fire("fitted", dmp_id=session.dmp_id, fit_ms=1e3 * session.timings["fit"])
         session._emit(ev.DmpChanged(session.dmp_id, "demonstration"))
         session._log(
-            f"DMP {session.dmp_id} created from demonstration {session.demonstration_id} "
+            f"DMP {session.dmp_id} ({record.name}) created from the demonstration "
             f"in {1e3 * session.timings['fit']:.1f} ms"
         )
 
@@ -89,9 +91,9 @@ def modify(session: TeachingSession) -> None:
             return
         if session.mark_sample >= corrective.n_samples - 1:
             raise CorrectionError(
-                f"the separation mark (sample {session.mark_sample}) is at the end of the "
-                f"corrective recording ({corrective.n_samples} samples); mark where the "
-                "motion was still good, before demonstrating the right ending"
+                f"the separation mark ({seconds_into(corrective, session.mark_sample)}) is at "
+                f"the end of the corrective recording ({corrective.duration:.2f} s); mark "
+                "where the motion was still good, before demonstrating the right ending"
             )
         kwargs = _correction_options(session)
         if session.options.trim_rest:  # only the tail: the mark's sample index stays valid
@@ -136,9 +138,10 @@ def modify(session: TeachingSession) -> None:
         )
         session._emit(ev.DmpChanged(session.dmp_id, "correction"))
         session._log(
-            f"DMP {session.dmp_id} made from DMP {parent_id}: kept the executed motion up to "
-            f"sample {int(result.cut_index)}, the correction from sample "
-            f"{int(result.mark_index)}, in {1e3 * modify_s:.1f} ms"
+            f"DMP {session.dmp_id} made from DMP {parent_id}: kept the first "
+            f"{seconds_into(deficient, int(result.cut_index))} of the executed motion, then "
+            f"your correction from {seconds_into(corrective, int(result.mark_index))} into it "
+            f"(in {1e3 * modify_s:.1f} ms)"
         )
 
 

@@ -26,7 +26,7 @@ from dmp_teach.robot import JointState, Robot, SupportsTaskCheck, TaskResult
 from dmp_teach.workflow import advice
 from dmp_teach.workflow import events as ev
 from dmp_teach.workflow import machine as m
-from dmp_teach.workflow.advice import Advice
+from dmp_teach.workflow.advice import Advice, seconds_into
 from dmp_teach.workflow.automatic import create_dmp, modify
 from dmp_teach.workflow.limits import check_limits
 from dmp_teach.workflow.recovery import restore, snapshot, task_data
@@ -468,8 +468,8 @@ class TeachingSession:
         self._fire("mark_separation", sample=sample, t=t_mark)
         self._emit(ev.MarkPlaced(sample, t_mark))
         self._log(
-            f"separation {'moved to' if moved else 'marked at'} sample {sample} "
-            f"(t={t_mark:.2f} s into the correction)"
+            f"separation {'moved' if moved else 'marked'} "
+            f"{seconds_into(recording, sample)} into the correction"
         )
         return sample
 
@@ -485,9 +485,11 @@ class TeachingSession:
         assert self.mark_sample is not None
         newest = int(self.robot.recording_sample())
         if self.mark_sample >= newest - 1:
+            recording = self.robot.recording()
             message = (
-                f"cannot finish the correction yet: the separation mark (sample {self.mark_sample})"
-                f" is at the end of the recording (sample {newest}); lead the arm along the right "
+                "cannot finish the correction yet: the separation mark "
+                f"({seconds_into(recording, self.mark_sample)}) is at the end of the recording "
+                f"({seconds_into(recording, newest)} so far); lead the arm along the right "
                 "ending first, then finish the correction (the recording goes on)"
             )
             self._log(message, "warning")
@@ -606,10 +608,7 @@ class TeachingSession:
                 trajectory_id, trajectory.kind, trajectory.n_samples, trajectory.duration
             )
         )
-        self._log(
-            f"{what} saved as trajectory {trajectory_id} ({trajectory.n_samples} samples, "
-            f"{trajectory.duration:.2f} s)"
-        )
+        self._log(f"{what} saved as trajectory {trajectory_id} ({trajectory.duration:.2f} s)")
         return trajectory_id
 
     def _stop_lead(self, kind: str, dmp_id: int | None = None) -> Trajectory:

@@ -174,13 +174,21 @@ class SessionStore:
         return correction, self.get_dmp(correction.result_dmp_id)
 
     def _name(self, parent_id: int | None, robot: Robot, demonstration_id: int | None) -> str:
+        """``"<cell> demo <k>"`` for the k-th demonstrated DMP of this cell in the library
+        (trashed ones count: a number is never given twice), ``"<root> · corr <depth>"`` for a
+        correction. Trajectory ids, which also count evaluations and corrections, are in the
+        record's context (``description``), shown by the library view."""
         if parent_id is not None:
             root = self.get_dmp(parent_id).name.split(" · corr ")[0]
             depth = len(self.library.lineage(parent_id))  # DMPs from the root to the parent
             return f"{root} · corr {depth}"
-        return f"{robot.cell} demo" + (
-            f" {demonstration_id}" if demonstration_id is not None else ""
-        )
+        prefix = f"{robot.cell} demo"
+        earlier = [
+            s
+            for s in self.library.list_dmps(include_deleted=True)
+            if s.origin == "demonstration" and s.parent_id is None and _numbered(s.name, prefix)
+        ]
+        return f"{prefix} {len(earlier) + 1}"
 
     @staticmethod
     def _context(
@@ -197,8 +205,14 @@ class SessionStore:
             scenario=scenario,
             operator_note=note,
             description=(
-                f"fitted to demonstration {demonstration_id}"
+                f"fitted to demonstration trajectory {demonstration_id}"
                 if demonstration_id is not None
                 else (f"correction of DMP {parent_id}" if parent_id is not None else "")
             ),
         )
+
+
+def _numbered(name: str, prefix: str) -> bool:
+    """``name`` is ``prefix`` followed by a number (``"scenario-A demo 2"``)."""
+    head, _, number = name.rpartition(" ")
+    return head == prefix and number.isdigit()

@@ -21,7 +21,7 @@ def test_demo_writes_figures_and_records(
     for needle in (
         "state idle -> demonstrating",
         "state modifying -> ready",
-        "separation marked at sample",
+        "separation marked",
         "result: SUCCESS",
         "modify DMP",
     ):

@@ -56,7 +56,7 @@ CHILD = textwrap.dedent(
 
     def on_event(event):  # SIGKILL at the log line that reports the save
         if isinstance(event, LogLine):
-            if mode == "at-fit-report" and " created from demonstration " in event.text:
+            if mode == "at-fit-report" and " created from the demonstration " in event.text:
                 die()
             if mode == "at-correction-report" and " made from DMP " in event.text:
                 die()
