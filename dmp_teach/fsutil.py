@@ -203,7 +203,8 @@ def _rename(tmp: Path, p: Path) -> None:
         os.replace(tmp, p)
     except OSError as exc:
         tmp.unlink(missing_ok=True)
-        raise OutputNotWritable(f"cannot write {p}: {_reason(exc)}") from None
+        kept = " (the old file is unchanged)" if p.exists() else ""
+        raise OutputNotWritable(f"cannot write {p}: {_reason(exc)}{kept}") from None
     _fsync_dir(p.parent)
 
 
@@ -287,13 +288,23 @@ class StagedOutputs:
 
     def commit(self) -> list[Path]:
         """Put every staged output in place (in the order staged); returns their paths."""
-        done = []
+        done: list[Path] = []
         while self._staged:
             p, tmp, write = self._staged.pop(0)
-            if tmp is None:
-                _stream(p, write)
-            else:
-                _rename(tmp, p)
+            try:
+                if tmp is None:
+                    _stream(p, write)
+                else:
+                    _rename(tmp, p)
+            except OutputNotWritable as exc:
+                if not done:
+                    raise
+                left = [str(q) for q, _, _ in self._staged]
+                raise OutputNotWritable(
+                    f"{exc}; already replaced: {', '.join(map(str, done))}"
+                    + (f"; not written: {', '.join(left)}" if left else ""),
+                    param=exc.param,
+                ) from None
             done.append(p)
         return done
 

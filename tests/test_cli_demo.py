@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import errno
 import shutil
 from pathlib import Path
 
@@ -44,7 +45,7 @@ def _fail_in_the_figures(monkeypatch: pytest.MonkeyPatch, error: BaseException) 
     monkeypatch.setattr(plots, "plot_tool_path", broken)
 
 
-@pytest.mark.parametrize("failure", ["disk full", "interrupt"])
+@pytest.mark.parametrize("failure", ["disk full", "interrupt", "fsync"])
 def test_a_failure_mid_way_leaves_the_old_output(
     old_output: Path,
     tmp_path: Path,
@@ -60,7 +61,16 @@ def test_a_failure_mid_way_leaves_the_old_output(
         error = OutputNotWritable(f"cannot write {tmp_path}/x: the disk is full; nothing written")
         status, message = 2, "the disk is full"
     before = _tree(tmp_path)
-    _fail_in_the_figures(monkeypatch, error)
+    if failure == "fsync":  # the disk fills while the first figure is written
+        from dmp_teach import fsutil
+
+        def enospc(_fd: int) -> None:
+            raise OSError(errno.ENOSPC, "No space left on device")
+
+        monkeypatch.setattr(fsutil.os, "fsync", enospc)
+        status, message = 2, f"cannot write {old_output / 'joints.png'}: the disk is full"
+    else:
+        _fail_in_the_figures(monkeypatch, error)
     argv = ["demo", "--scenario", "A", "--seed", "2", "--out", str(old_output)]
     assert main(argv) == status
     err = capsys.readouterr().err

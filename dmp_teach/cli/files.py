@@ -245,12 +245,28 @@ def cmd_fit(args: argparse.Namespace) -> int:
     )
     with StagedOutputs(force=args.force) as outputs:
         outputs.add(out, dmp_json(dmp))
-        if args.save:
-            save_fit(args, dmp, demo, source=Path(args.demo))
-        outputs.commit()
+        saved = save_fit(args, dmp, demo, source=Path(args.demo)) if args.save else None
+        _commit_after_save(outputs, saved)
     print(dmp.summary())
     print(f"wrote {args.output}")
     return 0
+
+
+def _commit_after_save(outputs: StagedOutputs, saved: int | None) -> list[Path]:
+    """Put the staged outputs in place after the library save (``saved``: the new DMP's id).
+
+    The outputs are staged (written and fsynced) before the save, so only a rename can fail
+    here — the file system turned read-only since. The save is then committed and stays; the
+    message says so, and that the old output files are unchanged.
+    """
+    try:
+        return outputs.commit()
+    except OutputNotWritable as exc:
+        if saved is None:
+            raise
+        raise OutputNotWritable(
+            f"{exc}; the library save before it succeeded (DMP {saved} is stored)"
+        ) from None
 
 
 def _vector(text: str | None, n: int, what: str) -> np.ndarray | None:
@@ -367,15 +383,16 @@ def cmd_modify(args: argparse.Namespace) -> int:
                 plot_out,
                 lambda fh: plot_correction(result, deficient, corrective, fh, fmt=fmt),
             )
+        saved = None
         if args.save:
-            save_modify(
+            saved = save_modify(
                 args,
                 result,
                 deficient,
                 corrective,
                 sources=(Path(args.deficient), Path(args.corrective)),
             )
-        written = outputs.commit()
+        written = _commit_after_save(outputs, saved)
     for path in written:
         print(f"wrote {path}")
     return 0

@@ -40,7 +40,7 @@ from dmp_teach.cli.common import (
     write_text,
 )
 from dmp_teach.dmp.trajectory import Trajectory
-from dmp_teach.errors import DmpTeachError, MotionInterrupted, RobotError
+from dmp_teach.errors import DmpTeachError, MotionInterrupted, OutputNotWritable, RobotError
 
 #: The speed factor of a DMP's first execution on a robot (no evaluation saved for it yet).
 FIRST_EXECUTION_SPEED = 0.25
@@ -236,7 +236,12 @@ def cmd_execute(args: argparse.Namespace) -> int:
     finally:
         library.close()
     if out is not None:
-        write_text(out, json.dumps(result, indent=2) + "\n")
+        try:
+            write_text(out, json.dumps(result, indent=2) + "\n")
+        except OutputNotWritable as exc:  # the arm moved: its recording stays saved
+            raise OutputNotWritable(
+                f"{exc}; the execution is saved as trajectory {result['trajectory_id']}"
+            ) from None
     else:
         print_json(result)
     return 0

@@ -3,7 +3,8 @@ disk, terminal escapes in names, out-of-range edits, and a CLI correction of a s
 
 The read-only and full-disk cases use a private mount namespace (``unshare -rm``: a read-only
 bind mount, a 300 KiB tmpfs); where the machine does not allow one they are skipped, and the
-full disk is also tested by injecting SQLite's own error.
+full disk is also tested by injecting SQLite's own error; tests/test_cli_hostile.py injects both
+faults (EROFS, ENOSPC) in-process into every writing command, so they are tested everywhere.
 """
 
 from __future__ import annotations
