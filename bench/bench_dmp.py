@@ -7,7 +7,9 @@ libraries, 50 basis functions per joint for both; RMSE is against the noise-free
 reproduction RMSE in ``fit_info`` is computed on first read, so a second row times the fit
 plus reading it), ``rollout``, ``DMPStepper.step``. Times are the best of several runs, ours
 and the peer interleaved in the same process. The correction rows use a Scenario-A-like pair
-with ``M = 2000`` retained deficient samples x 7 joints.
+with ``M = 2000`` retained deficient samples x 7 joints; with limits, one binds in the blend
+(:func:`active_limits`) and is solved over the blend window, by OSQP for all joints
+(``solver="osqp"``) and by default (direct, OSQP for the bound joint only).
 """
 
 from __future__ import annotations
@@ -15,6 +17,7 @@ from __future__ import annotations
 import sys
 import time
 from pathlib import Path
+from typing import Literal
 
 import numpy as np
 
@@ -23,7 +26,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
 from common import Row, best_time
 
-from dmp_teach.dmp import DMP, Trajectory, correct, default_lam, smooth_junction
+from dmp_teach.dmp import DMP, CorrectionResult, Trajectory, correct, default_lam, smooth_junction
 from dmp_teach.dmp.junction import DEFAULT_BLEND_TIME, blend_window
 from dmp_teach.dmp.profiles import min_jerk as _min_jerk
 
@@ -60,6 +63,37 @@ def correction_pair() -> tuple[Trajectory, Trajectory, float]:
         Trajectory(t_c, y_c, kind="corrective"),
         float(t_c[399]),
     )
+
+
+def active_limits(res: CorrectionResult) -> tuple[np.ndarray, np.ndarray]:
+    """Position limits like a real arm's near the junction: joint 7 (which rises to the cut and
+    is blended 0.07 mrad beyond the junction) gets its upper limit halfway between the
+    junction and that overshoot, so it binds in the blend; the others have 0.05 rad room."""
+    hi = res.y_m.max(axis=0) + 0.05
+    lo = res.y_m.min(axis=0) - 0.05
+    end = max(res.y_cr[0, 6], 2 * res.y_cr[0, 6] - res.y_cr[1, 6])  # y_m[M], y_m[M-1]
+    hi[6] = end + 0.5 * (res.y_m[:, 6].max() - end)
+    assert res.y_m[:, 6].max() > hi[6] > end
+    return lo, hi
+
+
+def _time_limited(
+    deficient: Trajectory,
+    corrective: Trajectory,
+    mark: float,
+    limits: tuple[np.ndarray, np.ndarray],
+    solver: Literal["auto", "osqp"],
+) -> float:
+    """Seconds of one ``correct()`` with the position limits (asserting that they hold and
+    bind, and that the blend stayed in its window)."""
+    t0 = time.perf_counter()
+    res = correct(
+        deficient, corrective, mark, position_limits=limits, solver=solver, n_basis=N_BASIS
+    )
+    elapsed = time.perf_counter() - t0
+    assert res.max_violation <= 1e-9 and abs(res.blend - DEFAULT_BLEND_TIME) < 1e-9
+    assert np.isclose(res.y_m[:, 6].max(), limits[1][6], rtol=0, atol=1e-12)
+    return elapsed
 
 
 def run(quick: bool) -> list[Row]:
@@ -134,29 +168,11 @@ def run(quick: bool) -> list[Row]:
         return time.perf_counter() - t0
 
     t_whole = min(whole() for _ in range(repeat))
-    # limits like a real arm's near the junction: joint 7's upper limit 1 mrad below the
-    # smoothed motion's peak (active), the others with room; OSQP for all joints
-    hi = np.maximum(res.y_m.max(axis=0) + 0.05, res.y_cr[0] + 1e-3)
-    hi[6] = max(res.y_m[:, 6].max() - 0.001, float(res.y_cr[0, 6]) + 1e-4)
-    lo = res.y_m.min(axis=0) - 0.05
-    limited = correct(
-        deficient, corrective, mark, position_limits=(lo, hi), solver="osqp", n_basis=N_BASIS
+    lo, hi = active_limits(res)
+    t_limits, t_limits_auto = (
+        min(_time_limited(deficient, corrective, mark, (lo, hi), s) for _ in range(repeat // 3 + 3))
+        for s in ("osqp", "auto")
     )
-    assert limited.max_violation <= 1e-9
-
-    def with_limits() -> float:
-        t0 = time.perf_counter()
-        correct(
-            deficient,
-            corrective,
-            mark,
-            position_limits=(lo, hi),
-            solver="osqp",
-            n_basis=N_BASIS,
-        )
-        return time.perf_counter() - t0
-
-    t_limits = min(with_limits() for _ in range(max(3, repeat // 3)))
 
     ms = 1e3
     peer_name = "movement_primitives"
@@ -231,10 +247,17 @@ def run(quick: bool) -> list[Row]:
             passed=t_whole < 5e-3,
         ),
         Row(
-            "correction total with position limits (OSQP)",
+            "correction total with position limits (OSQP, all joints)",
             "ms",
             t_limits * ms,
             target="< 50 ms",
             passed=t_limits < 50e-3,
+        ),
+        Row(
+            "correction total with position limits (default: OSQP for the bound joint)",
+            "ms",
+            t_limits_auto * ms,
+            target="< 50 ms",
+            passed=t_limits_auto < 50e-3,
         ),
     ]

@@ -78,18 +78,26 @@ def refine_box(
     min(0, mu + c (u - lo))``, started from OSQP's ``(u0, lam0)``: each iteration fixes the
     predicted active variables at their bound, solves the banded system of the free ones and
     recomputes the multipliers, until the active sets repeat (then the KKT conditions hold
-    exactly). Returns ``(u, iterations, converged)``; ``u`` is clipped feasible in any case.
+    exactly). ``H`` is not an M-matrix, so the iteration can cycle (seen on a blend window
+    whose limit binds at a few samples: active sets of 1 and 3 samples alternating); when an
+    earlier active set comes back, :func:`primal_active_set_box` finishes from the clipped
+    iterate. Returns ``(u, iterations, converged)``; ``u`` is clipped feasible in any case.
     """
     c = float(np.mean(diag))
     u = u0.copy()
     mu = lam0.copy()
     previous: tuple[bytes, bytes] | None = None
+    seen: set[tuple[bytes, bytes]] = set()
     for it in range(1, max_iter + 1):
         up = mu + c * (u - hi) > 0
         down = (mu + c * (u - lo) < 0) & ~up
         key = (np.packbits(up).tobytes(), np.packbits(down).tobytes())
         if key == previous:
             return u, it, True
+        if key in seen:  # a cycle
+            x, n_iter, ok = primal_active_set_box(diag, off1, off2, b, lo, hi, np.clip(u, lo, hi))
+            return x, it + n_iter, ok
+        seen.add(key)
         previous = key
         fixed = {int(i): hi for i in np.flatnonzero(up)}
         fixed.update({int(i): lo for i in np.flatnonzero(down)})
@@ -101,6 +109,66 @@ def refine_box(
         g[2:] += off2 * u[:-2]
         mu = np.where(up | down, -g, 0.0)
     return np.clip(u, lo, hi), max_iter, False
+
+
+def primal_active_set_box(
+    diag: FloatArray,
+    off1: FloatArray,
+    off2: FloatArray,
+    b: FloatArray,
+    lo: float,
+    hi: float,
+    u0: FloatArray,
+    max_iter: int | None = None,
+) -> tuple[FloatArray, int, bool]:
+    """Exact ``min u^T H u / 2 - b^T u`` s.t. ``lo <= u <= hi`` by a primal active-set method.
+
+    Nocedal & Wright (2006), Algorithm 16.3, from the feasible ``u0`` (m,): the working set
+    holds the variables fixed at a bound; each iteration minimises over the others (a banded
+    solve) and moves towards that minimiser as far as the bounds allow, adding the blocking
+    variable; at the working set's minimiser the variable with the most negative multiplier
+    leaves it. The objective decreases monotonically, so no active set repeats (finite
+    convergence, unlike the primal-dual iteration). Returns ``(u, iterations, converged)``.
+    """
+    m = diag.shape[0]
+    max_iter = 10 * m + 10 if max_iter is None else max_iter
+    u = np.clip(u0, lo, hi)
+    work = {int(i): hi for i in np.flatnonzero(u >= hi)}
+    work.update({int(i): lo for i in np.flatnonzero(u <= lo)})
+    tol = 1e-10 * max(1.0, float(np.max(np.abs(b))))
+    for it in range(1, max_iter + 1):
+        target = _solve_fixed(diag, off1, off2, b, work)
+        p = target - u
+        if np.max(np.abs(p)) <= 1e-14 * max(1.0, float(np.max(np.abs(u)))):
+            g = diag * u - b
+            g[:-1] += off1 * u[1:]
+            g[1:] += off1 * u[:-1]
+            g[:-2] += off2 * u[2:]
+            g[2:] += off2 * u[:-2]
+            if not work:
+                return u, it, True
+            idx = np.fromiter(work.keys(), dtype=np.intp)
+            at_hi = np.fromiter((v == hi for v in work.values()), dtype=bool)
+            mult = np.where(at_hi, -g[idx], g[idx])  # >= 0 at the optimum
+            k = int(np.argmin(mult))
+            if mult[k] >= -tol:
+                return u, it, True
+            del work[int(idx[k])]
+            continue
+        free = np.ones(m, dtype=bool)
+        free[list(work)] = False
+        with np.errstate(divide="ignore", invalid="ignore"):
+            room = np.where(p > 0, (hi - u) / p, np.where(p < 0, (lo - u) / p, np.inf))
+        room = np.where(free, room, np.inf)
+        j = int(np.argmin(room))
+        if room[j] >= 1.0:
+            u = target
+        else:
+            u = u + max(room[j], 0.0) * p
+            work[j] = hi if p[j] > 0 else lo
+            u[j] = work[j]
+        u = np.clip(u, lo, hi)
+    return u, max_iter, False
 
 
 def refine_active_set(

@@ -247,8 +247,9 @@ def correct(
     blend : float, optional
         Seconds before the cut that the junction blend may change (the QP's window, default
         :data:`~dmp_teach.dmp.junction.DEFAULT_BLEND_TIME` = 0.5 s); ``math.inf`` solves the
-        QP over the whole retained part as the paper writes it. With limits that the windowed
-        blend would violate, the QP with limits is solved over the whole retained part.
+        QP over the whole retained part as the paper writes it. Limits are enforced within the
+        window too; only when no blend within it meets them (e.g. the kept motion itself is
+        faster than a velocity limit) is the QP with limits solved over the whole part.
     formulation : str, optional
         Id of the registered formulation (:mod:`dmp_teach.dmp.formulations`) the merged
         trajectory is refitted with; default the paper's joint-space DMP. Pass the deficient
@@ -462,9 +463,9 @@ def _smooth(
 ) -> tuple[FloatArray, str, dict[str, Any], bool]:
     """``(y_m, solver used, solver info, windowed)``: the junction QP, with limits if given.
 
-    Without limits (or when the windowed blend respects them) the QP is solved over the last
-    ``window`` samples with ``lams[0]`` (``windowed`` True); ``window=None`` and the
-    limit-enforcing solvers work over the whole retained part with ``lams[1]``."""
+    With a ``window`` the QP is solved over its samples with ``lams[0]`` (``windowed`` True),
+    with limits by :func:`_windowed_with_limits`; ``window=None``, and limits that no blend
+    within the window meets, solve it over the whole retained part with ``lams[1]``."""
     lam_window, lam = lams
     y_end = y_cr[0]
     dy_end = y_cr[1] - y_cr[0]
@@ -477,10 +478,10 @@ def _smooth(
         if window is None:
             return smooth_junction(y_dr, y_end, dy_end, lam), "direct", {}, False
         return smooth_junction(y_dr, y_end, dy_end, lam_window, window), "direct", {}, True
-    if window is not None and solver == "auto":
-        y_w = smooth_junction(y_dr, y_end, dy_end, lam_window, window)
-        if not _violating_joints(y_w, limits, max_step):
-            return y_w, "direct", {}, True
+    if window is not None:
+        found = _windowed_with_limits(y_dr, y_cr, lam_window, limits, max_step, solver, window)
+        if found is not None:
+            return *found, True
     if solver == "osqp":
         y_m, info = smooth_junction_osqp(
             y_dr, y_end, dy_end, lam, position_limits=limits, max_step=max_step
@@ -495,6 +496,47 @@ def _smooth(
     )
     y_m[:, bad] = y_o[:, bad]
     return y_m, "direct+osqp", info, False
+
+
+def _windowed_with_limits(
+    y_dr: FloatArray,
+    y_cr: FloatArray,
+    lam: float,
+    limits: tuple[FloatArray, FloatArray] | None,
+    max_step: FloatArray | None,
+    solver: Solver,
+    window: int,
+) -> tuple[FloatArray, str, dict[str, Any]] | None:
+    """The windowed QP with limits: direct where that meets them (``solver="auto"``), OSQP for
+    the other joints, over the window only; None when no blend within the window meets the
+    limits (OSQP finds none, or the kept samples before it violate them)."""
+    y_end, dy_end = y_cr[0], y_cr[1] - y_cr[0]
+    y_w = smooth_junction(y_dr, y_end, dy_end, lam, window)
+    bad = (
+        _violating_joints(y_w, limits, max_step) if solver == "auto" else list(range(y_w.shape[1]))
+    )
+    if not bad:
+        return y_w, "direct", {}
+    if window < 3:
+        return None
+    try:
+        y_o, info = smooth_junction_osqp(
+            y_dr,
+            y_end,
+            dy_end,
+            lam,
+            position_limits=limits,
+            max_step=max_step,
+            joints=bad,
+            warm=y_w,
+            window=window,
+        )
+    except CorrectionError:
+        return None
+    y_w[:, bad] = y_o[:, bad]
+    if constraint_violation(y_w, limits, max_step) > 1e-9:
+        return None
+    return y_w, "osqp" if solver == "osqp" else "direct+osqp", info
 
 
 def _min_gap(deficient: Trajectory, corrective: Trajectory) -> float:

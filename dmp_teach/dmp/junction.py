@@ -29,7 +29,8 @@ the C stdout — and ADMM alone converges slowly; its default 1e-3 leaves the so
 off.) The refinement:
 
 * position limits only: a primal-dual active-set (semismooth Newton) iteration whose every
-  step is a banded Cholesky solve of the free samples;
+  step is a banded Cholesky solve of the free samples (if it cycles, a primal active-set
+  method with the same banded solves finishes);
 * with velocity limits: an active-set iteration on the KKT system (sparse LU).
 
 Either way the limits hold to 1e-12; on convergence the multipliers have the right signs (the
@@ -37,6 +38,9 @@ exact optimum). A refinement that has not converged after its iteration cap retu
 primal-feasible iterate and reports ``converged = False``.
 ``solver="auto"`` first solves directly and sends only the joints whose direct solution violates
 a limit to OSQP (a feasible direct solution is optimal for the constrained problem as well).
+With a ``window`` the same holds for the window's free samples (one more step-limit row: from
+the kept sample before the window to its first free one); the correction uses it first and
+solves over the whole retained part only when no blend within the window meets the limits.
 
 The blend window and the smoothing weight ``lam``
 -------------------------------------------------
@@ -201,12 +205,18 @@ def smooth_junction(
     return np.vstack([u, fixed])
 
 
-def _smooth_window(y_dr: FloatArray, fixed: FloatArray, lam: float, window: int) -> FloatArray:
-    """The QP with only ``y_m[a : n-2]`` free (``a = n - 2 - window >= 2``), shape (n, n_dims).
+Bands = tuple[FloatArray, FloatArray, FloatArray]
+"""``(I + lam D^T D)_ff`` of the free samples: diagonal (m,), first (m-1,), second (m-2,)."""
+
+
+def _window_system(
+    y_dr: FloatArray, fixed: FloatArray, lam: float, window: int
+) -> tuple[int, Bands, FloatArray]:
+    """``(a, bands, b)`` of the windowed QP: only ``y_m[a : n-2]`` free (``a = n - 2 - window
+    >= 2``), which minimise ``u^T (I + lam (D^T D)_ff) u - 2 b^T u`` with ``b`` (window, n_dims).
 
     On the segment ``v = y_m[a-2:]`` (length ``L = window + 4``) the first two samples are
-    ``y_dr``'s and the last two the junction's; the free ones solve
-    ``(I + lam (D^T D)_ff) u = y_dr_f - lam (D^T D)_{f,fixed} v_fixed`` (banded Cholesky).
+    ``y_dr``'s and the last two the junction's; ``b = y_dr_f - lam (D^T D)_{f,fixed} v_fixed``.
     """
     n = y_dr.shape[0]
     a = n - 2 - window
@@ -222,33 +232,49 @@ def _smooth_window(y_dr: FloatArray, fixed: FloatArray, lam: float, window: int)
     hv[:-2] += off2[:, None] * v[2:]
     hv[2:] += off2[:, None] * v[:-2]
     rhs = seg[2:-2] - lam * hv[2:-2]
+    return a, (1.0 + lam * diag[2:-2], lam * off1[2:-2], lam * off2[2:-2]), rhs
+
+
+def _whole_system(y_dr: FloatArray, fixed: FloatArray, lam: float) -> tuple[Bands, FloatArray]:
+    """``(bands, b)`` of the QP over the whole part: ``y_m[: n-2]`` free, ``b`` (n-2, n_dims)."""
+    n = y_dr.shape[0]
+    m = n - 2
+    diag, off1, off2 = _dtd_bands(n)
+    b = y_dr[:m].copy()
+    b[m - 2] -= lam * off2[m - 2] * fixed[0]
+    b[m - 1] -= lam * (off1[m - 1] * fixed[0] + off2[m - 1] * fixed[1])
+    return (1.0 + lam * diag[:m], lam * off1[: m - 1], lam * off2[: m - 2]), b
+
+
+def _smooth_window(y_dr: FloatArray, fixed: FloatArray, lam: float, window: int) -> FloatArray:
+    """The windowed QP (:func:`_window_system`) by banded Cholesky, shape (n, n_dims)."""
+    n = y_dr.shape[0]
+    a, (diag, off1, off2), rhs = _window_system(y_dr, fixed, lam, window)
     ab = np.zeros((3, window))
-    ab[2] = 1.0 + lam * diag[2:-2]
+    ab[2] = diag
     if window >= 2:
-        ab[1, 1:] = lam * off1[2:-2]
+        ab[1, 1:] = off1
     if window >= 3:
-        ab[0, 2:] = lam * off2[2:-2]
+        ab[0, 2:] = off2
     out = np.array(y_dr, dtype=float)
     out[a : n - 2] = scipy.linalg.solveh_banded(ab, rhs, check_finite=False)
     out[n - 2 :] = fixed
     return out
 
 
-def _osqp_problem(
-    n: int, lam: float, position: bool, velocity: bool
+def _osqp_matrices(
+    bands: Bands, position: bool, velocity: bool, left: bool
 ) -> tuple[sp.csc_matrix, sp.csc_matrix]:
-    """Upper triangle of ``P = 2 (I + lam D^T D)_ff`` and ``A`` for ``m = n - 2`` free samples.
+    """Upper triangle of ``P = 2 (I + lam D^T D)_ff`` and ``A`` for the ``m`` free samples.
 
     ``A`` stacks ``I`` (position rows, if ``position``) and the first differences ``D_1`` plus
-    the row of the last free sample (its step to the fixed ``y_m[M-1]``, if ``velocity``).
+    the row of the last free sample (its step to the fixed ``y_m[M-1]``, if ``velocity``),
+    and with ``left`` (a window) the row of the first free sample (its step from the kept
+    sample before it).
     """
-    m = n - 2
-    diag, off1, off2 = _dtd_bands(n)
+    m = bands[0].shape[0]
     p = sp.diags(
-        [2.0 * (1.0 + lam * diag[:m]), 2.0 * lam * off1[: m - 1], 2.0 * lam * off2[: m - 2]],
-        [0, 1, 2],
-        shape=(m, m),
-        format="csc",
+        [2.0 * bands[0], 2.0 * bands[1], 2.0 * bands[2]], [0, 1, 2], shape=(m, m), format="csc"
     )
     blocks = []
     if position:
@@ -256,6 +282,8 @@ def _osqp_problem(
     if velocity:
         blocks.append(sp.diags([-np.ones(m - 1), np.ones(m - 1)], [0, 1], shape=(m - 1, m)))
         blocks.append(sp.csc_matrix((np.ones(1), (np.zeros(1), np.array([m - 1]))), shape=(1, m)))
+        if left:
+            blocks.append(sp.csc_matrix((np.ones(1), (np.zeros(1), np.zeros(1))), shape=(1, m)))
     a = sp.vstack(blocks, format="csc")
     return sp.csc_matrix(p), sp.csc_matrix(a)
 
@@ -271,6 +299,7 @@ def smooth_junction_osqp(
     joints: Sequence[int] | None = None,
     eps: float = OSQP_EPS,
     warm: FloatArray | None = None,
+    window: int | None = None,
 ) -> tuple[FloatArray, dict[str, Any]]:
     """Solve the smoothing QP with inequality limits by OSQP.
 
@@ -283,12 +312,16 @@ def smooth_junction_osqp(
     max_step : array, shape (n_dims,), optional
         ``|y_m[k+1] - y_m[k]| <= max_step`` (rad per sample).
     joints : sequence of int, optional
-        Solve only these joints (the others are returned as NaN); default all.
+        Solve only these joints (the others' free samples are returned as NaN); default all.
     eps : float
         OSQP ``eps_abs`` and ``eps_rel`` for the ADMM phase; the active-set refinement
         then solves the KKT system of the active set exactly.
     warm : array, shape (n, n_dims), optional
         Warm start (default: the direct solution without limits, clipped to the bounds).
+    window : int, optional
+        As for :func:`smooth_junction`: only the last ``window`` samples before the junction
+        are free (at least 3, and ``n - 2 - window >= 2``); the limits apply to them (the
+        kept samples are ``y_dr``'s, checked by the caller). ``None``: every sample is free.
 
     Returns
     -------
@@ -300,13 +333,16 @@ def smooth_junction_osqp(
     Raises
     ------
     CorrectionError
-        When the limits are infeasible (the required junction itself violates them).
+        When the limits are infeasible (the required junction itself violates them, or no
+        blend within the window can meet them).
     """
     _check_qp_inputs(y_dr, y_end, dy_end, lam)
     n, n_dims = y_dr.shape
-    if n - 2 < 3:
+    if n - 2 < 3 or (window is not None and (window < 3 or n - 2 - window < 2)):
         raise CorrectionError(
             f"the retained deficient part needs at least 5 samples with limits, got {n}"
+            if window is None or n - 2 < 3
+            else f"a blend window of {window} samples does not fit {n} retained samples"
         )
     big = 1e30
     lower = np.full(n_dims, -big)
@@ -319,56 +355,63 @@ def smooth_junction_osqp(
     _check_limits_feasible(fixed, dy_end, lower, upper, step)
     if position_limits is None and max_step is None:
         raise InvalidParameters("smooth_junction_osqp needs position_limits or max_step")
+    if window is None:
+        a, left = 0, None
+        bands, b = _whole_system(y_dr, fixed, lam)
+    else:
+        a, bands, b = _window_system(y_dr, fixed, lam, window)
+        left = y_dr[a - 1]
     problem = _OsqpJunction(
-        y_dr,
-        fixed,
+        bands,
+        b,
+        (fixed[0], left),
         lam,
-        (lower, upper) if position_limits is not None else None,
-        step if max_step is not None else None,
+        (
+            (lower, upper) if position_limits is not None else None,
+            step if max_step is not None else None,
+        ),
         eps,
     )
     if warm is None:
-        warm = smooth_junction(y_dr, y_end, dy_end, lam)
+        warm = smooth_junction(y_dr, y_end, dy_end, lam, window)
     out = np.full((n, n_dims), np.nan)
+    out[:a] = y_dr[:a]
     out[n - 2 :] = fixed
     for j in range(n_dims) if joints is None else joints:
-        out[: n - 2, j] = problem.solve_joint(j, np.clip(warm[: n - 2, j], lower[j], upper[j]))
+        out[a : n - 2, j] = problem.solve_joint(j, np.clip(warm[a : n - 2, j], lower[j], upper[j]))
     return out, problem.info()
 
 
 class _OsqpJunction:
     """The junction QP of all joints as one OSQP problem, solved joint by joint.
 
-    The ``m = n - 2`` free samples of every joint share ``P`` and ``A``; per joint only
-    ``q``, ``l``, ``u`` change (``solver.update``). Each OSQP solution is then refined exactly
+    The ``m`` free samples of every joint share ``P`` and ``A``; per joint only ``q``, ``l``,
+    ``u`` change (``solver.update``). Each OSQP solution is then refined exactly
     (:mod:`dmp_teach.dmp.active_set`).
     """
 
     def __init__(
         self,
-        y_dr: FloatArray,
-        fixed: FloatArray,
+        bands: Bands,
+        b: FloatArray,
+        neighbours: tuple[FloatArray, FloatArray | None],
         lam: float,
-        box: tuple[FloatArray, FloatArray] | None,
-        step: FloatArray | None,
+        limits: tuple[tuple[FloatArray, FloatArray] | None, FloatArray | None],
         eps: float,
     ) -> None:
-        n = y_dr.shape[0]
-        self.m = m = n - 2
-        self.y_dr, self.fixed, self.lam, self.box, self.step, self.eps = (
-            y_dr,
-            fixed,
-            lam,
-            box,
-            step,
-            eps,
-        )
-        p, self.a = _osqp_problem(n, lam, box is not None, step is not None)
+        """``bands`` and ``b`` (m, n_dims) of the free samples' QP; ``neighbours``: the fixed
+        samples after the last free one (``y_m[M-1]``) and before the first (a window's kept
+        sample, or None), shape (n_dims,) each, for the step limits; ``limits``: the position
+        box and the step limit (either None)."""
+        box, step = limits
+        self.m = bands[0].shape[0]
+        self.bands, self.b, self.neighbours = bands, b, neighbours
+        self.box, self.step, self.eps = box, step, eps
+        left = neighbours[1] is not None
+        p, self.a = _osqp_matrices(bands, box is not None, step is not None, left)
         # scale the objective so that P has entries of order 1 (helps ADMM; same minimiser)
         self.cost = 1.0 / (1.0 + lam)
         self.p = sp.csc_matrix(p * self.cost)
-        diag, self.off1, self.off2 = _dtd_bands(n)
-        self.bands = (1.0 + lam * diag[:m], lam * self.off1[: m - 1], lam * self.off2[: m - 2])
         self.solver: osqp.OSQP | None = None
         self.iterations = 0
         self.refinements = 0
@@ -383,9 +426,13 @@ class _OsqpJunction:
             lo_parts.append(np.full(m, self.box[0][j]))
             hi_parts.append(np.full(m, self.box[1][j]))
         if self.step is not None:
-            s, f = self.step[j], self.fixed[0, j]
+            s, f = self.step[j], self.neighbours[0][j]
             lo_parts += [np.full(m - 1, -s), np.array([f - s])]
             hi_parts += [np.full(m - 1, s), np.array([f + s])]
+            left = self.neighbours[1]
+            if left is not None:
+                lo_parts.append(np.array([left[j] - s]))
+                hi_parts.append(np.array([left[j] + s]))
         return np.concatenate(lo_parts), np.concatenate(hi_parts)
 
     def _osqp(self, q: FloatArray, lo: FloatArray, hi: FloatArray) -> osqp.OSQP:
@@ -411,10 +458,7 @@ class _OsqpJunction:
 
     def solve_joint(self, j: int, x0: FloatArray) -> FloatArray:
         """The exact optimum of joint ``j``'s free samples, shape (m,)."""
-        m, lam, fixed = self.m, self.lam, self.fixed
-        b = self.y_dr[:m, j].copy()
-        b[m - 2] -= lam * self.off2[m - 2] * fixed[0, j]
-        b[m - 1] -= lam * (self.off1[m - 1] * fixed[0, j] + self.off2[m - 1] * fixed[1, j])
+        b = np.ascontiguousarray(self.b[:, j])
         q = -2.0 * self.cost * b
         lo, hi = self._bounds(j)
         solver = self._osqp(q, lo, hi)
