@@ -39,6 +39,10 @@ missing, never by asking for a concrete class:
 
 * :class:`SupportsArmStatus` — a real arm's own report (mode, errors, reflexes, contact) for
   the task panel, where there is no task check.
+* :class:`SupportsMoveToStart` — a real arm that moves to a DMP's start only after the
+  operator confirmed the slow move (:class:`PoseMove`: how far, how long).
+* :class:`SupportsRecovery` — a real arm whose errors and reflexes are cleared by an error
+  recovery command.
 * :class:`SupportsTaskCheck` — the robot judges its last execution (the simulation's insertion,
   collision and stuck checks); the workflow then *proposes* a verdict instead of asking blind.
 * :class:`SupportsToolPath` — forward kinematics of the tool (for the tool-path plot and the
@@ -222,6 +226,65 @@ class SupportsArmStatus(Protocol):
 
     def arm_status(self) -> str:
         """One line, e.g. ``"Idle; no errors; no contact"`` (cheap: the UI asks often)."""
+        ...
+
+
+@dataclass(frozen=True, eq=False)
+class PoseMove:
+    """A slow move of the arm to a pose, planned for the operator to confirm it.
+
+    Attributes
+    ----------
+    target : array, shape (n_joints,)
+        Where the arm goes (rad).
+    start : array, shape (n_joints,)
+        The measured joints when the move was planned (rad).
+    distance_rad : float
+        The largest joint move, ``max |target - start|``.
+    joint : str
+        The joint that moves most.
+    duration_s : float
+        How long the slow move takes, estimated from the arm's limits (robot clock).
+    """
+
+    target: FloatArray
+    start: FloatArray
+    distance_rad: float
+    joint: str
+    duration_s: float
+
+
+@runtime_checkable
+class SupportsMoveToStart(Protocol):
+    """A real arm that moves to a start pose only after the operator confirmed the slow move
+    (it moves in the operator's workspace); the workflow asks before an evaluation."""
+
+    def plan_move(self, q: FloatArray) -> PoseMove | None:
+        """The slow move from the measured joints to ``q`` (shape (n_joints,)), or ``None`` when
+        the arm is there already. Raises :class:`~dmp_teach.errors.RobotError` for a pose
+        outside the limits."""
+        ...
+
+    def move_to(self, move: PoseMove) -> None:
+        """Make the confirmed ``move`` slowly and wait until the arm is at its target.
+
+        Raises :class:`~dmp_teach.errors.RobotError` (nothing moved) when the arm is now
+        farther from the target than when the move was planned (it was moved meanwhile).
+        """
+        ...
+
+
+@runtime_checkable
+class SupportsRecovery(Protocol):
+    """A real arm whose errors and reflexes (collision, limit) are cleared by error recovery."""
+
+    def arm_fault(self) -> str | None:
+        """Why the arm needs recovery now, in one line (``"Reflex: joint_reflex"``), or ``None``
+        when it reports no error (cheap: the UI asks often)."""
+        ...
+
+    def recover(self) -> bool:
+        """Run the arm's error recovery; ``True`` when its errors were cleared."""
         ...
 
 

@@ -154,7 +154,8 @@ def build_app(
     from dmp_teach.ui import make_app
     from dmp_teach.workflow.station import open_station
 
-    options = {**(robot_options or {}), "seed": seed, "speed": speed, "realtime": True}
+    # hints for the driver; what the command line gave wins (the Franka's --realtime MODE)
+    options = {"seed": seed, "speed": speed, "realtime": True, **(robot_options or {})}
     library = Library(db)
     try:
         station = open_station(

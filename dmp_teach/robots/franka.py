@@ -34,19 +34,29 @@ Lead-through
     Guiding mode: on the arm, the operator holds the enabling device and presses the guide
     buttons at the flange; :meth:`start_lead_through` unlocks all six Cartesian directions and
     the elbow (``set_guiding_mode``) and a thread records the measured joints; the separation
-    mark is the 250 Hz sample of the newest measured state. franky-sim does not implement the
-    guiding command (its server drops the connection on it), so ``configure_guiding=False``
-    (the default for a loopback host, i.e. a simulator) skips it and only records.
+    mark is the 250 Hz sample of the newest measured state. franky-sim 1.0.4 does not implement
+    the guiding command (libfranka's ``kSetGuidingMode``, 6, has no handler in its server, which
+    exits on it with ``KeyError: 6``), so ``configure_guiding=False`` (the default for a
+    loopback host, i.e. a simulator) skips it and only records; sent anyway, the driver reports
+    "guiding mode is not supported by the server" once the server stops answering.
+Moves to a pose (:meth:`plan_move`, :meth:`move_to`, :meth:`reset`)
+    franky's ``JointMotion`` at relative dynamics :data:`RESET_DYNAMICS`; :meth:`plan_move` says
+    how far (the largest joint move) and how long (franky's jerk-limited profile,
+    :mod:`~dmp_teach.robots.franka_moves`) for the operator to confirm (the TUI asks before an
+    evaluation; ``confirm_motion`` asks in :meth:`reset`); a move waits until the arm is within
+    :data:`AT_POSE` of the target.
 Faults
     Connection refused or lost, a reflex (collision, limit) or the user stop: one line
     (:class:`~dmp_teach.errors.RobotError`; during a motion or a recording
     :class:`~dmp_teach.errors.MotionInterrupted` carrying what was recorded), the arm left
-    holding or stopped by its own safety, and :meth:`recover` (franky's
-    ``recover_from_errors``) to clear the error. Every wait has a timeout.
+    holding or stopped by its own safety; :meth:`arm_fault` says what needs clearing (a reflex,
+    errors, the user stop) and :meth:`recover` (franky's ``recover_from_errors``) clears it.
+    Every wait has a timeout.
 """
 
 from __future__ import annotations
 
+import contextlib
 import threading
 import time
 from collections.abc import Callable
@@ -57,17 +67,22 @@ from numpy.typing import NDArray
 
 from dmp_teach.dmp.trajectory import Trajectory
 from dmp_teach.errors import InvalidTrajectory, MotionInterrupted, RobotError
-from dmp_teach.robot import JointLimits, JointState, TickCallback
+from dmp_teach.robot import JointLimits, JointState, PoseMove, TickCallback
+from dmp_teach.robots.franka_moves import franky_limits, move_time
 from dmp_teach.robots.franka_spec import HOME_POSE, FrankaModel, franka_model
-from dmp_teach.robots.franka_stream import StateRecorder, StreamPlan
+from dmp_teach.robots.franka_stream import LeadRecording, StateRecorder, StreamPlan
 from dmp_teach.robots.franka_support import (
     ExecutionReport,
     _Closed,
-    _error_names,
+    _connect_error,
+    _fault,
     _fingerprint,
     _import_franky,
     _is_loopback,
     _one_line,
+    _status_line,
+    _status_of,
+    _timed,
 )
 
 FloatArray = NDArray[np.float64]
@@ -92,6 +107,12 @@ INERTIA = (1.6, 3.0, 1.6, 1.2, 0.12, 0.12, 0.08)
 MAX_DEVIATION = 0.1
 #: Speed of the move to a start or home pose, as franky's relative dynamics factor.
 RESET_DYNAMICS = 0.1
+#: A pose is reached when every joint is this close (rad); a move waits for it at most
+#: ``SETTLE_WAIT`` s after franky's motion ended.
+AT_POSE = 1e-3
+SETTLE_WAIT = 3.0
+#: A confirmed move is refused when the arm has moved more than this (rad) since it was planned.
+MOVE_DRIFT = 0.02
 #: Waits (s): connecting, the first state of a motion, a state during a motion, a command.
 CONNECT_TIMEOUT = 10.0
 FIRST_STATE_TIMEOUT = 5.0
@@ -167,14 +188,10 @@ class FrankaRobot:
         self._executed: set[bytes] = set()
         self._lock = threading.RLock()
         self._mode = "idle"  # idle | lead | execute
-        self._lead_recorder: StateRecorder | None = None
-        self._lead_thread: threading.Thread | None = None
-        self._lead_stop = threading.Event()
-        self._lead_error: str | None = None
-        self._lead_t0 = 0.0
+        self._lead: LeadRecording | None = None
         self.last_execution: ExecutionReport | None = None
         self._t0 = 0.0  # arm time of the first state of the current execution
-        self._status_line = ""
+        self._status_last: dict[str, Any] | str = ""
         self._status_at = -1e9
         self._robot = self._connect()
 
@@ -183,53 +200,24 @@ class FrankaRobot:
         franky = self._franky
         config = franky.RealtimeConfig.Enforce if self.realtime else franky.RealtimeConfig.Ignore
         try:
-            robot = self._timed(
+            return self._timed(
                 lambda: franky.Robot(self.host, realtime_config=config),
                 CONNECT_TIMEOUT,
                 f"connecting to the Franka at {self.host}",
             )
         except RobotError as exc:
-            text = str(exc)
-            if "refused" in text.lower():
-                raise RobotError(
-                    f"cannot connect to the Franka at {self.host}: connection refused (is the "
-                    "address right, the arm's brakes open and FCI activated in Desk, or "
-                    "franky-sim running?)",
-                    param="host",
-                ) from None
-            if "realtime" in text.lower():
-                raise RobotError(
-                    f"cannot control the Franka at {self.host}: this kernel has no realtime "
-                    "scheduling (a real arm needs a PREEMPT_RT kernel; see docs/robots.md)"
-                ) from None
-            raise RobotError(f"cannot connect to the Franka at {self.host}: {text}") from None
-        return robot
+            raise _connect_error(self.host, str(exc)) from None
 
     def _timed(self, call: Callable[[], T], timeout: float, what: str) -> T:
         """Run ``call`` in a helper thread; :class:`RobotError` on its error or after timeout."""
-        box: dict[str, Any] = {}
-
-        def run() -> None:
-            try:
-                box["value"] = call()
-            except BaseException as exc:  # franky's exceptions are reported as one line
-                box["error"] = exc
-
-        worker = threading.Thread(target=run, name="franka-command", daemon=True)
-        worker.start()
-        worker.join(timeout)
-        if worker.is_alive():
-            raise RobotError(f"{what}: no answer within {timeout:g} s (is the arm reachable?)")
-        if "error" in box:
-            raise RobotError(f"{what} failed: {_one_line(box['error'])}")
-        return box["value"]
+        return _timed(call, timeout, what)
 
     def close(self) -> None:
         """Stop any recording thread and drop the connection (the arm serves one client)."""
-        self._lead_stop.set()
-        thread = self._lead_thread
-        if thread is not None:
-            thread.join(timeout=2.0)
+        lead, self._lead = self._lead, None
+        if lead is not None:
+            with contextlib.suppress(MotionInterrupted):
+                lead.stop()
         self._robot = _Closed()
 
     # ------------------------------------------------------------------ Robot protocol
@@ -272,42 +260,45 @@ class FrankaRobot:
 
     def status(self) -> dict[str, Any]:
         """What the arm reports: mode, current and last-motion errors, contacts (for the UI)."""
-        state = self._timed(lambda: self._robot.state, STATE_TIMEOUT * 5, "reading the state")
-        return {
-            "robot_mode": str(state.robot_mode.name),
-            "errors": _error_names(state.current_errors),
-            "last_motion_errors": _error_names(state.last_motion_errors),
-            "joint_contact": [bool(x) for x in np.asarray(state.joint_contact) > 0],
-            "joint_collision": [bool(x) for x in np.asarray(state.joint_collision) > 0],
-            "guiding": str(state.robot_mode.name) == "Guiding",
-        }
+        return _status_of(
+            self._timed(lambda: self._robot.state, STATE_TIMEOUT * 5, "reading the state")
+        )
+
+    def _cached_status(self) -> dict[str, Any] | str:
+        """:meth:`status` at most every 0.5 s and only while idle (during a motion or a
+        lead-through the last one is kept); a string says why it could not be read."""
+        now = time.monotonic()
+        if self._mode != "idle" or now - self._status_at < 0.5:
+            return self._status_last
+        try:
+            self._status_last = self.status()
+        except RobotError as exc:
+            self._status_last = f"no state: {exc}"
+        self._status_at = now
+        return self._status_last
 
     def arm_status(self) -> str:
-        """One line of :meth:`status` (mode, errors, contact), refreshed at most every 0.5 s
-        and not read during a motion (the last line is kept then); in lead-through what the
-        operator must do on the arm (:data:`LEAD_THROUGH_HINT`)."""
-        now = time.monotonic()
+        """One line of :meth:`status` (mode, errors, what ended the last motion, contact); in
+        lead-through what the operator must do on the arm (:data:`LEAD_THROUGH_HINT`)."""
         if self._mode == "lead":
             return LEAD_THROUGH_HINT
-        if self._mode == "execute" or now - self._status_at < 0.5:
-            return self._status_line
-        try:
-            info = self.status()
-        except RobotError as exc:
-            self._status_line = f"no state: {exc}"
-        else:
-            errors = info["errors"] or info["last_motion_errors"]
-            contact = [n for n, c in zip(self.joint_names, info["joint_contact"], strict=True) if c]
-            self._status_line = (
-                f"{info['robot_mode']}; "
-                + ("errors: " + ", ".join(errors) if errors else "no errors")
-                + ("; contact at " + ", ".join(contact) if contact else "; no contact")
-            )
-        self._status_at = now
-        return self._status_line
+        info = self._cached_status()
+        return info if isinstance(info, str) else _status_line(info, self.joint_names)
+
+    def arm_fault(self) -> str | None:
+        """Why the arm needs error recovery (a reflex, errors, the user stop, no state), or
+        ``None`` when it reports none (from the same cached state as :meth:`arm_status`)."""
+        info = self._cached_status()
+        if isinstance(info, str):
+            return info or None
+        return _fault(info)
 
     def recover(self) -> bool:
-        """franky's ``recover_from_errors``: True when the arm's errors were cleared."""
+        """franky's ``recover_from_errors``: True when the arm's errors were cleared;
+        :class:`RobotError` while the user stop is pressed (recovery cannot clear that)."""
+        self._status_at = -1e9  # read the arm's state afresh, now and afterwards
+        if self.status()["robot_mode"] == "UserStopped":
+            raise RobotError("the user stop is pressed: release it, then recover the arm")
         return bool(self._timed(self._robot.recover_from_errors, COMMAND_TIMEOUT, "error recovery"))
 
     def reset(self, q: FloatArray | None = None) -> None:
@@ -316,7 +307,22 @@ class FrankaRobot:
         Asks :attr:`confirm_motion` first when set. Raises :class:`RobotError` when the pose
         is outside the limits, the operator declines, or the move fails or times out.
         """
-        target = self.home_pose if q is None else np.asarray(q, float).reshape(-1)
+        move = self.plan_move(self.home_pose if q is None else q)
+        if move is None:
+            return
+        what = "home" if q is None else "the start pose"
+        if self.confirm_motion is not None and not self.confirm_motion(
+            f"move the arm slowly to {what} (largest joint move {move.distance_rad:.2f} rad, "
+            f"about {move.duration_s:.0f} s)"
+        ):
+            raise RobotError(f"the move to {what} was declined; nothing was moved")
+        self._move(move, what)
+
+    def plan_move(self, q: FloatArray) -> PoseMove | None:
+        """The slow move from the measured joints to ``q`` (shape (7,)); ``None`` when the arm
+        is within :data:`AT_POSE` of it. Its duration is franky's jerk-limited profile at
+        :data:`RESET_DYNAMICS` (:mod:`~dmp_teach.robots.franka_moves`)."""
+        target = np.asarray(q, float).reshape(-1)
         lim = self.limits
         if target.shape != (7,):
             raise RobotError(f"a Franka pose has 7 joints, got {target.shape[0]}")
@@ -331,18 +337,38 @@ class FrankaRobot:
             if self._mode != "idle":
                 raise RobotError(f"cannot move to a pose during {self._mode}")
         current = self.read_state().q
-        distance = float(np.max(np.abs(target - current)))
-        if distance < 1e-4:
-            return
-        what = "home" if q is None else "the start pose"
-        if self.confirm_motion is not None and not self.confirm_motion(
-            f"move the arm slowly to {what} (largest joint move {distance:.2f} rad)"
-        ):
-            raise RobotError(f"the move to {what} was declined; nothing was moved")
-        # at 10 % dynamics the slowest joint covers about 0.2 rad/s: allow a generous margin
-        timeout = 10.0 + distance / 0.05
-        motion = self._franky.JointMotion(target, relative_dynamics_factor=RESET_DYNAMICS)
+        delta = target - current
+        j = int(np.argmax(np.abs(delta)))
+        if abs(delta[j]) < AT_POSE:
+            return None
+        v, a, jerk = franky_limits(self._robot, lim)
+        duration = move_time(delta, v, a, jerk, RESET_DYNAMICS)
+        return PoseMove(target, current, float(abs(delta[j])), self.joint_names[j], duration)
+
+    def move_to(self, move: PoseMove) -> None:
+        """Make the confirmed ``move``; refused (nothing moved) when the arm was moved more
+        than :data:`MOVE_DRIFT` since it was planned."""
+        now = self.read_state().q
+        drift = float(np.max(np.abs(now - move.start)))
+        if drift > MOVE_DRIFT:
+            raise RobotError(
+                f"the arm was moved {drift:.3f} rad since the move to the start pose was "
+                "confirmed; confirm the move again; nothing was moved"
+            )
+        self._move(move, "the start pose")
+
+    def _move(self, move: PoseMove, what: str) -> None:
+        """franky's ``JointMotion`` to ``move.target``, then wait until the arm is there."""
+        timeout = 10.0 + 3.0 * move.duration_s
+        motion = self._franky.JointMotion(move.target, relative_dynamics_factor=RESET_DYNAMICS)
         self._move_and_join(motion, timeout, f"the move to {what}")
+        # the motion ends when its profile does; the arm arrives a little later (franky-sim:
+        # 9 mrad behind at the end of a 0.3 rad move, within 0.4 mrad 0.5 s later)
+        deadline = time.monotonic() + SETTLE_WAIT
+        while time.monotonic() < deadline:
+            if float(np.max(np.abs(self.read_state().q - move.target))) <= AT_POSE:
+                return
+            time.sleep(0.02)
 
     def _move_and_join(self, motion: Any, timeout: float, what: str) -> None:
         try:
@@ -408,6 +434,7 @@ class FrankaRobot:
         finally:
             with self._lock:
                 self._mode = "idle"
+                self._status_at = -1e9  # the status line reads the arm afresh after a motion
         self._executed.add(_fingerprint(reference))
         return self._finish_recording(plan, recorder, report)
 
@@ -580,55 +607,50 @@ class FrankaRobot:
             if self._mode != "idle":
                 raise RobotError(f"cannot start lead-through during {self._mode}")
             if self.configure_guiding:
-                self._timed(
-                    lambda: self._robot.set_guiding_mode([True] * 6, True),
-                    COMMAND_TIMEOUT,
-                    "switching to guiding mode",
-                )
-            recorder = StateRecorder()
+                self._set_guiding_mode()
             first = self.read_state()
-            recorder.add(first.t, first.q, first.qd)
-            self._lead_recorder = recorder
-            self._lead_t0 = first.t
-            self._lead_error = None
-            self._lead_stop.clear()
+            self._lead = LeadRecording(
+                lambda: self._robot.state,
+                self._franky.Exception,
+                (first.t, first.q, first.qd),
+                self.joint_names,
+                RECORD_RATE,
+            )
             self._mode = "lead"
-            self._lead_thread = threading.Thread(
-                target=self._lead_loop, args=(recorder,), name="franka-lead-through", daemon=True
-            )
-            self._lead_thread.start()
 
-    def _lead_loop(self, recorder: StateRecorder) -> None:
-        """Poll the measured state (libfranka blocks until the next 1 kHz packet)."""
-        while not self._lead_stop.is_set():
-            try:
-                state = self._robot.state
-            except self._franky.Exception as exc:
-                self._lead_error = f"the connection to the arm was lost: {_one_line(exc)}"
-                return
-            recorder.add(
-                float(state.time.to_sec()), np.array(state.q, float), np.array(state.dq, float)
+    def _set_guiding_mode(self) -> None:
+        """``set_guiding_mode``; a server that does not implement it is named as such."""
+        try:
+            self._timed(
+                lambda: self._robot.set_guiding_mode([True] * 6, True),
+                COMMAND_TIMEOUT,
+                "switching to guiding mode",
             )
-            time.sleep(0.0005)
+        except RobotError as exc:
+            try:
+                self._timed(lambda: self._robot.state, STATE_TIMEOUT * 2, "reading the state")
+            except RobotError:
+                # franky-sim 1.0.4 has no handler for libfranka's kSetGuidingMode (6): its
+                # server exits on it (KeyError: 6) and the command is never answered
+                self._robot = _Closed()
+                raise RobotError(
+                    f"guiding mode is not supported by the server at {self.host}: it stopped "
+                    "answering on the guiding-mode command (franky-sim does not implement it; "
+                    "restart it). On a simulator, lead-through records without guiding mode"
+                ) from None
+            raise exc from None
 
     def recording_sample(self) -> int:
         """The 250 Hz sample index of the newest measured state (``-1`` when not recording)."""
         with self._lock:
-            recorder = self._lead_recorder
-            if self._mode != "lead" or recorder is None:
-                return -1
-            return recorder.index_at(self._lead_t0, RECORD_RATE)
+            lead = self._lead if self._mode == "lead" else None
+        return -1 if lead is None else lead.sample()
 
     def recording(self) -> Trajectory | None:
         """The lead-through recording so far at 250 Hz (``None`` when not recording)."""
         with self._lock:
-            recorder = self._lead_recorder if self._mode == "lead" else None
-        if recorder is None:
-            return None
-        res = recorder.resampled(RECORD_RATE, self._lead_t0)
-        if res is None:
-            return None
-        return Trajectory(res.t, res.q, self.joint_names, "demonstration")
+            lead = self._lead if self._mode == "lead" else None
+        return None if lead is None else lead.trajectory()
 
     def stop_lead_through(self) -> Trajectory:
         """Stop recording and return it (kind ``"demonstration"``, 250 Hz).
@@ -636,28 +658,12 @@ class FrankaRobot:
         Raises :class:`MotionInterrupted` (with the recording) when the connection was lost.
         """
         with self._lock:
-            if self._mode != "lead":
+            lead = self._lead
+            if self._mode != "lead" or lead is None:
                 raise RobotError("lead-through is not on")
-        self._lead_stop.set()
-        thread = self._lead_thread
-        if thread is not None:
-            thread.join(timeout=2.0)
-        with self._lock:
-            recorder = self._lead_recorder
             self._mode = "idle"
-            self._lead_recorder = None
-            self._lead_thread = None
-        assert recorder is not None
-        res = recorder.resampled(RECORD_RATE, self._lead_t0)
-        assert res is not None  # the first state was added at the start
-        rec = Trajectory(res.t, res.q, self.joint_names, "demonstration")
-        if self._lead_error is not None:
-            raise MotionInterrupted(
-                f"{self._lead_error}; the {rec.t[-1]:.2f} s recorded were kept",
-                recording=rec,
-                recoverable=False,
-            )
-        return rec
+            self._lead = None
+        return lead.stop()
 
     @property
     def in_lead_through(self) -> bool:
@@ -673,13 +679,16 @@ def open_franka(
     host: str | None = None,
     model: str = "fr3",
     speed: float | None = None,
-    realtime: str | None = None,
+    realtime: str | bool | None = None,
 ) -> FrankaRobot:
     """The robot factory's opener (``--robot franka --host HOST``).
 
     ``realtime``: ``"auto"`` (default: required unless the host is a loopback address),
-    ``"enforce"`` or ``"ignore"``.
+    ``"enforce"`` or ``"ignore"``; a bool (the TUI's hint that a person watches, which sets the
+    simulation's clock to real time; an arm always runs in real time) counts as ``"auto"``.
     """
+    if isinstance(realtime, bool):
+        realtime = None
     if not host:
         raise RobotError("the franka robot needs the arm's address", param="host")
     choice = {None: None, "auto": None, "enforce": True, "ignore": False}

@@ -1,17 +1,22 @@
 """Small pieces of the Franka driver (:mod:`dmp_teach.robots.franka`): importing franky, the
-execution report, and helpers that turn franky's errors into one line."""
+execution report, commands with a timeout, and helpers that turn franky's errors into one
+line."""
 
 from __future__ import annotations
 
 import hashlib
 import ipaddress
+import threading
+from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, TypeVar
 
 import numpy as np
 
 from dmp_teach.dmp.trajectory import Trajectory
 from dmp_teach.errors import RobotError
+
+T = TypeVar("T")
 
 
 def _is_loopback(host: str) -> bool:
@@ -76,7 +81,79 @@ def _error_names(errors: Any) -> list[str]:
     return [part.strip() for part in text.split(",") if part.strip()]
 
 
+def _status_of(state: Any) -> dict[str, Any]:
+    """:meth:`FrankaRobot.status` of a franky ``RobotState``."""
+    return {
+        "robot_mode": str(state.robot_mode.name),
+        "errors": _error_names(state.current_errors),
+        "last_motion_errors": _error_names(state.last_motion_errors),
+        "joint_contact": [bool(x) for x in np.asarray(state.joint_contact) > 0],
+        "joint_collision": [bool(x) for x in np.asarray(state.joint_collision) > 0],
+        "guiding": str(state.robot_mode.name) == "Guiding",
+    }
+
+
+def _status_line(info: dict[str, Any], joint_names: tuple[str, ...]) -> str:
+    """One line of :meth:`FrankaRobot.status`: ``"Idle; no errors; no contact"``."""
+    line = f"{info['robot_mode']}; "
+    line += "errors: " + ", ".join(info["errors"]) if info["errors"] else "no errors"
+    if info["last_motion_errors"] and not info["errors"]:
+        line += "; the last motion ended by " + ", ".join(info["last_motion_errors"])
+    contact = [n for n, c in zip(joint_names, info["joint_contact"], strict=True) if c]
+    return line + ("; contact at " + ", ".join(contact) if contact else "; no contact")
+
+
+def _fault(info: dict[str, Any]) -> str | None:
+    """Why the arm of :meth:`FrankaRobot.status` needs error recovery, or ``None``."""
+    mode, errors = info["robot_mode"], info["errors"]
+    if mode == "Reflex":
+        named = errors or info["last_motion_errors"]
+        return "reflex" + (": " + ", ".join(named) if named else "")
+    if mode == "UserStopped":
+        return "the user stop is pressed (release it first)"
+    if errors:
+        return "errors: " + ", ".join(errors)
+    return None
+
+
 def _fingerprint(reference: Trajectory) -> bytes:
     """Identity of a reference for the first-execution rule (times and positions, rounded)."""
     data = np.round(np.column_stack([reference.t - reference.t[0], reference.y]), 6)
     return hashlib.sha256(np.ascontiguousarray(data).tobytes()).digest()
+
+
+def _timed(call: Callable[[], T], timeout: float, what: str) -> T:
+    """Run ``call`` in a helper thread; :class:`RobotError` on its error or after ``timeout`` s
+    (a franky call that never returns leaves only that daemon thread behind)."""
+    box: dict[str, Any] = {}
+
+    def run() -> None:
+        try:
+            box["value"] = call()
+        except BaseException as exc:  # franky's exceptions are reported as one line
+            box["error"] = exc
+
+    worker = threading.Thread(target=run, name="franka-command", daemon=True)
+    worker.start()
+    worker.join(timeout)
+    if worker.is_alive():
+        raise RobotError(f"{what}: no answer within {timeout:g} s (is the arm reachable?)")
+    if "error" in box:
+        raise RobotError(f"{what} failed: {_one_line(box['error'])}")
+    return box["value"]
+
+
+def _connect_error(host: str, text: str) -> RobotError:
+    """The one line for a failed connection (``text``: what connecting raised)."""
+    if "refused" in text.lower():
+        return RobotError(
+            f"cannot connect to the Franka at {host}: connection refused (is the address "
+            "right, the arm's brakes open and FCI activated in Desk, or franky-sim running?)",
+            param="host",
+        )
+    if "realtime" in text.lower():
+        return RobotError(
+            f"cannot control the Franka at {host}: this kernel has no realtime scheduling (a "
+            "real arm needs a PREEMPT_RT kernel; see docs/robots.md)"
+        )
+    return RobotError(f"cannot connect to the Franka at {host}: {text}")

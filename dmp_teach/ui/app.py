@@ -327,6 +327,12 @@ class TeachApp(App[int]):
         self.bridge.session.request_stop()
         self.say("stop requested: the robot holds its position", "warning")
 
+    def session_call(
+        self, fn: Callable[[Any], Any], on_done: Callable[[Any], None], what: str = "request"
+    ) -> None:
+        """Run ``fn(session)`` in the session worker; ``on_done(result)`` in the UI thread."""
+        self.bridge.call(fn, on_done, what)
+
     def library_call(
         self, fn: Callable[[Any], Any], on_done: Callable[[Any], None], what: str = "library"
     ) -> None:

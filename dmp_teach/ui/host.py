@@ -95,6 +95,12 @@ class TeachHost(Protocol):
     ) -> None:
         """Run ``fn(library)`` off the UI thread; ``on_done(result)`` back on it."""
 
+    def session_call(
+        self, fn: Callable[[Any], Any], on_done: Callable[[Any], None], what: str = "request"
+    ) -> None:
+        """Run ``fn(session)`` in the session's worker; ``on_done(result)`` back on the UI
+        thread (an engine error becomes a notification instead)."""
+
     def say(self, text: str, severity: str = "information") -> None:
         """One line in the event log (errors also as a notification)."""
 

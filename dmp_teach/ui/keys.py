@@ -162,6 +162,16 @@ MAIN_KEYS: tuple[Key, ...] = (
         shows="esc",
     ),
     Key(
+        "recover_arm",
+        "c",
+        "Recover",
+        "clear the arm's error or reflex (its error recovery; a real arm)",
+        "recover_arm",
+        "recover_arm",
+        "to recover the arm",
+        footer=False,
+    ),
+    Key(
         "library",
         "l",
         "Library",
@@ -217,6 +227,14 @@ MAIN_KEYS: tuple[Key, ...] = (
 APP_KEYS: tuple[Key, ...] = (
     Key("quit", "q", "Quit", "quit (the session goes on from the library next time)", "quit"),
     Key("help", "question_mark", "Help", "this help", "help", shows="?"),
+)
+
+#: The confirmation of the slow move to a DMP's start before an evaluation (a real arm).
+MOVE_KEYS: tuple[Key, ...] = (
+    Key(
+        "move", "y", "Move", "move the arm slowly to the DMP's start, then evaluate", "answer(True)"
+    ),
+    Key("cancel", "escape,n", "Cancel", "nothing moves", "answer(False)", shows="esc/n"),
 )
 
 #: The library screen.

@@ -18,6 +18,8 @@ from textual.containers import Horizontal, Vertical
 from textual.screen import Screen
 from textual.widgets import Footer, Header, RichLog, Static
 
+from dmp_teach.robot import SupportsJog
+from dmp_teach.ui import arm as arm_ui
 from dmp_teach.ui import keys
 from dmp_teach.ui.bridge import Notice
 from dmp_teach.ui.dialogs import ConfirmScreen
@@ -172,8 +174,10 @@ class MainScreen(Screen[None]):
                 line += f"\nmark at {seconds_into(rec, app.live.mark_sample)}"
             if app.operator is None and getattr(app.robot, "viewer_leads", False):
                 line += "\nyou lead in the MuJoCo viewer: double-click a link, Ctrl+right-drag"
-            elif app.operator is None:
+            elif app.operator is None and isinstance(app.robot, SupportsJog):
                 line += "\nyou lead: ←/→ y, ↑/↓ x, PgUp/PgDn z"
+            elif app.operator is None:  # a real arm: what to do on it, in its own words
+                line += f"\nyou lead the arm by hand: {view.arm_status or 'move it yourself'}"
             elif app.operator_task is not None and view.state == "correcting":
                 if app.operator_phase == "waiting for the mark":
                     line += f"\nvirtual operator WAITS: {keys.press('mark_separation')}"
@@ -271,7 +275,13 @@ class MainScreen(Screen[None]):
         if trigger in CONFIRM:
             self._confirm(trigger, lambda: self.teach_app.fire(trigger))
             return
+        if trigger == "evaluate" and arm_ui.asks_before_moving(self.teach_app.robot):
+            arm_ui.evaluate(self)  # a real arm: the operator confirms the move to the start
+            return
         self.teach_app.fire(trigger)
+
+    def action_recover_arm(self) -> None:
+        arm_ui.recover(self)
 
     def action_mark(self) -> None:
         self.teach_app.mark()
@@ -334,7 +344,8 @@ def _task_text(view: SessionView) -> Text:
             text.append("\naccept (a) or reject (r) what you saw the arm do")
         if view.arm_status:
             text.append("\narm: " + view.arm_status)
-        return text
+        fault = arm_ui.fault_text(view)
+        return text if fault is None else text + fault
     if task is None:
         return Text("no evaluation yet", style="dim")
     if task.success:

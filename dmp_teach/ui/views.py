@@ -14,7 +14,7 @@ from typing import Any
 import numpy as np
 
 from dmp_teach.dmp.trajectory import Trajectory
-from dmp_teach.robot import SupportsArmStatus, SupportsTaskCheck, TaskResult
+from dmp_teach.robot import SupportsArmStatus, SupportsRecovery, SupportsTaskCheck, TaskResult
 from dmp_teach.ui import dmp_text
 from dmp_teach.ui.keys import words
 from dmp_teach.ui.plot import Marker, Series
@@ -90,6 +90,8 @@ class SessionView:
         The robot judges the task itself; ``False`` (a real arm): the verdict is the operator's.
     arm_status : str
         What a real arm reports about itself (``SupportsArmStatus``), else "".
+    arm_fault : str
+        What a real arm needs error recovery for (``SupportsRecovery``), else "".
     curves : Curves
         What the plot shows besides the live recording.
     """
@@ -114,6 +116,7 @@ class SessionView:
     session_id: int | None = None
     task_check: bool = True
     arm_status: str = ""
+    arm_fault: str = ""
 
     @property
     def title(self) -> str:
@@ -331,4 +334,5 @@ def make_view(session: Any, busy: bool) -> SessionView:
         session_id=getattr(session, "session_id", None),
         task_check=isinstance(robot, SupportsTaskCheck),
         arm_status=robot.arm_status() if isinstance(robot, SupportsArmStatus) else "",
+        arm_fault=(robot.arm_fault() or "") if isinstance(robot, SupportsRecovery) else "",
     )

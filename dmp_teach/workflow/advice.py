@@ -16,6 +16,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Final
 
+from dmp_teach.robot import SupportsMoveToStart, SupportsRecovery
 from dmp_teach.workflow import machine as m
 
 if TYPE_CHECKING:
@@ -23,6 +24,11 @@ if TYPE_CHECKING:
     from dmp_teach.workflow.session import TeachingSession
 
 _PLACEHOLDER = re.compile(r"\{([a-z_]+)\}")
+
+#: The session command that runs a real arm's error recovery (:mod:`dmp_teach.workflow.arm`).
+RECOVER_ARM: Final = "recover_arm"
+#: Session commands that are not transitions of the machine, named in advice like triggers.
+COMMANDS: Final[tuple[str, ...]] = (RECOVER_ARM,)
 
 
 def seconds_into(recording: Trajectory | None, sample: int) -> str:
@@ -57,10 +63,11 @@ class Advice:
 
     @classmethod
     def of(cls, text: str) -> Advice:
-        """An advice whose :attr:`triggers` are the operator triggers named in ``text``."""
+        """An advice whose :attr:`triggers` are the operator triggers (and :data:`COMMANDS`)
+        named in ``text``."""
         found: list[str] = []
         for name in _PLACEHOLDER.findall(text):
-            if name in m.TRIGGERS and name not in found:
+            if (name in m.TRIGGERS or name in COMMANDS) and name not in found:
                 found.append(name)
         return cls(text, tuple(found))
 
@@ -141,7 +148,9 @@ def next_step(session: TeachingSession) -> Advice:
     elif s == m.MODIFYING:
         text = "Modifying the DMP: cut, smooth, merge, fit…"
     elif s == m.READY:
-        text = f"{name} is ready: {{evaluate}} it on the robot (the arm will move).{back}"
+        first = "; first slowly to its start, once you confirm"
+        moves = first if isinstance(session.robot, SupportsMoveToStart) else ""
+        text = f"{name} is ready: {{evaluate}} it on the robot (the arm will move{moves}).{back}"
     elif s == m.EVALUATING:
         text = f"The robot is executing {name}; stop it if it is about to collide."
     elif s == m.AWAITING_VERDICT:
@@ -158,7 +167,16 @@ def next_step(session: TeachingSession) -> Advice:
         )
     else:
         text = f"Error: {session.last_error} To go back: {{abort}}; to start over: {{reset}}."
-    return Advice.of(text)
+    return Advice.of(_arm_fault(session) + text)
+
+
+def _arm_fault(session: TeachingSession) -> str:
+    """The next step's first sentence when the arm reports a fault to recover from."""
+    robot = session.robot
+    fault = robot.arm_fault() if isinstance(robot, SupportsRecovery) else None
+    if fault is None or session.state in m.TRANSIENT_STATES:
+        return ""
+    return f"The arm reports {fault}: {{{RECOVER_ARM}}} first. "
 
 
 def _verdict_fact(session: TeachingSession) -> str:

@@ -22,8 +22,8 @@ from dmp_teach.errors import (
     MotionInterrupted,
     RobotError,
 )
-from dmp_teach.robot import JointState, Robot, SupportsTaskCheck, TaskResult
-from dmp_teach.workflow import advice
+from dmp_teach.robot import JointState, PoseMove, Robot, SupportsTaskCheck, TaskResult
+from dmp_teach.workflow import advice, arm
 from dmp_teach.workflow import events as ev
 from dmp_teach.workflow import machine as m
 from dmp_teach.workflow.advice import Advice, seconds_into
@@ -352,13 +352,19 @@ class TeachingSession:
         create_dmp(self)
         return self.state
 
-    def evaluate(self) -> str:
+    def evaluate(self, *, start_move: PoseMove | None = None) -> str:
         """Roll the DMP out, check the limits (before anything moves), execute, record.
+
+        ``start_move``: the slow move to the DMP's start as the operator confirmed it, for a
+        robot that asks (:func:`dmp_teach.workflow.arm.start_move`).
 
         Raises
         ------
         LimitViolation
             The rollout would leave the joint limits; nothing moved, the state is unchanged.
+        RobotError
+            The robot asks for a confirmed move to the start and ``start_move`` is not it;
+            nothing moved, the state is unchanged.
         """
         self._require("evaluate")
         dmp = self.dmp
@@ -369,6 +375,7 @@ class TeachingSession:
         reference = dmp.rollout(dt=1.0 / rate, y0=q_start).with_kind("rollout")
         try:
             check_limits(reference, self.robot.limits, start=measured)
+            move = arm.confirmed_move(self, start_move)
         except DmpTeachError as exc:
             self._log(f"evaluation refused: {exc}", "warning")
             raise
@@ -377,8 +384,7 @@ class TeachingSession:
         self._fire("evaluate", dmp_id=self.dmp_id)
         with self._automatic("the evaluation"):
             self._stop.clear()
-            if self.options.start_from_dmp_y0:
-                self.robot.reset(q_start)
+            arm.move_to_start(self, move, q_start)
             t0 = time.perf_counter()
             try:
                 executed = self.robot.execute(reference, stop=self._stop, on_tick=self._on_tick)

@@ -5,7 +5,10 @@ The fake arm runs its "1 kHz" cycle in a thread as fast as it can (``tick_s`` wa
 callbacks with each state. Faults are scripted: ``reflex_at`` (arm seconds into a motion: the
 motion ends with a ``ControlException``, like a collision reflex), ``user_stop_at`` (the motion
 ends without an error, like the user stop), ``hang_commands`` (commands never answer),
-``refuse`` (connecting is refused). Calls to ``set_guiding_mode`` are recorded.
+``refuse`` (connecting is refused), ``guiding_kills`` (the guiding-mode command is never
+answered and the state stops, as franky-sim's server exits on it). Calls to
+``set_guiding_mode`` are recorded; a motion is refused while the arm is in ``Reflex`` mode,
+until ``recover_from_errors``.
 """
 
 from __future__ import annotations
@@ -85,6 +88,11 @@ class FakeArm:
         self.dq = np.zeros(7)
         self.ms = 0
         self.mode = "Idle"
+        #: the arm's current errors and those that ended the last motion (franky's names)
+        self.errors: list[str] = []
+        self.last_motion_errors: list[str] = []
+        self.recoveries = 0
+        self.dead = False
         self.guiding_calls: list[tuple[list[bool], bool]] = []
         self._motion: Any = None
         self._thread: threading.Thread | None = None
@@ -95,6 +103,9 @@ class FakeArm:
     # state
     @property
     def state(self) -> SimpleNamespace:
+        if self.dead:
+            time.sleep(0.05)
+            raise NetworkException("libfranka: UDP receive: Timeout")
         with self._lock:
             if self._thread is None:  # idle: the arm's clock still runs
                 self.ms += 1
@@ -106,8 +117,8 @@ class FakeArm:
             q=self.q.copy(),
             dq=self.dq.copy(),
             robot_mode=SimpleNamespace(name=self.mode),
-            current_errors="[]",
-            last_motion_errors="[joint_reflex]" if self._error else "[]",
+            current_errors="[" + ", ".join(self.errors) + "]",
+            last_motion_errors="[" + ", ".join(self.last_motion_errors) + "]",
             joint_contact=np.zeros(7),
             joint_collision=np.zeros(7),
         )
@@ -118,17 +129,28 @@ class FakeArm:
             time.sleep(3600)
 
     def set_guiding_mode(self, axes: list[bool], elbow: bool) -> None:
+        if self.cfg.guiding_kills:  # like franky-sim 1.0.4: its server exits, nothing answers
+            self.dead = True
+            time.sleep(3600)
         self._command()
         self.guiding_calls.append((list(axes), bool(elbow)))
 
     def recover_from_errors(self) -> bool:
+        """Like libfranka: clears the reflex and the current errors (not the last motion's)."""
         self._command()
+        self.recoveries += 1
         self._error = None
+        self.errors = []
+        if self.mode == "Reflex":
+            self.mode = "Idle"
         return True
 
     def move(self, motion: Any, asynchronous: bool = False) -> None:
+        if self.mode == "Reflex":  # libfranka refuses motions until the error is recovered
+            raise CommandException("libfranka: Move command rejected: command not possible")
         self._motion = motion
         self._error = None
+        self.last_motion_errors = []
         self._stop.clear()
         self.mode = "Move"
         self._thread = threading.Thread(target=self._run, daemon=True)
@@ -145,6 +167,10 @@ class FakeArm:
                 t = (self.ms - start) / 1000.0
                 if self.cfg.reflex_at is not None and t >= self.cfg.reflex_at:
                     self._error = ControlException("libfranka: Move command aborted: joint_reflex")
+                    self.errors = ["joint_reflex"]
+                    self.last_motion_errors = ["joint_reflex"]
+                    self.mode = "Reflex"  # in the same state packet as the error
+                    self.cfg.reflex_at = None  # once: the next motion after recovery runs
                     break
                 if self.cfg.user_stop_at is not None and t >= self.cfg.user_stop_at:
                     break
@@ -198,6 +224,7 @@ class FakeConfig:
         self.user_stop_at: float | None = kw.get("user_stop_at")
         self.hang_commands = kw.get("hang_commands", False)
         self.refuse = kw.get("refuse", False)
+        self.guiding_kills = kw.get("guiding_kills", False)
 
 
 class FakeFranky:

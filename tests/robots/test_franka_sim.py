@@ -21,6 +21,8 @@ from dmp_teach.cli import main
 from dmp_teach.cli.robot import tracking_error
 from dmp_teach.dmp import DMP
 from dmp_teach.dmp.trajectory import Trajectory
+from dmp_teach.errors import RobotError
+from dmp_teach.robots import franka as franka_module
 from dmp_teach.robots import open_robot
 from dmp_teach.robots.franka import SETTLE_TIME, ExecutionReport, FrankaRobot
 from dmp_teach.storage import Library
@@ -222,3 +224,117 @@ def test_server_killed_mid_motion_gives_a_clear_error_and_a_saved_partial_record
         assert saved.kind == "evaluation" and saved.note.startswith("partial:")
         partial = saved.to_trajectory()
         assert 0.9 < partial.t[-1] < 4.0 and np.allclose(np.diff(partial.t), 0.004)
+
+
+def test_a_move_to_a_pose_takes_the_planned_time_and_reaches_the_pose(arm: FrankaRobot) -> None:
+    """franky's own jerk-limited profile (ruckig) against the driver's estimate
+    (franka_moves): the arm's clock from the move's start until it is within 1 mrad."""
+    q0 = arm.read_state().q
+    target = q0 + np.array([0.0, 0.1, 0.0, -0.3, 0.0, 0.1, 0.0])
+    move = arm.plan_move(target)
+    assert move is not None and move.joint == "fr3_joint4"
+    t0 = arm.read_state().t
+    arm.move_to(move)
+    after = arm.read_state()
+    # the profile, then up to ~0.5 s until the arm is within 1 mrad (measured: 9 mrad behind
+    # when franky's motion ends, within 0.4 mrad 0.5 s later)
+    assert 0.95 * move.duration_s <= after.t - t0 <= move.duration_s + 1.0
+    assert np.abs(after.q - target).max() <= 1e-3
+    back = arm.plan_move(q0)
+    assert back is not None
+    arm.move_to(back)
+
+
+def test_error_recovery_answers_and_the_arm_reports_no_fault(arm: FrankaRobot) -> None:
+    """franky-sim never reports errors or reflexes (its robot mode is Idle or Move and every
+    error flag is false), so a reflex is tested with the stand-in (test_franka_moves.py)."""
+    assert arm.arm_fault() is None
+    assert arm.recover() is True
+    assert arm.arm_status() == "Idle; no errors; no contact"
+
+
+def test_guiding_mode_on_franky_sim_is_named_unsupported(monkeypatch: pytest.MonkeyPatch) -> None:
+    """franky-sim 1.0.4 has no handler for the guiding-mode command: its server exits
+    (``KeyError: 6``); the driver says so in one line instead of a bare timeout."""
+    monkeypatch.setattr(franka_module, "COMMAND_TIMEOUT", 3.0)
+    with franky_sim_server() as server:
+        robot = FrankaRobot(server.host, configure_guiding=True)
+        t0 = time.monotonic()
+        with pytest.raises(RobotError) as e:
+            robot.start_lead_through()
+        assert time.monotonic() - t0 < 15.0
+        assert str(e.value).startswith(
+            f"guiding mode is not supported by the server at {server.host}"
+        )
+        assert not robot.in_lead_through
+        server.process.wait(timeout=10)  # it exited on the command
+        assert any("KeyError: 6" in line for line in server.output)
+
+
+async def test_the_tui_loop_on_franky_sim(franky_sim: SimServer, tmp_path: Path) -> None:
+    """Issue 14: the TUI (``dmp-teach --robot franka --host ...``) on franky-sim, except what
+    needs hands: pick a DMP, confirm the move to its start, evaluate, the operator's verdict
+    (no task check); the lead-throughs say what they ask of the operator (there is nobody to
+    lead the simulated arm, so they are cancelled)."""
+    from dmp_teach.cli.tui import build_app
+    from dmp_teach.ui.arm import MoveToStartScreen
+    from dmp_teach.ui.screens import MainScreen
+    from tests.robots.test_franka_tui import logged, text_of
+    from tests.ui.conftest import press, settled, until
+
+    probe = open_robot("franka", host=franky_sim.host)
+    q_now = probe.read_state().q
+    names = probe.joint_names
+    probe.close()  # type: ignore[attr-defined]
+    start = q_now + np.array([0.0, 0.0, 0.0, 0.15, 0.0, 0.0, 0.0])
+    motion = _min_jerk(start, start + 0.5 * MOVE, 1.5, names)
+    db = tmp_path / "lib.sqlite"
+    with Library.open(db, create=True) as library:
+        dmp = DMP.fit(motion.t, motion.y, joint_names=names)
+        dmp_id = library.add_dmp(dmp, name="for franky-sim", origin="demonstration").id
+    app, close = build_app(
+        robot="franka", robot_options={"host": franky_sim.host}, db=db, new_session=True
+    )
+    try:
+        async with app.run_test(size=(120, 40)) as pilot:
+            await settled(pilot, "idle")
+            await press(pilot, "d")  # a demonstration: what the operator would do on the arm
+            await settled(pilot, "demonstrating")
+            await until(pilot, lambda: "enabling device" in text_of(app, "#arm"))
+            assert "hold the enabling device and press the two guide buttons" in "".join(
+                text_of(app, "#task").splitlines()
+            ).replace("  ", " ")
+            await press(pilot, "escape")  # nobody leads the simulated arm: cancel
+            await settled(pilot, "idle")
+
+            await press(pilot, "l", "enter")  # the library: pick the stored DMP
+            await settled(pilot, "ready")
+            assert app.view is not None and app.view.dmp_id == dmp_id
+            await press(pilot, "e")
+            await until(pilot, lambda: isinstance(app.screen, MoveToStartScreen), 60, "dialog")
+            assert "at most 0.15 rad (fr3_joint4)" in app.screen.text.plain
+            await press(pilot, "y")
+            await until(pilot, lambda: isinstance(app.screen, MainScreen))
+            await settled(pilot, "awaiting_verdict", timeout=180)
+            assert "no task check on this robot: the verdict is yours" in text_of(app, "#task")
+            assert "arm: Idle; no errors; no contact" in text_of(app, "#task")
+
+            await press(pilot, "r")  # reject: the corrective lead-through asks for the hands
+            await settled(pilot, "correcting")
+            await until(pilot, lambda: "enabling device" in text_of(app, "#arm"))
+            await press(pilot, "escape")  # cancel the correction: back to the verdict
+            await settled(pilot, "awaiting_verdict")
+            await press(pilot, "a")
+            await settled(pilot, "successful")
+            assert "evaluation" in logged(app)
+    finally:
+        app.shutdown()
+        app.bridge.wait_stopped(10.0)
+        close()
+    with Library.open(db) as library:
+        (summary,) = library.list_trajectories(dmp_id=dmp_id, kind="evaluation")
+        executed = library.get_trajectory(summary.id).to_trajectory()
+    # the first run of a DMP at 0.25 speed: 1.5 s -> 6 s, plus the hold; sampled at 250 Hz
+    assert np.allclose(np.diff(executed.t), 0.004)
+    assert 6.0 + SETTLE_TIME - 0.008 <= executed.t[-1] <= 6.0 + SETTLE_TIME + 0.1
+    assert np.abs(executed.y[0] - start).max() < 5e-3  # it started at the DMP's start

@@ -1,0 +1,121 @@
+"""Pilot tests of the TUI on the Franka driver with the stand-in franky: the confirmed move to
+the DMP's start before an evaluation, and the error recovery key after a reflex (franky-sim has
+no reflexes; the same loop against franky-sim is in ``test_franka_sim.py``)."""
+
+from __future__ import annotations
+
+from collections.abc import Iterator
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pytest
+
+from dmp_teach.robots.franka import FrankaRobot
+from dmp_teach.storage import Library
+from dmp_teach.ui import make_app
+from dmp_teach.ui.arm import MoveToStartScreen
+from dmp_teach.ui.screens import MainScreen
+from dmp_teach.workflow import TeachingSession
+from tests.robots.fake_franky import FakeArm, FakeFranky
+from tests.robots.test_franka_moves import _dmp
+from tests.ui.conftest import press, settled, until
+
+SIZE = (120, 40)
+
+
+@pytest.fixture
+def library(tmp_path: Path) -> Iterator[Library]:
+    lib = Library(tmp_path / "lib.db")
+    yield lib
+    lib.close()
+
+
+def _arm(**fake: object) -> tuple[FrankaRobot, FakeArm]:
+    franky = FakeFranky(**fake)
+    robot = FrankaRobot("10.0.0.2", franky_module=franky, speed=1.0, first_speed=None)
+    return robot, franky.arms[0]
+
+
+def text_of(app: Any, widget: str) -> str:
+    return str(app.main_screen.query_one(widget).render())
+
+
+def logged(app: Any) -> str:
+    """The event log's text without white space (wrapping moves it)."""
+    log = app.main_screen.query_one("#log")
+    return "".join("".join(strip.text.split()) for strip in log.lines)
+
+
+async def test_evaluate_asks_to_confirm_the_move_to_the_start(library: Library) -> None:
+    robot, fake = _arm()
+    home = robot.read_state().q
+    start = home + np.array([0.0, 0.0, 0.0, 0.2, 0.0, 0.05, 0.0])
+    record = library.add_dmp(_dmp(start, robot.joint_names), name="d", origin="demonstration")
+    session = TeachingSession(robot, library)
+    session.select_dmp(record.id)
+    app = make_app(session, robot=robot, library=library)
+    async with app.run_test(size=SIZE) as pilot:
+        await settled(pilot, "ready")
+        assert "first slowly to its start, once you confirm" in text_of(app, "#next")
+        await press(pilot, "e")
+        await until(pilot, lambda: isinstance(app.screen, MoveToStartScreen), what="the dialog")
+        question = app.screen.text.plain
+        assert "at most 0.20 rad (fr3_joint4), about " in question
+        assert "fr3_joint4   +0.200 rad" in question and "fr3_joint6   +0.050 rad" in question
+        assert (
+            "y: move the arm slowly to the DMP's start, then evaluate · esc/n: nothing moves"
+            in question
+        )
+        await press(pilot, "escape")  # cancel: nothing moves
+        await until(pilot, lambda: isinstance(app.screen, MainScreen))
+        await settled(pilot, "ready")
+        assert np.allclose(fake.q, home) and library.list_trajectories() == []
+        assert "themovetotheDMP'sstartwascancelled;nothingmoved" in logged(app)
+
+        await press(pilot, "e")
+        await until(pilot, lambda: isinstance(app.screen, MoveToStartScreen), what="the dialog")
+        await press(pilot, "y")
+        await settled(pilot, "awaiting_verdict")
+        (saved,) = library.list_trajectories(kind="evaluation")
+        executed = library.get_trajectory(saved.id).to_trajectory()
+        assert np.abs(executed.y[0] - start).max() < 2e-3  # it ran from the DMP's start
+        assert "no task check on this robot: the verdict is yours" in text_of(app, "#task")
+        await press(pilot, "a")
+        await settled(pilot, "successful")
+
+
+async def test_the_recover_key_after_a_reflex(library: Library) -> None:
+    robot, fake = _arm(reflex_at=0.3)
+    q0 = robot.read_state().q
+    record = library.add_dmp(_dmp(q0, robot.joint_names), name="d", origin="demonstration")
+    session = TeachingSession(robot, library)
+    session.select_dmp(record.id)
+    app = make_app(session, robot=robot, library=library)
+    async with app.run_test(size=SIZE) as pilot:
+        await settled(pilot, "ready")
+        await press(pilot, "c")  # nothing to recover: the refusal, in words
+        await until(pilot, lambda: bool(app._notifications), what="the refusal")
+        notes = [n.message for n in app._notifications]
+        assert notes == ["The arm reports no error; nothing to recover"]
+
+        await press(pilot, "e")  # at the start already: no dialog, the evaluation runs
+        await settled(pilot, "error")
+        task = text_of(app, "#task")
+        assert "arm: Reflex; errors: joint_reflex" in task
+        assert "arm needs recovery: reflex: joint_reflex — press c to recover the arm" in task
+        assert text_of(app, "#next").startswith(
+            "The arm reports reflex: joint_reflex: press c to recover the arm first."
+        )
+        (saved,) = library.list_trajectories(kind="evaluation")  # the partial recording
+        assert library.get_trajectory(saved.id).note.startswith("partial: ")
+
+        await press(pilot, "c")
+        await until(pilot, lambda: fake.recoveries == 1 and app.bridge.idle, what="recovery")
+        await until(pilot, lambda: "arm needs recovery" not in text_of(app, "#task"))
+        assert "arm:Idle;noerrors;thelastmotionendedbyjoint_reflex" in "".join(
+            text_of(app, "#task").split()
+        )
+        assert "Thearm'serrorsarecleared(reflex:joint_reflex).Togoon:pressesc" in logged(app)
+        await press(pilot, "escape")  # abort: back to ready
+        await settled(pilot, "ready")
