@@ -5,6 +5,7 @@ With no subcommand it opens the operator TUI on the simulated cell. Subcommands:
 * ``fit``, ``rollout``, ``modify`` — DMPs from/to CSV and JSON files (:mod:`.files`)
 * ``library ...`` — the DMP library (:mod:`.library`)
 * ``sim ...`` — the MuJoCo cell: pictures (:mod:`.sim`)
+* ``completion bash|zsh`` — a shell completion script (:mod:`.completion`)
 * ``demo``, ``experiment`` — the headless teaching loop (:mod:`.demo`) and the paper's experiment
   (:mod:`.experiment`), registered by :mod:`.runs`
 
@@ -26,7 +27,7 @@ from dmp_teach import __version__
 from dmp_teach.cli.common import PipeSafeStream
 from dmp_teach.errors import DmpTeachError
 
-_COMMAND_MODULES = ("files", "library", "sim", "runs", "tui", "robot")
+_COMMAND_MODULES = ("files", "library", "sim", "runs", "tui", "robot", "completion")
 
 
 def build_parser() -> argparse.ArgumentParser:

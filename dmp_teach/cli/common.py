@@ -403,3 +403,14 @@ class PipeSafeStream:
 
     def __getattr__(self, name: str) -> Any:
         return getattr(self._stream, name)
+
+
+#: The shell function of ``dmp-teach completion``'s scripts that completes DMP ids.
+DMP_ID_FUNCTION = "_dmp_teach_dmp_ids"
+
+
+def completes_dmp_ids(action: argparse.Action) -> argparse.Action:
+    """Mark ``action`` (an argument that takes a DMP id) for the shell completion: its words
+    are the library's DMP ids (:mod:`dmp_teach.cli.completion`). Returns ``action``."""
+    action.complete = {"bash": DMP_ID_FUNCTION, "zsh": DMP_ID_FUNCTION}  # type: ignore[attr-defined]
+    return action

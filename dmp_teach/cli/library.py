@@ -38,6 +38,7 @@ from dmp_teach.cli.common import (
     add_force_option,
     add_recording_options,
     check_output,
+    completes_dmp_ids,
     is_recording_file,
     parse_floats,
     print_json,
@@ -85,11 +86,11 @@ def register(sub: argparse._SubParsersAction, root: argparse.ArgumentParser) -> 
     p.set_defaults(func=cmd_list)
 
     p = command("show", "show a DMP's parameters and context")
-    p.add_argument("id", metavar="ID", help="DMP id")
+    completes_dmp_ids(p.add_argument("id", metavar="ID", help="DMP id"))
     p.set_defaults(func=cmd_show)
 
     p = command("set", "store a new version of a DMP (its parent is ID; the old one stays)")
-    p.add_argument("id", metavar="ID", help="DMP id")
+    completes_dmp_ids(p.add_argument("id", metavar="ID", help="DMP id"))
     p.add_argument("--goal", metavar="Q1,Q2,...", help="new goal, one value per joint (rad)")
     p.add_argument("--tau", metavar="S", type=str, help="new duration tau in seconds")
     p.add_argument("--name", help="name of the new version (default: the same name)")
@@ -98,7 +99,7 @@ def register(sub: argparse._SubParsersAction, root: argparse.ArgumentParser) -> 
     p.set_defaults(func=cmd_set)
 
     p = command("history", "the lineage of a DMP back to its first demonstration")
-    p.add_argument("id", metavar="ID", help="DMP id")
+    completes_dmp_ids(p.add_argument("id", metavar="ID", help="DMP id"))
     p.set_defaults(func=cmd_history)
 
     _register_transfers(command)
@@ -108,7 +109,7 @@ def _register_transfers(command: Callable[[str, str], argparse.ArgumentParser]) 
     """``export``, ``import``, ``delete``, ``restore``, ``trajectories``, ``trajectory``,
     ``info`` (``command(name, help)`` adds a subcommand with ``--db`` and ``--json``)."""
     p = command("export", "write a DMP as a portable JSON document")
-    p.add_argument("id", metavar="ID", help="DMP id")
+    completes_dmp_ids(p.add_argument("id", metavar="ID", help="DMP id"))
     p.add_argument("-o", "--output", metavar="FILE.json", required=True, help="output file")
     add_force_option(p)
     p.set_defaults(func=cmd_export)
@@ -132,16 +133,18 @@ def _register_transfers(command: Callable[[str, str], argparse.ArgumentParser]) 
     p.set_defaults(func=cmd_import)
 
     p = command("delete", "move a DMP to the trash (recoverable with `restore`)")
-    p.add_argument("id", metavar="ID", help="DMP id")
+    completes_dmp_ids(p.add_argument("id", metavar="ID", help="DMP id"))
     p.add_argument("--force", action="store_true", help="delete even if other records depend on it")
     p.set_defaults(func=cmd_delete)
 
     p = command("restore", "take a DMP out of the trash")
-    p.add_argument("id", metavar="ID", help="DMP id")
+    p.add_argument("id", metavar="ID", help="DMP id (of the trash: library list --trash)")
     p.set_defaults(func=cmd_restore)
 
     p = command("trajectories", "list the stored trajectories (recordings, executions, merged)")
-    p.add_argument("--dmp", metavar="ID", default=None, help="only those of this DMP")
+    completes_dmp_ids(
+        p.add_argument("--dmp", metavar="ID", default=None, help="only those of this DMP")
+    )
     p.add_argument("--kind", default=None, help="only this kind (demonstration, deficient, ...)")
     p.set_defaults(func=cmd_trajectories)
 
@@ -175,13 +178,15 @@ def add_save_options(parser: argparse.ArgumentParser, *, parent: bool = False) -
         "--note", default=None, action=_ImpliesSave, help="operator note (implies --save)"
     )
     if parent:
-        group.add_argument(
-            "--parent",
-            metavar="ID",
-            default=None,
-            action=_ImpliesSave,
-            help="library id of the DMP whose motion was deficient: records the lineage "
-            "(implies --save)",
+        completes_dmp_ids(
+            group.add_argument(
+                "--parent",
+                metavar="ID",
+                default=None,
+                action=_ImpliesSave,
+                help="library id of the DMP whose motion was deficient: records the lineage "
+                "(implies --save)",
+            )
         )
 
 

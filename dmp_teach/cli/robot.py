@@ -35,6 +35,7 @@ from dmp_teach.cli.common import (
     add_db_option,
     add_robot_options,
     check_output,
+    completes_dmp_ids,
     print_json,
     robot_from_args,
     write_text,
@@ -62,7 +63,9 @@ def register(sub: argparse._SubParsersAction, root: argparse.ArgumentParser) -> 
     recover.set_defaults(func=cmd_recover)
 
     execute = sub.add_parser("execute", help="run a stored DMP once on a robot and save it")
-    execute.add_argument("dmp_id", metavar="DMP_ID", help="id of the DMP in the library")
+    completes_dmp_ids(
+        execute.add_argument("dmp_id", metavar="DMP_ID", help="id of the DMP in the library")
+    )
     add_robot_options(execute, skip=("speed",))
     execute.add_argument(
         "--speed",
