@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import shutil
+import sys
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -37,15 +39,43 @@ def best_time(fn: Callable[[], object], repeat: int = 7, number: int = 1) -> flo
     return best
 
 
-def format_table(rows: list[Row]) -> str:
-    """A Markdown table of ``rows``."""
-    lines = [
-        "| benchmark | dmp-teach | peer | ratio | target | ok |",
-        "|---|---|---|---|---|---|",
+def _cells(r: Row) -> list[str]:
+    peer = f"{r.peer:.4g} {r.unit} ({r.peer_name})" if r.peer is not None else "—"
+    ratio = f"{r.ratio:.1f}×" if r.ratio is not None else "—"
+    ok = {True: "yes", False: "NO", None: ""}[r.passed]
+    return [r.name, f"{r.ours:.4g} {r.unit}", peer, ratio, r.target, ok]
+
+
+_HEADER = ["benchmark", "dmp-teach", "peer", "ratio", "target", "ok"]
+
+
+def format_table(rows: list[Row], *, markdown: bool | None = None, width: int | None = None) -> str:
+    """The result table of ``rows``.
+
+    ``markdown`` (default: when stdout is not a terminal, e.g. ``bench/run.py > table.md``)
+    gives the Markdown table that README's benchmark section quotes; otherwise a ``rich``
+    table fitted to ``width`` (default: the terminal's), the benchmark and target columns cut
+    with ``…`` first (:mod:`dmp_teach.cli.tables`).
+    """
+    from dmp_teach.cli.tables import Col, render_table
+
+    if markdown is None:
+        markdown = not sys.stdout.isatty()
+    cells = [_cells(r) for r in rows]
+    if markdown:
+        lines = ["| " + " | ".join(_HEADER) + " |", "|---|---|---|---|---|---|"]
+        for c in cells:
+            c[-1] = "**NO**" if c[-1] == "NO" else c[-1]
+            lines.append("| " + " | ".join(c) + " |")
+        return "\n".join(lines)
+    columns = [
+        Col("benchmark", flexible=True),
+        Col("dmp-teach", justify="right"),
+        Col("peer", flexible=True),
+        Col("ratio", justify="right"),
+        Col("target", flexible=True),
+        Col("ok"),
     ]
-    for r in rows:
-        peer = f"{r.peer:.4g} {r.unit} ({r.peer_name})" if r.peer is not None else "—"
-        ratio = f"{r.ratio:.1f}×" if r.ratio is not None else "—"
-        ok = {True: "yes", False: "**NO**", None: ""}[r.passed]
-        lines.append(f"| {r.name} | {r.ours:.4g} {r.unit} | {peer} | {ratio} | {r.target} | {ok} |")
-    return "\n".join(lines)
+    if width is None:
+        width = shutil.get_terminal_size((80, 24)).columns
+    return render_table(columns, cells, width=width, color=sys.stdout.isatty())

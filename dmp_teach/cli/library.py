@@ -46,6 +46,7 @@ from dmp_teach.cli.common import (
     read_recording,
     write_text,
 )
+from dmp_teach.cli.tables import Col, print_table
 from dmp_teach.dmp import write_csv
 from dmp_teach.dmp.trajectory import TRAJECTORY_KINDS
 from dmp_teach.errors import DmpTeachError, StorageError
@@ -375,16 +376,26 @@ def _record_json(rec: DmpRecord) -> dict[str, Any]:
     return rec.model_dump(mode="json")
 
 
-def _table(rows: list[list[str]], header: list[str]) -> str:
-    widths = [max(len(h), *(len(r[i]) for r in rows)) for i, h in enumerate(header)]
-    lines = ["  ".join(h.ljust(w) for h, w in zip(header, widths, strict=True)).rstrip()]
-    for r in rows:
-        lines.append("  ".join(c.ljust(w) for c, w in zip(r, widths, strict=True)).rstrip())
-    return "\n".join(lines)
-
-
-def _clip(text: str, n: int = 32) -> str:
-    return text if len(text) <= n else text[: n - 1] + "…"
+_DMP_COLUMNS = (
+    Col("ID", justify="right"),
+    Col("NAME", flexible=True),
+    Col("ORIGIN"),
+    Col("PARENT", justify="right"),
+    Col("CREATED"),
+    Col("JOINTSxBASES"),
+    Col("TAU/s", justify="right"),
+    Col(""),
+)
+_TRAJECTORY_COLUMNS = (
+    Col("ID", justify="right"),
+    Col("KIND"),
+    Col("DMP", justify="right"),
+    Col("CREATED"),
+    Col("SAMPLES", justify="right"),
+    Col("JOINTS", justify="right"),
+    Col("DURATION/s", justify="right"),
+    Col("SOURCE", flexible=True),
+)
 
 
 # -- commands --------------------------------------------------------------------------------
@@ -410,7 +421,7 @@ def cmd_list(args: argparse.Namespace) -> int:
     table = [
         [
             str(r.id),
-            _clip(printable(r.name)),
+            printable(r.name),
             r.origin,
             "" if r.parent_id is None else str(r.parent_id),
             _when(r.created_at),
@@ -420,8 +431,7 @@ def cmd_list(args: argparse.Namespace) -> int:
         ]
         for r in rows
     ]
-    header = ["ID", "NAME", "ORIGIN", "PARENT", "CREATED", "JOINTSxBASES", "TAU/s", ""]
-    print(_table(table, header))
+    print_table(_DMP_COLUMNS, table)
     return 0
 
 
@@ -623,13 +633,11 @@ def cmd_trajectories(args: argparse.Namespace) -> int:
             str(r.n_samples),
             str(r.n_dims),
             f"{r.duration:.3f}",
-            _clip(printable(r.source), 24),
+            printable(r.source),
         ]
         for r in rows
     ]
-    print(
-        _table(table, ["ID", "KIND", "DMP", "CREATED", "SAMPLES", "JOINTS", "DURATION/s", "SOURCE"])
-    )
+    print_table(_TRAJECTORY_COLUMNS, table)
     return 0
 
 
