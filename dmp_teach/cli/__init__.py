@@ -19,6 +19,7 @@ from __future__ import annotations
 import argparse
 import difflib
 import importlib
+import re
 import sys
 from collections.abc import Sequence
 from typing import NoReturn
@@ -30,9 +31,40 @@ from dmp_teach.errors import DmpTeachError
 _COMMAND_MODULES = ("files", "library", "sim", "runs", "tui", "robot", "completion")
 
 
+#: The words being parsed and the top-level options (for the hints of :class:`_Parser`; set by
+#: :func:`main`).
+_ARGV: list[str] = []
+_ROOT_OPTIONS: list[str] = []
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse's parser whose usage errors name what was probably meant: a mistyped
+    command (``lbrary`` → ``did you mean library?``), and a mistyped option even when a required
+    argument is reported first (``rollout d.json --goall 1`` without ``-o``)."""
+
+    def error(self, message: str) -> NoReturn:
+        hints = []
+        choice = re.search(r"invalid choice: '([^']*)' \(choose from (.*)\)", message)
+        if choice:
+            options = re.findall(r"'([^']*)'", choice.group(2))
+            close = difflib.get_close_matches(choice.group(1), options, n=1, cutoff=0.6)
+            hints += [f"did you mean {close[0]}?"] if close else []
+        elif "arguments are required" in message:
+            known = {s for action in self._actions for s in action.option_strings}
+            known |= set(_ROOT_OPTIONS)  # given before the command
+            typos = [w for w in _ARGV if w.startswith("--") and w.split("=", 1)[0] not in known]
+            if typos:
+                hints.append("unrecognized arguments: " + " ".join(typos))
+                hints += [f"did you mean {s}?" for s in map(self._suggest, typos) if s]
+        super().error("; ".join([message, *hints]))
+
+    def _suggest(self, word: str) -> str | None:
+        return suggest_option(word, self)
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The full argument parser (subcommands registered by their modules)."""
-    parser = argparse.ArgumentParser(
+    parser = _Parser(
         prog="dmp-teach",
         description=(
             "Teach a robot arm by demonstration and correct what it learned (DMPs, "
@@ -110,6 +142,8 @@ def reject_unknown(
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``dmp-teach`` console script."""
     parser = build_parser()
+    _ARGV[:] = list(sys.argv[1:] if argv is None else argv)
+    _ROOT_OPTIONS[:] = [s for action in parser._actions for s in action.option_strings]
     args, extras = parser.parse_known_args(argv)
     if extras:
         reject_unknown(parser, args, extras)
