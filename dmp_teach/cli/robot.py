@@ -178,10 +178,7 @@ def robot_info(robot: Any) -> dict[str, Any]:
         "guiding": False,
     }
     status = getattr(robot, "status", None)
-    if callable(status):
-        from dmp_teach.robots.franka import ARM_RATE
-
-        info["control_rate_hz"] = ARM_RATE
+    if callable(status):  # a real arm's own report (the Franka's: mode, errors, its 1 kHz)
         info.update(status())
         info["host"] = getattr(robot, "host", None)
     return info

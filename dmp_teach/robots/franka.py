@@ -27,24 +27,25 @@ Execution (:meth:`FrankaRobot.execute`)
     arm holds its position). ``stop`` set during the motion: a smooth stop along the path
     (deceleration within half the acceleration limit, at least 0.1 s), then the hold.
 Recording
-    Measured joints at the arm's 1 kHz, resampled to 250 Hz on the arm's clock (linear
-    interpolation); :attr:`FrankaRobot.last_execution` has the raw sample count, the largest raw
-    gap, the measured rates and the tracking error against the reference.
+    Measured joints at the arm's 1 kHz, resampled (linear interpolation) to one sample every
+    4 ms of the *reference's* clock: played at ``speed``, the recording (and ``on_tick``'s
+    states) runs on arm time × ``speed``, so the workflow gets the path at the DMP's timing
+    whatever the speed (a first execution at 0.25 is not a 4× slower deficient motion to
+    correct); :attr:`FrankaRobot.last_execution` has the arm's own figures: duration, raw
+    sample count, the largest raw gap, the measured rates and the tracking error.
 Lead-through
     Guiding mode: on the arm, the operator holds the enabling device and presses the guide
     buttons at the flange; :meth:`start_lead_through` unlocks all six Cartesian directions and
     the elbow (``set_guiding_mode``) and a thread records the measured joints; the separation
-    mark is the 250 Hz sample of the newest measured state. franky-sim 1.0.4 does not implement
-    the guiding command (libfranka's ``kSetGuidingMode``, 6, has no handler in its server, which
-    exits on it with ``KeyError: 6``), so ``configure_guiding=False`` (the default for a
-    loopback host, i.e. a simulator) skips it and only records; sent anyway, the driver reports
-    "guiding mode is not supported by the server" once the server stops answering.
+    mark is the 250 Hz sample of the newest measured state. franky-sim 1.0.4 has no handler
+    for the guiding command (its server exits on it: ``KeyError: 6``): ``configure_guiding``
+    is off for a loopback host (a simulator); sent anyway, the driver says "guiding mode is not
+    supported by the server" once the server stops answering.
 Moves to a pose (:meth:`plan_move`, :meth:`move_to`, :meth:`reset`)
     franky's ``JointMotion`` at relative dynamics :data:`RESET_DYNAMICS`; :meth:`plan_move` says
-    how far (the largest joint move) and how long (franky's jerk-limited profile,
-    :mod:`~dmp_teach.robots.franka_moves`) for the operator to confirm (the TUI asks before an
-    evaluation; ``confirm_motion`` asks in :meth:`reset`); a move waits until the arm is within
-    :data:`AT_POSE` of the target.
+    how far and how long (:mod:`~dmp_teach.robots.franka_moves`) for the operator to confirm
+    (the TUI, before an evaluation; ``confirm_motion`` in :meth:`reset`); a move waits until
+    the arm is within :data:`AT_POSE` of the target.
 Faults
     Connection refused or lost, a reflex (collision, limit) or the user stop: one line
     (:class:`~dmp_teach.errors.RobotError`; during a motion or a recording
@@ -260,9 +261,8 @@ class FrankaRobot:
 
     def status(self) -> dict[str, Any]:
         """What the arm reports: mode, current and last-motion errors, contacts (for the UI)."""
-        return _status_of(
-            self._timed(lambda: self._robot.state, STATE_TIMEOUT * 5, "reading the state")
-        )
+        state = self._timed(lambda: self._robot.state, STATE_TIMEOUT * 5, "reading the state")
+        return {**_status_of(state), "control_rate_hz": ARM_RATE}
 
     def _cached_status(self) -> dict[str, Any] | str:
         """:meth:`status` at most every 0.5 s and only while idle (during a motion or a
@@ -313,7 +313,7 @@ class FrankaRobot:
         what = "home" if q is None else "the start pose"
         if self.confirm_motion is not None and not self.confirm_motion(
             f"move the arm slowly to {what} (largest joint move {move.distance_rad:.2f} rad, "
-            f"about {move.duration_s:.0f} s)"
+            f"about {move.duration_s:.1f} s)"
         ):
             raise RobotError(f"the move to {what} was declined; nothing was moved")
         self._move(move, what)
@@ -465,8 +465,9 @@ class FrankaRobot:
             q, dq = np.array(state.q, float), np.array(state.dq, float)
             t = float(state.time.to_sec())
             recorder.add(t, q, dq)
-            if on_tick is not None:
-                on_tick(JointState(t, q, dq))
+            if on_tick is not None:  # on the reference's clock, like the recording
+                t_first = recorder.first_time()
+                on_tick(JointState(t_first + (t - t_first) * plan.speed, q, dq / plan.speed))
 
         motion.register_callback(on_state)
         try:
@@ -578,8 +579,8 @@ class FrankaRobot:
         self, plan: StreamPlan, recorder: StateRecorder, report: ExecutionReport
     ) -> Trajectory:
         """The 250 Hz recording from the motion's first state; fills ``report``."""
-        t0 = self._t0
-        res = recorder.resampled(RECORD_RATE, t0)
+        t0, speed = self._t0, plan.speed
+        res = recorder.resampled(RECORD_RATE * speed, t0)  # every 4 ms of the reference's time
         if res is None:
             raise MotionInterrupted("the arm sent no state; nothing was recorded", recording=None)
         t_raw, q_raw = recorder.arrays()
@@ -594,7 +595,7 @@ class FrankaRobot:
         report.arm_rate_hz = res.raw_rate_hz
         report.recorded_samples = int(res.t.size)
         self.last_execution = report
-        return Trajectory(res.t, res.q, self.joint_names, "evaluation")
+        return Trajectory(res.t * speed, res.q, self.joint_names, "evaluation")
 
     # ------------------------------------------------------------------ lead-through
     def start_lead_through(self) -> None:

@@ -172,6 +172,11 @@ class StateRecorder:
         with self._lock:
             return self._t[-1], self._q[-1], self._dq[-1], self._wall_last
 
+    def first_time(self) -> float:
+        """The first state's robot time (s); 0 when empty."""
+        with self._lock:
+            return self._t[0] if self._t else 0.0
+
     def __len__(self) -> int:
         with self._lock:
             return len(self._t)

@@ -40,8 +40,9 @@ def _import_franky() -> Any:
 class ExecutionReport:
     """Figures of the last :meth:`FrankaRobot.execute` (for ``dmp-teach execute --json``).
 
-    ``max_tracking_error_rad`` is the largest ``|q_measured - q_reference|`` over the raw
-    1 kHz samples while the path ran (reference evaluated at each sample's arm time);
+    ``duration_s`` is on the arm's clock (the recording runs on the reference's: arm time ×
+    ``speed``). ``max_tracking_error_rad`` is the largest ``|q_measured - q_reference|`` over
+    the raw 1 kHz samples while the path ran (reference evaluated at each sample's arm time);
     ``arm_rate_hz`` the measured state rate on the arm's clock; ``reference_rate_hz`` the
     reference updates per arm second and ``reference_max_gap_s`` the longest arm time between
     two (the arm's controller holds the last reference meanwhile: a Python thread starved by a

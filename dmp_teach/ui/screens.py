@@ -176,8 +176,8 @@ class MainScreen(Screen[None]):
                 line += "\nyou lead in the MuJoCo viewer: double-click a link, Ctrl+right-drag"
             elif app.operator is None and isinstance(app.robot, SupportsJog):
                 line += "\nyou lead: ←/→ y, ↑/↓ x, PgUp/PgDn z"
-            elif app.operator is None:  # a real arm: what to do on it, in its own words
-                line += f"\nyou lead the arm by hand: {view.arm_status or 'move it yourself'}"
+            elif app.operator is None:  # a real arm: the task panel has its words for how
+                line += "\nyou lead the arm by hand" + (", as above" if view.arm_status else "")
             elif app.operator_task is not None and view.state == "correcting":
                 if app.operator_phase == "waiting for the mark":
                     line += f"\nvirtual operator WAITS: {keys.press('mark_separation')}"

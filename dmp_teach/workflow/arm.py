@@ -39,6 +39,7 @@ __all__ = [
     "move_advice",
     "move_to_start",
     "recover_arm",
+    "reset_robot",
     "start_move",
 ]
 
@@ -59,7 +60,7 @@ def start_move(session: TeachingSession) -> PoseMove | None:
 
 
 def _how_far(move: PoseMove) -> str:
-    return f"at most {move.distance_rad:.2f} rad ({move.joint}), about {move.duration_s:.0f} s"
+    return f"at most {move.distance_rad:.2f} rad ({move.joint}), about {move.duration_s:.1f} s"
 
 
 def move_advice(move: PoseMove) -> Advice:
@@ -101,6 +102,21 @@ def move_to_start(session: TeachingSession, move: PoseMove | None, q_start: np.n
         robot.move_to(move)
     elif session.options.start_from_dmp_y0:
         robot.reset(q_start)
+
+
+def reset_robot(session: TeachingSession) -> str:
+    """The robot's part of starting over, in words: the simulation moves home; a robot that
+    asks before moving (a real arm) holds where it is — the next evaluation moves it to its
+    DMP's start once the operator confirmed that."""
+    robot = session.robot
+    if isinstance(robot, SupportsMoveToStart):
+        return "the arm holds its position"
+    try:
+        robot.reset()
+    except DmpTeachError as exc:  # start over anyway: the session must not stay stuck
+        session._log(f"the robot did not move home: {exc}", "warning")
+        return "the robot did not move home"
+    return "robot at home"
 
 
 @dataclass(frozen=True)

@@ -573,10 +573,7 @@ class TeachingSession:
         """Start over: stop any recording (saved), move the robot home, no current DMP."""
         self._require("reset")
         self._stop_recording_if_any("reset")
-        try:
-            self.robot.reset()
-        except DmpTeachError as exc:  # start over anyway: the session must not stay stuck
-            self._log(f"the robot did not move home: {exc}", "warning")
+        where = arm.reset_robot(self)  # a real arm holds: it moves only when confirmed
         self._set_no_dmp()
         self.demonstration = None
         self.demonstration_id = None
@@ -585,7 +582,7 @@ class TeachingSession:
         self.last_error = None
         self._fire("reset")
         self._emit(ev.DmpChanged(None, "reset"))
-        self._log("reset: robot at home, no DMP chosen")
+        self._log(f"reset: {where}, no DMP chosen")
         return self.state
 
     # -- helpers --------------------------------------------------------------------------

@@ -108,10 +108,15 @@ def test_execute_tracks_and_records_at_250_hz_first_run_slow() -> None:
     out = robot.execute(ref)
     report = robot.last_execution
     assert report is not None and report.speed == 0.25 and not report.stopped
-    # 1 s at 0.25 -> 4 s, plus the 0.4 s hold
+    # 1 s at 0.25 -> 4 s on the arm, plus the 0.4 s hold; the recording is on the
+    # reference's clock (arm time x 0.25), a sample every 4 ms of it
     planned = 4.0 + franka_module.SETTLE_TIME
-    assert planned - 0.004 <= out.t[-1] <= planned + 0.1
+    assert planned - 0.004 <= report.duration_s <= planned + 0.1
+    assert 0.25 * planned - 0.004 <= out.t[-1] <= 0.25 * (planned + 0.1)
     assert np.allclose(np.diff(out.t), 0.004)
+    assert np.abs(out.y[-1] - ref.y[-1]).max() < 0.02 and np.abs(out.y[0] - ref.y[0]).max() < 1e-6
+    mid = np.interp(0.5, out.t, out.y[:, 0])  # the path at the DMP's timing
+    assert mid == pytest.approx(np.interp(0.5, ref.t, ref.y[:, 0]), abs=0.02)
     # the fake holds each published reference (Python timing on a loaded machine): it follows
     # the 0.2 rad motion within 10 %; the real tracking figure is measured against franky-sim
     assert report.max_tracking_error_rad < 0.02
@@ -124,7 +129,8 @@ def test_reflex_mid_motion_keeps_the_partial_recording() -> None:
     with pytest.raises(MotionInterrupted, match="joint_reflex") as e:
         robot.execute(ref)
     rec = e.value.recording
-    assert isinstance(rec, Trajectory) and 0.4 < rec.t[-1] < 0.7
+    # a first run (speed 0.25): 0.5 s on the arm is 0.125 s of the reference's clock
+    assert isinstance(rec, Trajectory) and 0.25 * 0.4 < rec.t[-1] < 0.25 * 0.7
     assert e.value.recoverable and "error recovery" in str(e.value)
     assert robot.recover() is True
 

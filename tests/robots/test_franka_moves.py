@@ -195,3 +195,17 @@ def test_recovery_while_the_user_stop_is_pressed_says_release_it(tmp_path: Path)
     assert str(result.advice) == (
         "the arm was not recovered: the user stop is pressed: release it, then recover the arm"
     )
+
+
+def test_reset_holds_a_real_arm_where_it_is(tmp_path: Path) -> None:
+    """Starting over must not move the arm unasked: it moves only when the operator confirmed."""
+    robot, fake = _robot()
+    q_before = fake.q.copy()
+    fake.q = fake.q + 0.3  # somewhere else than home
+    with Library.open(tmp_path / "lib.sqlite", create=True) as library:
+        session = TeachingSession(robot, library)
+        lines: list[str] = []
+        session.add_listener(lambda event: lines.append(getattr(event, "text", "")))
+        session.reset()
+    assert np.allclose(fake.q, q_before + 0.3) and session.state == "idle"
+    assert "reset: the arm holds its position, no DMP chosen" in lines

@@ -300,10 +300,10 @@ async def test_the_tui_loop_on_franky_sim(franky_sim: SimServer, tmp_path: Path)
             await settled(pilot, "idle")
             await press(pilot, "d")  # a demonstration: what the operator would do on the arm
             await settled(pilot, "demonstrating")
-            await until(pilot, lambda: "enabling device" in text_of(app, "#arm"))
-            assert "hold the enabling device and press the two guide buttons" in "".join(
-                text_of(app, "#task").splitlines()
-            ).replace("  ", " ")
+            await until(pilot, lambda: "you lead the arm by hand" in text_of(app, "#arm"))
+            assert "hold the enabling device and press the two guide buttons" in " ".join(
+                line.strip(" │") for line in text_of(app, "#task").splitlines()
+            )
             await press(pilot, "escape")  # nobody leads the simulated arm: cancel
             await settled(pilot, "idle")
 
@@ -321,7 +321,7 @@ async def test_the_tui_loop_on_franky_sim(franky_sim: SimServer, tmp_path: Path)
 
             await press(pilot, "r")  # reject: the corrective lead-through asks for the hands
             await settled(pilot, "correcting")
-            await until(pilot, lambda: "enabling device" in text_of(app, "#arm"))
+            await until(pilot, lambda: "enabling device" in text_of(app, "#task"))
             await press(pilot, "escape")  # cancel the correction: back to the verdict
             await settled(pilot, "awaiting_verdict")
             await press(pilot, "a")
@@ -334,7 +334,8 @@ async def test_the_tui_loop_on_franky_sim(franky_sim: SimServer, tmp_path: Path)
     with Library.open(db) as library:
         (summary,) = library.list_trajectories(dmp_id=dmp_id, kind="evaluation")
         executed = library.get_trajectory(summary.id).to_trajectory()
-    # the first run of a DMP at 0.25 speed: 1.5 s -> 6 s, plus the hold; sampled at 250 Hz
+    # the first run of a DMP at 0.25 speed: 1.5 s -> 6 s on the arm, plus the hold; recorded
+    # on the reference's clock (arm time x 0.25), a sample every 4 ms of it
     assert np.allclose(np.diff(executed.t), 0.004)
-    assert 6.0 + SETTLE_TIME - 0.008 <= executed.t[-1] <= 6.0 + SETTLE_TIME + 0.1
+    assert 0.25 * (6.0 + SETTLE_TIME) - 0.008 <= executed.t[-1] <= 0.25 * (6.1 + SETTLE_TIME)
     assert np.abs(executed.y[0] - start).max() < 5e-3  # it started at the DMP's start
