@@ -3,7 +3,8 @@
 One 7-joint, 10 s, 250 Hz demonstration (smooth, rest to rest, plus 1e-4 rad noise) for both
 libraries, 50 basis functions per joint for both; RMSE is against the noise-free motion.
 ``movement_primitives.dmp.DMP``: ``imitate`` (fit), ``configure`` + ``open_loop`` (rollout),
-``step`` (one 250 Hz tick). Ours: ``DMP.fit(t, y)`` with its defaults (what a user calls; the
+``step`` (one 250 Hz tick). Ours: ``DMP.fit(t, y, n_basis=50)``, otherwise its defaults (what a
+user calls, with the peer's basis count; the default, 10 per second, would be 100 here; the
 reproduction RMSE in ``fit_info`` is computed on first read, so a second row times the fit
 plus reading it), ``rollout``, ``DMPStepper.step``. Times are the best of several runs, ours
 and the peer interleaved in the same process. The correction rows use a Scenario-A-like pair
@@ -104,10 +105,10 @@ def run(quick: bool) -> list[Row]:
     t, y, clean = demonstration()
 
     def fit_ours() -> DMP:
-        return DMP.fit(t, y)  # the defaults (50 bases)
+        return DMP.fit(t, y, n_basis=N_BASIS)  # the defaults but the peer's basis count
 
     def fit_ours_rmse() -> float:
-        return float(DMP.fit(t, y).fit_info["rmse"])
+        return float(DMP.fit(t, y, n_basis=N_BASIS).fit_info["rmse"])
 
     def make_peer() -> PeerDMP:
         return PeerDMP(n_dims=7, execution_time=10.0, dt=0.004, n_weights_per_dim=N_BASIS)

@@ -175,7 +175,7 @@ def run_experiment(args: argparse.Namespace) -> int:
             file=sys.stderr,
         )
     cell = dict(sim.cell_parameters())
-    cell["n_basis"] = args.basis if args.basis is not None else "default"
+    cell["n_basis"] = args.basis if args.basis is not None else "default (10 per second, >= 50)"
     noise_params = {n: levels[n] for n in noises}
     paper = {}
     for name in scenarios:

@@ -91,9 +91,10 @@ def add_fit_options(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--basis",
         type=positive_int,
-        default=50,
+        default=None,
         metavar="N",
-        help="Gaussian basis functions per joint (default 50)",
+        help="Gaussian basis functions per joint (default 10 per second of the recording, "
+        "at least 50)",
     )
     parser.add_argument(
         "--method",
@@ -228,6 +229,8 @@ def _fitting(path: str, call: Any) -> Any:
 def _basis(args: argparse.Namespace) -> int | None:
     """``--basis`` for the design-matrix bound; ``None`` above the fit's own cap, which the
     fit refuses (with its message) before any work."""
+    if args.basis is None:  # the fit's default, which stays within the bound itself
+        return None
     return args.basis if args.basis <= MAX_N_BASIS else None
 
 

@@ -19,11 +19,13 @@ from dmp_teach.dmp.basis import basis_centers_widths, basis_matrix, gaussians, l
 from dmp_teach.dmp.parameters import (
     DEFAULT_ALPHA_X,
     DEFAULT_ALPHA_Z,
+    DEFAULT_BASES_PER_SECOND,
     DEFAULT_N_BASIS,
     DEFAULT_OVERLAP,
     DEFAULT_SCALE_THRESHOLD,
     DEFAULT_SCALING_SCHEME,
     MAX_ABS_POSITION,
+    MAX_N_BASIS,
     SCALING_SCHEMES,
     TAU_RANGE,
     Scaling,
@@ -32,7 +34,7 @@ from dmp_teach.dmp.parameters import (
     validate_n_basis,
 )
 from dmp_teach.dmp.smoothing import DEFAULT_WINDOW, smooth_derivatives
-from dmp_teach.dmp.trajectory import Trajectory
+from dmp_teach.dmp.trajectory import RECORDING_LIMITS, Trajectory, grid_samples
 from dmp_teach.errors import InvalidParameters, InvalidTrajectory
 
 FloatArray = NDArray[np.float64]
@@ -50,7 +52,7 @@ MIN_SAMPLES = 5
 class FitOptions:
     """The validated options of a fit (meanings: :meth:`dmp_teach.dmp.DMP.fit`)."""
 
-    n_basis: int = DEFAULT_N_BASIS
+    n_basis: int | None = None
     method: Method = "lstsq"
     alpha_z: float = DEFAULT_ALPHA_Z
     beta_z: float | None = None
@@ -86,7 +88,7 @@ class FitOptions:
             )
         alpha_z = validate_gain("alpha_z", self.alpha_z)
         return FitOptions(
-            n_basis=validate_n_basis(self.n_basis),
+            n_basis=None if self.n_basis is None else validate_n_basis(self.n_basis),
             method=self.method,
             alpha_z=alpha_z,
             beta_z=alpha_z / 4.0 if self.beta_z is None else validate_gain("beta_z", self.beta_z),
@@ -186,6 +188,18 @@ def solve_weights(
     return np.asarray(num / den[None, :] / scale[:, None])
 
 
+def default_n_basis(traj: Trajectory) -> int:
+    """Bases per joint of a fit without ``n_basis``: :data:`DEFAULT_BASES_PER_SECOND` per
+    second of ``traj``, at least :data:`DEFAULT_N_BASIS`, and no more than keeps the design
+    matrix (``1.5 x`` grid samples ``x n_basis``) within
+    ``RECORDING_LIMITS.max_design_entries`` (250 Hz recordings: 5 s 50, 10 s 100, 14 s 140,
+    60 s 533, 300 s 106).
+    """
+    n = math.ceil(DEFAULT_BASES_PER_SECOND * traj.duration - 1e-9)
+    cap = int(RECORDING_LIMITS.max_design_entries // (1.5 * max(grid_samples(traj), 1)))
+    return max(DEFAULT_N_BASIS, min(n, cap, MAX_N_BASIS))
+
+
 def fit_fields(traj: Trajectory, opts: FitOptions) -> dict[str, Any]:
     """The DMP constructor's keyword arguments fitted to ``traj`` (shape (N, n_dims)).
 
@@ -213,7 +227,8 @@ def fit_fields(traj: Trajectory, opts: FitOptions) -> dict[str, Any]:
             f"positions up to {peak:.3g} are beyond ±{MAX_ABS_POSITION:g}: positions must be "
             "joint angles in rad (or lengths in a unit that keeps them below that)"
         )
-    centers, widths = basis_centers_widths(opts.n_basis, opts.alpha_x, opts.overlap)
+    n_basis = default_n_basis(traj) if opts.n_basis is None else opts.n_basis
+    centers, widths = basis_centers_widths(n_basis, opts.alpha_x, opts.overlap)
     t_u, y_s, yd, ydd = smooth_derivatives(traj.t, traj.y, opts.smoothing_window)
     y0 = y_s[0].copy()
     goal = y_s[-1].copy()

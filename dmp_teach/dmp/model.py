@@ -28,8 +28,10 @@ Defaults: ``alpha_z = 25``, ``beta_z = alpha_z / 4`` (critically damped), ``alph
 (the phase has decayed to ``x = 0.01`` at ``t = tau``, so the forcing term fades out at the end
 of the motion and the spring-damper converges to ``g``).
 
-Bases: ``n_basis`` (default :data:`DEFAULT_N_BASIS` = 50, i.e. one basis per 0.2 s of a 10 s
-motion) Gaussians with centres **equally spaced in time** over ``[0, tau]`` and mapped to phase,
+Bases: ``n_basis`` (default :data:`DEFAULT_BASES_PER_SECOND` = 10 per second of the
+demonstration, at least :data:`DEFAULT_N_BASIS` = 50: a 10 s motion gets 100; see
+:func:`dmp_teach.dmp.fitting.default_n_basis`) Gaussians with centres **equally spaced in
+time** over ``[0, tau]`` and mapped to phase,
 ``c_i = exp(-alpha_x * i / (n_basis - 1))``, and widths from the neighbour spacing in phase,
 ``sigma_i = overlap * (c_i - c_{i+1})`` (the last continues the geometric spacing), with
 ``overlap = 1.0`` (neighbouring bases cross at ``exp(-1/2) ≈ 0.61`` of their peak). Equal
@@ -144,6 +146,7 @@ from dmp_teach.dmp.fitting import MIN_SAMPLES, TAIL, TAIL_FRACTION, FitOptions, 
 from dmp_teach.dmp.parameters import (
     DEFAULT_ALPHA_X,
     DEFAULT_ALPHA_Z,
+    DEFAULT_BASES_PER_SECOND,
     DEFAULT_N_BASIS,
     DEFAULT_OVERLAP,
     DEFAULT_SCALE_THRESHOLD,
@@ -171,6 +174,7 @@ from dmp_teach.errors import InvalidParameters
 __all__ = [
     "DEFAULT_ALPHA_X",
     "DEFAULT_ALPHA_Z",
+    "DEFAULT_BASES_PER_SECOND",
     "DEFAULT_N_BASIS",
     "DEFAULT_OVERLAP",
     "DEFAULT_SCALE_THRESHOLD",
@@ -275,7 +279,7 @@ class DMP:
         t: ArrayLike,
         y: ArrayLike,
         *,
-        n_basis: int = DEFAULT_N_BASIS,
+        n_basis: int | None = None,
         method: Method = "lstsq",
         joint_names: Sequence[str] = (),
         alpha_z: float = DEFAULT_ALPHA_Z,
@@ -296,8 +300,10 @@ class DMP:
             Strictly increasing timestamps in seconds (uniform or not), ``N >= 5``.
         y : array, shape (N, n_dims)
             Demonstrated joint positions (a 1-D array is one joint).
-        n_basis : int
-            Gaussian bases per joint (default 50).
+        n_basis : int, optional
+            Gaussian bases per joint; default :data:`DEFAULT_BASES_PER_SECOND` (10) per
+            second of the demonstration, at least 50
+            (:func:`~dmp_teach.dmp.fitting.default_n_basis`).
         method : {"lstsq", "lwr"}
             Global least squares (default) or the paper's locally weighted regression.
         joint_names : sequence of str, optional
@@ -356,7 +362,7 @@ class DMP:
         cls,
         traj: Trajectory,
         *,
-        n_basis: int = DEFAULT_N_BASIS,
+        n_basis: int | None = None,
         method: Method = "lstsq",
         alpha_z: float = DEFAULT_ALPHA_Z,
         beta_z: float | None = None,

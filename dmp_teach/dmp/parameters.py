@@ -51,11 +51,26 @@ FORMULATION = "ijspeert2013-goal-scaled"
 DEFAULT_ALPHA_Z = 25.0
 DEFAULT_ALPHA_X = math.log(100.0)
 DEFAULT_N_BASIS = 50
+"""Fewest Gaussian bases per joint of a fit without ``n_basis`` (a motion shorter than 5 s gets
+50; until 2026-12-16 it was the default for every motion)."""
+DEFAULT_BASES_PER_SECOND = 10.0
+"""Default basis density of a fit without ``n_basis``: 10 Gaussians per second of the
+demonstration (centres 0.1 s apart: one per window of the fit's 0.1 s Savitzky–Golay filter).
+A fixed count smooths a long motion more than a short one. Measured 2026-12-16 on this 2-core
+VM on the simulation's corrected Scenario A/B motions (8-14 s: the peg slides on the case top,
+then drops into a 0.5 mm-clearance hole; 40 development trials, seeds 0-19 per scenario): the
+largest tool-path reproduction error over the contact phase was 1.0 mm (median) with 50
+bases, 0.79 / 0.62 / 0.51 / 0.48 mm at 10 / 15 / 20 / 30 per second; but denser bases also
+reproduce the abrupt drop itself, and the largest joint acceleration of the corrected motion
+relative to the simulated arm's limits was 0.65 / 0.84 / 1.19 / 1.28 at 50 bases and 10 / 15 /
+20 per second (over the limit, refused before motion, in 0 / 0 / 1 / 2 of 20 Scenario A
+trials). 10 per second is the densest without such refusals; fit time 8 -> 13 ms."""
 DEFAULT_OVERLAP = 1.0
 DEFAULT_SCALE_THRESHOLD = 0.1
 MAX_N_BASIS = 2000
 """Most Gaussian bases per joint (one per 0.2 s covers a 400 s motion; the least-squares
-normal matrix is ``n_basis x n_basis``)."""
+normal matrix is ``n_basis x n_basis``). The default density stops earlier, where the design
+matrix reaches the recording limits' bound (:func:`dmp_teach.dmp.fitting.default_n_basis`)."""
 TAU_RANGE = (0.01, 3600.0)
 """Accepted ``tau`` (movement duration), seconds."""
 GAIN_RANGE = (1e-3, 1e3)
@@ -161,7 +176,7 @@ def validate_n_basis(n_basis: Any) -> int:
     if n_basis > MAX_N_BASIS:
         raise InvalidParameters(
             f"n_basis must be at most {MAX_N_BASIS} Gaussians per joint, got {n_basis}; the "
-            "default 50 suits a 10 s motion (about one per 0.2 s)",
+            "default (10 per second of the demonstration, at least 50) gives a 10 s motion 100",
             param="n_basis",
         )
     return int(n_basis)
