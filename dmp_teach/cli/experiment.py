@@ -115,36 +115,76 @@ def _progress(total: int) -> Any:
     )
 
 
-def _make_out_dir(out: Path) -> None:
-    from dmp_teach.errors import OutputNotWritable
-
-    if out.exists() and not out.is_dir():
-        raise OutputNotWritable(f"--report {out} is a file, not a directory; give a directory")
-    try:
-        out.mkdir(parents=True, exist_ok=True)
-    except OSError as exc:
-        raise OutputNotWritable(
-            f"cannot create the report directory {out}: {exc.strerror or exc}"
-        ) from None
-    if not os.access(out, os.W_OK):
-        raise OutputNotWritable(f"cannot write the report to {out}: the directory is not writable")
-
-
 def run_experiment(args: argparse.Namespace) -> int:
-    """``dmp-teach experiment``."""
+    """``dmp-teach experiment``.
+
+    The outputs (``--json``, ``--report``) are refused before any trial runs when they cannot
+    be written, and are written together at the end: the report is built in a staging
+    directory (:class:`dmp_teach.fsutil.StagedDirectory`) and the JSON file staged beside its
+    target (:class:`dmp_teach.fsutil.StagedOutputs`), so a run that fails while writing them
+    (or a second Ctrl-C then) leaves both untouched. A first Ctrl-C during the trials stops
+    them and reports and writes what finished (exit status 130).
+    """
     from dmp_teach.errors import DmpTeachError
+    from dmp_teach.fsutil import StagedDirectory, StagedOutputs
     from dmp_teach.robots import sim
 
     if args.trials < 1:
         raise DmpTeachError(f"--trials must be at least 1, got {args.trials}")
     if args.json is not None:
         check_output(args.json, what="results file")
-    if args.report is not None:
-        _make_out_dir(args.report)
+    stage = None if args.report is None else StagedDirectory(args.report, what="report directory")
     scenarios = sim.scenario_names() if args.scenario == "all" else (args.scenario,)
     methods = ex.parse_methods(args.method)
     levels = sim.noise_levels()
     noises = tuple(levels) if args.noise == "all" else (args.noise,)
+    trials, interrupted, wall = _run(args, scenarios, methods, noises)
+    cell = dict(sim.cell_parameters())
+    cell["n_basis"] = args.basis if args.basis is not None else "default (10 per second, >= 50)"
+    noise_params = {n: levels[n] for n in noises}
+    paper = {}
+    for name in scenarios:
+        reference = sim.scenario(name).paper
+        paper[name] = (reference.successful, reference.attempts)
+    _summary(trials, scenarios, methods, noises, paper, wall, args.seed)
+    written: list[Path] = []
+    with StagedOutputs() as outputs:
+        if args.json is not None:
+            doc = _json_document(trials, scenarios, methods, noises, cell, noise_params, paper)
+            written.append(outputs.add(args.json, json.dumps(doc, indent=1) + "\n"))
+        if stage is not None and trials:
+            from dmp_teach.workflow.report import write_report
+
+            command = "dmp-teach " + " ".join(shlex.quote(a) for a in sys.argv[1:])
+            with stage:
+                write_report(
+                    stage.path,
+                    trials,
+                    scenarios,
+                    methods,
+                    noises,
+                    cell=cell,
+                    noise_params=noise_params,
+                    paper=paper,
+                    command=command,
+                    wall_s=wall,
+                    interrupted=interrupted,
+                    write_text=write_text,
+                )
+            written.extend(stage.written)
+        outputs.commit()
+    for f in written:
+        print(f"wrote {f}")
+    return 130 if interrupted else 0
+
+
+def _run(
+    args: argparse.Namespace,
+    scenarios: tuple[str, ...],
+    methods: tuple[str, ...],
+    noises: tuple[str, ...],
+) -> tuple[list[ex.Trial], bool, float]:
+    """Run the trials with a progress bar; ``(trials, interrupted, wall seconds)``."""
     workers = args.workers or os.cpu_count() or 1
     specs = ex.specs_for(
         scenarios,
@@ -174,41 +214,7 @@ def run_experiment(args: argparse.Namespace) -> int:
             "the summary covers those",
             file=sys.stderr,
         )
-    cell = dict(sim.cell_parameters())
-    cell["n_basis"] = args.basis if args.basis is not None else "default (10 per second, >= 50)"
-    noise_params = {n: levels[n] for n in noises}
-    paper = {}
-    for name in scenarios:
-        reference = sim.scenario(name).paper
-        paper[name] = (reference.successful, reference.attempts)
-    if args.json is not None:
-        doc = _json_document(trials, scenarios, methods, noises, cell, noise_params, paper)
-        doc_text = json.dumps(doc, indent=1) + "\n"
-        write_text(args.json, doc_text)
-    _summary(trials, scenarios, methods, noises, paper, wall, args.seed)
-    if args.json is not None:
-        print(f"wrote {args.json}")
-    if args.report is not None and trials:
-        from dmp_teach.workflow.report import write_report
-
-        command = "dmp-teach " + " ".join(shlex.quote(a) for a in sys.argv[1:])
-        files = write_report(
-            args.report,
-            trials,
-            scenarios,
-            methods,
-            noises,
-            cell=cell,
-            noise_params=noise_params,
-            paper=paper,
-            command=command,
-            wall_s=wall,
-            interrupted=interrupted,
-            write_text=write_text,
-        )
-        for f in files:
-            print(f"wrote {f}")
-    return 130 if interrupted else 0
+    return trials, interrupted, wall
 
 
 def _json_document(
@@ -251,7 +257,12 @@ def _summary(
     wall: float,
     seed: int,
 ) -> None:
-    n_all = len(trials)
+    """Per noise level and scenario: a table of the methods (rich; plain text when piped),
+    the paper's result and why the first method failed where it did."""
+    from rich.console import Console
+    from rich.table import Table
+
+    console = Console(highlight=False, soft_wrap=True)
     for noise in noises:
         for s in scenarios:
             mine = [t for t in trials if t.scenario == s and t.noise == noise]
@@ -261,26 +272,18 @@ def _summary(
             paper_ok, paper_n = paper[s]
             init_failed = sum(not t.initial_success for t in mine if t.error is None)
             errors = sum(t.error is not None for t in mine)
-            print(f"\nScenario {s}: {n} trials (seeds {seed}..{seed + n - 1}), operator {noise}")
-            print(f"  initial evaluation failed (as intended): {init_failed}/{n}")
-            print(f"  trials that stopped with an error: {errors}/{n}")
-            w = max(len(m) for m in methods)
-            print(f"  {'method':{w}}  success   rate   Wilson 95 %   modify ms (median)")
+            console.print(
+                f"\nScenario {s}: {n} trials (seeds {seed}..{seed + n - 1}), operator {noise}"
+            )
+            console.print(f"  initial evaluation failed (as intended): {init_failed}/{n}")
+            console.print(f"  trials that stopped with an error: {errors}/{n}")
+            table = Table(box=None, padding=(0, 2, 0, 0), pad_edge=False)
+            for header in ("  method", "success", "rate", "Wilson 95 %", "modify ms (median)"):
+                table.add_column(header, justify="left" if header == "  method" else "right")
             for m in methods:
-                st = ex.summarize(trials, s, m, noise)
-                low, high = st["ci95"]
-                ms = sorted(
-                    t.outcomes[m].modify_ms
-                    for t in mine
-                    if m in t.outcomes and t.outcomes[m].modify_ms == t.outcomes[m].modify_ms
-                )
-                med = f"{ms[len(ms) // 2]:.1f}" if ms else "-"
-                rate = 100 * st["success_rate"]
-                print(
-                    f"  {m:{w}}  {st['successes']:>3}/{st['n']:<3}  {rate:5.1f} %"
-                    f"  {100 * low:5.1f}–{100 * high:5.1f} %   {med}"
-                )
-            print(f"  paper (Karlsson et al. 2017): {paper_ok}/{paper_n}")
+                table.add_row(f"  {m}", *_method_cells(trials, mine, s, m, noise))
+            console.print(table)
+            console.print(f"  paper (Karlsson et al. 2017): {paper_ok}/{paper_n}")
             for t in mine:
                 if not t.ok(methods[0]):
                     o = t.outcomes.get(methods[0])
@@ -289,5 +292,25 @@ def _summary(
                         if t.initial_success
                         else (o.error or o.summary if o is not None else "-")
                     )
-                    print(f"    seed {t.seed} ({methods[0]}): not successful — {why}")
-    print(f"\nwall time {wall:.1f} s ({wall / max(n_all, 1):.2f} s per trial)")
+                    console.print(f"    seed {t.seed} ({methods[0]}): not successful — {why}")
+    console.print(f"\nwall time {wall:.1f} s ({wall / max(len(trials), 1):.2f} s per trial)")
+
+
+def _method_cells(
+    trials: list[ex.Trial], mine: list[ex.Trial], scenario: str, method: str, noise: str
+) -> tuple[str, str, str, str]:
+    """The table cells of one method: successes/n, rate, Wilson interval, median modify time."""
+    st = ex.summarize(trials, scenario, method, noise)
+    low, high = st["ci95"]
+    ms = sorted(
+        t.outcomes[method].modify_ms
+        for t in mine
+        if method in t.outcomes and t.outcomes[method].modify_ms == t.outcomes[method].modify_ms
+    )
+    med = f"{ms[len(ms) // 2]:.1f}" if ms else "-"
+    return (
+        f"{st['successes']}/{st['n']}",
+        f"{100 * st['success_rate']:.1f} %",
+        f"{100 * low:.1f}–{100 * high:.1f} %",
+        med,
+    )

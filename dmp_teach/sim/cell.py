@@ -45,6 +45,7 @@ class CellMixin:
     _tcp: int
     _entry: int
     _obstacle_present: bool
+    _hand: object
 
     def _init_obstacle(self) -> None:
         """The scenario's removable obstacle (its collision and visual geoms), if it has one."""
@@ -124,6 +125,13 @@ class CellMixin:
         """World position (3,) of ``site`` now (e.g. ``"peg_tip"``, ``"hole_entry_A"``)."""
         with self._lock:
             return self.data.site(site).xpos.copy()
+
+    @property
+    def hand_script(self) -> object:
+        """The hand script leading the arm in lead-through now (e.g. the operator's
+        :class:`~dmp_teach.sim.hand.HandPath`), or ``None`` when the hand holds still."""
+        with self._lock:
+            return self._hand
 
     @property
     def hole_entry(self) -> FloatArray:

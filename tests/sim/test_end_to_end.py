@@ -1,9 +1,9 @@
-"""The paper's loop in the simulation: deficient demonstration → DMP → evaluation fails;
-corrective demonstration → ``correct`` → evaluation succeeds, no collision.
+"""The paper's loop in the simulation, one seed per scenario: deficient demonstration → DMP →
+evaluation fails; corrective demonstration → ``correct`` → evaluation succeeds, no collision.
 
 In the realistic cell (0.5 mm clearance, stiff arm, the realistic operator) the correction does
-not succeed on every seed (the rates are the experiment's: README "Results"); each test takes
-the first of a few seeds on which it does and checks that trial in detail."""
+not succeed on every seed (the rates are the experiment's: README "Results"); the seeds here
+are fixed, and each trial is checked in detail."""
 
 from __future__ import annotations
 
@@ -12,30 +12,14 @@ import pytest
 
 from dmp_teach.dmp import DMP
 from dmp_teach.sim import SimRobot, VirtualOperator
-from dmp_teach.workflow.scripted import EngineTrial, engine_trial
-
-#: seeds tried in order, the first successful trial is checked (ordered so that the test is
-#: usually done after one trial; measured 2026-12-16: A 17 and B 7 succeed, A 11-16 do not)
-SEEDS = {"A": (17, 11, 12, 13, 14), "B": (7, 8, 9, 10)}
+from dmp_teach.workflow.scripted import engine_trial
 
 
-def _first_success(scenario: str) -> EngineTrial:
-    tried = []
-    for seed in SEEDS[scenario]:
-        try:
-            trial = engine_trial(scenario, seed)
-        except Exception as exc:  # a correction the engine refused counts as a failed seed
-            tried.append(f"{seed}: {exc}")
-            continue
-        if trial.last.success:
-            return trial
-        tried.append(f"{seed}: {trial.last.summary}")
-    raise AssertionError("no successful correction: " + "; ".join(tried))
-
-
-@pytest.mark.parametrize("scenario", ["A", "B"])
-def test_correction_turns_a_failing_dmp_into_a_successful_one(scenario: str) -> None:
-    trial = _first_success(scenario)
+#: measured 2026-12-16 (the default basis count of 10 per second): A 11 and B 7 succeed (the
+#: seeds of the test before the realistic cell)
+@pytest.mark.parametrize(("scenario", "seed"), [("A", 11), ("B", 7)])
+def test_correction_turns_a_failing_dmp_into_a_successful_one(scenario: str, seed: int) -> None:
+    trial = engine_trial(scenario, seed)
     robot, deficient, corrective, final = (
         trial.robot,
         trial.deficient,
@@ -60,21 +44,19 @@ def test_correction_turns_a_failing_dmp_into_a_successful_one(scenario: str) -> 
         assert tips[near, 2].min() > 0.1095
 
 
-@pytest.mark.parametrize(("scenario", "seeds"), [("A", (6, 7, 11)), ("B", (6, 7, 8))])
-def test_a_desired_demonstration_succeeds_directly(scenario: str, seeds: tuple[int, ...]) -> None:
-    summaries = []
-    for seed in seeds:
-        robot = SimRobot(scenario)
-        op = VirtualOperator(robot, seed=seed)
-        robot.reset(op.start_configuration())
-        robot.start_lead_through()
-        op.demonstrate(deficient=False)
-        demo = robot.stop_lead_through()
-        dmp = DMP.fit(demo.t, demo.y, joint_names=demo.joint_names)
-        robot.reset(op.start_configuration())
-        robot.execute(dmp.rollout(y0=robot.read_state().q))
-        result = robot.task_result()
-        if result.success and not result.collision:
-            return
-        summaries.append(result.summary)
-    raise AssertionError("no desired demonstration succeeded: " + "; ".join(summaries))
+#: measured 2026-12-16: B 5 (the seed before the realistic cell) and A 6 succeed; A 5 jams
+#: (its search on the case top, replayed 1.5 mm/axis away from its start)
+@pytest.mark.parametrize(("scenario", "seed"), [("A", 6), ("B", 5)])
+def test_a_desired_demonstration_succeeds_directly(scenario: str, seed: int) -> None:
+    robot = SimRobot(scenario)
+    op = VirtualOperator(robot, seed=seed)
+    robot.reset(op.start_configuration())
+    robot.start_lead_through()
+    op.demonstrate(deficient=False)
+    demo = robot.stop_lead_through()
+    dmp = DMP.fit(demo.t, demo.y, joint_names=demo.joint_names)
+    robot.reset(op.start_configuration())
+    robot.execute(dmp.rollout(y0=robot.read_state().q))
+    result = robot.task_result()
+    assert result.success and not result.collision, result.summary
+    assert result.details["depth_m"] > 0.025 and not result.details["jammed"]

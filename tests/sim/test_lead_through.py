@@ -179,9 +179,16 @@ def test_correction_run_signals_exactly_when_it_waits_for_the_mark() -> None:
     assert run.phase == "waiting for the mark" and not run.done()
     assert robot.time >= arrived + 1.0 - 1e-6
     pos1, _ = robot.hand_target()
-    # only the tremor and the slow drift (amplitudes <= 0.2 + 0.2 + 0.5 + 0.5 mm: <= 2.8 mm
-    # peak to peak); a hand that moved on would have gone ~120 mm
-    assert np.linalg.norm(pos1 - pos0) < 3e-3
+    # the planned hand is at rest (the backward path has ended: exactly its last via point);
+    # what moves is only the tremor and the slow drift of its plan, within twice their summed
+    # amplitudes (the realistic hand: 2 x (0.1-0.2) mm tremor, 2 x (0.25-0.5) mm drift, so up
+    # to 2.8 mm; this seed: bound 2.26 mm, moved 0.81 mm, measured 2026-12-16; a hand that
+    # moved on goes ~120 mm)
+    path = robot.hand_script
+    assert isinstance(path, HandPath)
+    np.testing.assert_allclose(path.tip(arrived), path.points[-1], atol=1e-12)
+    np.testing.assert_allclose(path.tip(robot.time), path.points[-1], atol=1e-12)
+    assert np.linalg.norm(pos1 - pos0) <= 2 * path.tremor[:, 0].sum() <= 3e-3
     assert np.linalg.norm(robot.site_position("peg_tip") - tip0) < 3e-3
     assert tip0[1] <= -0.14  # B: back on the right, before the deficient motion was lowered
     before = robot.recording_sample()

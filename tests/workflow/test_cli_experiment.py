@@ -85,3 +85,32 @@ def test_report_into_a_file_is_refused_before_any_trial(
     assert main(["experiment", "--scenario", "A", "--report", str(target)]) == 2
     err = capsys.readouterr().err
     assert "is a file, not a directory" in err and err.count("\n") == 1
+
+
+def test_a_failed_report_writes_nothing(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """The report fails half-way (after report.md, while drawing): neither the report
+    directory nor the JSON file appears, and an existing report directory keeps its files."""
+    from dmp_teach.errors import OutputNotWritable
+    from dmp_teach.workflow import report as report_module
+
+    real = report_module.write_report
+
+    def half_then_fail(out: Path, *args: object, **kwargs: object) -> list[Path]:
+        real(out, *args, **kwargs)  # type: ignore[arg-type]
+        raise OutputNotWritable("the disk is full (simulated)")
+
+    monkeypatch.setattr(report_module, "write_report", half_then_fail)
+    new, results = tmp_path / "new-report", tmp_path / "results.json"
+    old = tmp_path / "old-report"
+    old.mkdir()
+    (old / "report.md").write_text("the earlier report\n")
+    base = ["experiment", "--scenario", "A", "--trials", "1", "--seed", "17", "--workers", "1"]
+    assert main([*base, "--json", str(results), "--report", str(new)]) == 2
+    assert not new.exists() and not results.exists()
+    assert main([*base, "--report", str(old)]) == 2
+    assert (old / "report.md").read_text() == "the earlier report\n"
+    assert [p.name for p in old.iterdir()] == ["report.md"]  # no staging directory left
+    err = capsys.readouterr().err
+    assert "the disk is full (simulated)" in err
