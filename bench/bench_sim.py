@@ -4,14 +4,17 @@ Rows (real-time factor = simulated seconds per wall second; bigger is better; th
 column is ours / peer = the fraction of raw MuJoCo speed that remains with our control loop):
 
 * ``execute``: ``SimRobot.execute`` of a 5 s DMP-like reference in scenario B — 250 Hz joint
-  references (zero-order hold), PD + velocity/acceleration feed-forward, 4 physics steps of
-  1 ms per tick, recording, contact classification, stability guard, task check — against the
-  peer: a raw ``mujoco.mj_step`` loop on the same model with no control at all.
+  references (zero-order hold), PD + velocity/acceleration feed-forward, 2 physics steps of
+  2 ms per tick, recording, contact forces and classification, stability guard, task check
+  (insertion, jam, tilt) — against the peer: a raw ``mujoco.mj_step`` loop on the same model
+  with no control at all.
 * ``lead-through``: the virtual operator's demonstration (hand script, soft weld, null-space
   posture, recording) against the same peer.
 * ``trial``: one whole trial of the paper's experiment (demonstration, DMP fit, evaluation,
   corrective demonstration, ``correct``, evaluation) in wall seconds; target: 100 trials
-  (50 per scenario) in under 2 minutes, i.e. <= 1.2 s per trial.
+  (50 per scenario) in under 2 minutes, i.e. <= 1.2 s per trial. How many of the trials the
+  correction made succeed is shown in the row's name; it is the experiment's measure (in the
+  realistic cell not every seed succeeds: README "Results"), not part of this speed target.
 """
 
 from __future__ import annotations
@@ -85,7 +88,7 @@ def run(quick: bool) -> list[Row]:
 
     trials = [_trial(s, seed) for seed in range(1 if quick else 3) for s in ("A", "B")]
     per_trial = float(np.mean([w for w, _ in trials]))
-    all_ok = all(ok for _, ok in trials)
+    n_ok = sum(ok for _, ok in trials)
     return [
         Row(
             "sim execute: 250 Hz control + 500 Hz physics (scenario B)",
@@ -108,14 +111,13 @@ def run(quick: bool) -> list[Row]:
             best_lead >= 50.0,
         ),
         Row(
-            f"sim trial: demo+fit+eval+correction+eval ({len(trials)} trials"
-            f"{', all succeeded' if all_ok else ', NOT all succeeded'})",
+            f"sim trial: demo+fit+eval+correction+eval ({len(trials)} trials, {n_ok} succeeded)",
             "s",
             per_trial,
             None,
             "",
             None,
             "<= 1.2 s (100 trials < 2 min)",
-            per_trial <= 1.2 and all_ok,
+            per_trial <= 1.2,
         ),
     ]
