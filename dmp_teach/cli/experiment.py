@@ -91,6 +91,9 @@ def add_parser(sub: argparse._SubParsersAction, scenario_names: tuple[str, ...])
 
 
 def _progress(total: int) -> Any:
+    """The progress bar on stderr (rich). Without a terminal (stderr piped or in a file) a bar
+    cannot redraw, so the same columns are printed as a plain line at every tenth of the
+    trials instead (``_PlainSteps``)."""
     from rich.console import Console
     from rich.progress import (
         BarColumn,
@@ -102,6 +105,8 @@ def _progress(total: int) -> Any:
     )
 
     console = Console(file=sys.stderr)
+    if not console.is_terminal:
+        return _PlainSteps(console, total)
     return Progress(
         TextColumn("[bold]experiment"),
         BarColumn(),
@@ -113,6 +118,39 @@ def _progress(total: int) -> Any:
         console=console,
         transient=False,
     )
+
+
+class _PlainSteps:
+    """The progress of a run without a terminal: one line per tenth of the trials (and the
+    last), e.g. ``experiment: 40/200 trials, paper ok 37, 0:01:12 elapsed``."""
+
+    def __init__(self, console: Any, total: int) -> None:
+        self.console = console
+        self.total = total
+        self.done = 0
+        self.every = max(1, total // 10)
+        self.started = time.perf_counter()
+
+    def __enter__(self) -> _PlainSteps:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        return None
+
+    def add_task(self, _name: str, *, total: int, ok: str) -> int:
+        """The one task (the trials)."""
+        return 0
+
+    def update(self, _task: int, *, advance: int, ok: str) -> None:
+        """``advance`` more trials finished; print a line at every tenth."""
+        before, self.done = self.done, self.done + advance
+        if self.done // self.every > before // self.every or self.done == self.total:
+            elapsed = int(time.perf_counter() - self.started)
+            clock = f"{elapsed // 3600}:{elapsed // 60 % 60:02d}:{elapsed % 60:02d}"
+            self.console.print(
+                f"experiment: {self.done}/{self.total} trials, {ok}, {clock} elapsed",
+                highlight=False,
+            )
 
 
 def run_experiment(args: argparse.Namespace) -> int:

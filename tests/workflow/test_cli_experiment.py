@@ -24,8 +24,10 @@ def test_results_do_not_depend_on_the_worker_count_and_the_report_is_written(
     assert main([*base, "--workers", "1", "--json", str(one)]) == 0
     args = [*base, "--workers", "2", "--json", str(two), "--report", str(report)]
     assert main(args) == 0
-    out = capsys.readouterr().out
+    out, err = capsys.readouterr()
     assert "Wilson 95 %" in out and "paper (Karlsson et al. 2017): 50/50" in out
+    # no terminal: the progress is a plain line per tenth of the trials (here: each of 2)
+    assert "experiment: 1/2 trials, append ok" in err and "experiment: 2/2 trials" in err
     a, b = json.loads(one.read_text()), json.loads(two.read_text())
     assert _strip(a) == _strip(b)
     for method, doc in {"append": a}.items():
