@@ -295,12 +295,18 @@ def _summary(
     wall: float,
     seed: int,
 ) -> None:
-    """Per noise level and scenario: a table of the methods (rich; plain text when piped),
-    the paper's result and why the first method failed where it did."""
-    from rich.console import Console
-    from rich.table import Table
+    """Per noise level and scenario: a table of the methods (:mod:`dmp_teach.cli.tables`:
+    rich on a terminal, plain columns when piped), the paper's result and why the first
+    method failed where it did."""
+    from dmp_teach.cli.tables import Col, print_table
 
-    console = Console(highlight=False, soft_wrap=True)
+    columns = [
+        Col("  method"),
+        Col("success", justify="right"),
+        Col("rate", justify="right"),
+        Col("Wilson 95 %", justify="right"),
+        Col("modify ms (median)", justify="right"),
+    ]
     for noise in noises:
         for s in scenarios:
             mine = [t for t in trials if t.scenario == s and t.noise == noise]
@@ -310,18 +316,12 @@ def _summary(
             paper_ok, paper_n = paper[s]
             init_failed = sum(not t.initial_success for t in mine if t.error is None)
             errors = sum(t.error is not None for t in mine)
-            console.print(
-                f"\nScenario {s}: {n} trials (seeds {seed}..{seed + n - 1}), operator {noise}"
-            )
-            console.print(f"  initial evaluation failed (as intended): {init_failed}/{n}")
-            console.print(f"  trials that stopped with an error: {errors}/{n}")
-            table = Table(box=None, padding=(0, 2, 0, 0), pad_edge=False)
-            for header in ("  method", "success", "rate", "Wilson 95 %", "modify ms (median)"):
-                table.add_column(header, justify="left" if header == "  method" else "right")
-            for m in methods:
-                table.add_row(f"  {m}", *_method_cells(trials, mine, s, m, noise))
-            console.print(table)
-            console.print(f"  paper (Karlsson et al. 2017): {paper_ok}/{paper_n}")
+            print(f"\nScenario {s}: {n} trials (seeds {seed}..{seed + n - 1}), operator {noise}")
+            print(f"  initial evaluation failed (as intended): {init_failed}/{n}")
+            print(f"  trials that stopped with an error: {errors}/{n}")
+            rows = [(f"  {m}", *_method_cells(trials, mine, s, m, noise)) for m in methods]
+            print_table(columns, rows)
+            print(f"  paper (Karlsson et al. 2017): {paper_ok}/{paper_n}")
             for t in mine:
                 if not t.ok(methods[0]):
                     o = t.outcomes.get(methods[0])
@@ -330,8 +330,8 @@ def _summary(
                         if t.initial_success
                         else (o.error or o.summary if o is not None else "-")
                     )
-                    console.print(f"    seed {t.seed} ({methods[0]}): not successful — {why}")
-    console.print(f"\nwall time {wall:.1f} s ({wall / max(len(trials), 1):.2f} s per trial)")
+                    print(f"    seed {t.seed} ({methods[0]}): not successful — {why}")
+    print(f"\nwall time {wall:.1f} s ({wall / max(len(trials), 1):.2f} s per trial)")
 
 
 def _method_cells(
