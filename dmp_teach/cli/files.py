@@ -37,7 +37,7 @@ from dmp_teach.dmp import (
     correct,
 )
 from dmp_teach.dmp.csvio import csv_bytes_estimate, write_rows
-from dmp_teach.dmp.model import MAX_N_BASIS
+from dmp_teach.dmp.model import DEFAULT_N_BASIS, MAX_N_BASIS
 from dmp_teach.errors import InvalidParameters, InvalidTrajectory, OutputNotWritable
 from dmp_teach.fsutil import StagedOutputs, write_atomic
 
@@ -229,8 +229,8 @@ def _fitting(path: str, call: Any) -> Any:
 def _basis(args: argparse.Namespace) -> int | None:
     """``--basis`` for the design-matrix bound; ``None`` above the fit's own cap, which the
     fit refuses (with its message) before any work."""
-    if args.basis is None:  # the fit's default, which stays within the bound itself
-        return None
+    if args.basis is None:  # the fit's default: at least DEFAULT_N_BASIS, above it only
+        return DEFAULT_N_BASIS  # within the bound, so the floor is what the bound must admit
     return args.basis if args.basis <= MAX_N_BASIS else None
 
 
