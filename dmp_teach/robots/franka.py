@@ -108,8 +108,8 @@ INERTIA = (1.6, 3.0, 1.6, 1.2, 0.12, 0.12, 0.08)
 MAX_DEVIATION = 0.1
 #: Speed of the move to a start or home pose, as franky's relative dynamics factor.
 RESET_DYNAMICS = 0.1
-#: A pose is reached when every joint is this close (rad); a move waits for it at most
-#: ``SETTLE_WAIT`` s after franky's motion ended.
+#: A pose is reached when every joint is this close (rad) and slower than 0.01 rad/s; a move
+#: waits for it at most ``SETTLE_WAIT`` s after franky's motion ended.
 AT_POSE = 1e-3
 SETTLE_WAIT = 3.0
 #: A confirmed move is refused when the arm has moved more than this (rad) since it was planned.
@@ -358,15 +358,16 @@ class FrankaRobot:
         self._move(move, "the start pose")
 
     def _move(self, move: PoseMove, what: str) -> None:
-        """franky's ``JointMotion`` to ``move.target``, then wait until the arm is there."""
+        """franky's ``JointMotion`` to ``move.target``, then wait until the arm is there, still."""
         timeout = 10.0 + 3.0 * move.duration_s
         motion = self._franky.JointMotion(move.target, relative_dynamics_factor=RESET_DYNAMICS)
         self._move_and_join(motion, timeout, f"the move to {what}")
-        # the motion ends when its profile does; the arm arrives a little later (franky-sim:
-        # 9 mrad behind at the end of a 0.3 rad move, within 0.4 mrad 0.5 s later)
+        # the arm arrives after the profile ends (franky-sim: 9 mrad behind, 0.4 mrad 0.5 s on)
         deadline = time.monotonic() + SETTLE_WAIT
         while time.monotonic() < deadline:
-            if float(np.max(np.abs(self.read_state().q - move.target))) <= AT_POSE:
+            state = self.read_state()
+            there = np.max(np.abs(state.q - move.target)) <= AT_POSE
+            if there and np.max(np.abs(state.qd)) <= 0.01:  # and at rest, for the limit check
                 return
             time.sleep(0.02)
 
@@ -668,8 +669,7 @@ class FrankaRobot:
 
     @property
     def in_lead_through(self) -> bool:
-        """Recording a lead-through now."""
-        return self._mode == "lead"
+        return self._mode == "lead"  # recording a lead-through now
 
 
 _RECOVER = "clear the arm's error with error recovery before the next motion"
