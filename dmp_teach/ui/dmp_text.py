@@ -15,9 +15,9 @@ from dmp_teach.dmp.facts import DmpFacts
 
 
 def length(facts: DmpFacts, decimals: int = 2) -> str:
-    """The movement's duration and the size of its model: ``4.00 s long, 50 basis functions``
-    (the main screen's DMP panel)."""
-    return f"{facts.tau:.{decimals}f} s long, {facts.n_basis} basis functions"
+    """The movement's duration and the size of its model: ``4.00 s, 50 basis functions``
+    (the main screen's DMP panel: one line of its 27 columns at 80 x 24)."""
+    return f"{facts.tau:.{decimals}f} s, {facts.n_basis} basis functions"
 
 
 def parameters(facts: DmpFacts) -> Text:

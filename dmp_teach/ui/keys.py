@@ -252,6 +252,26 @@ LIBRARY_KEYS: tuple[Key, ...] = (
     ),
     Key("edit", "g", "Edit goal/tau", "a new version of the DMP with another goal or tau", "edit"),
     Key("back_l", "l", "Back", "back to teaching", "back", footer=False),
+    Key(
+        "params_up",
+        "pageup",
+        "Scroll up",
+        "scroll the parameters panel (when it is longer than the screen)",
+        "scroll_params(-1)",
+        footer=False,
+        shows="PgUp/PgDn",
+        priority=True,
+    ),
+    Key(
+        "params_down",
+        "pagedown",
+        "Scroll down",
+        "",
+        "scroll_params(1)",
+        footer=False,
+        shows="PgDn",
+        priority=True,
+    ),
 )
 
 
@@ -285,7 +305,8 @@ def word(trigger: str) -> str:
 
 def key_display(trigger_or_id: str) -> str:
     """The key of a trigger or key id as printed on screen ("space"), or the trigger's name."""
-    key = key_for(trigger_or_id) or next((k for k in MAIN_KEYS if k.id == trigger_or_id), None)
+    tables = (*MAIN_KEYS, *APP_KEYS, *LIBRARY_KEYS)
+    key = key_for(trigger_or_id) or next((k for k in tables if k.id == trigger_or_id), None)
     return key.display if key is not None else trigger_or_id.replace("_", " ")
 
 

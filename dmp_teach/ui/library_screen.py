@@ -17,6 +17,8 @@ from dmp_teach.ui.host import TeachHost
 
 #: below this width the parameters panel goes under the table
 NARROW_WIDTH = 110
+#: below this height the editor drops its padding (it must fit 24 rows)
+SHORT_HEIGHT = 32
 
 
 class EditParamsScreen(ModalScreen[tuple[float, list[float]] | None]):
@@ -48,6 +50,9 @@ class EditParamsScreen(ModalScreen[tuple[float, list[float]] | None]):
 
     def on_mount(self) -> None:
         self._preview()
+
+    def on_resize(self, event: events.Resize) -> None:
+        self.set_class(event.size.height < SHORT_HEIGHT, "short")
 
     def on_input_changed(self, _: Input.Changed) -> None:
         self._preview()
@@ -179,8 +184,15 @@ class LibraryScreen(Screen[None]):
             if self._wanted == dmp_id:  # the latest highlighted row wins
                 self.query_one("#params", Static).update(text)
                 self.shown_id = dmp_id
+                self.call_after_refresh(self._scroll_hint)
 
         self.teach_app.library_call(lambda library: library_view.describe(library, dmp_id), show)
+
+    def _scroll_hint(self) -> None:
+        """Say under the parameters panel that it scrolls, when it is longer than its box."""
+        box = self.query_one("#params-box", VerticalScroll)
+        more = box.max_scroll_y > 0
+        box.border_subtitle = f"{keys.key_display('params_up')}: more" if more else ""
 
     def check_action(self, action: str, parameters: tuple[object, ...]) -> bool | None:
         if action == "select":
@@ -192,6 +204,11 @@ class LibraryScreen(Screen[None]):
 
     def action_back(self) -> None:
         self.dismiss(None)
+
+    def action_scroll_params(self, pages: int) -> None:
+        """PgUp/PgDn: scroll the parameters panel (the table keeps the arrow keys)."""
+        box = self.query_one("#params-box", VerticalScroll)
+        box.scroll_relative(y=pages * max(1, box.scrollable_content_region.height - 1))
 
     def action_select(self) -> None:
         dmp_id = self._selected_id()

@@ -91,8 +91,7 @@ class MainScreen(Screen[None]):
         self.query_one("#log", RichLog).border_title = "events"
         plot = self.query_one("#plot", TrajectoryPlot)
         plot.border_title = "trajectories"
-        hint = "t: tool path / joints · j: next joint" if self._project else "j: next joint"
-        plot.border_subtitle = hint + " · p: save PNG"
+        self._plot_hint()
         self.query_one("#dmp").border_title = "DMP"
         self.query_one("#task").border_title = "task check"
         self.query_one("#arm").border_title = "arm"
@@ -111,6 +110,17 @@ class MainScreen(Screen[None]):
             self.narrow = narrow
             self.set_class(narrow, "narrow")
             self.refresh_bindings()
+            if self._ready:
+                self._plot_hint()
+
+    def _plot_hint(self) -> None:
+        """The plot's keys under it, short enough for its border in a narrow terminal."""
+        if self.narrow:
+            hint = ("t tool/joints · " if self._project else "") + "j joint · p save PNG"
+        else:
+            hint = ("t: tool path / joints · " if self._project else "") + "j: next joint"
+            hint += " · p: save PNG"
+        self.query_one("#plot", TrajectoryPlot).border_subtitle = hint
 
     # -- drawing ---------------------------------------------------------------------------
     def show_view(self, view: SessionView) -> None:
@@ -123,9 +133,23 @@ class MainScreen(Screen[None]):
         self.query_one("#dmp", Static).update(
             view.dmp or f"none yet — {keys.press('start_demonstration')}"
         )
-        self.query_one("#task", Static).update(_task_text(view))
-        self.query_one("#arm", Static).update(self._arm_text(view))
+        task = self.query_one("#task", Static)
+        task.update(_task_text(view))
+        judged = view.state in ("awaiting_verdict", "successful")
+        task.border_title = "task check" if judged or view.task is None else "last task check"
+        self._show_arm(view)
         self.refresh_plot()
+
+    def _show_arm(self, view: SessionView) -> None:
+        arm = self.query_one("#arm", Static)
+        arm.update(self._arm_text(view))
+        arm.border_title = (
+            "arm · lead-through"
+            if view.lead_through
+            else "arm · executing"
+            if view.state == "evaluating"
+            else "arm"
+        )
 
     def _next_step(self, view: SessionView) -> str:
         """The session's next step, phrased for the virtual operator when it leads the arm."""
@@ -166,10 +190,12 @@ class MainScreen(Screen[None]):
 
     def _arm_text(self, view: SessionView) -> str:
         app = self.teach_app
+        # short lines: the side panel is 27 columns wide at 80 x 24; the next-step panel above
+        # says which key to press, this one what the arm and the operator are doing
         if view.lead_through:
             rec = app.live.trajectory
             seconds = rec.duration if rec is not None and rec.n_samples > 1 else 0.0
-            line = f"lead-through, recording {seconds:.1f} s"
+            line = f"recording {seconds:.1f} s"
             if app.live.mark_sample is not None and rec is not None:
                 line += f"\nmark at {seconds_into(rec, app.live.mark_sample)}"
             if app.operator is None and getattr(app.robot, "viewer_leads", False):
@@ -180,24 +206,23 @@ class MainScreen(Screen[None]):
                 line += "\nyou lead the arm by hand" + (", as above" if view.arm_status else "")
             elif app.operator_task is not None and view.state == "correcting":
                 if app.operator_phase == "waiting for the mark":
-                    line += f"\nvirtual operator WAITS: {keys.press('mark_separation')}"
+                    line += f"\noperator WAITS for {keys.key_display('mark_separation')}"
                 elif app.operator_phase == "leading back" or (
                     app.operator_phase is None and app.live.mark_sample is None
                 ):
-                    line += "\nvirtual operator: back along the faulty path"
+                    line += "\noperator: back along the path"
                 else:
-                    line += "\nvirtual operator: the right ending"
+                    line += "\noperator: the right ending"
             elif app.operator_task is not None:
-                line += "\nvirtual operator: leading the arm"
+                line += "\noperator: leading the arm"
             elif app.operator_done is not None:
-                done = "demonstration" if app.operator_done == "demonstration" else "correction"
-                line += f"\nvirtual operator: done, {keys.press('finish_' + done)}"
+                line += "\noperator: done"
             return line
         if view.state == "evaluating":
             line = "executing the DMP"
             live, ref = app.live.trajectory, view.curves.reference
             if live is not None and ref is not None and live.n_samples > 1:
-                line += f"\n{live.duration:.1f} s of {ref.duration:.1f} s · esc stops"
+                line = f"{live.duration:.1f} s of {ref.duration:.1f} s"
             return line
         return "holding position"
 
@@ -225,7 +250,7 @@ class MainScreen(Screen[None]):
             min_span=(40.0, 40.0) if project is not None else (1e-9, 1e-3),
         )
         if view.lead_through or view.state == "evaluating":
-            self.query_one("#arm", Static).update(self._arm_text(view))
+            self._show_arm(view)
 
     def log_line(self, line: Notice) -> None:
         if not self._ready:
@@ -358,9 +383,7 @@ def _task_text(view: SessionView) -> Text:
     if task.stuck:
         flags.append("stuck")
     if flags:
-        head.append("  (" + ", ".join(flags) + ")", style="red")
-    if view.state not in ("awaiting_verdict", "successful"):
-        head = Text.assemble(("last evaluation: ", "dim"), head)
+        head.append(" (" + ", ".join(flags) + ")", style="red")
     # the next step quotes the summary while awaiting the verdict; during a step that needs
     # the side panel's room (lead-through, execution) the headline is enough
     if task.summary and view.state in ("ready", "successful", "idle", "error"):

@@ -264,10 +264,7 @@ def correction_summary(correction: Any, deficient: Trajectory | None, corrective
     """
     kept = seconds_into(deficient, int(correction.cut_index))
     mark = seconds_into(corrective, int(correction.mark_index))
-    return (
-        f"corrected: kept the first {kept} of the motion; your new ending starts {mark} "
-        "into the correction"
-    )
+    return f"kept the first {kept}, then your ending from {mark}"
 
 
 def _dmp_text(session: Any) -> str:

@@ -133,7 +133,7 @@ def next_step(session: TeachingSession) -> Advice:
     """What the operator of ``session`` should do next (:meth:`TeachingSession.next_step`)."""
     s = session.state
     name = f"DMP {session.dmp_id}" if session.dmp_id is not None else "the DMP"
-    back = " To go back to its parent: {undo}." if session.has_parent() else ""
+    back = " Or {undo}." if session.has_parent() else ""
     if s == m.IDLE:
         text = (
             "No DMP yet: {start_demonstration} and lead the arm through the whole motion, then "
@@ -166,7 +166,7 @@ def next_step(session: TeachingSession) -> Advice:
             f"{{start_demonstration}}.{back}"
         )
     else:
-        text = f"Error: {session.last_error} To go back: {{abort}}; to start over: {{reset}}."
+        text = f"Error: {session.last_error} Then {{abort}}, or {{reset}}."
     return Advice.of(_arm_fault(session) + text)
 
 

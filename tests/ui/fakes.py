@@ -122,6 +122,8 @@ class FakeSession:
             "idle": ("start_demonstration", "select_dmp", "reset"),
             "ready": ("start_demonstration", "evaluate", "undo", "select_dmp", "reset"),
             "awaiting_verdict": ("accept", "reject", "abort", "select_dmp", "reset"),
+            "correcting": ("mark_separation", "finish_correction", "abort", "reset"),
+            "error": ("abort", "reset"),
         }.get(self.state, ())
 
     def next_step(self) -> Advice:

@@ -65,8 +65,8 @@ def test_library_panel_and_dmp_panel_say_the_same(tmp_path: Path) -> None:
         session = FakeSession("ready")
         session.dmp, session.dmp_id, session.dmp_parent_id = lib.get_dmp(child.id).to_dmp(), 2, 1
     main = _dmp_text(session)
-    assert main.splitlines()[1] == "6.50 s long, 50 basis functions"
-    assert "6.500 s long, 50 basis functions" in panel
+    assert main.splitlines()[1] == "6.50 s, 50 basis functions"
+    assert "6.500 s, 50 basis functions" in panel
     assert dmp_text.length(session.dmp.facts()) in main
     assert max(len(line) for line in panel.splitlines()) <= 40, panel
     y0_rows = [line.split() for line in panel.splitlines() if line.startswith("yumi_joint_")]

@@ -230,7 +230,7 @@ async def test_quit_while_the_robot_moves_stops_it(library: Any) -> None:
 
             await until(pilot, lambda: executing() > 25, what="the live executed motion")
             assert "DMP rollout" in [s.label for s in plot.series]
-            assert " s of 6.0 s · esc stops" in str(app.main_screen.query_one("#arm").render())
+            assert " s of 6.0 s" in str(app.main_screen.query_one("#arm").render())
             await press(pilot, "q")
         assert app.bridge.wait_stopped(5.0)
         assert session.evaluation_stopped is True

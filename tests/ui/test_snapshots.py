@@ -12,8 +12,9 @@ from pathlib import Path
 from typing import Any
 
 import pytest
+from textual.widgets import Input
 
-from dmp_teach.dmp import DMP
+from dmp_teach.dmp import DMP, correct
 from dmp_teach.robot import TaskResult
 from dmp_teach.storage import Library
 from dmp_teach.ui import library_view, make_app
@@ -114,13 +115,84 @@ def test_new_session_confirmation(snap_compare: Any, library: Any, size: tuple[i
     assert snap_compare(app, terminal_size=size, run_before=ask)
 
 
-def test_library_screen(snap_compare: Any, library: Any, size: tuple[int, int]) -> None:
+def test_main_screen_correcting(snap_compare: Any, library: Any, size: tuple[int, int]) -> None:
+    """Lead-through after the mark: the arm panel (recording, mark) must be whole at 80 x 24."""
     c = curves()
-    dmp = DMP.fit_trajectory(c["merged"])
-    root = library.add_dmp(dmp, name="scenario-A demo 1", origin="demonstration")
-    child = library.derive_dmp(root.id, tau=6.0)
+    s = FakeSession("correcting")
+    s.dmp, s.dmp_id = FakeDmp(), 1
+    s.evaluation = s.deficient = c["deficient"]
+    s.mark_sample, s.mark_time = c["mark"], float(c["corrective"].t[c["mark"]])
+    s.task_result = TaskResult(False, collision=True, summary="hit the top of the case after 2.6 s")
+    app = _app(s, library)
+
+    async def recorded(pilot: Any) -> None:
+        await _settle(pilot)  # (entering lead-through clears the live recording)
+        app.live.trajectory = c["corrective"]  # what the arm recorded so far
+        app.live.mark_sample = c["mark"]
+        app.main_screen.show_view(app.view)
+        await pilot.pause(0.2)
+
+    assert snap_compare(app, terminal_size=size, run_before=recorded)
+
+
+def test_main_screen_in_error(snap_compare: Any, library: Any, size: tuple[int, int]) -> None:
+    s = FakeSession("error")
+    s.dmp, s.dmp_id = FakeDmp(), 1
+    assert snap_compare(_app(s, library), terminal_size=size, run_before=_settle)
+
+
+def _corrected_library(library: Any) -> tuple[int, int]:
+    """A demonstrated DMP, its correction (a real correction record) and a manual edit of it;
+    returns (correction DMP id, edited DMP id)."""
+    c = curves()
+    deficient_dmp = DMP.fit_trajectory(c["deficient"])
+    root = library.add_dmp(deficient_dmp, name="scenario-A demo 1", origin="demonstration")
+    deficient = library.add_trajectory(c["deficient"], dmp_id=root.id)
+    corrective = library.add_trajectory(c["corrective"], dmp_id=root.id)
+    mark_time = float(c["corrective"].t[c["mark"]])
+    result = correct(c["deficient"], c["corrective"], mark_time)
+    record = library.add_correction_result(
+        result,
+        deficient_id=deficient.id,
+        corrective_id=corrective.id,
+        parent_dmp_id=root.id,
+        name="scenario-A demo 1 · corr 1",
+    )
+    assert record.result_dmp_id is not None
+    edited = library.derive_dmp(record.result_dmp_id, tau=6.0)
+    return int(record.result_dmp_id), int(edited.id)
+
+
+def test_editor_dialog(snap_compare: Any, library: Any, size: tuple[int, int]) -> None:
+    corrected, _ = _corrected_library(library)
     session = FakeSession.after_correction()
-    session.dmp_id = child.id
+    session.dmp_id = corrected
+    app = _app(session, library)
+
+    async def open_editor(pilot: Any) -> None:
+        await _settle(pilot)
+        await pilot.press("l")
+        for _ in range(50):
+            await pilot.pause(0.05)
+            if getattr(pilot.app.screen, "shown_id", None) == corrected:
+                break
+        await pilot.press("g")
+        for _ in range(50):
+            await pilot.pause(0.05)
+            if type(pilot.app.screen).__name__ == "EditParamsScreen":
+                break
+        for field in pilot.app.screen.query(Input):
+            field.cursor_blink = False  # the picture must not depend on the blink's phase
+        await pilot.pause(0.3)
+
+    assert snap_compare(app, terminal_size=size, run_before=open_editor)
+
+
+def test_library_screen(snap_compare: Any, library: Any, size: tuple[int, int]) -> None:
+    """The lineage with a correction (mark, cut M, lam: the library's technical detail)."""
+    _, edited = _corrected_library(library)
+    session = FakeSession.after_correction()
+    session.dmp_id = edited
     app = _app(session, library)
 
     async def open_library(pilot: Any) -> None:
@@ -129,7 +201,7 @@ def test_library_screen(snap_compare: Any, library: Any, size: tuple[int, int]) 
         for _ in range(50):
             await pilot.pause(0.05)
             screen = pilot.app.screen
-            if screen.rows and screen.shown_id == child.id:
+            if screen.rows and screen.shown_id == edited:
                 break
         await pilot.pause(0.3)
 

@@ -1,0 +1,136 @@
+"""Every screen complete at 80 x 24 and at 160 x 48: the whole teaching loop on the real
+simulation (the virtual operator leads), and after every step each panel of the main screen,
+the library, the editor, the help and the confirmation lies whole inside the terminal and
+inside its container (no border cut, nothing clipped), and a panel longer than its box says
+that it scrolls."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import pytest
+from textual.widget import Widget
+
+from dmp_teach.sim.operator import VirtualOperator
+from dmp_teach.sim.robot import SimRobot
+from dmp_teach.storage import Library
+from dmp_teach.ui import make_app
+from dmp_teach.ui.screens import MainScreen
+from dmp_teach.workflow import TeachingSession
+from tests.ui.conftest import FAST, press, screen_text, settled, until
+
+MAIN_PANELS = ("#banner", "#next", "#dmp", "#task", "#arm", "#plot", "#log")
+
+
+def cut_widgets(app: Any, selectors: tuple[str, ...]) -> list[str]:
+    """The widgets of ``selectors`` on the current screen that are not shown whole."""
+    screen = app.screen
+    problems = []
+    for selector in selectors:
+        widget: Widget = screen.query_one(selector)
+        try:
+            geometry = screen.find_widget(widget)
+        except Exception:  # not in the visible map at all
+            problems.append(f"{selector} not on screen")
+            continue
+        if not geometry.clip.contains_region(geometry.region):
+            problems.append(f"{selector} cut: {geometry.region} outside {geometry.clip}")
+    return problems
+
+
+def check_main(app: Any, step: str) -> None:
+    screen = app.screen
+    assert isinstance(screen, MainScreen), step
+    problems = cut_widgets(app, MAIN_PANELS)
+    side = screen.query_one("#side")
+    if side.max_scroll_y > 0:
+        problems.append(f"the side panels need {side.max_scroll_y} rows more than there are")
+    plot = screen.query_one("#plot")
+    subtitle = str(plot.border_subtitle or "")
+    if len(subtitle) > plot.size.width - 4:
+        problems.append(f"the plot's hint is cut: {subtitle!r}")
+    assert not problems, f"{step} at {app.size}: {problems}\n{screen_text(app)}"
+
+
+@pytest.mark.parametrize("size", [(80, 24), (160, 48)], ids=["80x24", "160x48"])
+async def test_every_step_of_the_loop_is_complete(tmp_path: Path, size: tuple[int, int]) -> None:
+    robot = SimRobot("A", seed=2, realtime_factor=FAST)
+    operator = VirtualOperator(robot, seed=2)
+    library = Library(tmp_path / "lib.db")
+    session = TeachingSession(robot, library, scenario="A")
+    app = make_app(session, robot=robot, operator=operator, library=library)
+    try:
+        async with app.run_test(size=size) as pilot:
+            await settled(pilot, "idle")
+            check_main(app, "idle")
+            await press(pilot, "e")  # refused: the notification must not break the layout
+            check_main(app, "idle, e refused")
+            await press(pilot, "d")
+            await settled(pilot, "demonstrating")
+            check_main(app, "demonstrating")
+            await until(pilot, lambda: app.operator_done == "demonstration", what="the demo")
+            check_main(app, "demonstration done")
+            await press(pilot, "d")
+            await settled(pilot, "ready")
+            check_main(app, "ready")
+            await press(pilot, "e")
+            await settled(pilot, "awaiting_verdict", timeout=60)
+            check_main(app, "awaiting the verdict")
+            await press(pilot, "r")
+            await settled(pilot, "correcting")
+            check_main(app, "correcting, leading back")
+            await until(pilot, app.operator_waiting_for_mark, what="the operator waits")
+            await pilot.pause(0.1)
+            check_main(app, "correcting, waiting for the mark")
+            await press(pilot, "space")
+            await until(pilot, lambda: app.view.mark_sample is not None, what="the mark")
+            check_main(app, "correcting, marked")
+            await until(pilot, lambda: app.operator_done == "correction", what="the ending")
+            check_main(app, "correction done")
+            await press(pilot, "f")
+            await settled(pilot, "ready", timeout=60)
+            check_main(app, "ready after the correction")
+            await press(pilot, "e")
+            await settled(pilot, "awaiting_verdict", timeout=60)
+            check_main(app, "awaiting the second verdict")
+            await press(pilot, "a" if app.view.proposed_success else "r")
+            await until(pilot, lambda: not app.view.busy and app.bridge.idle, what="verdict")
+            check_main(app, f"after the verdict ({app.view.state})")
+
+            await press(pilot, "l")
+            await until(pilot, lambda: getattr(app.screen, "shown_id", None) is not None)
+            await pilot.pause(0.3)
+            problems = cut_widgets(app, ("#dmps", "#params-box"))
+            box = app.screen.query_one("#params-box")
+            if box.max_scroll_y > 0 and "more" not in str(box.border_subtitle):
+                problems.append("the parameters scroll but do not say so")
+            assert not problems, f"library: {problems}\n{screen_text(app)}"
+            if box.max_scroll_y > 0:  # PgDn shows the rest
+                await press(pilot, "pagedown")
+                await pilot.pause(0.2)
+                assert box.scroll_y > 0
+            await press(pilot, "g")
+            await until(pilot, lambda: type(app.screen).__name__ == "EditParamsScreen")
+            await pilot.pause(0.3)
+            problems = cut_widgets(app, ("#edit-box", "#edit-preview", "#edit-buttons"))
+            assert not problems, f"editor: {problems}\n{screen_text(app)}"
+            await press(pilot, "escape")
+            await pilot.pause(0.1)
+            await press(pilot, "escape")
+            await until(pilot, lambda: isinstance(app.screen, MainScreen))
+
+            await press(pilot, "question_mark")
+            await pilot.pause(0.3)
+            problems = cut_widgets(app, ("#help-box", "#help-hint"))
+            assert not problems, f"help: {problems}\n{screen_text(app)}"
+            await press(pilot, "escape")
+            await until(pilot, lambda: isinstance(app.screen, MainScreen))
+            await press(pilot, "n")
+            await pilot.pause(0.3)
+            problems = cut_widgets(app, ("#confirm-box", "#confirm-buttons"))
+            assert not problems, f"confirmation: {problems}\n{screen_text(app)}"
+            await press(pilot, "escape")
+    finally:
+        robot.close()
+        library.close()
