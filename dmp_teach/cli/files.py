@@ -9,7 +9,7 @@ import argparse
 import json
 import math
 from pathlib import Path
-from typing import IO, Any
+from typing import Any
 
 import numpy as np
 
@@ -31,9 +31,7 @@ from dmp_teach.cli.common import (
 from dmp_teach.cli.library import add_save_options, preflight_save, save_fit, save_modify
 from dmp_teach.dmp import (
     DMP,
-    CorrectionResult,
     Primitive,
-    Trajectory,
     correct,
 )
 from dmp_teach.dmp.csvio import csv_bytes_estimate, write_rows
@@ -381,6 +379,8 @@ def cmd_modify(args: argparse.Namespace) -> int:
         if merged_out is not None:
             outputs.add(merged_out, lambda fh: write_rows(fh, result.merged))
         if plot_out is not None:
+            from dmp_teach.workflow.plots import plot_correction  # matplotlib only when asked
+
             fmt = plot_out.suffix[1:].lower()
             outputs.add(
                 plot_out,
@@ -399,132 +399,3 @@ def cmd_modify(args: argparse.Namespace) -> int:
     for path in written:
         print(f"wrote {path}")
     return 0
-
-
-# --------------------------------------------------------------------------------------------
-# the correction figure
-# --------------------------------------------------------------------------------------------
-
-
-def plot_correction(
-    result: CorrectionResult,
-    deficient: Trajectory,
-    corrective: Trajectory,
-    path: str | Path | IO[bytes],
-    *,
-    fmt: str | None = None,
-) -> None:
-    """Draw the paper's zoomed correction figure and the per-joint time series.
-
-    Left: the two joints the correction changes most, as a path — deficient
-    ``y_d``, corrective ``y_c``, the retained and smoothed ``y_m``, the retained corrective
-    ``y_cr``, the two separation points (automatic cut on ``y_d``, mark on ``y_c``) and the
-    modified DMP's rollout. Right: every joint over time (merged trajectory vs rollout).
-    """
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    names = deficient.joint_names
-    # the two joints the correction changes most (corrective end vs deficient end)
-    change = np.abs(corrective.y[-1] - deficient.y[-1]) + 1e-3 * np.ptp(corrective.y, axis=0)
-    order = np.argsort(change)[::-1]
-    a, b = (int(order[0]), int(order[1])) if len(order) > 1 else (0, 0)
-    rollout = result.dmp.rollout(dt=deficient.sample_period)
-    fig, (ax, ax2) = plt.subplots(1, 2, figsize=(12, 5.2), constrained_layout=True)
-
-    h = deficient.sample_period
-    t0 = float(deficient.t[0])
-    t_junction = result.cut_time - t0
-    # one joint: plot over time instead, the corrective recording shifted so that its mark
-    # lies at the junction time
-    t_c = corrective.t - corrective.t[result.mark_index] + t_junction
-
-    def path_xy(y: np.ndarray, tt: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        if a == b:
-            return tt, y[:, a]
-        return y[:, a], y[:, b]
-
-    series = [
-        (deficient.y, deficient.t - t0, {"color": "0.55", "lw": 2.5, "label": "deficient $y_d$"}),
-        (
-            corrective.y,
-            t_c,
-            {"color": "tab:orange", "lw": 1.2, "ls": "--", "label": "corrective $y_c$"},
-        ),
-        (
-            result.y_dr,
-            result.t_dr - t0,
-            {"color": "0.25", "lw": 1.0, "ls": ":", "label": "retained $y_{dr}$"},
-        ),
-        (
-            result.y_m,
-            result.t_dr - t0,
-            {"color": "tab:purple", "lw": 2.0, "label": "smoothed $y_m$"},
-        ),
-        (
-            result.y_cr,
-            t_junction + h * np.arange(result.y_cr.shape[0]),
-            {"color": "tab:red", "lw": 2.0, "label": "retained $y_{cr}$"},
-        ),
-        (
-            rollout.y,
-            rollout.t,
-            {"color": "tab:green", "lw": 1.0, "alpha": 0.9, "label": "modified DMP"},
-        ),
-    ]
-    for y, tt, style in series:
-        ax.plot(*path_xy(y, tt), **style)
-    cut = deficient.y[result.auto_cut_index][None, :]
-    mark = corrective.y[result.mark_index][None, :]
-    cx, cy = path_xy(cut, deficient.t[result.auto_cut_index : result.auto_cut_index + 1] - t0)
-    mx, my = path_xy(mark, np.array([t_junction]))
-    ax.plot(cx, cy, "o", ms=10, mfc="none", mec="green", mew=2.5, label="cut $M$ (automatic)")
-    ax.plot(mx, my, "s", ms=10, mfc="none", mec="blue", mew=2.5, label="mark (operator)")
-    if result.cut_index != result.auto_cut_index:
-        k = result.cut_index
-        kx, ky = path_xy(deficient.y[k][None, :], deficient.t[k : k + 1] - t0)
-        ax.plot(kx, ky, "D", ms=9, mfc="none", mec="black", mew=2, label="cut (given)")
-    if a != b:
-        # zoom: the corrective recording and the junction, with a margin
-        blend = min(len(result.y_m), max(10, int(3 * result.lam**0.25)))
-        zoom = np.vstack([corrective.y, result.y_m[-blend:], deficient.y[result.cut_index :]])
-        zx, zy = zoom[:, a], zoom[:, b]
-        pad_x = 0.08 * (np.ptp(zx) or 1e-3)
-        pad_y = 0.08 * (np.ptp(zy) or 1e-3)
-        ax.set_xlim(zx.min() - pad_x, zx.max() + pad_x)
-        ax.set_ylim(zy.min() - pad_y, zy.max() + pad_y)
-        ax.set_xlabel(f"{names[a]} (rad)")
-        ax.set_ylabel(f"{names[b]} (rad)")
-    else:
-        ax.set_xlabel("t (s) (corrective recording aligned at the mark)")
-        ax.set_ylabel(f"{names[a]} (rad)")
-    title = "correction, zoomed (joint space)" if a != b else "correction"
-    ax.set_title(title + (" — SUGGESTED mark" if result.suggested else ""))
-    ax.grid(alpha=0.3)
-    ax.legend(fontsize=8, loc="best")
-
-    colors = plt.get_cmap("tab10")
-    for j in range(deficient.n_dims):
-        c = colors(j % 10)
-        ax2.plot(
-            result.merged.t - result.merged.t[0], result.merged.y[:, j], color=c, lw=2.2, alpha=0.35
-        )
-        ax2.plot(rollout.t, rollout.y[:, j], color=c, lw=1.0, label=names[j])
-    t_cut = result.cut_time - result.merged.t[0]
-    ax2.axvline(t_cut, color="green", ls="--", lw=1)
-    ax2.text(t_cut, ax2.get_ylim()[1], " junction", color="green", va="top", fontsize=8)
-    ax2.set_xlabel("t (s)")
-    ax2.set_ylabel("joint position (rad)")
-    ax2.set_title("merged trajectory (thick) and modified DMP rollout (thin)")
-    ax2.grid(alpha=0.3)
-    ax2.legend(fontsize=7, ncol=2, loc="best")
-    try:
-        fig.savefig(path, dpi=110, format=fmt)
-    except (OSError, ValueError) as exc:
-        what = exc.strerror if isinstance(exc, OSError) and exc.strerror else exc
-        name = getattr(path, "name", path)
-        raise OutputNotWritable(f"{name}: cannot write the figure ({what})") from None
-    finally:
-        plt.close(fig)

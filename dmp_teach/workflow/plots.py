@@ -11,6 +11,8 @@ points: the operator's mark (start of ``y_cr``, on ``y_c``) and the automatic cu
 * :func:`plot_tool_path` — tool (peg tip) path in Cartesian space through the robot's forward
   kinematics ``fk(q (N, n_joints)) -> (N, 3)``: a side view (vertical against the horizontal
   direction the motion mostly moves along) and a zoom on the separation points.
+* :func:`correction_figure` / :func:`plot_correction` — the figure of ``dmp-teach modify
+  --plot``: the zoomed correction in joint space and one panel per joint over time.
 """
 
 from __future__ import annotations
@@ -18,12 +20,13 @@ from __future__ import annotations
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import IO, Any
 
 import numpy as np
 from numpy.typing import NDArray
 
 from dmp_teach.dmp.trajectory import Trajectory
+from dmp_teach.errors import OutputNotWritable
 from dmp_teach.fsutil import atomic_output
 
 FloatArray = NDArray[np.float64]
@@ -330,3 +333,138 @@ def plot_curves(
         ax.set_title(title, fontsize=10, loc="left")
     fig.tight_layout()
     return save_figure(fig, path)
+
+
+# -- the correction figure of ``dmp-teach modify --plot`` -------------------------------------
+
+#: the time panels: the trajectory the new DMP was fitted to, drawn wide and light, under the
+#: DMP's rollout, narrow, dark and dashed (the rollout reproduces it, so they lie on top of
+#: each other: only different widths *and* styles keep both visible)
+MERGED_STYLE = {"color": "tab:purple", "lw": 4.5, "alpha": 0.35, "solid_capstyle": "butt"}
+ROLLOUT_STYLE = {"color": "black", "lw": 1.0, "ls": "--"}
+MERGED_LABEL = "merged $y_m$ + $y_{cr}$ (wide, light)"
+ROLLOUT_LABEL = "modified DMP rollout (thin, dashed)"
+
+
+def correction_figure(result: Any, deficient: Trajectory, corrective: Trajectory) -> Any:
+    """The figure of one :func:`dmp_teach.dmp.correct` result (a matplotlib ``Figure``).
+
+    Left, one panel: the paper's zoomed view (Figs. 5–6) of the two joints the correction
+    changes most, as a path (one joint: over time) — deficient ``y_d``, corrective ``y_c``,
+    the modified trajectory ``y_m`` + ``y_cr`` the new DMP was fitted to, its rollout, the
+    automatic cut ``M`` on ``y_d`` and the operator's mark on ``y_c``. Right, **one panel per
+    joint** over time: ``y_d``, the modified trajectory (wide, light) and the rollout (thin,
+    dashed, dark), the junction as a vertical line.
+
+    Parameters
+    ----------
+    result : dmp_teach.dmp.CorrectionResult
+    deficient, corrective : Trajectory
+        ``y`` of shape ``(N_d, n)`` and ``(N_c, n)``.
+    """
+    plt = _pyplot()
+    n = deficient.n_dims
+    fig = plt.figure(figsize=(13, max(5.2, 1.45 * n + 1.6)), layout="constrained")
+    grid = fig.add_gridspec(n, 2, width_ratios=(1.15, 1))
+    _correction_path(fig.add_subplot(grid[:, 0]), result, deficient, corrective)
+    first = fig.add_subplot(grid[0, 1])
+    axes = [first] + [fig.add_subplot(grid[j, 1], sharex=first) for j in range(1, n)]
+    rollout = result.dmp.rollout(dt=deficient.sample_period)
+    merged_t = result.merged.t - result.merged.t[0]
+    t_cut = float(result.cut_time - deficient.t[0])
+    for j, ax in enumerate(axes):
+        ax.plot(deficient.t - deficient.t[0], deficient.y[:, j], **_DEFICIENT_THIN)
+        ax.plot(merged_t, result.merged.y[:, j], label=MERGED_LABEL, **MERGED_STYLE)
+        ax.plot(rollout.t, rollout.y[:, j], label=ROLLOUT_LABEL, **ROLLOUT_STYLE)
+        ax.axvline(t_cut, color="tab:green", lw=1, ls=":", label="junction (cut $M$)")
+        ax.set_ylabel(f"{deficient.joint_names[j]}\n[rad]", fontsize=8)
+        ax.tick_params(labelsize=8)
+        ax.grid(alpha=0.3)
+        if j < n - 1:
+            ax.tick_params(labelbottom=False)
+    axes[-1].set_xlabel("t [s]")
+    axes[0].set_title("each joint over time", fontsize=10, loc="left")
+    axes[0].legend(fontsize=7, loc="best")
+    return fig
+
+
+_DEFICIENT_THIN = {"color": "tab:red", "lw": 1.0, "alpha": 0.8, "label": "deficient $y_d$"}
+
+
+def _correction_path(ax: Any, result: Any, deficient: Trajectory, corrective: Trajectory) -> None:
+    """The left panel of :func:`correction_figure`."""
+    change = np.abs(corrective.y[-1] - deficient.y[-1]) + 1e-3 * np.ptp(corrective.y, axis=0)
+    order = np.argsort(change)[::-1]
+    a, b = (int(order[0]), int(order[1])) if len(order) > 1 else (0, 0)
+    names = deficient.joint_names
+    t0 = float(deficient.t[0])
+    t_junction = float(result.cut_time) - t0
+    # one joint: over time, the corrective recording shifted so its mark lies at the junction
+    t_c = corrective.t - corrective.t[result.mark_index] + t_junction
+
+    def xy(y: FloatArray, tt: FloatArray) -> tuple[FloatArray, FloatArray]:
+        return (tt, y[:, a]) if a == b else (y[:, a], y[:, b])
+
+    rollout = result.dmp.rollout(dt=deficient.sample_period)
+    merged_t = result.merged.t - result.merged.t[0]
+    ax.plot(*xy(deficient.y, deficient.t - t0), color="tab:red", lw=2.2, label="deficient $y_d$")
+    ax.plot(*xy(corrective.y, t_c), color="tab:blue", lw=1.2, ls="--", label="corrective $y_c$")
+    ax.plot(*xy(result.merged.y, merged_t), label=MERGED_LABEL, **MERGED_STYLE)
+    ax.plot(*xy(rollout.y, rollout.t), label=ROLLOUT_LABEL, **ROLLOUT_STYLE)
+    cut, mark = result.auto_cut_index, result.mark_index
+    ax.plot(
+        *xy(deficient.y[cut : cut + 1], deficient.t[cut : cut + 1] - t0),
+        "o", ms=10, mfc="none", mec="tab:green", mew=2.5, label="cut $M$ (automatic, on $y_d$)",
+    )  # fmt: skip
+    ax.plot(
+        *xy(corrective.y[mark : mark + 1], np.array([t_junction])),
+        "s", ms=10, mfc="none", mec="tab:blue", mew=2.5, label="mark (operator, on $y_c$)",
+    )  # fmt: skip
+    if result.cut_index != result.auto_cut_index:
+        k = result.cut_index
+        ax.plot(
+            *xy(deficient.y[k : k + 1], deficient.t[k : k + 1] - t0),
+            "D", ms=9, mfc="none", mec="black", mew=2, label="cut (given)",
+        )  # fmt: skip
+    if a != b:  # zoom on the corrective recording and the junction, with a margin
+        blend = min(len(result.y_m), max(10, int(3 * result.lam**0.25)))
+        zoom = np.vstack([corrective.y, result.y_m[-blend:], deficient.y[result.cut_index :]])
+        for axis, col in ((ax.set_xlim, zoom[:, a]), (ax.set_ylim, zoom[:, b])):
+            pad = 0.08 * (float(np.ptp(col)) or 1e-3)
+            axis(col.min() - pad, col.max() + pad)
+        ax.set_xlabel(f"{names[a]} [rad]")
+        ax.set_ylabel(f"{names[b]} [rad]")
+    else:
+        ax.set_xlabel("t [s] (the corrective recording aligned at the mark)")
+        ax.set_ylabel(f"{names[a]} [rad]")
+    title = "the correction, zoomed (joint space)" if a != b else "the correction"
+    ax.set_title(title + (" — SUGGESTED mark" if result.suggested else ""), fontsize=10)
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8, loc="best")
+
+
+def plot_correction(
+    result: Any,
+    deficient: Trajectory,
+    corrective: Trajectory,
+    path: str | Path | IO[bytes],
+    *,
+    fmt: str | None = None,
+) -> None:
+    """Write :func:`correction_figure` to ``path`` (a file name or an open binary file, e.g.
+    the staged output of ``dmp-teach modify --plot``); ``fmt`` as ``savefig``'s ``format``.
+
+    Raises
+    ------
+    OutputNotWritable
+        The figure cannot be written there (no figure file is left behind by this function).
+    """
+    fig = correction_figure(result, deficient, corrective)
+    try:
+        fig.savefig(path, dpi=110, format=fmt)
+    except (OSError, ValueError) as exc:
+        what = exc.strerror if isinstance(exc, OSError) and exc.strerror else exc
+        name = getattr(path, "name", path)
+        raise OutputNotWritable(f"{name}: cannot write the figure ({what})") from None
+    finally:
+        _pyplot().close(fig)
