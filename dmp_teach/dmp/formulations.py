@@ -97,9 +97,10 @@ class Primitive(Protocol):
 
     def summary(self) -> str: ...
 
-    def facts(self) -> DmpFacts:
+    def facts(self, *, measure: bool = ...) -> DmpFacts:
         """What the primitive is (:class:`~dmp_teach.dmp.facts.DmpFacts`): the one source
-        of every description of it (``summary()`` words it for the command line)."""
+        of every description of it (``summary()`` words it for the command line);
+        ``measure=False``: nothing costly is computed for it (a lazy reproduction error)."""
         ...
 
 

@@ -547,10 +547,15 @@ class DMP:
 
     # ---------------------------------------------------------------- text and files
 
-    def facts(self) -> DmpFacts:
+    def facts(self, *, measure: bool = True) -> DmpFacts:
         """What this DMP is (:class:`~dmp_teach.dmp.facts.DmpFacts`): the one source of every
-        description of it (:meth:`summary`, the TUI's panels)."""
-        info = dict(self.fit_info)
+        description of it (:meth:`summary`, the TUI's panels).
+
+        ``measure=False`` leaves a reproduction RMSE that was not computed yet out (it costs a
+        full rollout, :mod:`dmp_teach.dmp.fit_info`) instead of computing it."""
+        raw = self.fit_info
+        # dict.items on the mapping itself: LazyFitInfo's own reads would run the rollout
+        info = dict(raw) if measure or not isinstance(raw, dict) else dict(dict.items(raw))
         fit = None
         if info:
             rmse = info.get("rmse")

@@ -276,7 +276,7 @@ def _dmp_text(session: Any) -> str:
     parent = session.dmp_parent_id
     lines = [f"DMP {dmp_id}" + (f"  (parent: DMP {parent})" if parent is not None else "")]
     if session.dmp is not None:
-        lines.append(dmp_text.length(session.dmp.facts()))
+        lines.append(dmp_text.length(session.dmp.facts(measure=False)))  # no extra rollout
     correction = session.correction
     if correction is not None and session.state in ("ready", "modifying"):
         deficient = session.deficient or session.evaluation

@@ -91,7 +91,7 @@ class Keyframes:
     def summary(self) -> str:
         return f"keyframes: {self.n_dims} joints, {self.n_basis} keyframes, tau {self.tau:g} s"
 
-    def facts(self) -> DmpFacts:
+    def facts(self, *, measure: bool = True) -> DmpFacts:
         joints = tuple(
             JointFacts(name, float(a), float(b))
             for name, a, b in zip(self.joint_names, self.y0, self.goal, strict=True)

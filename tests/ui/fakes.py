@@ -64,7 +64,7 @@ class FakeDmp:
     tau: float = 4.0
     n_basis: int = 50
 
-    def facts(self) -> DmpFacts:
+    def facts(self, *, measure: bool = True) -> DmpFacts:
         joints = tuple(JointFacts(name, 0.0, 1.0) for name in NAMES)
         return DmpFacts("fake", self.tau, self.n_basis, joints)
 

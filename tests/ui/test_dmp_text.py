@@ -84,3 +84,16 @@ def test_mixed_scaling_is_shown_per_joint() -> None:
     assert not any(line.startswith("scaling") for line in lines)
     rows = [line.split() for line in lines if line.startswith("yumi_joint_")]
     assert [r[-1] for r in rows] == [j.scaling for j in facts.joints]
+
+
+def test_the_dmp_panel_does_not_pay_for_the_lazy_rmse() -> None:
+    """The main screen's panel is drawn after every fit: it must not run the reproduction
+    rollout the fit left for later (``measure=False``); the CLI's summary still reports it."""
+    dmp = _dmp()
+    assert dmp.fit_info._pending is not None  # type: ignore[attr-defined]
+    session = FakeSession("ready")
+    session.dmp, session.dmp_id = dmp, 1
+    assert _dmp_text(session).splitlines()[1] == "3.00 s, 50 basis functions"
+    assert dmp.fit_info._pending is not None  # type: ignore[attr-defined]  # still not computed
+    assert dmp.facts(measure=False).fit.rmse is None  # type: ignore[union-attr]
+    assert "reproduction RMSE" in dmp.summary()
