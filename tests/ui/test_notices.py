@@ -1,0 +1,72 @@
+"""Issue 12 items 1-3 on screen: a disabled key is drawn dim and struck through (not only
+another shade); the operator's notices go to the log only, not also as a notification over
+it; the title names the session and the library. (The refusal notification with the
+workflow's reason: tests/ui/test_keys.py.)"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import pytest
+from textual.geometry import Region
+from textual.widgets._footer import FooterKey
+
+from dmp_teach.storage import Library
+from dmp_teach.ui import make_app
+from tests.ui.conftest import until
+from tests.ui.fakes import FakeRobot, FakeSession
+
+
+@pytest.fixture
+def library(tmp_path: Path) -> Any:
+    lib = Library(tmp_path / "lib.db")
+    yield lib
+    lib.close()
+
+
+async def test_the_operators_notices_go_to_the_log_only(library: Any) -> None:
+    app = make_app(FakeSession("idle"), robot=FakeRobot(), library=library)
+    async with app.run_test(size=(80, 24)) as pilot:
+        await until(pilot, lambda: app.view is not None and app.bridge.idle)
+        app.say("the operator is waiting: press space to mark")
+        await pilot.pause(0.2)
+        assert len(app._notifications) == 0
+        lines = [
+            "".join(s.text for s in strip) for strip in app.main_screen.query_one("#log").lines
+        ]
+        assert any("the operator is waiting" in line for line in lines)
+
+
+async def test_disabled_keys_are_dim_and_struck_through(library: Any) -> None:
+    """In a wide terminal every key is in the footer; those not valid now are drawn dim and
+    struck through at half opacity, the valid ones are not."""
+    app = make_app(FakeSession("idle"), robot=FakeRobot(), library=library)
+    async with app.run_test(size=(160, 48)) as pilot:
+        await until(pilot, lambda: app.view is not None and app.bridge.idle)
+        await pilot.pause(0.2)
+        keys = {k.key: k for k in app.screen.query(FooterKey)}
+        off, on = keys["e"], keys["d"]  # evaluate: no DMP yet; demonstrate: valid
+        assert off.has_class("-disabled") and not on.has_class("-disabled")
+        assert off.styles.opacity == 0.5 and on.styles.opacity == 1.0
+
+        def cells(widget: FooterKey) -> list[Any]:
+            strip = widget.render_lines(Region(0, 0, widget.size.width, 1))[0]
+            return [seg.style for seg in strip if seg.text.strip()]
+
+        assert all(style is not None and style.strike for style in cells(off))
+        assert not any(style is not None and style.strike for style in cells(on))
+
+
+@pytest.mark.parametrize("size", [(80, 24), (160, 48)], ids=["80x24", "160x48"])
+async def test_the_title_names_the_session_and_the_library(
+    tmp_path: Path, size: tuple[int, int]
+) -> None:
+    with Library(tmp_path / "teach.db") as lib:
+        app = make_app(FakeSession("idle"), robot=FakeRobot(), library=lib, subtitle="scenario A")
+        async with app.run_test(size=size) as pilot:
+            await until(pilot, lambda: app.view is not None and app.bridge.idle)
+            assert "session 1" in app.title
+            assert "teach.db" in app.sub_title and "scenario A" in app.sub_title
+            if size[0] >= 110:  # room for the whole path
+                assert str(tmp_path) in app.sub_title or "~" in app.sub_title
