@@ -163,12 +163,17 @@ def run(quick: bool) -> list[Row]:
     window = blend_window(res.blend, deficient.sample_period)  # what correct() solves by default
     t_qp_w = best_time(lambda: smooth_junction(y_dr, y_end, dy_end, res.lam, window), repeat * 3)
 
-    def whole() -> float:
+    def whole(n_basis: int | None) -> float:
         t0 = time.perf_counter()
-        correct(deficient, corrective, mark, n_basis=N_BASIS)
+        if n_basis is None:
+            correct(deficient, corrective, mark)  # what a user calls
+        else:
+            correct(deficient, corrective, mark, n_basis=n_basis)
         return time.perf_counter() - t0
 
-    t_whole = min(whole() for _ in range(repeat))
+    t_whole = min(whole(N_BASIS) for _ in range(repeat))
+    t_whole_default = min(whole(None) for _ in range(repeat))
+    default_basis = correct(deficient, corrective, mark).dmp.n_basis
     lo, hi = active_limits(res)
     t_limits, t_limits_auto = (
         min(_time_limited(deficient, corrective, mark, (lo, hi), s) for _ in range(repeat // 3 + 3))
@@ -246,6 +251,13 @@ def run(quick: bool) -> list[Row]:
             t_whole * ms,
             target="< 5 ms",
             passed=t_whole < 5e-3,
+        ),
+        Row(
+            f"correction total, default refit ({default_basis} bases for the merged 10.4 s)",
+            "ms",
+            t_whole_default * ms,
+            target="< 5 ms",
+            passed=t_whole_default < 5e-3,
         ),
         Row(
             "correction total with position limits (OSQP, all joints)",
