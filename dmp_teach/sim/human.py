@@ -43,6 +43,7 @@ every control tick.
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 from typing import Any
 
@@ -50,7 +51,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from dmp_teach.dmp.profiles import min_jerk
-from dmp_teach.sim.hand import DOWN_QUAT, TIP_TO_TCP
+from dmp_teach.sim.hand import DOWN_QUAT, TIP_TO_TCP, HandPath
 
 FloatArray = NDArray[np.float64]
 
@@ -267,6 +268,11 @@ class FeelInsertion:
             self.done_at = t
         return np.array([self._xy[0], self._xy[1], self._z])
 
+    def shift(self, late: float) -> None:
+        """Start ``late`` seconds later than planned (before it has been evaluated)."""
+        self.t0 += late
+        self._last_t += late
+
     def __call__(self, t: float) -> tuple[FloatArray, FloatArray]:
         """Hand (tcp) target at robot time ``t``: position (3,), quaternion (4,)."""
         dt = max(0.0, float(t) - self._last_t)
@@ -276,6 +282,32 @@ class FeelInsertion:
         if self._tremor:
             target = target + self._tremor * np.sin(2 * np.pi * 9.0 * (t - self.t0) + self._phases)
         return target + np.array([0.0, 0.0, TIP_TO_TCP]), DOWN_QUAT.copy()
+
+
+def started_at(script: Any, now: float) -> Any:
+    """``script`` (planned from its own start time) made to start at robot time ``now``.
+
+    A script is planned at the robot time its planner read (``HandPath.t0``,
+    ``FeelInsertion.t0``); in realtime mode the physics thread goes on while the operator's
+    thread plans and installs it, so without this shift the hand would start part-way along its
+    path and pull the arm there within a few ticks (measured under load: a DMP fitted to such a
+    demonstration at 4.6-5.9 rad/s on joint 3, refused by the velocity limit). A script that
+    does not start in the past, or that has no start time, is returned unchanged (in stepped
+    mode the clock stands still between planning and installing, so nothing changes there).
+    """
+    if isinstance(script, PathThenFeel):
+        late = now - script.path.t0 if isinstance(script.path, HandPath) else 0.0
+        if late > 1e-9:
+            script.feel.shift(late)
+            return PathThenFeel(
+                dataclasses.replace(script.path, t0=script.path.t0 + late), script.feel
+            )
+        return script
+    if isinstance(script, HandPath) and now - script.t0 > 1e-9:
+        return dataclasses.replace(script, t0=now)
+    if isinstance(script, FeelInsertion) and now - script.t0 > 1e-9:
+        script.shift(now - script.t0)
+    return script
 
 
 def run_until_done(robot: Any, hand: Any, *, limit_s: float = 30.0) -> None:

@@ -218,7 +218,7 @@ class VirtualOperator:
             tremor_mm=noise.tremor_mm,
             delay=0.2,
         )
-        robot.set_hand(path)
+        path = self.install(path)
         if wait_for_mark:  # a person at the keyboard presses it: the hand waits there
             robot.advance_until(path.end)
             phase("waiting for the mark")
@@ -250,8 +250,7 @@ class VirtualOperator:
             robot.advance_until(t_mark)
             mark = robot.recording_sample()
         robot.advance_until(t_turn)
-        ending = robot.scenario.desired_ending(self, self.tip_now())
-        robot.set_hand(ending)
+        ending = self.install(robot.scenario.desired_ending(self, self.tip_now()))
         if t_mark > t_turn:
             robot.advance_until(t_mark)
             mark = robot.recording_sample()
@@ -286,13 +285,20 @@ class VirtualOperator:
         tremor_mm, delay)."""
         return plan(self.rng, self.robot.time, points, durations, **options)
 
+    def install(self, script: HandScript) -> HandScript:
+        """Let ``script`` drive the hand from now (:func:`~dmp_teach.sim.human.started_at`:
+        the time the physics ran on while it was planned is not skipped); returns it."""
+        script = human.started_at(script, self.robot.time)
+        self.robot.set_hand(script)
+        return script
+
     def lead(self, path: HandScript, hold: float) -> None:
         """Lead the arm along ``path``, then hold still for ``hold`` seconds.
 
         A script that finishes by feel (it has ``done_at``, e.g. :meth:`insert_by_feel`) is led
         until it says it is done (it holds on its own).
         """
-        self.robot.set_hand(path)
+        path = self.install(path)
         if hasattr(path, "done_at"):
             human.run_until_done(self.robot, path)
         else:

@@ -19,8 +19,25 @@ async def until(
         if time.monotonic() > end:
             app = pilot.app
             state = app.view.state if app.view is not None else None
-            raise AssertionError(f"timed out waiting for {what or cond} (state {state!r})")
+            raise AssertionError(
+                f"timed out waiting for {what or cond} (state {state!r}); "
+                f"last events: {_last_events(app)}; notices: {_notices(app)}"
+            )
         await pilot.pause(0.02)
+
+
+def _last_events(app: Any, n: int = 6) -> list[str]:
+    """The newest lines of the main screen's event log (what a person would read last)."""
+    try:
+        log = app.main_screen.query_one("#log")
+    except Exception:  # a diagnostic for a failing test, never the failure itself
+        return []
+    return [strip.text for strip in log.lines[-n:]]
+
+
+def _notices(app: Any) -> list[str]:
+    """The notifications on screen (a refusal's reason is one)."""
+    return [str(notice.message) for notice in app._notifications]
 
 
 async def settled(pilot: Any, state: str, timeout: float = 30.0) -> None:
