@@ -22,7 +22,7 @@ from __future__ import annotations
 
 import threading
 from collections.abc import Callable
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, TypeVar
 
 import numpy as np
 from numpy.typing import NDArray
@@ -38,6 +38,8 @@ if TYPE_CHECKING:  # the robot module imports this one (SimRobot.virtual_operato
     from dmp_teach.sim.robot import HandScript, SimRobot
 
 FloatArray = NDArray[np.float64]
+#: A hand script of any kind (a HandPath, a FeelInsertion, a callable).
+_Script = TypeVar("_Script", bound="HandScript")
 
 __all__ = [
     "CASE_TOP",
@@ -285,12 +287,12 @@ class VirtualOperator:
         tremor_mm, delay)."""
         return plan(self.rng, self.robot.time, points, durations, **options)
 
-    def install(self, script: HandScript) -> HandScript:
+    def install(self, script: _Script) -> _Script:
         """Let ``script`` drive the hand from now (:func:`~dmp_teach.sim.human.started_at`:
         the time the physics ran on while it was planned is not skipped); returns it."""
-        script = human.started_at(script, self.robot.time)
-        self.robot.set_hand(script)
-        return script
+        started: _Script = human.started_at(script, self.robot.time)
+        self.robot.set_hand(started)
+        return started
 
     def lead(self, path: HandScript, hold: float) -> None:
         """Lead the arm along ``path``, then hold still for ``hold`` seconds.
