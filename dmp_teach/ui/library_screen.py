@@ -181,7 +181,7 @@ class LibraryScreen(Screen[None]):
         self._wanted = dmp_id
 
         def show(text: Text) -> None:
-            if self._wanted == dmp_id:  # the latest highlighted row wins
+            if self._wanted == dmp_id and self.is_attached:  # the latest row wins
                 self.query_one("#params", Static).update(text)
                 self.shown_id = dmp_id
                 self.call_after_refresh(self._scroll_hint)
@@ -190,7 +190,10 @@ class LibraryScreen(Screen[None]):
 
     def _scroll_hint(self) -> None:
         """Say under the parameters panel that it scrolls, when it is longer than its box."""
-        box = self.query_one("#params-box", VerticalScroll)
+        boxes = self.query("#params-box").results(VerticalScroll)
+        box = next(boxes, None)
+        if box is None:  # the screen was closed before its refresh (a quick pick)
+            return
         more = box.max_scroll_y > 0
         box.border_subtitle = f"{keys.key_display('params_up')}: more" if more else ""
 
