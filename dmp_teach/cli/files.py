@@ -28,7 +28,7 @@ from dmp_teach.cli.common import (
     read_json_file,
     read_recording,
 )
-from dmp_teach.cli.library import add_save_options, preflight_save, save_fit, save_modify
+from dmp_teach.cli.saving import add_save_options, preflight_save, save_fit, save_modify
 from dmp_teach.dmp import (
     DMP,
     Primitive,

@@ -224,7 +224,7 @@ def test_save_helpers_store_fit_and_modify_results(
 ) -> None:
     import argparse
 
-    from dmp_teach.cli.library import save_fit, save_modify
+    from dmp_teach.cli.saving import save_fit, save_modify
     from dmp_teach.dmp import Trajectory, correct
 
     db = tmp_path / "lib.sqlite3"
