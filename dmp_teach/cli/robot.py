@@ -15,7 +15,8 @@
   ``evaluation`` trajectory of the DMP — also a partial one when the motion ends by a fault —
   and prints (or writes, ``--json``) ``trajectory_id``, ``duration_s``,
   ``max_tracking_error_rad`` (measured against the reference at the recording's samples) and
-  ``stopped``.
+  ``stopped`` (a real arm adds ``arm``: its own figures, and ``settle_s``, how long the arm took
+  to come to rest at the start after the move to it).
 """
 
 from __future__ import annotations
@@ -338,6 +339,9 @@ def _run(
             "raw_max_gap_s": report.raw_max_gap_s,
             "clock_ratio": report.clock_ratio,
         }
+    settling = getattr(robot, "last_settling", None)
+    if settling is not None:  # the move to the start came to rest in this many arm seconds
+        result["arm"]["settle_s"] = settling.time_s
     return result
 
 

@@ -34,18 +34,17 @@ Recording
     correct); :attr:`FrankaRobot.last_execution` has the arm's own figures: duration, raw
     sample count, the largest raw gap, the measured rates and the tracking error.
 Lead-through
-    Guiding mode: on the arm, the operator holds the enabling device and presses the guide
-    buttons at the flange; :meth:`start_lead_through` unlocks all six Cartesian directions and
-    the elbow (``set_guiding_mode``) and a thread records the measured joints; the separation
-    mark is the 250 Hz sample of the newest measured state. franky-sim 1.0.4 has no handler
-    for the guiding command (its server exits on it: ``KeyError: 6``): ``configure_guiding``
-    is off for a loopback host (a simulator); sent anyway, the driver says "guiding mode is not
-    supported by the server" once the server stops answering.
+    :mod:`~dmp_teach.robots.franka_lead` (guiding mode on for a demonstration or a correction,
+    locked again after it; the measured joints at 250 Hz; the mark at the robot's sample).
 Moves to a pose (:meth:`plan_move`, :meth:`move_to`, :meth:`reset`)
     franky's ``JointMotion`` at relative dynamics :data:`RESET_DYNAMICS`; :meth:`plan_move` says
     how far and how long (:mod:`~dmp_teach.robots.franka_moves`) for the operator to confirm
-    (the TUI, before an evaluation; ``confirm_motion`` in :meth:`reset`); a move waits until
-    the arm is within :data:`AT_POSE` of the target.
+    (the TUI, before an evaluation; ``confirm_motion`` in :meth:`reset`); after it the
+    driver's impedance controller holds the target until the arm is at rest there (within
+    :data:`AT_POSE` and :data:`SETTLE_SPEED` for :data:`SETTLE_WINDOW` s) or
+    :data:`SETTLE_WAIT` s have passed; then not within the start tolerance (:data:`START_GAP`,
+    :data:`SETTLE_SPEED`) the move is refused in one line with what was measured
+    (:func:`~dmp_teach.robots.franka_moves.hold_until_settled` says why a hold, not a wait).
 Faults
     Connection refused or lost, a reflex (collision, limit) or the user stop: one line
     (:class:`~dmp_teach.errors.RobotError`; during a motion or a recording
@@ -69,7 +68,8 @@ from numpy.typing import NDArray
 from dmp_teach.dmp.trajectory import Trajectory
 from dmp_teach.errors import InvalidTrajectory, MotionInterrupted, RobotError
 from dmp_teach.robot import JointLimits, JointState, PoseMove, TickCallback
-from dmp_teach.robots.franka_moves import franky_limits, move_time
+from dmp_teach.robots.franka_lead import LEAD_THROUGH_HINT, LeadThrough
+from dmp_teach.robots.franka_moves import Settling, franky_limits, hold_until_settled, move_time
 from dmp_teach.robots.franka_spec import HOME_POSE, FrankaModel, franka_model
 from dmp_teach.robots.franka_stream import LeadRecording, StateRecorder, StreamPlan
 from dmp_teach.robots.franka_support import (
@@ -108,9 +108,15 @@ INERTIA = (1.6, 3.0, 1.6, 1.2, 0.12, 0.12, 0.08)
 MAX_DEVIATION = 0.1
 #: Speed of the move to a start or home pose, as franky's relative dynamics factor.
 RESET_DYNAMICS = 0.1
-#: A pose is reached when every joint is this close (rad) and slower than 0.01 rad/s; a move
-#: waits for it at most ``SETTLE_WAIT`` s after franky's motion ended.
+#: A pose is reached when every joint is this close (rad): a move is not needed, or has arrived.
 AT_POSE = 1e-3
+#: After a move the driver holds the pose until every joint has stayed within ``AT_POSE`` and
+#: below ``SETTLE_SPEED`` (rad/s; a quarter of the 0.04 rad/s start-velocity step the limit
+#: check allows the FR3 at 250 Hz) for ``SETTLE_WINDOW`` s, at most ``SETTLE_WAIT`` s of arm
+#: time, after which within the start tolerance ``START_GAP`` is enough
+#: (:func:`~dmp_teach.robots.franka_moves.hold_until_settled`).
+SETTLE_SPEED = 0.01
+SETTLE_WINDOW = 0.1
 SETTLE_WAIT = 3.0
 #: A confirmed move is refused when the arm has moved more than this (rad) since it was planned.
 MOVE_DRIFT = 0.02
@@ -119,17 +125,12 @@ CONNECT_TIMEOUT = 10.0
 FIRST_STATE_TIMEOUT = 5.0
 STATE_TIMEOUT = 1.0
 COMMAND_TIMEOUT = 10.0
-#: What the operator must do on the arm in lead-through (the task panel shows it).
-LEAD_THROUGH_HINT = (
-    "guiding: hold the enabling device and press the two guide buttons at the flange, "
-    "then lead the arm"
-)
 #: A reference may start at most this far (rad) from the measured joints; the difference is
 #: blended out over the first ``StreamPlan.BLEND`` s (the same tolerance as check_limits').
 START_GAP = 5e-3
 
 
-class FrankaRobot:
+class FrankaRobot(LeadThrough):
     """A Franka arm at ``host`` (FR3 or Panda), through franky.
 
     Parameters
@@ -190,7 +191,10 @@ class FrankaRobot:
         self._lock = threading.RLock()
         self._mode = "idle"  # idle | lead | execute
         self._lead: LeadRecording | None = None
+        self.record_rate = RECORD_RATE
         self.last_execution: ExecutionReport | None = None
+        #: how the arm came to rest after the last move to a pose
+        self.last_settling: Settling | None = None
         self._t0 = 0.0  # arm time of the first state of the current execution
         self._status_last: dict[str, Any] | str = ""
         self._status_at = -1e9
@@ -252,17 +256,26 @@ class FrankaRobot:
         """Franka's ready pose, shape (7,)."""
         return np.array(HOME_POSE)
 
+    def _read_raw_state(self, timeout_factor: float = 5.0) -> Any:
+        """franky's ``RobotState``, waiting at most ``timeout_factor`` × :data:`STATE_TIMEOUT`."""
+        return self._timed(
+            lambda: self._robot.state, STATE_TIMEOUT * timeout_factor, "reading the state"
+        )
+
+    def _command(self, call: Callable[[], T], what: str) -> T:
+        """A franky command, waiting at most :data:`COMMAND_TIMEOUT` s."""
+        return self._timed(call, COMMAND_TIMEOUT, what)
+
     def read_state(self) -> JointState:
         """The measured joints and the arm's clock."""
-        state = self._timed(lambda: self._robot.state, STATE_TIMEOUT * 5, "reading the state")
+        state = self._read_raw_state()
         return JointState(
             t=float(state.time.to_sec()), q=np.array(state.q, float), qd=np.array(state.dq, float)
         )
 
     def status(self) -> dict[str, Any]:
         """What the arm reports: mode, current and last-motion errors, contacts (for the UI)."""
-        state = self._timed(lambda: self._robot.state, STATE_TIMEOUT * 5, "reading the state")
-        return {**_status_of(state), "control_rate_hz": ARM_RATE}
+        return {**_status_of(self._read_raw_state()), "control_rate_hz": ARM_RATE}
 
     def _cached_status(self) -> dict[str, Any] | str:
         """:meth:`status` at most every 0.5 s and only while idle (during a motion or a
@@ -281,7 +294,8 @@ class FrankaRobot:
         """One line of :meth:`status` (mode, errors, what ended the last motion, contact); in
         lead-through what the operator must do on the arm (:data:`LEAD_THROUGH_HINT`)."""
         if self._mode == "lead":
-            return LEAD_THROUGH_HINT
+            lost = self.lead_fault()
+            return LEAD_THROUGH_HINT if lost is None else f"{lost}; stop the recording: it is kept"
         info = self._cached_status()
         return info if isinstance(info, str) else _status_line(info, self.joint_names)
 
@@ -358,18 +372,66 @@ class FrankaRobot:
         self._move(move, "the start pose")
 
     def _move(self, move: PoseMove, what: str) -> None:
-        """franky's ``JointMotion`` to ``move.target``, then wait until the arm is there, still."""
+        """franky's ``JointMotion`` to ``move.target``, then hold it until the arm is at rest."""
         timeout = 10.0 + 3.0 * move.duration_s
         motion = self._franky.JointMotion(move.target, relative_dynamics_factor=RESET_DYNAMICS)
         self._move_and_join(motion, timeout, f"the move to {what}")
-        # the arm arrives after the profile ends (franky-sim: 9 mrad behind, 0.4 mrad 0.5 s on)
-        deadline = time.monotonic() + SETTLE_WAIT
-        while time.monotonic() < deadline:
-            state = self.read_state()
-            there = np.max(np.abs(state.q - move.target)) <= AT_POSE
-            if there and np.max(np.abs(state.qd)) <= 0.01:  # and at rest, for the limit check
-                return
-            time.sleep(0.02)
+        self._settle(move.target, what)
+
+    def _settle(self, target: FloatArray, what: str) -> None:
+        """Hold ``target`` (shape (7,)) until every joint is within :data:`AT_POSE` and
+        :data:`SETTLE_SPEED` for :data:`SETTLE_WINDOW` s (:func:`hold_until_settled`), at most
+        :data:`SETTLE_WAIT` s of the arm's clock; then still within the start tolerance
+        :data:`START_GAP` is accepted, else :class:`RobotError` (the arm held, nothing else
+        moved). :attr:`last_settling` says how it went."""
+        recorder = StateRecorder()
+        motion = self._impedance_motion(target, recorder)
+        try:
+            result = hold_until_settled(
+                self._robot,
+                motion,
+                recorder,
+                np.asarray(target, float),
+                position_tol=AT_POSE,
+                speed_tol=SETTLE_SPEED,
+                window=SETTLE_WINDOW,
+                timeout=SETTLE_WAIT,
+                first_state_timeout=FIRST_STATE_TIMEOUT,
+                state_timeout=STATE_TIMEOUT,
+            )
+        except (self._franky.Exception, RobotError) as exc:
+            self._safe_stop()
+            raise RobotError(
+                f"holding the arm at {what} failed: {_one_line(exc)}; {_RECOVER}"
+            ) from None
+        self._safe_stop()
+        self.last_settling = result
+        if result.settled or result.within(START_GAP, SETTLE_SPEED):
+            return
+        j = result.worst(START_GAP, SETTLE_SPEED)
+        raise RobotError(
+            f"the arm did not come to rest at {what} within {SETTLE_WAIT:g} s: joint "
+            f"{self.joint_names[j]} was up to {result.position_error_rad[j] * 1e3:.1f} mrad from "
+            f"it and moved at up to {result.speed_rad_s[j]:.3f} rad/s in the last "
+            f"{SETTLE_WINDOW:g} s (at rest: within {START_GAP * 1e3:g} mrad and {SETTLE_SPEED:g} "
+            "rad/s); nothing else was moved; check that nothing touches or pushes the arm and "
+            "that its load is set in Desk, then try again"
+        )
+
+    def _impedance_motion(self, q: FloatArray, recorder: StateRecorder) -> Any:
+        """franky's ``JointImpedanceTrackingMotion`` (:data:`STIFFNESS`, damping critical for
+        :data:`INERTIA`) with reference ``(q, 0)``, feeding every 1 kHz state to ``recorder``."""
+        franky = self._franky
+        stiffness = np.array(STIFFNESS)
+        damping = 2.0 * np.sqrt(stiffness * np.array(INERTIA))
+        motion = franky.JointImpedanceTrackingMotion(stiffness=stiffness, damping=damping)
+        motion.set_reference(franky.JointReference(q=np.asarray(q, float), dq=np.zeros(7)))
+
+        def on_state(state: Any, *_: Any) -> None:
+            recorder.add(float(state.time.to_sec()), np.array(state.q), np.array(state.dq))
+
+        motion.register_callback(on_state)
+        return motion
 
     def _move_and_join(self, motion: Any, timeout: float, what: str) -> None:
         try:
@@ -456,18 +518,12 @@ class FrankaRobot:
     ) -> None:
         """Publish the plan's reference on the arm's clock until it has settled (or faults)."""
         franky = self._franky
-        q0, _ = plan.reference_at(0.0)
-        stiffness = np.array(STIFFNESS)
-        damping = 2.0 * np.sqrt(stiffness * np.array(INERTIA))
-        motion = franky.JointImpedanceTrackingMotion(stiffness=stiffness, damping=damping)
-        motion.set_reference(franky.JointReference(q=q0, dq=np.zeros(7)))
+        motion = self._impedance_motion(plan.reference_at(0.0)[0], recorder)
 
-        def on_state(state: Any, *_: Any) -> None:
-            q, dq = np.array(state.q, float), np.array(state.dq, float)
-            t = float(state.time.to_sec())
-            recorder.add(t, q, dq)
+        def on_state(state: Any, *_: Any) -> None:  # after the recorder's (registered first)
             if on_tick is not None:  # on the reference's clock, like the recording
-                t_first = recorder.first_time()
+                q, dq = np.array(state.q, float), np.array(state.dq, float)
+                t, t_first = float(state.time.to_sec()), recorder.first_time()
                 on_tick(JointState(t_first + (t - t_first) * plan.speed, q, dq / plan.speed))
 
         motion.register_callback(on_state)
@@ -597,79 +653,6 @@ class FrankaRobot:
         report.recorded_samples = int(res.t.size)
         self.last_execution = report
         return Trajectory(res.t * speed, res.q, self.joint_names, "evaluation")
-
-    # ------------------------------------------------------------------ lead-through
-    def start_lead_through(self) -> None:
-        """Guiding mode (all directions and the elbow free) and recording of the measured joints.
-
-        On the arm the operator must hold the enabling device and press the guide buttons at
-        the flange; the arm is then gravity compensated and follows the hand.
-        """
-        with self._lock:
-            if self._mode != "idle":
-                raise RobotError(f"cannot start lead-through during {self._mode}")
-            if self.configure_guiding:
-                self._set_guiding_mode()
-            first = self.read_state()
-            self._lead = LeadRecording(
-                lambda: self._robot.state,
-                self._franky.Exception,
-                (first.t, first.q, first.qd),
-                self.joint_names,
-                RECORD_RATE,
-            )
-            self._mode = "lead"
-
-    def _set_guiding_mode(self) -> None:
-        """``set_guiding_mode``; a server that does not implement it is named as such."""
-        try:
-            self._timed(
-                lambda: self._robot.set_guiding_mode([True] * 6, True),
-                COMMAND_TIMEOUT,
-                "switching to guiding mode",
-            )
-        except RobotError as exc:
-            try:
-                self._timed(lambda: self._robot.state, STATE_TIMEOUT * 2, "reading the state")
-            except RobotError:
-                # franky-sim 1.0.4 has no handler for libfranka's kSetGuidingMode (6): its
-                # server exits on it (KeyError: 6) and the command is never answered
-                self._robot = _Closed()
-                raise RobotError(
-                    f"guiding mode is not supported by the server at {self.host}: it stopped "
-                    "answering on the guiding-mode command (franky-sim does not implement it; "
-                    "restart it). On a simulator, lead-through records without guiding mode"
-                ) from None
-            raise exc from None
-
-    def recording_sample(self) -> int:
-        """The 250 Hz sample index of the newest measured state (``-1`` when not recording)."""
-        with self._lock:
-            lead = self._lead if self._mode == "lead" else None
-        return -1 if lead is None else lead.sample()
-
-    def recording(self) -> Trajectory | None:
-        """The lead-through recording so far at 250 Hz (``None`` when not recording)."""
-        with self._lock:
-            lead = self._lead if self._mode == "lead" else None
-        return None if lead is None else lead.trajectory()
-
-    def stop_lead_through(self) -> Trajectory:
-        """Stop recording and return it (kind ``"demonstration"``, 250 Hz).
-
-        Raises :class:`MotionInterrupted` (with the recording) when the connection was lost.
-        """
-        with self._lock:
-            lead = self._lead
-            if self._mode != "lead" or lead is None:
-                raise RobotError("lead-through is not on")
-            self._mode = "idle"
-            self._lead = None
-        return lead.stop()
-
-    @property
-    def in_lead_through(self) -> bool:
-        return self._mode == "lead"  # recording a lead-through now
 
 
 _RECOVER = "clear the arm's error with error recovery before the next motion"

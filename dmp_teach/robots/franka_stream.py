@@ -181,6 +181,17 @@ class StateRecorder:
         with self._lock:
             return len(self._t)
 
+    def window(self, span: float) -> tuple[FloatArray, FloatArray]:
+        """The joint positions and velocities, each shape (K, n), of the samples within the
+        last ``span`` s of robot time (the newest included; empty arrays when none)."""
+        with self._lock:
+            if not self._t:
+                return np.zeros((0, 0)), np.zeros((0, 0))
+            first = len(self._t) - 1
+            while first > 0 and self._t[first - 1] >= self._t[-1] - span:
+                first -= 1
+            return np.array(self._q[first:]), np.array(self._dq[first:])
+
     def index_at(self, t0: float, rate: float) -> int:
         """Index in the ``rate`` Hz grid from ``t0`` of the newest sample (``-1`` if none)."""
         with self._lock:

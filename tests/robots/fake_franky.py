@@ -6,7 +6,9 @@ callbacks with each state. Faults are scripted: ``reflex_at`` (arm seconds into 
 motion ends with a ``ControlException``, like a collision reflex), ``user_stop_at`` (the motion
 ends without an error, like the user stop), ``hang_commands`` (commands never answer),
 ``refuse`` (connecting is refused), ``guiding_kills`` (the guiding-mode command is never
-answered and the state stops, as franky-sim's server exits on it). Calls to
+answered and the state stops, as franky-sim's server exits on it), ``chatter`` (joint 7's
+measured velocity flips between +chatter and -chatter rad/s forever: an arm that never comes to
+rest). Calls to
 ``set_guiding_mode`` are recorded; a motion is refused while the arm is in ``Reflex`` mode,
 until ``recover_from_errors``.
 """
@@ -115,13 +117,20 @@ class FakeArm:
         return SimpleNamespace(
             time=Duration(self.ms),
             q=self.q.copy(),
-            dq=self.dq.copy(),
+            dq=self.dq + self._chatter(),
             robot_mode=SimpleNamespace(name=self.mode),
             current_errors="[" + ", ".join(self.errors) + "]",
             last_motion_errors="[" + ", ".join(self.last_motion_errors) + "]",
             joint_contact=np.zeros(7),
             joint_collision=np.zeros(7),
         )
+
+    def _chatter(self) -> np.ndarray:
+        """``chatter`` rad/s on joint 7, its sign flipping every 1 ms cycle (franky-sim's idle
+        hold of joint 7 after a ``JointMotion`` reads so; here it never stops)."""
+        out = np.zeros(7)
+        out[6] = self.cfg.chatter * (1.0 if self.ms % 2 else -1.0)
+        return out
 
     # commands
     def _command(self) -> None:
@@ -225,6 +234,7 @@ class FakeConfig:
         self.hang_commands = kw.get("hang_commands", False)
         self.refuse = kw.get("refuse", False)
         self.guiding_kills = kw.get("guiding_kills", False)
+        self.chatter: float = kw.get("chatter", 0.0)
 
 
 class FakeFranky:

@@ -80,6 +80,8 @@ def test_lead_through_switches_guiding_mode_and_stamps_marks_at_250_hz() -> None
     rec = robot.stop_lead_through()
     assert rec.kind == "demonstration" and rec.n_samples > mark
     assert np.allclose(np.diff(rec.t), 0.004)
+    # locked again after the recording: the guide buttons move the arm only while recording
+    assert fake.arms[0].guiding_calls == [([True] * 6, True), ([False] * 6, False)]
     assert robot.recording_sample() == -1 and robot.recording() is None
 
 

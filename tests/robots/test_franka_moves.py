@@ -73,6 +73,42 @@ def test_plan_move_says_how_far_and_how_long_and_move_to_goes_there() -> None:
     assert robot.plan_move(target) is None  # there already
 
 
+def test_after_a_move_the_arm_is_held_until_at_rest_or_the_move_is_refused(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    """The stand-in (not franky-sim): a joint 7 whose measured velocity flips between +0.077
+    and -0.077 rad/s every cycle, as franky-sim's after a ``JointMotion``, but forever (under
+    the driver's hold franky-sim's comes to rest: test_franka_sim.py)."""
+    robot, fake = _robot()
+    q0 = robot.read_state().q
+    move = robot.plan_move(q0 + np.array([0.0, 0.0, 0.0, -0.2, 0.0, 0.0, 0.3]))
+    assert move is not None
+    robot.move_to(move)
+    settling = robot.last_settling
+    assert settling is not None and settling.settled
+    assert settling.time_s >= franka_module.SETTLE_WINDOW  # the whole window was watched
+    assert settling.within(franka_module.AT_POSE, franka_module.SETTLE_SPEED)
+
+    monkeypatch.setattr(franka_module, "SETTLE_WAIT", 0.5)
+    robot, fake = _robot(chatter=0.077)
+    q0 = robot.read_state().q
+    move = robot.plan_move(q0 + np.array([0.0, 0.0, 0.0, -0.2, 0.0, 0.0, 0.3]))
+    assert move is not None
+    t0 = time.monotonic()
+    with pytest.raises(RobotError) as e:
+        robot.move_to(move)
+    assert time.monotonic() - t0 < 10.0
+    (line,) = str(e.value).splitlines()
+    assert line.startswith(
+        "the arm did not come to rest at the start pose within 0.5 s: joint fr3_joint7 was up "
+        "to 0.0 mrad from it and moved at up to 0.077 rad/s in the last 0.1 s (at rest: within "
+        "5 mrad and 0.01 rad/s); nothing else was moved; check that nothing touches"
+    )
+    settling = robot.last_settling
+    assert settling is not None and not settling.settled and settling.time_s >= 0.5
+    assert np.allclose(fake.q, move.target) and not fake.is_in_control  # held, then stopped
+
+
 def test_a_confirmed_move_is_refused_when_the_arm_was_moved_since() -> None:
     robot, fake = _robot()
     move = robot.plan_move(robot.read_state().q + 0.3)

@@ -142,6 +142,40 @@ def test_execute_a_dmp_fitted_from_a_recorded_motion(
     )
 
 
+def test_execute_moves_to_the_start_waits_until_at_rest_then_runs(
+    franky_sim: SimServer, arm: FrankaRobot, tmp_path: Path
+) -> None:
+    """``dmp-teach execute`` of a DMP that starts away from the arm (every joint, joint 7 by
+    0.3 rad): the slow move, the hold until the arm is at rest (franky-sim's own hold leaves
+    joint 7 chattering at +-0.077 rad/s, which the start check refuses), then the run."""
+    q_now = arm.read_state().q
+    names = arm.joint_names
+    arm.close()
+    start = q_now + np.array([0.1, -0.1, 0.1, 0.2, 0.1, 0.1, 0.3])
+    motion = _min_jerk(start, start + 0.5 * MOVE, 2.0, names)
+    dmp = DMP.fit(motion.t, motion.y, joint_names=names)
+    db = tmp_path / "lib.sqlite"
+    with Library.open(db, create=True) as library:
+        dmp_id = library.add_dmp(dmp, name="away from the arm", origin="demonstration").id
+    out = tmp_path / "run.json"
+    argv = ["execute", str(dmp_id), "--robot", "franka", "--host", franky_sim.host]
+    argv += ["--speed", "1", "--yes", "--json", str(out), "--db", str(db)]
+    assert main(argv) == 0
+    result = json.loads(out.read_text())
+    print(json.dumps(result))  # the measured figures (settle_s: arm seconds), in the test log
+    assert result["stopped"] is False
+    assert franka_module.SETTLE_WINDOW <= result["arm"]["settle_s"] < franka_module.SETTLE_WAIT
+    with Library.open(db) as library:
+        executed = library.get_trajectory(result["trajectory_id"]).to_trajectory()
+    assert np.abs(executed.y[0] - start).max() < franka_module.AT_POSE
+    assert np.abs(executed.y[-1] - (start + 0.5 * MOVE)).max() < 5e-3
+    again = open_robot("franka", host=franky_sim.host)
+    back = again.plan_move(q_now)  # type: ignore[attr-defined]
+    assert back is not None
+    again.move_to(back)  # type: ignore[attr-defined]
+    again.close()  # type: ignore[attr-defined]
+
+
 def test_a_reference_beyond_the_limits_is_refused_before_motion(
     franky_sim: SimServer, arm: FrankaRobot, tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
