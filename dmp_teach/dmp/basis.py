@@ -43,28 +43,28 @@ def basis_centers_widths(
 
 
 _CLIP = 300.0
+_NEGLIGIBLE = 50.0
+"""A basis is left out of a block of rows of the normal equations when, at every phase of the
+block, it is below ``exp(-_NEGLIGIBLE)`` (2e-22) times the largest basis there: the ``n_basis``
+left out then move a row's normalisation by less than ``n_basis * 2e-22`` (4e-19 for 2000
+bases), below the round-off of the dense sums (1.1e-16)."""
+_BLOCK_SPACINGS = 8.0
+"""Rows per block of the normal equations: about this many basis spacings of samples."""
 
 
-def basis_matrix(x: FloatArray, centers: FloatArray, widths: FloatArray) -> FloatArray:
-    """Normalised, phase-weighted bases ``psi_i(x) x / sum_j psi_j(x)``.
-
-    Parameters
-    ----------
-    x : array, shape (N,)
-        Phase values.
-    centers, widths : array, shape (n_basis,)
-
-    Returns
-    -------
-    array, shape (N, n_basis)
-    """
-    inv = math.sqrt(0.5) / widths
+def _normalised(
+    x: FloatArray, centers: FloatArray, inv: FloatArray, clip: bool = True
+) -> FloatArray:
+    """``psi_i(x) x / sum_j psi_j(x)`` over the given bases, shape (N, len(centers));
+    ``inv = sqrt(1/2) / widths`` of those bases. ``clip=False`` skips the clipping of the
+    exponents at :data:`_CLIP` (only for bases known to stay below it: the same values)."""
     d = np.multiply.outer(x, inv)
     d -= centers * inv
     d *= d
-    # clip so that no value (nor a product of two in the Gram matrix) is subnormal:
-    # subnormals made the fit's matrix products ~3x slower; exp(-300) ~ 5e-131 is negligible
-    np.minimum(d, _CLIP, out=d)
+    if clip:
+        # clip so that no value (nor a product of two in the Gram matrix) is subnormal:
+        # subnormals made the fit's matrix products ~3x slower; exp(-300) ~ 5e-131 is negligible
+        np.minimum(d, _CLIP, out=d)
     psi = np.exp(np.negative(d, out=d), out=d)
     total = psi.sum(axis=1)
     # far rows (nearest Gaussian below exp(-260)): the clipped entries would distort the
@@ -81,22 +81,115 @@ def basis_matrix(x: FloatArray, centers: FloatArray, widths: FloatArray) -> Floa
     return psi
 
 
-def least_squares(phi: FloatArray, rhs: FloatArray, regularization: float) -> FloatArray:
-    """``argmin_w ||phi w - rhs||² + regularization ||w||²`` for all columns of ``rhs``.
+def basis_matrix(x: FloatArray, centers: FloatArray, widths: FloatArray) -> FloatArray:
+    """Normalised, phase-weighted bases ``psi_i(x) x / sum_j psi_j(x)``.
 
-    Normal equations on column-equilibrated ``phi`` (unit column norms) solved by Cholesky
-    (0.3 ms for 2500 x 50 x 7); falls back to an SVD least-squares solve if the Gram matrix is
-    numerically singular (e.g. fewer samples than bases).
+    Parameters
+    ----------
+    x : array, shape (N,)
+        Phase values.
+    centers, widths : array, shape (n_basis,)
+
+    Returns
+    -------
+    array, shape (N, n_basis)
     """
-    # Gram matrix by a symmetric rank-k update (half the flops of phi.T @ phi)
-    upper = scipy.linalg.blas.dsyrk(1.0, phi.T, trans=0)  # phi.T is Fortran-ordered: no copy
-    gram_raw = np.triu(upper) + np.triu(upper, 1).T
+    return _normalised(x, centers, math.sqrt(0.5) / widths)
+
+
+def _block_bases(
+    x: FloatArray, starts: NDArray[np.intp], centers: FloatArray, inv: FloatArray
+) -> tuple[NDArray[np.intp], NDArray[np.intp], NDArray[np.bool_]]:
+    """Per block of rows ``x[starts[k] : starts[k + 1]]``: the bases ``i0[k] … i1[k] - 1``
+    hold every one that is not negligible (:data:`_NEGLIGIBLE`) at some phase of the block,
+    and ``clip[k]`` says whether one of those may reach :data:`_CLIP`.
+
+    Bounds over each block's phase range, with ``d_i(x)² = (x - c_i)² inv_i²`` clipped at
+    :data:`_CLIP` as the bases are: at every ``x`` of the block the largest basis is at least
+    ``exp(-D)``, ``D = min_j max_x d_j²``, and basis ``i`` at most ``exp(-min_x d_i²)``."""
+    lo = np.minimum.reduceat(x, starts)[:, None]
+    hi = np.maximum.reduceat(x, starts)[:, None]
+    near = np.maximum(np.maximum(lo - centers, centers - hi), 0.0) * inv
+    far = np.maximum(np.abs(lo - centers), np.abs(hi - centers)) * inv
+    far *= far
+    floor = np.minimum(np.min(far, axis=1), _CLIP)
+    keep = np.minimum(near * near, _CLIP) <= floor[:, None] + _NEGLIGIBLE  # (blocks, n_basis)
+    i0 = np.argmax(keep, axis=1)
+    i1 = centers.shape[0] - np.argmax(keep[:, ::-1], axis=1)
+    # a margin for the rounding of the bound: where it is below 0.999 _CLIP, no value is
+    # clipped and skipping the clipping changes none
+    clip = np.max(np.where(keep, far, 0.0), axis=1) >= 0.999 * _CLIP
+    return i0, i1, clip
+
+
+def normal_equations(
+    x: FloatArray, centers: FloatArray, widths: FloatArray, rhs: FloatArray
+) -> tuple[FloatArray, FloatArray]:
+    """``Phi^T Phi`` and ``Phi^T rhs`` of the basis matrix ``Phi`` (:func:`basis_matrix`) at
+    the phases ``x`` (N,), without forming ``Phi``.
+
+    ``Phi`` is banded up to negligible entries: each Gaussian is non-negligible only near its
+    centre. The rows are taken in blocks of about :data:`_BLOCK_SPACINGS` basis spacings of
+    samples; each block's normalised bases are computed only for the bases that are not
+    negligible there (:func:`_block_bases`; the normalisation is the same to round-off) and
+    its products are added into the matching sub-blocks. Work: ``N x band`` instead of
+    ``N x n_basis`` Gaussians and ``N x band²`` instead of ``N x n_basis²`` products
+    (measured for the default refit of a 10.4 s correction, 104 bases on 2861 phases: 14
+    blocks, 36 bases wide on average, 34 % of the Gaussians and 16 % of the products). Equal
+    to the dense products to round-off (measured: 3.5e-16 of the largest entry; the fitted
+    weights of the benchmark's fits moved by < 5e-13 of their largest, their rollouts by
+    < 3e-15 rad).
+
+    Parameters
+    ----------
+    x : array, shape (N,)
+        Phases (any order; blocks of neighbouring samples are narrowest when sorted).
+    centers, widths : array, shape (n_basis,)
+    rhs : array, shape (N, n_dims)
+
+    Returns
+    -------
+    gram : array, shape (n_basis, n_basis)
+        Symmetric.
+    b : array, shape (n_basis, n_dims)
+    """
+    inv = math.sqrt(0.5) / widths
+    n_basis = centers.shape[0]
+    upper = np.zeros((n_basis, n_basis))
+    b = np.zeros((n_basis, rhs.shape[1]))
+    rows = max(int(_BLOCK_SPACINGS * x.shape[0] / n_basis), 32)
+    starts = np.arange(0, x.shape[0], rows)
+    first, last, clip = _block_bases(x, starts, centers, inv)
+    for start, i0, i1, clipped in zip(starts, first, last, clip, strict=True):
+        rows_k = slice(start, start + rows)
+        phi = _normalised(x[rows_k], centers[i0:i1], inv[i0:i1], bool(clipped))
+        # symmetric rank-k update (half the flops of phi.T @ phi); phi.T is Fortran-ordered
+        upper[i0:i1, i0:i1] += scipy.linalg.blas.dsyrk(1.0, phi.T, trans=0)
+        b[i0:i1] += scipy.linalg.blas.dgemm(1.0, phi.T, rhs[rows_k])
+    return np.triu(upper) + np.triu(upper, 1).T, b
+
+
+def least_squares(
+    x: FloatArray,
+    centers: FloatArray,
+    widths: FloatArray,
+    rhs: FloatArray,
+    regularization: float,
+) -> FloatArray:
+    """``argmin_w ||Phi w - rhs||² + regularization ||w||²`` for all columns of ``rhs``
+    (N, n_dims), ``Phi`` the basis matrix at phases ``x`` (N,); returns (n_basis, n_dims).
+
+    Normal equations (:func:`normal_equations`) on column-equilibrated ``Phi`` (unit column
+    norms) solved by Cholesky; falls back to an SVD least-squares solve on ``Phi`` if the Gram
+    matrix is numerically singular (e.g. fewer samples than bases).
+    """
+    gram_raw, b_raw = normal_equations(x, centers, widths, rhs)
     norms = np.sqrt(np.diag(gram_raw).copy())
     norms = np.where(norms > 0, norms, 1.0)
     gram = gram_raw / np.outer(norms, norms)
     if regularization > 0:
         gram[np.diag_indices_from(gram)] += regularization / (norms * norms)
-    b = (phi.T @ rhs) / norms[:, None]
+    b = b_raw / norms[:, None]
     try:
         factor = scipy.linalg.cho_factor(gram, check_finite=False)
         v = scipy.linalg.cho_solve(factor, b, check_finite=False)
@@ -107,6 +200,7 @@ def least_squares(phi: FloatArray, rhs: FloatArray, regularization: float) -> Fl
         if regularization > 0:
             v = scipy.linalg.solve(gram, b, assume_a="sym")
         else:
+            phi = basis_matrix(x, centers, widths)
             v = scipy.linalg.lstsq(phi / norms, rhs, lapack_driver="gelsd", check_finite=False)[0]
     return np.asarray(v / norms[:, None])
 

@@ -15,7 +15,8 @@ from typing import Any, Literal
 import numpy as np
 from numpy.typing import NDArray
 
-from dmp_teach.dmp.basis import basis_centers_widths, basis_matrix, gaussians, least_squares
+from dmp_teach.dmp.basis import basis_centers_widths, gaussians, least_squares
+from dmp_teach.dmp.columns import column_range
 from dmp_teach.dmp.parameters import (
     DEFAULT_ALPHA_X,
     DEFAULT_ALPHA_Z,
@@ -179,8 +180,8 @@ def solve_weights(
     ``w_i = s^T Gamma_i f / s^T Gamma_i s`` with ``s_k = x_k (g - y0)``.
     """
     if opts.method == "lstsq":
-        phi = basis_matrix(x, centers, widths)
-        return np.asarray(least_squares(phi, f_target / scale, opts.regularization)).T
+        weights = least_squares(x, centers, widths, f_target / scale, opts.regularization)
+        return np.asarray(weights).T
     psi = gaussians(x, centers, widths)  # (N, B)
     num = (x[:, None] * f_target).T @ psi  # (D, B)
     den = (x * x) @ psi  # (B,)
@@ -232,8 +233,9 @@ def fit_fields(traj: Trajectory, opts: FitOptions) -> dict[str, Any]:
     t_u, y_s, yd, ydd = smooth_derivatives(traj.t, traj.y, opts.smoothing_window)
     y0 = y_s[0].copy()
     goal = y_s[-1].copy()
+    low, high = column_range(y_s)
     scaling, scale, amplitude = choose_scaling(
-        y0, goal, np.ptp(y_s, axis=0), opts.scale_threshold, opts.scaling
+        y0, goal, high - low, opts.scale_threshold, opts.scaling
     )
     hoffmann = np.array([m == "hoffmann2009" for m in scaling])
     x, f_target = target_forcing(t_u, y_s, yd, ydd, opts, hoffmann)
@@ -260,5 +262,5 @@ def fit_fields(traj: Trajectory, opts: FitOptions) -> dict[str, Any]:
             "regularization": opts.regularization,
             "scaling": opts.scaling,
         },
-        "y_range": np.vstack([np.min(traj.y, axis=0), np.max(traj.y, axis=0)]),
+        "y_range": column_range(traj.y),
     }

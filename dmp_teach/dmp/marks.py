@@ -15,6 +15,7 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy.spatial import cKDTree
 
+from dmp_teach.dmp.columns import column_range
 from dmp_teach.dmp.trajectory import Trajectory
 from dmp_teach.errors import CorrectionError, InvalidParameters
 
@@ -32,7 +33,8 @@ MAX_ABS_VALUE = 1e6
 def trajectory_extent(y: FloatArray) -> float:
     """The diagonal ``||max(y) - min(y)||`` of the box a trajectory (N, n_dims) spans, in the
     recording's own unit (rad for joints, mm or m for a Cartesian recording)."""
-    return float(np.linalg.norm(np.ptp(y, axis=0)))
+    low, high = column_range(y)
+    return float(np.linalg.norm(high - low))
 
 
 def default_max_gap(deficient: Trajectory) -> float:
