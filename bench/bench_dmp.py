@@ -1,20 +1,24 @@
 """DMP engine vs movement_primitives (PyPI), and the correction's timing targets.
 
 One 7-joint, 10 s, 250 Hz demonstration (smooth, rest to rest, plus 1e-4 rad noise) for both
-libraries, 50 basis functions per joint for both; RMSE is against the noise-free motion.
-``movement_primitives.dmp.DMP``: ``imitate`` (fit), ``configure`` + ``open_loop`` (rollout),
-``step`` (one 250 Hz tick). Ours: ``DMP.fit(t, y, n_basis=50)``, otherwise its defaults (what a
-user calls, with the peer's basis count; the default, 10 per second, would be 100 here; the
-reproduction RMSE in ``fit_info`` is computed on first read, so a second row times the fit
-plus reading it), ``rollout``, ``DMPStepper.step``. Times are the best of several runs, ours
-and the peer interleaved in the same process. The correction rows use a Scenario-A-like pair
-with ``M = 2000`` retained deficient samples x 7 joints; with limits, one binds in the blend
-(:func:`active_limits`) and is solved over the blend window, by OSQP for all joints
-(``solver="osqp"``) and by default (direct, OSQP for the bound joint only).
+libraries; RMSE is against the noise-free motion. ``movement_primitives.dmp.DMP``: ``imitate``
+(fit), ``configure`` + ``open_loop`` (rollout), ``step`` (one 250 Hz tick). Ours:
+``DMP.fit(t, y)``, ``rollout``, ``DMPStepper.step``. The fit is timed twice: with 50 bases per
+joint for both (``DMP.fit(t, y, n_basis=50)``, otherwise its defaults; a second row times the
+fit plus reading the reproduction RMSE in ``fit_info``, which is computed on first read), and
+with our defaults (``DMP.fit(t, y)``: 10 bases per second, 100 here) against ``imitate`` with
+the same number of weights per joint (the same model: one weight per Gaussian, the least
+squares of the same size), and, for information, against ``imitate`` at its own default
+(``n_weights_per_dim=10``, a model 10x coarser). Times are the best of several rounds, every
+round calling ours and the peer's in turn (:func:`common.best_times`). The correction rows use
+a Scenario-A-like pair with ``M = 2000`` retained deficient samples x 7 joints; with limits,
+one binds in the blend (:func:`active_limits`) and is solved over the blend window, by OSQP for
+all joints (``solver="osqp"``) and by default (direct, OSQP for the bound joint only).
 """
 
 from __future__ import annotations
 
+import inspect
 import sys
 import time
 from pathlib import Path
@@ -25,7 +29,7 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
-from common import Row, best_time
+from common import Row, best_time, best_times
 
 from dmp_teach.dmp import DMP, CorrectionResult, Trajectory, correct, default_lam, smooth_junction
 from dmp_teach.dmp.junction import DEFAULT_BLEND_TIME, blend_window
@@ -97,6 +101,11 @@ def _time_limited(
     return elapsed
 
 
+def _rmse(y: np.ndarray, clean: np.ndarray) -> float:
+    """RMSE of a rollout ``y`` (at least as many samples as ``clean``) against ``clean``."""
+    return float(np.sqrt(np.mean((y[: clean.shape[0]] - clean) ** 2)))
+
+
 def run(quick: bool) -> list[Row]:
     """The benchmark rows (see the module docstring)."""
     from movement_primitives.dmp import DMP as PeerDMP
@@ -110,20 +119,33 @@ def run(quick: bool) -> list[Row]:
     def fit_ours_rmse() -> float:
         return float(DMP.fit(t, y, n_basis=N_BASIS).fit_info["rmse"])
 
-    def make_peer() -> PeerDMP:
-        return PeerDMP(n_dims=7, execution_time=10.0, dt=0.004, n_weights_per_dim=N_BASIS)
+    def fit_default() -> DMP:
+        return DMP.fit(t, y)  # what a user calls
 
-    peer = make_peer()
+    def make_peer(n_weights: int) -> PeerDMP:
+        return PeerDMP(n_dims=7, execution_time=10.0, dt=0.004, n_weights_per_dim=n_weights)
 
-    def fit_peer() -> None:
-        peer.imitate(t, y)
-
-    t_fit_ours = best_time(fit_ours, repeat)
-    t_fit_peer = best_time(fit_peer, repeat)
-    t_fit_rmse = best_time(fit_ours_rmse, repeat)
+    default_basis = fit_default().n_basis
+    peer_own_basis = int(inspect.signature(PeerDMP).parameters["n_weights_per_dim"].default)
+    peer, peer_same, peer_own = (make_peer(n) for n in (N_BASIS, default_basis, peer_own_basis))
+    t_fit_ours, t_fit_peer, t_fit_rmse, t_fit_default, t_peer_same, t_peer_own = best_times(
+        [
+            fit_ours,
+            lambda: peer.imitate(t, y),
+            fit_ours_rmse,
+            fit_default,
+            lambda: peer_same.imitate(t, y),
+            lambda: peer_own.imitate(t, y),
+        ],
+        repeat,
+    )
     ours = fit_ours()
-    fit_peer()
+    peer.imitate(t, y)
     peer.configure(start_y=y[0], goal_y=y[-1])
+    rmse_default = _rmse(fit_default().rollout(dt=0.004).y, clean)
+    peer_same.imitate(t, y)
+    peer_same.configure(start_y=y[0], goal_y=y[-1])
+    rmse_peer_same = _rmse(np.asarray(peer_same.open_loop()[1]), clean)
 
     def roll_ours() -> object:
         return ours.rollout(dt=0.004)
@@ -133,10 +155,8 @@ def run(quick: bool) -> list[Row]:
 
     t_roll_ours = best_time(roll_ours, repeat)
     t_roll_peer = best_time(roll_peer, max(3, repeat // 3))
-    y_ours = ours.rollout(dt=0.004).y
-    y_peer = np.asarray(peer.open_loop()[1])[: clean.shape[0]]
-    rmse_ours = float(np.sqrt(np.mean((y_ours - clean) ** 2)))
-    rmse_peer = float(np.sqrt(np.mean((y_peer - clean) ** 2)))
+    rmse_ours = _rmse(ours.rollout(dt=0.004).y, clean)
+    rmse_peer = _rmse(np.asarray(peer.open_loop()[1]), clean)
 
     n_steps = 250
     stepper = ours.stepper(dt=0.004)
@@ -173,7 +193,7 @@ def run(quick: bool) -> list[Row]:
 
     t_whole = min(whole(N_BASIS) for _ in range(repeat))
     t_whole_default = min(whole(None) for _ in range(repeat))
-    default_basis = correct(deficient, corrective, mark).dmp.n_basis
+    refit_basis = correct(deficient, corrective, mark).dmp.n_basis
     lo, hi = active_limits(res)
     t_limits, t_limits_auto = (
         min(_time_limited(deficient, corrective, mark, (lo, hi), s) for _ in range(repeat // 3 + 3))
@@ -210,6 +230,34 @@ def run(quick: bool) -> list[Row]:
             None,
             "<= peer",
             rmse_ours <= rmse_peer,
+        ),
+        Row(
+            f"dmp fit, defaults ({default_basis} bases; peer: as many weights per joint)",
+            "ms",
+            t_fit_default * ms,
+            t_peer_same * ms,
+            peer_name,
+            t_peer_same / t_fit_default,
+            ">= 5x faster",
+            t_peer_same / t_fit_default >= 5.0,
+        ),
+        Row(
+            f"dmp fit, defaults (peer at its default {peer_own_basis} weights per joint)",
+            "ms",
+            t_fit_default * ms,
+            t_peer_own * ms,
+            peer_name,
+            t_peer_own / t_fit_default,
+        ),
+        Row(
+            f"dmp reproduction RMSE, defaults ({default_basis} bases, peer as many)",
+            "rad",
+            rmse_default,
+            rmse_peer_same,
+            peer_name,
+            None,
+            "<= peer",
+            rmse_default <= rmse_peer_same,
         ),
         Row(
             "dmp full rollout (10 s at 250 Hz, 7 joints)",
@@ -253,7 +301,7 @@ def run(quick: bool) -> list[Row]:
             passed=t_whole < 5e-3,
         ),
         Row(
-            f"correction total, default refit ({default_basis} bases for the merged 10.4 s)",
+            f"correction total, default refit ({refit_basis} bases for the merged 10.4 s)",
             "ms",
             t_whole_default * ms,
             target="< 5 ms",

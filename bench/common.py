@@ -5,7 +5,7 @@ from __future__ import annotations
 import shutil
 import sys
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 
@@ -36,6 +36,19 @@ def best_time(fn: Callable[[], object], repeat: int = 7, number: int = 1) -> flo
         for _ in range(number):
             fn()
         best = min(best, (time.perf_counter() - t0) / number)
+    return best
+
+
+def best_times(fns: Sequence[Callable[[], object]], repeat: int = 7) -> list[float]:
+    """Best wall time of each of ``fns`` over ``repeat`` rounds, in seconds per call; every
+    round calls each once, in turn, so that a change of the machine's load (other jobs on a
+    shared machine) falls on all of them alike."""
+    best = [float("inf")] * len(fns)
+    for _ in range(repeat):
+        for k, fn in enumerate(fns):
+            t0 = time.perf_counter()
+            fn()
+            best[k] = min(best[k], time.perf_counter() - t0)
     return best
 
 
