@@ -87,6 +87,7 @@ class Primitive(Protocol):
         tau: float | None = ...,
         *,
         duration: float | None = ...,
+        start: ArrayLike | None = ...,
     ) -> Trajectory: ...
 
     def with_goal(self, goal: ArrayLike) -> Primitive: ...

@@ -126,6 +126,27 @@ Phase stopping (stepper only): with ``alpha_e > 0`` and the measured robot posit
 classic ``tau * xdot = -alpha_x * x / (1 + alpha_e * ||y_actual - y_ref||²)`` — and the same time
 dilation for the transformation system, so the reference waits *on its path* for a lagging
 robot instead of relaxing towards the goal with a frozen forcing term.
+
+Starting away from ``y0``: ``y0`` or ``start``
+-----------------------------------------------
+A robot is rarely exactly at the DMP's start. ``rollout(y0=q)`` *re-plans* the motion from
+``q``: ``q`` becomes ``y0`` in the equations (the ``g - y0`` scaling, the Hoffmann term
+``alpha_z beta_z (g - y0) x``), so the start offset ``d = q - y0`` is carried along the
+motion and fades only with the phase: on ``"hoffmann2009"`` joints it is exactly
+``K d x(t)`` plus a start transient ``(c_1 + c_2 t) exp(-omega t)``, with
+``omega = alpha_z / (2 tau)`` and ``K = omega² / (omega - alpha_x / tau)²`` = 2.5 for the
+default gains (37 % of ``d`` left at ``0.4 tau``, 6 % at ``0.8 tau``): the right thing when
+the start moved on purpose. ``rollout(start=q)`` keeps the demonstrated ``y0`` and only
+*starts the state* at ``q`` (``y(0) = q``, ``z(0) = 0``): the offset is a perturbation that
+the critically damped transformation system removes at its own rate, exactly
+``d (1 + omega t) exp(-omega t)`` (the system is linear: this is added to the rollout from
+``y0``; 4 % left at ``0.4 tau``, 0.05 % at ``0.8 tau``), so the taught path is followed, in
+the robot's coordinates, where it matters later in the motion — what a slightly misplaced
+start of the *same* task needs. Its price is an initial acceleration
+``alpha_z beta_z d / tau²`` (the re-planned rollout adds none): negligible for the
+millimetre offsets of a repeated start, large for a far start on a short motion (0.2 rad on a
+1 s motion: 31 rad/s²), which the robot's limit check then refuses. Both are tested against
+these closed forms (``tests/dmp/test_start_offset.py``).
 """
 
 from __future__ import annotations
@@ -478,6 +499,7 @@ class DMP:
         tau: float | None = None,
         *,
         duration: float | None = None,
+        start: ArrayLike | None = None,
     ) -> Trajectory:
         """The whole trajectory the DMP generates.
 
@@ -492,6 +514,10 @@ class DMP:
         duration : float, optional
             Length of the rollout in seconds (default: ``tau``). Longer rollouts show the
             convergence to the goal.
+        start : array, shape (n_dims,), optional
+            Where the motion starts (``y[0]``), default ``y0``: a start that differs from
+            ``y0`` is removed by the transformation system at its own rate while ``y0`` keeps
+            its role in the equations ("Starting away from y0" in the module docstring).
 
         Returns
         -------
@@ -507,7 +533,7 @@ class DMP:
         u = self.drive(x, g, s0)
         _, b0, b1 = discretisation(dt / ta, self.alpha_z, self.beta_z)
         q = np.empty((n, 2, self.n_dims))
-        q[0, 0] = s0
+        q[0, 0] = s0 if start is None else validate_vector(start, self.n_dims, "start")
         q[0, 1] = 0.0
         if n > 1:
             q[1:, 0] = b0[0] * u[:-1] + b1[0] * u[1:]
@@ -527,9 +553,10 @@ class DMP:
         tau: float | None = None,
         *,
         alpha_e: float = 0.0,
+        start: ArrayLike | None = None,
     ) -> DMPStepper:
         """An online stepper (one reference per control tick); see :class:`DMPStepper`."""
-        return DMPStepper(self, dt, goal=goal, y0=y0, tau=tau, alpha_e=alpha_e)
+        return DMPStepper(self, dt, goal=goal, y0=y0, tau=tau, alpha_e=alpha_e, start=start)
 
     # ---------------------------------------------------------------- modification
 

@@ -9,7 +9,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from dmp_teach.dmp.basis import basis_matrix
-from dmp_teach.dmp.parameters import positive
+from dmp_teach.dmp.parameters import positive, validate_vector
 from dmp_teach.dmp.transform import discretisation
 from dmp_teach.errors import InvalidParameters
 
@@ -33,6 +33,7 @@ class DMPStepper:
         Control period in seconds.
     goal, y0 : array, shape (n_dims,), optional
     tau : float, optional
+    start : array, shape (n_dims,), optional
         As for :meth:`DMP.rollout`.
     alpha_e : float
         Phase-stopping gain (1/rad²); 0 disables phase stopping.
@@ -47,10 +48,12 @@ class DMPStepper:
         y0: ArrayLike | None = None,
         tau: float | None = None,
         alpha_e: float = 0.0,
+        start: ArrayLike | None = None,
     ) -> None:
         self.dmp = dmp
         self.goal, y0_arr, self.tau = dmp._resolve(goal, y0, tau)
         self.y0 = y0_arr
+        self.start = y0_arr if start is None else validate_vector(start, dmp.n_dims, "start")
         self.dt = positive(dt, "dt")
         if not (math.isfinite(alpha_e) and alpha_e >= 0):
             raise InvalidParameters(f"alpha_e must be >= 0, got {alpha_e!r}", param="alpha_e")
@@ -62,13 +65,13 @@ class DMPStepper:
         self.reset()
 
     def reset(self) -> None:
-        """Back to ``t = 0``, ``y = y0``, ``x = 1``."""
+        """Back to ``t = 0``, ``y = start`` (default ``y0``), ``x = 1``."""
         self.k = 0
         self.t = 0.0
         self.theta = 0.0  # elapsed phase time t / tau (slowed by phase stopping)
         self.slowed = False
         self.x = 1.0
-        self._y = self.y0.copy()
+        self._y = np.array(self.start, dtype=float)
         self._z = np.zeros(self.dmp.n_dims)
         self._u = self._input(self.x)
 

@@ -21,6 +21,13 @@ engine and the simulated cell, and every method that can share it does:
    * ``reteach``: a complete new demonstration of the desired motion from the start, fitted
      (the operator's effort is that demonstration instead of the correction).
 
+Every execution starts from a configuration drawn near the scenario's start (1.5 mm std
+at the tool, the operator's ``start_configuration``) and rolls the DMP out with
+``start=`` that configuration: the DMP keeps its own ``y0`` and the offset is removed by its
+transformation system (4 % of it left at 40 % of the motion; "Starting away from y0" in
+:mod:`dmp_teach.dmp.model`). Until 2026-12-16 the DMP was re-planned from there (``y0=``),
+which carries the offset through the contact phase (docs/experiment.md).
+
 ``reteach`` draws from the operator's random stream after everything the others use, so a
 seed gives the same results for a method whatever ``--method`` selects.
 
@@ -303,7 +310,7 @@ def _run_shared(robot: Any, op: Any, spec: TrialSpec, trial: Trial) -> None:
     dmp = DMP.fit(demo.t, demo.y, joint_names=demo.joint_names, **fit)
     q0 = op.start_configuration()
     robot.reset(q0)
-    deficient = robot.execute(dmp.rollout(y0=q0))
+    deficient = robot.execute(dmp.rollout(start=q0))
     first = robot.task_result()
     trial.initial_success = bool(first.success)
     trial.initial_summary = first.summary
@@ -330,7 +337,7 @@ def _run_shared(robot: Any, op: Any, spec: TrialSpec, trial: Trial) -> None:
             new, goal, t_junction, cut_m = _method_dmp(
                 method, dmp, deficient, corrective, mark, outcome, fit
             )
-            reference = new.rollout(y0=q_eval, goal=goal)
+            reference = new.rollout(start=q_eval, goal=goal)
             if cut_m is not None:
                 cut = cut_m if method == "paper" or cut is None else cut
             _execute(robot, q_eval, reference, outcome)
@@ -339,7 +346,7 @@ def _run_shared(robot: Any, op: Any, spec: TrialSpec, trial: Trial) -> None:
             if spec.keep_paths:
                 trial.paths[f"resulting:{method}"] = robot.last_log["tip"].copy()
             trial.outcomes[method] = outcome
-            references[method] = new.rollout(y0=deficient.y[0], goal=goal)
+            references[method] = new.rollout(start=deficient.y[0], goal=goal)
         except DmpTeachError as exc:
             outcome.error = f"{type(exc).__name__}: {exc}"
             trial.outcomes[method] = outcome
@@ -437,10 +444,10 @@ def _reteach(
         t0 = time.perf_counter()
         dmp = DMP.fit(demo.t, demo.y, joint_names=demo.joint_names, **spec.fit_options())
         outcome.modify_ms = 1e3 * (time.perf_counter() - t0)
-        reference = dmp.rollout(y0=q_eval)
+        reference = dmp.rollout(start=q_eval)
         _execute(robot, q_eval, reference, outcome)
         if cut is not None:
-            own = dmp.rollout(y0=deficient.y[0])
+            own = dmp.rollout(start=deficient.y[0])
             outcome.retained_change_mm = retained_change_mm(robot, own, deficient, cut)
         if spec.keep_paths:
             trial.paths["resulting:reteach"] = robot.last_log["tip"].copy()

@@ -73,6 +73,7 @@ class Keyframes:
         tau: float | None = None,
         *,
         duration: float | None = None,
+        start: ArrayLike | None = None,
     ) -> Trajectory:
         ta = self.tau if tau is None else float(tau)
         dur = ta if duration is None else float(duration)

@@ -2,11 +2,20 @@
 that ignore the operator's approach (goal-only), keep the whole faulty motion (append) or take
 the whole correction (a mark at the very start of the corrective recording) fail.
 
-Small and fast: a few seeds per scenario in the realistic cell with the realistic operator
-(the rates are the experiment's business: README "Results")."""
+No hand-picked seeds: the first :data:`BLOCK` seeds (0, 1, …) of each scenario, in the
+realistic cell with the realistic operator, every method on the same trials. On these paired
+trials the method must beat each control by McNemar's exact test (one-sided, the trials where
+exactly one of the two succeeds; p ≤ 0.05) and succeed on most of the block itself. Measured
+2026-12-16 (seeds 0–7): paper A 8/8, B 8/8; goal-only A 1/8 (seed 3), B 0/8; append A 3/8
+(seeds 5–7), B 0/8; mark-at-start A 3/8 (the same seeds: with the mark at the start, the
+retained part is the whole correction after the whole approach, as append's), B 0/8. The
+weakest, A append, gives 5 wins and 0 losses: p = 1/32. (The rates over 100 trials are the
+experiment's business: README "Results".)
+"""
 
 from __future__ import annotations
 
+import math
 from collections.abc import Iterator
 from typing import Any
 
@@ -14,6 +23,10 @@ import pytest
 
 from dmp_teach.dmp import DMP, Trajectory, correct
 from dmp_teach.workflow import experiment as ex
+
+BLOCK = 8
+"""Consecutive seeds per scenario (0 … BLOCK - 1)."""
+CONTROLS = ("goal-only", "append", "mark-at-start")
 
 
 def _mark_at_start(
@@ -32,24 +45,38 @@ def with_mark_at_start() -> Iterator[None]:
     del ex.BUILDERS["mark-at-start"]
 
 
+def mcnemar_one_sided(wins: int, losses: int) -> float:
+    """Exact one-sided McNemar p-value: P(X >= wins), X ~ Binomial(wins + losses, 1/2)."""
+    n = wins + losses
+    return sum(math.comb(n, k) for k in range(wins, n + 1)) / 2.0**n if n else 1.0
+
+
+def test_mcnemar_against_the_binomial_table() -> None:
+    assert mcnemar_one_sided(5, 0) == pytest.approx(1 / 32)
+    assert mcnemar_one_sided(6, 1) == pytest.approx(8 / 128)  # (1 + 7) / 2^7
+    assert mcnemar_one_sided(0, 0) == 1.0
+
+
 @pytest.mark.usefixtures("with_mark_at_start")
-#: measured 2026-12-16 (basis count 10 per second): the paper's method succeeds on A 17, A 0,
-#: B 2 and B 7. A 11 (the earlier pick) no longer serves: its append control now inserts, as
-#: it does on 20 of 50 development seeds of A — the appended motion's fit got 10 bases per
-#: second instead of 50 for its 14 s, and replays the deficient touch-down on the case top
-#: without touching it (README "Results")
-@pytest.mark.parametrize(("scenario", "seeds"), [("A", (17, 0)), ("B", (2, 7))])
-def test_controls_fail_where_the_method_succeeds(scenario: str, seeds: tuple[int, ...]) -> None:
-    methods = ("paper", "goal-only", "append", "mark-at-start")
-    succeeded = 0
-    for seed in seeds:
-        trial = ex.run_trial(ex.TrialSpec(scenario, seed, "realistic", methods))
+@pytest.mark.parametrize("scenario", ["A", "B"])
+def test_controls_fail_where_the_method_succeeds(scenario: str) -> None:
+    methods = ("paper", *CONTROLS)
+    trials = [
+        ex.run_trial(ex.TrialSpec(scenario, seed, "realistic", methods)) for seed in range(BLOCK)
+    ]
+    for trial in trials:
         assert trial.error is None and not trial.initial_success, trial.initial_summary
-        if not trial.ok("paper"):
-            continue
-        succeeded += 1
-        for control in ("goal-only", "append", "mark-at-start"):
-            outcome = trial.outcomes[control]
-            assert not trial.ok(control), f"{control} succeeded on seed {seed}: {outcome.summary}"
-            assert outcome.error is None, outcome.error  # it ran and failed the task
-    assert succeeded >= 1, f"the paper's method succeeded on none of the seeds {seeds}"
+        for method in methods:
+            assert trial.outcomes[method].error is None, trial.outcomes[method].error
+    paper = [t.ok("paper") for t in trials]
+    assert sum(paper) > BLOCK // 2, f"the paper's method succeeded on {sum(paper)}/{BLOCK}"
+    for control in CONTROLS:
+        other = [t.ok(control) for t in trials]
+        wins = sum(p and not o for p, o in zip(paper, other, strict=True))
+        losses = sum(o and not p for p, o in zip(paper, other, strict=True))
+        p_value = mcnemar_one_sided(wins, losses)
+        assert p_value <= 0.05, (
+            f"{control}: the method won {wins} and lost {losses} of {BLOCK} paired trials "
+            f"(p = {p_value:.3f}); {control} succeeded on seeds "
+            f"{[t.seed for t, o in zip(trials, other, strict=True) if o]}"
+        )
