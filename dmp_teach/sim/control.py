@@ -1,4 +1,5 @@
-"""The controller's reference and clock helpers: resampling to 250 Hz, pacing to the wall clock."""
+"""The controller's reference and clock helpers: resampling to 250 Hz, the reference's last
+limit check, pacing to the wall clock."""
 
 from __future__ import annotations
 
@@ -8,6 +9,8 @@ import numpy as np
 from numpy.typing import NDArray
 
 from dmp_teach.dmp.trajectory import Trajectory
+from dmp_teach.errors import LimitViolation
+from dmp_teach.robot import JointLimits
 
 FloatArray = NDArray[np.float64]
 
@@ -34,6 +37,34 @@ def resample(reference: Trajectory, rate: float) -> tuple[FloatArray, FloatArray
     return y, yd, ydd
 
 
+def check_reference(
+    q: FloatArray, qd: FloatArray, limits: JointLimits, names: tuple[str, ...], rate: float
+) -> None:
+    """The controller's own guard on a resampled reference: positions ``q`` and velocities
+    ``qd`` (K, n) at ``rate`` Hz inside ``limits`` (velocity with 0.1 % slack).
+
+    Raises
+    ------
+    LimitViolation
+        Naming the joint (``names``), the time in the reference and the value.
+    """
+    low = q < limits.lower - 1e-9
+    high = q > limits.upper + 1e-9
+    if np.any(low | high):
+        k, j = np.argwhere(low | high)[0]
+        raise LimitViolation(
+            f"reference leaves the range of {names[j]} at t={k / rate:.2f} s "
+            f"({q[k, j]:.3f} rad, range [{limits.lower[j]:.3f}, {limits.upper[j]:.3f}])"
+        )
+    fast = np.abs(qd) > limits.velocity * 1.001
+    if np.any(fast):
+        k, j = np.argwhere(fast)[0]
+        raise LimitViolation(
+            f"reference exceeds the velocity limit of {names[j]} at "
+            f"t={k / rate:.2f} s ({abs(qd[k, j]):.2f} > {limits.velocity[j]:.2f} rad/s)"
+        )
+
+
 class Pacer:
     """Sleeps so that simulated time advances at ``factor`` × wall clock (no-op for None)."""
 
@@ -49,5 +80,10 @@ class Pacer:
         delay = due - _time.perf_counter()
         if delay > 0.002:
             _time.sleep(delay)
-        elif delay < -0.5:  # fell behind (slow machine): do not try to catch up in a burst
+            return
+        if delay < -0.5:  # fell behind (slow machine): do not try to catch up in a burst
             self.t_wall0 += -delay
+        # No pacing sleep (a fast factor, or behind): still yield, or a thread waiting for the
+        # robot's lock (the operator installing a hand script, the UI reading the recording)
+        # can wait many ticks while this loop re-takes the lock tick after tick.
+        _time.sleep(0)

@@ -288,11 +288,10 @@ class VirtualOperator:
         return plan(self.rng, self.robot.time, points, durations, **options)
 
     def install(self, script: _Script) -> _Script:
-        """Let ``script`` drive the hand from now (:func:`~dmp_teach.sim.human.started_at`:
-        the time the physics ran on while it was planned is not skipped); returns it."""
-        started: _Script = human.started_at(script, self.robot.time)
-        self.robot.set_hand(started)
-        return started
+        """Let ``script`` drive the hand from now (:meth:`SimRobot.set_hand
+        <dmp_teach.sim.robot.SimRobot.set_hand>`: the time the physics ran on while it was
+        planned is not skipped); returns it as installed."""
+        return self.robot.set_hand(script)
 
     def lead(self, path: HandScript, hold: float) -> None:
         """Lead the arm along ``path``, then hold still for ``hold`` seconds.

@@ -25,6 +25,7 @@ import threading
 from collections.abc import Callable
 from importlib import resources
 from pathlib import Path
+from typing import TypeVar
 
 import mujoco
 import numpy as np
@@ -43,9 +44,9 @@ from dmp_teach.robot import (
     TaskResult,
     TickCallback,
 )
-from dmp_teach.sim import checks, contact, scenarios
+from dmp_teach.sim import checks, contact, human, scenarios
 from dmp_teach.sim.cell import CellMixin
-from dmp_teach.sim.control import Pacer, resample
+from dmp_teach.sim.control import Pacer, check_reference, resample
 from dmp_teach.sim.kinematics import DOWN_QUAT, Kinematics
 from dmp_teach.sim.scenarios import Scenario
 from dmp_teach.sim.viewer import ViewerHandle, ViewerMixin
@@ -57,6 +58,8 @@ FloatArray = NDArray[np.float64]
 #: A script may also have ``sample(ts) -> (pos (N, 3), quat (N, 4))`` for many times at once
 #: (used by the synchronous mode to evaluate a whole segment in one vectorised call).
 HandScript = Callable[[float], tuple[FloatArray, FloatArray]]
+#: A hand script of any kind (a HandPath, a FeelInsertion, a callable) or ``None``.
+_Script = TypeVar("_Script", bound="HandScript | None")
 
 JOINT_NAMES: tuple[str, ...] = (
     "yumi_joint_1_l",
@@ -295,7 +298,7 @@ class SimRobot(CellMixin, ViewerMixin):
                 f"({', '.join(JOINT_NAMES)})"
             )
         q_ref, qd_ref, qdd_ref = resample(reference, CONTROL_RATE)
-        self._check_limits(q_ref, qd_ref)
+        check_reference(q_ref, qd_ref, self.limits, JOINT_NAMES, CONTROL_RATE)
         with self._lock:
             self._require_mode("idle", "execute")
             q_now = self.data.qpos[: self._n]
@@ -452,13 +455,23 @@ class SimRobot(CellMixin, ViewerMixin):
         """Whether lead-through mode is on."""
         return self._mode == "lead"
 
-    def set_hand(self, hand: HandScript | None) -> None:
-        """Let ``hand(t)`` (robot clock) drive the hand target; ``None`` holds the last target."""
+    def set_hand(self, hand: _Script) -> _Script:
+        """Let ``hand(t)`` (robot clock) drive the hand target; ``None`` holds the last target.
+
+        A script planned from an earlier robot time starts now, at its first point
+        (:func:`~dmp_teach.sim.human.started_at`), shifted under the physics lock in the same
+        step as the install (a caller reading the clock first could wait up to 110 ticks for
+        the lock at 1000x: the hand then started part-way along). Returns it as installed.
+        """
         with self._lock:
             self._require_mode("lead", "set the hand")
-            if hand is None and self._hand is not None:
-                self._hand_pos, self._hand_quat = self._eval_hand(self._hand, self.time)
+            if hand is None:
+                if self._hand is not None:
+                    self._hand_pos, self._hand_quat = self._eval_hand(self._hand, self.time)
+            else:
+                hand = human.started_at(hand, self.time)
             self._hand = hand
+            return hand
 
     def jog(self, dx: float, dy: float, dz: float) -> None:
         """Shift the hand target by ``(dx, dy, dz)`` m (world frame) in lead-through.
@@ -662,24 +675,6 @@ class SimRobot(CellMixin, ViewerMixin):
             self._thread_stop.set()
             thread.join()
             self._thread = None
-
-    def _check_limits(self, q: FloatArray, qd: FloatArray) -> None:
-        lim = self.limits
-        low = q < lim.lower - 1e-9
-        high = q > lim.upper + 1e-9
-        if np.any(low | high):
-            k, j = np.argwhere(low | high)[0]
-            raise LimitViolation(
-                f"reference leaves the range of {JOINT_NAMES[j]} at t={k / CONTROL_RATE:.2f} s "
-                f"({q[k, j]:.3f} rad, range [{lim.lower[j]:.3f}, {lim.upper[j]:.3f}])"
-            )
-        fast = np.abs(qd) > lim.velocity * 1.001
-        if np.any(fast):
-            k, j = np.argwhere(fast)[0]
-            raise LimitViolation(
-                f"reference exceeds the velocity limit of {JOINT_NAMES[j]} at "
-                f"t={k / CONTROL_RATE:.2f} s ({abs(qd[k, j]):.2f} > {lim.velocity[j]:.2f} rad/s)"
-            )
 
     def _evaluate(self, *, stopped: bool) -> TaskResult:
         log = self._last_log

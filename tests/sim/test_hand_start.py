@@ -40,3 +40,26 @@ def test_a_path_then_feel_moves_both_parts() -> None:
     late = started_at(PathThenFeel(path, feel), now=1.5)
     assert isinstance(late, PathThenFeel)
     assert late.path.t0 == 1.5 and late.feel.t0 == late.path.end == 2.5
+
+
+def test_set_hand_starts_a_late_script_at_the_moment_it_is_installed() -> None:
+    """The shift is made under the physics lock, in the install itself (realtime mode)."""
+    from dmp_teach.sim.robot import SimRobot
+
+    robot = SimRobot("A", seed=2, realtime_factor=1000.0)
+    try:
+        robot.start_lead_through()
+        tip, _ = robot.hand_target()
+        points = np.array([tip, tip + np.array([0.0, 0.0, 0.05])])
+        path = HandPath(robot.time, points, np.array([0.0]), np.array([1.0]))
+        robot.advance(2.0)  # the clock runs on past the whole path before it is installed
+        t_before = robot.time
+        installed = robot.set_hand(path)
+        t_after = robot.time
+        assert isinstance(installed, HandPath)
+        assert t_before <= installed.t0 <= t_after
+        assert installed.end == installed.t0 + 1.0
+        np.testing.assert_allclose(installed.tip(installed.t0), tip, atol=1e-12)
+        robot.stop_lead_through()
+    finally:
+        robot.close()
