@@ -309,9 +309,18 @@ class FrankaRobot(LeadThrough):
 
     def recover(self) -> bool:
         """franky's ``recover_from_errors``: True when the arm's errors were cleared;
-        :class:`RobotError` while the user stop is pressed (recovery cannot clear that)."""
+        :class:`RobotError` while the user stop is pressed (recovery cannot clear that). A lost
+        connection is connected again first (:class:`RobotError` when that fails)."""
         self._status_at = -1e9  # read the arm's state afresh, now and afterwards
-        if self.status()["robot_mode"] == "UserStopped":
+        try:
+            info = self.status()
+        except RobotError:  # the connection is lost: connect again (the arm serves one client)
+            if self._mode != "idle":
+                raise
+            self._robot = _Closed()
+            self._robot = self._connect()
+            info = self.status()
+        if info["robot_mode"] == "UserStopped":
             raise RobotError("the user stop is pressed: release it, then recover the arm")
         return bool(self._timed(self._robot.recover_from_errors, COMMAND_TIMEOUT, "error recovery"))
 

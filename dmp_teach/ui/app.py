@@ -38,6 +38,7 @@ from dmp_teach.errors import DmpTeachError
 from dmp_teach.robot import Robot, SupportsJog, VirtualOperator
 from dmp_teach.storage import Library
 from dmp_teach.ui import figures, keys
+from dmp_teach.ui.arm_watch import watch_arm
 from dmp_teach.ui.bridge import Notice, SessionBridge, Update
 from dmp_teach.ui.dialogs import HelpScreen
 from dmp_teach.ui.host import LiveBuffer, TeachHost
@@ -130,6 +131,7 @@ class TeachApp(App[int]):
         self.bridge.set_wake(lambda: self.post_message(SessionWoken()))
         self.run_worker(self._run_session, thread=True, name="session", exit_on_error=False)
         self.set_interval(1.0 / self.plot_hz, self._tick, name="plot")
+        watch_arm(self)  # a real arm's faults show while idle too
         if self.greeting:
             self.say(self.greeting)
 

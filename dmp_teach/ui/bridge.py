@@ -72,6 +72,11 @@ class _Call:
     what: str
 
 
+@dataclass(frozen=True)
+class _Probe:
+    fn: Callable[[Any], object]
+
+
 _STOP = object()
 
 
@@ -98,6 +103,7 @@ class SessionBridge(Generic[S, T]):
         self._thread: threading.Thread | None = None
         self._stopped = threading.Event()
         self.last_command_s = 0.0
+        self._probed: object = None
 
     # -- UI thread -------------------------------------------------------------------------
     def set_wake(self, wake: Callable[[], object]) -> None:
@@ -116,6 +122,12 @@ class SessionBridge(Generic[S, T]):
     ) -> None:
         """Queue ``fn(session)``; its result goes to ``on_done`` (run in the UI thread)."""
         self._queue.put(_Call(fn, on_done, what))
+
+    def refresh_if_changed(self, probe: Callable[[S], object]) -> None:
+        """Queue a look at the session: the worker calls ``probe(session)`` and mails a fresh
+        snapshot only when its value differs from the last probe's (the busy flag untouched;
+        for what can change outside the session, such as a real arm's faults)."""
+        self._queue.put(_Probe(probe))
 
     def take(self) -> Update[T]:
         """Drain the mailbox (UI thread)."""
@@ -186,6 +198,9 @@ class SessionBridge(Generic[S, T]):
                     continue
                 if item is _STOP:
                     break
+                if isinstance(item, _Probe):
+                    self._probe(item)
+                    continue
                 self._busy = True
                 self.publish()
                 started = time.perf_counter()
@@ -197,6 +212,16 @@ class SessionBridge(Generic[S, T]):
                     self.publish()
         finally:
             self._stopped.set()
+
+    def _probe(self, item: _Probe) -> None:
+        try:
+            value = item.fn(self.session)
+        except Exception:  # a probe must not kill the worker
+            log.exception("a probe of the session failed")
+            return
+        if value != self._probed:
+            self._probed = value
+            self.publish()
 
     def _execute(self, item: object) -> None:
         what = item.name if isinstance(item, _Trigger) else getattr(item, "what", "request")

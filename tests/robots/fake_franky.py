@@ -1,4 +1,5 @@
-"""A stand-in for the parts of the ``franky`` module the Franka driver uses (tests only).
+"""A stand-in for the parts of the ``franky`` module the Franka driver uses (tests only); its
+exceptions are franky's own.
 
 The fake arm runs its "1 kHz" cycle in a thread as fast as it can (``tick_s`` wall seconds per
 1 ms arm cycle) and tracks the impedance motion's reference perfectly, calling the motion's
@@ -20,23 +21,16 @@ import time
 from types import SimpleNamespace
 from typing import Any
 
+import franky
 import numpy as np
 
-
-class FrankyException(Exception):
-    """franky's base exception (``franky.Exception``)."""
-
-
-class NetworkException(FrankyException):
-    pass
-
-
-class ControlException(FrankyException):
-    pass
-
-
-class CommandException(FrankyException):
-    pass
+# franky's own exception types (franky-control 2.0), so that the driver is tested against what
+# it will catch on an arm
+FrankyException = franky.Exception
+NetworkException = franky.NetworkException
+ControlException = franky.ControlException
+CommandException = franky.CommandException
+InvalidOperationException = franky.InvalidOperationException
 
 
 class RealtimeConfig:
@@ -244,6 +238,7 @@ class FakeFranky:
     NetworkException = NetworkException
     ControlException = ControlException
     CommandException = CommandException
+    InvalidOperationException = InvalidOperationException
     RealtimeConfig = RealtimeConfig
     JointReference = JointReference
     JointImpedanceTrackingMotion = JointImpedanceTrackingMotion

@@ -11,8 +11,9 @@ from __future__ import annotations
 import json
 import threading
 import time
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pytest
@@ -28,6 +29,7 @@ from dmp_teach.robots.franka import SETTLE_TIME, ExecutionReport, FrankaRobot
 from dmp_teach.storage import Library
 from dmp_teach.workflow import check_limits
 from tests.robots.conftest import SimServer, franky_sim_server
+from tests.robots.faulty_franky import ANOTHER_LOOP, Faults, FaultyFranky
 
 #: the joint displacements of the test motion (rad): every joint moves, none near its limits
 MOVE = np.array([0.5, -0.4, 0.4, -0.5, 0.6, 0.4, 0.6])
@@ -42,6 +44,10 @@ def _min_jerk(
     dblend = (30 * s**2 - 60 * s**3 + 30 * s**4) / duration
     y = q0[None, :] + (q1 - q0)[None, :] * blend
     return Trajectory(t, y, names, "rollout", (q1 - q0)[None, :] * dblend)
+
+
+def _fit(motion: Trajectory) -> DMP:
+    return DMP.fit(motion.t, motion.y, joint_names=motion.joint_names)
 
 
 def _tracking_bound(reference: Trajectory, report: ExecutionReport) -> float:
@@ -373,3 +379,163 @@ async def test_the_tui_loop_on_franky_sim(franky_sim: SimServer, tmp_path: Path)
     assert np.allclose(np.diff(executed.t), 0.004)
     assert 0.25 * (6.0 + SETTLE_TIME) - 0.008 <= executed.t[-1] <= 0.25 * (6.1 + SETTLE_TIME)
     assert np.abs(executed.y[0] - start).max() < 5e-3  # it started at the DMP's start
+
+
+# ---------------------------------------------------------------------- faults franky-sim lacks
+@pytest.fixture
+def faulty_arm(franky_sim: SimServer) -> Iterator[Callable[..., tuple[FrankaRobot, FaultyFranky]]]:
+    """Makes the driver on franky-sim through the fault-injecting layer
+    (tests/robots/faulty_franky); disconnects it after the test, whatever happened."""
+    import franky
+
+    made: list[tuple[FrankaRobot, FaultyFranky]] = []
+
+    def make(**faults: Any) -> tuple[FrankaRobot, FaultyFranky]:
+        module = FaultyFranky(franky, Faults(**faults))
+        robot = FrankaRobot(franky_sim.host, franky_module=module, speed=1.0, first_speed=None)
+        made.append((robot, module))
+        return robot, module
+
+    yield make
+    for robot, module in made:
+        robot.close()
+        module.close()
+
+
+#: fault -> (what to inject, the cause the one line names, what recovery says then)
+MID_MOTION_FAULTS = {
+    "reflex": (
+        {"reflex_after": 400},
+        "the arm stopped the motion: Move command aborted: motion aborted by reflex! "
+        '["joint_reflex"]',
+        "reflex: joint_reflex",
+    ),
+    "user stop": (
+        {"user_stop_after": 400},
+        "the arm stopped the motion: Move command aborted: User Stop pressed!",
+        "the user stop is pressed (release it first)",
+    ),
+    "connection lost": (
+        {"lose_after": 400},
+        "the connection to the arm was lost (UDP receive: Timeout)",
+        "no state: reading the state failed: UDP receive: Timeout",
+    ),
+}
+
+
+@pytest.mark.parametrize("fault", list(MID_MOTION_FAULTS))
+def test_a_fault_mid_motion_leaves_a_safe_session_and_recovery_works(
+    faulty_arm: Callable[..., tuple[FrankaRobot, FaultyFranky]], tmp_path: Path, fault: str
+) -> None:
+    """franky-sim with injected faults (franky's own exception types, at 400 states = 0.4 s
+    of a 1.5 s evaluation): one line, the session in ``error`` with the partial evaluation
+    saved, the arm at rest, the fault shown and ``c``'s recovery clearing it (the user stop
+    only once released; a lost connection by connecting again), then the next evaluation
+    runs."""
+    from dmp_teach.workflow import TeachingSession, arm
+
+    inject, cause, shown = MID_MOTION_FAULTS[fault]
+    robot, module = faulty_arm(**inject)
+    q0 = robot.read_state().q
+    dmp = _fit(_min_jerk(q0, q0 + 0.5 * MOVE, 1.5, robot.joint_names))
+    with Library.open(tmp_path / "lib.sqlite", create=True) as library:
+        session = TeachingSession(robot, library)
+        session.select_dmp(library.add_dmp(dmp, name="f", origin="demonstration").id)
+        t0 = time.monotonic()
+        session.evaluate()
+        assert time.monotonic() - t0 < 30.0  # nothing hangs
+        assert session.state == "error" and session.last_error is not None
+        (line,) = session.last_error.splitlines()
+        assert cause in line and "measured so far were kept" in line
+        (saved,) = library.list_trajectories(kind="evaluation")
+        partial = library.get_trajectory(saved.id)
+        assert partial.note.startswith("partial: ") and 0.3 < partial.to_trajectory().t[-1] < 1.0
+        assert arm.arm_fault(session) == shown
+        if fault == "user stop":
+            refused = arm.recover_arm(session)
+            assert not refused.done and "release it, then recover" in refused.advice.text
+            module.robots[-1].release_user_stop()
+            assert arm.arm_fault(session) is None  # released: nothing left to recover
+        else:
+            recovery = arm.recover_arm(session)
+            assert recovery.done, recovery.advice.text
+            assert arm.arm_fault(session) is None
+        # stopped, not moving on (by position: franky-sim's own hold of an arm stopped
+        # mid-motion reads joint 7 chattering at up to 0.09 rad/s, a few urad each way)
+        before = robot.read_state()
+        time.sleep(0.3)
+        after = robot.read_state()
+        assert after.t > before.t and np.abs(after.q - before.q).max() < 2e-3
+        session.abort()
+        move = robot.plan_move(q0)  # the evaluation starts at q0: move back to it
+        if move is not None:
+            robot.move_to(move)
+        session.evaluate()
+        assert session.state == "awaiting_verdict", session.last_error
+
+
+def test_a_motion_that_cannot_start_and_motions_refused_until_recovery(
+    faulty_arm: Callable[..., tuple[FrankaRobot, FaultyFranky]], tmp_path: Path
+) -> None:
+    """franky-sim with injected faults: a motion refused at its start
+    (``InvalidOperationException``, another control loop) gives one line and saves nothing;
+    after an idle reflex every motion is refused (``CommandException``) until the recovery."""
+    from dmp_teach.workflow import TeachingSession, arm
+
+    robot, module = faulty_arm(refuse_moves=[ANOTHER_LOOP])
+    q0 = robot.read_state().q
+    dmp = _fit(_min_jerk(q0, q0 + 0.3 * MOVE, 1.0, robot.joint_names))
+    with Library.open(tmp_path / "lib.sqlite", create=True) as library:
+        session = TeachingSession(robot, library)
+        session.select_dmp(library.add_dmp(dmp, name="f", origin="demonstration").id)
+        session.evaluate()
+        assert session.state == "error" and session.last_error is not None
+        (line,) = session.last_error.splitlines()
+        assert "the motion could not start: libfranka robot: Cannot perform this operation" in line
+        assert library.list_trajectories() == []  # nothing was measured, nothing saved
+        assert arm.recover_arm(session).advice.text.startswith("the arm reports no error")
+        session.abort()
+        module.robots[-1].inject_reflex()  # idle: e.g. the arm was pushed hard
+        time.sleep(0.6)  # the driver's status is read at most every 0.5 s
+        assert arm.arm_fault(session) == "reflex: joint_reflex"
+        session.evaluate()
+        assert session.state == "error" and session.last_error is not None
+        assert 'command not possible in the current mode ("Reflex")' in session.last_error
+        assert arm.recover_arm(session).done and arm.arm_fault(session) is None
+        session.abort()
+        session.evaluate()
+        assert session.state == "awaiting_verdict", session.last_error
+
+
+def test_execute_reflex_one_line_partial_saved_then_robot_recover(
+    franky_sim: SimServer,
+    tmp_path: Path,
+    capsys: pytest.CaptureFixture[str],
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    """The commands with an injected reflex: ``execute`` says it in one line and keeps the
+    partial run; ``robot recover`` clears it (the reflex outlives the connection)."""
+    import franky
+
+    module = FaultyFranky(franky, Faults(reflex_after=400))
+    monkeypatch.setattr(franka_module, "_import_franky", lambda: module)
+    probe = open_robot("franka", host=franky_sim.host)
+    q0, names = probe.read_state().q, probe.joint_names
+    probe.close()  # type: ignore[attr-defined]
+    dmp = _fit(_min_jerk(q0, q0 + 0.3 * MOVE, 1.0, names))
+    db = tmp_path / "lib.sqlite"
+    with Library.open(db, create=True) as library:
+        dmp_id = library.add_dmp(dmp, name="reflex", origin="demonstration").id
+    argv = ["execute", str(dmp_id), "--robot", "franka", "--host", franky_sim.host]
+    assert main([*argv, "--speed", "1", "--yes", "--db", str(db)]) == 2
+    (line,) = capsys.readouterr().err.strip().splitlines()
+    assert "motion aborted by reflex!" in line and "saved as trajectory 1" in line
+    assert main(["robot", "check", "--robot", "franka", "--host", franky_sim.host, "--json"]) == 0
+    info = json.loads(capsys.readouterr().out)
+    assert info["robot_mode"] == "Reflex" and info["errors"] == ["joint_reflex"]
+    try:
+        assert main(["robot", "recover", "--robot", "franka", "--host", franky_sim.host]) == 0
+        assert capsys.readouterr().out.strip() == "franka-fr3: errors cleared"
+        assert module.arm.recoveries == 1 and module.arm.mode is None
+    finally:
+        module.close()

@@ -119,3 +119,35 @@ async def test_the_recover_key_after_a_reflex(library: Library) -> None:
         assert "Thearm'serrorsarecleared(reflex:joint_reflex).Togoon:pressesc" in logged(app)
         await press(pilot, "escape")  # abort: back to ready
         await settled(pilot, "ready")
+
+
+async def test_an_arm_fault_while_idle_shows_without_a_key(library: Library) -> None:
+    """The stand-in franky under the fault-injecting layer (not franky-sim): a reflex while
+    the session waits in ``ready`` appears in the task panel and the next step by the app's
+    poll of the arm, with no key pressed; ``c`` clears it and the panel says so, again
+    unprompted."""
+    from tests.robots.faulty_franky import FaultyFranky
+
+    module = FaultyFranky(FakeFranky())
+    robot = FrankaRobot("10.0.0.2", franky_module=module, speed=1.0, first_speed=None)
+    q0 = robot.read_state().q
+    record = library.add_dmp(_dmp(q0, robot.joint_names), name="d", origin="demonstration")
+    session = TeachingSession(robot, library)
+    session.select_dmp(record.id)
+    app = make_app(session, robot=robot, library=library)
+    async with app.run_test(size=SIZE) as pilot:
+        await settled(pilot, "ready")
+        assert "arm needs recovery" not in text_of(app, "#task")
+        updates = app.n_updates
+        module.robots[-1].inject_reflex()
+        await until(pilot, lambda: "arm needs recovery" in text_of(app, "#task"), 5, "the fault")
+        assert app.n_updates > updates  # a new view came without any command
+        task = " ".join(text_of(app, "#task").split())
+        assert "arm needs recovery: reflex: joint_reflex — press c to recover the arm" in task
+        assert text_of(app, "#next").startswith(
+            "The arm reports reflex: joint_reflex: press c to recover the arm first."
+        )
+        await press(pilot, "c")
+        await until(pilot, lambda: module.arm.recoveries == 1, what="the recovery")
+        await until(pilot, lambda: "arm needs recovery" not in text_of(app, "#task"), 5)
+        assert app.view is not None and app.view.state == "ready"

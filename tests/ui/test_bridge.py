@@ -114,3 +114,31 @@ def test_busy_while_a_command_runs() -> None:
     assert bridge.take().view == ("idle", False)
     bridge.stop()
     assert bridge.wait_stopped(2.0)
+
+
+def test_a_probe_mails_a_view_only_when_its_value_changed_and_never_looks_busy() -> None:
+    """What a real arm's poll uses (ui/arm_watch.py): a probe that reads the same twice mails
+    nothing the second time; a changed value mails one view, not marked busy."""
+    session = TinySession()
+    bridge: SessionBridge[TinySession, tuple[str, bool]] = SessionBridge(session, _view)
+    thread = _start(bridge)
+    _wait_idle(bridge)
+    bridge.take()  # the first view
+    reading = ["ok"]
+    bridge.refresh_if_changed(lambda s: reading[0])
+    _wait_idle(bridge)
+    assert bridge.take().view == ("idle", False)  # the first probe: a change from nothing
+    bridge.refresh_if_changed(lambda s: reading[0])
+    _wait_idle(bridge)
+    assert bridge.take().view is None  # unchanged: nothing mailed
+    reading[0] = "fault"
+    session.state = "s-fault"  # what the view would now show
+    bridge.refresh_if_changed(lambda s: reading[0])
+    _wait_idle(bridge)
+    assert bridge.take().view == ("s-fault", False)
+    bridge.refresh_if_changed(lambda s: 1 / 0)  # a failing probe: logged, the worker goes on
+    bridge.submit("go", n=1)
+    _wait_idle(bridge)
+    assert bridge.take().view == ("s1", False)
+    bridge.stop()
+    thread.join(5)
