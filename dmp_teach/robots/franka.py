@@ -427,9 +427,12 @@ class FrankaRobot(LeadThrough):
             "that its load is set in Desk, then try again"
         )
 
-    def _impedance_motion(self, q: FloatArray, recorder: StateRecorder) -> Any:
+    def _impedance_motion(
+        self, q: FloatArray, recorder: StateRecorder, on_tick: Callable[[Any], None] | None = None
+    ) -> Any:
         """franky's ``JointImpedanceTrackingMotion`` (:data:`STIFFNESS`, damping critical for
-        :data:`INERTIA`) with reference ``(q, 0)``, feeding every 1 kHz state to ``recorder``."""
+        :data:`INERTIA`) with reference ``(q, 0)``; one callback (franky's 1 kHz thread) feeds
+        every state to ``recorder``, then to ``on_tick(state)``."""
         franky = self._franky
         stiffness = np.array(STIFFNESS)
         damping = 2.0 * np.sqrt(stiffness * np.array(INERTIA))
@@ -438,6 +441,8 @@ class FrankaRobot(LeadThrough):
 
         def on_state(state: Any, *_: Any) -> None:
             recorder.add(float(state.time.to_sec()), np.array(state.q), np.array(state.dq))
+            if on_tick is not None:
+                on_tick(state)
 
         motion.register_callback(on_state)
         return motion
@@ -527,15 +532,15 @@ class FrankaRobot(LeadThrough):
     ) -> None:
         """Publish the plan's reference on the arm's clock until it has settled (or faults)."""
         franky = self._franky
-        motion = self._impedance_motion(plan.reference_at(0.0)[0], recorder)
 
-        def on_state(state: Any, *_: Any) -> None:  # after the recorder's (registered first)
-            if on_tick is not None:  # on the reference's clock, like the recording
-                q, dq = np.array(state.q, float), np.array(state.dq, float)
-                t, t_first = float(state.time.to_sec()), recorder.first_time()
-                on_tick(JointState(t_first + (t - t_first) * plan.speed, q, dq / plan.speed))
+        def tick(state: Any) -> None:  # on the reference's clock, like the recording
+            assert on_tick is not None
+            q, dq = np.array(state.q, float), np.array(state.dq, float)
+            t, t_first = float(state.time.to_sec()), recorder.first_time()
+            on_tick(JointState(t_first + (t - t_first) * plan.speed, q, dq / plan.speed))
 
-        motion.register_callback(on_state)
+        q0 = plan.reference_at(0.0)[0]
+        motion = self._impedance_motion(q0, recorder, None if on_tick is None else tick)
         try:
             self._robot.move(motion, asynchronous=True)
             t0 = recorder.wait_first(FIRST_STATE_TIMEOUT)

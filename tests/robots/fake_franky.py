@@ -9,7 +9,9 @@ ends without an error, like the user stop), ``hang_commands`` (commands never an
 ``refuse`` (connecting is refused), ``guiding_kills`` (the guiding-mode command is never
 answered and the state stops, as franky-sim's server exits on it), ``chatter`` (joint 7's
 measured velocity flips between +chatter and -chatter rad/s forever: an arm that never comes to
-rest). Calls to
+rest), ``hand`` (``hand(t) -> (7,)``: while guiding mode is unlocked the operator's hand moves the
+joints to their position at unlocking plus ``hand(t)``, t in arm seconds since; the robot mode
+reads ``Guiding``; every state served then is kept in ``served``). Calls to
 ``set_guiding_mode`` are recorded; a motion is refused while the arm is in ``Reflex`` mode,
 until ``recover_from_errors``.
 """
@@ -90,6 +92,9 @@ class FakeArm:
         self.recoveries = 0
         self.dead = False
         self.guiding_calls: list[tuple[list[bool], bool]] = []
+        #: (arm ms, q) when guiding was unlocked with a ``hand``; the states served since
+        self._hand_from: tuple[int, np.ndarray] | None = None
+        self.served: list[tuple[float, np.ndarray]] = []
         self._motion: Any = None
         self._thread: threading.Thread | None = None
         self._error: BaseException | None = None
@@ -105,6 +110,10 @@ class FakeArm:
         with self._lock:
             if self._thread is None:  # idle: the arm's clock still runs
                 self.ms += 1
+                if self._hand_from is not None:  # guiding: the operator's hand moves the arm
+                    ms0, q0 = self._hand_from
+                    self.q = q0 + np.asarray(self.cfg.hand((self.ms - ms0) / 1000.0), float)
+                    self.served.append((self.ms / 1000.0, self.q.copy()))
             return self._state()
 
     def _state(self) -> SimpleNamespace:
@@ -137,6 +146,13 @@ class FakeArm:
             time.sleep(3600)
         self._command()
         self.guiding_calls.append((list(axes), bool(elbow)))
+        with self._lock:
+            if any(axes) and self.cfg.hand is not None:
+                self._hand_from = (self.ms, self.q.copy())
+                self.mode = "Guiding"
+            elif not any(axes):
+                self._hand_from = None
+                self.mode = "Idle" if self.mode == "Guiding" else self.mode
 
     def recover_from_errors(self) -> bool:
         """Like libfranka: clears the reflex and the current errors (not the last motion's)."""
@@ -229,6 +245,7 @@ class FakeConfig:
         self.refuse = kw.get("refuse", False)
         self.guiding_kills = kw.get("guiding_kills", False)
         self.chatter: float = kw.get("chatter", 0.0)
+        self.hand: Any = kw.get("hand")
 
 
 class FakeFranky:

@@ -10,6 +10,8 @@ from __future__ import annotations
 
 import threading
 import time
+from collections.abc import Callable
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -20,7 +22,7 @@ from dmp_teach.robots import franka as franka_module
 from dmp_teach.robots.franka import FrankaRobot
 from dmp_teach.robots.franka_spec import HOME_POSE, MODELS
 from dmp_teach.robots.franka_stream import StateRecorder, StreamPlan
-from tests.robots.fake_franky import FakeFranky
+from tests.robots.fake_franky import FakeArm, FakeFranky
 
 
 def _robot(host: str = "127.0.0.1", **kw: object) -> tuple[FrankaRobot, FakeFranky]:
@@ -226,3 +228,90 @@ def test_arm_status_line_and_the_task_panel_without_a_task_check() -> None:
     robot.start_lead_through()
     assert "hold the enabling device" in robot.arm_status()
     robot.stop_lead_through()
+
+
+def _hand(delta: np.ndarray, duration: float) -> Callable[[float], np.ndarray]:
+    """An operator's hand: a minimum-jerk move by ``delta`` (7,) over ``duration`` s, then still."""
+
+    def at(t: float) -> np.ndarray:
+        s = min(max(t / duration, 0.0), 1.0)
+        return delta * (10 * s**3 - 15 * s**4 + 6 * s**5)
+
+    return at
+
+
+#: The recording against :func:`_served_at_250_hz`: a state served to another call (the
+#: status read) is not in the driver's recording, so the two interpolate across 1 or 2 ms: at
+#: most a (2 ms)² / 8 = 4.5e-7 rad with the hands' accelerations up to 0.9 rad/s².
+SERVED_TOL = 1e-6
+
+
+def _served_at_250_hz(fake: FakeArm, t0: float, t: np.ndarray) -> np.ndarray:
+    """The states the stand-in served, linearly interpolated at ``t0 + t`` (the recording's
+    grid): what the driver must have recorded from the measured joints."""
+    t_raw = np.array([s[0] for s in fake.served])
+    q_raw = np.array([s[1] for s in fake.served])
+    return np.column_stack([np.interp(t0 + t, t_raw, q_raw[:, j]) for j in range(7)])
+
+
+def _wait_sample(robot: FrankaRobot, sample: int) -> None:
+    deadline = time.monotonic() + 20.0
+    while robot.recording_sample() < sample and time.monotonic() < deadline:
+        time.sleep(0.005)
+    assert robot.recording_sample() >= sample
+
+
+def test_guiding_mode_around_a_demonstration_and_a_correction_in_a_session(
+    tmp_path: Path,
+) -> None:
+    """The stand-in franky (not franky-sim: its server exits on the guiding command, and no
+    hand moves an arm in CI) whose "hand" moves the joints while guiding mode is unlocked:
+    the session's demonstration and correction switch guiding on and lock it after; each
+    recording is the measured joints at 250 Hz; the mark is the robot's sample at the press."""
+    from dmp_teach.storage import Library
+    from dmp_teach.workflow import TeachingSession, arm
+
+    delta = np.array([0.3, -0.2, 0.25, 0.3, 0.2, 0.3, 0.35])
+    fake_module = FakeFranky(hand=_hand(delta, 1.5), tick_s=0.0002)
+    robot = FrankaRobot("10.0.0.2", franky_module=fake_module, speed=1.0, first_speed=None)
+    fake = fake_module.arms[0]
+    on, off = ([True] * 6, True), ([False] * 6, False)
+    with Library.open(tmp_path / "lib.sqlite", create=True) as library:
+        session = TeachingSession(robot, library)
+        q_on = robot.read_state().q
+        session.start_demonstration()
+        assert fake.guiding_calls == [on] and robot.status()["guiding"] is True
+        _wait_sample(robot, 500)  # 2 s of arm time: the hand's 1.5 s move and a rest
+        session.finish_demonstration()
+        assert fake.guiding_calls == [on, off] and robot.status()["guiding"] is False
+        demo = session.demonstration
+        assert demo is not None and np.allclose(np.diff(demo.t), 0.004)
+        t0 = fake.served[0][0]  # the driver's first state (read just after unlocking)
+        assert np.abs(demo.y - _served_at_250_hz(fake, t0, demo.t)).max() < SERVED_TOL
+        assert np.abs(demo.y[-1] - (q_on + delta)).max() < 1e-9
+        assert session.state == "ready"  # the DMP was fitted from it
+
+        move = arm.start_move(session)  # the arm stands at the demonstration's end
+        assert move is not None
+        session.evaluate(start_move=move)
+        assert session.state == "awaiting_verdict", session.last_error
+        fake.served.clear()
+        fake.cfg.hand = _hand(np.where(np.arange(7) % 2 == 0, 0.1, -0.1), 1.0)
+        session.reject()  # the corrective lead-through
+        assert fake.guiding_calls == [on, off, on]
+        _wait_sample(robot, 150)
+        before = robot.recording_sample()
+        mark = session.mark_separation()
+        after = robot.recording_sample()
+        assert before <= mark <= after  # the newest measured state's sample at the press
+        recording = robot.recording()
+        assert recording is not None and session.mark_time == recording.t[mark]
+        _wait_sample(robot, mark + 100)
+        session.finish_correction()
+        assert fake.guiding_calls == [on, off, on, off]
+        corrective = session.corrective
+        assert corrective is not None and np.allclose(np.diff(corrective.t), 0.004)
+        t0 = fake.served[0][0]
+        assert np.abs(corrective.y - _served_at_250_hz(fake, t0, corrective.t)).max() < SERVED_TOL
+        (saved,) = library.list_trajectories(kind="corrective")
+        assert library.get_trajectory(saved.id).to_trajectory().n_samples == corrective.n_samples
