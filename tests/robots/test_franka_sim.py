@@ -385,21 +385,33 @@ async def test_the_tui_loop_on_franky_sim(franky_sim: SimServer, tmp_path: Path)
 @pytest.fixture
 def faulty_arm(franky_sim: SimServer) -> Iterator[Callable[..., tuple[FrankaRobot, FaultyFranky]]]:
     """Makes the driver on franky-sim through the fault-injecting layer
-    (tests/robots/faulty_franky); disconnects it after the test, whatever happened."""
+    (tests/robots/faulty_franky); afterwards, whatever happened, disconnects it and moves the
+    arm back to where the test found it (the module's tests share the arm: their motions
+    must not add up to a joint limit)."""
     import franky
 
     made: list[tuple[FrankaRobot, FaultyFranky]] = []
+    found: list[np.ndarray] = []
 
     def make(**faults: Any) -> tuple[FrankaRobot, FaultyFranky]:
         module = FaultyFranky(franky, Faults(**faults))
         robot = FrankaRobot(franky_sim.host, franky_module=module, speed=1.0, first_speed=None)
         made.append((robot, module))
+        found.append(robot.read_state().q)
         return robot, module
 
     yield make
     for robot, module in made:
         robot.close()
         module.close()
+    if found:
+        plain = open_robot("franka", host=franky_sim.host)
+        try:
+            back = plain.plan_move(found[0])  # type: ignore[attr-defined]
+            if back is not None:
+                plain.move_to(back)  # type: ignore[attr-defined]
+        finally:
+            plain.close()  # type: ignore[attr-defined]
 
 
 #: fault -> (what to inject, the cause the one line names, what recovery says then)
@@ -539,3 +551,8 @@ def test_execute_reflex_one_line_partial_saved_then_robot_recover(
         assert module.arm.recoveries == 1 and module.arm.mode is None
     finally:
         module.close()
+        plain = FrankaRobot(franky_sim.host)  # back to where the test found the arm
+        back = plain.plan_move(q0)
+        if back is not None:
+            plain.move_to(back)
+        plain.close()
