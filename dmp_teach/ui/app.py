@@ -185,6 +185,8 @@ class TeachApp(App[int]):
                 main.log_line(line)
         for notice in update.notices:
             self.notify(notice.text, severity=notice.severity, timeout=8)  # type: ignore[arg-type]
+        for trigger in update.refused:
+            self.refuse(trigger)
         for reply in update.replies:
             reply.on_done(reply.value)
         self.screen.refresh_bindings()
@@ -480,7 +482,8 @@ def _event_to_mail(
         live.clear()  # here, before the robot's first tick arrives, not when the UI gets to it
     if isinstance(event, ev.LogLine):
         severity = {"info": "information"}.get(event.level, event.level)
-        bridge.publish(Notice(event.text, severity))
+        text = event.text if event.advice is None else keys.words(event.advice)
+        bridge.publish(Notice(text, severity))
     elif isinstance(event, ev.ErrorOccurred):
         bridge.notify(Notice(event.message, "error"))
     elif isinstance(event, ev.StateChanged | ev.EvaluationResult | ev.CorrectionResult):

@@ -10,7 +10,9 @@ it in a lock-protected mailbox with any new log lines, errors and replies; then 
 becomes one UI update). The UI thread drains with :meth:`SessionBridge.take`.
 
 Engine errors (:class:`~dmp_teach.errors.DmpTeachError`) raised by a command become one
-:class:`Notice` for the UI; the worker goes on. Any other exception is a bug: it is reported the
+:class:`Notice` for the UI; the worker goes on. A trigger the session refuses
+(:class:`~dmp_teach.errors.InvalidTransition`) is mailed by name (``Update.refused``), for the
+UI to say why in its own words. Any other exception is a bug: it is reported the
 same way (with its type), so the operator's terminal never crashes mid-teaching, and logged.
 """
 
@@ -24,7 +26,7 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any, Generic, TypeVar
 
-from dmp_teach.errors import DmpTeachError
+from dmp_teach.errors import DmpTeachError, InvalidTransition
 
 log = logging.getLogger(__name__)
 
@@ -57,6 +59,9 @@ class Update(Generic[T]):
     log: list[Notice] = field(default_factory=list)
     notices: list[Notice] = field(default_factory=list)
     replies: list[Reply] = field(default_factory=list)
+    #: triggers the session refused (the state changed after the UI sent them): the UI says
+    #: why in its own words, from the view that comes with them
+    refused: list[str] = field(default_factory=list)
 
 
 @dataclass(frozen=True)
@@ -102,6 +107,7 @@ class SessionBridge(Generic[S, T]):
         self._busy = False
         self._thread: threading.Thread | None = None
         self._stopped = threading.Event()
+        self._refused: str | None = None
         self.last_command_s = 0.0
         self._probed: object = None
 
@@ -158,7 +164,8 @@ class SessionBridge(Generic[S, T]):
             log.exception("building the session view failed")
             view = None
             log_line = Notice(f"internal error while drawing the session: {exc!r}", "error")
-        self._mail(view=view, log_line=log_line)
+        refused, self._refused = self._refused, None
+        self._mail(view=view, log_line=log_line, refused=refused)
 
     def notify(self, notice: Notice) -> None:
         """Mail a notification for the operator (any thread)."""
@@ -171,6 +178,7 @@ class SessionBridge(Generic[S, T]):
         log_line: Notice | None = None,
         notice: Notice | None = None,
         reply: Reply | None = None,
+        refused: str | None = None,
     ) -> None:
         with self._lock:
             if view is not None:
@@ -181,6 +189,8 @@ class SessionBridge(Generic[S, T]):
                 self._pending.notices.append(notice)
             if reply is not None:
                 self._pending.replies.append(reply)
+            if refused is not None:
+                self._pending.refused.append(refused)
             wake = not self._woken
             self._woken = True
         if wake:
@@ -232,7 +242,12 @@ class SessionBridge(Generic[S, T]):
                 value = item.fn(self.session)
                 if item.on_done is not None:
                     self._mail(reply=Reply(item.on_done, value))
-        except DmpTeachError as exc:  # the session logs its own refusals; one notification
+        except InvalidTransition as exc:  # the session logs its own refusals
+            if isinstance(item, _Trigger):
+                self._refused = item.name  # mailed with the next view (its reasons)
+            else:
+                self._mail(notice=Notice(str(exc), "error"))
+        except DmpTeachError as exc:  # one notification
             self._mail(notice=Notice(str(exc), "error"))
         except Exception as exc:  # a bug: report it, keep the operator's session alive
             log.exception("%s failed", what)

@@ -27,8 +27,10 @@ _PLACEHOLDER = re.compile(r"\{([a-z_]+)\}")
 
 #: The session command that runs a real arm's error recovery (:mod:`dmp_teach.workflow.arm`).
 RECOVER_ARM: Final = "recover_arm"
+#: The session command that stops a running evaluation (:meth:`TeachingSession.request_stop`).
+STOP: Final = "stop"
 #: Session commands that are not transitions of the machine, named in advice like triggers.
-COMMANDS: Final[tuple[str, ...]] = (RECOVER_ARM,)
+COMMANDS: Final[tuple[str, ...]] = (RECOVER_ARM, STOP)
 
 
 def seconds_into(recording: Trajectory | None, sample: int) -> str:
@@ -88,42 +90,107 @@ class Advice:
 
 # -- refusals -----------------------------------------------------------------------------------
 
+#: What is going on in each state, in the operator's words: the first half of a refusal made in
+#: that state (the machine's state names never reach the operator).
+_NOW: Final[dict[str, str]] = {
+    m.IDLE: "No DMP is chosen yet",
+    m.DEMONSTRATING: "A demonstration is being recorded",
+    m.CREATING_DMP: "A DMP is being fitted to the demonstration",
+    m.READY: "The DMP has not been evaluated yet",
+    m.EVALUATING: "The robot is executing the DMP",
+    m.AWAITING_VERDICT: "The evaluation is waiting for your verdict",
+    m.CORRECTING: "A correction is being recorded",
+    m.MODIFYING: "The DMP is being modified with your correction",
+    m.SUCCESSFUL: "The DMP did the task",
+    m.ERROR: "An automatic step failed (the log says why)",
+}
+
+#: The resting states (nothing under way): there a refusal says what the trigger lacks.
+_RESTING: Final = frozenset({m.IDLE, m.READY, m.SUCCESSFUL})
+
+#: What a refused trigger lacks in a resting state (else the state's :data:`_NOW` is said).
+_LACKS: Final[dict[str, str]] = {
+    "finish_demonstration": "No demonstration is being recorded",
+    "evaluate": "Nothing to evaluate yet",
+    "accept": "There is no evaluation to accept yet",
+    "reject": "There is no evaluation to reject yet",
+    "mark_separation": "No correction is being recorded",
+    "finish_correction": "No correction is being recorded",
+}
+_LACKS_AFTER_SUCCESS: Final[dict[str, str]] = {
+    "accept": "The evaluation is already accepted",
+    "reject": "The evaluation is already accepted",
+}
+
+#: Why ``abort`` is refused in each state that has no ``abort`` row, and what to do instead.
+_NOTHING_TO_ABORT: Final[dict[str, str]] = {
+    m.IDLE: "Nothing to cancel now: {start_demonstration} or {select_dmp}",
+    m.READY: "Nothing to cancel now: the DMP is ready; {evaluate} it, or {reset}",
+    m.SUCCESSFUL: "Nothing to cancel now: the DMP did the task; {evaluate} it again, or {reset}",
+    m.CREATING_DMP: (
+        "A DMP is being fitted to the demonstration (a fit cannot be cancelled): wait until it "
+        "is ready, then {start_demonstration} again or {reset}"
+    ),
+    m.EVALUATING: "The robot is executing the DMP: {stop} (it holds its position)",
+    m.MODIFYING: (
+        "The DMP is being modified with your correction (this cannot be cancelled): wait until "
+        "it is ready, then {undo}"
+    ),
+}
+
 _GUARD_HINTS: Final[dict[str, str]] = {
-    "has_dmp": ("no DMP is chosen; teach one ({start_demonstration}) or pick one ({select_dmp})"),
-    "has_parent": "the current DMP is an original demonstration and has no parent to go back to",
-    "has_execution": "the evaluation recorded no motion; {abort}, then {evaluate} again",
+    "has_dmp": "No DMP is chosen: first {start_demonstration} or {select_dmp}",
+    "has_parent": (
+        "This DMP is an original demonstration, it has no parent to go back to (to work on "
+        "another one: {select_dmp})"
+    ),
+    "has_execution": "The evaluation recorded no motion: first {abort}, then {evaluate} again",
     "has_mark": (
-        "the separation is not marked yet; {mark_separation} where the motion was still good "
+        "The separation is not marked yet: {mark_separation} where the motion was still good "
         "(you can mark again, the last mark wins), then {finish_correction}"
     ),
 }
 
 
 def refusal(trigger: str, state: str, failed_guard: str | None = None) -> Advice:
-    """Why ``trigger`` is refused in ``state`` and what to do first.
+    """Why ``trigger`` is refused in ``state`` and what to do first, in the operator's words:
+    what is going on now, then the triggers to fire first (never a state's name).
 
     ``failed_guard`` names the guard (:data:`~dmp_teach.workflow.machine.GUARDS`) that stopped
     an otherwise valid trigger.
     """
-    verb = m.VERBS.get(trigger, trigger)
     if trigger not in m.TRIGGERS:
         return Advice(f"unknown trigger {trigger!r}; valid names: {', '.join(m.TRIGGERS)}", ())
-    head = f"cannot {verb} while '{state}'"
     if failed_guard is not None:
-        return Advice.of(f"{head}: {_GUARD_HINTS[failed_guard]}")
-    if state in m.TRANSIENT_STATES:
-        return Advice.of(
-            f"{head}: wait until the automatic step has finished ({m.STATE_DESCRIPTIONS[state]})"
-        )
-    if trigger == "abort":
-        return Advice(f"nothing to abort while '{state}'", ())
+        return Advice.of(_GUARD_HINTS[failed_guard])
+    if trigger == "abort" and state in _NOTHING_TO_ABORT:
+        return Advice.of(_NOTHING_TO_ABORT[state])
     if state == m.ERROR:
-        return Advice.of(f"{head}: {{abort}} or {{reset}} first")
-    steps = m.path_to(state, trigger)
-    if steps:
-        return Advice.of(f"{head}: " + ", then ".join(f"{{{s}}}" for s in steps) + " first")
-    where = sorted({s for spec in m.TRANSITIONS if spec.trigger == trigger for s in spec.source})
-    return Advice(f"{head}: only possible while {' or '.join(where)}", ())
+        return Advice.of(f"{_NOW[state]}: first {{abort}} or {{reset}}")
+    path = m.path_to(state, trigger)
+    steps = path or []
+    if state in m.TRANSIENT_STATES:
+        stop = " (or {stop})" if state == m.EVALUATING else ""
+        after = _then([*steps, trigger])
+        return Advice.of(f"{_NOW[state]}: wait until it has finished{stop}, then {after}")
+    if state in _RESTING:
+        lacks = _LACKS_AFTER_SUCCESS if state == m.SUCCESSFUL else _LACKS
+        now = lacks.get(trigger, _NOW[state])
+    else:
+        now = _NOW[state]
+    if path is None:  # not reachable from here in a few steps (not so in the machine today)
+        return Advice.of(f"{now}: first {{reset}}")
+    if not steps:  # asked about a trigger that is valid now
+        return Advice.of(f"Nothing stops it now: {{{trigger}}}")
+    first = _then(steps)
+    if state == m.IDLE and steps[0] == "select_dmp":  # or teach one
+        first = ", then ".join(["{select_dmp} or {start_demonstration}", *map(_then, steps[1:])])
+    return Advice.of(f"{now}: first {first}")
+
+
+def _then(steps: list[str] | str) -> str:
+    """``"{a}, then {b}"``: the trigger(s) of ``steps`` as placeholders, in order."""
+    return ", then ".join(f"{{{s}}}" for s in ([steps] if isinstance(steps, str) else steps))
 
 
 # -- the next step ------------------------------------------------------------------------------

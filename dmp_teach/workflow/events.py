@@ -12,6 +12,7 @@ from dataclasses import dataclass, field
 from typing import Literal
 
 from dmp_teach.robot import TaskResult
+from dmp_teach.workflow.advice import Advice
 
 
 def _now() -> float:
@@ -30,11 +31,14 @@ class StateChanged:
 
 @dataclass(frozen=True)
 class LogLine:
-    """One line for the operator's event log."""
+    """One line for the operator's event log. A line that tells the operator what to do (a
+    refused trigger's reason) also carries it as ``advice``, for a front end to word its own
+    way (the TUI names the keys); ``text`` is its plain wording (:class:`Advice` ``str()``)."""
 
     text: str
     level: Literal["info", "warning", "error"] = "info"
     time: float = field(default_factory=_now)
+    advice: Advice | None = None
 
 
 @dataclass(frozen=True)

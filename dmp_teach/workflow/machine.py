@@ -26,6 +26,7 @@ says (in triggers, never keys) is :func:`dmp_teach.workflow.advice.refusal`.
 from __future__ import annotations
 
 from collections import deque
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any, Final
 
@@ -192,6 +193,21 @@ def build_machine(model: Any) -> Machine:
 def triggers_from(state: str) -> tuple[str, ...]:
     """Operator triggers that have a row leaving ``state`` (ignoring guards), in order."""
     return tuple(t for t in TRIGGERS if any(state in s.source for s in _rows(t)))
+
+
+def failed_guard(state: str, trigger: str, holds: Callable[[str], bool]) -> str | None:
+    """The guard that stops ``trigger`` in ``state``, or ``None`` (no row leaves ``state``, or
+    one applies). ``holds(guard)`` tells whether a guard of :data:`GUARDS` holds now; of the
+    rows that do not apply, the first one's first failing guard is named."""
+    failed: str | None = None
+    for spec in _rows(trigger):
+        if state not in spec.source:
+            continue
+        bad = [c for c in spec.conditions if not holds(c)] + [u for u in spec.unless if holds(u)]
+        if not bad:
+            return None
+        failed = failed or bad[0]
+    return failed
 
 
 def _rows(trigger: str) -> tuple[TransitionSpec, ...]:

@@ -222,8 +222,8 @@ class TeachingSession:
         it changes nothing in the session."""
         self._emit(event)
 
-    def _log(self, text: str, level: str = "info") -> None:
-        self._emit(ev.LogLine(text, level))  # type: ignore[arg-type]
+    def _log(self, text: str, level: str = "info", why: Advice | None = None) -> None:
+        self._emit(ev.LogLine(text, level, advice=why))  # type: ignore[arg-type]
 
     # -- guards (side-effect free; used by the machine) ------------------------------------
 
@@ -264,23 +264,14 @@ class TeachingSession:
     def explain_refusal(self, trigger: str) -> Advice:
         """Why ``trigger`` is refused now and what to do first (``str()`` of it is the
         :class:`~dmp_teach.errors.InvalidTransition` message)."""
-        failed = None
-        if trigger in m.triggers_from(self.state):
-            for spec in m.TRANSITIONS:
-                if spec.trigger != trigger or self.state not in spec.source:
-                    continue
-                bad = [c for c in spec.conditions if not getattr(self, c)()]
-                bad += [u for u in spec.unless if getattr(self, u)()]
-                if bad:
-                    failed = bad[0]
-                    break
+        failed = m.failed_guard(self.state, trigger, lambda guard: bool(getattr(self, guard)()))
         return advice.refusal(trigger, self.state, failed)
 
     def _require(self, trigger: str) -> None:
         if not self._may(trigger):
-            message = str(self.explain_refusal(trigger))
-            self._log(message, "warning")
-            raise InvalidTransition(message)
+            why = self.explain_refusal(trigger)
+            self._log(str(why), "warning", why)
+            raise InvalidTransition(str(why))
 
     def next_step(self) -> Advice:
         """What the operator should do next: facts, and the triggers to fire as placeholders

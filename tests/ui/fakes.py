@@ -15,7 +15,7 @@ import numpy as np
 from dmp_teach.dmp.facts import DmpFacts, JointFacts
 from dmp_teach.dmp.trajectory import Trajectory
 from dmp_teach.robot import JointState, TaskResult
-from dmp_teach.workflow.advice import Advice
+from dmp_teach.workflow.advice import Advice, refusal
 
 NAMES = ("j1", "j2", "j3")
 
@@ -130,7 +130,7 @@ class FakeSession:
         return Advice.of(f"next step in state {self.state}: {{start_demonstration}}")
 
     def explain_refusal(self, trigger: str) -> Advice:
-        return Advice.of(f"cannot {trigger.replace('_', ' ')} in state {self.state}")
+        return refusal(trigger, self.state)  # the workflow's own words
 
     def add_listener(self, callback: Any) -> Any:
         return lambda: None

@@ -21,7 +21,7 @@ class TinySession:
         self.state = f"s{n}"
 
     def refuse(self) -> None:
-        raise InvalidTransition("cannot refuse while 'idle': press d first")
+        raise InvalidTransition("No demonstration is being recorded: first start demonstration")
 
     def crash(self) -> None:
         raise ZeroDivisionError("bug")
@@ -77,9 +77,10 @@ def test_errors_become_notices_and_the_worker_goes_on() -> None:
     bridge.submit("go", n=1)
     _wait_idle(bridge)
     update = bridge.take()
+    # a refused trigger comes by name, for the UI to word its reason; a bug as a notice
+    assert update.refused == ["refuse"]
     texts = [n.text for n in update.notices]
-    assert texts[0] == "cannot refuse while 'idle': press d first"
-    assert "ZeroDivisionError" in texts[1] and "crash" in texts[1]
+    assert len(texts) == 1 and "ZeroDivisionError" in texts[0] and "crash" in texts[0]
     assert all(n.severity == "error" for n in update.notices)
     assert update.view == ("s1", False)
     bridge.stop()

@@ -7,13 +7,16 @@ from typing import Any
 
 import pytest
 
+from dmp_teach.errors import InvalidTransition
 from dmp_teach.storage import Library
 from dmp_teach.ui import keys, make_app
 from dmp_teach.ui.dialogs import ConfirmScreen, loop_text
-from dmp_teach.workflow.advice import Advice
+from dmp_teach.workflow import TeachingSession
+from dmp_teach.workflow.advice import Advice, refusal
 from dmp_teach.workflow.machine import TRIGGERS
 from tests.ui.conftest import until
 from tests.ui.fakes import FakeRobot, FakeSession
+from tests.workflow.fakes import FakeRobot as WorkflowRobot
 
 
 @pytest.fixture
@@ -47,10 +50,40 @@ async def test_a_refused_key_is_a_notification_with_the_reason(library: Any) -> 
         await pilot.press("e")
         await pilot.pause(0.2)
         notes = [n.message for n in app._notifications]
-        assert notes == ["Cannot evaluate in state idle"]
+        assert notes == [
+            "Nothing to evaluate yet: first press l to pick a DMP or press d to demonstrate"
+        ]
         await pilot.press("e")  # the same refusal again while it is shown: not stacked
         await pilot.pause(0.1)
         assert len(app._notifications) == 1
+
+
+async def test_a_refusal_by_the_session_itself_is_worded_like_a_refused_key(
+    tmp_path: Path,
+) -> None:
+    """A trigger the session refuses after the TUI sent it (the state changed in between) is
+    said in the same words as a refused key, and the log's line too: the sentence the CLI and
+    the scripted paths get (the InvalidTransition message), with the keys named."""
+    robot = WorkflowRobot()
+    with Library(tmp_path / "lib.db") as lib:
+        session = TeachingSession(robot, lib)
+        app = make_app(session, robot=robot, library=lib)
+        why = refusal("evaluate", "idle")
+        async with app.run_test(size=(80, 24)) as pilot:
+            await until(pilot, lambda: app.view is not None and app.bridge.idle)
+            app.bridge.submit("evaluate")  # past the TUI's own check, as in a race
+            await until(pilot, lambda: bool(app._notifications), what="the refusal")
+            assert [n.message for n in app._notifications] == [keys.words(why)]
+            lines = [strip.text for strip in app.main_screen.query_one("#log").lines]
+            assert any(keys.words(why)[:40] in line for line in lines), lines
+            assert not any("select dmp" in line for line in lines), lines
+        with pytest.raises(InvalidTransition) as info:
+            session.evaluate()
+        assert (
+            str(info.value)
+            == str(why)
+            == "Nothing to evaluate yet: first select dmp or start demonstration"
+        )
 
 
 async def test_n_asks_then_starts_a_new_session(library: Any) -> None:

@@ -8,7 +8,7 @@ import pytest
 from transitions import MachineError
 
 from dmp_teach.workflow import machine as m
-from dmp_teach.workflow.advice import Advice, refusal
+from dmp_teach.workflow.advice import COMMANDS, Advice, refusal
 
 # With every guard true. A missing entry means "refused".
 EXPECTED: dict[str, dict[str, str]] = {
@@ -143,27 +143,36 @@ def test_triggers_from_matches_table() -> None:
 
 def test_refusal_messages_say_what_to_do_in_triggers() -> None:
     advice = refusal("mark_separation", "ready")
-    assert (
-        advice.text == "cannot mark the separation while 'ready': {evaluate}, then {reject} first"
-    )
+    assert advice.text == "No correction is being recorded: first {evaluate}, then {reject}"
     assert advice.triggers == ("evaluate", "reject")
-    assert str(advice) == "cannot mark the separation while 'ready': evaluate, then reject first"
+    assert str(advice) == "No correction is being recorded: first evaluate, then reject"
     keys = {"evaluate": "e", "reject": "r"}
     assert advice.render(lambda t: f"press {keys[t]}") == (
-        "cannot mark the separation while 'ready': press e, then press r first"
+        "No correction is being recorded: first press e, then press r"
     )
-    assert str(refusal("mark_separation", "awaiting_verdict")).endswith(": reject first")
-    assert "wait" in str(refusal("accept", "evaluating"))
+    assert str(refusal("mark_separation", "awaiting_verdict")).endswith(": first reject")
+    assert str(refusal("accept", "evaluating")) == (
+        "The robot is executing the DMP: wait until it has finished (or stop), then accept"
+    )
+    assert refusal("accept", "evaluating").triggers == ("stop", "accept")
     guard = refusal("finish_correction", "correcting", "has_mark")
     assert guard.triggers == ("mark_separation", "finish_correction")
     assert "unknown trigger" in str(refusal("fly", "idle"))
     assert refusal("fly", "idle").triggers == ()
+    # in idle a DMP is picked or taught first
     assert str(refusal("accept", "idle")) == (
-        "cannot accept the evaluation while 'idle': select dmp, then evaluate first"
+        "There is no evaluation to accept yet: first select dmp or start demonstration, "
+        "then evaluate"
+    )
+    assert str(refusal("evaluate", "idle")) == (
+        "Nothing to evaluate yet: first select dmp or start demonstration"
     )
     assert refusal("evaluate", "demonstrating").triggers == ("finish_demonstration",)
-    assert str(refusal("abort", "idle")) == "nothing to abort while 'idle'"
+    assert refusal("abort", "idle").triggers == ("start_demonstration", "select_dmp")
+    assert str(refusal("abort", "idle")).startswith("Nothing to cancel now: ")
     assert refusal("evaluate", "error").triggers == ("abort", "reset")
+    # a trigger that is valid after all is not refused in words
+    assert str(refusal("evaluate", "ready")) == "Nothing stops it now: evaluate"
 
 
 def test_no_refusal_names_a_key() -> None:
@@ -175,7 +184,7 @@ def test_no_refusal_names_a_key() -> None:
                 advice = refusal(trigger, state, guard)
                 text = advice.render(lambda t: "<T>")
                 assert "press" not in text and "{" not in text, (state, trigger, text)
-                assert set(advice.triggers) <= set(m.TRIGGERS)
+                assert set(advice.triggers) <= {*m.TRIGGERS, *COMMANDS}
 
 
 def test_advice_renders_only_its_own_placeholders() -> None:

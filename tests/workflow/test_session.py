@@ -139,10 +139,10 @@ def test_refused_trigger_changes_nothing(
     before = _history(library, session)
     n_events = len(recorder.events)
     with pytest.raises(
-        InvalidTransition, match=r"mark the separation while 'ready'.*, then reject"
+        InvalidTransition, match=r"^No correction is being recorded: first evaluate, then reject$"
     ):
         session.mark_separation()
-    with pytest.raises(InvalidTransition, match="while 'ready'"):
+    with pytest.raises(InvalidTransition, match=r"^No correction is being recorded: "):
         session.finish_correction()
     with pytest.raises(InvalidTransition):
         session.accept()

@@ -1,17 +1,24 @@
 """The operator's words: demonstrations numbered in the order they were made, log lines and
-advice in seconds (sample numbers only in the library view), no doubled brackets."""
+advice in seconds (sample numbers only in the library view), no doubled brackets, refusals
+that say what is going on and which key to press (never a state's name)."""
 
 from __future__ import annotations
 
+import itertools
 import re
+from collections.abc import Iterator
+
+import pytest
 
 from dmp_teach.robot import TaskResult
 from dmp_teach.storage import Library
-from dmp_teach.ui import library_view
+from dmp_teach.ui import keys, library_view
 from dmp_teach.workflow import LogLine, TeachingSession
-from dmp_teach.workflow.advice import next_step
+from dmp_teach.workflow import machine as m
+from dmp_teach.workflow.advice import COMMANDS, next_step, refusal
 from tests.workflow.conftest import Recorder, correct_once, demonstrate
 from tests.workflow.fakes import FakeRobot, corrective_path, deficient_demo
+from tests.workflow.test_machine import Model
 
 
 def test_demonstrations_are_numbered_in_order_not_by_trajectory_id(
@@ -87,3 +94,53 @@ def test_a_task_summary_is_not_put_in_a_second_bracket(
     text = str(next_step(session))
     assert "succeeded: inserted 28 mm deep (peak contact 3 N)." in text, text
     assert "))" not in text
+
+
+def _refused() -> Iterator[tuple[str, str, str | None]]:
+    """Every (state, trigger, failed guard) the machine refuses, for every combination of the
+    guards' truth values: built from the machine itself, so a new state or trigger is in."""
+    seen: set[tuple[str, str, str | None]] = set()
+    for values in itertools.product((True, False), repeat=len(m.GUARDS)):
+        flags = dict(zip(m.GUARDS, values, strict=True))
+        for state in m.STATES:
+            model = Model(**flags)
+            m.build_machine(model).set_state(state, model=model)
+            for trigger in m.TRIGGERS:
+                if getattr(model, f"may_{trigger}")():
+                    continue
+                case = (state, trigger, m.failed_guard(state, trigger, flags.__getitem__))
+                if case not in seen:
+                    seen.add(case)
+                    yield case
+
+
+REFUSED = list(_refused())
+_KEYS = {k.display for k in (*keys.MAIN_KEYS, *keys.APP_KEYS)}
+
+
+def test_the_refusals_cover_every_state_and_trigger() -> None:
+    assert {s for s, _, _ in REFUSED} == set(m.STATES)
+    assert {t for _, t, _ in REFUSED} == set(m.TRIGGERS)
+    assert {g for _, _, g in REFUSED} == {*m.GUARDS, None}
+    # the guard the session would name: abort's two rows make it valid with or without a DMP
+    assert ("demonstrating", "abort", "has_dmp") not in REFUSED
+    assert m.failed_guard("ready", "undo", {"has_parent": False}.__getitem__) == "has_parent"
+
+
+@pytest.mark.parametrize(("state", "trigger", "guard"), REFUSED, ids=lambda v: str(v))
+def test_every_refusal_says_what_is_going_on_and_names_a_key(
+    state: str, trigger: str, guard: str | None
+) -> None:
+    advice = refusal(trigger, state, guard)
+    tui, plain = keys.words(advice), str(advice)
+    for text in (tui, plain):
+        for name in m.STATES:  # no state's name: quoted, or a bare one of several words
+            assert f"'{name}'" not in text and f'"{name}"' not in text, text
+            assert "_" not in name or name not in text, text
+        assert "while '" not in text and "{" not in text, text
+        assert text[:1].isupper() and ": " in text, text  # the situation, then what to do
+    # a key is named, one of the screen's, for a trigger the text is about
+    pressed = re.findall(r"press (\S+) to ", tui)
+    assert pressed and set(pressed) <= _KEYS, tui
+    assert advice.triggers and set(advice.triggers) <= {*m.TRIGGERS, *COMMANDS}
+    assert "_" not in plain, plain  # the CLI's words: triggers named plainly
