@@ -44,7 +44,13 @@ async def test_disabled_keys_are_dim_and_struck_through(library: Any) -> None:
     app = make_app(FakeSession("idle"), robot=FakeRobot(), library=library)
     async with app.run_test(size=(160, 48)) as pilot:
         await until(pilot, lambda: app.view is not None and app.bridge.idle)
-        await pilot.pause(0.2)
+        # the footer is recomposed after the first view (under load: later than any pause)
+        await until(
+            pilot,
+            lambda: {"d", "e"} <= {k.key for k in app.screen.query(FooterKey)},
+            what="the footer's keys",
+        )
+        await pilot.pause(0.1)
         keys = {k.key: k for k in app.screen.query(FooterKey)}
         off, on = keys["e"], keys["d"]  # evaluate: no DMP yet; demonstrate: valid
         assert off.has_class("-disabled") and not on.has_class("-disabled")
