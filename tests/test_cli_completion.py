@@ -65,7 +65,7 @@ def _complete(
 @pytest.fixture
 def bash_script(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> Path:
     if shutil.which("bash") is None:
-        pytest.skip("no bash")
+        pytest.skip("bash is not installed here: the bash completion script cannot be run")
     path = tmp_path / "dmp-teach.bash"
     path.write_text(_script(capsys, "bash"))
     return path
@@ -115,31 +115,36 @@ def test_dmp_ids_are_printed_with_names_and_without_the_trash(
     assert capsys.readouterr() == ("", "")
 
 
-def test_zsh_script_declares_the_dmp_id_function(
-    capsys: pytest.CaptureFixture[str], tmp_path: Path
-) -> None:
+def test_zsh_script_declares_the_dmp_id_function(capsys: pytest.CaptureFixture[str]) -> None:
     script = _script(capsys, "zsh")
     assert script.startswith("#compdef dmp-teach")
     assert "_dmp_teach_dmp_ids() {" in script
     assert '":DMP id:_dmp_teach_dmp_ids"' in script  # library show ID
     assert "--parent[" in script and "--goal[" in script
+
+
+def test_zsh_runs_the_script_and_its_dmp_id_function(
+    capsys: pytest.CaptureFixture[str], tmp_path: Path
+) -> None:
     zsh = shutil.which("zsh")
-    if zsh is not None:  # syntax check where zsh is installed
-        check = subprocess.run([zsh, "-n", "-c", script], capture_output=True, text=True)
-        assert check.returncode == 0, check.stderr
-        # the id function, run with the words of `library show --db LIB ` (_describe stubbed)
-        _library(tmp_path / "lib.sqlite3", ["peg: v2", "slot"])
-        (tmp_path / "c.zsh").write_text(script)
-        source = shlex.quote(str(tmp_path / "c.zsh"))
-        program = f"""
-            dmp-teach() {{ {shlex.quote(sys.executable)} -m dmp_teach "$@"; }}
-            eval "$(sed -n '/^_dmp_teach_dmp_ids() {{/,/^}}/p' {source})"
-            _describe() {{ print -rl -- "${{(@P)${{@[-1]}}}}"; }}
-            words=(dmp-teach library show --db {shlex.quote(str(tmp_path / "lib.sqlite3"))} "")
-            _dmp_teach_dmp_ids
-        """
-        done = subprocess.run([zsh, "-f", "-c", program], capture_output=True, text=True, cwd=ROOT)
-        assert done.stdout.splitlines() == ["1:peg\\: v2", "2:slot"], done.stderr
+    if zsh is None:
+        pytest.skip("zsh is not installed here: the zsh script cannot be run (its text is)")
+    script = _script(capsys, "zsh")
+    check = subprocess.run([zsh, "-n", "-c", script], capture_output=True, text=True)
+    assert check.returncode == 0, check.stderr
+    # the id function, run with the words of `library show --db LIB ` (_describe stubbed)
+    _library(tmp_path / "lib.sqlite3", ["peg: v2", "slot"])
+    (tmp_path / "c.zsh").write_text(script)
+    source = shlex.quote(str(tmp_path / "c.zsh"))
+    program = f"""
+        dmp-teach() {{ {shlex.quote(sys.executable)} -m dmp_teach "$@"; }}
+        eval "$(sed -n '/^_dmp_teach_dmp_ids() {{/,/^}}/p' {source})"
+        _describe() {{ print -rl -- "${{(@P)${{@[-1]}}}}"; }}
+        words=(dmp-teach library show --db {shlex.quote(str(tmp_path / "lib.sqlite3"))} "")
+        _dmp_teach_dmp_ids
+    """
+    done = subprocess.run([zsh, "-f", "-c", program], capture_output=True, text=True, cwd=ROOT)
+    assert done.stdout.splitlines() == ["1:peg\\: v2", "2:slot"], done.stderr
 
 
 def test_completion_without_a_shell_says_what_to_give(capsys: pytest.CaptureFixture[str]) -> None:

@@ -166,7 +166,9 @@ def _help(parser: argparse.ArgumentParser) -> int:
 # -- helpers ---------------------------------------------------------------------------------
 
 
-def _id(text: str, what: str = "DMP") -> int:
+def parse_id(text: str, what: str = "DMP") -> int:
+    """The record id the user typed (``"7"``, ``"#7"``), or one line saying what an id looks
+    like (the ``library`` commands and ``fit``/``modify --save --parent``)."""
     value = text.strip().lstrip("#")
     if not (value.isascii() and value.isdigit()) or int(value) >= 2**63:
         listing = "trajectories" if what == "trajectory" else "list"
@@ -177,7 +179,8 @@ def _id(text: str, what: str = "DMP") -> int:
     return int(value)
 
 
-def _open(args: argparse.Namespace, *, create: bool = False) -> Library:
+def open_library(args: argparse.Namespace, *, create: bool = False) -> Library:
+    """The library of ``--db`` (``args.db``), opened for writing; made when ``create``."""
     return Library.open(args.db, create=create)
 
 
@@ -264,7 +267,7 @@ def cmd_list(args: argparse.Namespace) -> int:
 
 def cmd_show(args: argparse.Namespace) -> int:
     """``library show ID``."""
-    dmp_id = _id(args.id)
+    dmp_id = parse_id(args.id)
     with _open_to_read(args) as lib:
         rec = lib.get_dmp(dmp_id, include_deleted=True)
         kids = [k.id for k in lib.children(dmp_id)]
@@ -297,7 +300,7 @@ def cmd_show(args: argparse.Namespace) -> int:
 
 def cmd_set(args: argparse.Namespace) -> int:
     """``library set ID ...``."""
-    dmp_id = _id(args.id)
+    dmp_id = parse_id(args.id)
     if args.goal is None and args.tau is None and args.name is None and args.note is None:
         raise DmpTeachError("nothing to change: give --goal, --tau, --name and/or --note")
     goal = None if args.goal is None else parse_floats(args.goal, "--goal")
@@ -309,7 +312,7 @@ def cmd_set(args: argparse.Namespace) -> int:
             raise DmpTeachError(
                 f"--tau is one number of seconds like 8 (the new duration), got {args.tau!r}"
             ) from None
-    with _open(args) as lib:
+    with open_library(args) as lib:
         new = lib.derive_dmp(dmp_id, goal=goal, tau=tau, name=args.name, note=args.note)
     if args.json:
         print_json(_record_json(new))
@@ -343,7 +346,7 @@ def _correction_line(c: CorrectionRecord) -> str:
 
 def cmd_history(args: argparse.Namespace) -> int:
     """``library history ID``."""
-    dmp_id = _id(args.id)
+    dmp_id = parse_id(args.id)
     with _open_to_read(args) as lib:
         steps = lib.lineage(dmp_id)
     if args.json:
@@ -365,7 +368,7 @@ def cmd_history(args: argparse.Namespace) -> int:
 
 def cmd_export(args: argparse.Namespace) -> int:
     """``library export ID -o FILE``."""
-    dmp_id = _id(args.id)
+    dmp_id = parse_id(args.id)
     out = check_output(
         args.output, inputs=[resolve_library_path(args.db)], what="DMP file", force=args.force
     )
@@ -389,7 +392,7 @@ def cmd_import(args: argparse.Namespace) -> int:
     if name is None and not (isinstance(doc, dict) and "library" in doc):
         name = path.stem
     parse_document(doc, str(path))  # a bad document fails before a library is created
-    with _open(args, create=True) as lib:
+    with open_library(args, create=True) as lib:
         result = lib.import_dmp(doc, name=name, as_new=args.as_new, what=str(path))
     rec = result.record
     if args.json:
@@ -407,8 +410,8 @@ def cmd_import(args: argparse.Namespace) -> int:
 
 def cmd_delete(args: argparse.Namespace) -> int:
     """``library delete ID``."""
-    dmp_id = _id(args.id)
-    with _open(args) as lib:
+    dmp_id = parse_id(args.id)
+    with open_library(args) as lib:
         gone = lib.delete_dmp(dmp_id, force=args.force)
     if args.json:
         print_json(_summary_json(gone))
@@ -422,8 +425,8 @@ def cmd_delete(args: argparse.Namespace) -> int:
 
 def cmd_restore(args: argparse.Namespace) -> int:
     """``library restore ID``."""
-    dmp_id = _id(args.id)
-    with _open(args) as lib:
+    dmp_id = parse_id(args.id)
+    with open_library(args) as lib:
         back = lib.restore_dmp(dmp_id)
     if args.json:
         print_json(_summary_json(back))
@@ -443,7 +446,7 @@ def cmd_trajectories(args: argparse.Namespace) -> int:
         rows = []
     else:
         with _open_to_read(args) as lib:
-            dmp_id = None if args.dmp is None else _id(args.dmp)
+            dmp_id = None if args.dmp is None else parse_id(args.dmp)
             rows = lib.list_trajectories(dmp_id=dmp_id, kind=args.kind)
     if args.json:
         print_json([r.model_dump(mode="json") for r in rows])
@@ -470,7 +473,7 @@ def cmd_trajectories(args: argparse.Namespace) -> int:
 
 def cmd_trajectory(args: argparse.Namespace) -> int:
     """``library trajectory ID -o FILE.csv``."""
-    traj_id = _id(args.id, "trajectory")
+    traj_id = parse_id(args.id, "trajectory")
     out = check_output(
         args.output, inputs=[resolve_library_path(args.db)], what="CSV file", force=args.force
     )

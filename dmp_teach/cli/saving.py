@@ -16,7 +16,7 @@ from dmp_teach.cli.common import (
     add_db_option,
     completes_dmp_ids,
 )
-from dmp_teach.cli.library import _id, _open
+from dmp_teach.cli.library import open_library, parse_id
 from dmp_teach.errors import StorageError
 from dmp_teach.storage import (
     Library,
@@ -75,7 +75,7 @@ def preflight_save(args: argparse.Namespace) -> None:
     if not args.save:
         return
     parent = getattr(args, "parent", None)
-    parent_id = None if parent is None else _id(parent)
+    parent_id = None if parent is None else parse_id(parent)
     path = resolve_library_path(args.db)
     if path.exists() or parent_id is not None:
         with Library.open(args.db, create=False) as lib:
@@ -100,7 +100,7 @@ def preflight_save(args: argparse.Namespace) -> None:
 def save_fit(args: argparse.Namespace, dmp: Any, demonstration: Any, *, source: Path) -> int:
     """Store a fitted DMP and its demonstration (one transaction); print (after the commit)
     and return its id."""
-    with _open(args, create=True) as lib:
+    with open_library(args, create=True) as lib:
         with lib.transaction(f"the DMP fitted to {source.name} and its demonstration"):
             rec = lib.add_dmp(
                 dmp,
@@ -139,10 +139,10 @@ def save_modify(
     With ``--parent``, a deficient recording that is already stored with the parent (e.g. the
     demonstration it was fitted to) is referred to, not stored a second time.
     """
-    parent_id = None if getattr(args, "parent", None) is None else _id(args.parent)
+    parent_id = None if getattr(args, "parent", None) is None else parse_id(args.parent)
     about = f"correction{'' if parent_id is None else f' of DMP {parent_id}'}: dmp-teach modify "
     about += f"{sources[0].name} {sources[1].name}"
-    with _open(args, create=True) as lib:
+    with open_library(args, create=True) as lib:
         with lib.transaction("the correction (trajectories, new DMP and correction record)"):
             parent = None if parent_id is None else lib.get_dmp(parent_id)
             d_id = None if parent_id is None else _stored_with(lib, parent_id, deficient)

@@ -140,6 +140,14 @@ def _legend(
     return lines
 
 
+def legend_lines(
+    title: str, series: Sequence[Series], markers: Sequence[Marker], width: int, height: int
+) -> list[Text]:
+    """The first lines of :func:`render_plot`'s picture of ``width`` x ``height`` cells: the
+    title and legend (at most a third of the rows, after the axis)."""
+    return _legend(title, series, markers, width, max_lines=max(1, (height - 4) // 3))
+
+
 def render_plot(
     series: Sequence[Series],
     markers: Sequence[Marker],
@@ -180,7 +188,7 @@ def render_plot(
     """
     width = max(int(width), 1)
     height = max(int(height), 1)
-    lines = _legend(title, series, markers, width, max_lines=max(1, (height - 4) // 3))
+    lines = legend_lines(title, series, markers, width, height)
     rows = height - 1 - len(lines)
     cols = width - _Y_LABEL_WIDTH - 1
     if rows < 2 or cols < 4:
@@ -309,6 +317,11 @@ class TrajectoryPlot(Widget):
         self._y_decimals = y_decimals
         self._min_span = min_span
         self.refresh()
+
+    def legend_lines(self) -> list[Text]:
+        """The title and legend lines as drawn now, from the top of the content area."""
+        width, height = (max(int(n), 1) for n in self.content_size)
+        return legend_lines(self._title, self._series, self._markers, width, height)[:height]
 
     def render(self) -> Text:
         width, height = self.content_size
