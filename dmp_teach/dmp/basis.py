@@ -50,12 +50,6 @@ left out then move a row's normalisation by less than ``n_basis * 2e-22`` (4e-19
 bases), below the round-off of the dense sums (1.1e-16)."""
 _BLOCK_SPACINGS = 8.0
 """Rows per block of the normal equations: about this many basis spacings of samples."""
-_DENSE_SHARE = 2.0 / 3.0
-_DENSE_ENTRIES = 2**18
-"""A basis matrix of at most this many entries (2 MB) whose band holds more than
-:data:`_DENSE_SHARE` of them is computed whole, in one block: there the blocks cost more than
-they save (measured 2026-12-16, this 2-core VM, 50 bases on 1251 / 2501 phases: 0.64 / 1.18 ms
-in blocks, 0.50 / 1.13 ms whole; on 160 000 phases blocks win, 82 vs 141 ms)."""
 
 
 def _normalised(
@@ -137,16 +131,14 @@ def normal_equations(
     ``Phi`` is banded up to negligible entries: each Gaussian is non-negligible only near its
     centre. The rows are taken in blocks of about :data:`_BLOCK_SPACINGS` basis spacings of
     samples; each block's normalised bases are computed only for the bases that are not
-    negligible there (:func:`_block_bases`; the normalisation is the same to round-off) and its
-    products are added into the matching sub-blocks. Work: ``N x band`` instead of
+    negligible there (:func:`_block_bases`; the normalisation is the same to round-off) and
+    its products are added into the matching sub-blocks. Work: ``N x band`` instead of
     ``N x n_basis`` Gaussians and ``N x band²`` instead of ``N x n_basis²`` products
     (measured for the default refit of a 10.4 s correction, 104 bases on 2861 phases: 14
     blocks, 36 bases wide on average, 34 % of the Gaussians and 16 % of the products). Equal
     to the dense products to round-off (measured: 3.5e-16 of the largest entry; the fitted
     weights of the benchmark's fits moved by < 5e-13 of their largest, their rollouts by
-    < 3e-15 rad). Where blocks save little (:data:`_DENSE_ENTRIES`) the matrix is computed
-    whole, and the products are those the fit computed before, bit for bit (e.g. 50 bases on
-    a 10 s, 250 Hz demonstration).
+    < 3e-15 rad).
 
     Parameters
     ----------
@@ -168,20 +160,12 @@ def normal_equations(
     rows = max(int(_BLOCK_SPACINGS * x.shape[0] / n_basis), 32)
     starts = np.arange(0, x.shape[0], rows)
     first, last, clip = _block_bases(x, starts, centers, inv)
-    banded = float(np.sum((last - first) * np.diff(starts, append=x.shape[0])))
-    dense = x.shape[0] * n_basis
-    if dense <= _DENSE_ENTRIES and banded > _DENSE_SHARE * dense:
-        rows, starts = x.shape[0], np.zeros(1, dtype=np.intp)
-        first, last, clip = np.zeros(1, np.intp), np.full(1, n_basis), np.ones(1, bool)
     for start, i0, i1, clipped in zip(starts, first, last, clip, strict=True):
         rows_k = slice(start, start + rows)
         phi = _normalised(x[rows_k], centers[i0:i1], inv[i0:i1], bool(clipped))
         # symmetric rank-k update (half the flops of phi.T @ phi); phi.T is Fortran-ordered
         upper[i0:i1, i0:i1] += scipy.linalg.blas.dsyrk(1.0, phi.T, trans=0)
-        if starts.shape[0] == 1:  # whole: numpy's product, as the fit computed it before
-            b += phi.T @ rhs
-        else:  # BLAS directly (numpy's copy of a block costs more than its product)
-            b[i0:i1] += scipy.linalg.blas.dgemm(1.0, phi.T, rhs[rows_k])
+        b[i0:i1] += scipy.linalg.blas.dgemm(1.0, phi.T, rhs[rows_k])
     return np.triu(upper) + np.triu(upper, 1).T, b
 
 

@@ -8,12 +8,7 @@ import numpy as np
 import pytest
 
 from dmp_teach.dmp import DMP
-from dmp_teach.dmp.basis import (
-    basis_centers_widths,
-    basis_matrix,
-    least_squares,
-    normal_equations,
-)
+from dmp_teach.dmp.basis import basis_centers_widths, least_squares, normal_equations
 from dmp_teach.dmp.fitting import TAIL, TAIL_FRACTION
 from tests.dmp.conftest import smooth_demo
 
@@ -77,15 +72,3 @@ def test_too_few_samples_for_the_bases_still_fit_by_svd() -> None:
     dmp = DMP.fit_trajectory(demo, n_basis=60, compute_rmse=False)
     assert np.all(np.isfinite(dmp.weights))
     assert dmp.reproduction_rmse(demo) < 1e-2
-
-
-def test_a_small_dense_basis_matrix_is_computed_whole_as_before() -> None:
-    """50 bases on a 10 s, 250 Hz fit: blocks would save little, so the products are the
-    whole matrix's, bit for bit (the fits of such DMPs did not change)."""
-    x = fit_phases(2501)
-    centers, widths = basis_centers_widths(50)
-    rhs = np.random.default_rng(4).normal(size=(x.shape[0], 7))
-    phi = basis_matrix(x, centers, widths)
-    gram, b = normal_equations(x, centers, widths, rhs)
-    assert np.array_equal(b, phi.T @ rhs)
-    assert np.max(np.abs(gram - phi.T @ phi)) <= 1e-14 * np.max(gram)
