@@ -315,3 +315,25 @@ def test_guiding_mode_around_a_demonstration_and_a_correction_in_a_session(
         assert np.abs(corrective.y - _served_at_250_hz(fake, t0, corrective.t)).max() < SERVED_TOL
         (saved,) = library.list_trajectories(kind="corrective")
         assert library.get_trajectory(saved.id).to_trajectory().n_samples == corrective.n_samples
+
+
+def test_a_connection_lost_during_lead_through_shows_at_once_and_the_recording_is_kept() -> None:
+    """The stand-in franky (not franky-sim): the arm stops answering mid-recording; the arm
+    panel's line says so while still in lead-through, and stopping keeps what was recorded."""
+    robot, fake = _robot("10.0.0.2")
+    robot.start_lead_through()
+    deadline = time.monotonic() + 10.0
+    while robot.recording_sample() < 50 and time.monotonic() < deadline:
+        time.sleep(0.01)
+    fake.arms[0].dead = True  # no more states: franky raises NetworkException
+    deadline = time.monotonic() + 10.0
+    while robot.lead_fault() is None and time.monotonic() < deadline:
+        time.sleep(0.01)
+    line = robot.arm_status()
+    assert line.startswith("the connection to the arm was lost: UDP receive: Timeout")
+    assert line.endswith("stop the recording: it is kept")
+    with pytest.raises(MotionInterrupted, match="recorded were kept") as e:
+        robot.stop_lead_through()
+    rec = e.value.recording
+    assert isinstance(rec, Trajectory) and rec.n_samples > 50
+    assert fake.arms[0].guiding_calls == [([True] * 6, True)]  # nothing sent once lost
