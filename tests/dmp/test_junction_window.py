@@ -3,14 +3,14 @@
 Measured on ``junction_pairs.pair(seed)``, seeds 0–5 (2026-12-16, this 2-core VM), default
 ``correct`` (0.5 s window, ``lam = (0.5 s / h) ** 4``): start and every sample > 0.5 s before
 the cut unchanged (0 mrad); blend width (samples moved > 1 mrad) 0.45–0.47 s; largest second
-difference within ±0.5 s of the junction 3.84, 1.45, 1.14, 1.39, 1.91, 2.84x the deficient
+difference within ±0.5 s of the junction 3.80, 1.43, 1.11, 1.39, 1.92, 2.84x the deficient
 recording's own (seeds 0–5; the former 0.4 s window with ``(0.2 s / h) ** 4`` gave 4.78, 2.00,
 1.29, 1.76, 2.43, 3.49x). The retained corrective part is at rest there (its own second
 differences are 0.002–0.005x the deficient's), so seed 0's excess is the junction's, not the
 operator's: the deficient motion arrives at the cut at 0.46 rad/s (joint 3, own peak
 acceleration 1.1 rad/s²) and must stop within the window. No ``lam`` does better with the
 paper's objective than its ``lam -> inf`` limit, the smoothest path (minimum ``||D_2 y||²``)
-between the window's boundary states: 3.83x for seed 0 (over 0.4 s: 4.66x). Only another
+between the window's boundary states: 3.80x for seed 0 (3.795x; over 0.4 s: 4.66x). Only another
 objective could meet 3x there (the minimax-acceleration path over 0.5 s, a linear programme
 solved with scipy's HiGHS, needs 2.35x). So seeds 1–5 are asserted to meet the literal 3x, and
 every pair the precise statement: at most 3x the larger of the deficient recording's and the
