@@ -14,6 +14,12 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+if TYPE_CHECKING:  # the model imports this module
+    from dmp_teach.dmp.model import DMP
 
 
 @dataclass(frozen=True)
@@ -129,3 +135,41 @@ class DmpFacts:
                 f"{j.goal - j.y0:>10.5f}  {scaling:<10}  {weight}".rstrip()
             )
         return "\n".join(lines)
+
+
+def dmp_facts(dmp: DMP, *, measure: bool = True) -> DmpFacts:
+    """The facts of the paper's DMP (:meth:`dmp_teach.dmp.DMP.facts`, which documents
+    ``measure``): its parameters as they are, the fit's record as stored."""
+    raw = dmp.fit_info
+    # dict.items on the mapping itself: LazyFitInfo's own reads would run the rollout
+    info = dict(raw) if measure or not isinstance(raw, dict) else dict(dict.items(raw))
+    fit = None
+    if info:
+        rmse = info.get("rmse")
+        n_samples = info.get("n_samples")
+        fit = FitFacts(
+            method=str(info.get("method", "?")),
+            n_samples=None if n_samples is None else int(n_samples),
+            rmse=None if rmse is None else float(rmse),
+        )
+    joints = tuple(
+        JointFacts(
+            name=name,
+            y0=float(dmp.y0[j]),
+            goal=float(dmp.goal[j]),
+            scaling=str(dmp.scaling[j]),
+            amplitude=None if dmp.scaling[j] == "goal-start" else float(dmp.amplitude[j]),
+            max_weight=float(np.max(np.abs(dmp.weights[j]))),
+        )
+        for j, name in enumerate(dmp.joint_names)
+    )
+    return DmpFacts(
+        formulation=dmp.formulation,
+        tau=float(dmp.tau),
+        n_basis=dmp.n_basis,
+        joints=joints,
+        alpha_z=float(dmp.alpha_z),
+        beta_z=float(dmp.beta_z),
+        alpha_x=float(dmp.alpha_x),
+        fit=fit,
+    )

@@ -161,7 +161,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from dmp_teach.dmp._blas import one_blas_thread
 from dmp_teach.dmp.basis import basis_centers_widths, basis_matrix
-from dmp_teach.dmp.facts import DmpFacts, FitFacts, JointFacts
+from dmp_teach.dmp.facts import DmpFacts, dmp_facts
 from dmp_teach.dmp.fit_info import LazyFitInfo
 from dmp_teach.dmp.fitting import MIN_SAMPLES, TAIL, TAIL_FRACTION, FitOptions, Method, fit_fields
 from dmp_teach.dmp.parameters import (
@@ -580,39 +580,7 @@ class DMP:
 
         ``measure=False`` leaves a reproduction RMSE that was not computed yet out (it costs a
         full rollout, :mod:`dmp_teach.dmp.fit_info`) instead of computing it."""
-        raw = self.fit_info
-        # dict.items on the mapping itself: LazyFitInfo's own reads would run the rollout
-        info = dict(raw) if measure or not isinstance(raw, dict) else dict(dict.items(raw))
-        fit = None
-        if info:
-            rmse = info.get("rmse")
-            n_samples = info.get("n_samples")
-            fit = FitFacts(
-                method=str(info.get("method", "?")),
-                n_samples=None if n_samples is None else int(n_samples),
-                rmse=None if rmse is None else float(rmse),
-            )
-        joints = tuple(
-            JointFacts(
-                name=name,
-                y0=float(self.y0[j]),
-                goal=float(self.goal[j]),
-                scaling=str(self.scaling[j]),
-                amplitude=None if self.scaling[j] == "goal-start" else float(self.amplitude[j]),
-                max_weight=float(np.max(np.abs(self.weights[j]))),
-            )
-            for j, name in enumerate(self.joint_names)
-        )
-        return DmpFacts(
-            formulation=self.formulation,
-            tau=float(self.tau),
-            n_basis=self.n_basis,
-            joints=joints,
-            alpha_z=float(self.alpha_z),
-            beta_z=float(self.beta_z),
-            alpha_x=float(self.alpha_x),
-            fit=fit,
-        )
+        return dmp_facts(self, measure=measure)
 
     def summary(self) -> str:
         """Human-readable parameters (the paper's DMP class could display its parameters):
