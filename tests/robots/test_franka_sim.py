@@ -50,6 +50,19 @@ def _fit(motion: Trajectory) -> DMP:
     return DMP.fit(motion.t, motion.y, joint_names=motion.joint_names)
 
 
+def _execute_stored(dmp: DMP, name: str, server: SimServer, db: Path) -> tuple[int, dict[str, Any]]:
+    """Store ``dmp`` in the library ``db``, run ``dmp-teach execute`` of it at speed 1 on the
+    server's arm; the stored DMP's id and the command's ``--json`` result."""
+    with Library.open(db, create=True) as library:
+        dmp_id = library.add_dmp(dmp, name=name, origin="demonstration").id
+    out = db.with_name("run.json")
+    argv = ["execute", str(dmp_id), "--robot", "franka", "--host", server.host]
+    argv += ["--speed", "1", "--yes", "--json", str(out), "--db", str(db)]
+    assert main(argv) == 0
+    result: dict[str, Any] = json.loads(out.read_text())
+    return dmp_id, result
+
+
 def _tracking_bound(reference: Trajectory, report: ExecutionReport) -> float:
     """The issue's 5 mrad, plus what a starved reference thread explains: while no new
     reference comes the arm's controller holds the last one, so the arm lags by about
@@ -121,13 +134,7 @@ def test_execute_a_dmp_fitted_from_a_recorded_motion(
     dmp = DMP.fit(demo.t, demo.y, joint_names=demo.joint_names)
     assert 3.0 <= dmp.tau <= 5.0
     db = tmp_path / "lib.sqlite"
-    with Library.open(db, create=True) as library:
-        dmp_id = library.add_dmp(dmp, name="recorded on franky-sim", origin="demonstration").id
-    out = tmp_path / "run.json"
-    argv = ["execute", str(dmp_id), "--robot", "franka", "--host", franky_sim.host]
-    argv += ["--speed", "1", "--yes", "--json", str(out), "--db", str(db)]
-    assert main(argv) == 0
-    result = json.loads(out.read_text())
+    dmp_id, result = _execute_stored(dmp, "recorded on franky-sim", franky_sim, db)
     assert result["stopped"] is False and result["speed"] == 1.0
     assert dmp.tau + SETTLE_TIME - 0.008 <= result["duration_s"] <= dmp.tau + SETTLE_TIME + 0.1
     # the issue's target (5 mrad at speed 1.0), plus what a starved reference thread explains
@@ -161,13 +168,7 @@ def test_execute_moves_to_the_start_waits_until_at_rest_then_runs(
     motion = _min_jerk(start, start + 0.5 * MOVE, 2.0, names)
     dmp = DMP.fit(motion.t, motion.y, joint_names=names)
     db = tmp_path / "lib.sqlite"
-    with Library.open(db, create=True) as library:
-        dmp_id = library.add_dmp(dmp, name="away from the arm", origin="demonstration").id
-    out = tmp_path / "run.json"
-    argv = ["execute", str(dmp_id), "--robot", "franka", "--host", franky_sim.host]
-    argv += ["--speed", "1", "--yes", "--json", str(out), "--db", str(db)]
-    assert main(argv) == 0
-    result = json.loads(out.read_text())
+    _, result = _execute_stored(dmp, "away from the arm", franky_sim, db)
     print(json.dumps(result))  # the measured figures (settle_s: arm seconds), in the test log
     assert result["stopped"] is False
     assert franka_module.SETTLE_WINDOW <= result["arm"]["settle_s"] < franka_module.SETTLE_WAIT
