@@ -37,6 +37,14 @@ def _arm(**fake: object) -> tuple[FrankaRobot, FakeArm]:
     return robot, franky.arms[0]
 
 
+def _app_ready_with(robot: FrankaRobot, library: Library, start: np.ndarray) -> Any:
+    """The TUI on ``robot`` with a stored DMP from ``start`` picked (the session is ready)."""
+    record = library.add_dmp(_dmp(start, robot.joint_names), name="d", origin="demonstration")
+    session = TeachingSession(robot, library)
+    session.select_dmp(record.id)
+    return make_app(session, robot=robot, library=library)
+
+
 def text_of(app: Any, widget: str) -> str:
     return str(app.main_screen.query_one(widget).render())
 
@@ -51,10 +59,7 @@ async def test_evaluate_asks_to_confirm_the_move_to_the_start(library: Library) 
     robot, fake = _arm()
     home = robot.read_state().q
     start = home + np.array([0.0, 0.0, 0.0, 0.2, 0.0, 0.05, 0.0])
-    record = library.add_dmp(_dmp(start, robot.joint_names), name="d", origin="demonstration")
-    session = TeachingSession(robot, library)
-    session.select_dmp(record.id)
-    app = make_app(session, robot=robot, library=library)
+    app = _app_ready_with(robot, library, start)
     async with app.run_test(size=SIZE) as pilot:
         await settled(pilot, "ready")
         assert "first slowly to its start, once you confirm" in text_of(app, "#next")
@@ -88,10 +93,7 @@ async def test_evaluate_asks_to_confirm_the_move_to_the_start(library: Library) 
 async def test_the_recover_key_after_a_reflex(library: Library) -> None:
     robot, fake = _arm(reflex_at=0.3)
     q0 = robot.read_state().q
-    record = library.add_dmp(_dmp(q0, robot.joint_names), name="d", origin="demonstration")
-    session = TeachingSession(robot, library)
-    session.select_dmp(record.id)
-    app = make_app(session, robot=robot, library=library)
+    app = _app_ready_with(robot, library, q0)
     async with app.run_test(size=SIZE) as pilot:
         await settled(pilot, "ready")
         await press(pilot, "c")  # nothing to recover: the refusal, in words
@@ -131,10 +133,7 @@ async def test_an_arm_fault_while_idle_shows_without_a_key(library: Library) -> 
     module = FaultyFranky(FakeFranky())
     robot = FrankaRobot("10.0.0.2", franky_module=module, speed=1.0, first_speed=None)
     q0 = robot.read_state().q
-    record = library.add_dmp(_dmp(q0, robot.joint_names), name="d", origin="demonstration")
-    session = TeachingSession(robot, library)
-    session.select_dmp(record.id)
-    app = make_app(session, robot=robot, library=library)
+    app = _app_ready_with(robot, library, q0)
     async with app.run_test(size=SIZE) as pilot:
         await settled(pilot, "ready")
         assert "arm needs recovery" not in text_of(app, "#task")

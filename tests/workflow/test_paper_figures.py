@@ -32,11 +32,14 @@ def drawn(monkeypatch: pytest.MonkeyPatch) -> list[Any]:
         plots._pyplot().close(fig)
 
 
-def _correction() -> tuple[Any, ...]:
+def _correction() -> tuple[tuple[Any, ...], dict[str, int], Any]:
+    """A 7-joint correction: the figure's curves (deficient, corrective, modified and, as
+    the resulting motion, the deficient one again), its two separation points, the result."""
     deficient, corrective, mark, _ = scenario_a_pair(n_dims=7)
     result = correct(deficient, corrective, mark)
     modified = modified_trajectory(result, deficient)
-    return deficient, corrective, modified, result
+    marks = {"mark_index": result.mark_index, "cut_index": result.cut_index}
+    return (deficient, corrective, modified, deficient), marks, result
 
 
 def _legend_texts(fig: Any) -> list[str]:
@@ -47,16 +50,9 @@ def _legend_texts(fig: Any) -> list[str]:
 def test_joints_figure_has_every_mark_in_its_legend_and_panels_in_joint_order(
     drawn: list[Any], tmp_path: Path
 ) -> None:
-    deficient, corrective, modified, result = _correction()
-    plots.plot_joints(
-        tmp_path / "joints.png",
-        deficient,
-        corrective,
-        modified,
-        deficient,
-        mark_index=result.mark_index,
-        cut_index=result.cut_index,
-    )
+    curves, marks, result = _correction()
+    deficient, corrective = curves[:2]
+    plots.plot_joints(tmp_path / "joints.png", *curves, **marks)
     (fig,) = drawn
     texts = _legend_texts(fig)
     for label in [*CURVE_LABELS, CUT_LABEL, MARK_LABEL]:
@@ -83,22 +79,14 @@ def test_joints_figure_has_every_mark_in_its_legend_and_panels_in_joint_order(
 def test_tool_path_figure_has_the_start_end_and_separation_points_in_its_legend(
     drawn: list[Any], tmp_path: Path
 ) -> None:
-    deficient, corrective, modified, result = _correction()
+    curves, marks, result = _correction()
+    deficient = curves[0]
 
     def fk(q: np.ndarray) -> np.ndarray:  # a stand-in kinematics: the first three joints
         return np.asarray(q[:, :3])
 
-    plots.plot_tool_path(
-        tmp_path / "tool_path.png",
-        fk,
-        deficient,
-        corrective,
-        modified,
-        deficient,
-        mark_index=result.mark_index,
-        cut_index=result.cut_index,
-        target=np.array([0.1, 0.2, 0.3]),
-    )
+    target = np.array([0.1, 0.2, 0.3])
+    plots.plot_tool_path(tmp_path / "tool_path.png", fk, *curves, **marks, target=target)
     (fig,) = drawn
     texts = _legend_texts(fig)
     wanted = [*CURVE_LABELS, "start (each path)", "end (each path)"]
