@@ -31,6 +31,7 @@ from typing import Any, ClassVar
 from textual.app import App
 from textual.binding import BindingType
 from textual.message import Message
+from textual.notifications import Notification, Notify
 from textual.screen import Screen
 from textual.worker import get_current_worker
 
@@ -117,7 +118,7 @@ class TeachApp(App[int]):
         self.mark_stamps: list[int] = []
         self._on_exit_hook = on_exit_hook
         self._shut_down = False
-        self._last_refusal: str | None = None
+        self._refusal: Notification | None = None  # the refusal toast up now, if any
         #: removes the session listeners the app added (replaced with the session)
         self._unhook_session: list[Callable[[], None]] = []
         #: where the p key saves PNG figures
@@ -200,6 +201,7 @@ class TeachApp(App[int]):
         return None
 
     def _on_state_changed(self, old: SessionView | None, new: SessionView) -> None:
+        self._drop_refusal()  # it said what to do first in the old state: no longer true
         if new.state in ("demonstrating", "correcting"):
             self.live.clear()  # a new recording starts (evaluations: see _event_to_mail)
         if new.state not in ("demonstrating", "correcting"):
@@ -376,14 +378,18 @@ class TeachApp(App[int]):
             text = "One moment: the last step is still running."
         else:
             text = view.refusals.get(trigger) or f"{keys.press(trigger)} is not possible now."
-        if text == self._last_refusal:
+        shown = self._refusal
+        if shown is not None and text == shown.message and shown in self._notifications:
             return  # the same toast is still up: repeating the key does not stack them
-        self._last_refusal = text
-        self.notify(text, title="not now", severity="warning", timeout=REFUSAL_S)
-        self.set_timer(REFUSAL_S, self._forget_refusal)
+        self._drop_refusal()
+        self._refusal = Notification(text, "not now", "warning", REFUSAL_S)
+        self.post_message(Notify(self._refusal))
 
-    def _forget_refusal(self) -> None:
-        self._last_refusal = None
+    def _drop_refusal(self) -> None:
+        """Take the refusal toast down (the state it explained has changed)."""
+        note, self._refusal = self._refusal, None
+        if note is not None and note in self._notifications:
+            self._unnotify(note)  # Textual's own removal (what a toast's timeout calls)
 
     def _show_title(self, session_id: int | None) -> None:
         """The title names the session and its library (in a narrow terminal: its file)."""

@@ -58,6 +58,27 @@ async def test_a_refused_key_is_a_notification_with_the_reason(library: Any) -> 
         assert len(app._notifications) == 1
 
 
+async def test_a_refusal_is_taken_down_when_the_state_changes(tmp_path: Path) -> None:
+    """The refusal said what to do first in the old state; once the state changed it is not
+    true any more (it stayed up for its 6 s: 'No correction is being recorded' beside DMP 2's
+    verdict). Other notices stay."""
+    robot = WorkflowRobot()
+    with Library(tmp_path / "lib.db") as lib:
+        session = TeachingSession(robot, lib)
+        app = make_app(session, robot=robot, library=lib)
+        async with app.run_test(size=(80, 24), notifications=True) as pilot:
+            await until(pilot, lambda: app.view is not None and app.bridge.idle)
+            app.notify("an unrelated notice", timeout=30)
+            await pilot.press("e")  # refused in idle
+            await until(pilot, lambda: len(app._notifications) == 2, what="the refusal")
+            await pilot.press("d")  # valid: the state changes to demonstrating
+            await until(pilot, lambda: app.view is not None and app.view.state == "demonstrating")
+            await pilot.pause(0.1)
+            assert [n.message for n in app._notifications] == ["an unrelated notice"]
+            await pilot.press("e")  # a refusal in the new state is shown again
+            await until(pilot, lambda: len(app._notifications) == 2, what="the new refusal")
+
+
 async def test_a_refusal_by_the_session_itself_is_worded_like_a_refused_key(
     tmp_path: Path,
 ) -> None:
