@@ -53,6 +53,16 @@ def check_main(app: Any, step: str) -> None:
     assert not problems, f"{step} at {app.size}: {problems}\n{screen_text(app)}"
 
 
+async def check_dialog(pilot: Any, key: str, selectors: tuple[str, ...], what: str) -> None:
+    """Open a dialog with ``key``, check that its ``selectors`` are shown whole, close it."""
+    app = pilot.app
+    await press(pilot, key)
+    await pilot.pause(0.3)
+    problems = cut_widgets(app, selectors)
+    assert not problems, f"{what}: {problems}\n{screen_text(app)}"
+    await press(pilot, "escape")
+
+
 @pytest.mark.parametrize("size", [(80, 24), (160, 48)], ids=["80x24", "160x48"])
 async def test_every_step_of_the_loop_is_complete(tmp_path: Path, size: tuple[int, int]) -> None:
     robot = SimRobot("A", seed=2, realtime_factor=FAST)
@@ -120,17 +130,9 @@ async def test_every_step_of_the_loop_is_complete(tmp_path: Path, size: tuple[in
             await press(pilot, "escape")
             await until(pilot, lambda: isinstance(app.screen, MainScreen))
 
-            await press(pilot, "question_mark")
-            await pilot.pause(0.3)
-            problems = cut_widgets(app, ("#help-box", "#help-hint"))
-            assert not problems, f"help: {problems}\n{screen_text(app)}"
-            await press(pilot, "escape")
+            await check_dialog(pilot, "question_mark", ("#help-box", "#help-hint"), "help")
             await until(pilot, lambda: isinstance(app.screen, MainScreen))
-            await press(pilot, "n")
-            await pilot.pause(0.3)
-            problems = cut_widgets(app, ("#confirm-box", "#confirm-buttons"))
-            assert not problems, f"confirmation: {problems}\n{screen_text(app)}"
-            await press(pilot, "escape")
+            await check_dialog(pilot, "n", ("#confirm-box", "#confirm-buttons"), "confirmation")
     finally:
         robot.close()
         library.close()

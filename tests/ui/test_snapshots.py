@@ -8,6 +8,7 @@ and look at the pictures (``snapshot_report.html``) before committing them.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -40,6 +41,14 @@ def _app(session: FakeSession, library: Any) -> Any:
     app = make_app(session, robot=FakeRobot(), library=library, subtitle="scenario A · test")
     app.library_label = "~/lib.db"  # the tmp path differs per run
     return app
+
+
+async def _wait_until(pilot: Any, condition: Callable[[], object]) -> None:
+    """Up to 2.5 s for ``condition()`` (the snapshot then shows whatever came)."""
+    for _ in range(50):
+        await pilot.pause(0.05)
+        if condition():
+            return
 
 
 async def _settle(pilot: Any) -> None:
@@ -172,15 +181,9 @@ def test_editor_dialog(snap_compare: Any, library: Any, size: tuple[int, int]) -
     async def open_editor(pilot: Any) -> None:
         await _settle(pilot)
         await pilot.press("l")
-        for _ in range(50):
-            await pilot.pause(0.05)
-            if getattr(pilot.app.screen, "shown_id", None) == corrected:
-                break
+        await _wait_until(pilot, lambda: getattr(pilot.app.screen, "shown_id", None) == corrected)
         await pilot.press("g")
-        for _ in range(50):
-            await pilot.pause(0.05)
-            if type(pilot.app.screen).__name__ == "EditParamsScreen":
-                break
+        await _wait_until(pilot, lambda: type(pilot.app.screen).__name__ == "EditParamsScreen")
         for field in pilot.app.screen.query(Input):
             field.cursor_blink = False  # the picture must not depend on the blink's phase
         await pilot.pause(0.3)
@@ -198,11 +201,9 @@ def test_library_screen(snap_compare: Any, library: Any, size: tuple[int, int]) 
     async def open_library(pilot: Any) -> None:
         await _settle(pilot)
         await pilot.press("l")
-        for _ in range(50):
-            await pilot.pause(0.05)
-            screen = pilot.app.screen
-            if screen.rows and screen.shown_id == edited:
-                break
+        await _wait_until(
+            pilot, lambda: pilot.app.screen.rows and pilot.app.screen.shown_id == edited
+        )
         await pilot.pause(0.3)
 
     assert snap_compare(app, terminal_size=size, run_before=open_library)
