@@ -225,11 +225,11 @@ def cmd_execute(args: argparse.Namespace) -> int:
                     param="dmp_id",
                 )
             rate = float(robot.control_rate)
-            planned = _at_speed(dmp.rollout(dt=1.0 / rate, y0=dmp.y0), speed)
+            planned = _at_speed(dmp.rollout(dt=1.0 / rate), speed)
             check_limits(planned, robot.limits)  # before anything moves
             robot.reset(np.asarray(dmp.y0, float))
             start = robot.read_state()
-            reference = _at_speed(dmp.rollout(dt=1.0 / rate, y0=start.q), speed)
+            reference = _at_speed(dmp.rollout(dt=1.0 / rate, start=start.q), speed)
             check_limits(reference, robot.limits, start=start)
             result = _run(robot, reference, library, record.id, speed)
         finally:

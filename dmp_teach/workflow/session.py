@@ -52,7 +52,9 @@ class SessionOptions:
     start_from_dmp_y0 : bool
         Before an evaluation, move the robot (``robot.reset``) to the DMP's start ``y0`` and roll
         out from there (the paper's "starting in a configuration similar to (a)"). When false,
-        the rollout starts from the robot's measured position and the robot is not moved.
+        the rollout starts from the robot's measured position and the robot is not moved: the
+        DMP keeps its own ``y0`` and removes the offset at its own rate (``rollout(start=q)``,
+        not a re-plan with ``y0=q``, which would carry the offset along the taught path).
     scenario : str or None
         Stored in the DMPs' context (e.g. ``"A"``).
     operator_note : str
@@ -363,7 +365,7 @@ class TeachingSession:
         rate = float(self.robot.control_rate)
         measured = None if self.options.start_from_dmp_y0 else self.robot.read_state()
         q_start = np.asarray(dmp.y0 if measured is None else measured.q, float)
-        reference = dmp.rollout(dt=1.0 / rate, y0=q_start).with_kind("rollout")
+        reference = dmp.rollout(dt=1.0 / rate, start=q_start).with_kind("rollout")
         try:
             check_limits(reference, self.robot.limits, start=measured)
             move = arm.confirmed_move(self, start_move)

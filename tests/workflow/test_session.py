@@ -301,3 +301,30 @@ def test_reset_when_the_robot_refuses_to_move_home(
     assert session.reset() == "idle"
     assert not robot.lead_through
     assert any("emergency stop" in e.text for e in recorder.of(LogLine))
+
+
+def test_an_evaluation_from_the_measured_joints_keeps_the_taught_path(
+    robot: FakeRobot, library: Library
+) -> None:
+    """``start_from_dmp_y0=False``: the arm is not moved and the rollout starts at the measured
+    joints with the DMP's own ``y0`` kept (``rollout(start=q)``), so a small start offset dies
+    out instead of being carried along the taught path as a re-plan (``y0=q``) would."""
+    session = TeachingSession(robot, library, start_from_dmp_y0=False)
+    demonstrate(session, robot)
+    dmp = session.dmp
+    assert dmp is not None
+    offset = np.array([0.02, -0.015, 0.01])
+    robot.reset(np.asarray(dmp.y0) + offset)
+    resets = len(robot.resets)
+    session.evaluate()
+    assert len(robot.resets) == resets  # not moved to y0
+    ref = session.reference
+    assert ref is not None
+    np.testing.assert_allclose(ref.y[0], np.asarray(dmp.y0) + offset)
+    kept = dmp.rollout(dt=1.0 / robot.control_rate)
+    np.testing.assert_allclose(ref.y, dmp.rollout(dt=ref.sample_period, start=ref.y[0]).y)
+    late = ref.t > 0.4 * dmp.tau
+    left = np.abs(ref.y[late] - kept.y[: len(ref.y)][late]).max()
+    assert left < 0.05 * np.abs(offset).max()  # (1 + ωt) e^(-ωt) ≤ 4 % at 0.4 tau
+    replanned = dmp.rollout(dt=ref.sample_period, y0=ref.y[0])
+    assert np.abs(replanned.y[late] - kept.y[: len(ref.y)][late]).max() > 5 * left
