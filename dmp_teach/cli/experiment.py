@@ -184,11 +184,12 @@ def run_experiment(args: argparse.Namespace) -> int:
     for name in scenarios:
         reference = sim.scenario(name).paper
         paper[name] = (reference.successful, reference.attempts)
-    _summary(trials, scenarios, methods, noises, paper, wall, args.seed)
+    run = ex.ExperimentRun(trials, scenarios, methods, noises, cell, noise_params, paper)
+    _summary(run, wall, args.seed)
     written: list[Path] = []
     with StagedOutputs() as outputs:
         if args.json is not None:
-            doc = _json_document(trials, scenarios, methods, noises, cell, noise_params, paper)
+            doc = _json_document(run)
             written.append(outputs.add(args.json, json.dumps(doc, indent=1) + "\n"))
         if stage is not None and trials:
             from dmp_teach.workflow.report import write_report
@@ -197,13 +198,7 @@ def run_experiment(args: argparse.Namespace) -> int:
             with stage:
                 write_report(
                     stage.path,
-                    trials,
-                    scenarios,
-                    methods,
-                    noises,
-                    cell=cell,
-                    noise_params=noise_params,
-                    paper=paper,
+                    run,
                     command=command,
                     wall_s=wall,
                     interrupted=interrupted,
@@ -255,46 +250,26 @@ def _run(
     return trials, interrupted, wall
 
 
-def _json_document(
-    trials: list[ex.Trial],
-    scenarios: tuple[str, ...],
-    methods: tuple[str, ...],
-    noises: tuple[str, ...],
-    cell: dict[str, Any],
-    noise_params: dict[str, Any],
-    paper: dict[str, tuple[int, int]],
-) -> dict[str, Any]:
+def _json_document(run: ex.ExperimentRun) -> dict[str, Any]:
     """``--json``: one object per (scenario, method, noise), nested by what varies
     (``{"operator_noise": {level: ...}}`` ⊃ ``{"scenarios": {name: ...}}`` ⊃
     ``{"methods": {name: ...}}``; docs/formats.md)."""
-    from dmp_teach.workflow.report import method_document
 
     def by_method(noise: str, scenario: str) -> dict[str, Any]:
-        mine = [t for t in trials if t.noise == noise and t.scenario == scenario]
-        docs = {
-            m: method_document(mine, scenario, m, noise, cell, noise_params, paper) for m in methods
-        }
-        return docs[methods[0]] if len(methods) == 1 else {"methods": docs}
+        docs = {m: run.method_document(scenario, m, noise) for m in run.methods}
+        return docs[run.methods[0]] if len(run.methods) == 1 else {"methods": docs}
 
     def by_scenario(noise: str) -> dict[str, Any]:
-        if len(scenarios) == 1:
-            return by_method(noise, scenarios[0])
-        return {"scenarios": {s: by_method(noise, s) for s in scenarios}}
+        if len(run.scenarios) == 1:
+            return by_method(noise, run.scenarios[0])
+        return {"scenarios": {s: by_method(noise, s) for s in run.scenarios}}
 
-    if len(noises) == 1:
-        return by_scenario(noises[0])
-    return {"operator_noise": {n: by_scenario(n) for n in noises}}
+    if len(run.noises) == 1:
+        return by_scenario(run.noises[0])
+    return {"operator_noise": {n: by_scenario(n) for n in run.noises}}
 
 
-def _summary(
-    trials: list[ex.Trial],
-    scenarios: tuple[str, ...],
-    methods: tuple[str, ...],
-    noises: tuple[str, ...],
-    paper: dict[str, tuple[int, int]],
-    wall: float,
-    seed: int,
-) -> None:
+def _summary(run: ex.ExperimentRun, wall: float, seed: int) -> None:
     """Per noise level and scenario: a table of the methods (:mod:`dmp_teach.cli.tables`:
     rich on a terminal, plain columns when piped), the paper's result and why the first
     method failed where it did."""
@@ -307,19 +282,20 @@ def _summary(
         Col("Wilson 95 %", justify="right"),
         Col("modify ms (median)", justify="right"),
     ]
-    for noise in noises:
-        for s in scenarios:
-            mine = [t for t in trials if t.scenario == s and t.noise == noise]
+    methods = run.methods
+    for noise in run.noises:
+        for s in run.scenarios:
+            mine = run.of(s, noise)
             n = len(mine)
             if not n:
                 continue
-            paper_ok, paper_n = paper[s]
+            paper_ok, paper_n = run.paper[s]
             init_failed = sum(not t.initial_success for t in mine if t.error is None)
             errors = sum(t.error is not None for t in mine)
             print(f"\nScenario {s}: {n} trials (seeds {seed}..{seed + n - 1}), operator {noise}")
             print(f"  initial evaluation failed (as intended): {init_failed}/{n}")
             print(f"  trials that stopped with an error: {errors}/{n}")
-            rows = [(f"  {m}", *_method_cells(trials, mine, s, m, noise)) for m in methods]
+            rows = [(f"  {m}", *_method_cells(mine, s, m, noise)) for m in methods]
             print_table(columns, rows)
             print(f"  paper (Karlsson et al. 2017): {paper_ok}/{paper_n}")
             for t in mine:
@@ -331,14 +307,15 @@ def _summary(
                         else (o.error or o.summary if o is not None else "-")
                     )
                     print(f"    seed {t.seed} ({methods[0]}): not successful — {why}")
-    print(f"\nwall time {wall:.1f} s ({wall / max(len(trials), 1):.2f} s per trial)")
+    print(f"\nwall time {wall:.1f} s ({wall / max(len(run.trials), 1):.2f} s per trial)")
 
 
 def _method_cells(
-    trials: list[ex.Trial], mine: list[ex.Trial], scenario: str, method: str, noise: str
+    mine: list[ex.Trial], scenario: str, method: str, noise: str
 ) -> tuple[str, str, str, str]:
-    """The table cells of one method: successes/n, rate, Wilson interval, median modify time."""
-    st = ex.summarize(trials, scenario, method, noise)
+    """The table cells of one method in one scenario at one noise level (``mine``, its
+    trials): successes/n, rate, Wilson interval, median modify time."""
+    st = ex.summarize(mine, scenario, method, noise)
     low, high = st["ci95"]
     ms = sorted(
         t.outcomes[method].modify_ms

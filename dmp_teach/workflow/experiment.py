@@ -541,3 +541,52 @@ def summarize(trials: Sequence[Trial], scenario: str, method: str, noise: str) -
     k = sum(t.ok(method) for t in mine)
     low, high = wilson(k, n)
     return {"successes": k, "n": n, "success_rate": k / n if n else 0.0, "ci95": [low, high]}
+
+
+@dataclass(frozen=True)
+class ExperimentRun:
+    """What one run of the experiment measured, and on what: the input of the report, of
+    ``results.json`` and of ``--json``.
+
+    Attributes
+    ----------
+    trials : sequence of Trial
+        Every trial that finished (all scenarios and noise levels).
+    scenarios, methods, noises : tuple of str
+        What ran, in the order the tables list them.
+    cell : dict
+        The cell's parameters (``clearance_mm``, ``chamfer_mm``, …; docs/formats.md).
+    noise_params : dict
+        Each noise level's operator parameters, by level.
+    paper : dict
+        The paper's result per scenario: ``(successful, attempts)``.
+    """
+
+    trials: Sequence[Trial]
+    scenarios: tuple[str, ...]
+    methods: tuple[str, ...]
+    noises: tuple[str, ...]
+    cell: dict[str, Any]
+    noise_params: dict[str, Any]
+    paper: dict[str, tuple[int, int]]
+
+    def of(self, scenario: str, noise: str) -> list[Trial]:
+        """The trials of one scenario at one noise level."""
+        return [t for t in self.trials if t.scenario == scenario and t.noise == noise]
+
+    def method_document(self, scenario: str, method: str, noise: str) -> dict[str, Any]:
+        """The ``--json`` object of one scenario, method and noise level (docs/formats.md)."""
+        stats = summarize(self.trials, scenario, method, noise)
+        ok, attempts = self.paper.get(scenario, (0, 0))
+        return {
+            "scenario": scenario,
+            "method": method,
+            "operator_noise": noise,
+            "operator": self.noise_params.get(noise, {}),
+            "cell": self.cell,
+            "trials": [t.to_json(method) for t in self.of(scenario, noise)],
+            "successes": stats["successes"],
+            "success_rate": stats["success_rate"],
+            "ci95": stats["ci95"],
+            "paper": {"successful": ok, "attempts": attempts},
+        }

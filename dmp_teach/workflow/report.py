@@ -21,7 +21,7 @@ from typing import Any
 
 import numpy as np
 
-from dmp_teach.workflow.experiment import METHOD_TEXT, METHODS, Trial, summarize
+from dmp_teach.workflow.experiment import METHOD_TEXT, METHODS, ExperimentRun, Trial, summarize
 
 STYLE = {
     "deficient": {"color": "tab:red", "lw": 1.6, "label": "deficient $y_d$"},
@@ -46,55 +46,21 @@ def _pyplot() -> Any:
     return plt
 
 
-def results_document(
-    trials: Sequence[Trial],
-    scenarios: Sequence[str],
-    methods: Sequence[str],
-    noises: Sequence[str],
-    *,
-    cell: dict[str, Any],
-    noise_params: dict[str, Any],
-    paper: dict[str, tuple[int, int]],
-    extra: dict[str, Any] | None = None,
-) -> dict[str, Any]:
+def results_document(run: ExperimentRun, extra: dict[str, Any] | None = None) -> dict[str, Any]:
     """Everything the run measured, JSON-ready (docs/formats.md, "experiment results")."""
-    runs = []
-    for noise in noises:
-        for scenario in scenarios:
-            for method in methods:
-                mine = [t for t in trials if t.scenario == scenario and t.noise == noise]
-                runs.append(
-                    method_document(mine, scenario, method, noise, cell, noise_params, paper)
-                )
-    doc: dict[str, Any] = {"runs": runs, "cell": cell, "operator_noise_levels": noise_params}
+    runs = [
+        run.method_document(scenario, method, noise)
+        for noise in run.noises
+        for scenario in run.scenarios
+        for method in run.methods
+    ]
+    doc: dict[str, Any] = {
+        "runs": runs,
+        "cell": run.cell,
+        "operator_noise_levels": run.noise_params,
+    }
     doc.update(extra or {})
     return doc
-
-
-def method_document(
-    trials: Sequence[Trial],
-    scenario: str,
-    method: str,
-    noise: str,
-    cell: dict[str, Any],
-    noise_params: dict[str, Any],
-    paper: dict[str, tuple[int, int]],
-) -> dict[str, Any]:
-    """The ``--json`` object of one scenario, method and noise level (docs/formats.md)."""
-    stats = summarize(trials, scenario, method, noise)
-    ok, attempts = paper.get(scenario, (0, 0))
-    return {
-        "scenario": scenario,
-        "method": method,
-        "operator_noise": noise,
-        "operator": noise_params.get(noise, {}),
-        "cell": cell,
-        "trials": [t.to_json(method) for t in trials if t.scenario == scenario],
-        "successes": stats["successes"],
-        "success_rate": stats["success_rate"],
-        "ci95": stats["ci95"],
-        "paper": {"successful": ok, "attempts": attempts},
-    }
 
 
 def _pct(x: float) -> str:
@@ -107,20 +73,16 @@ def _median(values: list[float]) -> str:
 
 
 def markdown(
-    trials: Sequence[Trial],
-    scenarios: Sequence[str],
-    methods: Sequence[str],
-    noises: Sequence[str],
+    run: ExperimentRun,
     *,
-    cell: dict[str, Any],
-    noise_params: dict[str, Any],
-    paper: dict[str, tuple[int, int]],
     command: str,
     wall_s: float,
     figures: Sequence[str],
     interrupted: bool = False,
 ) -> str:
     """The text of ``report.md``."""
+    trials, scenarios, methods, noises = run.trials, run.scenarios, run.methods, run.noises
+    cell, noise_params, paper = run.cell, run.noise_params, run.paper
     n_by = {s: len({t.seed for t in trials if t.scenario == s}) for s in scenarios}
     lines = [
         "# dmp-teach experiment",
@@ -160,7 +122,7 @@ def markdown(
     lines += ["## Methods", ""]
     lines += [f"* `{m}` — {METHOD_TEXT[m]}" for m in methods]
     lines += ["", "## Per-trial metrics (medians)", ""]
-    lines += _metric_table(trials, scenarios, methods, noises)
+    lines += _metric_table(run)
     lines += ["", "## Failures", ""]
     lines += _failure_lines(trials, methods)
     lines += ["", "## The cell", ""]
@@ -181,9 +143,7 @@ def _cpu_count() -> int:
     return os.cpu_count() or 1
 
 
-def _metric_table(
-    trials: Sequence[Trial], scenarios: Sequence[str], methods: Sequence[str], noises: Sequence[str]
-) -> list[str]:
+def _metric_table(run: ExperimentRun) -> list[str]:
     cols = [
         ("depth_mm", "depth mm"),
         ("lateral_mm", "lateral mm"),
@@ -201,10 +161,10 @@ def _metric_table(
         "| operator | scenario | method | " + " | ".join(c[1] for c in cols) + " |",
         "|" + "---|" * (3 + len(cols)),
     ]
-    for noise in noises:
-        for s in scenarios:
-            mine = [t for t in trials if t.scenario == s and t.noise == noise]
-            for m in methods:
+    for noise in run.noises:
+        for s in run.scenarios:
+            mine = run.of(s, noise)
+            for m in run.methods:
                 outcomes = [t.outcomes[m] for t in mine if m in t.outcomes]
                 vals = [_median([getattr(o, key) for o in outcomes]) for key, _ in cols]
                 out.append(f"| {noise} | {s} | {m} | " + " | ".join(vals) + " |")
@@ -350,14 +310,8 @@ def plot_noise(
 
 def write_report(
     out: Path,
-    trials: Sequence[Trial],
-    scenarios: Sequence[str],
-    methods: Sequence[str],
-    noises: Sequence[str],
+    run: ExperimentRun,
     *,
-    cell: dict[str, Any],
-    noise_params: dict[str, Any],
-    paper: dict[str, tuple[int, int]],
     command: str,
     wall_s: float,
     interrupted: bool = False,
@@ -369,6 +323,7 @@ def write_report(
     ``Path.write_text``).
     """
     writer = write_text or (lambda p, text: Path(p).write_text(text))
+    trials, scenarios, methods, noises = run.trials, run.scenarios, run.methods, run.noises
     out.mkdir(parents=True, exist_ok=True)
     figures: list[Path] = []
     for s in scenarios:
@@ -381,24 +336,11 @@ def write_report(
     if len(noises) > 1 and trials:
         figures.append(plot_noise(out / "noise.png", trials, scenarios, methods, noises))
     doc = results_document(
-        trials,
-        scenarios,
-        methods,
-        noises,
-        cell=cell,
-        noise_params=noise_params,
-        paper=paper,
-        extra={"command": command, "wall_time_s": wall_s, "interrupted": interrupted},
+        run, extra={"command": command, "wall_time_s": wall_s, "interrupted": interrupted}
     )
     writer(out / "results.json", json.dumps(doc, indent=1) + "\n")
     text = markdown(
-        trials,
-        scenarios,
-        methods,
-        noises,
-        cell=cell,
-        noise_params=noise_params,
-        paper=paper,
+        run,
         command=command,
         wall_s=wall_s,
         figures=[str(f) for f in figures],

@@ -51,7 +51,7 @@ def test_results_do_not_depend_on_the_worker_count_and_the_report_is_written(
 
 def test_json_nests_methods_scenarios_and_noise_levels() -> None:
     from dmp_teach.cli.experiment import _json_document
-    from dmp_teach.workflow.experiment import MethodOutcome, Trial
+    from dmp_teach.workflow.experiment import ExperimentRun, MethodOutcome, Trial
 
     trials = []
     for noise in ("ideal", "clumsy"):
@@ -62,12 +62,14 @@ def test_json_nests_methods_scenarios_and_noise_levels() -> None:
             }
             trials.append(t)
     paper = {"A": (50, 50), "B": (50, 50)}
-    doc = _json_document(
-        trials, ("A", "B"), ("paper", "append"), ("ideal", "clumsy"), {}, {}, paper
-    )
+    run = ExperimentRun(trials, ("A", "B"), ("paper", "append"), ("ideal", "clumsy"), {}, {}, paper)
+    doc = _json_document(run)
     one = doc["operator_noise"]["clumsy"]["scenarios"]["B"]["methods"]["paper"]
     assert one["scenario"] == "B" and one["operator_noise"] == "clumsy" and one["success_rate"] == 1
-    single = _json_document(trials[:1], ("A",), ("append",), ("ideal",), {}, {}, paper)
+    assert len(one["trials"]) == 1  # the clumsy B trial only
+    single = _json_document(
+        ExperimentRun(trials[:1], ("A",), ("append",), ("ideal",), {}, {}, paper)
+    )
     assert single["method"] == "append" and single["success_rate"] == 0
 
 
