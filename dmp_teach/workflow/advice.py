@@ -105,6 +105,14 @@ _NOW: Final[dict[str, str]] = {
     m.ERROR: "An automatic step failed (the log says why)",
 }
 
+
+def state_now(state: str) -> str:
+    """What is going on in ``state``, in the operator's words (no state name), lower case for
+    the middle of a sentence: e.g. ``"the evaluation is waiting for your verdict"``."""
+    text = _NOW[state]
+    return text[0].lower() + text[1:]
+
+
 #: The resting states (nothing under way): there a refusal says what the trigger lacks.
 _RESTING: Final = frozenset({m.IDLE, m.READY, m.SUCCESSFUL})
 

@@ -14,6 +14,7 @@ from dmp_teach.errors import RecordNotFound
 from dmp_teach.robot import TaskResult
 from dmp_teach.workflow import events as ev
 from dmp_teach.workflow import machine as m
+from dmp_teach.workflow.advice import state_now
 from dmp_teach.workflow.automatic import create_dmp, modify
 
 if TYPE_CHECKING:
@@ -95,46 +96,46 @@ def recovery_plan(session: TeachingSession, saved: str) -> tuple[str, str, str |
     """``(state to resume in, log line, automatic step to repeat: "fit", "modify" or None)``
     for a session saved in state ``saved``."""
     back = m.READY if session.dmp is not None else m.IDLE
+    now = f"now {state_now(back)}"
     if saved == m.DEMONSTRATING:
         return (
             back,
             "the demonstration being recorded when dmp-teach stopped was lost (it was "
-            f"never finished, so never saved or used); back to '{back}'",
+            f"never finished, so never saved or used); {now}",
             None,
         )
     if saved == m.CORRECTING:
         session._clear_correction()
         if session.evaluation is None:
-            return back, f"the corrective demonstration was lost; back to '{back}'", None
+            return back, f"the corrective demonstration was lost; {now}", None
         return (
             m.AWAITING_VERDICT,
             "the corrective demonstration being recorded when dmp-teach stopped was lost "
-            "(never finished, so never saved or used); back to 'awaiting_verdict': reject "
-            "the evaluation again to start the correction again",
+            f"(never finished, so never saved or used); {state_now(m.AWAITING_VERDICT)} "
+            "again: reject the evaluation again to start the correction again",
             None,
         )
     if saved == m.EVALUATING:
         session._clear_evaluation()
         return (
             back,
-            f"the evaluation was interrupted when dmp-teach stopped; back to '{back}': "
-            "evaluate again",
+            f"the evaluation was interrupted when dmp-teach stopped; {now}: evaluate again",
             None,
         )
     if saved == m.CREATING_DMP:
         if session.demonstration is None:
-            return back, f"the demonstration to fit is missing; back to '{back}'", None
+            return back, f"the demonstration to fit is missing; {now}", None
         return m.CREATING_DMP, "resuming: fitting the saved demonstration again", "fit"
     if saved == m.MODIFYING:
         if session.corrective is None or session.deficient is None or session.mark_sample is None:
             session._clear_correction()
-            return back, f"the correction to apply is incomplete; back to '{back}'", None
+            return back, f"the correction to apply is incomplete; {now}", None
         return m.MODIFYING, "resuming: applying the saved correction again", "modify"
     if saved not in m.STATES:
-        return back, f"unknown saved state {saved!r}; back to '{back}'", None
+        return back, f"the saved session is in a state this version does not know; {now}", None
     if saved in (m.AWAITING_VERDICT,) and session.evaluation is None:
-        return back, f"the evaluation to judge is missing; back to '{back}'", None
-    return saved, f"resumed session {session.session_id} in '{saved}'", None
+        return back, f"the evaluation to judge is missing; {now}", None
+    return saved, f"resumed session {session.session_id} where it stopped: {state_now(saved)}", None
 
 
 def snapshot(session: TeachingSession) -> dict[str, Any]:

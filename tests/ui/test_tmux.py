@@ -131,7 +131,7 @@ def test_teach_and_correct_in_a_real_terminal(command: str, tmp_path: Path) -> N
     # reopening continues the session from the library
     term = Terminal(command, "dmpteach2")
     try:
-        term.wait_for(r"resumed session \d+ in 'ready'")
+        term.wait_for(r"resumed session \d+ where it stopped: the DMP")
         term.wait_for(r"DMP 2 is ready: press e to")
         term.send("q")
         term.wait_for(r"EXIT-STATUS 0")

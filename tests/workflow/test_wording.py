@@ -144,3 +144,21 @@ def test_every_refusal_says_what_is_going_on_and_names_a_key(
     assert pressed and set(pressed) <= _KEYS, tui
     assert advice.triggers and set(advice.triggers) <= {*m.TRIGGERS, *COMMANDS}
     assert "_" not in plain, plain  # the CLI's words: triggers named plainly
+
+
+@pytest.mark.parametrize("with_dmp", [False, True])
+@pytest.mark.parametrize("saved", [*m.STATES, "a_state_from_a_newer_version"])
+def test_the_resume_notes_name_no_state(
+    session: TeachingSession, robot: FakeRobot, saved: str, with_dmp: bool
+) -> None:
+    """What the log says when a saved session is resumed, for every state it may have been
+    saved in (and one this version does not know), in the operator's words."""
+    from dmp_teach.workflow.recovery import recovery_plan
+
+    if with_dmp:
+        demonstrate(session, robot)
+        session.evaluate()
+    _, note, _ = recovery_plan(session, saved)
+    for name in m.STATES:
+        assert f"'{name}'" not in note and ("_" not in name or name not in note), note
+    assert "a_state_from" not in note and "{" not in note, note
