@@ -13,6 +13,7 @@ from textual.screen import ModalScreen
 from textual.widgets import Button, Footer, Label, Static
 
 from dmp_teach.ui import keys
+from dmp_teach.workflow.advice import Advice
 
 LOOP = (
     "The teaching loop (Karlsson et al., ICRA 2017):\n"
@@ -31,8 +32,7 @@ LOOP = (
 
 def loop_text() -> str:
     """The teaching loop with the keys of :mod:`dmp_teach.ui.keys`."""
-    names = {k.trigger: keys.press(k.trigger) for k in keys.MAIN_KEYS if k.trigger}
-    return LOOP.format(**names)
+    return keys.words(Advice.of(LOOP))
 
 
 class HelpScreen(ModalScreen[None]):

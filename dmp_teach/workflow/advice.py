@@ -75,12 +75,20 @@ class Advice:
 
     def render(self, word: Callable[[str], str] | None = None) -> str:
         """The text with each trigger placeholder replaced by ``word(trigger)`` (default:
-        :func:`trigger_name`); placeholders of names not in :attr:`triggers` stay as they are."""
+        :func:`trigger_name`), with a capital where it begins a sentence (at the start, or
+        after ``.``, ``!`` or ``?``); placeholders of names not in :attr:`triggers` stay as
+        they are."""
         wording = word or trigger_name
 
         def replace(match: re.Match[str]) -> str:
             name = match.group(1)
-            return wording(name) if name in self.triggers else match.group(0)
+            if name not in self.triggers:
+                return match.group(0)
+            said = wording(name)
+            before = self.text[: match.start()].rstrip()
+            if not before or before.endswith((".", "!", "?")):
+                said = said[:1].upper() + said[1:]
+            return said
 
         return _PLACEHOLDER.sub(replace, self.text)
 

@@ -15,7 +15,7 @@ from dmp_teach.storage import Library
 from dmp_teach.ui import keys, library_view
 from dmp_teach.workflow import LogLine, TeachingSession
 from dmp_teach.workflow import machine as m
-from dmp_teach.workflow.advice import COMMANDS, next_step, refusal
+from dmp_teach.workflow.advice import COMMANDS, Advice, next_step, refusal
 from tests.workflow.conftest import Recorder, correct_once, demonstrate
 from tests.workflow.fakes import FakeRobot, corrective_path, deficient_demo
 from tests.workflow.test_machine import Model
@@ -139,6 +139,7 @@ def test_every_refusal_says_what_is_going_on_and_names_a_key(
             assert "_" not in name or name not in text, text
         assert "while '" not in text and "{" not in text, text
         assert text[:1].isupper() and ": " in text, text  # the situation, then what to do
+        assert not re.search(r"[.!?]\s+(press|evaluate|accept|reject) ", text), text
     # a key is named, one of the screen's, for a trigger the text is about
     pressed = re.findall(r"press (\S+) to ", tui)
     assert pressed and set(pressed) <= _KEYS, tui
@@ -162,3 +163,18 @@ def test_the_resume_notes_name_no_state(
     for name in m.STATES:
         assert f"'{name}'" not in note and ("_" not in name or name not in note), note
     assert "a_state_from" not in note and "{" not in note, note
+
+
+def test_a_key_that_begins_a_sentence_gets_a_capital(
+    session: TeachingSession, robot: FakeRobot
+) -> None:
+    advice = Advice.of("Done. {accept} it, or {reject} it! {undo}? then {evaluate}")
+    assert keys.words(advice) == (
+        "Done. Press a to accept it, or press r to reject it! Press u to go back to the parent "
+        "DMP? then press e to evaluate"
+    )
+    assert str(Advice.of("{evaluate} now")) == "Evaluate now"
+    demonstrate(session, robot)
+    session.evaluate()  # fails: the verdict's fact ends a sentence before "{accept} it"
+    text = keys.words(next_step(session))
+    assert "failed" in text and ". Press a to accept it, or press r to reject it" in text, text
