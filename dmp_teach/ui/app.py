@@ -166,7 +166,9 @@ class TeachApp(App[int]):
 
     # -- session updates -----------------------------------------------------------------
     def on_session_woken(self, _: SessionWoken) -> None:
-        self.apply_update(self.bridge.take())
+        update = self.bridge.take()
+        if self.is_running:  # closing: the screens are being removed (Pilot's run_test
+            self.apply_update(update)  # closes them while this loop still runs); dropped
 
     def apply_update(self, update: Update[SessionView]) -> None:
         """Show what the worker mailed (UI thread)."""
@@ -216,7 +218,7 @@ class TeachApp(App[int]):
     # -- live plot --------------------------------------------------------------------------
     def _tick(self) -> None:
         view = self.view
-        if view is None:
+        if view is None or not self.is_running:  # closing: no screens to draw on
             return
         changed = False
         if view.lead_through:

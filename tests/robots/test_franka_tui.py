@@ -150,3 +150,33 @@ async def test_an_arm_fault_while_idle_shows_without_a_key(library: Library) -> 
         await until(pilot, lambda: module.arm.recoveries == 1, what="the recovery")
         await until(pilot, lambda: "arm needs recovery" not in text_of(app, "#task"), 5)
         assert app.view is not None and app.view.state == "ready"
+
+
+async def test_updates_mailed_while_the_app_closes_are_dropped(library: Library) -> None:
+    """Pilot's ``run_test`` closes the screens while the app's message loop still runs, and
+    the worker (the arm's 4 Hz poll, a command finishing) may mail an update meanwhile: it
+    must be dropped, not drawn on a screen being removed (seen under load as
+    ``NoMatches: '#banner'`` and ``ScreenStackError: No screens on stack`` at the end of
+    ``test_an_arm_fault_while_idle_shows_without_a_key``). A thread mails a notice every
+    millisecond from the end of the test body on, the way a late poll does."""
+    import threading
+    import time
+
+    from dmp_teach.ui.bridge import Notice
+
+    robot, _ = _arm()
+    app = _app_ready_with(robot, library, robot.read_state().q)
+    closed = threading.Event()
+
+    def mail() -> None:
+        while not closed.is_set():
+            app.bridge.notify(Notice("the arm says something"))
+            time.sleep(0.001)
+
+    mailer = threading.Thread(target=mail, daemon=True)
+    async with app.run_test(size=SIZE) as pilot:
+        await settled(pilot, "ready")
+        mailer.start()  # and the teardown begins
+    closed.set()
+    mailer.join(timeout=5)
+    assert app.view is not None and app.view.state == "ready"  # what was drawn last
