@@ -312,29 +312,6 @@ def test_guiding_mode_on_franky_sim_is_named_unsupported(monkeypatch: pytest.Mon
         assert any("KeyError: 6" in line for line in server.output)
 
 
-async def _settled_unless_error(pilot: Any, state: str, timeout: float) -> None:
-    """Like ``tests.ui.conftest.settled``, but fails at once, with the session's error, when
-    the session lands in ``error`` instead (a motion stopped by a fault: waiting on for
-    ``state`` would only time out, minutes later, seen under load)."""
-    from tests.ui.conftest import settled, until
-
-    app = pilot.app
-
-    def done() -> bool:
-        view = app.view
-        return (
-            view is not None
-            and view.state in (state, "error")
-            and not view.busy
-            and app.bridge.idle
-        )
-
-    await until(pilot, done, timeout, f"state {state!r}")
-    error = app.bridge.session.last_error
-    assert app.view.state == state, f"the session went to 'error' instead of {state!r}: {error}"
-    await settled(pilot, state)
-
-
 async def test_the_tui_loop_on_franky_sim(franky_sim: SimServer, tmp_path: Path) -> None:
     """Issue 14: the TUI (``dmp-teach --robot franka --host ...``) on franky-sim, except what
     needs hands: pick a DMP, confirm the move to its start, evaluate, the operator's verdict
@@ -382,7 +359,7 @@ async def test_the_tui_loop_on_franky_sim(franky_sim: SimServer, tmp_path: Path)
             assert "at most 0.15 rad (fr3_joint4)" in app.screen.text.plain
             await press(pilot, "y")
             await until(pilot, lambda: isinstance(app.screen, MainScreen))
-            await _settled_unless_error(pilot, "awaiting_verdict", timeout=180)
+            await settled(pilot, "awaiting_verdict", timeout=180)
             assert "no task check on this robot: the verdict is yours" in text_of(app, "#task")
             assert "arm: Idle; no errors; no contact" in text_of(app, "#task")
 

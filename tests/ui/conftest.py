@@ -41,14 +41,25 @@ def _notices(app: Any) -> list[str]:
 
 
 async def settled(pilot: Any, state: str, timeout: float = 30.0) -> None:
-    """Wait until the session is in ``state`` and the worker has nothing left to do."""
+    """Wait until the session is in ``state`` and the worker has nothing left to do.
+
+    Fails at once, with the session's error, when the session lands in ``error`` instead
+    (e.g. a motion stopped by a fault): waiting on would only time out, minutes later."""
     app = pilot.app
 
-    def ok() -> bool:
+    def done() -> bool:
         view = app.view
-        return view is not None and view.state == state and not view.busy and app.bridge.idle
+        return (
+            view is not None
+            and view.state in (state, "error")
+            and not view.busy
+            and app.bridge.idle
+        )
 
-    await until(pilot, ok, timeout, f"state {state!r}")
+    await until(pilot, done, timeout, f"state {state!r}")
+    if state != "error":
+        error = app.bridge.session.last_error
+        assert app.view.state == state, f"the session went to 'error' instead of {state!r}: {error}"
     await pilot.pause(0.05)
     assert app.view.state == state
 
