@@ -105,6 +105,44 @@ def check_limits(
         _check_bound(jerk, limits.jerk, t_rel, names, tol, "change its acceleration", "rad/s³")
 
 
+def check_limits_away_from_start(
+    reference: Trajectory,
+    own: Trajectory,
+    limits: JointLimits,
+    start: JointState,
+    *,
+    tol: float = 1e-9,
+) -> None:
+    """:func:`check_limits` for a DMP started away from its ``y0`` (``rollout(start=q)``).
+
+    ``own`` is the DMP's rollout from its own ``y0``. It is checked first: a DMP that is too
+    fast in itself is refused with that advice (increase tau). Then ``reference``, the rollout
+    from ``start.q``: the DMP removes the start offset ``d = q - y0`` at its own rate, with an
+    initial acceleration ``alpha_z beta_z d / tau²``, so when only this one leaves the limits
+    the offset is the cause, and the message names it and asks for the arm to be moved closer
+    to the DMP's start.
+
+    Raises
+    ------
+    LimitViolation
+        Either rollout leaves ``limits``, or ``reference`` does not start at ``start``.
+    """
+    check_limits(own, limits, tol=tol)
+    try:
+        check_limits(reference, limits, tol=tol, start=start)
+    except LimitViolation as exc:
+        fact, moved, _ = str(exc).partition(f"; {_NOTHING_MOVED}")
+        if not moved:  # not a limit of the motion (e.g. the start check): as it is
+            raise
+        gap = np.abs(np.asarray(start.q, float) - np.asarray(own.y[0], float))
+        j = int(np.argmax(gap))
+        raise LimitViolation(
+            f"the arm is {gap[j]:.3f} rad from the DMP's start at joint "
+            f"{reference.joint_names[j]}, and started "
+            f"there {fact}; {_NOTHING_MOVED} (move the arm closer to the DMP's start first)"
+        ) from exc
+
+
 def _derivatives(reference: Trajectory) -> tuple[FloatArray, FloatArray]:
     """Velocities and accelerations (N, n): the reference's own, else ``np.gradient``."""
     y, t = reference.y, reference.t

@@ -28,7 +28,7 @@ from dmp_teach.workflow import events as ev
 from dmp_teach.workflow import machine as m
 from dmp_teach.workflow.advice import Advice, seconds_into
 from dmp_teach.workflow.automatic import create_dmp, modify
-from dmp_teach.workflow.limits import check_limits
+from dmp_teach.workflow.limits import check_limits, check_limits_away_from_start
 from dmp_teach.workflow.recovery import restore, snapshot, task_data
 from dmp_teach.workflow.store import SessionStore
 
@@ -54,7 +54,10 @@ class SessionOptions:
         out from there (the paper's "starting in a configuration similar to (a)"). When false,
         the rollout starts from the robot's measured position and the robot is not moved: the
         DMP keeps its own ``y0`` and removes the offset at its own rate (``rollout(start=q)``,
-        not a re-plan with ``y0=q``, which would carry the offset along the taught path).
+        not a re-plan with ``y0=q``, which would carry the offset along the taught path). A
+        start so far away that removing the offset would leave the arm's limits is refused
+        before anything moves, naming the offset
+        (:func:`~dmp_teach.workflow.limits.check_limits_away_from_start`).
     scenario : str or None
         Stored in the DMPs' context (e.g. ``"A"``).
     operator_note : str
@@ -367,7 +370,11 @@ class TeachingSession:
         q_start = np.asarray(dmp.y0 if measured is None else measured.q, float)
         reference = dmp.rollout(dt=1.0 / rate, start=q_start).with_kind("rollout")
         try:
-            check_limits(reference, self.robot.limits, start=measured)
+            if measured is None:
+                check_limits(reference, self.robot.limits)
+            else:
+                own = dmp.rollout(dt=1.0 / rate)
+                check_limits_away_from_start(reference, own, self.robot.limits, measured)
             move = arm.confirmed_move(self, start_move)
         except DmpTeachError as exc:
             self._log(f"evaluation refused: {exc}", "warning")

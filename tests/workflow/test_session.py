@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import re
 
 import numpy as np
@@ -10,6 +11,7 @@ import pytest
 from dmp_teach.dmp import DMP
 from dmp_teach.dmp.trajectory import Trajectory
 from dmp_teach.errors import CorrectionError, InvalidTransition, LimitViolation, RobotError
+from dmp_teach.robot import JointLimits
 from dmp_teach.storage import Library
 from dmp_teach.workflow import (
     CorrectionResult,
@@ -328,3 +330,39 @@ def test_an_evaluation_from_the_measured_joints_keeps_the_taught_path(
     assert left < 0.05 * np.abs(offset).max()  # (1 + ωt) e^(-ωt) ≤ 4 % at 0.4 tau
     replanned = dmp.rollout(dt=ref.sample_period, y0=ref.y[0])
     assert np.abs(replanned.y[late] - kept.y[: len(ref.y)][late]).max() > 5 * left
+
+
+class _AccelerationLimited(FakeRobot):
+    """The fake robot with documented accelerations (10 rad/s² on every joint)."""
+
+    @property
+    def limits(self) -> JointLimits:
+        return dataclasses.replace(super().limits, acceleration=np.full(3, 10.0))
+
+
+def test_an_evaluation_far_from_the_dmps_start_is_refused_naming_the_offset(
+    library: Library,
+) -> None:
+    """Started 0.6 rad from ``y0`` on a 2 s DMP, removing the offset would take
+    ``alpha_z beta_z d / tau²`` ≈ 23 rad/s² at once: refused before anything moves, and the
+    message says that the offset is the cause and what to do (not "increase tau", which would
+    not help the taught motion, itself within the limits)."""
+    robot = _AccelerationLimited()
+    session = TeachingSession(robot, library, start_from_dmp_y0=False)
+    demonstrate(session, robot)  # the arm ends at the demonstration's end, far from y0
+    executed = len(robot.executed)
+    with pytest.raises(LimitViolation) as info:
+        session.evaluate()
+    text = str(info.value)
+    assert text.startswith("the arm is 0.600 rad from the DMP's start at joint j1, and started")
+    dmp = session.dmp
+    assert dmp is not None
+    d = robot.q[0] - dmp.y0[0]  # the closed form of the initial acceleration
+    assert f"accelerate at {dmp.alpha_z * dmp.beta_z * d / dmp.tau**2:.1f} rad/s²" in text
+    assert "at the start (from rest)" in text and "increase tau" not in text
+    assert text.endswith("nothing was moved (move the arm closer to the DMP's start first)")
+    assert len(robot.executed) == executed and session.state == "ready"
+    # from near its start the same DMP runs
+    robot.reset(np.asarray(dmp.y0) + 0.01)
+    session.evaluate()
+    assert session.state == "awaiting_verdict"
