@@ -8,6 +8,8 @@ import ast
 from dataclasses import dataclass
 from pathlib import Path
 
+import pytest
+
 import dmp_teach
 from dmp_teach.cli.robot import _arm_figures
 from dmp_teach.robot import SupportsExecutionReport
@@ -101,10 +103,33 @@ def test_no_module_but_the_sessions_own_reaches_into_its_private_members() -> No
 
 
 def _any_typed_libraries(path: Path) -> list[str]:
-    tree = ast.parse(path.read_text(encoding="utf-8"))
+    """Where the library is typed ``Any`` (or not at all): a parameter or an annotated
+    attribute named ``library``/``lib``, and a ``Callable[[Any], ...]`` first parameter of a
+    function named for the library (``library_call(fn, ...)``: it types the
+    ``lambda library: ...`` its callers pass; a lambda's own parameters cannot be annotated,
+    so they are not counted)."""
+    return _any_typed_in(path.read_text(encoding="utf-8"), str(path.relative_to(ROOT.parent)))
+
+
+def _any_typed_in(source: str, where: str) -> list[str]:
+    tree = ast.parse(source)
+    lambda_args = {
+        id(a) for node in ast.walk(tree) if isinstance(node, ast.Lambda) for a in node.args.args
+    }
     found = []
     for node in ast.walk(tree):
-        named = (isinstance(node, ast.arg) and node.arg in ("library", "lib")) or (
+        if isinstance(node, ast.FunctionDef | ast.AsyncFunctionDef) and "library" in node.name:
+            params = [a for a in node.args.args if a.arg not in ("self", "cls")]
+            for a in params[:1]:  # the function called with the library
+                if a.annotation is not None and ast.unparse(a.annotation).replace(
+                    "typing.", ""
+                ).startswith("Callable[[Any"):
+                    found.append(f"{where}:{a.lineno} {a.arg}")
+        named = (
+            isinstance(node, ast.arg)
+            and node.arg in ("library", "lib")
+            and id(node) not in lambda_args
+        ) or (
             isinstance(node, ast.AnnAssign)
             and isinstance(node.target, ast.Attribute)
             and node.target.attr in ("library", "lib")
@@ -113,14 +138,28 @@ def _any_typed_libraries(path: Path) -> list[str]:
             continue
         annotation = node.annotation  # type: ignore[union-attr]
         if annotation is None or ast.unparse(annotation) in ("Any", "typing.Any"):
-            found.append(f"{path.relative_to(ROOT.parent)}:{node.lineno}")
+            found.append(f"{where}:{node.lineno}")
     return found
 
 
-def test_the_workflow_types_the_library_by_its_protocol_not_any() -> None:
+def test_the_any_scan_sees_an_any_typed_library() -> None:
+    """The scan below would pass blind without this: every way the library was typed ``Any``
+    before (ui/library_view.py, ui/app.py's ``library_call``) is found; a lambda is not."""
+    sample = (
+        "from typing import Any, Callable\n"
+        "def list_rows(library: Any) -> None: ...\n"
+        "def untyped(lib): ...\n"
+        "def library_call(fn: Callable[[Any], Any]) -> None: ...\n"
+        "f = lambda library: library\n"
+        "def fine(library: 'LibraryStore') -> None: ...\n"
+    )
+    hits = _any_typed_in(sample, "sample.py")
+    assert sorted(h.rsplit(":", 1)[1] for h in hits) == ["2", "3", "4 fn"]
+
+
+@pytest.mark.parametrize("layer", ["workflow", "ui"])
+def test_the_library_is_typed_by_its_protocol_not_any(layer: str) -> None:
     bad = [
-        hit
-        for path in sorted((ROOT / "workflow").rglob("*.py"))
-        for hit in _any_typed_libraries(path)
+        hit for path in sorted((ROOT / layer).rglob("*.py")) for hit in _any_typed_libraries(path)
     ]
     assert bad == [], "type the library as dmp_teach.storage.LibraryStore"

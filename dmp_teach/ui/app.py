@@ -26,7 +26,7 @@ import contextlib
 from collections.abc import Callable
 from dataclasses import asdict, replace
 from pathlib import Path
-from typing import Any, ClassVar
+from typing import Any, ClassVar, TypeVar
 
 from textual.app import App
 from textual.binding import BindingType
@@ -37,7 +37,7 @@ from textual.worker import get_current_worker
 
 from dmp_teach.errors import DmpTeachError
 from dmp_teach.robot import Robot, SupportsJog, VirtualOperator
-from dmp_teach.storage import Library
+from dmp_teach.storage.protocol import LibraryStore
 from dmp_teach.ui import figures, keys
 from dmp_teach.ui.arm_watch import watch_arm
 from dmp_teach.ui.bridge import Notice, SessionBridge, Update
@@ -49,6 +49,8 @@ from dmp_teach.ui.views import PlotContent, SessionView, make_view
 from dmp_teach.workflow import TeachingSession
 from dmp_teach.workflow import events as ev
 from dmp_teach.workflow.operator import OperatorDriver
+
+R = TypeVar("R")
 
 PLOT_HZ = 20.0
 #: the header's columns beside its title: its icon (8) and its clock's space (10)
@@ -83,7 +85,7 @@ class TeachApp(App[int]):
         *,
         robot: Robot,
         operator: VirtualOperator | None = None,
-        library: Library | None = None,
+        library: LibraryStore | None = None,
         subtitle: str = "",
         subtitle_narrow: str = "",
         library_label: str = "",
@@ -354,13 +356,17 @@ class TeachApp(App[int]):
         self.bridge.call(fn, on_done, what)
 
     def library_call(
-        self, fn: Callable[[Any], Any], on_done: Callable[[Any], None], what: str = "library"
+        self, fn: Callable[[LibraryStore], R], on_done: Callable[[R], None], what: str = "library"
     ) -> None:
         """Run ``fn(library)`` in a thread worker; ``on_done(result)`` in the UI thread."""
 
         def work() -> None:
+            library = self.library
+            if library is None:  # an app built without a library has no library screen
+                self.call_from_thread(self.notify, f"{what}: no library is open", severity="error")
+                return
             try:
-                value = fn(self.library)
+                value = fn(library)
             except DmpTeachError as exc:
                 self.call_from_thread(self.notify, f"{what}: {exc}", severity="error")
                 return
@@ -567,7 +573,7 @@ def make_app(
     *,
     robot: Robot,
     operator: VirtualOperator | None = None,
-    library: Library,
+    library: LibraryStore,
     subtitle: str = "",
     subtitle_narrow: str = "",
     plot_hz: float = PLOT_HZ,
@@ -588,7 +594,7 @@ def make_app(
         Who leads the arm (the robot's virtual operator, from ``robot.virtual_operator(seed)``;
         run by a :class:`~dmp_teach.workflow.operator.OperatorDriver`). ``None``: the person
         (keyboard jog, or the viewer).
-    library : dmp_teach.storage.Library
+    library : dmp_teach.storage.LibraryStore
         For the library screen; its file is named in the title.
     subtitle, subtitle_narrow : str
         The title's words for the cell and who leads (" · " between parts); the short form

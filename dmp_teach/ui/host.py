@@ -9,13 +9,16 @@ from __future__ import annotations
 
 import threading
 from collections.abc import Callable
-from typing import Any, Protocol
+from typing import Any, Protocol, TypeVar
 
 import numpy as np
 
 from dmp_teach.dmp.trajectory import Trajectory
 from dmp_teach.robot import JointState, Robot
+from dmp_teach.storage.protocol import LibraryStore
 from dmp_teach.ui.views import SessionView
+
+R = TypeVar("R")
 
 
 class LiveBuffer:
@@ -91,7 +94,7 @@ class TeachHost(Protocol):
         """Stop the running evaluation."""
 
     def library_call(
-        self, fn: Callable[[Any], Any], on_done: Callable[[Any], None], what: str = "library"
+        self, fn: Callable[[LibraryStore], R], on_done: Callable[[R], None], what: str = "library"
     ) -> None:
         """Run ``fn(library)`` off the UI thread; ``on_done(result)`` back on it."""
 

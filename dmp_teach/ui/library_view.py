@@ -1,4 +1,4 @@
-"""What the library screen shows, read from a :class:`dmp_teach.storage.Library`.
+"""What the library screen shows, read from a library (:class:`dmp_teach.storage.LibraryStore`).
 
 Plain functions (no widgets); the app runs them in a thread worker so the UI never waits on
 the database.
@@ -13,6 +13,8 @@ from typing import Any
 import numpy as np
 from rich.text import Text
 
+from dmp_teach.storage.models import DmpContext, DmpSummary
+from dmp_teach.storage.protocol import LibraryStore
 from dmp_teach.storage.text import printable
 from dmp_teach.ui import dmp_text
 from dmp_teach.workflow.advice import motion_seconds
@@ -36,11 +38,11 @@ def when(stamp: datetime) -> str:
     return stamp.astimezone().strftime("%Y-%m-%d %H:%M")
 
 
-def list_rows(library: Any) -> list[LibraryRow]:
+def list_rows(library: LibraryStore) -> list[LibraryRow]:
     """The library's DMPs as a lineage tree (children under their parent, depth-first)."""
     summaries = list(library.list_dmps())
     by_id = {int(s.id): s for s in summaries}
-    children: dict[int | None, list[Any]] = {}
+    children: dict[int | None, list[DmpSummary]] = {}
     for s in summaries:
         parent = int(s.parent_id) if s.parent_id is not None else None
         if parent is not None and parent not in by_id:
@@ -86,7 +88,7 @@ def made_by(origin: str, parent_id: int | None) -> str:
     return text.format(parent=parent_id) if parent_id is not None else text.split(" from ")[0]
 
 
-def taught_in(ctx: Any) -> str:
+def taught_in(ctx: DmpContext) -> str:
     """Where a DMP was taught: its cell (``scenario-A``; else its scenario) and robot."""
     place = ctx.cell or (f"scenario {ctx.scenario}" if ctx.scenario else "")
     robot = ctx.robot_model or ""
@@ -97,7 +99,7 @@ def taught_in(ctx: Any) -> str:
     return "where it was taught is not recorded"
 
 
-def describe(library: Any, dmp_id: int, expert: bool = False) -> Text:
+def describe(library: LibraryStore, dmp_id: int, expert: bool = False) -> Text:
     """DMP ``dmp_id`` for the library's side panel.
 
     The operator's view: where it was taught, how it came about, how long it takes, where
@@ -149,7 +151,7 @@ def describe(library: Any, dmp_id: int, expert: bool = False) -> Text:
     return text
 
 
-def _mark_motion(library: Any, corrective_id: int, mark_sample: int) -> float | None:
+def _mark_motion(library: LibraryStore, corrective_id: int, mark_sample: int) -> float | None:
     """Seconds of corrective motion before the mark (``None`` if the recording is gone)."""
     from dmp_teach.errors import DmpTeachError
 
@@ -160,7 +162,7 @@ def _mark_motion(library: Any, corrective_id: int, mark_sample: int) -> float | 
     return motion_seconds(corrective, int(mark_sample))
 
 
-def edit_info(library: Any, dmp_id: int) -> tuple[str, float, list[float]]:
+def edit_info(library: LibraryStore, dmp_id: int) -> tuple[str, float, list[float]]:
     """Label, tau and goal of DMP ``dmp_id`` for the goal/tau editor."""
     record = library.get_dmp(int(dmp_id))
     p = record.parameters
@@ -171,7 +173,7 @@ def edit_info(library: Any, dmp_id: int) -> tuple[str, float, list[float]]:
     )
 
 
-def edit_dmp(library: Any, dmp_id: int) -> Any:
+def edit_dmp(library: LibraryStore, dmp_id: int) -> Any:
     """The DMP of record ``dmp_id`` (for the editor's preview of the new rollout)."""
     return library.get_dmp(int(dmp_id)).to_dmp()
 
@@ -200,7 +202,7 @@ def preview_edit(dmp: Any, tau: float, goal: list[float]) -> tuple[str, bool]:
     return "\n".join(lines), bool(excess)
 
 
-def new_version(library: Any, dmp_id: int, tau: float, goal: list[float]) -> int:
+def new_version(library: LibraryStore, dmp_id: int, tau: float, goal: list[float]) -> int:
     """Save a new version of DMP ``dmp_id`` with ``tau`` and ``goal``; returns its id."""
     record = library.derive_dmp(int(dmp_id), goal=goal, tau=float(tau), origin="manual_edit")
     return int(record.id)
