@@ -163,3 +163,43 @@ def test_the_library_is_typed_by_its_protocol_not_any(layer: str) -> None:
         hit for path in sorted((ROOT / layer).rglob("*.py")) for hit in _any_typed_libraries(path)
     ]
     assert bad == [], "type the library as dmp_teach.storage.LibraryStore"
+
+
+def _self_casts(source: str, where: str) -> list[str]:
+    """``cast(T, self)`` / ``typing.cast(T, self)``: a mixin claiming to be the whole class."""
+    tree = ast.parse(source)
+    return [
+        f"{where}:{node.lineno} {ast.unparse(node)}"
+        for node in ast.walk(tree)
+        if isinstance(node, ast.Call)
+        and (
+            (isinstance(node.func, ast.Name) and node.func.id == "cast")
+            or (isinstance(node.func, ast.Attribute) and node.func.attr == "cast")
+        )
+        and len(node.args) == 2
+        and isinstance(node.args[1], ast.Name)
+        and node.args[1].id == "self"
+    ]
+
+
+def test_the_cast_scan_sees_a_cast_of_self() -> None:
+    sample = (
+        "import typing\n"
+        "from typing import cast\n"
+        "class M:\n"
+        "    def a(self): return cast('SimRobot', self)\n"
+        "    def b(self): return typing.cast(SimRobot, self)\n"
+        "    def c(self, x): return cast(int, x)\n"
+    )
+    assert [h.split()[0] for h in _self_casts(sample, "m.py")] == ["m.py:4", "m.py:5"]
+
+
+def test_no_sim_mixin_casts_self_to_the_robot() -> None:
+    """The sim mixins declare what they use of the robot (or hand over only that); the
+    capabilities that pass the whole robot on are :class:`SimRobot`'s own methods."""
+    bad = [
+        hit
+        for path in sorted((ROOT / "sim").rglob("*.py"))
+        for hit in _self_casts(path.read_text(encoding="utf-8"), str(path.relative_to(ROOT)))
+    ]
+    assert bad == []

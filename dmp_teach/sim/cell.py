@@ -2,8 +2,9 @@
 
 A mixin of ``SimRobot`` (it uses the robot's model, data, lock and scenario): where the cases
 and the target hole are, the removable obstacle, start configurations (IK), tcp poses, site
-positions, and the optional robot capabilities (tool kinematics, the virtual operator,
-pictures) of :mod:`dmp_teach.robot`.
+positions, and the optional robot capabilities of :mod:`dmp_teach.robot` that need only the
+cell (tool kinematics, the storyboard). The capabilities that hand the whole robot to another
+part (the virtual operator, the snapshot) are :class:`SimRobot`'s own methods.
 """
 
 from __future__ import annotations
@@ -12,7 +13,6 @@ import threading
 from collections.abc import Sequence
 from os import PathLike
 from pathlib import Path
-from typing import TYPE_CHECKING, cast
 
 import mujoco
 import numpy as np
@@ -21,13 +21,8 @@ from numpy.typing import NDArray
 from dmp_teach.robot import StoryboardFrame
 from dmp_teach.sim import render
 from dmp_teach.sim.checks import GeomRoles
-from dmp_teach.sim.human import DEFAULT_NOISE
 from dmp_teach.sim.kinematics import DOWN_QUAT, Kinematics
-from dmp_teach.sim.operator import VirtualOperator
 from dmp_teach.sim.scenarios import Scenario
-
-if TYPE_CHECKING:
-    from dmp_teach.sim.robot import SimRobot
 
 FloatArray = NDArray[np.float64]
 
@@ -171,23 +166,6 @@ class CellMixin:
     def tool_target(self) -> FloatArray:
         """The target hole's entry (3,), world frame (m)."""
         return self.hole_entry
-
-    def virtual_operator(self, seed: int = 0, noise: str | None = None) -> VirtualOperator:
-        """A new :class:`~dmp_teach.sim.operator.VirtualOperator` for this cell (``noise``: a
-        level of :data:`dmp_teach.sim.human.NOISE_LEVELS`, default ``"realistic"``)."""
-        return VirtualOperator(cast("SimRobot", self), seed=seed, noise=noise or DEFAULT_NOISE)
-
-    def render_snapshot(
-        self,
-        path: str | PathLike[str],
-        *,
-        camera: str = "overview",
-        size: tuple[int, int] = (800, 600),
-    ) -> Path:
-        """Write a PNG of the cell now (:mod:`dmp_teach.sim.render`); returns the path."""
-        return render.save_png(
-            render.render_robot(cast("SimRobot", self), camera, size), Path(path)
-        )
 
     def render_storyboard(
         self,

@@ -1,18 +1,42 @@
 """The controller's reference and clock helpers: resampling to 250 Hz, the reference's last
-limit check, pacing to the wall clock."""
+limit check, pacing to the wall clock, and the physics' stability guard."""
 
 from __future__ import annotations
 
 import time as _time
+from typing import NoReturn
 
+import mujoco
 import numpy as np
 from numpy.typing import NDArray
 
 from dmp_teach.dmp.trajectory import Trajectory
-from dmp_teach.errors import LimitViolation
+from dmp_teach.errors import LimitViolation, SimulationUnstable
 from dmp_teach.robot import JointLimits
 
 FloatArray = NDArray[np.float64]
+
+_WARNING_NAMES = {int(v): k for k, v in mujoco.mjtWarning.__members__.items() if k != "mjNWARNING"}
+
+
+def check_stable(data: mujoco.MjData) -> None:
+    """Raise :class:`~dmp_teach.errors.SimulationUnstable` on a NaN state or a MuJoCo warning."""
+    if not np.isfinite(data.qpos.sum() + data.qvel.sum()):
+        raise_unstable(data)
+    counts = data.warning.number
+    if counts.any():
+        raise_unstable(data, _WARNING_NAMES.get(int(np.flatnonzero(counts)[0]), "?"))
+
+
+def raise_unstable(data: mujoco.MjData, warning: str | None = None) -> NoReturn:
+    """Raise :class:`~dmp_teach.errors.SimulationUnstable` (``warning``: MuJoCo's, if any),
+    clearing the warning counters so that a reset robot starts clean."""
+    what = f"MuJoCo warning {warning}" if warning else "the state diverged (NaN/reset)"
+    data.warning.number[:] = 0
+    raise SimulationUnstable(
+        f"the physics simulation became unstable ({what}) at t={data.time:.3f} s; "
+        "reset the robot (the last motion was probably too violent)"
+    )
 
 
 def resample(reference: Trajectory, rate: float) -> tuple[FloatArray, FloatArray, FloatArray]:

@@ -24,6 +24,7 @@ from __future__ import annotations
 import threading
 from collections.abc import Callable
 from importlib import resources
+from os import PathLike
 from pathlib import Path
 from typing import TypeVar
 
@@ -44,10 +45,11 @@ from dmp_teach.robot import (
     TaskResult,
     TickCallback,
 )
-from dmp_teach.sim import checks, contact, human, scenarios
+from dmp_teach.sim import checks, contact, human, render, scenarios
 from dmp_teach.sim.cell import CellMixin
-from dmp_teach.sim.control import Pacer, check_reference, resample
+from dmp_teach.sim.control import Pacer, check_reference, check_stable, raise_unstable, resample
 from dmp_teach.sim.kinematics import DOWN_QUAT, Kinematics
+from dmp_teach.sim.operator import VirtualOperator
 from dmp_teach.sim.scenarios import Scenario
 from dmp_teach.sim.spec import ACCELERATION_LIMITS, JOINT_NAMES, VELOCITY_LIMITS
 from dmp_teach.sim.viewer import ViewerHandle, ViewerMixin
@@ -80,9 +82,6 @@ NULL_SPACE_EVERY = 4
 def models_dir() -> Path:
     """Directory of the shipped MJCF files."""
     return Path(str(resources.files("dmp_teach.sim") / "models"))
-
-
-_WARNING_NAMES = {int(v): k for k, v in mujoco.mjtWarning.__members__.items() if k != "mjNWARNING"}
 
 
 class SimRobot(CellMixin, ViewerMixin):
@@ -373,7 +372,7 @@ class SimRobot(CellMixin, ViewerMixin):
                 on_tick(state)
             pacer.wait(self.time)
         with self._lock:
-            self._check_warnings()
+            check_stable(self.data)
             if done < total:  # stopped: hold where we are
                 self._set_ref(self.data.qpos[: self._n].copy(), zero, None)
         return done
@@ -519,7 +518,7 @@ class SimRobot(CellMixin, ViewerMixin):
                 poses, quats = sample(ts)
                 for k in range(n_ticks):
                     self._lead_tick(poses[k], quats[k])
-                self._check_warnings()
+                check_stable(self.data)
             return
         with self._clock:
             while self.data.time < t - 1e-9 and self._mode == "lead":
@@ -531,6 +530,21 @@ class SimRobot(CellMixin, ViewerMixin):
     def last_log(self) -> dict[str, FloatArray]:
         """Arrays of the last execution: ``q_ref``, ``q`` (N, 7), ``tip``, ``tcp`` (N, 3)."""
         return self._last_log
+
+    def virtual_operator(self, seed: int = 0, noise: str | None = None) -> VirtualOperator:
+        """A new :class:`~dmp_teach.sim.operator.VirtualOperator` for this cell (``noise``: a
+        level of :data:`dmp_teach.sim.human.NOISE_LEVELS`, default ``"realistic"``)."""
+        return VirtualOperator(self, seed=seed, noise=noise or human.DEFAULT_NOISE)
+
+    def render_snapshot(
+        self,
+        path: str | PathLike[str],
+        *,
+        camera: str = "overview",
+        size: tuple[int, int] = (800, 600),
+    ) -> Path:
+        """Write a PNG of the cell now (:mod:`dmp_teach.sim.render`); returns the path."""
+        return render.save_png(render.render_robot(self, camera, size), Path(path))
 
     def close(self) -> None:
         """Stop a background thread and close the viewer, if any."""
@@ -582,27 +596,11 @@ class SimRobot(CellMixin, ViewerMixin):
         mujoco.mj_step(self.model, data, nstep=self._steps)
         self._tick_count += 1
         if abs(data.time - expected) > 1e-6:
-            self._raise_unstable()
+            raise_unstable(self.data)
         if self._tick_count % 25 == 0:
-            self._check_warnings()
+            check_stable(self.data)
         if self._viewer is not None:
             self._viewer.tick()
-
-    def _check_warnings(self) -> None:
-        data = self.data
-        if not np.isfinite(data.qpos.sum() + data.qvel.sum()):
-            self._raise_unstable()
-        counts = data.warning.number
-        if counts.any():
-            self._raise_unstable(_WARNING_NAMES.get(int(np.flatnonzero(counts)[0]), "?"))
-
-    def _raise_unstable(self, warning: str | None = None) -> None:
-        what = f"MuJoCo warning {warning}" if warning else "the state diverged (NaN/reset)"
-        self.data.warning.number[:] = 0
-        raise SimulationUnstable(
-            f"the physics simulation became unstable ({what}) at t={self.data.time:.3f} s; "
-            "reset the robot (the last motion was probably too violent)"
-        )
 
     def _eval_hand(self, hand: HandScript, t: float) -> tuple[FloatArray, FloatArray]:
         pos, quat = hand(t)
@@ -626,9 +624,9 @@ class SimRobot(CellMixin, ViewerMixin):
         mujoco.mj_step(self.model, data, nstep=self._steps)
         self._tick_count += 1
         if abs(data.time - expected) > 1e-6:
-            self._raise_unstable()
+            raise_unstable(self.data)
         if self._tick_count % 25 == 0:
-            self._check_warnings()
+            check_stable(self.data)
         if self._viewer is not None:
             self._viewer.tick()
         self._rec_t.append(float(data.time) - self._rec_t0)

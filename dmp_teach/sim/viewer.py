@@ -16,15 +16,14 @@ from __future__ import annotations
 import contextlib
 import threading
 import time as _time
-from typing import TYPE_CHECKING, Any, cast
+from collections.abc import Callable
+from typing import Any
 
 import mujoco
 import numpy as np
+from numpy.typing import NDArray
 
 from dmp_teach.errors import RenderingUnavailable, RobotError
-
-if TYPE_CHECKING:
-    from dmp_teach.sim.robot import SimRobot
 
 #: how often (per wall-clock second) the physics hands its state to an open MuJoCo viewer
 VIEWER_SYNC_HZ = 50.0
@@ -61,6 +60,10 @@ def display_problem() -> str | None:
 class ViewerHandle:
     """MuJoCo's passive viewer attached to a :class:`SimRobot` (see :meth:`SimRobot.open_viewer`).
 
+    It holds what it needs of the robot, no more: the cell's ``data`` (the perturbation is
+    cleared there), the physics lock, whether the arm is in lead-through, and how to detach
+    from the robot (``detach(view)``, called with the lock held).
+
     Attributes
     ----------
     leads : bool
@@ -73,15 +76,21 @@ class ViewerHandle:
 
     def __init__(
         self,
-        robot: SimRobot,
         viewer: Any,
         *,
+        data: mujoco.MjData,
+        lock: threading.RLock,
+        in_lead_through: Callable[[], bool],
+        detach: Callable[[ViewerHandle], None],
         leads: bool,
         sync_hz: float,
         threads: tuple[threading.Thread, ...] = (),
     ) -> None:
-        self.robot = robot
         self.viewer = viewer
+        self._data = data
+        self._lock = lock
+        self._in_lead_through = in_lead_through
+        self._detach = detach
         self._threads = threads
         self.leads = leads
         self.sync_hz = float(sync_hz)
@@ -109,20 +118,20 @@ class ViewerHandle:
     def sync(self) -> None:
         """Hand the state to the viewer and take its perturbation (lock held)."""
         if not self.is_running():
-            self.robot._viewer_gone(self)
+            self._detach(self)
             return
         self.viewer.sync()
         self.n_syncs += 1
-        if not self.robot.in_lead_through:
-            self.robot.data.xfrc_applied[:] = 0.0
+        if not self._in_lead_through():
+            self._data.xfrc_applied[:] = 0.0
 
     def close(self) -> None:
         """Close the window and detach from the robot (idempotent, any thread)."""
         if self._closed:
             return
         self._closed = True
-        with self.robot._lock:
-            self.robot._viewer_gone(self)
+        with self._lock:
+            self._detach(self)
         with contextlib.suppress(Exception):  # already closed by the user
             self.viewer.close()
         # let the viewer's render thread finish: a process that exits while it tears down its
@@ -140,8 +149,13 @@ class ViewerHandle:
 
 class ViewerMixin:
     """The viewer side of :class:`~dmp_teach.sim.robot.SimRobot` (the robot's model, data,
-    lock, weld and hand)."""
+    lock, weld and hand).
 
+    What it uses of the robot is declared here: the attributes below, and ``tcp_pose``
+    (:class:`~dmp_teach.sim.cell.CellMixin`'s) for the hand to take over where the arm is.
+    """
+
+    tcp_pose: Callable[[], tuple[NDArray[np.float64], NDArray[np.float64]]]
     model: mujoco.MjModel
     data: mujoco.MjData
     _lock: threading.RLock
@@ -211,8 +225,11 @@ class ViewerMixin:
                 t for t in threading.enumerate() if t not in before and "_launch_internal" in t.name
             )
             view = ViewerHandle(
-                cast("SimRobot", self),
                 raw,
+                data=self.data,
+                lock=self._lock,
+                in_lead_through=lambda: self._mode == "lead",
+                detach=self._viewer_gone,
                 leads=bool(lead),
                 sync_hz=sync_hz,
                 threads=threads,
@@ -243,7 +260,7 @@ class ViewerMixin:
         if self._mode == "lead" and view.leads:
             # the hand takes over where the arm is now, without a jump
             self._hand = None
-            self._hand_pos, self._hand_quat = cast("SimRobot", self).tcp_pose()
+            self._hand_pos, self._hand_quat = self.tcp_pose()
             self.data.mocap_pos[self._hand_mocap] = self._hand_pos
             self.data.mocap_quat[self._hand_mocap] = self._hand_quat
             self.data.eq_active[self._weld] = 1
