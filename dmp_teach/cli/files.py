@@ -29,7 +29,7 @@ from dmp_teach.cli.common import (
     read_recording,
 )
 from dmp_teach.cli.saving import add_save_options, preflight_save, save_fit, save_modify
-from dmp_teach.dmp import DMP, Primitive
+from dmp_teach.dmp import DMP, Primitive, load_primitive
 from dmp_teach.dmp.csvio import csv_bytes_estimate, write_rows
 from dmp_teach.dmp.junction import DEFAULT_BLEND_TIME
 from dmp_teach.dmp.model import DEFAULT_N_BASIS, MAX_N_BASIS
@@ -43,12 +43,13 @@ from dmp_teach.workflow.steps import CorrectionSpec, FitSpec, correct_recordings
 # --------------------------------------------------------------------------------------------
 
 
-def load_dmp(path: str | Path) -> DMP:
-    """Read a DMP JSON file (``dmp-teach/dmp``); clear errors for every user mistake."""
+def load_dmp(path: str | Path) -> Primitive:
+    """Read a DMP JSON file (``dmp-teach/dmp``) through the formulation registry (its
+    ``"formulation"`` names who reads it); clear errors for every user mistake."""
     p = Path(path)
     data = read_json_file(p, error=InvalidParameters)
     try:
-        return DMP.from_dict(data)
+        return load_primitive(data)
     except InvalidParameters as exc:
         raise InvalidParameters(f"{p}: {exc}") from None
 
@@ -58,7 +59,7 @@ def dmp_json(dmp: DMP | Primitive) -> str:
     return json.dumps(dmp.to_dict(), indent=1) + "\n"
 
 
-def save_dmp(path: str | Path, dmp: DMP, *, force: bool = False) -> None:
+def save_dmp(path: str | Path, dmp: Primitive, *, force: bool = False) -> None:
     """Write ``dmp`` as a DMP JSON file (replaced whole: temporary file, fsync, rename)."""
     write_atomic(path, dmp_json(dmp), force=force)
 
@@ -292,7 +293,7 @@ def _vector(text: str | None, n: int, what: str) -> np.ndarray | None:
     return v
 
 
-def check_rollout_size(dmp: DMP, args: argparse.Namespace) -> None:
+def check_rollout_size(dmp: Primitive, args: argparse.Namespace) -> None:
     """Before rolling out: at least two samples, and (unless ``--force``) at most
     :data:`MAX_ROLLOUT_VALUES` samples x joints. Messages name the option to change."""
     tau = dmp.tau if args.tau is None else args.tau

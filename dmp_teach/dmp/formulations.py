@@ -9,6 +9,10 @@ handle the primitive without knowing its equations:
 * ``from_dict(document)`` — the primitive back from its document (storage's ``to_dmp()``);
 * ``check(document)`` — the problems of a document's parameters, as ``"field: what"``
   strings (an empty list: valid). Storage validates every stored and imported record with it;
+* ``array_fields`` — the document's keys that hold float arrays (storage keeps them as binary
+  ``.npy`` bytes, in this order; every other key is stored as JSON). Storage stores the
+  formulation's own document, ``from_dict(document).to_dict()``, and nothing else of it: the
+  common metadata (name, context, lineage, content hash, times) is storage's;
 * its geometry: ``distance(points, point)`` — how far recorded samples are from a point, which
   places the correction's cut ``M = argmin_k distance(y_d, y_cr[0])[k]`` (default Euclidean);
   ``junction_space`` — the space in which the junction is smoothed (``"euclidean"``: the
@@ -19,8 +23,12 @@ handle the primitive without knowing its equations:
 The fitted object satisfies :class:`Primitive` (rollout, stepper, ``to_dict``, ``tau``, ``goal``
 ...). The joint-space DMP of the paper (:mod:`dmp_teach.dmp.model`) is registered here under
 :data:`~dmp_teach.dmp.model.FORMULATION`; a new formulation (e.g. a Cartesian DMP with
-quaternions) is one module that calls :func:`register_formulation` when imported, and is
-imported by ``dmp_teach/dmp/__init__.py``.
+quaternions) is one module that builds a :class:`Formulation` and one
+:func:`register_formulation` line (``docs/DESIGN.md``, "How to add a DMP formulation", lists
+what it must provide). This module exports every type a formulation needs (:class:`Primitive`,
+:class:`~dmp_teach.dmp.facts.DmpFacts`, :class:`~dmp_teach.dmp.facts.JointFacts`,
+:class:`~dmp_teach.errors.InvalidParameters`), so a formulation imports nothing else of
+dmp-teach but :class:`~dmp_teach.dmp.Trajectory`.
 """
 
 from __future__ import annotations
@@ -32,7 +40,7 @@ from typing import Any, Protocol, runtime_checkable
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from dmp_teach.dmp.facts import DmpFacts
+from dmp_teach.dmp.facts import DmpFacts, JointFacts
 from dmp_teach.dmp.model import DMP, FORMULATION
 from dmp_teach.dmp.trajectory import Trajectory
 from dmp_teach.errors import InvalidParameters
@@ -41,7 +49,10 @@ __all__ = [
     "DEFAULT_FORMULATION",
     "JUNCTION_SPACES",
     "REFERENCE_TYPES",
+    "DmpFacts",
     "Formulation",
+    "InvalidParameters",
+    "JointFacts",
     "Primitive",
     "euclidean_distance",
     "fit_primitive",
@@ -149,6 +160,11 @@ class Formulation:
     reference : str
         What a robot executes from the rollout; ``"joint"`` (joint positions) is what every
         robot's ``execute`` takes, and the workflow refuses another before anything moves.
+    array_fields : tuple of str
+        The document's keys holding float arrays, every one present in every valid document
+        (an optional array goes in the JSON part, as a list). Storage writes them as ``.npy``
+        bytes in this order and reads them back by it, so the tuple is part of the stored
+        format: change it only with a new formulation id.
     """
 
     id: str
@@ -161,6 +177,7 @@ class Formulation:
     )
     junction_space: str = "euclidean"
     reference: str = "joint"
+    array_fields: tuple[str, ...] = ()
 
 
 _REGISTRY: dict[str, Formulation] = {}
@@ -226,11 +243,9 @@ def fit_primitive(traj: Trajectory, formulation: str | None = None, **options: A
 
 
 def _check_joint_dmp(document: Mapping[str, Any]) -> list[str]:
-    try:
-        DMP.from_dict(document)
-    except InvalidParameters as exc:
-        return [str(exc)]
-    return []
+    from dmp_teach.dmp.document import joint_dmp_problems  # pydantic: only when storage asks
+
+    return joint_dmp_problems(document)
 
 
 register_formulation(
@@ -240,5 +255,6 @@ register_formulation(
         from_dict=DMP.from_dict,
         check=_check_joint_dmp,
         description="joint-space discrete DMP of Karlsson et al. 2017 (Ijspeert et al. 2013)",
+        array_fields=("goal", "y0", "centers", "widths", "weights", "amplitude"),
     )
 )

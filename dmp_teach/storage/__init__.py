@@ -56,9 +56,10 @@ names the field, e.g. ``parameters.tau: Input should be greater than 0``), plain
 (``"library is busy: ..."`` after ``timeout`` seconds) and refused deletes.
 
 Records (:mod:`.models`): :class:`DmpRecord` (``id, name, created_at, parent_id, origin,
-context: DmpContext, parameters: DmpParameters, content_hash, deleted_at``),
+context: DmpContext, parameters: PrimitiveDocument, content_hash, deleted_at``),
 :class:`DmpContext` (``robot_model, joint_names, cell, scenario, operator_note,
-description``), :class:`DmpParameters` (exactly ``DMP.to_dict()``), :class:`TrajectoryRecord`
+description``), :class:`PrimitiveDocument` (the formulation's own document, exactly
+``to_dict()`` of the primitive; its formulation validates it), :class:`TrajectoryRecord`
 (``id, kind, joint_names, t, y, yd, ydd, created_at, dmp_id, source, note, deleted_at``),
 :class:`CorrectionRecord` (``id, created_at, parent_dmp_id, deficient_id, corrective_id,
 mark_time, mark_sample, suggested_mark, auto_cut, final_cut, cut_time, gap, lam, limits,
@@ -82,12 +83,12 @@ from dmp_teach.storage.models import (
     ORIGINS,
     CorrectionRecord,
     DmpContext,
-    DmpParameters,
     DmpRecord,
     DmpSummary,
     LineageStep,
     Origin,
     PendingMark,
+    PrimitiveDocument,
     SessionEvent,
     SessionRecord,
     TrajectoryRecord,
@@ -103,7 +104,6 @@ __all__ = [
     "SCHEMA_VERSION",
     "CorrectionRecord",
     "DmpContext",
-    "DmpParameters",
     "DmpRecord",
     "DmpSummary",
     "ImportResult",
@@ -112,6 +112,7 @@ __all__ = [
     "LineageStep",
     "Origin",
     "PendingMark",
+    "PrimitiveDocument",
     "SessionEvent",
     "SessionRecord",
     "TrajectoryRecord",

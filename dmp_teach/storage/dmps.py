@@ -12,14 +12,17 @@ from typing import Any
 import numpy as np
 
 from dmp_teach.dmp import validate_tau, validate_vector
+from dmp_teach.dmp.formulations import DEFAULT_FORMULATION, get_formulation
 from dmp_teach.errors import InvalidParameters, InvalidRecord, RecordNotFound, StorageError
 from dmp_teach.storage.connection import LibraryConnection
 from dmp_teach.storage.models import (
     DmpContext,
-    DmpParameters,
     DmpRecord,
     DmpSummary,
+    PrimitiveDocument,
+    normalised_document,
     utcnow,
+    validate_document,
     validate_record,
 )
 from dmp_teach.storage.portable import export_document, parse_document
@@ -50,14 +53,16 @@ class DmpTables(LibraryConnection):
     ) -> DmpRecord:
         """Store a DMP; one transaction. Returns the stored record (with its new id).
 
-        ``dmp`` is a :class:`dmp_teach.dmp.DMP`, its ``to_dict()`` document, or
-        :class:`DmpParameters`. ``origin`` is one of :data:`ORIGINS`. ``context`` defaults to
-        an empty context; its ``joint_names`` default to the DMP's. ``trajectory_ids``: stored
-        trajectories not linked to any DMP yet (e.g. the demonstration the DMP was fitted to)
-        that are linked to the new DMP in the same transaction (``InvalidRecord`` if one is
+        ``dmp`` is a primitive of a registered formulation (:class:`dmp_teach.dmp.DMP` ...), its
+        ``to_dict()`` document, or a :class:`PrimitiveDocument`; its formulation validates it,
+        and the record stores ``from_dict(document).to_dict()``. ``origin`` is one of
+        :data:`ORIGINS`. ``context`` defaults to an empty context; its ``joint_names`` default
+        to the DMP's. ``trajectory_ids``: stored trajectories not linked to any DMP yet (e.g.
+        the demonstration the DMP was fitted to) that are linked to the new DMP in the same
+        transaction (``InvalidRecord`` if one is
         already linked to another DMP).
         """
-        params = validate_record(DmpParameters, _dmp_document(dmp), "DMP parameters")
+        params = normalised_document(_dmp_document(dmp), "DMP parameters")
         ctx = self._context(context, params)
         check_text(name, "DMP name", "name")
         check_text(ctx.operator_note, "note", "note")
@@ -98,7 +103,7 @@ class DmpTables(LibraryConnection):
 
     @staticmethod
     def _context(
-        context: DmpContext | Mapping[str, Any] | None, params: DmpParameters
+        context: DmpContext | Mapping[str, Any] | None, params: PrimitiveDocument
     ) -> DmpContext:
         if context is None:
             ctx = DmpContext()
@@ -117,8 +122,9 @@ class DmpTables(LibraryConnection):
 
     def _insert_dmp(self, conn: sqlite3.Connection, record: DmpRecord) -> int:
         params = record.parameters
-        scalars = params.model_dump(mode="json", exclude=set(DmpParameters.ARRAY_FIELDS))
-        blob = encode_arrays([getattr(params, k) for k in DmpParameters.ARRAY_FIELDS])
+        arrays = get_formulation(params.formulation).array_fields
+        scalars = {k: v for k, v in params.to_dmp_dict().items() if k not in arrays}
+        blob = encode_arrays(params.arrays())
         ctx = record.context
         cur = conn.execute(
             "INSERT INTO dmps(name, created_at, parent_id, origin, context, "
@@ -158,11 +164,22 @@ class DmpTables(LibraryConnection):
         what = f"DMP {id_} in {self.path}"
         try:
             doc = json.loads(params)
-            arrays = decode_arrays(blob, len(DmpParameters.ARRAY_FIELDS))
             ctx = json.loads(context)
+        except ValueError as exc:
+            raise InvalidRecord(f"{what} is unreadable: {exc}") from exc
+        if not isinstance(doc, dict):
+            raise InvalidRecord(f"{what} is unreadable: its parameters are not a JSON object")
+        # the formulation's array fields, in its order (the joint DMP's six since schema 1)
+        formulation = doc.setdefault("formulation", DEFAULT_FORMULATION)
+        try:
+            fields = get_formulation(formulation).array_fields
+        except InvalidParameters as exc:
+            raise InvalidRecord(f"{what} is invalid: parameters.formulation: {exc}") from exc
+        try:
+            arrays = decode_arrays(blob, len(fields))
         except (ValueError, OSError) as exc:
             raise InvalidRecord(f"{what} is unreadable: {exc}") from exc
-        doc.update(zip(DmpParameters.ARRAY_FIELDS, arrays, strict=True))
+        doc.update(zip(fields, arrays, strict=True))
         record = validate_record(
             DmpRecord,
             {
@@ -172,7 +189,7 @@ class DmpTables(LibraryConnection):
                 "parent_id": parent_id,
                 "origin": origin,
                 "context": ctx,
-                "parameters": doc,
+                "parameters": validate_document(doc, what, "parameters."),
                 "content_hash": chash,
                 "deleted_at": deleted,
             },

@@ -12,9 +12,10 @@ stored as binary ``.npy`` bytes, never as JSON number lists.
 
 Shapes (``n_dims`` joints, ``n_basis`` basis functions, ``n_samples`` samples):
 
-* :class:`DmpParameters` – ``goal``, ``y0``: ``(n_dims,)``; ``weights``: ``(n_dims, n_basis)``;
-  ``centers``, ``widths``: ``(n_basis,)``. This is exactly the DMP JSON document of
-  :meth:`dmp_teach.dmp.DMP.to_dict` (``"format": "dmp-teach/dmp"``, ``"version": 1``).
+* :class:`PrimitiveDocument` – a DMP's parameters: its formulation's own document
+  (``to_dict()`` of the primitive), validated by that formulation; the paper's joint DMP's is
+  :class:`dmp_teach.dmp.document.DmpParameters` (``goal``, ``y0``: ``(n_dims,)``;
+  ``weights``: ``(n_dims, n_basis)``; ...). Storage names none of its fields.
 * :class:`TrajectoryRecord` – ``t``: ``(n_samples,)``; ``y``, ``yd``, ``ydd``:
   ``(n_samples, n_dims)``.
 """
@@ -23,7 +24,7 @@ from __future__ import annotations
 
 import hashlib
 import json
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from datetime import UTC, datetime
 from typing import Annotated, Any, ClassVar, Literal, TypeVar
 
@@ -42,12 +43,14 @@ from pydantic import (
     model_validator,
 )
 
+from dmp_teach.dmp.document import Matrix, Vector, describe_validation_error
 from dmp_teach.dmp.formulations import (
     DEFAULT_FORMULATION,
     Primitive,
     get_formulation,
     load_primitive,
 )
+from dmp_teach.dmp.parameters import jsonable
 from dmp_teach.dmp.specs import CorrectionSpec, FitSpec
 from dmp_teach.dmp.trajectory import TRAJECTORY_KINDS, Trajectory, TrajectoryKind
 from dmp_teach.errors import DmpTeachError, InvalidRecord
@@ -68,65 +71,7 @@ def utcnow() -> datetime:
     return datetime.now(UTC)
 
 
-# --------------------------------------------------------------------------------------------
-# numpy array fields
-# --------------------------------------------------------------------------------------------
-
-
-def _array_validator(ndim: int) -> Callable[[Any], FloatArray]:
-    def validate(value: Any) -> FloatArray:
-        if isinstance(value, np.ndarray):
-            arr = value
-        else:
-            try:
-                arr = np.asarray(value)
-            except (ValueError, TypeError) as exc:
-                raise ValueError(f"expected a {ndim}-D array of numbers (ragged lists?)") from exc
-        if arr.dtype.kind not in "fiu" or arr.dtype == np.bool_:
-            raise ValueError(f"expected a {ndim}-D array of numbers, got {arr.dtype} values")
-        if arr.ndim != ndim:
-            raise ValueError(f"expected a {ndim}-D array of numbers, got shape {arr.shape}")
-        arr = np.ascontiguousarray(arr, dtype=np.float64)
-        if not np.all(np.isfinite(arr)):
-            raise ValueError("contains NaN or infinite values")
-        arr.setflags(write=False)
-        return arr
-
-    return validate
-
-
-def _array_to_json(arr: FloatArray) -> Any:
-    return arr.tolist()
-
-
-_NUMBER_LIST: dict[str, Any] = {"type": "array", "items": {"type": "number"}}
-
-#: A 1-D float64 array field (JSON: a list of numbers).
-Vector = Annotated[
-    FloatArray,
-    PlainValidator(_array_validator(1)),
-    PlainSerializer(_array_to_json, when_used="json"),
-    WithJsonSchema(_NUMBER_LIST),
-]
-#: A 2-D float64 array field (JSON: a list of lists of numbers).
-Matrix = Annotated[
-    FloatArray,
-    PlainValidator(_array_validator(2)),
-    PlainSerializer(_array_to_json, when_used="json"),
-    WithJsonSchema({"type": "array", "items": _NUMBER_LIST}),
-]
-
 _ModelT = TypeVar("_ModelT", bound=BaseModel)
-
-
-def describe_validation_error(exc: ValidationError) -> str:
-    """One line naming every bad field: ``tau: Input should be greater than 0; goal: ...``."""
-    parts = []
-    for err in exc.errors(include_url=False):
-        loc = ".".join(str(p) for p in err["loc"]) or "(document)"
-        msg = str(err["msg"]).removeprefix("Value error, ")
-        parts.append(f"{loc}: {msg}")
-    return "; ".join(parts)
 
 
 def validate_record(model: type[_ModelT], data: Any, what: str) -> _ModelT:
@@ -168,92 +113,174 @@ class _Record(BaseModel):
 # --------------------------------------------------------------------------------------------
 
 
-class DmpParameters(_Record):
-    """The DMP's parameters: exactly the DMP JSON document of ``DMP.to_dict()``.
+class PrimitiveDocument:
+    """A formulation's own document of a DMP, as the library holds it (``DmpRecord.parameters``).
 
-    ``DmpParameters.model_validate(dmp.to_dict())`` accepts every document the DMP engine
-    writes, and :meth:`to_dmp_dict` gives it back unchanged, so ``DMP.from_dict`` of it rolls
-    out bit-identically (floats are kept as float64, never re-rounded). Field meanings: the
-    module docstring of :mod:`dmp_teach.dmp.model`; ``scaling``/``amplitude`` per joint
-    (``"goal-start"`` = the paper's ``g - y0`` scaling, ``"fixed"`` = scaled by the
-    demonstrated amplitude, for joints whose goal equals their start); ``fit`` is
-    informative (method, samples, RMSE). Unknown keys are refused (a typo is named).
+    The document is the formulation's (:mod:`dmp_teach.dmp.formulations`): its ``"formulation"``
+    id names the registered formulation that validates it (``check``), loads it
+    (``from_dict``) and says which of its keys are float arrays (``array_fields``: held here as
+    read-only ``float64`` arrays, stored as ``.npy`` bytes). Storage reads nothing of it but
+    what every primitive has (:class:`~dmp_teach.dmp.formulations.Primitive`: ``tau``,
+    ``n_dims``, ``n_basis``, ``goal``, ``y0``, ``joint_names``); any other field is an
+    attribute (``parameters.weights`` of the paper's DMP). Build one with :meth:`validate`
+    (a stored document, checked as it is) or :func:`normalised_document` (a new one, stored as
+    ``from_dict(document).to_dict()``).
     """
 
-    format: Literal["dmp-teach/dmp"] = "dmp-teach/dmp"
-    version: Literal[1] = 1
-    formulation: str = DEFAULT_FORMULATION
-    joint_names: tuple[str, ...]
-    tau: float = Field(gt=0, allow_inf_nan=False)
-    goal: Vector
-    y0: Vector
-    alpha_z: float = Field(gt=0, allow_inf_nan=False)
-    beta_z: float = Field(gt=0, allow_inf_nan=False)
-    alpha_x: float = Field(gt=0, allow_inf_nan=False)
-    centers: Vector
-    widths: Vector
-    weights: Matrix
-    scaling: tuple[Literal["goal-start", "fixed", "hoffmann2009"], ...]
-    amplitude: Vector
-    fit: dict[str, Any] = Field(default_factory=dict)
-    y_range: Matrix | None = None
+    __slots__ = ("_doc", "_primitive")
 
-    #: Fields held as arrays (stored as npy bytes in the library, in this order).
-    ARRAY_FIELDS: ClassVar[tuple[str, ...]] = (
-        "goal",
-        "y0",
-        "centers",
-        "widths",
-        "weights",
-        "amplitude",
-    )
+    def __init__(self, document: dict[str, Any], primitive: Primitive) -> None:
+        self._doc = document
+        self._primitive = primitive
 
-    @field_validator("formulation")
     @classmethod
-    def _registered_formulation(cls, value: str) -> str:
-        # the registry of dmp_teach.dmp.formulations decides which ids exist (not a Literal)
-        try:
-            get_formulation(value)
-        except DmpTeachError as exc:
-            raise ValueError(str(exc)) from exc
-        return value
-
-    @model_validator(mode="after")
-    def _check_shapes(self) -> DmpParameters:
-        # the formulation validates its own parameters (shapes, bounds): one validator, shared
-        # with DMP.from_dict, so storage accepts exactly what the DMP engine accepts
-        document: dict[str, Any] = {name: getattr(self, name) for name in type(self).model_fields}
-        document["joint_names"] = list(self.joint_names)
-        document["scaling"] = list(self.scaling)
-        problems = get_formulation(self.formulation).check(document)
+    def validate(cls, value: Any) -> PrimitiveDocument:
+        """The document of ``value`` (a mapping, a primitive, or one of these) after its
+        formulation's check; ``ValueError`` listing every problem (``"tau: ..."``; ``"; "``)."""
+        if isinstance(value, cls):
+            return value
+        problems, document, primitive = _document_problems(value)
         if problems:
             raise ValueError("; ".join(problems))
-        return self
+        assert primitive is not None
+        return cls(document, primitive)
+
+    @property
+    def formulation(self) -> str:
+        """The id of the document's formulation."""
+        return str(self._doc["formulation"])
 
     @property
     def n_dims(self) -> int:
-        """Number of joints."""
-        return int(self.weights.shape[0])
+        """Number of dimensions (joints)."""
+        return int(self._primitive.n_dims)
 
     @property
     def n_basis(self) -> int:
-        """Number of basis functions per joint."""
-        return int(self.weights.shape[1])
+        """Number of basis functions (the formulation's measure of its size)."""
+        return int(self._primitive.n_basis)
+
+    @property
+    def tau(self) -> float:
+        """Duration of the movement (s)."""
+        return float(self._primitive.tau)
+
+    @property
+    def goal(self) -> FloatArray:
+        """Goal, shape ``(n_dims,)``."""
+        return np.asarray(self._primitive.goal, dtype=np.float64)
+
+    @property
+    def y0(self) -> FloatArray:
+        """Start, shape ``(n_dims,)``."""
+        return np.asarray(self._primitive.y0, dtype=np.float64)
+
+    @property
+    def joint_names(self) -> tuple[str, ...]:
+        """One name per dimension."""
+        return tuple(self._primitive.joint_names)
+
+    def __getattr__(self, name: str) -> Any:
+        if name.startswith("_"):
+            raise AttributeError(name)
+        try:
+            return self._doc[name]
+        except KeyError:
+            raise AttributeError(
+                f"a {self._doc.get('formulation')!r} document has no field {name!r}"
+            ) from None
+
+    def arrays(self) -> list[FloatArray]:
+        """The formulation's array fields, in its ``array_fields`` order (the stored bytes)."""
+        return [self._doc[k] for k in get_formulation(self.formulation).array_fields]
 
     def to_dmp_dict(self) -> dict[str, Any]:
-        """The DMP JSON document (JSON-able; what ``DMP.from_dict`` reads).
-
-        ``y_range`` is left out when absent (DMPs fitted before it existed keep their exact
-        document and content hash)."""
-        doc = self.model_dump(mode="json")
-        if doc.get("y_range") is None:
-            doc.pop("y_range", None)
-        return doc
+        """The document, JSON-able (what the formulation's ``from_dict`` reads; what an export
+        file holds). Keys in the formulation's ``to_dict()`` order; a key whose value is null
+        is left out (absent and null are the same document)."""
+        order = {k: i for i, k in enumerate(self._primitive.to_dict())}
+        keys = sorted(self._doc, key=lambda k: order.get(k, len(order)))
+        return {k: jsonable(self._doc[k]) for k in keys if self._doc[k] is not None}
 
     def content_hash(self) -> str:
-        """SHA-256 of the canonical JSON document: equal parameters give equal hashes."""
+        """SHA-256 of the canonical JSON text of :meth:`to_dmp_dict` (sorted keys, no spaces):
+        equal documents give equal hashes, whatever their formulation."""
         text = json.dumps(self.to_dmp_dict(), sort_keys=True, separators=(",", ":"))
         return hashlib.sha256(text.encode()).hexdigest()
+
+    def __eq__(self, other: object) -> bool:
+        if not isinstance(other, PrimitiveDocument):
+            return NotImplemented
+        return self.to_dmp_dict() == other.to_dmp_dict()
+
+    __hash__ = None  # type: ignore[assignment]
+
+    def __repr__(self) -> str:
+        return f"PrimitiveDocument({self.formulation!r}, n_dims={self.n_dims}, tau={self.tau:g})"
+
+
+def _document_problems(
+    value: Any,
+) -> tuple[list[str], dict[str, Any], Primitive | None]:
+    """The problems of a document, the document (arrays as read-only float64) and its
+    primitive (``None`` when there are problems)."""
+    if not isinstance(value, Mapping) and hasattr(value, "to_dict"):
+        value = value.to_dict()
+    if not isinstance(value, Mapping):
+        return (
+            [f"(document): expected a DMP document (an object), got {type(value).__name__}"],
+            {},
+            None,
+        )
+    document = dict(value)
+    # documents written before formulations existed are the paper's joint DMP's
+    document.setdefault("formulation", DEFAULT_FORMULATION)
+    try:
+        formulation = get_formulation(document["formulation"])
+    except DmpTeachError as exc:
+        return [f"formulation: {exc}"], document, None
+    problems = list(formulation.check(document))
+    if problems:
+        return problems, document, None
+    for key in formulation.array_fields:
+        arr = np.array(document[key], dtype=np.float64)
+        arr.setflags(write=False)
+        document[key] = arr
+    try:
+        primitive = formulation.from_dict(document)
+    except DmpTeachError as exc:
+        return [str(exc)], document, None
+    return [], document, primitive
+
+
+def validate_document(value: Any, what: str, loc: str = "") -> PrimitiveDocument:
+    """:meth:`PrimitiveDocument.validate`, each problem prefixed by ``loc``
+    (``"parameters."``), as one :class:`~dmp_teach.errors.InvalidRecord` naming ``what``."""
+    try:
+        return PrimitiveDocument.validate(value)
+    except ValueError as exc:
+        detail = "; ".join(f"{loc}{p}" for p in str(exc).split("; "))
+        raise InvalidRecord(f"{what} is invalid: {detail}") from exc
+
+
+def normalised_document(value: Any, what: str) -> PrimitiveDocument:
+    """:func:`validate_document`, then the formulation's own form of the document,
+    ``from_dict(document).to_dict()``: what a new record stores and hashes."""
+    checked = validate_document(value, what)
+    return validate_document(checked._primitive.to_dict(), what)
+
+
+def _parameters(value: Any) -> PrimitiveDocument:
+    return PrimitiveDocument.validate(value)
+
+
+#: A DMP record's ``parameters``: its formulation's own document (JSON: the document).
+Parameters = Annotated[
+    PrimitiveDocument,
+    PlainValidator(_parameters),
+    PlainSerializer(lambda p: p.to_dmp_dict(), when_used="json"),
+    WithJsonSchema({"type": "object"}),
+]
 
 
 class DmpContext(_Record):
@@ -303,7 +330,7 @@ class DmpRecord(_Record):
     parent_id: int | None = None
     origin: Origin
     context: DmpContext
-    parameters: DmpParameters
+    parameters: Parameters
     content_hash: str
     deleted_at: AwareDatetime | None = None
 
@@ -508,19 +535,22 @@ __all__ = [
     "TRAJECTORY_KINDS",
     "CorrectionRecord",
     "DmpContext",
-    "DmpParameters",
     "DmpRecord",
     "DmpSummary",
     "LineageStep",
     "Matrix",
     "Origin",
+    "Parameters",
     "PendingMark",
+    "PrimitiveDocument",
     "SessionEvent",
     "SessionRecord",
     "TrajectoryRecord",
     "TrajectorySummary",
     "Vector",
     "describe_validation_error",
+    "normalised_document",
     "utcnow",
+    "validate_document",
     "validate_record",
 ]

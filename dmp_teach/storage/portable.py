@@ -23,13 +23,13 @@ from dmp_teach.errors import InvalidRecord
 from dmp_teach.storage.models import (
     DMP_FORMAT,
     DmpContext,
-    DmpParameters,
     DmpRecord,
     Origin,
+    PrimitiveDocument,
     _Record,
     describe_validation_error,
+    normalised_document,
     utcnow,
-    validate_record,
 )
 
 #: The top-level key that carries the library metadata in an export file.
@@ -72,7 +72,7 @@ def export_document(record: DmpRecord) -> dict[str, Any]:
     return doc
 
 
-def parse_document(doc: Any, what: str) -> tuple[DmpParameters, LibraryMeta | None]:
+def parse_document(doc: Any, what: str) -> tuple[PrimitiveDocument, LibraryMeta | None]:
     """Validate an export document or a plain DMP document.
 
     Returns the parameters and the library metadata (``None`` for a plain DMP document).
@@ -92,7 +92,7 @@ def parse_document(doc: Any, what: str) -> tuple[DmpParameters, LibraryMeta | No
             "(1); upgrade dmp-teach"
         )
     body = {k: v for k, v in doc.items() if k != LIBRARY_KEY}
-    params = validate_record(DmpParameters, body, what)
+    params = normalised_document(body, what)  # by its formulation, every bad field named
     meta = None
     if LIBRARY_KEY in doc:
         try:

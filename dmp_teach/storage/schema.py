@@ -20,9 +20,7 @@ import platformdirs
 from dmp_teach.dmp.parameters import jsonable
 from dmp_teach.errors import RecordNotFound, StorageError
 from dmp_teach.storage.held import read_head
-from dmp_teach.storage.models import (
-    DmpParameters,
-)
+from dmp_teach.storage.models import PrimitiveDocument
 
 #: Environment variable overriding the default library path (same name as ``cli.common``).
 DB_ENV_VAR = "DMP_TEACH_DB"
@@ -241,7 +239,7 @@ def _is_busy(exc: sqlite3.Error) -> bool:
 
 
 def _dmp_document(dmp: Any) -> Any:
-    if isinstance(dmp, DmpParameters):
+    if isinstance(dmp, PrimitiveDocument):
         return dmp
     if hasattr(dmp, "to_dict"):
         return dmp.to_dict()

@@ -10,8 +10,9 @@ import numpy as np
 import pytest
 
 from dmp_teach.dmp import DMP, validate_tau
+from dmp_teach.dmp.document import DmpParameters
 from dmp_teach.errors import InvalidParameters, InvalidRecord
-from dmp_teach.storage.models import DmpParameters, validate_record
+from dmp_teach.storage.models import validate_record
 from tests.dmp.conftest import smooth_demo
 
 

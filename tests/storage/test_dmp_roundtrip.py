@@ -10,8 +10,9 @@ import numpy as np
 import pytest
 
 from dmp_teach.dmp import DMP, FORMAT_VERSION
+from dmp_teach.dmp.document import DmpParameters
 from dmp_teach.storage import Library
-from dmp_teach.storage.models import DmpParameters, validate_record
+from dmp_teach.storage.models import validate_record
 
 
 def _demo(seed: int = 0, n_dims: int = 7, n: int = 1500) -> tuple[np.ndarray, np.ndarray]:

@@ -9,9 +9,9 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from dmp_teach.dmp.document import DmpParameters
 from dmp_teach.errors import InvalidRecord
 from dmp_teach.storage.models import (
-    DmpParameters,
     SessionRecord,
     TrajectoryRecord,
     validate_record,
