@@ -50,17 +50,15 @@ def arm_contact_force(model: mujoco.MjModel, data: mujoco.MjData, arm: NDArray[n
         return 0.0
     f6 = np.zeros(6)
     total = np.zeros(3)
-    geoms = np.asarray(data.contact.geom)[:n]
-    frames = np.asarray(data.contact.frame)[:n]
-    for i in range(n):
-        g1, g2 = geoms[i]
-        a1, a2 = bool(arm[g1]), bool(arm[g2])
-        if a1 == a2:
-            continue
+    con = data.contact
+    geoms = con.geom
+    arm_1, arm_2 = arm[geoms[:, 0]], arm[geoms[:, 1]]
+    frames = con.frame
+    for i in np.flatnonzero(arm_1 != arm_2).tolist():  # the arm against the world, in order
         mujoco.mj_contactForce(model, data, i, f6)
         # the force acts on geom2 from geom1 along the frame; sign it as the world's push on the arm
         world = frames[i].reshape(3, 3).T @ f6[:3]
-        total += world if a2 else -world
+        total += world if arm_2[i] else -world
     return float(np.linalg.norm(total))
 
 

@@ -151,6 +151,7 @@ class SimRobot(CellMixin, ViewerMixin):
         self.roles = checks.classify_geoms(self.model, self.scenario.target)
         self._init_obstacle()
         self._vec = np.zeros(self.model.nv)
+        self._sites = (self.data.site_xpos, self.data.site_xmat)
         self._ff = np.zeros(self.model.nv)
         self._jac = np.zeros((6, self.model.nv))
         self._jacp = self._jac[:3]
@@ -339,38 +340,45 @@ class SimRobot(CellMixin, ViewerMixin):
         filling ``log`` (``q`` (N, 7), ``tip``/``tcp`` (N, 3), ``force`` (N,): the contact force
         on the arm (N), ``axis`` (N, 3): the peg's axis); returns the ticks done. A set
         ``stop`` ends it early, holding where the arm is."""
-        n_ref, total = q_ref.shape[0], log["q"].shape[0]
+        n_ref, total, n = q_ref.shape[0], log["q"].shape[0], self._n
         meas, tip, tcp = log["q"], log["tip"], log["tcp"]
         force, axis = log["force"], log["axis"]
-        zero = np.zeros(self._n)
+        zero = np.zeros(n)
         pacer = Pacer(self.realtime_factor, self.time)
+        # the hot loop (one tick each): _set_ref inlined, the same operations in the same order
+        model, data, lock, vec, ff = self.model, self.data, self._lock, self._vec, self._ff
+        ctrl, qpos, qfrc, xpos, xmat = data.ctrl, data.qpos, data.qfrc_applied, *self._sites
+        ref = np.hstack([q_ref, qd_ref])  # ctrl[:n] = q, ctrl[n:2n] = qd
+        i_tip, i_tcp, arm, roles = self._tip, self._tcp, self.roles.arm, self.roles
         done = 0
         for k in range(total):
             if stop is not None and stop.is_set():
                 break
-            with self._lock:
+            with lock:
                 if k < n_ref:
-                    self._set_ref(q_ref[k], qd_ref[k], qdd_ref[k])
+                    ctrl[: 2 * n] = ref[k]
+                    vec[:n] = qdd_ref[k]
+                    mujoco.mj_mulM(model, data, ff, vec)
+                    qfrc[:n] = ff[:n]
                 else:
                     self._set_ref(q_ref[-1], zero, None)
                 self._step_tick()
-                meas[k] = self.data.qpos[: self._n]
-                tip[k] = self.data.site_xpos[self._tip]
-                tcp[k] = self.data.site_xpos[self._tcp]
-                axis[k] = self.data.site_xmat[self._tcp].reshape(3, 3)[:, 2]
-                if self.data.ncon:
-                    force[k] = contact.arm_contact_force(self.model, self.data, self.roles.arm)
-                    for a, b in checks.contacts(self.data, self.roles):
+                meas[k] = qpos[:n]
+                tip[k] = xpos[i_tip]
+                tcp[k] = xpos[i_tcp]
+                axis[k] = xmat[i_tcp][2::3]  # the tcp frame's z axis (column 2 of 3x3)
+                if data.ncon:
+                    force[k] = contact.arm_contact_force(model, data, arm)
+                    for a, b in checks.contacts(data, roles):
                         self._collisions.append((k, a, b))
                 state = None
                 if on_tick is not None:
-                    state = JointState(
-                        float(self.data.time), meas[k].copy(), self.data.qvel[: self._n].copy()
-                    )
+                    state = JointState(float(data.time), meas[k].copy(), data.qvel[:n].copy())
             done = k + 1
             if on_tick is not None and state is not None:
                 on_tick(state)
-            pacer.wait(self.time)
+            if pacer.factor is not None:
+                pacer.wait(self.time)
         with self._lock:
             check_stable(self.data)
             if done < total:  # stopped: hold where we are
