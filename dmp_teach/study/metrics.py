@@ -41,6 +41,12 @@ def junction_peaks(reference: Trajectory, t_junction: float) -> tuple[float, flo
     return a, j
 
 
+def _retained_samples(deficient: Trajectory, cut: int, before_blend: bool) -> int:
+    """The last retained sample index compared by :func:`retained_change_mm`."""
+    h = float(np.median(np.diff(deficient.t)))
+    return max(1, cut - round(JUNCTION_WINDOW / h)) if before_blend else max(1, cut)
+
+
 def retained_change_mm(
     robot: Any,
     reference: Trajectory,
@@ -57,12 +63,28 @@ def retained_change_mm(
 
     ``reference`` is the method's DMP rolled out from the deficient trajectory's own start
     (so that the start configuration of the evaluation does not count as a change)."""
-    h = float(np.median(np.diff(deficient.t)))
-    last = max(1, cut - round(JUNCTION_WINDOW / h)) if before_blend else max(1, cut)
-    n = min(last + 1, reference.n_samples, deficient.n_samples)
+    return retained_changes_mm(robot, reference, deficient, cut, before_blend=(before_blend,))[0]
+
+
+def retained_changes_mm(
+    robot: Any,
+    reference: Trajectory,
+    deficient: Trajectory,
+    cut: int,
+    *,
+    before_blend: tuple[bool, ...] = (False, True),
+    deficient_tips: FloatArray | None = None,
+) -> tuple[float, ...]:
+    """:func:`retained_change_mm` for each ``before_blend`` value, the peg-tip paths computed
+    once (``deficient_tips``: ``tip_path(robot, deficient.y)``, shape ``(N, 3)``, when already
+    known); the same numbers as separate calls (each row's distance is its own)."""
+    lasts = [_retained_samples(deficient, cut, b) for b in before_blend]
+    ns = [min(last + 1, reference.n_samples, deficient.n_samples) for last in lasts]
+    n = max(ns)
     a = tip_path(robot, reference.y[:n])
-    b = tip_path(robot, deficient.y[:n])
-    return 1e3 * float(np.linalg.norm(a - b, axis=1).max())
+    b = tip_path(robot, deficient.y[:n]) if deficient_tips is None else deficient_tips[:n]
+    dist = np.linalg.norm(a - b, axis=1)
+    return tuple(1e3 * float(dist[:k].max()) for k in ns)
 
 
 def demonstration_inserted(robot: Any, recording: Trajectory) -> tuple[bool, str]:

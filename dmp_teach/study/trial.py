@@ -41,7 +41,7 @@ from dmp_teach.study.metrics import (
     execute_into,
     junction_peaks,
     path_length,
-    retained_change_mm,
+    retained_changes_mm,
     tip_path,
 )
 from dmp_teach.study.outcomes import MethodOutcome, Trial
@@ -167,6 +167,7 @@ class EngineSteps:
         self._effort = (float("nan"), float("nan"))
         self._reteach_outcome = MethodOutcome("reteach", key_presses=RETEACH_KEYS)
         self._reteach_dmp: Primitive | None = None
+        self._deficient_tips: FloatArray | None = None
 
     # -- the steps -----------------------------------------------------------------------
     def teach(self) -> None:
@@ -199,7 +200,8 @@ class EngineSteps:
             path_length(tip_path(robot, corrective.y)),
         )
         if self.keep_paths:
-            trial.paths["deficient"] = tip_path(robot, self.deficient.y)[::PATH_EVERY]
+            self._deficient_tips = tip_path(robot, self.deficient.y)
+            trial.paths["deficient"] = self._deficient_tips[::PATH_EVERY]
             trial.paths["corrective"] = tip_path(robot, corrective.y)[::PATH_EVERY]
             trial.target = np.asarray(robot.hole_entry, dtype=float)
         return mark
@@ -281,9 +283,10 @@ class EngineSteps:
     def _retained(self, outcome: MethodOutcome, reference: Trajectory, cut: int) -> None:
         """The retained part's change: over the whole retained part, and before the blend."""
         assert self.deficient is not None
-        outcome.retained_change_mm = retained_change_mm(self.robot, reference, self.deficient, cut)
-        outcome.retained_change_before_blend_mm = retained_change_mm(
-            self.robot, reference, self.deficient, cut, before_blend=True
+        if self._deficient_tips is None:  # once per trial: the same for every method
+            self._deficient_tips = tip_path(self.robot, self.deficient.y)
+        outcome.retained_change_mm, outcome.retained_change_before_blend_mm = retained_changes_mm(
+            self.robot, reference, self.deficient, cut, deficient_tips=self._deficient_tips
         )
 
     def _reteach_teach(self) -> None:

@@ -32,7 +32,17 @@ BLOCK = 8
 #: and a mark at the start keeps a correction that starts there, so both insert like the
 #: paper's method (paper, append and mark-at-start 8/8, goal-only 0/8 on
 #: seeds 0-7, measured 2026-12-22) and are no controls in A.
-CONTROLS = {"A": ("goal-only",), "B": ("goal-only", "append", "mark-at-start")}
+CONTROLS = {
+    "A": ("goal-only",),
+    "B": ("goal-only", "append", "mark-at-start"),
+    # C, the way matters (the slot): the DMP of the correction after the mark alone
+    # (ycr-only) is taught from the mark on, past the slot, so from the start it heads for
+    # its own y0 across the wall beside the slot; goal-only keeps the deficient way into the
+    # wall. Seeds 0-7 (measured 2026-12-22): paper 7/8 (seed 2 touches the slot's wall at
+    # 20 N), goal-only and ycr-only 0/8, every one on the wall beside the slot (121-242 N):
+    # 7 wins, 0 losses, p = 1/128
+    "C": ("goal-only", "ycr-only"),
+}
 
 
 def _mark_at_start(
@@ -64,7 +74,7 @@ def test_mcnemar_against_the_binomial_table() -> None:
 
 
 @pytest.mark.usefixtures("with_mark_at_start")
-@pytest.mark.parametrize("scenario", ["A", "B"])
+@pytest.mark.parametrize("scenario", ["A", "B", "C"])
 def test_controls_fail_where_the_method_succeeds(scenario: str) -> None:
     methods = ("paper", *CONTROLS[scenario])
     trials = [
