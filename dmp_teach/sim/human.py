@@ -408,6 +408,7 @@ class PathThenFeel:
     def __init__(self, path: Any, feel: FeelInsertion) -> None:
         self.path = path
         self.feel = feel
+        self._path_end = path.end  # asked every tick; the path is not changed once planned
 
     @property
     def done_at(self) -> float | None:
@@ -416,7 +417,7 @@ class PathThenFeel:
 
     def __call__(self, t: float) -> tuple[FloatArray, FloatArray]:
         """Hand (tcp) target at robot time ``t``."""
-        if t < self.path.end:
+        if t < self._path_end:
             pos, quat = self.path(t)
             return np.asarray(pos, dtype=float), np.asarray(quat, dtype=float)
         return self.feel(t)
