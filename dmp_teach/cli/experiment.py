@@ -24,6 +24,7 @@ from typing import Any
 
 from dmp_teach.cli.common import check_output, nonneg_int, positive_int, write_text
 from dmp_teach.study import experiment as ex
+from dmp_teach.study.sweep import Sweep, parse_sweep, sweep_document, sweep_markdown
 
 
 def add_parser(sub: argparse._SubParsersAction, scenario_names: tuple[str, ...]) -> None:
@@ -90,8 +91,17 @@ def add_parser(sub: argparse._SubParsersAction, scenario_names: tuple[str, ...])
             type=_finite,
             default=None,
             metavar="X",
-            help=f"{text}; default the shipped cell's",
+            help=f"{text}; default " + ("0" if option == "mark_delay_s" else "the shipped cell's"),
         )
+    exp.add_argument(
+        "--sweep",
+        default=None,
+        metavar="NAME=a:b:step",
+        help="run the experiment once per value a, a+step, ... <= b of one of the options above "
+        "(NAME: " + ", ".join(o.replace("_", "-") for o in ex.CELL_OPTIONS) + "; e.g. "
+        "mark-delay-s=-1:1:0.5), on the same seeds; results.json keeps each value's results "
+        "under 'sweep' and the report draws success per method against the value",
+    )
     exp.add_argument("--json", type=Path, default=None, metavar="OUT.json", help="write results")
     exp.add_argument(
         "--report",
@@ -118,9 +128,55 @@ def _finite(text: str) -> float:
     return value
 
 
-def _cell_options(args: argparse.Namespace) -> dict[str, float]:
-    """The cell options given on the command line (``--clearance-mm`` …)."""
-    return {k: getattr(args, k) for k in ex.CELL_OPTIONS if getattr(args, k, None) is not None}
+def _cell_options(
+    args: argparse.Namespace, sweep: Sweep | None = None, value: float | None = None
+) -> dict[str, float]:
+    """The cell options given on the command line (``--clearance-mm`` …), with the swept
+    option at ``value``."""
+    given = {k: getattr(args, k) for k in ex.CELL_OPTIONS if getattr(args, k, None) is not None}
+    if sweep is not None and value is not None:
+        given[sweep.option] = value
+    return given
+
+
+#: the accepted range of the study's own options: (key, low, high, unit)
+_RANGES = (
+    ("start_spread_mm", 0.0, 50.0, "mm"),
+    ("hole_offset_mm", 0.0, 50.0, "mm"),
+    ("mark_delay_s", -5.0, 5.0, "s"),
+)
+
+
+def _experiment_run(
+    args: argparse.Namespace,
+    trials: list[ex.Trial],
+    scenarios: tuple[str, ...],
+    methods: tuple[str, ...],
+    noises: tuple[str, ...],
+    given: dict[str, float],
+) -> ex.ExperimentRun:
+    """What one run measured, with its cell (the shipped one and the options ``given``)."""
+    from dmp_teach.robots import sim
+
+    cell = dict(sim.cell_parameters())
+    cell.update({"friction": 0.4, "start_spread_mm": 1.5, "hole_offset_mm": 0.0})
+    cell["mark_delay_s"] = 0.0
+    cell.update(given)
+    if "clearance_mm" in given:
+        cell["hole_radius_mm"] = float(str(cell["peg_radius_mm"])) + given["clearance_mm"]
+    cell["n_basis"] = args.basis if args.basis is not None else "default (10 per second, >= 50)"
+    levels = sim.noise_levels()
+    noise_params = {n: levels[n] for n in noises}
+    paper = {}
+    for name in scenarios:
+        reference = sim.scenario(name).paper
+        paper[name] = (reference.successful, reference.attempts)
+    return ex.ExperimentRun(trials, scenarios, methods, noises, cell, noise_params, paper)
+
+
+def _sweep_json(sweep: Sweep, runs: list[tuple[float, ex.ExperimentRun]]) -> dict[str, Any]:
+    """``--json`` of a sweep: ``{"sweep": ...}`` (:func:`dmp_teach.study.sweep.sweep_document`)."""
+    return {"sweep": sweep_document(sweep, runs)}
 
 
 def _scenarios(names: tuple[str, ...]) -> Any:
@@ -238,14 +294,23 @@ def run_experiment(args: argparse.Namespace) -> int:
         )
     if args.json is not None:
         check_output(args.json, what="results file")
-    given = _cell_options(args)
-    sim.check_cell(
-        {k: v for k, v in given.items() if k in ("clearance_mm", "chamfer_mm", "friction")}
-    )
-    for key in ("start_spread_mm", "hole_offset_mm"):
-        if not 0.0 <= given.get(key, 0.0) <= 50.0:
-            flag = "--" + key.replace("_", "-")
-            raise DmpTeachError(f"{flag} must be from 0 to 50 mm, got {given[key]:g}", param=key)
+    sweep = None if args.sweep is None else parse_sweep(args.sweep)
+    if sweep is not None and getattr(args, sweep.option, None) is not None:
+        raise DmpTeachError(
+            f"--{sweep.name} and --sweep {sweep.name}=... both set it; give one", param="sweep"
+        )
+    for value in (None,) if sweep is None else sweep.values:
+        given = _cell_options(args, sweep, value)
+        sim.check_cell(
+            {k: v for k, v in given.items() if k in ("clearance_mm", "chamfer_mm", "friction")}
+        )
+        for key, low, high, unit in _RANGES:
+            if not low <= given.get(key, 0.0) <= high:
+                flag = "--" + key.replace("_", "-")
+                raise DmpTeachError(
+                    f"{flag} must be from {low:g} to {high:g} {unit}, got {given[key]:g}",
+                    param=key,
+                )
     scenarios = sim.scenario_names() if args.scenario == ("all",) else tuple(args.scenario)
     methods = tuple(args.method)
     levels = sim.noise_levels()
@@ -254,40 +319,61 @@ def run_experiment(args: argparse.Namespace) -> int:
     if stage is not None:  # every file the report writes, refused now rather than at the end
         from dmp_teach.study.report import report_files
 
-        stage.check_names(report_files(scenarios, noises))
-    trials, interrupted, wall = _run(args, scenarios, methods, noises)
-    cell = dict(sim.cell_parameters())
-    cell.update({"friction": 0.4, "start_spread_mm": 1.5, "hole_offset_mm": 0.0})
-    given = _cell_options(args)
-    cell.update(given)
-    if "clearance_mm" in given:
-        cell["hole_radius_mm"] = float(str(cell["peg_radius_mm"])) + given["clearance_mm"]
-    cell["n_basis"] = args.basis if args.basis is not None else "default (10 per second, >= 50)"
-    noise_params = {n: levels[n] for n in noises}
-    paper = {}
-    for name in scenarios:
-        reference = sim.scenario(name).paper
-        paper[name] = (reference.successful, reference.attempts)
-    run = ex.ExperimentRun(trials, scenarios, methods, noises, cell, noise_params, paper)
-    _summary(run, wall, args.seed)
+        names = report_files(scenarios, noises, sweep=None if sweep is None else sweep.name)
+        stage.check_names(names)
+    runs: list[tuple[float, ex.ExperimentRun]] = []
+    wall, interrupted = 0.0, False
+    for value in (None,) if sweep is None else sweep.values:
+        cell_options = _cell_options(args, sweep, value)
+        if sweep is not None:
+            print(f"\n== {sweep.name} = {value:g} ==")
+        try:
+            trials, interrupted, seconds = _run(args, scenarios, methods, noises, cell_options)
+        except KeyboardInterrupt:
+            if not runs:  # nothing finished at all
+                raise
+            interrupted = True
+            break
+        wall += seconds
+        run = _experiment_run(args, trials, scenarios, methods, noises, cell_options)
+        _summary(run, seconds, args.seed)
+        runs.append((0.0 if value is None else value, run))
+        if interrupted:
+            break
+    run = runs[-1][1]
+    if sweep is not None:
+        print()
+        for line in sweep_markdown(sweep, runs):
+            print(line)
     written: list[Path] = []
+    command = "dmp-teach " + " ".join(shlex.quote(a) for a in sys.argv[1:])
     with StagedOutputs() as outputs:
         if args.json is not None:
-            doc = _json_document(run)
+            doc = _json_document(run) if sweep is None else _sweep_json(sweep, runs)
             written.append(outputs.add(args.json, json.dumps(doc, indent=1) + "\n"))
-        if stage is not None and trials:
-            from dmp_teach.study.report import write_report
+        if stage is not None and run.trials:
+            from dmp_teach.study.report import write_report, write_sweep_report
 
-            command = "dmp-teach " + " ".join(shlex.quote(a) for a in sys.argv[1:])
             with stage:
-                write_report(
-                    stage.path,
-                    run,
-                    command=command,
-                    wall_s=wall,
-                    interrupted=interrupted,
-                    write_text=write_text,
-                )
+                if sweep is None:
+                    write_report(
+                        stage.path,
+                        run,
+                        command=command,
+                        wall_s=wall,
+                        interrupted=interrupted,
+                        write_text=write_text,
+                    )
+                else:
+                    write_sweep_report(
+                        stage.path,
+                        sweep,
+                        runs,
+                        command=command,
+                        wall_s=wall,
+                        interrupted=interrupted,
+                        write_text=write_text,
+                    )
             written.extend(stage.written)
         outputs.commit()
     for f in written:
@@ -300,6 +386,7 @@ def _run(
     scenarios: tuple[str, ...],
     methods: tuple[str, ...],
     noises: tuple[str, ...],
+    cell: dict[str, float],
 ) -> tuple[list[ex.Trial], bool, float]:
     """Run the trials with a progress bar; ``(trials, interrupted, wall seconds)``."""
     workers = args.workers or os.cpu_count() or 1
@@ -311,7 +398,7 @@ def _run(
         noises,
         keep_paths=args.report is not None,
         n_basis=args.basis,
-        cell=_cell_options(args),
+        cell=cell,
     )
     started = time.perf_counter()
     ok_count = [0]

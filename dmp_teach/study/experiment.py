@@ -133,6 +133,8 @@ CELL_OPTIONS: dict[str, str] = {
     "start_spread_mm": "std per axis of the tool's start position (mm)",
     "hole_offset_mm": "the hole moved by this much after teaching, before the methods are "
     "evaluated, in a direction drawn per trial (mm; a calibration error)",
+    "mark_delay_s": "the operator's mark taken this much later in its corrective recording "
+    "(s; negative: earlier), the motion as it was (a late or early key press)",
 }
 _GEOMETRY = ("clearance_mm", "chamfer_mm", "friction")
 
@@ -189,6 +191,7 @@ def run_trial(spec: TrialSpec, make_cell: CellFactory | None = None) -> Trial:
             spec.fit_options(),
             keep_paths=spec.keep_paths,
             hole_offset=_hole_offset(spec.seed, 1e-3 * float(cell.get("hole_offset_mm", 0.0))),
+            mark_delay_s=float(cell.get("mark_delay_s", 0.0)),
         )
         paper_trial(steps)
     except DmpTeachError as exc:

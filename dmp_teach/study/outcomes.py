@@ -59,7 +59,9 @@ class Trial:
     ``deficient``, ``corrective`` and ``resulting:<method>``. ``correction_ok`` is the
     corrective demonstration's own outcome (its ending inserted the peg); a method that
     used a failed correction (or, for ``reteach``, a failed new demonstration) counts as a
-    *failed correction* (``MethodOutcome.demonstration_ok`` False).
+    *failed correction* (``MethodOutcome.demonstration_ok`` False). ``mark_sample`` is the
+    mark the methods were given, ``operator_mark_sample`` the one the operator pressed (they
+    differ under the ``mark_delay_s`` option).
     """
 
     scenario: str
@@ -68,6 +70,7 @@ class Trial:
     initial_success: bool = False
     initial_summary: str = ""
     mark_sample: int | None = None
+    operator_mark_sample: int | None = None
     cut_index: int | None = None
     correction_ok: bool | None = None
     correction_summary: str = ""
@@ -101,6 +104,7 @@ class Trial:
             "ok": self.ok(method),
             "initial_summary": self.initial_summary,
             "mark_sample": self.mark_sample,
+            "operator_mark_sample": self.operator_mark_sample,
             "cut_index": self.cut_index,
             "correction_ok": self.correction_ok,
             "correction_summary": self.correction_summary,

@@ -417,9 +417,14 @@ def plot_noise(
     return path
 
 
-def report_files(scenarios: Sequence[str], noises: Sequence[str]) -> list[str]:
-    """The names :func:`write_report` may write for a run of ``scenarios`` at ``noises``
-    (checked before any trial: ``StagedDirectory.check_names``)."""
+def report_files(
+    scenarios: Sequence[str], noises: Sequence[str], *, sweep: str | None = None
+) -> list[str]:
+    """The names :func:`write_report` (or, for a sweep of option ``sweep``,
+    :func:`write_sweep_report`) may write for a run of ``scenarios`` at ``noises`` (checked
+    before any trial: ``StagedDirectory.check_names``)."""
+    if sweep is not None:
+        return ["report.md", "results.json", f"sweep_{sweep}.png"]
     names = ["report.md", "results.json", "success.png"]
     names += [f"{kind}_{s}.png" for s in scenarios for kind in ("paths", "trials")]
     return names + (["noise.png"] if len(noises) > 1 else [])
@@ -469,3 +474,52 @@ def write_report(
     )
     writer(out / "report.md", text)
     return [out / "report.md", out / "results.json", *figures]
+
+
+def write_sweep_report(
+    out: Path,
+    sweep: Any,
+    runs: Sequence[tuple[float, ExperimentRun]],
+    *,
+    command: str,
+    wall_s: float,
+    interrupted: bool = False,
+    write_text: Any = None,
+) -> list[Path]:
+    """A sweep's report (:mod:`dmp_teach.study.sweep`): ``report.md`` (the sweep's tables,
+    then each value's report), ``results.json`` (``sweep``: every value's results) and
+    ``sweep_<name>.png``; the paths written."""
+    from dmp_teach.study.sweep import plot_sweep, sweep_document, sweep_markdown
+
+    writer = write_text or (lambda p, text: Path(p).write_text(text))
+    out.mkdir(parents=True, exist_ok=True)
+    figure = plot_sweep(out / f"sweep_{sweep.name}.png", sweep, runs)
+    first = runs[0][1]
+    doc = {
+        "sweep": sweep_document(sweep, runs),
+        "cell": {k: v for k, v in first.cell.items() if k != sweep.option},
+        "operator_noise_levels": first.noise_params,
+        "command": command,
+        "wall_time_s": wall_s,
+        "interrupted": interrupted,
+    }
+    writer(out / "results.json", json.dumps(doc, indent=1) + "\n")
+    lines = [
+        f"# Experiment report: a sweep of {sweep.name}",
+        "",
+        f"`{command}`; {len(runs)} of {len(sweep.values)} values"
+        + (" (interrupted)" if interrupted else "")
+        + f", {wall_s:.0f} s of trials. The same seeds at every value.",
+        "",
+        f"![success against {sweep.name}]({figure.name})",
+        "",
+        *sweep_markdown(sweep, runs),
+    ]
+    for value, run in runs:
+        body = markdown(run, command=command, wall_s=0.0, figures=[], interrupted=False)
+        lines += [f"## {sweep.name} = {value:g}", ""]
+        body_lines = body.splitlines()
+        start = next((i for i, line in enumerate(body_lines) if line.startswith("## ")), 0)
+        lines += ["#" + line if line.startswith("#") else line for line in body_lines[start:]]
+    writer(out / "report.md", "\n".join(lines) + "\n")
+    return [out / "report.md", out / "results.json", figure]

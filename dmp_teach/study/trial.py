@@ -128,6 +128,10 @@ class EngineSteps:
         Move the target hole by this much (m) after the correction, before the methods are
         evaluated (``robot.shift_target``: a calibration error after teaching); ``reteach``'s
         new demonstration is taught in the moved cell.
+    mark_delay_s : float
+        The mark the methods are given is this much later (s; negative: earlier) in the
+        corrective recording than the operator pressed it, clamped to the recording; the
+        motion is the same (``trial.operator_mark_sample`` keeps the pressed one).
 
     Attributes
     ----------
@@ -149,12 +153,14 @@ class EngineSteps:
         *,
         keep_paths: bool = False,
         hole_offset: FloatArray | None = None,
+        mark_delay_s: float = 0.0,
     ) -> None:
         self.robot, self.op, self.trial = robot, op, trial
         self.methods = tuple(methods)
         self.fit = dict(fit or {})
         self.keep_paths = keep_paths
         self.hole_offset = hole_offset
+        self.mark_delay_s = float(mark_delay_s)
         self.demonstration: Trajectory | None = None
         self.dmp: Primitive | None = None
         self.deficient: Trajectory | None = None
@@ -192,6 +198,10 @@ class EngineSteps:
             mark = int(self.op.correct(self.deficient))
         finally:
             corrective = robot.stop_lead_through()
+        trial.operator_mark_sample = mark
+        if self.mark_delay_s:
+            h = float(np.median(np.diff(corrective.t)))
+            mark = min(max(0, mark + round(self.mark_delay_s / h)), corrective.n_samples - 1)
         self.corrective, self.mark = corrective, mark
         trial.mark_sample = mark
         trial.correction_ok, trial.correction_summary = demonstration_inserted(robot, corrective)
