@@ -20,11 +20,13 @@ import shlex
 import sys
 import time
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from dmp_teach.cli.common import check_output, nonneg_int, positive_int, write_text
 from dmp_teach.study import experiment as ex
-from dmp_teach.study.sweep import Sweep, parse_sweep, sweep_document, sweep_markdown
+
+if TYPE_CHECKING:
+    from dmp_teach.study.sweep import Sweep
 
 
 def add_parser(sub: argparse._SubParsersAction, scenario_names: tuple[str, ...]) -> None:
@@ -176,6 +178,8 @@ def _experiment_run(
 
 def _sweep_json(sweep: Sweep, runs: list[tuple[float, ex.ExperimentRun]]) -> dict[str, Any]:
     """``--json`` of a sweep: ``{"sweep": ...}`` (:func:`dmp_teach.study.sweep.sweep_document`)."""
+    from dmp_teach.study.sweep import sweep_document
+
     return {"sweep": sweep_document(sweep, runs)}
 
 
@@ -283,6 +287,7 @@ def run_experiment(args: argparse.Namespace) -> int:
     from dmp_teach.errors import DmpTeachError
     from dmp_teach.fsutil import StagedDirectory, StagedOutputs
     from dmp_teach.robots import sim
+    from dmp_teach.study.sweep import parse_sweep, sweep_markdown
 
     if args.trials < 1:
         raise DmpTeachError(f"--trials must be at least 1, got {args.trials}")
@@ -352,7 +357,8 @@ def run_experiment(args: argparse.Namespace) -> int:
             doc = _json_document(run) if sweep is None else _sweep_json(sweep, runs)
             written.append(outputs.add(args.json, json.dumps(doc, indent=1) + "\n"))
         if stage is not None and run.trials:
-            from dmp_teach.study.report import write_report, write_sweep_report
+            from dmp_teach.study.report import write_report
+            from dmp_teach.study.sweep import write_sweep_report
 
             with stage:
                 if sweep is None:

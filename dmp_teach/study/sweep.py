@@ -11,6 +11,7 @@ success per method against the value (:func:`plot_sweep`).
 
 from __future__ import annotations
 
+import json
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -21,8 +22,18 @@ import numpy as np
 
 from dmp_teach.errors import InvalidParameters
 from dmp_teach.study.experiment import CELL_OPTIONS, ExperimentRun, summarize
+from dmp_teach.study.report import METHOD_COLOR, _pyplot, markdown, results_document
+from dmp_teach.workflow.plots import save_figure
 
-__all__ = ["MAX_VALUES", "Sweep", "parse_sweep", "plot_sweep", "sweep_document"]
+__all__ = [
+    "MAX_VALUES",
+    "Sweep",
+    "parse_sweep",
+    "plot_sweep",
+    "sweep_document",
+    "sweep_markdown",
+    "write_sweep_report",
+]
 
 #: the most values one sweep runs (each is a whole experiment)
 MAX_VALUES = 50
@@ -84,8 +95,6 @@ def parse_sweep(text: str) -> Sweep:
 
 def _point(run: ExperimentRun) -> dict[str, Any]:
     """One value's results: every (noise, scenario, method) document with its trials."""
-    from dmp_teach.study.report import results_document
-
     return results_document(run)
 
 
@@ -103,9 +112,6 @@ def sweep_document(sweep: Sweep, runs: Sequence[tuple[float, ExperimentRun]]) ->
 def plot_sweep(path: Path, sweep: Sweep, runs: Sequence[tuple[float, ExperimentRun]]) -> Path:
     """``sweep_<name>.png``: success rate (Wilson 95 % whiskers) per method against the swept
     value, one panel per scenario (the first noise level)."""
-    from dmp_teach.study.report import METHOD_COLOR, _pyplot
-    from dmp_teach.workflow.plots import save_figure
-
     plt = _pyplot()
     first = runs[0][1]
     scenarios, methods, noise = first.scenarios, first.methods, first.noises[0]
@@ -156,3 +162,50 @@ def sweep_markdown(sweep: Sweep, runs: Sequence[tuple[float, ExperimentRun]]) ->
             lines.append(f"| {m} | " + " | ".join(cells) + " |")
         lines.append("")
     return lines
+
+
+def write_sweep_report(
+    out: Path,
+    sweep: Sweep,
+    runs: Sequence[tuple[float, ExperimentRun]],
+    *,
+    command: str,
+    wall_s: float,
+    interrupted: bool = False,
+    write_text: Any = None,
+) -> list[Path]:
+    """A sweep's report (:mod:`dmp_teach.study.sweep`): ``report.md`` (the sweep's tables,
+    then each value's report), ``results.json`` (``sweep``: every value's results) and
+    ``sweep_<name>.png``; the paths written."""
+    writer = write_text or (lambda p, text: Path(p).write_text(text))
+    out.mkdir(parents=True, exist_ok=True)
+    figure = plot_sweep(out / f"sweep_{sweep.name}.png", sweep, runs)
+    first = runs[0][1]
+    doc = {
+        "sweep": sweep_document(sweep, runs),
+        "cell": {k: v for k, v in first.cell.items() if k != sweep.option},
+        "operator_noise_levels": first.noise_params,
+        "command": command,
+        "wall_time_s": wall_s,
+        "interrupted": interrupted,
+    }
+    writer(out / "results.json", json.dumps(doc, indent=1) + "\n")
+    lines = [
+        f"# Experiment report: a sweep of {sweep.name}",
+        "",
+        f"`{command}`; {len(runs)} of {len(sweep.values)} values"
+        + (" (interrupted)" if interrupted else "")
+        + f", {wall_s:.0f} s of trials. The same seeds at every value.",
+        "",
+        f"![success against {sweep.name}]({figure.name})",
+        "",
+        *sweep_markdown(sweep, runs),
+    ]
+    for value, run in runs:
+        body = markdown(run, command=command, wall_s=0.0, figures=[], interrupted=False)
+        lines += [f"## {sweep.name} = {value:g}", ""]
+        body_lines = body.splitlines()
+        start = next((i for i, line in enumerate(body_lines) if line.startswith("## ")), 0)
+        lines += ["#" + line if line.startswith("#") else line for line in body_lines[start:]]
+    writer(out / "report.md", "\n".join(lines) + "\n")
+    return [out / "report.md", out / "results.json", figure]
