@@ -3,7 +3,8 @@
 One *trial* (scenario, seed, operator-noise level) is the paper's step list (Sec. V) on the
 engine and the simulated cell, and every method that can share it does:
 
-1. the virtual operator teaches the deliberately deficient demonstration → ``DMP.fit``;
+1. the virtual operator teaches the deliberately deficient demonstration → a DMP (every fit and
+   correction of the study goes through the use-case layer, :mod:`dmp_teach.workflow.steps`);
 2. the DMP is executed from a start near the scenario's (the deficient trajectory ``y_d``;
    it must fail the task);
 3. the operator leads the arm back approximately along ``y_d``, presses the mark and

@@ -16,8 +16,9 @@ from typing import Any, NamedTuple
 import numpy as np
 from numpy.typing import NDArray
 
-from dmp_teach.dmp import DMP, Primitive, Trajectory, correct
+from dmp_teach.dmp import Primitive, Trajectory
 from dmp_teach.errors import InvalidParameters
+from dmp_teach.workflow.steps import CorrectionSpec, FitSpec, correct_recordings, fit_recording
 
 FloatArray = NDArray[np.float64]
 
@@ -43,6 +44,18 @@ METHOD_TEXT: dict[str, str] = {
     "mark",
     "reteach": "a complete new demonstration under the same operator model, fitted",
 }
+
+
+def fit_spec(fit: dict[str, Any]) -> FitSpec:
+    """How the study fits a recording: ``fit``'s options (e.g. ``n_basis``), the recording as
+    it was recorded (no rest trimmed at its ends: the study's figures since 2026-12-16)."""
+    return FitSpec.of(fit, trim_rest=False)
+
+
+def fit_dmp(recording: Trajectory, fit: dict[str, Any]) -> Primitive:
+    """A recording (shape ``(N, n_dims)``) fitted through the use-case layer
+    (:func:`dmp_teach.workflow.steps.fit_recording`) with :func:`fit_spec`."""
+    return fit_recording(recording, fit_spec(fit)).dmp
 
 
 def parse_methods(text: str) -> tuple[str, ...]:
@@ -98,10 +111,11 @@ def _cut_and_refit(lam: float | None, blend: float | None = None) -> MethodBuild
         mark: int,
         fit: dict[str, Any],
     ) -> MethodDMP:
-        options = dict(fit) if lam is None else {**fit, "lam": lam}
+        spec = CorrectionSpec(lam=lam, fit=fit_spec(fit))
         if blend is not None:
-            options["blend"] = blend
-        result = correct(deficient, corrective, float(corrective.t[mark]), **options)
+            spec = CorrectionSpec(lam=lam, blend=blend, fit=spec.fit)
+        t_mark = float(corrective.t[mark])
+        result = correct_recordings(deficient, corrective, t_mark, spec).result
         t_junction = float(result.merged.t[result.cut_index] - result.merged.t[0])
         return MethodDMP(result.dmp, None, t_junction, int(result.cut_index), result)
 
@@ -119,8 +133,8 @@ def _append(
 ) -> MethodDMP:
     h = float(np.median(np.diff(deficient.t)))
     y = np.vstack([deficient.y, corrective.y])
-    t = np.arange(y.shape[0]) * h
-    appended = DMP.fit(t, y, joint_names=deficient.joint_names, **fit)
+    t = np.arange(y.shape[0], dtype=np.float64) * h
+    appended = fit_dmp(Trajectory(t, y, deficient.joint_names), fit)
     return MethodDMP(appended, None, float(deficient.t[-1] - deficient.t[0]))
 
 
@@ -130,7 +144,9 @@ def _ycr_only(
     t, y = corrective.t[mark:], corrective.y[mark:]
     if len(t) < 3:
         raise InvalidParameters("the corrective recording has fewer than 3 samples after the mark")
-    return MethodDMP(DMP.fit(t - t[0], y, joint_names=corrective.joint_names, **fit))
+    return MethodDMP(
+        fit_dmp(Trajectory(np.asarray(t - t[0], float), y, corrective.joint_names), fit)
+    )
 
 
 BUILDERS: dict[str, MethodBuilder] = {

@@ -31,7 +31,7 @@ from typing import Any, Protocol
 import numpy as np
 from numpy.typing import NDArray
 
-from dmp_teach.dmp import DMP, Primitive, Trajectory
+from dmp_teach.dmp import Primitive, Trajectory
 from dmp_teach.errors import DmpTeachError
 from dmp_teach.robot import TaskResult
 from dmp_teach.study import methods as mt
@@ -180,7 +180,7 @@ class EngineSteps:
         """The deficient demonstration, fitted."""
         demo = demonstrate(self.robot, self.op, deficient=True)
         self.demonstration = demo
-        self.dmp = DMP.fit(demo.t, demo.y, joint_names=demo.joint_names, **self.fit)
+        self.dmp = mt.fit_dmp(demo, self.fit)
 
     def evaluate(self) -> TaskResult | None:
         """First call: the deficient DMP from a drawn start. After :meth:`modify`: every
@@ -313,7 +313,7 @@ class EngineSteps:
             outcome.effort_s = float(demo.t[-1] - demo.t[0])
             outcome.effort_m = path_length(tip_path(robot, demo.y))
             t0 = time.perf_counter()
-            self._reteach_dmp = DMP.fit(demo.t, demo.y, joint_names=demo.joint_names, **self.fit)
+            self._reteach_dmp = mt.fit_dmp(demo, self.fit)
             outcome.modify_ms = 1e3 * (time.perf_counter() - t0)
         except DmpTeachError as exc:
             outcome.error = f"{type(exc).__name__}: {exc}"
