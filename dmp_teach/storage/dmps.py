@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import json
-import sqlite3
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from datetime import datetime
@@ -14,7 +13,6 @@ import numpy as np
 from dmp_teach.dmp import validate_tau, validate_vector
 from dmp_teach.dmp.formulations import DEFAULT_FORMULATION, get_formulation
 from dmp_teach.errors import InvalidParameters, InvalidRecord, RecordNotFound, StorageError
-from dmp_teach.storage.connection import LibraryConnection
 from dmp_teach.storage.models import (
     DmpContext,
     DmpRecord,
@@ -32,11 +30,36 @@ from dmp_teach.storage.schema import (
     decode_arrays,
     encode_arrays,
 )
+from dmp_teach.storage.sqlite import SqliteConnection
 from dmp_teach.storage.text import check_text, printable
 
+#: A DMP summary row (no arrays) and its keys, for the DMP and lineage parts.
+SUMMARY_SQL = (
+    "SELECT id, name, origin, parent_id, created_at, n_dims, n_basis, tau, formulation, "
+    "robot_model, scenario, operator_note, deleted_at FROM dmps"
+)
+SUMMARY_KEYS = (
+    "id",
+    "name",
+    "origin",
+    "parent_id",
+    "created_at",
+    "n_dims",
+    "n_basis",
+    "tau",
+    "formulation",
+    "robot_model",
+    "scenario",
+    "operator_note",
+    "deleted_at",
+)
 
-class DmpTables(LibraryConnection):
-    """The DMP part of :class:`dmp_teach.storage.Library`."""
+
+class DmpTables:
+    """The DMP part of :class:`dmp_teach.storage.Library`, over its connection ``db``."""
+
+    def __init__(self, db: SqliteConnection) -> None:
+        self._db = db
 
     # -- DMPs -------------------------------------------------------------------------------
 
@@ -80,16 +103,16 @@ class DmpTables(LibraryConnection):
             },
             "DMP record",
         )
-        with self._write(f"the DMP {name!r}") as conn:
+        with self._db.write(f"the DMP {name!r}") as conn:
             if parent_id is not None:
-                self._require(conn, "dmps", parent_id, "parent DMP")
+                self._db.require(conn, "dmps", parent_id, "parent DMP")
             new_id = self._insert_dmp(conn, record)
             for trajectory_id in trajectory_ids:
                 self._link_trajectory(conn, int(trajectory_id), new_id)
         return record.model_copy(update={"id": new_id})
 
-    def _link_trajectory(self, conn: sqlite3.Connection, trajectory_id: int, dmp_id: int) -> None:
-        self._require(conn, "trajectories", trajectory_id, "trajectory")
+    def _link_trajectory(self, conn: Any, trajectory_id: int, dmp_id: int) -> None:
+        self._db.require(conn, "trajectories", trajectory_id, "trajectory")
         (linked,) = conn.execute(
             "SELECT dmp_id FROM trajectories WHERE id = ?", (trajectory_id,)
         ).fetchone()
@@ -120,13 +143,14 @@ class DmpTables(LibraryConnection):
             )
         return ctx
 
-    def _insert_dmp(self, conn: sqlite3.Connection, record: DmpRecord) -> int:
+    def _insert_dmp(self, conn: Any, record: DmpRecord) -> int:
         params = record.parameters
         arrays = get_formulation(params.formulation).array_fields
         scalars = {k: v for k, v in params.to_dmp_dict().items() if k not in arrays}
         blob = encode_arrays(params.arrays())
         ctx = record.context
-        cur = conn.execute(
+        new_id = self._db.insert(
+            conn,
             "INSERT INTO dmps(name, created_at, parent_id, origin, context, "
             "n_dims, n_basis, tau, formulation, robot_model, scenario, operator_note, "
             "content_hash, deleted_at) VALUES (?,?,?,?,?,?,?,?,?,?,?,?,?,?)",
@@ -147,12 +171,11 @@ class DmpTables(LibraryConnection):
                 None if record.deleted_at is None else _ts(record.deleted_at),
             ),
         )
-        assert cur.lastrowid is not None
         conn.execute(
             "INSERT INTO dmp_data(dmp_id, params, arrays) VALUES (?,?,?)",
-            (cur.lastrowid, json.dumps(scalars), blob),
+            (new_id, json.dumps(scalars), blob),
         )
-        return int(cur.lastrowid)
+        return new_id
 
     _DMP_COLUMNS = (
         "id, name, created_at, parent_id, origin, context, params, arrays, content_hash, deleted_at"
@@ -161,7 +184,7 @@ class DmpTables(LibraryConnection):
 
     def _dmp_from_row(self, row: tuple[Any, ...], *, verify: bool = True) -> DmpRecord:
         id_, name, created_at, parent_id, origin, context, params, blob, chash, deleted = row
-        what = f"DMP {id_} in {self.path}"
+        what = f"DMP {id_} in {self._db.path}"
         try:
             doc = json.loads(params)
             ctx = json.loads(context)
@@ -213,44 +236,24 @@ class DmpTables(LibraryConnection):
         :class:`InvalidRecord` if its parameters no longer match the content hash stored with
         them (a changed or damaged file) unless ``verify`` is false (to look at it).
         """
-        with self._read() as conn:
+        with self._db.read() as conn:
             row = conn.execute(
                 f"SELECT {self._DMP_COLUMNS} FROM {self._DMP_FROM} WHERE id = ?", (int(dmp_id),)
             ).fetchone()
         if row is None:
-            raise RecordNotFound(f"no DMP with id {dmp_id} in the library {self.path}")
+            raise RecordNotFound(f"no DMP with id {dmp_id} in the library {self._db.path}")
         if row[-1] is not None and not include_deleted:
             raise RecordNotFound(
                 f"DMP {dmp_id} is in the trash; restore it first (it keeps its id {dmp_id})"
             )
         return self._dmp_from_row(row, verify=verify)
 
-    _SUMMARY_SQL = (
-        "SELECT id, name, origin, parent_id, created_at, n_dims, n_basis, tau, formulation, "
-        "robot_model, scenario, operator_note, deleted_at FROM dmps"
-    )
-    _SUMMARY_KEYS = (
-        "id",
-        "name",
-        "origin",
-        "parent_id",
-        "created_at",
-        "n_dims",
-        "n_basis",
-        "tau",
-        "formulation",
-        "robot_model",
-        "scenario",
-        "operator_note",
-        "deleted_at",
-    )
-
     def _summary_rows(
         self, where: str = "", args: Sequence[Any] = ()
     ) -> tuple[list[DmpSummary], list[UnreadableRecord]]:
-        with self._read() as conn:
-            rows = conn.execute(f"{self._SUMMARY_SQL} {where} ORDER BY id", args).fetchall()
-        keys = self._SUMMARY_KEYS
+        with self._db.read() as conn:
+            rows = conn.execute(f"{SUMMARY_SQL} {where} ORDER BY id", args).fetchall()
+        keys = SUMMARY_KEYS
         good, bad = [], []
         for r in rows:  # one bad row hides nothing else (issue 25 item 11)
             try:
@@ -289,7 +292,7 @@ class DmpTables(LibraryConnection):
 
     def find_dmps_by_hash(self, content_hash: str) -> list[int]:
         """Ids of the (not trashed) DMPs whose parameters hash to ``content_hash``."""
-        with self._read() as conn:
+        with self._db.read() as conn:
             rows = conn.execute(
                 "SELECT id FROM dmps WHERE content_hash = ? AND deleted_at IS NULL ORDER BY id",
                 (content_hash,),
@@ -340,7 +343,7 @@ class DmpTables(LibraryConnection):
 
     def dependents(self, dmp_id: int) -> dict[str, list[int]]:
         """Records (not trashed) that depend on DMP ``dmp_id``: child DMPs, its trajectories."""
-        with self._read() as conn:
+        with self._db.read() as conn:
             kids = conn.execute(
                 "SELECT id FROM dmps WHERE parent_id = ? AND deleted_at IS NULL ORDER BY id",
                 (int(dmp_id),),
@@ -360,8 +363,8 @@ class DmpTables(LibraryConnection):
         unless ``force``; forcing trashes only this DMP and its trajectories (children keep it as
         their parent, and :meth:`lineage` still shows it, marked deleted).
         """
-        with self._write(f"moving DMP {dmp_id} to the trash") as conn:
-            row = self._require(conn, "dmps", int(dmp_id), "DMP")
+        with self._db.write(f"moving DMP {dmp_id} to the trash") as conn:
+            row = self._db.require(conn, "dmps", int(dmp_id), "DMP")
             if row[1] is not None:
                 raise StorageError(f"DMP {dmp_id} is already in the trash")
             kids = self.dependents(dmp_id)["dmps"]
@@ -383,8 +386,8 @@ class DmpTables(LibraryConnection):
 
     def restore_dmp(self, dmp_id: int) -> DmpSummary:
         """Take DMP ``dmp_id`` out of the trash, with the trajectories trashed together with it."""
-        with self._write(f"restoring DMP {dmp_id}") as conn:
-            row = self._require(conn, "dmps", int(dmp_id), "DMP")
+        with self._db.write(f"restoring DMP {dmp_id}") as conn:
+            row = self._db.require(conn, "dmps", int(dmp_id), "DMP")
             if row[1] is None:
                 raise StorageError(f"DMP {dmp_id} is not in the trash")
             conn.execute(

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import json
-import sqlite3
 from collections.abc import Mapping
 from datetime import datetime
 from typing import Any
@@ -12,7 +11,7 @@ from dmp_teach.dmp.correction import CorrectionResult
 from dmp_teach.dmp.specs import CorrectionSpec
 from dmp_teach.dmp.trajectory import TRAJECTORY_KINDS, Trajectory
 from dmp_teach.errors import InvalidRecord, RecordNotFound
-from dmp_teach.storage.dmps import DmpTables, UnreadableRecord
+from dmp_teach.storage.dmps import SUMMARY_KEYS, SUMMARY_SQL, DmpTables, UnreadableRecord
 from dmp_teach.storage.models import (
     CorrectionRecord,
     DmpContext,
@@ -29,11 +28,17 @@ from dmp_teach.storage.schema import (
     decode_arrays,
     encode_arrays,
 )
+from dmp_teach.storage.sqlite import SqliteConnection
 from dmp_teach.storage.text import check_text
 
 
-class RecordTables(DmpTables):
-    """The trajectory, correction and lineage part of :class:`dmp_teach.storage.Library`."""
+class RecordTables:
+    """The trajectory, correction and lineage part of :class:`dmp_teach.storage.Library`,
+    over its connection ``db`` and its DMP part ``dmps`` (a correction stores its DMP)."""
+
+    def __init__(self, db: SqliteConnection, dmps: DmpTables) -> None:
+        self._db = db
+        self._dmps = dmps
 
     # -- trajectories -----------------------------------------------------------------------
 
@@ -72,15 +77,16 @@ class RecordTables(DmpTables):
             },
             "trajectory record",
         )
-        with self._write(f"the {kind} trajectory ({record.n_samples} samples)") as conn:
+        with self._db.write(f"the {kind} trajectory ({record.n_samples} samples)") as conn:
             if dmp_id is not None:
-                self._require(conn, "dmps", int(dmp_id), "DMP")
+                self._db.require(conn, "dmps", int(dmp_id), "DMP")
             new_id = self._insert_trajectory(conn, record)
         return record.model_copy(update={"id": new_id})
 
-    def _insert_trajectory(self, conn: sqlite3.Connection, record: TrajectoryRecord) -> int:
+    def _insert_trajectory(self, conn: Any, record: TrajectoryRecord) -> int:
         keys = [k for k in TrajectoryRecord.ARRAY_FIELDS if getattr(record, k) is not None]
-        cur = conn.execute(
+        new_id = self._db.insert(
+            conn,
             "INSERT INTO trajectories(kind, created_at, dmp_id, joint_names, n_samples, n_dims, "
             "duration, source, note) VALUES (?,?,?,?,?,?,?,?,?)",
             (
@@ -95,16 +101,15 @@ class RecordTables(DmpTables):
                 record.note,
             ),
         )
-        assert cur.lastrowid is not None
         conn.execute(
             "INSERT INTO trajectory_data(trajectory_id, array_keys, arrays) VALUES (?,?,?)",
-            (cur.lastrowid, ",".join(keys), encode_arrays([getattr(record, k) for k in keys])),
+            (new_id, ",".join(keys), encode_arrays([getattr(record, k) for k in keys])),
         )
-        return int(cur.lastrowid)
+        return new_id
 
     def get_trajectory(self, trajectory_id: int) -> TrajectoryRecord:
         """The trajectory with id ``trajectory_id`` (validated); :class:`RecordNotFound` if none."""
-        with self._read() as conn:
+        with self._db.read() as conn:
             row = conn.execute(
                 "SELECT id, kind, created_at, dmp_id, joint_names, source, note, array_keys, "
                 "arrays, deleted_at FROM trajectories JOIN trajectory_data "
@@ -113,10 +118,10 @@ class RecordTables(DmpTables):
             ).fetchone()
         if row is None:
             raise RecordNotFound(
-                f"no trajectory with id {trajectory_id} in the library {self.path}"
+                f"no trajectory with id {trajectory_id} in the library {self._db.path}"
             )
         id_, kind, created_at, dmp_id, names, source, note, keys, blob, deleted = row
-        what = f"trajectory {id_} in {self.path}"
+        what = f"trajectory {id_} in {self._db.path}"
         key_list = [k for k in keys.split(",") if k]
         try:
             arrays = decode_arrays(blob, len(key_list))
@@ -162,7 +167,7 @@ class RecordTables(DmpTables):
         if kind is not None:
             clauses.append("kind = ?")
             args.append(kind)
-        with self._read() as conn:
+        with self._db.read() as conn:
             rows = conn.execute(
                 "SELECT id, kind, n_samples, n_dims, duration, created_at, dmp_id, source, note, "
                 f"deleted_at FROM trajectories WHERE {' AND '.join(clauses)} ORDER BY id",
@@ -273,22 +278,22 @@ class RecordTables(DmpTables):
     ) -> CorrectionRecord:
         """Check the links of ``draft``, store the resulting DMP and merged trajectory if given,
         then the record itself; all in one transaction."""
-        with self._write("the correction (its DMP, merged trajectory and record)") as conn:
+        with self._db.write("the correction (its DMP, merged trajectory and record)") as conn:
             parent = None
             if draft.parent_dmp_id is not None:
-                self._require(conn, "dmps", draft.parent_dmp_id, "parent DMP")
-                parent = self.get_dmp(draft.parent_dmp_id, include_deleted=True)
-            self._require(conn, "trajectories", draft.deficient_id, "deficient trajectory")
-            self._require(conn, "trajectories", draft.corrective_id, "corrective trajectory")
+                self._db.require(conn, "dmps", draft.parent_dmp_id, "parent DMP")
+                parent = self._dmps.get_dmp(draft.parent_dmp_id, include_deleted=True)
+            self._db.require(conn, "trajectories", draft.deficient_id, "deficient trajectory")
+            self._db.require(conn, "trajectories", draft.corrective_id, "corrective trajectory")
             if draft.result_dmp_id is not None:
-                self._require(conn, "dmps", draft.result_dmp_id, "resulting DMP")
+                self._db.require(conn, "dmps", draft.result_dmp_id, "resulting DMP")
             if draft.merged_id is not None:
-                self._require(conn, "trajectories", draft.merged_id, "merged trajectory")
+                self._db.require(conn, "trajectories", draft.merged_id, "merged trajectory")
             if result_dmp is not None:
                 if result_context is None and parent is not None:
                     result_context = parent.context
                 result_context = _without_fit(result_context)
-                stored = self.add_dmp(
+                stored = self._dmps.add_dmp(
                     result_dmp,
                     name=result_name or (parent.name if parent else "corrected DMP"),
                     origin="correction",
@@ -301,7 +306,8 @@ class RecordTables(DmpTables):
                     merged, kind="merged", dmp_id=draft.result_dmp_id, source="correction"
                 )
                 draft = draft.model_copy(update={"merged_id": mrec.id})
-            cur = conn.execute(
+            new_id = self._db.insert(
+                conn,
                 "INSERT INTO corrections(created_at, parent_dmp_id, deficient_id, corrective_id, "
                 "result_dmp_id, merged_id, record) VALUES (?,?,?,?,?,?,?)",
                 (
@@ -314,8 +320,7 @@ class RecordTables(DmpTables):
                     draft.model_dump_json(exclude={"id"}),
                 ),
             )
-            assert cur.lastrowid is not None
-            return draft.model_copy(update={"id": int(cur.lastrowid)})
+            return draft.model_copy(update={"id": new_id})
 
     def add_correction_result(
         self,
@@ -360,7 +365,7 @@ class RecordTables(DmpTables):
 
     def _correction_from_row(self, row: tuple[Any, ...]) -> CorrectionRecord:
         id_, text = row
-        what = f"correction {id_} in {self.path}"
+        what = f"correction {id_} in {self._db.path}"
         try:
             doc = json.loads(text)
         except ValueError as exc:
@@ -370,19 +375,19 @@ class RecordTables(DmpTables):
 
     def get_correction(self, correction_id: int) -> CorrectionRecord:
         """The correction with id ``correction_id``; :class:`RecordNotFound` if none."""
-        with self._read() as conn:
+        with self._db.read() as conn:
             row = conn.execute(
                 "SELECT id, record FROM corrections WHERE id = ?", (int(correction_id),)
             ).fetchone()
         if row is None:
             raise RecordNotFound(
-                f"no correction with id {correction_id} in the library {self.path}"
+                f"no correction with id {correction_id} in the library {self._db.path}"
             )
         return self._correction_from_row(row)
 
     def list_corrections(self, *, dmp_id: int | None = None) -> list[CorrectionRecord]:
         """Corrections, by id; with ``dmp_id`` those whose parent or result is that DMP."""
-        with self._read() as conn:
+        with self._db.read() as conn:
             if dmp_id is None:
                 rows = conn.execute("SELECT id, record FROM corrections ORDER BY id").fetchall()
             else:
@@ -395,7 +400,7 @@ class RecordTables(DmpTables):
 
     def correction_of(self, dmp_id: int) -> CorrectionRecord | None:
         """The correction that made DMP ``dmp_id`` (the newest, if several); ``None``: none."""
-        with self._read() as conn:
+        with self._db.read() as conn:
             row = conn.execute(
                 "SELECT id, record FROM corrections WHERE result_dmp_id = ? ORDER BY id DESC",
                 (int(dmp_id),),
@@ -413,19 +418,21 @@ class RecordTables(DmpTables):
         """
         steps: list[LineageStep] = []
         seen: set[int] = set()
-        with self._read() as conn:
+        with self._db.read() as conn:
             current: int | None = int(dmp_id)
             while current is not None:
                 if current in seen:
                     raise InvalidRecord(f"DMP {current}: lineage contains a cycle")
                 seen.add(current)
-                row = conn.execute(f"{self._SUMMARY_SQL} WHERE id = ?", (current,)).fetchone()
+                row = conn.execute(f"{SUMMARY_SQL} WHERE id = ?", (current,)).fetchone()
                 if row is None:
                     if not steps:
-                        raise RecordNotFound(f"no DMP with id {dmp_id} in the library {self.path}")
+                        raise RecordNotFound(
+                            f"no DMP with id {dmp_id} in the library {self._db.path}"
+                        )
                     break
                 summary = validate_record(
-                    DmpSummary, dict(zip(self._SUMMARY_KEYS, row, strict=True)), f"DMP {row[0]}"
+                    DmpSummary, dict(zip(SUMMARY_KEYS, row, strict=True)), f"DMP {row[0]}"
                 )
                 crow = conn.execute(
                     "SELECT id, record FROM corrections WHERE result_dmp_id = ? ORDER BY id DESC",

@@ -8,7 +8,6 @@ from __future__ import annotations
 import io
 import os
 import re
-import sqlite3
 from collections.abc import Callable, Sequence
 from datetime import datetime
 from pathlib import Path
@@ -18,7 +17,7 @@ import numpy as np
 import platformdirs
 
 from dmp_teach.dmp.parameters import jsonable
-from dmp_teach.errors import RecordNotFound, StorageError
+from dmp_teach.errors import StorageError
 from dmp_teach.storage.held import read_head
 from dmp_teach.storage.models import PrimitiveDocument
 
@@ -123,7 +122,7 @@ BEGIN SELECT RAISE(ABORT, 'session history is append-only'); END;
 
 #: ``MIGRATIONS[v]`` upgrades a library from schema ``v`` to ``v + 1`` (run inside the
 #: migration transaction). Version 1 is the first schema, so there is none yet.
-MIGRATIONS: dict[int, Callable[[sqlite3.Connection], None]] = {}
+MIGRATIONS: dict[int, Callable[[Any], None]] = {}  # each takes the backend's connection
 
 
 # --------------------------------------------------------------------------------------------
@@ -225,17 +224,6 @@ def decode_arrays(blob: bytes, count: int) -> list[np.ndarray]:
 
 def _ts(value: datetime) -> str:
     return value.isoformat()
-
-
-def _overflow_error(exc: OverflowError) -> RecordNotFound:
-    return RecordNotFound(
-        f"no such record: an id must be a whole number below 2**63 (SQLite integers) ({exc})"
-    )
-
-
-def _is_busy(exc: sqlite3.Error) -> bool:
-    text = str(exc).lower()
-    return "locked" in text or "busy" in text
 
 
 def _dmp_document(dmp: Any) -> Any:

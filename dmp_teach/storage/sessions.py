@@ -7,7 +7,6 @@ from collections.abc import Mapping
 from typing import Any
 
 from dmp_teach.errors import InvalidRecord, RecordNotFound
-from dmp_teach.storage.connection import LibraryConnection
 from dmp_teach.storage.models import (
     PendingMark,
     SessionEvent,
@@ -19,10 +18,14 @@ from dmp_teach.storage.schema import (
     _jsonable,
     _ts,
 )
+from dmp_teach.storage.sqlite import SqliteConnection
 
 
-class SessionTables(LibraryConnection):
-    """The session part of :class:`dmp_teach.storage.Library`."""
+class SessionTables:
+    """The session part of :class:`dmp_teach.storage.Library`, over its connection ``db``."""
+
+    def __init__(self, db: SqliteConnection) -> None:
+        self._db = db
 
     # -- sessions ---------------------------------------------------------------------------
 
@@ -61,9 +64,10 @@ class SessionTables(LibraryConnection):
             "session record",
         )
         mark = None if draft.pending_mark is None else draft.pending_mark.model_dump_json()
-        with self._write("the session's state") as conn:
+        with self._db.write("the session's state") as conn:
             if session_id is None:
-                cur = conn.execute(
+                sid = self._db.insert(
+                    conn,
                     "INSERT INTO sessions(created_at, updated_at, state, ids, pending_mark, data) "
                     "VALUES (?,?,?,?,?,?)",
                     (
@@ -75,14 +79,12 @@ class SessionTables(LibraryConnection):
                         json.dumps(draft.data),
                     ),
                 )
-                assert cur.lastrowid is not None
-                sid = int(cur.lastrowid)
                 previous = None
             else:
                 sid = int(session_id)
                 row = conn.execute("SELECT state FROM sessions WHERE id = ?", (sid,)).fetchone()
                 if row is None:
-                    raise RecordNotFound(f"no session with id {sid} in the library {self.path}")
+                    raise RecordNotFound(f"no session with id {sid} in the library {self._db.path}")
                 previous = row[0]
                 conn.execute(
                     "UPDATE sessions SET updated_at = ?, state = ?, ids = ?, pending_mark = ?, "
@@ -113,8 +115,8 @@ class SessionTables(LibraryConnection):
     ) -> SessionEvent:
         """Append one event to a session's history (append-only); one transaction."""
         at = utcnow()
-        with self._write(f"the session event {name!r}") as conn:
-            self._require(conn, "sessions", int(session_id), "session")
+        with self._db.write(f"the session event {name!r}") as conn:
+            self._db.require(conn, "sessions", int(session_id), "session")
             seq = int(
                 conn.execute(
                     "SELECT COALESCE(MAX(seq), 0) + 1 FROM session_events WHERE session_id = ?",
@@ -150,14 +152,16 @@ class SessionTables(LibraryConnection):
 
     def load_session(self, session_id: int, *, events: bool = True) -> SessionRecord:
         """The session with id ``session_id`` and (unless ``events=False``) its history."""
-        with self._read() as conn:
+        with self._db.read() as conn:
             row = conn.execute(
                 "SELECT id, created_at, updated_at, state, ids, pending_mark, data FROM sessions "
                 "WHERE id = ?",
                 (int(session_id),),
             ).fetchone()
             if row is None:
-                raise RecordNotFound(f"no session with id {session_id} in the library {self.path}")
+                raise RecordNotFound(
+                    f"no session with id {session_id} in the library {self._db.path}"
+                )
             ev_rows = (
                 conn.execute(
                     "SELECT seq, at, name, from_state, to_state, data FROM session_events "
@@ -168,7 +172,7 @@ class SessionTables(LibraryConnection):
                 else []
             )
         id_, created_at, updated_at, state, ids, mark, data = row
-        what = f"session {id_} in {self.path}"
+        what = f"session {id_} in {self._db.path}"
         try:
             doc = {
                 "id": id_,
@@ -196,7 +200,7 @@ class SessionTables(LibraryConnection):
 
     def latest_session(self) -> SessionRecord | None:
         """The most recently updated session (with its history), or ``None``."""
-        with self._read() as conn:
+        with self._db.read() as conn:
             row = conn.execute(
                 "SELECT id FROM sessions ORDER BY updated_at DESC, id DESC LIMIT 1"
             ).fetchone()
@@ -204,6 +208,6 @@ class SessionTables(LibraryConnection):
 
     def list_sessions(self) -> list[SessionRecord]:
         """All sessions, by id, without their histories."""
-        with self._read() as conn:
+        with self._db.read() as conn:
             ids = [int(r[0]) for r in conn.execute("SELECT id FROM sessions ORDER BY id")]
         return [self.load_session(i, events=False) for i in ids]
