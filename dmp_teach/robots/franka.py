@@ -404,9 +404,15 @@ class FrankaRobot(Execution, LeadThrough):
 
     def _move(self, move: PoseMove, what: str) -> None:
         """franky's ``JointMotion`` to ``move.target``, then hold it until the arm is at rest."""
-        timeout = 10.0 + 3.0 * move.duration_s
+        limit = 10.0 + 3.0 * move.duration_s
         motion = self._franky.JointMotion(move.target, relative_dynamics_factor=RESET_DYNAMICS)
-        self._move_and_join(motion, timeout, f"the move to {what}")
+        recorder = StateRecorder(self._clock)
+
+        def on_state(state: Any, *_: Any) -> None:
+            recorder.add(float(state.time.to_sec()), np.array(state.q), np.array(state.dq))
+
+        motion.register_callback(on_state)
+        self._move_and_join(motion, recorder, limit, f"the move to {what}")
         self._settle(move.target, what)
 
     def _settle(self, target: FloatArray, what: str) -> None:
@@ -453,8 +459,10 @@ class FrankaRobot(Execution, LeadThrough):
         self, q: FloatArray, recorder: StateRecorder, on_tick: Callable[[Any], None] | None = None
     ) -> Any:
         """franky's ``JointImpedanceTrackingMotion`` (:data:`STIFFNESS`, damping critical for
-        :data:`INERTIA`) with reference ``(q, 0)``; one callback (franky's 1 kHz thread) feeds
-        every state to ``recorder``, then to ``on_tick(state)``."""
+        :data:`INERTIA`) with reference ``(q, 0)``; one callback feeds every state to
+        ``recorder``, then to ``on_tick(state)``. franky calls it from a Python thread of its own
+        through a queue (its "callback relay thread"), not from the 1 kHz control loop, so on a
+        loaded machine states reach it late and in bursts."""
         franky = self._franky
         stiffness = np.array(STIFFNESS)
         damping = 2.0 * np.sqrt(stiffness * np.array(INERTIA))
@@ -469,15 +477,35 @@ class FrankaRobot(Execution, LeadThrough):
         motion.register_callback(on_state)
         return motion
 
-    def _move_and_join(self, motion: Any, timeout: float, what: str) -> None:
+    def _move_and_join(
+        self, motion: Any, recorder: StateRecorder, limit: float, what: str
+    ) -> None:
+        """Start ``motion`` (which feeds ``recorder``) and wait until it has finished.
+
+        The wait is measured on the arm's clock (the time of its states), like the watchdog of
+        an execution: ``limit`` s of the arm's time, or ``state_timeout`` s without a state
+        (on the driver's ``clock``), or no first state within ``FIRST_STATE_TIMEOUT`` s stop the
+        arm and raise. On a real arm the two clocks agree; a simulator that a loaded machine
+        slows down is slow, not stuck.
+        """
+        started = self._clock()
         try:
             self._robot.move(motion, asynchronous=True)
-            finished = self._robot.join_motion(timeout=timeout)
+            while not self._robot.join_motion(timeout=0.05):
+                if len(recorder) == 0:
+                    if self._clock() - started <= FIRST_STATE_TIMEOUT:
+                        continue
+                    reason = f"the arm sent no state within {FIRST_STATE_TIMEOUT:g} s"
+                elif recorder.latest()[0] - recorder.first_time() > limit:
+                    reason = f"it did not finish within {limit:.0f} s of the arm's time"
+                elif recorder.silence() > self.state_timeout:
+                    reason = f"the arm sent no state for {self.state_timeout:g} s"
+                else:
+                    continue
+                self._safe_stop()
+                raise RobotError(f"{what} was stopped: {reason}; the arm was stopped")
         except self._franky.Exception as exc:
             raise RobotError(f"{what} failed: {_one_line(exc)}; {_RECOVER}") from None
-        if not finished:
-            self._safe_stop()
-            raise RobotError(f"{what} did not finish within {timeout:.0f} s; the arm was stopped")
 
     def _safe_stop(self) -> None:
         """Stop whatever moves; swallow the preemption franky reports for it."""

@@ -7,9 +7,9 @@ the measured joints, the jerk of the command the driver sends at the arm's 1 kHz
 :class:`~dmp_teach.robots.franka_stream.StreamPlan` through franky's joint impedance motion, and
 watches every published reference: a franky error or the states stopping for
 ``state_timeout`` s (measured on the driver's ``clock``), or a joint more than
-:data:`MAX_DEVIATION` from its reference, stops the motion and raises
-:class:`~dmp_teach.errors.MotionInterrupted` with the measured motion so far. The recording is
-resampled to 250 Hz of the reference's clock (:meth:`Execution._finish_recording`).
+:data:`MAX_DEVIATION` from the reference it tracks (the last one published), stops the motion
+and raises :class:`~dmp_teach.errors.MotionInterrupted` with the measured motion so far. The
+recording is resampled to 250 Hz of the reference's clock (:meth:`Execution._finish_recording`).
 """
 
 from __future__ import annotations
@@ -175,11 +175,12 @@ class Execution:
         wall0 = time.monotonic()
         updates = 0
         last_publish = 0.0
+        q_sent = q0  # the reference the arm is tracking: the last one published
         while True:
             t_arm, q_arm, _, _ = recorder.latest()
             t = t_arm - t0
             self._check_alive(recorder, plan, report)
-            self._check_deviation(q_arm, plan, t, recorder, report)
+            self._check_deviation(q_arm, q_sent, plan, recorder, report)
             if stop is not None and stop.is_set() and plan.stop_at is None:
                 plan.request_stop(t)
                 report.stopped = True
@@ -187,6 +188,7 @@ class Execution:
                 break
             q_r, dq_r = plan.reference_at(t + 1.0 / ARM_RATE)
             motion.set_reference(franky.JointReference(q=q_r, dq=dq_r))
+            q_sent = q_r
             updates += 1
             report.reference_max_gap_s = max(report.reference_max_gap_s, t - last_publish)
             last_publish = t
@@ -245,21 +247,26 @@ class Execution:
     def _check_deviation(
         self,
         q: FloatArray,
+        q_sent: FloatArray,
         plan: StreamPlan,
-        t: float,
         recorder: StateRecorder,
         report: ExecutionReport,
     ) -> None:
-        """Stop and raise :class:`MotionInterrupted` when the arm is far from its reference."""
-        q_ref, _ = plan.reference_at(t)
-        deviation = np.abs(q - q_ref)
+        """Stop and raise :class:`MotionInterrupted` when the arm is far from the reference it
+        tracks (``q_sent``, the last one published, shape ``(7,)``).
+
+        Not the plan at the state's time: when this thread is late the arm rightly follows
+        the older reference, and that lag (``reference_max_gap_s`` in the report) is ours, not
+        the arm's. A blocked arm falls behind every new reference, so it is still stopped.
+        """
+        deviation = np.abs(q - q_sent)
         j = int(np.argmax(deviation))
         if deviation[j] <= MAX_DEVIATION:
             return
         self._safe_stop()
         partial = self._finish_recording(plan, recorder, report)
         reason = (
-            f"joint {self.joint_names[j]} was {deviation[j]:.3f} rad from its reference "
+            f"joint {self.joint_names[j]} was {deviation[j]:.3f} rad from the reference it tracks "
             f"(more than {MAX_DEVIATION:g} rad: blocked or not following)"
         )
         report.notes.append(reason)

@@ -10,7 +10,10 @@ ends without an error, like the user stop), ``hang_commands`` (commands never an
 answered and the state stops, as franky-sim's server exits on it), ``chatter`` (joint 7's
 measured velocity flips between +chatter and -chatter rad/s forever: an arm that never comes to
 rest), ``stall_at`` (``(t, seconds)``: the motion's thread stops for ``seconds`` of wall time
-at ``t`` arm seconds into a motion, as a loaded test machine stalls it), ``hand``
+at ``t`` arm seconds into a motion, as a loaded test machine stalls it), ``block_at``
+(``(t, j)``: from ``t`` arm seconds into every impedance motion joint ``j`` stays where it
+is, as if blocked by an obstacle), ``move_takes`` (arm seconds a ``JointMotion`` lasts;
+0.01), ``hand``
 (``hand(t) -> (7,)``: while guiding mode is unlocked the operator's hand moves the
 joints to their position at unlocking plus ``hand(t)``, t in arm seconds since; the robot mode
 reads ``Guiding``; every state served then is kept in ``served``). Calls to
@@ -82,6 +85,10 @@ class JointMotion:
     def __init__(self, target: Any, relative_dynamics_factor: float = 1.0) -> None:
         self.target = np.array(target, float)
         self.relative_dynamics_factor = relative_dynamics_factor
+        self.callbacks: list[Any] = []
+
+    def register_callback(self, callback: Any) -> None:
+        self.callbacks.append(callback)
 
 
 class FakeArm:
@@ -210,12 +217,16 @@ class FakeArm:
                 if isinstance(motion, JointMotion):
                     self.q = motion.target.copy()
                     self.dq = np.zeros(7)
-                    if t > 0.01:
+                    if t > self.cfg.move_takes:
                         break
                 else:
                     ref = motion.get_reference()
                     if ref is not None:
+                        held = self.q.copy()
                         self.q, self.dq = ref.q.copy(), ref.dq.copy()
+                        block = self.cfg.block_at
+                        if block is not None and t >= block[0]:
+                            self.q[block[1]], self.dq[block[1]] = held[block[1]], 0.0
                 state = self._state()
             for cb in getattr(motion, "callbacks", []):
                 cb(state, None, None, None, None)
@@ -261,6 +272,8 @@ class FakeConfig:
         self.chatter: float = kw.get("chatter", 0.0)
         self.hand: Any = kw.get("hand")
         self.stall_at: tuple[float, float] | None = kw.get("stall_at")
+        self.block_at: tuple[float, int] | None = kw.get("block_at")
+        self.move_takes: float = kw.get("move_takes", 0.01)
 
 
 class FakeFranky:

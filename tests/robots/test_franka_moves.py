@@ -267,3 +267,18 @@ def test_reset_holds_a_real_arm_where_it_is(tmp_path: Path) -> None:
         session.reset()
     assert np.allclose(fake.q, q_before + 0.3) and session.state == "idle"
     assert "reset: the arm holds its position, no DMP chosen" in lines
+
+
+def test_a_move_that_runs_past_its_time_on_the_arms_clock_is_stopped() -> None:
+    """The move's limit (10 s + 3 × its planned time) is counted on the arm's clock: a move the
+    stand-in keeps running for 40 s of its time (about 8 s of wall time here) is stopped once
+    past the limit, although far less wall time has passed; the arm is stopped and says why."""
+    robot, fake = _robot(move_takes=40.0)
+    q0 = robot.read_state().q
+    move = robot.plan_move(q0 + np.array([0.0, 0.0, 0.0, -0.2, 0.0, 0.0, 0.0]))
+    assert move is not None
+    limit = 10.0 + 3.0 * move.duration_s
+    before = fake.ms
+    with pytest.raises(RobotError, match=rf"did not finish within {limit:.0f} s of the arm's time"):
+        robot.move_to(move)
+    assert limit < (fake.ms - before) / 1000.0 < 40.0  # stopped after the limit, before the end
