@@ -1,11 +1,12 @@
 """franky-sim as a subprocess on a loopback address, for the Franka driver's tests.
 
-:func:`franky_sim_server` starts ``franky-sim -s mujoco --hostname 127.X.Y.Z`` (a random
-loopback address, so that a server someone started by hand on 127.0.0.1 does not interfere),
-waits until it prints its address *and* accepts TCP connections on port 1337 (timeout
-:data:`READY_TIMEOUT`), and stops it with SIGINT (then SIGKILL after 10 s). Tests that use one
-server must run one after another: they live in one module (``test_franka_sim.py``), which
-``scripts/test``'s ``--dist loadfile`` gives to one worker.
+:func:`franky_sim_server` starts franky-sim's MuJoCo arm, in lockstep with its controller
+(:mod:`tests.robots.lockstep_sim`), on ``--hostname 127.X.Y.Z`` (a random loopback address, so
+that a server someone started by hand on 127.0.0.1 does not interfere), waits until it prints
+its address *and* accepts TCP connections on port 1337 (timeout :data:`READY_TIMEOUT`), and
+stops it with SIGINT (then SIGKILL after 10 s). Tests that use one server must run one after
+another: they live in one module (``test_franka_sim.py``), which ``scripts/test``'s
+``--dist loadfile`` gives to one worker.
 """
 
 from __future__ import annotations
@@ -21,11 +22,13 @@ import time
 from collections.abc import Iterator
 from contextlib import contextmanager
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Any
 
 import pytest
 
 READY_TIMEOUT = 90.0
+REPO = Path(__file__).resolve().parents[2]
 FCI_PORT = 1337
 
 
@@ -64,15 +67,25 @@ def _accepts(host: str) -> bool:
 
 
 @contextmanager
-def franky_sim_server() -> Iterator[SimServer]:
-    """Start franky-sim, wait until it accepts connections, yield it, stop it."""
+def franky_sim_server(lockstep: bool = True) -> Iterator[SimServer]:
+    """Start franky-sim, wait until it accepts connections, yield it, stop it.
+
+    ``lockstep``: the simulator of :mod:`tests.robots.lockstep_sim`, whose arm waits for the
+    controller's answer to each state during a motion (why: that module's docstring);
+    ``False``: franky-sim as published, stepping on wall time.
+    """
     host = _free_loopback()
-    code = "import sys; from franky_sim import run_server_main; sys.exit(run_server_main())"
+    if lockstep:
+        command = [sys.executable, "-m", "tests.robots.lockstep_sim", "--hostname", host]
+    else:
+        code = "import sys; from franky_sim import run_server_main; sys.exit(run_server_main())"
+        command = [sys.executable, "-c", code, "-s", "mujoco", "--hostname", host]
     process = subprocess.Popen(
-        [sys.executable, "-c", code, "-s", "mujoco", "--hostname", host],
+        command,
         stdout=subprocess.PIPE,
         stderr=subprocess.STDOUT,
         text=True,
+        cwd=REPO,
         env={**os.environ, "PYTHONUNBUFFERED": "1"},
     )
     output: list[str] = []
