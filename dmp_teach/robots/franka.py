@@ -22,7 +22,7 @@ Execution (:meth:`FrankaRobot.execute`)
     4 s, 7-joint motion at up to 0.74 rad/s within 1.4 mrad and with K = 1000 within 4.2 mrad
     (2026-12-16, this VM); K = 3000 on every joint became unstable on franky-sim when the
     loaded machine delayed its packets, so the default is 1000 (:data:`STIFFNESS`). A joint
-    more than :data:`MAX_DEVIATION` from its reference stops the motion.
+    more than :data:`MAX_DEVIATION` from the reference it tracks stops the motion.
     After the path, the reference is held ``SETTLE_TIME`` s, then the motion is stopped (the
     arm holds its position). ``stop`` set during the motion: a smooth stop along the path
     (deceleration within half the acceleration limit, at least 0.1 s), then the hold.

@@ -36,8 +36,8 @@ RECORD_RATE = 250.0
 ARM_RATE = 1000.0
 #: Hold after the path before the motion is stopped (s).
 SETTLE_TIME = 0.4
-#: The motion is stopped when a joint is this far (rad) from its reference (a collision, or
-#: the controller losing the arm).
+#: The motion is stopped when a joint is this far (rad) from the reference it tracks (a
+#: collision, or the controller losing the arm).
 MAX_DEVIATION = 0.1
 #: A reference may start at most this far (rad) from the measured joints; the difference is
 #: blended out over the first ``StreamPlan.BLEND`` s (the same tolerance as check_limits').
