@@ -477,9 +477,7 @@ class FrankaRobot(Execution, LeadThrough):
         motion.register_callback(on_state)
         return motion
 
-    def _move_and_join(
-        self, motion: Any, recorder: StateRecorder, limit: float, what: str
-    ) -> None:
+    def _move_and_join(self, motion: Any, recorder: StateRecorder, limit: float, what: str) -> None:
         """Start ``motion`` (which feeds ``recorder``) and wait until it has finished.
 
         The wait is measured on the arm's clock (the time of its states), like the watchdog of
