@@ -142,19 +142,15 @@ def test_a_refused_command_leaves_a_damaged_or_foreign_file_as_it_was(
 # -- a read-only directory, the file writable (item 6) --------------------------------------------
 
 
-def _userns_works() -> bool:
-    try:
-        probe = subprocess.run(
-            ["unshare", "--map-user=1000", "--map-group=1000", "true"],
-            capture_output=True,
-            timeout=20,
-        )
-    except (OSError, subprocess.TimeoutExpired):
-        return False
-    return probe.returncode == 0
+def _without_root_powers() -> list[str]:
+    """The command prefix that makes a process obey file permissions: nothing for a user; for
+    root (CI runs as root), util-linux's ``setpriv`` dropping the capabilities that override
+    them (root still owns the files, so the directory's 0555 binds it as it binds a user)."""
+    if os.geteuid() != 0:
+        return []
+    return ["setpriv", "--bounding-set=-dac_override,-dac_read_search,-fowner", "--"]
 
 
-@pytest.mark.skipif(not _userns_works(), reason="needs a user namespace (unshare --map-user)")
 def test_reading_commands_work_in_a_read_only_directory(tmp_path: Path) -> None:
     folder = tmp_path / "ro"
     folder.mkdir()
@@ -165,7 +161,7 @@ def test_reading_commands_work_in_a_read_only_directory(tmp_path: Path) -> None:
     out.mkdir()
     folder.chmod(0o555)  # the file itself stays writable (0644, its owner is the user)
     try:
-        cli = ["unshare", "--map-user=1000", "--map-group=1000", sys.executable, "-m"]
+        cli = [*_without_root_powers(), sys.executable, "-m"]
         cli += ["dmp_teach", "library"]
         env = {**os.environ, "PYTHONPATH": str(ROOT)}
 
