@@ -10,6 +10,8 @@ The layers, bottom up (``+ leaves`` = :data:`LEAVES`)::
     storage                         leaves + dmp
     sim                             leaves + dmp + robot
     robots                          the robot factory: may name sim
+      robots.streaming              leaves + dmp + robot (shared by the real-arm drivers)
+      robots.franka                 never sim or above; the only importer of franky
     workflow, ui, cli               never sim; workflow never ui/cli; ui never cli
     study                           above workflow: workflow never imports it; it never ui/cli
 """
@@ -48,6 +50,8 @@ ALLOWED: dict[str, tuple[str, ...]] = {
     "dmp_teach.storage": (*LEAVES, "dmp_teach.dmp"),
     "dmp_teach.sim": (*LEAVES, "dmp_teach.dmp", "dmp_teach.robot"),
 }
+#: streaming a reference to a real arm and recording it: for any driver, so no driver's code
+ALLOWED["dmp_teach.robots.streaming"] = (*LEAVES, "dmp_teach.dmp", "dmp_teach.robot")
 #: the one path of each teaching step: numerics only (every front end calls it)
 ALLOWED["dmp_teach.workflow.steps"] = (*LEAVES, "dmp_teach.dmp")
 #: front ends that fit or correct: only through dmp_teach.workflow.steps
@@ -62,6 +66,14 @@ FORBIDDEN: dict[str, tuple[str, ...]] = {
     "dmp_teach.workflow": ("dmp_teach.ui", "dmp_teach.cli", "dmp_teach.study"),
     "dmp_teach.study": ("dmp_teach.ui", "dmp_teach.cli"),
     "dmp_teach.robots": ("dmp_teach.ui", "dmp_teach.cli"),
+    "dmp_teach.robots.franka": (
+        "dmp_teach.sim",
+        "dmp_teach.robots.sim",
+        "dmp_teach.workflow",
+        "dmp_teach.study",
+        "dmp_teach.ui",
+        "dmp_teach.cli",
+    ),
     "dmp_teach.ui": ("dmp_teach.cli", "dmp_teach.study"),
 }
 #: only these layers may import the simulator (everything else goes through the factory)
@@ -203,6 +215,21 @@ def test_only_the_robot_factory_imports_the_simulator() -> None:
         if _within(dst, "dmp_teach.sim")
     ]
     assert bad == [], "above sim, get the robot (and its capabilities) from dmp_teach.robots"
+
+
+def test_only_the_franka_driver_imports_franky() -> None:
+    """franky is the Franka's client: the shared streaming module and the rest never name it."""
+    found = [
+        (src, dst)
+        for src, targets in imports().items()
+        for dst, _, _ in targets
+        if _within(dst, "franky")
+    ]
+    assert found, "the import reader should see franka/support.py's deferred import"
+    bad = [
+        f"{src} imports {dst}" for src, dst in found if not _within(src, "dmp_teach.robots.franka")
+    ]
+    assert bad == []
 
 
 def test_only_the_ui_imports_textual() -> None:

@@ -1,5 +1,5 @@
 """The simulated arm's datasheet: its joints and their limits (what :mod:`dmp_teach.robots.
-franka_spec` is for the Franka). :class:`~dmp_teach.sim.robot.SimRobot` reports them as its
+franka.spec` is for the Franka). :class:`~dmp_teach.sim.robot.SimRobot` reports them as its
 :class:`~dmp_teach.robot.JointLimits`; the arm's model file (``yumi_arm.xml``) names the same
 joints in the same order.
 """

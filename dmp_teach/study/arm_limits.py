@@ -5,7 +5,7 @@ not apply to its joint angles; what carries over is how fast, how hard and how a
 7-joint arm of that size may move each joint. Each method's DMP, rolled out as it was executed
 (from the evaluation's start, at the FR3's 1 kHz control rate), is checked against the FR3's
 datasheet velocity (2.62-5.26 rad/s), acceleration (10 rad/s²) and jerk (5000 rad/s³) limits
-(:mod:`dmp_teach.robots.franka_spec`) with the workflow's own check
+(:mod:`dmp_teach.robots.franka.spec`) with the workflow's own check
 (:func:`dmp_teach.workflow.limits.check_limits`: the arm at rest before the motion, jerk as
 the backward difference of the acceleration at 1 kHz). A refusal is what ``evaluate`` on an
 FR3 would say before anything moves.
@@ -20,7 +20,7 @@ from numpy.typing import NDArray
 
 from dmp_teach.errors import LimitViolation
 from dmp_teach.robot import JointLimits
-from dmp_teach.robots.franka_spec import franka_model
+from dmp_teach.robots.franka.spec import franka_model
 from dmp_teach.workflow.limits import check_limits
 
 FloatArray = NDArray[np.float64]

@@ -18,9 +18,9 @@ import pytest
 
 from dmp_teach.dmp.trajectory import Trajectory
 from dmp_teach.errors import MotionInterrupted
-from dmp_teach.robots import franka_execution
 from dmp_teach.robots.franka import MAX_DEVIATION, FrankaRobot
-from dmp_teach.robots.franka_spec import MODELS
+from dmp_teach.robots.franka import execution as franka_execution
+from dmp_teach.robots.franka.spec import MODELS
 from tests.robots.fake_franky import FakeFranky
 
 

@@ -18,10 +18,10 @@ import pytest
 
 from dmp_teach.dmp.trajectory import Trajectory
 from dmp_teach.errors import MotionInterrupted, RobotError
-from dmp_teach.robots import franka as franka_module
 from dmp_teach.robots.franka import FrankaRobot
-from dmp_teach.robots.franka_spec import HOME_POSE, MODELS
-from dmp_teach.robots.franka_stream import StateRecorder, StreamPlan
+from dmp_teach.robots.franka import driver as franka_module
+from dmp_teach.robots.franka.spec import HOME_POSE, MODELS
+from dmp_teach.robots.streaming import StateRecorder, StreamPlan
 from tests.robots.fake_franky import FakeArm, FakeFranky
 
 

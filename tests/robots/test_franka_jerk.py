@@ -16,7 +16,7 @@ import pytest
 from dmp_teach.dmp import DMP
 from dmp_teach.errors import LimitViolation
 from dmp_teach.robots.franka import ARM_RATE
-from dmp_teach.robots.franka_stream import StreamPlan
+from dmp_teach.robots.streaming import StreamPlan
 from dmp_teach.workflow import check_limits
 from tests.robots.test_franka_driver import _bump, _robot
 

@@ -13,9 +13,9 @@ import pytest
 from dmp_teach.dmp import DMP
 from dmp_teach.errors import MotionInterrupted, RobotError
 from dmp_teach.robot import SupportsMoveToStart, SupportsRecovery
-from dmp_teach.robots import franka as franka_module
 from dmp_teach.robots.franka import FrankaRobot
-from dmp_teach.robots.franka_moves import joint_move_time, move_time
+from dmp_teach.robots.franka import driver as franka_module
+from dmp_teach.robots.franka.moves import joint_move_time, move_time
 from dmp_teach.storage import Library
 from dmp_teach.workflow import TeachingSession, arm
 from tests.robots.fake_franky import FakeArm, FakeFranky

@@ -22,9 +22,9 @@ from dmp_teach.cli import main
 from dmp_teach.dmp import DMP
 from dmp_teach.dmp.trajectory import Trajectory
 from dmp_teach.errors import RobotError
-from dmp_teach.robots import franka as franka_module
 from dmp_teach.robots import open_robot
 from dmp_teach.robots.franka import SETTLE_TIME, ExecutionReport, FrankaRobot
+from dmp_teach.robots.franka import driver as franka_module
 from dmp_teach.storage import Library
 from dmp_teach.workflow import check_limits
 from dmp_teach.workflow.execution import tracking_error

@@ -4,7 +4,7 @@ mode and the moves).
 
 :meth:`Execution.execute` checks the reference (7 joints, its start within :data:`START_GAP` of
 the measured joints, the jerk of the command the driver sends at the arm's 1 kHz), plays it as a
-:class:`~dmp_teach.robots.franka_stream.StreamPlan` through franky's joint impedance motion, and
+:class:`~dmp_teach.robots.streaming.StreamPlan` through franky's joint impedance motion, and
 watches every published reference: a franky error or the states stopping for
 ``state_timeout`` s (measured on the driver's ``clock``), or a joint more than
 :data:`MAX_DEVIATION` from the reference it tracks (the last one published), stops the motion
@@ -25,8 +25,8 @@ from numpy.typing import NDArray
 from dmp_teach.dmp.trajectory import Trajectory
 from dmp_teach.errors import InvalidTrajectory, MotionInterrupted, RobotError
 from dmp_teach.robot import JointLimits, JointState, TickCallback
-from dmp_teach.robots.franka_stream import StateRecorder, StreamPlan
-from dmp_teach.robots.franka_support import ExecutionReport, _fingerprint, _one_line
+from dmp_teach.robots.franka.support import ExecutionReport, _fingerprint, _one_line
+from dmp_teach.robots.streaming import StateRecorder, StreamPlan
 
 FloatArray = NDArray[np.float64]
 

@@ -1,7 +1,7 @@
 """How long the Franka driver's slow moves to a pose take (:meth:`FrankaRobot.plan_move`).
 
 A move to a pose is franky's ``JointMotion`` at the relative dynamics factor ``r``
-(:data:`~dmp_teach.robots.franka.RESET_DYNAMICS`): a time-optimal, jerk-limited profile from
+(:data:`~dmp_teach.robots.franka.driver.RESET_DYNAMICS`): a time-optimal, jerk-limited profile from
 rest to rest, every joint's velocity, acceleration and jerk limits (``v``, ``a``, ``j``, the
 values franky uses) scaled by ``r``, the joints synchronised to the slowest. For one joint
 moving ``d`` the symmetric profile accelerates to a peak velocity ``v_p <= v`` in
@@ -39,7 +39,7 @@ from numpy.typing import NDArray
 
 from dmp_teach.errors import RobotError
 from dmp_teach.robot import JointLimits
-from dmp_teach.robots.franka_stream import StateRecorder
+from dmp_teach.robots.streaming import StateRecorder
 
 FloatArray = NDArray[np.float64]
 

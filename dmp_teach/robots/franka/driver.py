@@ -8,7 +8,7 @@ run against the real network protocol without an arm.
 
 Execution (:meth:`FrankaRobot.execute`)
     The reference (the 250 Hz DMP rollout) is played at the speed factor ``speed`` as a C²
-    cubic spline (:class:`~dmp_teach.robots.franka_stream.StreamPlan`) and tracked by franky's
+    cubic spline (:class:`~dmp_teach.robots.streaming.StreamPlan`) and tracked by franky's
     client-side joint impedance controller with a moving reference
     (``JointImpedanceTrackingMotion``: ``tau = K (q_r - q) + D (dq_r - dq)`` + Coriolis, gravity
     by the arm), with position *and* velocity reference. A Python thread publishes
@@ -34,17 +34,17 @@ Recording
     correct); :attr:`FrankaRobot.last_execution` has the arm's own figures: duration, raw
     sample count, the largest raw gap, the measured rates and the tracking error.
 Lead-through
-    :mod:`~dmp_teach.robots.franka_lead` (guiding mode on for a demonstration or a correction,
+    :mod:`~dmp_teach.robots.franka.lead` (guiding mode on for a demonstration or a correction,
     locked again after it; the measured joints at 250 Hz; the mark at the robot's sample).
 Moves to a pose (:meth:`plan_move`, :meth:`move_to`, :meth:`reset`)
     franky's ``JointMotion`` at relative dynamics :data:`RESET_DYNAMICS`; :meth:`plan_move` says
-    how far and how long (:mod:`~dmp_teach.robots.franka_moves`) for the operator to confirm
+    how far and how long (:mod:`~dmp_teach.robots.franka.moves`) for the operator to confirm
     (the TUI, before an evaluation; ``confirm_motion`` in :meth:`reset`); after it the
     driver's impedance controller holds the target until the arm is at rest there (within
     :data:`AT_POSE` and :data:`SETTLE_SPEED` for :data:`SETTLE_WINDOW` s) or
     :data:`SETTLE_WAIT` s have passed; then not within the start tolerance (:data:`START_GAP`,
     :data:`SETTLE_SPEED`) the move is refused in one line with what was measured
-    (:func:`~dmp_teach.robots.franka_moves.hold_until_settled` says why a hold, not a wait).
+    (:func:`~dmp_teach.robots.franka.moves.hold_until_settled` says why a hold, not a wait).
 Faults
     Connection refused or lost, a reflex (collision, limit) or the user stop: one line
     (:class:`~dmp_teach.errors.RobotError`; during a motion or a recording
@@ -67,7 +67,7 @@ from numpy.typing import NDArray
 
 from dmp_teach.errors import MotionInterrupted, RobotError
 from dmp_teach.robot import JointLimits, JointState, PoseMove
-from dmp_teach.robots.franka_execution import (
+from dmp_teach.robots.franka.execution import (
     _RECOVER,
     ARM_RATE,
     FIRST_STATE_TIMEOUT,
@@ -77,11 +77,10 @@ from dmp_teach.robots.franka_execution import (
     START_GAP,
     Execution,
 )
-from dmp_teach.robots.franka_lead import LEAD_THROUGH_HINT, LeadThrough
-from dmp_teach.robots.franka_moves import Settling, franky_limits, hold_until_settled, move_time
-from dmp_teach.robots.franka_spec import HOME_POSE, FrankaModel, franka_model
-from dmp_teach.robots.franka_stream import LeadRecording, StateRecorder
-from dmp_teach.robots.franka_support import (
+from dmp_teach.robots.franka.lead import LEAD_THROUGH_HINT, LeadRecording, LeadThrough
+from dmp_teach.robots.franka.moves import Settling, franky_limits, hold_until_settled, move_time
+from dmp_teach.robots.franka.spec import HOME_POSE, FrankaModel, franka_model
+from dmp_teach.robots.franka.support import (
     ExecutionReport,
     _Closed,
     _connect_error,
@@ -93,6 +92,7 @@ from dmp_teach.robots.franka_support import (
     _status_of,
     _timed,
 )
+from dmp_teach.robots.streaming import StateRecorder
 
 #: The execution's figures and report, importable from here as before the split.
 __all__ = ["MAX_DEVIATION", "SETTLE_TIME", "ExecutionReport", "FrankaRobot", "open_franka"]
@@ -116,7 +116,7 @@ AT_POSE = 1e-3
 #: below ``SETTLE_SPEED`` (rad/s; a quarter of the 0.04 rad/s start-velocity step the limit
 #: check allows the FR3 at 250 Hz) for ``SETTLE_WINDOW`` s, at most ``SETTLE_WAIT`` s of arm
 #: time, after which within the start tolerance ``START_GAP`` is enough
-#: (:func:`~dmp_teach.robots.franka_moves.hold_until_settled`).
+#: (:func:`~dmp_teach.robots.franka.moves.hold_until_settled`).
 SETTLE_SPEED = 0.01
 SETTLE_WINDOW = 0.1
 SETTLE_WAIT = 3.0
@@ -265,7 +265,7 @@ class FrankaRobot(Execution, LeadThrough):
 
     @property
     def limits(self) -> JointLimits:
-        """The datasheet limits (position, velocity, acceleration, jerk); see franka_spec."""
+        """The datasheet limits (position, velocity, acceleration, jerk); see :mod:`.spec`."""
         return self.spec.limits()
 
     @property
@@ -366,7 +366,7 @@ class FrankaRobot(Execution, LeadThrough):
     def plan_move(self, q: FloatArray) -> PoseMove | None:
         """The slow move from the measured joints to ``q`` (shape (7,)); ``None`` when the arm
         is within :data:`AT_POSE` of it. Its duration is franky's jerk-limited profile at
-        :data:`RESET_DYNAMICS` (:mod:`~dmp_teach.robots.franka_moves`)."""
+        :data:`RESET_DYNAMICS` (:mod:`~dmp_teach.robots.franka.moves`)."""
         target = np.asarray(q, float).reshape(-1)
         lim = self.limits
         if target.shape != (7,):

@@ -1,4 +1,7 @@
-"""The pieces of streaming a joint reference to a 1 kHz arm and recording it at 250 Hz.
+"""Streaming a joint reference to an arm and recording it: the parts any real-arm driver can use.
+
+Nothing here knows the Franka or franky (the Franka driver, :mod:`dmp_teach.robots.franka`, is
+their first user; tests/test_layers.py keeps this module to ``dmp``, ``robot`` and ``errors``):
 
 * :class:`StreamPlan` — the reference (any sample times, usually the 250 Hz DMP rollout) played
   at a speed factor ``speed`` (reference time ``t / speed``), as a C² cubic spline with the
@@ -11,7 +14,6 @@
   or a polling thread), thread safe, with the robot's clock; :meth:`StateRecorder.resampled`
   gives the recording on a uniform 250 Hz grid (linear interpolation of the measured joints)
   and reports the largest gap between raw samples.
-* :class:`LeadRecording` — the lead-through's polling thread and its recorder.
 """
 
 from __future__ import annotations
@@ -20,15 +22,13 @@ import threading
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 from scipy.interpolate import CubicSpline
 
 from dmp_teach.dmp.trajectory import Trajectory
-from dmp_teach.errors import LimitViolation, MotionInterrupted, RobotError
-from dmp_teach.robots.franka_support import _one_line
+from dmp_teach.errors import LimitViolation, RobotError
 
 FloatArray = NDArray[np.float64]
 
@@ -297,82 +297,3 @@ class StateRecorder:
             raw_max_gap_s=float(gaps.max()) if gaps.size else 0.0,
             raw_rate_hz=float((t_raw.size - 1) / span) if span > 0 else 0.0,
         )
-
-
-class LeadRecording:
-    """A lead-through recording: a thread polls the arm's measured state into a
-    :class:`StateRecorder` (libfranka's ``state`` blocks until the next 1 kHz packet).
-
-    Parameters
-    ----------
-    poll : callable
-        Returns the arm's newest state (franky's ``Robot.state``: ``.time``, ``.q``, ``.dq``).
-    lost : exception type
-        What ``poll`` raises when the connection is lost (franky's ``Exception``).
-    first : tuple (t, q, dq)
-        The first measured state (t: robot clock, s; q, dq: shape (7,)); the recording's t = 0.
-    joint_names : tuple of str
-    rate : float
-        The recording's rate (Hz).
-    """
-
-    def __init__(
-        self,
-        poll: Callable[[], Any],
-        lost: type[BaseException],
-        first: tuple[float, FloatArray, FloatArray],
-        joint_names: tuple[str, ...],
-        rate: float,
-        clock: Callable[[], float] = time.monotonic,
-    ) -> None:
-        self._poll, self._lost = poll, lost
-        self.recorder = StateRecorder(clock)
-        self.recorder.add(*first)
-        self.t0 = first[0]
-        self.joint_names, self.rate = joint_names, rate
-        #: why the recording ended by itself (the connection was lost), else ``None``
-        self.error: str | None = None
-        self._stop = threading.Event()
-        self._thread = threading.Thread(target=self._loop, name="franka-lead-through", daemon=True)
-        self._thread.start()
-
-    def _loop(self) -> None:
-        while not self._stop.is_set():
-            try:
-                state = self._poll()
-            except self._lost as exc:
-                self.error = f"the connection to the arm was lost: {_one_line(exc)}"
-                return
-            self.recorder.add(
-                float(state.time.to_sec()), np.array(state.q, float), np.array(state.dq, float)
-            )
-            time.sleep(0.0005)
-
-    def sample(self) -> int:
-        """The index of the newest measured state on the recording's grid."""
-        return self.recorder.index_at(self.t0, self.rate)
-
-    def trajectory(self) -> Trajectory | None:
-        """The recording so far (kind ``"demonstration"``; ``None`` only when empty)."""
-        res = self.recorder.resampled(self.rate, self.t0)
-        if res is None:
-            return None
-        return Trajectory(res.t, res.q, self.joint_names, "demonstration")
-
-    def stop(self) -> Trajectory:
-        """Stop the thread (waits at most 2 s) and return the recording.
-
-        Raises :class:`~dmp_teach.errors.MotionInterrupted` (with the recording) when the
-        connection was lost meanwhile.
-        """
-        self._stop.set()
-        self._thread.join(timeout=2.0)
-        rec = self.trajectory()
-        assert rec is not None  # the first state was added at the start
-        if self.error is not None:
-            raise MotionInterrupted(
-                f"{self.error}; the {rec.t[-1]:.2f} s recorded were kept",
-                recording=rec,
-                recoverable=False,
-            )
-        return rec

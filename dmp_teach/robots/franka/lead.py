@@ -11,8 +11,9 @@ Guiding mode
     arm (a push on it is then a contact the arm reports, not a motion nobody records). A lost
     connection ends the recording; nothing is sent then.
 Recording
-    A thread polls the arm's newest state (:class:`~dmp_teach.robots.franka_stream.LeadRecording`)
-    at the arm's rate; the recording is the measured joints resampled to 250 Hz on the arm's
+    A thread polls the arm's newest state (:class:`LeadRecording`, into a
+    :class:`~dmp_teach.robots.streaming.StateRecorder`) at the arm's rate; the recording is
+    the measured joints resampled to 250 Hz on the arm's
     clock from the first state, and the separation mark is the 250 Hz sample of the newest
     measured state (:meth:`LeadThrough.recording_sample`).
 franky-sim
@@ -25,13 +26,19 @@ franky-sim
 from __future__ import annotations
 
 import threading
+import time
 from collections.abc import Callable
 from typing import TYPE_CHECKING, Any, TypeVar
 
+import numpy as np
+from numpy.typing import NDArray
+
 from dmp_teach.dmp.trajectory import Trajectory
 from dmp_teach.errors import MotionInterrupted, RobotError
-from dmp_teach.robots.franka_stream import LeadRecording
-from dmp_teach.robots.franka_support import _Closed
+from dmp_teach.robots.franka.support import _Closed, _one_line
+from dmp_teach.robots.streaming import StateRecorder
+
+FloatArray = NDArray[np.float64]
 
 T = TypeVar("T")
 
@@ -159,3 +166,82 @@ class LeadThrough:
     def in_lead_through(self) -> bool:
         """Recording a lead-through now."""
         return self._mode == "lead"
+
+
+class LeadRecording:
+    """A lead-through recording: a thread polls the arm's measured state into a
+    :class:`StateRecorder` (libfranka's ``state`` blocks until the next 1 kHz packet).
+
+    Parameters
+    ----------
+    poll : callable
+        Returns the arm's newest state (franky's ``Robot.state``: ``.time``, ``.q``, ``.dq``).
+    lost : exception type
+        What ``poll`` raises when the connection is lost (franky's ``Exception``).
+    first : tuple (t, q, dq)
+        The first measured state (t: robot clock, s; q, dq: shape (7,)); the recording's t = 0.
+    joint_names : tuple of str
+    rate : float
+        The recording's rate (Hz).
+    """
+
+    def __init__(
+        self,
+        poll: Callable[[], Any],
+        lost: type[BaseException],
+        first: tuple[float, FloatArray, FloatArray],
+        joint_names: tuple[str, ...],
+        rate: float,
+        clock: Callable[[], float] = time.monotonic,
+    ) -> None:
+        self._poll, self._lost = poll, lost
+        self.recorder = StateRecorder(clock)
+        self.recorder.add(*first)
+        self.t0 = first[0]
+        self.joint_names, self.rate = joint_names, rate
+        #: why the recording ended by itself (the connection was lost), else ``None``
+        self.error: str | None = None
+        self._stop = threading.Event()
+        self._thread = threading.Thread(target=self._loop, name="franka-lead-through", daemon=True)
+        self._thread.start()
+
+    def _loop(self) -> None:
+        while not self._stop.is_set():
+            try:
+                state = self._poll()
+            except self._lost as exc:
+                self.error = f"the connection to the arm was lost: {_one_line(exc)}"
+                return
+            self.recorder.add(
+                float(state.time.to_sec()), np.array(state.q, float), np.array(state.dq, float)
+            )
+            time.sleep(0.0005)
+
+    def sample(self) -> int:
+        """The index of the newest measured state on the recording's grid."""
+        return self.recorder.index_at(self.t0, self.rate)
+
+    def trajectory(self) -> Trajectory | None:
+        """The recording so far (kind ``"demonstration"``; ``None`` only when empty)."""
+        res = self.recorder.resampled(self.rate, self.t0)
+        if res is None:
+            return None
+        return Trajectory(res.t, res.q, self.joint_names, "demonstration")
+
+    def stop(self) -> Trajectory:
+        """Stop the thread (waits at most 2 s) and return the recording.
+
+        Raises :class:`~dmp_teach.errors.MotionInterrupted` (with the recording) when the
+        connection was lost meanwhile.
+        """
+        self._stop.set()
+        self._thread.join(timeout=2.0)
+        rec = self.trajectory()
+        assert rec is not None  # the first state was added at the start
+        if self.error is not None:
+            raise MotionInterrupted(
+                f"{self.error}; the {rec.t[-1]:.2f} s recorded were kept",
+                recording=rec,
+                recoverable=False,
+            )
+        return rec
