@@ -16,8 +16,10 @@ FR3 does not hold a stale torque like that: it stops the motion with
 client on a real-time kernel so that it does not miss them. What the tests check is the driver
 (its streaming, watchdogs, stops and recordings), so here the simulated arm never runs ahead of
 its controller: while a motion runs, each 1 ms step waits until the command answering the last
-state has arrived (the real-time controller a real cell has). Outside motions, and when a
-client stops answering for :data:`ANSWER_WAIT` s, it steps on wall time as before.
+state has arrived (the real-time controller a real cell has). Outside motions, until the
+client's control loop has sent its first command of a motion (libfranka answers only once it
+has seen the new motion's mode in a state), and when a client stops answering for
+:data:`ANSWER_WAIT` s, it steps on wall time as before.
 
 The arm's clock (``state.time``) then advances exactly 1 ms per answered state, whatever the
 load; only the wall time a motion takes grows with the load.
@@ -45,12 +47,15 @@ class LockstepRobotServer(FrankaRobotServer):
     def __init__(self, *args: Any, **kwargs: Any) -> None:
         self.in_motion = False
         self.unanswered = False  # a state was sent in the motion and no command came since
+        self.controlled = False  # the client's control loop has answered in this motion
         self.sent = 0  # states sent
+        self.motion_from = 0  # states sent when the motion started
         super().__init__(*args, **kwargs)
 
     def start_motion(self, *args: Any, **kwargs: Any) -> None:
         super().start_motion(*args, **kwargs)
-        self.in_motion, self.unanswered = True, False
+        self.in_motion, self.unanswered, self.controlled = True, False, False
+        self.motion_from = self.sent
 
     def stop_motion(self, *args: Any, **kwargs: Any) -> None:
         super().stop_motion(*args, **kwargs)
@@ -62,12 +67,13 @@ class LockstepRobotServer(FrankaRobotServer):
 
     def _handle_udp_command(self, command_data: bytes) -> None:
         self.unanswered = False
+        self.controlled = self.in_motion
         super()._handle_udp_command(command_data)
 
     def send_state(self) -> None:
         super().send_state()
         self.sent += 1
-        if self.in_motion and self.udp_connected:
+        if self.in_motion and self.controlled and self.udp_connected:
             self.unanswered = True
 
     def wait_for_answer(self, wait: float) -> None:
@@ -81,7 +87,9 @@ class LockstepRobotServer(FrankaRobotServer):
                 return
             if left <= 0:
                 print(
-                    f"lockstep: no answer to state {self.sent} for {wait:g} s; stepped without it"
+                    f"lockstep: no answer to state {self.sent} "
+                    f"({self.sent - self.motion_from} into the motion) for {wait:g} s; "
+                    "stepped without it"
                 )
                 return
             select.select([sock], [], [], min(left, 0.01))
