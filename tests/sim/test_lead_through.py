@@ -109,19 +109,22 @@ def test_plan_is_human_like_but_reaches_its_goal() -> None:
 
 
 def test_realtime_mode_runs_the_physics_in_a_thread() -> None:
+    """Simulated time passes by itself (nothing here steps it), and never faster than the
+    realtime factor; how much slower a busy machine makes it is not this test's business."""
     robot = SimRobot("A", realtime_factor=10.0)
     robot.start_lead_through()
     t0 = time.perf_counter()
-    time.sleep(0.3)
-    assert robot.recording_sample() > 50  # ~3 s of sim time pass on their own (>= 0.2 s here)
+    deadline = t0 + 60.0
+    while robot.recording_sample() <= 50 and time.perf_counter() < deadline:
+        time.sleep(0.01)  # 50 samples (0.2 s of sim time) on their own: a thread steps it
+    assert robot.recording_sample() > 50
     robot.jog(0.0, -0.01, 0.0)
     sim0 = robot.time
     robot.advance(0.5)  # waits for the thread
     assert robot.time >= sim0 + 0.5 - 1e-6
     wall = time.perf_counter() - t0
     rec = robot.stop_lead_through()
-    # paced: simulated time runs at ~10x the wall clock (never faster; slower on a busy CPU)
-    assert 1.0 < rec.duration / wall <= 10.5
+    assert rec.duration / wall <= 10.5  # paced: never faster than 10x the wall clock
     assert rec.n_samples > 150
 
 
