@@ -122,9 +122,13 @@ def test_execute_tracks_and_records_at_250_hz_first_run_slow() -> None:
     assert np.abs(out.y[-1] - ref.y[-1]).max() < 0.02 and np.abs(out.y[0] - ref.y[0]).max() < 1e-6
     mid = np.interp(0.5, out.t, out.y[:, 0])  # the path at the DMP's timing
     assert mid == pytest.approx(np.interp(0.5, ref.t, ref.y[:, 0]), abs=0.02)
-    # the fake holds each published reference (Python timing on a loaded machine): it follows
-    # the 0.2 rad motion within 10 %; the real tracking figure is measured against franky-sim
-    assert report.max_tracking_error_rad < 0.02
+    # the fake holds each published reference exactly, so it is behind the plan only by the
+    # driver's own lag (a loaded machine: 0.024 rad beside two busy loops): at most the peak
+    # speed times the longest publishing gap; the real tracking figure is franky-sim's
+    assert ref.yd is not None
+    v_peak = 0.25 * float(np.max(np.abs(ref.yd)))  # on the arm, at speed 0.25
+    lag = report.reference_max_gap_s + 0.002  # plus the publish-to-cycle step
+    assert report.max_tracking_error_rad <= v_peak * lag + 1e-9
     assert robot.speed_for(ref) == 1.0  # executed once: full speed from now on
 
 
