@@ -72,7 +72,8 @@ def test_the_scan_finds_a_stored_hash_and_a_hash_of_array_bytes() -> None:
     assert stored_digests(f'{{"rollout_sha256": "{digest}"}}') == [digest]
     assert stored_digests("n = 12345678901234567890123456789012345") == []
     # the pattern the scan exists to find, written as a string for the scan's own self-test
-    code = "import hashlib\nh = hashlib.sha256(y." + "tobytes()).hexdigest()\n"
+    to_bytes = "to" + "bytes"  # so that this file's own text does not show the pattern
+    code = f"import hashlib\nh = hashlib.sha256(y.{to_bytes}()).hexdigest()\n"
     assert array_byte_hashes(code) == [2]
     assert array_byte_hashes("import hashlib\nh = hashlib.sha256(path.read_bytes())\n") == []
 
