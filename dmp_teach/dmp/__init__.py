@@ -4,8 +4,10 @@ Public names (stable): :class:`DMP`, :class:`DMPStepper`, :class:`Trajectory`, :
 :class:`CorrectionResult`, :class:`MarkSuggestion`, :func:`suggest_mark`, :func:`read_csv`,
 :func:`write_csv`, :func:`trim_rest`, :class:`RestTrim` and the formulation registry
 (:func:`register_formulation`, :func:`get_formulation`, :func:`load_primitive`,
-:func:`fit_primitive`, :class:`Formulation`, :class:`Primitive`; see
-:mod:`dmp_teach.dmp.formulations`), what a primitive is for its descriptions
+:func:`fit_primitive`, :func:`resolve_formulation`, :class:`Formulation`,
+:class:`Primitive`; see :mod:`dmp_teach.dmp.formulations`), the Cartesian DMP
+(:class:`CartesianDMP`, :func:`fit_cartesian`, :data:`CARTESIAN_FORMULATION`; pose plus unit
+quaternion, :mod:`dmp_teach.dmp.cartesian`), what a primitive is for its descriptions
 (:class:`DmpFacts`, :class:`JointFacts`, :class:`FitFacts`; :mod:`dmp_teach.dmp.facts`),
 and the one parameter validator with its bounds (:func:`validate_parameters`,
 :func:`validate_tau`, :func:`validate_vector`, :func:`jsonable`;
@@ -15,6 +17,7 @@ differentiator in :mod:`dmp_teach.dmp.smoothing`, the rest trimming in
 :mod:`dmp_teach.dmp.rest`, the file formats in ``docs/formats.md``.
 """
 
+from dmp_teach.dmp.cartesian import CARTESIAN_FORMULATION, CartesianDMP, fit_cartesian
 from dmp_teach.dmp.correction import (
     CorrectionResult,
     MarkSuggestion,
@@ -35,6 +38,7 @@ from dmp_teach.dmp.formulations import (
     get_formulation,
     load_primitive,
     register_formulation,
+    resolve_formulation,
     unregister_formulation,
 )
 from dmp_teach.dmp.model import DMP, FORMAT, FORMAT_VERSION, FORMULATION, DMPStepper
@@ -56,6 +60,7 @@ from dmp_teach.dmp.trajectory import (
 )
 
 __all__ = [
+    "CARTESIAN_FORMULATION",
     "DEFAULT_FORMULATION",
     "DMP",
     "FORMAT",
@@ -63,6 +68,7 @@ __all__ = [
     "FORMULATION",
     "RECORDING_LIMITS",
     "TRAJECTORY_KINDS",
+    "CartesianDMP",
     "CorrectionResult",
     "DMPStepper",
     "DmpFacts",
@@ -80,6 +86,7 @@ __all__ = [
     "correct",
     "default_lam",
     "demonstrated_range",
+    "fit_cartesian",
     "fit_primitive",
     "formulation_ids",
     "get_formulation",
@@ -88,6 +95,7 @@ __all__ = [
     "range_excess",
     "read_csv",
     "register_formulation",
+    "resolve_formulation",
     "smooth_junction",
     "smooth_junction_osqp",
     "suggest_mark",

@@ -38,7 +38,9 @@ from typing import Any, Literal
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from dmp_teach.dmp import cartesian_junction as chart_poses
 from dmp_teach.dmp._blas import one_blas_thread
+from dmp_teach.dmp.cartesian_pose import POSE_NAMES
 from dmp_teach.dmp.formulations import (
     DEFAULT_FORMULATION,
     JUNCTION_SPACES,
@@ -162,8 +164,9 @@ class CorrectionResult:
             f"cut: deficient sample {self.cut_index} (t = {self.cut_time:.3f} s"
             + (", automatic)" if self.cut_index == self.auto_cut_index else ", given)")
         )
+        unit = "m (pose distance)" if self.merged.joint_names == POSE_NAMES else "rad"
         lines.append(
-            f"gap d_m = {self.gap:.4g} rad; lam = {self.lam:.4g}; blend {self.blend:.3g} s; "
+            f"gap d_m = {self.gap:.4g} {unit}; lam = {self.lam:.4g}; blend {self.blend:.3g} s; "
             f"solver {self.solver}; "
             f"merged {self.merged.n_samples} samples ({self.merged.duration:.3f} s)"
         )
@@ -292,12 +295,24 @@ def correct(
             f"space; the correction's smoothing QP solves in {', '.join(JUNCTION_SPACES)} only",
             param="formulation",
         )
-    max_gap = resolve_max_gap(deficient, max_gap)
+    chart = _chart(geometry.junction_space, deficient, position_limits, velocity_limits)
+    view_d, view_c = (
+        (deficient, corrective) if chart is None else _views(chart, deficient, corrective)
+    )
+    max_gap = resolve_max_gap(view_d, max_gap)
     h = deficient.sample_period
-    mark_index, suggestion = _mark_index(deficient, corrective, mark_time, max_gap)
-    t_cr, y_cr = _retained_corrective(corrective, mark_index, h)
+    mark_index, suggestion = _mark_index(view_d, view_c, mark_time, max_gap)
+    if chart is not None:  # the tangent space at the junction's orientation
+        chart = chart.at(corrective.y[mark_index])
+        view_d, view_c = _views(chart, deficient, corrective)
+    t_cr, c_cr = _retained_corrective(view_c, mark_index, h)
+    y_cr = (
+        c_cr
+        if chart is None
+        else chart_poses.retained_poses(chart, corrective, mark_index, t_cr, c_cr)
+    )
     dist = geometry.distance(deficient.y, y_cr[0])
-    cut, auto_cut, gap = _cut_index(deficient, corrective, mark_index, dist, cut_time, max_gap)
+    cut, auto_cut, gap = _cut_index(view_d, view_c, mark_index, dist, cut_time, max_gap)
     y_dr = deficient.y[: cut + 1]
     if lam is not None and not (math.isfinite(float(lam)) and float(lam) >= 0):
         raise InvalidParameters(f"lam must be a finite number >= 0, got {lam!r}", param="lam")
@@ -306,15 +321,19 @@ def correct(
     window = _window(blend, h, y_dr.shape[0])
     lams = _lams(lam, window, h)
     limits, max_step = _limits(position_limits, velocity_limits, deficient.n_dims, h)
-    y_m, used, info, windowed = _smooth(y_dr, y_cr, lams, limits, max_step, solver, window)
+    c_dr = view_d.y[: cut + 1]
+    y_m, used, info, windowed = _smooth(c_dr, c_cr, lams, limits, max_step, solver, window)
     has_limits = limits is not None or max_step is not None
     violation = constraint_violation(y_m, limits, max_step) if has_limits else 0.0
+    if chart is not None:
+        y_m = chart_poses.smoothed_poses(chart, y_dr, c_dr, y_m)
     t_qp = time.perf_counter()
 
     t_d = deficient.t[: cut + 1]
+    merged_y = np.vstack([y_m, y_cr[1:]])
     merged = Trajectory(
         np.concatenate([t_d, t_d[-1] + h * np.arange(1, y_cr.shape[0])]),
-        np.vstack([y_m, y_cr[1:]]),
+        merged_y if chart is None else chart_poses.continuous_poses(merged_y),
         deficient.joint_names,
         "merged",
     )
@@ -350,6 +369,33 @@ def correct(
             "total": 1e3 * (t_fit - t_start),
         },
     )
+
+
+def _chart(
+    space: str,
+    deficient: Trajectory,
+    position_limits: object,
+    velocity_limits: object,
+) -> chart_poses.PoseTangentChart | None:
+    """``None`` for the ``"euclidean"`` junction space; for ``"pose-tangent"`` the chart at the
+    deficient motion's last orientation (the mark suggestion's; the QP's is at the junction).
+    Joint limits are refused there: they do not apply to poses."""
+    if space == "euclidean":
+        return None
+    if position_limits is not None or velocity_limits is not None:
+        raise InvalidParameters(
+            "joint position and velocity limits do not apply to a correction of poses "
+            f"(junction space {space!r}); correct without them",
+            param="position_limits" if position_limits is not None else "velocity_limits",
+        )
+    return chart_poses.PoseTangentChart.at(deficient.y[-1])
+
+
+def _views(
+    chart: chart_poses.PoseTangentChart, deficient: Trajectory, corrective: Trajectory
+) -> tuple[Trajectory, Trajectory]:
+    """Both recordings in the chart's coordinates (shape ``(N, 6)``)."""
+    return chart.view(deficient), chart.view(corrective)
 
 
 def _mark_index(

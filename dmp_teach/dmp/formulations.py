@@ -60,6 +60,7 @@ __all__ = [
     "get_formulation",
     "load_primitive",
     "register_formulation",
+    "resolve_formulation",
     "unregister_formulation",
 ]
 
@@ -165,6 +166,8 @@ class Formulation:
         (an optional array goes in the JSON part, as a list). Storage writes them as ``.npy``
         bytes in this order and reads them back by it, so the tuple is part of the stored
         format: change it only with a new formulation id.
+    alias : str
+        A short name the command line accepts for the id (``"cartesian"``); ``""`` for none.
     """
 
     id: str
@@ -178,13 +181,18 @@ class Formulation:
     junction_space: str = "euclidean"
     reference: str = "joint"
     array_fields: tuple[str, ...] = ()
+    alias: str = ""
 
 
 _REGISTRY: dict[str, Formulation] = {}
 
-#: The junction spaces the correction's smoothing QP can solve in.
-JUNCTION_SPACES = ("euclidean",)
-#: The reference types robots execute (:meth:`dmp_teach.robot.Robot.execute`).
+#: The junction spaces the correction's smoothing QP can solve in: ``"euclidean"`` (the
+#: recorded coordinates as they are) and ``"pose-tangent"`` (poses ``x, y, z, qw, qx, qy, qz``:
+#: the QP solves on the position and the rotation vector in the tangent space at the
+#: junction's orientation, :mod:`dmp_teach.dmp.cartesian_junction`).
+JUNCTION_SPACES = ("euclidean", "pose-tangent")
+#: The reference types robots execute (:meth:`dmp_teach.robot.Robot.execute`); a formulation's
+#: other ``reference`` (the Cartesian DMP's ``"pose"``) is refused before anything moves.
 REFERENCE_TYPES = ("joint",)
 
 
@@ -229,6 +237,16 @@ def get_formulation(formulation_id: object) -> Formulation:
     return found
 
 
+def resolve_formulation(name: object) -> str:
+    """The registered id of ``name``: an id, or a formulation's ``alias`` (``"cartesian"``);
+    :class:`~dmp_teach.errors.InvalidParameters` naming the known ones otherwise."""
+    if isinstance(name, str) and name not in _REGISTRY:
+        for formulation in _REGISTRY.values():
+            if formulation.alias and formulation.alias == name:
+                return formulation.id
+    return get_formulation(name).id
+
+
 def load_primitive(document: Mapping[str, Any]) -> Primitive:
     """The primitive of a document, by its ``"formulation"`` id (see :func:`get_formulation`)."""
     if not isinstance(document, Mapping):
@@ -256,5 +274,6 @@ register_formulation(
         check=_check_joint_dmp,
         description="joint-space discrete DMP of Karlsson et al. 2017 (Ijspeert et al. 2013)",
         array_fields=("goal", "y0", "centers", "widths", "weights", "amplitude"),
+        alias="joint",
     )
 )
