@@ -29,7 +29,15 @@ from dmp_teach.cli.common import (
     read_recording,
 )
 from dmp_teach.cli.saving import add_save_options, preflight_save, save_fit, save_modify
-from dmp_teach.dmp import DMP, Primitive, load_primitive
+from dmp_teach.dmp import (
+    DEFAULT_FORMULATION,
+    DMP,
+    Primitive,
+    get_formulation,
+    load_primitive,
+    resolve_formulation,
+)
+from dmp_teach.dmp.cartesian_pose import POSE_NAMES
 from dmp_teach.dmp.csvio import csv_bytes_estimate, write_rows
 from dmp_teach.dmp.junction import DEFAULT_BLEND_TIME
 from dmp_teach.dmp.model import DEFAULT_N_BASIS, MAX_N_BASIS
@@ -84,8 +92,17 @@ def _blend_seconds(text: str) -> float:
     return value
 
 
+def _formulation(text: str) -> str:
+    """argparse type of ``--formulation``: a registered id or alias, as the registered id."""
+    try:
+        return resolve_formulation(text)
+    except InvalidParameters as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from None
+
+
 def add_fit_options(parser: argparse.ArgumentParser) -> None:
-    """``--basis`` and ``--method`` (shared by ``fit`` and ``modify``)."""
+    """``--basis``, ``--method``, ``--formulation`` and ``--no-trim-rest`` (shared by ``fit``
+    and ``modify``)."""
     parser.add_argument(
         "--basis",
         type=positive_int,
@@ -100,6 +117,15 @@ def add_fit_options(parser: argparse.ArgumentParser) -> None:
         default="lstsq",
         help="weight fit: global least squares (default) or the paper's locally weighted "
         "regression",
+    )
+    parser.add_argument(
+        "--formulation",
+        type=_formulation,
+        default=DEFAULT_FORMULATION,
+        metavar="NAME",
+        help="the DMP's formulation: 'joint' (default; the columns are joint angles) or "
+        "'cartesian' (the columns must be t,x,y,z,qw,qx,qy,qz: position in m and a unit "
+        "quaternion; docs/formats.md), or a registered formulation id",
     )
     parser.add_argument(
         "--no-trim-rest",
@@ -120,7 +146,8 @@ def register(sub: argparse._SubParsersAction, root: argparse.ArgumentParser) -> 
         "fit",
         help="fit a DMP to a demonstration CSV",
         description="Fit a DMP to a recorded demonstration (a CSV file with the header "
-        "'t,<joint>,...' or a ROS bag of sensor_msgs/JointState).",
+        "'t,<joint>,...' or a ROS bag of sensor_msgs/JointState; with --formulation "
+        "cartesian a pose CSV 't,x,y,z,qw,qx,qy,qz').",
     )
     p.add_argument("demo", metavar="DEMO", help="demonstration " + RECORDING_HELP)
     p.add_argument("-o", "--output", required=True, metavar="DMP.json", help="DMP file to write")
@@ -147,8 +174,14 @@ def register(sub: argparse._SubParsersAction, root: argparse.ArgumentParser) -> 
     p.add_argument(
         "--dt", type=positive_float, default=0.004, metavar="S", help="sample period (0.004)"
     )
-    p.add_argument("--goal", metavar="q1,q2,...", help="new goal, one value per joint (rad)")
-    p.add_argument("--start", metavar="q1,q2,...", help="new start y0, one value per joint")
+    p.add_argument(
+        "--goal",
+        metavar="q1,q2,...",
+        help="new goal, one value per joint (rad); a Cartesian DMP's: a pose x,y,z,qw,qx,qy,qz",
+    )
+    p.add_argument(
+        "--start", metavar="q1,q2,...", help="new start y0, one value per joint (or a pose)"
+    )
     p.add_argument("--tau", type=positive_float, metavar="S", help="new duration tau in seconds")
     p.add_argument(
         "--duration",
@@ -233,9 +266,16 @@ def _fitting(path: str, call: Any) -> Any:
 
 
 def fit_spec(args: argparse.Namespace, **options: Any) -> FitSpec:
-    """The fit spec of ``--basis``, ``--method``, ``--no-trim-rest`` and ``options``."""
+    """The fit spec of ``--basis``, ``--method``, ``--formulation``, ``--no-trim-rest`` and
+    ``options``. The rest trimming's thresholds are joint speeds and ranges (rad/s, rad): a
+    formulation whose reference is not joint positions (the Cartesian DMP's poses) is fitted
+    as recorded."""
+    formulation = getattr(args, "formulation", DEFAULT_FORMULATION)
+    joint = get_formulation(formulation).reference == "joint"
     return FitSpec.of(
-        {"n_basis": args.basis, "method": args.method, **options}, trim_rest=args.trim_rest
+        {"n_basis": args.basis, "method": args.method, **options},
+        formulation=formulation,
+        trim_rest=args.trim_rest and joint,
     )
 
 
@@ -284,12 +324,13 @@ def _commit_after_save(outputs: StagedOutputs, saved: int | None) -> list[Path]:
         ) from None
 
 
-def _vector(text: str | None, n: int, what: str) -> np.ndarray | None:
+def _vector(text: str | None, n: int, what: str, names: tuple[str, ...] = ()) -> np.ndarray | None:
     if text is None:
         return None
     v = parse_floats(text, what)
     if v.shape[0] != n:
-        raise InvalidParameters(f"{what} needs {n} values (one per joint), got {v.shape[0]}")
+        which = f"a pose {','.join(names)}" if names == POSE_NAMES else "one per joint"
+        raise InvalidParameters(f"{what} needs {n} values ({which}), got {v.shape[0]}")
     return v
 
 
@@ -333,8 +374,8 @@ def cmd_rollout(args: argparse.Namespace) -> int:
     """``dmp-teach rollout``."""
     out = check_output(args.output, inputs=[args.dmp], what="trajectory CSV", force=args.force)
     dmp = load_dmp(args.dmp)
-    goal = _vector(args.goal, dmp.n_dims, "--goal")
-    y0 = _vector(args.start, dmp.n_dims, "--start")
+    goal = _vector(args.goal, dmp.n_dims, "--goal", dmp.joint_names)
+    y0 = _vector(args.start, dmp.n_dims, "--start", dmp.joint_names)
     check_rollout_size(dmp, args)
     traj = dmp.rollout(dt=args.dt, goal=goal, y0=y0, tau=args.tau, duration=args.duration)
     with StagedOutputs(force=args.force) as outputs:

@@ -79,8 +79,7 @@ def recorded_quaternions(q: FloatArray, t: FloatArray | None = None) -> FloatArr
         what = "is zero" if norms[k] == 0 else f"has norm {norms[k]:.6g}"
         raise InvalidTrajectory(
             f"the quaternion qw,qx,qy,qz of sample {k}{when} {what}; a pose recording needs "
-            f"unit quaternions (norm within {RECORDING_NORM_TOLERANCE:g} of 1)",
-            param="formulation",
+            f"unit quaternions (norm within {RECORDING_NORM_TOLERANCE:g} of 1)"
         )
     return quat.make_continuous(q / norms[:, None])
 

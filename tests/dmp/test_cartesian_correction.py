@@ -15,13 +15,12 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
-from dmp_teach.dmp import CARTESIAN_FORMULATION, CartesianDMP, Trajectory, correct, fit_cartesian
+from dmp_teach.dmp import CARTESIAN_FORMULATION, CartesianDMP, Trajectory, correct
 from dmp_teach.dmp import quaternion as quat
-from dmp_teach.dmp.cartesian_pose import DEFAULT_ROTATION_WEIGHT, POSE_NAMES
+from dmp_teach.dmp.cartesian_pose import DEFAULT_ROTATION_WEIGHT
 from dmp_teach.dmp.junction import DEFAULT_BLEND_TIME, blend_window, default_lam, smooth_junction
 from dmp_teach.errors import InvalidParameters
-from tests.dmp.cartesian_data import pose_demo
-from tests.dmp.conftest import min_jerk
+from tests.dmp.cartesian_data import pose_pair
 
 H = 0.004
 
@@ -32,26 +31,7 @@ def _rot(q: np.ndarray) -> Rotation:
 
 @pytest.fixture(scope="module")
 def pair() -> tuple[Trajectory, Trajectory, float]:
-    """The deficient motion (a rollout of a fitted pose DMP) and a corrective recording: back
-    along it from its end to sample 2000 with a 2 mm lateral bulge, then a new ending 20 mm
-    and 12° away; noisy (0.05 mm, 0.02°) and with the opposite quaternion signs."""
-    recording, _ = pose_demo()
-    deficient = fit_cartesian(recording, compute_rmse=False).rollout().with_kind("deficient")
-    back = np.linspace(2500, 2000, 400).round().astype(int)
-    y_back = deficient.y[back].copy()
-    y_back[:, 1] += 0.002 * np.sin(np.linspace(0, np.pi, 400))
-    s = min_jerk(np.arange(1, 601) / 600.0)
-    start = deficient.y[2000]
-    p_new = start[:3] + np.outer(s, [0.016, -0.012, 0.0])
-    r_new = Rotation.from_rotvec(np.outer(s, [0.0, 0.0, math.radians(12)])) * _rot(start[3:])
-    y_c = np.vstack([y_back, np.column_stack([p_new, r_new.as_quat(scalar_first=True)])])
-    rng = np.random.default_rng(4)
-    noise = Rotation.from_rotvec(rng.normal(0.0, math.radians(0.02), (1000, 3)))
-    y_c[:, 3:] = -(noise * _rot(y_c[:, 3:])).as_quat(scalar_first=True)
-    y_c[:, :3] += rng.normal(0.0, 5e-5, (1000, 3))
-    t_c = 30.0 + np.arange(1000) * H
-    corrective = Trajectory(t_c, y_c, POSE_NAMES, "corrective")
-    return deficient, corrective, float(t_c[399])
+    return pose_pair()
 
 
 def _tangent(poses: np.ndarray, base: np.ndarray) -> np.ndarray:
@@ -105,7 +85,7 @@ def test_cut_and_blend_in_task_space(pair: tuple[Trajectory, Trajectory, float])
 
 
 def test_whole_part_and_suggested_mark(pair: tuple[Trajectory, Trajectory, float]) -> None:
-    deficient, corrective, mark = pair
+    deficient, corrective, _ = pair
     res = correct(deficient, corrective, None, formulation=CARTESIAN_FORMULATION, blend=math.inf)
     # where the backward motion along the deficient one ends (in the chart's coordinates)
     assert res.suggestion is not None and abs(res.suggestion.deficient_index - 2000) <= 5
