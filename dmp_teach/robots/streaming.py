@@ -25,7 +25,6 @@ from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import NDArray
-from scipy.interpolate import CubicSpline
 
 from dmp_teach.dmp.trajectory import Trajectory
 from dmp_teach.errors import LimitViolation, RobotError
@@ -71,6 +70,8 @@ class StreamPlan:
             ends = ((1, yd[0]), (1, yd[-1]))
         self.speed = float(speed)
         self.duration = float(t[-1])
+        from scipy.interpolate import CubicSpline  # when first needed: 0.6 s at start-up
+
         self.spline = CubicSpline(t, reference.y, axis=0, bc_type=ends)
         self.velocity = self.spline.derivative()
         self.acceleration = np.asarray(acceleration, float)

@@ -12,6 +12,7 @@ import json
 import threading
 import time
 from collections.abc import Callable, Iterator
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -33,6 +34,11 @@ from tests.robots.faulty_franky import ANOTHER_LOOP, Faults, FaultyFranky
 
 #: the joint displacements of the test motion (rad): every joint moves, none near its limits
 MOVE = np.array([0.5, -0.4, 0.4, -0.5, 0.6, 0.4, 0.6])
+#: seconds of a minimum-jerk leg that only brings the arm back to where a test found it (peak
+#: 0.75 rad/s, 1.5 rad/s^2 for MOVE's 0.6 rad: well within the FR3's limits)
+RETURN_TIME = 1.5
+#: seconds of the DMP the TUI test evaluates (its first run, at 0.25 speed, takes 4x on the arm)
+TUI_MOTION = 0.75
 
 
 def _min_jerk(
@@ -105,13 +111,41 @@ def test_connection_refused_is_one_line(capsys: pytest.CaptureFixture[str]) -> N
     assert "connection refused" in line and "(option --host)" in line
 
 
-def test_commanded_motion_recorded_at_250_hz_without_gaps(arm: FrankaRobot) -> None:
-    q0 = arm.read_state().q
-    reference = _min_jerk(q0, q0 + MOVE, 3.5, arm.joint_names)
-    check_limits(reference, arm.limits, start=arm.read_state())
-    recorded = arm.execute(reference)
-    report = arm.last_execution
-    assert report is not None and not report.stopped
+@dataclass(frozen=True)
+class RecordedMotion:
+    """The 3.5 s test motion as the driver commanded and recorded it on franky-sim."""
+
+    q0: np.ndarray
+    reference: Trajectory
+    recorded: Trajectory
+    report: ExecutionReport
+
+
+@pytest.fixture(scope="module")
+def recorded_motion(franky_sim: SimServer) -> RecordedMotion:
+    """The module's one 3.5 s motion of every joint (:data:`MOVE`), commanded at speed 1 and
+    recorded, then the arm moved back to where it started (a shorter leg: only the way back).
+    Two tests read it: the recording's rate and tracking, and a DMP fitted to it."""
+    robot = open_robot("franka", host=franky_sim.host, speed=1.0)
+    assert isinstance(robot, FrankaRobot)
+    robot.first_speed = None  # the first-execution rule is tested with the stand-in
+    try:
+        q0 = robot.read_state().q
+        reference = _min_jerk(q0, q0 + MOVE, 3.5, robot.joint_names)
+        check_limits(reference, robot.limits, start=robot.read_state())
+        recorded = robot.execute(reference)
+        report = robot.last_execution
+        assert report is not None
+        robot.execute(_min_jerk(robot.read_state().q, q0, RETURN_TIME, robot.joint_names))
+    finally:
+        robot.close()
+    return RecordedMotion(q0, reference, recorded, report)
+
+
+def test_commanded_motion_recorded_at_250_hz_without_gaps(recorded_motion: RecordedMotion) -> None:
+    q0, reference = recorded_motion.q0, recorded_motion.reference
+    recorded, report = recorded_motion.recorded, recorded_motion.report
+    assert not report.stopped
     assert np.allclose(np.diff(recorded.t), 0.004)  # a sample every 4 ms on the arm's clock
     # the path and the hold; the driver stops a little later when the machine stalls it
     assert 3.5 + SETTLE_TIME - 0.004 <= recorded.t[-1] <= 3.5 + SETTLE_TIME + 0.1
@@ -120,17 +154,14 @@ def test_commanded_motion_recorded_at_250_hz_without_gaps(arm: FrankaRobot) -> N
     assert report.raw_max_gap_s < 0.1 and report.arm_rate_hz > 500
     assert np.abs(recorded.y[-1] - (q0 + MOVE)).max() < 5e-3
     assert report.max_tracking_error_rad < _tracking_bound(reference, report)
-    arm.execute(_min_jerk(arm.read_state().q, q0, 3.0, arm.joint_names))  # back to the start
 
 
 def test_execute_a_dmp_fitted_from_a_recorded_motion(
-    franky_sim: SimServer, arm: FrankaRobot, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+    franky_sim: SimServer, recorded_motion: RecordedMotion, tmp_path: Path
 ) -> None:
     """Issue 14: a 7-joint 3-5 s motion recorded on the arm, fitted, executed at speed 1.0."""
-    q0 = arm.read_state().q
-    demo = arm.execute(_min_jerk(q0, q0 + MOVE, 3.5, arm.joint_names)).with_kind("demonstration")
-    arm.execute(_min_jerk(arm.read_state().q, q0, 3.0, arm.joint_names))
-    arm.close()  # the command below connects by itself
+    q0 = recorded_motion.q0  # the arm is back there (the fixture's way back)
+    demo = recorded_motion.recorded.with_kind("demonstration")
     dmp = DMP.fit(demo.t, demo.y, joint_names=demo.joint_names)
     assert 3.0 <= dmp.tau <= 5.0
     db = tmp_path / "lib.sqlite"
@@ -351,7 +382,7 @@ async def test_the_tui_loop_on_franky_sim(franky_sim: SimServer, tmp_path: Path)
     names = probe.joint_names
     probe.close()  # type: ignore[attr-defined]
     start = q_now + np.array([0.0, 0.0, 0.0, 0.15, 0.0, 0.0, 0.0])
-    motion = _min_jerk(start, start + 0.5 * MOVE, 1.5, names)
+    motion = _min_jerk(start, start + 0.5 * MOVE, TUI_MOTION, names)
     db = tmp_path / "lib.sqlite"
     with Library.open(db, create=True) as library:
         dmp = DMP.fit(motion.t, motion.y, joint_names=names)
@@ -401,10 +432,12 @@ async def test_the_tui_loop_on_franky_sim(franky_sim: SimServer, tmp_path: Path)
     with Library.open(db) as library:
         (summary,) = library.list_trajectories(dmp_id=dmp_id, kind="evaluation")
         executed = library.get_trajectory(summary.id).to_trajectory()
-    # the first run of a DMP at 0.25 speed: 1.5 s -> 6 s on the arm, plus the hold; recorded
+    # the first run of a DMP at 0.25 speed: 0.75 s -> 3 s on the arm, plus the hold; recorded
     # on the reference's clock (arm time x 0.25), a sample every 4 ms of it
+    on_arm = dmp.tau / 0.25
     assert np.allclose(np.diff(executed.t), 0.004)
-    assert 0.25 * (6.0 + SETTLE_TIME) - 0.008 <= executed.t[-1] <= 0.25 * (6.1 + SETTLE_TIME)
+    assert 0.25 * (on_arm + SETTLE_TIME) - 0.008 <= executed.t[-1]
+    assert executed.t[-1] <= 0.25 * (on_arm + 0.1 + SETTLE_TIME)
     assert np.abs(executed.y[0] - start).max() < 5e-3  # it started at the DMP's start
 
 
