@@ -13,11 +13,14 @@ a stable state.
 from __future__ import annotations
 
 import os
+import queue
 import random
 import signal
 import subprocess
 import sys
 import textwrap
+import threading
+from collections.abc import Iterator
 from pathlib import Path
 
 import pytest
@@ -37,8 +40,6 @@ CHILD = textwrap.dedent(
     from dmp_teach.workflow.store import SessionStore
     from tests.workflow.fakes import FakeRobot, corrective_path, deficient_demo
 
-    path, mode = sys.argv[1], sys.argv[2]
-
     def die():
         os.kill(os.getpid(), signal.SIGKILL)
 
@@ -49,75 +50,135 @@ CHILD = textwrap.dedent(
             die()
         setattr(cls, name, wrapper)
 
-    if mode == "after-fit-commit":
-        after(SessionStore, "add_dmp")
-    if mode == "after-correction-commit":
-        after(SessionStore, "add_correction_result")
+    def run(path, mode):
+        if mode == "after-fit-commit":
+            after(SessionStore, "add_dmp")
+        if mode == "after-correction-commit":
+            after(SessionStore, "add_correction_result")
 
-    def on_event(event):  # SIGKILL at the log line that reports the save
-        if isinstance(event, LogLine):
-            if mode == "at-fit-report" and " created from the demonstration " in event.text:
-                die()
-            if mode == "at-correction-report" and " made from DMP " in event.text:
-                die()
+        def on_event(event):  # SIGKILL at the log line that reports the save
+            if isinstance(event, LogLine):
+                if mode == "at-fit-report" and " created from the demonstration " in event.text:
+                    die()
+                if mode == "at-correction-report" and " made from DMP " in event.text:
+                    die()
 
-    lib = Library.open(path)
-    robot = FakeRobot()
-    session = TeachingSession.resume(robot, lib, listener=on_event)
-    if session.state == "error":
-        session.abort()
-    if session.state == "idle":
-        session.start_demonstration()
-        robot.lead(deficient_demo())
-        print("FINISHING fit", flush=True)
-        session.finish_demonstration()
-    if session.state in ("ready", "successful"):
-        session.evaluate()
-    assert session.state == "awaiting_verdict", session.state
-    session.reject()
-    path_, mark = corrective_path(session.evaluation, 0.5)
-    robot.lead(path_[: mark + 1])
-    session.mark_separation()
-    robot.lead(path_[mark + 1 :])
-    print("FINISHING correction", flush=True)
-    t0 = time.perf_counter()
-    session.finish_correction()
-    print(f"DONE {time.perf_counter() - t0:.4f} {session.state}", flush=True)
+        lib = Library.open(path)
+        robot = FakeRobot()
+        session = TeachingSession.resume(robot, lib, listener=on_event)
+        if session.state == "error":
+            session.abort()
+        if session.state == "idle":
+            session.start_demonstration()
+            robot.lead(deficient_demo())
+            print("FINISHING fit", flush=True)
+            session.finish_demonstration()
+        if session.state in ("ready", "successful"):
+            session.evaluate()
+        assert session.state == "awaiting_verdict", session.state
+        session.reject()
+        path_, mark = corrective_path(session.evaluation, 0.5)
+        robot.lead(path_[: mark + 1])
+        session.mark_separation()
+        robot.lead(path_[mark + 1 :])
+        print("FINISHING correction", flush=True)
+        t0 = time.perf_counter()
+        session.finish_correction()
+        print(f"DONE {time.perf_counter() - t0:.4f} {session.state}", flush=True)
+
+    # A fork server: everything above is imported once; each "RUN DB MODE" line forks a
+    # process that runs the session on DB (and may be SIGKILLed by the test, or kill itself);
+    # its pid comes first ("PID n"), its output next, its exit code last ("EXIT rc").
+    for line in sys.stdin:
+        _, path, mode = line.split()
+        go_r, go_w = os.pipe()
+        pid = os.fork()
+        if pid == 0:
+            os.close(go_w)
+            os.read(go_r, 1)  # wait until the server has told the test our pid
+            try:
+                run(path, mode)
+            except BaseException:
+                import traceback
+                traceback.print_exc()
+                sys.stderr.flush()
+                os._exit(1)
+            sys.stdout.flush()
+            os._exit(0)
+        os.close(go_r)
+        print(f"PID {pid}", flush=True)
+        os.write(go_w, b"x")
+        os.close(go_w)
+        _, status = os.waitpid(pid, 0)
+        print(f"EXIT {os.waitstatus_to_exitcode(status)}", flush=True)
     """
 )
 
 
-def _run(script: Path, db: Path, mode: str, kill_after: float | None = None) -> str:
-    """Run the child; with ``kill_after``, SIGKILL it that many seconds after it printed
-    FINISHING for the correction. Returns its stdout."""
-    proc = subprocess.Popen(
-        [sys.executable, str(script), str(db), mode],
-        cwd=ROOT,
-        env={**os.environ, "PYTHONPATH": str(ROOT)},
-        stdout=subprocess.PIPE,
-        stderr=subprocess.PIPE,
-        text=True,
-    )
-    assert proc.stdout is not None
-    lines = []
-    try:
-        for line in proc.stdout:
+class Children:
+    """The fork server of :data:`CHILD`: one Python with dmp-teach imported (0.8 s saved on
+    each of the module's 25 runs), forking a child process per run."""
+
+    def __init__(self, script: Path, log: Path) -> None:
+        self.log = log
+        self.server = subprocess.Popen(
+            [sys.executable, str(script)],
+            cwd=ROOT,
+            env={**os.environ, "PYTHONPATH": str(ROOT)},
+            stdin=subprocess.PIPE,
+            stdout=subprocess.PIPE,
+            stderr=log.open("w"),
+            text=True,
+        )
+        self.lines: queue.Queue[str] = queue.Queue()
+        threading.Thread(target=self._read, name="fork-server-output", daemon=True).start()
+
+    def _read(self) -> None:
+        assert self.server.stdout is not None
+        for line in self.server.stdout:
+            self.lines.put(line)
+        self.lines.put("")  # the server is gone
+
+    def _next(self, timeout: float) -> str:
+        line = self.lines.get(timeout=timeout)
+        if not line:
+            raise AssertionError("the fork server exited:\n" + self.log.read_text())
+        return line
+
+    def run(self, db: Path, mode: str, kill_after: float | None = None) -> str:
+        """Run the session on ``db`` in a new child; with ``kill_after``, SIGKILL it that many
+        seconds after it printed FINISHING for the correction. Returns its output."""
+        assert self.server.stdin is not None
+        self.server.stdin.write(f"RUN {db} {mode}\n")
+        self.server.stdin.flush()
+        pid = int(self._next(60).split()[1])
+        lines: list[str] = []
+        pending: str | None = None  # a line read while waiting to kill
+        while True:
+            line, pending = (pending, None) if pending is not None else (self._next(120), None)
+            if not line:
+                raise AssertionError("the fork server exited:\n" + self.log.read_text())
+            if line.startswith("EXIT "):
+                break
             lines.append(line)
             if line.startswith("FINISHING correction") and kill_after is not None:
                 try:
-                    proc.wait(timeout=kill_after)
-                except subprocess.TimeoutExpired:
-                    proc.send_signal(signal.SIGKILL)
-                break
-        out, err = proc.communicate(timeout=120)
-    finally:
-        if proc.poll() is None:
-            proc.kill()
-            proc.wait()
-    lines.append(out)
-    if proc.returncode not in (0, -signal.SIGKILL):
-        raise AssertionError(f"child failed ({proc.returncode}):\n{err}")
-    return "".join(lines)
+                    pending = self.lines.get(timeout=kill_after)  # it ended (or spoke) in time
+                except queue.Empty:
+                    os.kill(pid, signal.SIGKILL)
+        code = int(line.split()[1])
+        if code not in (0, -signal.SIGKILL):
+            raise AssertionError(f"child failed ({code}):\n{self.log.read_text()}")
+        return "".join(lines)
+
+    def close(self) -> None:
+        assert self.server.stdin is not None
+        self.server.stdin.close()
+        try:
+            self.server.wait(timeout=30)
+        except subprocess.TimeoutExpired:
+            self.server.kill()
+            self.server.wait()
 
 
 def _check(db: Path) -> dict[str, int]:
@@ -158,16 +219,21 @@ def _resume(db: Path) -> str:
         return session.state
 
 
-@pytest.fixture
-def script(tmp_path: Path) -> Path:
-    path = tmp_path / "child.py"
-    path.write_text(CHILD)
-    return path
+@pytest.fixture(scope="module")
+def children(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Children]:
+    folder = tmp_path_factory.mktemp("children")
+    script = folder / "child.py"
+    script.write_text(CHILD)
+    server = Children(script, folder / "stderr.log")
+    yield server
+    server.close()
 
 
-def test_sigkill_at_20_random_moments_of_finish_correction(script: Path, tmp_path: Path) -> None:
+def test_sigkill_at_20_random_moments_of_finish_correction(
+    children: Children, tmp_path: Path
+) -> None:
     db = tmp_path / "lib.sqlite3"
-    first = _run(script, db, "plain")
+    first = children.run(db, "plain")
     done = [line for line in first.splitlines() if line.startswith("DONE")]
     assert done and done[0].endswith("ready"), first
     duration = float(done[0].split()[1])  # finish_correction on this machine, seconds
@@ -176,7 +242,7 @@ def test_sigkill_at_20_random_moments_of_finish_correction(script: Path, tmp_pat
     rng = random.Random(20261216)
     states, killed_in = [], []
     for _ in range(20):
-        _run(script, db, "plain", kill_after=rng.uniform(0.0, 1.2 * duration))
+        children.run(db, "plain", kill_after=rng.uniform(0.0, 1.2 * duration))
         before = _check(db)
         with Library.open(db) as lib:
             latest = lib.latest_session()
@@ -197,10 +263,10 @@ def test_sigkill_at_20_random_moments_of_finish_correction(script: Path, tmp_pat
     "mode", ["after-correction-commit", "at-correction-report", "after-fit-commit", "at-fit-report"]
 )
 def test_a_kill_right_after_the_commit_or_at_the_report_loses_and_repeats_nothing(
-    script: Path, tmp_path: Path, mode: str
+    children: Children, tmp_path: Path, mode: str
 ) -> None:
     db = tmp_path / "lib.sqlite3"
-    out = _run(script, db, mode)
+    out = children.run(db, mode)
     assert "DONE" not in out  # killed in the step
     correction = "correction" in mode
     with Library.open(db) as lib:
