@@ -97,6 +97,14 @@ class Pacer:
         self.t_sim0 = t_sim0
         self.t_wall0 = _time.perf_counter()
 
+    def follow(self, factor: float | None, t_sim: float) -> None:
+        """Pace at ``factor`` from simulated time ``t_sim`` on (a changed speed: the time
+        already run stays as it ran; nothing is caught up or skipped)."""
+        if factor != self.factor:
+            self.factor = factor
+            self.t_sim0 = t_sim
+            self.t_wall0 = _time.perf_counter()
+
     def wait(self, t_sim: float) -> None:
         if self.factor is None:
             return

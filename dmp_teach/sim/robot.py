@@ -97,7 +97,9 @@ class SimRobot(CellMixin, ViewerMixin):
         everything random lives in :class:`~dmp_teach.sim.VirtualOperator` (its own seed).
     realtime_factor : float or None
         ``None``: synchronous, as fast as possible. ``1.0``: paced to the wall clock, with a
-        background physics thread during lead-through; ``k``: ``k`` × wall clock.
+        background physics thread during lead-through; ``k``: ``k`` × wall clock. A change
+        of a realtime robot's factor applies from the next tick, also in a running
+        lead-through (the time run so far stays as it ran).
     cell : dict, optional
         The cell's physical parameters (``clearance_mm``, ``chamfer_mm``, ``friction``;
         :mod:`dmp_teach.sim.variant`), default the scene file's.
@@ -653,7 +655,8 @@ class SimRobot(CellMixin, ViewerMixin):
 
     def _realtime_loop(self) -> None:
         assert self.realtime_factor is not None
-        pacer = Pacer(self.realtime_factor, self.time)
+        factor = self.realtime_factor  # kept if it is set to None meanwhile
+        pacer = Pacer(factor, self.time)
         try:
             while not self._thread_stop.is_set():
                 with self._clock:
@@ -661,7 +664,10 @@ class SimRobot(CellMixin, ViewerMixin):
                         break
                     self._lead_tick()
                     self._clock.notify_all()
-                pacer.wait(self.time)
+                    t_sim = self.time
+                factor = self.realtime_factor or factor
+                pacer.follow(factor, t_sim)
+                pacer.wait(t_sim)
         except SimulationUnstable as exc:
             self._thread_error = exc
             with self._clock:

@@ -128,6 +128,23 @@ def test_realtime_mode_runs_the_physics_in_a_thread() -> None:
     assert rec.n_samples > 150
 
 
+def test_a_changed_realtime_factor_applies_to_the_running_lead_through() -> None:
+    """Slowed down mid-run (a test that needs time to press a key, then speeds up again):
+    from the change on the thread never runs faster than the new factor."""
+    robot = SimRobot("A", realtime_factor=1000.0)
+    robot.start_lead_through()
+    deadline = time.perf_counter() + 60.0
+    while robot.recording_sample() <= 50 and time.perf_counter() < deadline:
+        time.sleep(0.01)
+    robot.realtime_factor = 2.0
+    time.sleep(0.05)  # the tick under way when the factor changed
+    sim0, wall0 = robot.time, time.perf_counter()
+    time.sleep(0.5)
+    sim1, wall1 = robot.time, time.perf_counter()
+    robot.stop_lead_through()
+    assert sim1 - sim0 <= 2.0 * (wall1 - wall0) + 0.01  # at 1000x it would be ~500 s
+
+
 def test_realtime_correction_waits_for_the_mark() -> None:
     from dmp_teach.dmp import DMP
 

@@ -304,6 +304,7 @@ async def test_an_early_mark_does_not_release_the_operator(cell: Any) -> None:
         await press(pilot, "space")
         await until(pilot, lambda: session.mark_sample is not None, what="the early mark")
         early = session.mark_sample
+        robot.realtime_factor = FAST  # the rest needs no time to press a key in
         # not released by the early space: it goes on back and waits there
         stamp = robot.recording_sample()
         await until(pilot, lambda: robot.recording_sample() > stamp + 100, what="0.4 s more")
