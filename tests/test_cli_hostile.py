@@ -29,7 +29,7 @@ from dmp_teach import fsutil
 from dmp_teach.cli import main
 from dmp_teach.dmp import Trajectory, write_csv
 from dmp_teach.storage import Library
-from dmp_teach.storage.connection import LibraryConnection
+from dmp_teach.storage.sqlite import SqliteConnection as LibraryConnection
 
 LIB = "lib.sqlite3"
 
@@ -122,7 +122,7 @@ def _library_fault(monkeypatch: pytest.MonkeyPatch, message: str) -> None:
 def _no_space_left(monkeypatch: pytest.MonkeyPatch) -> None:
     """SQLite's "disk I/O error" for a -wal/-shm write on a file system with no space left."""
     _library_fault(monkeypatch, "disk I/O error")
-    from dmp_teach.storage import connection
+    from dmp_teach.storage import sqlite as connection
 
     monkeypatch.setattr(
         connection.shutil, "disk_usage", lambda _p: shutil._ntuple_diskusage(1, 1, 0)

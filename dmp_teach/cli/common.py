@@ -19,15 +19,21 @@ from dmp_teach.errors import DmpTeachError, InvalidTrajectory, OutputNotWritable
 from dmp_teach.fsutil import check_output_path, write_atomic
 from dmp_teach.storage import DB_ENV_VAR
 
+#: What ``--db`` takes (every command, the TUI, the demo).
+DB_HELP = (
+    "the library: a database file (the same as sqlite:///FILE), or a library on a PostgreSQL "
+    f"server, postgresql://USER@HOST/DBNAME (default: ${DB_ENV_VAR}, else a file in the user "
+    "data directory)"
+)
+
 
 def add_db_option(parser: argparse.ArgumentParser) -> None:
-    """``--db PATH``: the library file (default: $DMP_TEACH_DB, else the user data dir)."""
+    """``--db PATH|URL``: the library (default: $DMP_TEACH_DB, else the user data dir)."""
     parser.add_argument(
         "--db",
-        metavar="PATH",
+        metavar="PATH|URL",
         default=None,
-        help="library database file, or the same as a URL sqlite:///FILE (default: "
-        f"${DB_ENV_VAR}, else the user data directory)",
+        help=DB_HELP,
     )
     # storage errors about the library file name the Library parameter `path` (or `db`)
     flags = dict(parser.get_default("param_flags") or {})

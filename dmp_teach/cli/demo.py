@@ -110,7 +110,7 @@ def run_demo(args: argparse.Namespace) -> int:
             if own is not None:
                 library = open_library(own.staged)
             assert library is not None
-            shown = library.path if own is None else own.final
+            shown = library.location if own is None else str(own.final)
             print(f"dmp-teach demo: scenario {scenario}, seed {args.seed}, library {shown}")
             try:
                 result = _run_loop(args, library, robot_name, robot_options, stage, shown, own)
@@ -133,7 +133,7 @@ def _run_loop(
     robot_name: str,
     robot_options: dict[str, Any],
     stage: Any,
-    shown: Path,
+    shown: str,
     own: _OwnLibrary | None,
 ) -> Any:
     """The trial on a station over ``library``; figures into the staging directory. Raises
@@ -238,7 +238,7 @@ class _OwnLibrary:
             self._refuse_live()
 
 
-def _report_demo(result: Any, total: float, library_path: Path, session_id: int) -> None:
+def _report_demo(result: Any, total: float, library_path: str, session_id: int) -> None:
     print()
     if result.error:
         print(f"dmp-teach demo: the loop stopped: {result.error}", file=sys.stderr)

@@ -15,7 +15,8 @@ Subcommands (all take ``--db PATH`` and ``--json``)::
     dmp-teach library trajectory ID -o FILE.csv   a stored trajectory as CSV (t, joints)
     dmp-teach library info                        file, schema version, record counts
 
-The library file is ``--db PATH``, else ``$DMP_TEACH_DB``, else the user data directory.
+The library is ``--db PATH|URL`` (a file, ``sqlite:///FILE``, or ``postgresql://USER@HOST/DB``),
+else ``$DMP_TEACH_DB``, else a file in the user data directory.
 """
 
 from __future__ import annotations
@@ -54,9 +55,10 @@ from dmp_teach.storage import (
     DmpRecord,
     DmpSummary,
     Library,
+    LibraryLocation,
+    locate_library,
     open_library,
     parse_document,
-    resolve_library_path,
 )
 from dmp_teach.storage.text import printable
 
@@ -67,8 +69,8 @@ def register(sub: argparse._SubParsersAction, root: argparse.ArgumentParser) -> 
         "library",
         help="the DMP library: list, show, set, history, export, import, delete, restore",
         description=(
-            "The DMP library (one SQLite file: --db PATH, else $"
-            f"{DB_ENV_VAR}, else the user data directory)."
+            "The DMP library (an SQLite file or a PostgreSQL database: --db PATH|URL, else $"
+            f"{DB_ENV_VAR}, else a file in the user data directory)."
         ),
     )
     lib.set_defaults(func=lambda args: _help(lib))
@@ -192,6 +194,10 @@ def _open_to_read(args: argparse.Namespace) -> Library:
     return open_library(args.db, readonly=True)
 
 
+def _backend(where: LibraryLocation) -> str:
+    return "sqlite" if where.file is not None else "postgresql"
+
+
 def _count(n: int, one: str, many: str | None = None) -> str:
     """``"1 correction"``, ``"2 corrections"``."""
     return f"{n} {one if n == 1 else (many or one + 's')}"
@@ -236,12 +242,13 @@ _TRAJECTORY_COLUMNS = (
 
 def cmd_list(args: argparse.Namespace) -> int:
     """``library list``."""
-    path = resolve_library_path(args.db)
-    if not path.exists():
+    where = locate_library(args.db)
+    if not where.exists():
         if args.json:
             print_json([])
         else:
-            print(f"the library is empty (no file at {path} yet; `fit ... --save` creates it)")
+            what = "no file at" if where.file is not None else "no library in"
+            print(f"the library is empty ({what} {where.display} yet; `fit ... --save` creates it)")
         return 0
     with _open_to_read(args) as lib:
         rows = lib.list_dmps(include_deleted=args.all, trash=args.trash)
@@ -253,7 +260,7 @@ def cmd_list(args: argparse.Namespace) -> int:
         print_json([_summary_json(r) for r in rows])
         return status
     if not rows:
-        print("the trash is empty" if args.trash else f"no DMPs in {path}")
+        print("the trash is empty" if args.trash else f"no DMPs in {where.display}")
         return status
     table = [
         [
@@ -389,7 +396,7 @@ def cmd_export(args: argparse.Namespace) -> int:
     """``library export ID -o FILE``."""
     dmp_id = parse_id(args.id)
     out = check_output(
-        args.output, inputs=[resolve_library_path(args.db)], what="DMP file", force=args.force
+        args.output, inputs=[locate_library(args.db).file], what="DMP file", force=args.force
     )
     with _open_to_read(args) as lib:
         doc = lib.export_dmp(dmp_id)
@@ -403,11 +410,11 @@ def cmd_export(args: argparse.Namespace) -> int:
 
 def _open_to_import(args: argparse.Namespace) -> Library:
     """The library to import into: an existing one, or a new one only with ``--create``."""
-    path = resolve_library_path(args.db)
-    if not getattr(args, "create", False) and not path.exists():
+    where = locate_library(args.db)
+    if not getattr(args, "create", False) and not where.exists():
         raise StorageError(
-            f"no library at {printable(str(path))}; to make a new one there, add --create "
-            "(or give the existing library with --db PATH)",
+            f"no library at {printable(where.display)}; to make a new one there, add --create "
+            "(or give the existing library with --db PATH|URL)",
             param="create",
         )
     return open_library(args.db, create=True)
@@ -468,13 +475,13 @@ def cmd_restore(args: argparse.Namespace) -> int:
 
 def cmd_trajectories(args: argparse.Namespace) -> int:
     """``library trajectories``."""
-    path = resolve_library_path(args.db)
+    where = locate_library(args.db)
     if args.kind is not None and args.kind not in TRAJECTORY_KINDS:
         raise DmpTeachError(
             f"unknown trajectory kind {args.kind!r}; use one of {', '.join(TRAJECTORY_KINDS)}"
         )
     bad = []
-    if not path.exists():
+    if not where.exists():
         rows = []
     else:
         with _open_to_read(args) as lib:
@@ -511,7 +518,7 @@ def cmd_trajectory(args: argparse.Namespace) -> int:
     """``library trajectory ID -o FILE.csv``."""
     traj_id = parse_id(args.id, "trajectory")
     out = check_output(
-        args.output, inputs=[resolve_library_path(args.db)], what="CSV file", force=args.force
+        args.output, inputs=[locate_library(args.db).file], what="CSV file", force=args.force
     )
     with _open_to_read(args) as lib:
         traj = lib.get_trajectory(traj_id).to_trajectory()
@@ -525,14 +532,16 @@ def cmd_trajectory(args: argparse.Namespace) -> int:
 
 def cmd_info(args: argparse.Namespace) -> int:
     """``library info``."""
-    path = resolve_library_path(args.db)
-    if not path.exists():
-        info: dict[str, Any] = {"path": str(path), "exists": False}
+    where = locate_library(args.db)
+    path = where.display
+    if not where.exists():
+        info: dict[str, Any] = {"path": path, "exists": False, "backend": _backend(where)}
     else:
         with _open_to_read(args) as lib:
             info = {
-                "path": str(path),
+                "path": path,
                 "exists": True,
+                "backend": lib.backend,
                 "schema_version": lib.schema_version,
                 "dmps": len(lib.list_dmps()),
                 "trash": len(lib.list_dmps(trash=True)),
@@ -562,7 +571,7 @@ def import_recording(args: argparse.Namespace, path: Path) -> int:
     traj = read_recording(path, "demonstration", args)
     with _open_to_import(args) as lib:
         rec = lib.add_trajectory(traj, source=f"file {path.name}", note=args.name or "")
-        where = lib.path
+        where = lib.location
     if args.json:
         print_json({"trajectory_id": rec.id, "n_samples": traj.n_samples})
     else:

@@ -22,8 +22,8 @@ from dmp_teach.dmp.trajectory import Trajectory
 from dmp_teach.errors import StorageError
 from dmp_teach.storage import (
     LibraryStore,
+    locate_library,
     open_library,
-    resolve_library_path,
 )
 from dmp_teach.storage.text import printable
 from dmp_teach.workflow.steps import Corrected, Fitted
@@ -80,7 +80,15 @@ def preflight_save(args: argparse.Namespace) -> None:
         return
     parent = getattr(args, "parent", None)
     parent_id = None if parent is None else parse_id(parent)
-    path = resolve_library_path(args.db)
+    where = locate_library(args.db)
+    if where.file is None:  # a server library: reachable, ours (or empty), the parent there
+        if parent_id is None:
+            where.exists()
+            return
+        with open_library(args.db, create=False) as lib:
+            lib.get_dmp(parent_id)
+        return
+    path = where.file
     if path.exists() or parent_id is not None:
         with open_library(args.db, create=False) as lib:
             if parent_id is not None:
@@ -122,7 +130,7 @@ def save_fit(
                 },
                 trajectory_ids=(demo.id,),
             )
-        where = lib.path
+        where = lib.location
     print(
         f"saved DMP {rec.id} ({printable(rec.name)}) and demonstration trajectory {demo.id} "
         f"in {where}",
@@ -174,7 +182,7 @@ def save_modify(
                 name=args.name or (parent.name if parent is not None else sources[1].stem),
                 context=context,
             )
-        where = lib.path
+        where = lib.location
     assert rec.result_dmp_id is not None
     print(
         f"saved DMP {rec.result_dmp_id} (correction {rec.id}"

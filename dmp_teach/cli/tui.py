@@ -24,7 +24,7 @@ import textwrap
 from collections.abc import Callable
 from typing import Any
 
-from dmp_teach.cli.common import DB_ENV_VAR, add_robot_options, robot_from_args
+from dmp_teach.cli.common import DB_HELP, add_robot_options, robot_from_args
 from dmp_teach.errors import DmpTeachError, InvalidRecord
 from dmp_teach.robots import DEFAULT_ROBOT
 
@@ -38,9 +38,9 @@ def register(sub: argparse._SubParsersAction, root: argparse.ArgumentParser) -> 
     group.add_argument(
         "--db",
         dest="tui_db",
-        metavar="PATH",
+        metavar="PATH|URL",
         default=None,
-        help=f"library database file (default: ${DB_ENV_VAR}, else the user data directory)",
+        help=DB_HELP,
     )
     group.add_argument(
         "--new-session",

@@ -24,13 +24,13 @@ from dmp_teach.storage.models import (
     validate_record,
 )
 from dmp_teach.storage.portable import export_document, parse_document
+from dmp_teach.storage.protocol import Backend
 from dmp_teach.storage.schema import (
     _dmp_document,
     _ts,
     decode_arrays,
     encode_arrays,
 )
-from dmp_teach.storage.sqlite import SqliteConnection
 from dmp_teach.storage.text import check_text, printable
 
 #: A DMP summary row (no arrays) and its keys, for the DMP and lineage parts.
@@ -58,7 +58,7 @@ SUMMARY_KEYS = (
 class DmpTables:
     """The DMP part of :class:`dmp_teach.storage.Library`, over its connection ``db``."""
 
-    def __init__(self, db: SqliteConnection) -> None:
+    def __init__(self, db: Backend) -> None:
         self._db = db
 
     # -- DMPs -------------------------------------------------------------------------------
@@ -184,7 +184,7 @@ class DmpTables:
 
     def _dmp_from_row(self, row: tuple[Any, ...], *, verify: bool = True) -> DmpRecord:
         id_, name, created_at, parent_id, origin, context, params, blob, chash, deleted = row
-        what = f"DMP {id_} in {self._db.path}"
+        what = f"DMP {id_} in {self._db.location}"
         try:
             doc = json.loads(params)
             ctx = json.loads(context)
@@ -241,7 +241,7 @@ class DmpTables:
                 f"SELECT {self._DMP_COLUMNS} FROM {self._DMP_FROM} WHERE id = ?", (int(dmp_id),)
             ).fetchone()
         if row is None:
-            raise RecordNotFound(f"no DMP with id {dmp_id} in the library {self._db.path}")
+            raise RecordNotFound(f"no DMP with id {dmp_id} in the library {self._db.location}")
         if row[-1] is not None and not include_deleted:
             raise RecordNotFound(
                 f"DMP {dmp_id} is in the trash; restore it first (it keeps its id {dmp_id})"

@@ -1,10 +1,12 @@
-"""The DMP library: one SQLite file holding DMPs, trajectories, corrections and sessions.
+"""The DMP library: DMPs, trajectories, corrections and sessions in one SQLite file (the
+embedded default) or one PostgreSQL database shared by several cells
+(:mod:`dmp_teach.storage.postgres`, the same guarantees in its words).
 
 See the package docstring (:mod:`dmp_teach.storage`) for the API overview and
 ``docs/library.md`` for the file format, schema version and migrations.
 
-Crash safety
-------------
+Crash safety (SQLite)
+---------------------
 * WAL journal, ``synchronous=FULL``: a commit that returned is on disk; a process killed at any
   moment leaves a database that passes ``PRAGMA integrity_check`` and holds every committed
   record.
@@ -25,11 +27,13 @@ from __future__ import annotations
 import functools
 import os
 from collections.abc import Callable
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Concatenate, ParamSpec, Self, TypeVar
 
 from dmp_teach.storage.dmps import DmpTables, ImportResult
 from dmp_teach.storage.models import ORIGINS
+from dmp_teach.storage.protocol import Backend
 from dmp_teach.storage.records import RecordTables
 from dmp_teach.storage.schema import (
     APPLICATION_ID,
@@ -39,9 +43,11 @@ from dmp_teach.storage.schema import (
     SCHEMA_VERSION,
     decode_arrays,
     default_library_path,
+    default_library_url,
     encode_arrays,
     is_library_file,
-    library_url_path,
+    library_backend,
+    redact_url,
     resolve_library_path,
 )
 from dmp_teach.storage.sessions import SessionTables
@@ -66,7 +72,8 @@ def _part(
 
 
 class Library:
-    """A dmp-teach library file (see :mod:`dmp_teach.storage`).
+    """A dmp-teach library (see :mod:`dmp_teach.storage`): an SQLite file, or over any
+    backend connection (``backend``; :func:`open_library` gives the one of a URL).
 
     Parameters
     ----------
@@ -81,9 +88,13 @@ class Library:
     readonly : bool
         Open an existing library for reading only (see
         :class:`~dmp_teach.storage.sqlite.SqliteConnection`).
+    backend : Backend, optional
+        An open backend connection to use instead of the file ``path`` (the other parameters
+        are then ignored), e.g. a :class:`~dmp_teach.storage.postgres.PostgresConnection`.
 
     Plain parts over one connection object: the backend
-    (:class:`~dmp_teach.storage.sqlite.SqliteConnection`, every SQLite specific), the DMPs
+    (:class:`~dmp_teach.storage.sqlite.SqliteConnection`, every SQLite specific, or
+    :class:`~dmp_teach.storage.postgres.PostgresConnection`, every PostgreSQL one), the DMPs
     (:class:`~dmp_teach.storage.dmps.DmpTables`), the trajectories, corrections and lineage
     (:class:`~dmp_teach.storage.records.RecordTables`) and the sessions
     (:class:`~dmp_teach.storage.sessions.SessionTables`); each public method is its part's.
@@ -97,8 +108,13 @@ class Library:
         timeout: float = DEFAULT_TIMEOUT,
         create: bool = True,
         readonly: bool = False,
+        backend: Backend | None = None,
     ) -> None:
-        self._db = SqliteConnection(path, timeout=timeout, create=create, readonly=readonly)
+        self._db: Backend
+        if backend is not None:
+            self._db = backend
+        else:
+            self._db = SqliteConnection(path, timeout=timeout, create=create, readonly=readonly)
         self._dmps = DmpTables(self._db)
         self._records = RecordTables(self._db, self._dmps)
         self._sessions = SessionTables(self._db)
@@ -119,8 +135,19 @@ class Library:
 
     @property
     def path(self) -> Path:
-        """The library file."""
-        return self._db.path
+        """The library file (a server library has none: :class:`StorageError`)."""
+        path: Path = getattr(self._db, "path")  # noqa: B009  (a server backend raises)
+        return path
+
+    @property
+    def location(self) -> str:
+        """Where the library is: its file, or its server URL without a password."""
+        return self._db.location
+
+    @property
+    def backend(self) -> str:
+        """The backend's dialect: ``"sqlite"`` or ``"postgresql"``."""
+        return str(getattr(self._db, "dialect", "sqlite"))
 
     @property
     def timeout(self) -> float:
@@ -135,11 +162,11 @@ class Library:
     @property
     def _conn(self) -> Any:
         # the backend's raw connection (the storage tests inject faults through it)
-        return self._db._conn
+        return getattr(self._db, "_conn")  # noqa: B009
 
     @_conn.setter
     def _conn(self, value: Any) -> None:
-        self._db._conn = value
+        setattr(self._db, "_conn", value)  # noqa: B010
 
     @property
     def schema_version(self) -> int:
@@ -203,23 +230,65 @@ def open_library(
     readonly: bool = False,
     timeout: float = DEFAULT_TIMEOUT,
 ) -> Library:
-    """The library at ``url``: a file path or a ``sqlite:///FILE`` URL (the same file), ``None``
-    for :func:`default_library_path`; the one way every front end opens one (``--db``).
+    """The library at ``url``; the one way every front end opens one (``--db``).
 
-    The URL's scheme picks the backend (:data:`~dmp_teach.storage.schema.LIBRARY_SCHEMES`;
-    SQLite is the only one today, so the result is a :class:`Library`, which satisfies
-    :class:`~dmp_teach.storage.protocol.LibraryStore`). ``create``, ``readonly`` and
-    ``timeout`` as for :class:`Library`.
+    ``url`` is a file path or a ``sqlite:///FILE`` URL (the same file), a
+    ``postgresql://USER@HOST/DBNAME`` URL (a library on a PostgreSQL server, shared by several
+    cells; needs ``pip install 'dmp-teach[postgres]'``), or ``None`` for
+    :func:`default_library_url` (``$DMP_TEACH_DB``, which may be either, else the user data
+    directory). The URL's scheme picks the backend
+    (:data:`~dmp_teach.storage.schema.LIBRARY_SCHEMES`); the result satisfies
+    :class:`~dmp_teach.storage.protocol.LibraryStore` whichever it is. ``create``,
+    ``readonly`` and ``timeout`` as for :class:`Library`.
 
     Raises
     ------
     StorageError
-        A URL of another backend, a missing library with ``create=False``, a file that is not
-        a dmp-teach library, a busy or newer one.
+        A URL of another backend, a missing library with ``create=False``, a file or database
+        that is not a dmp-teach library, a busy or newer one, a server that cannot be reached,
+        psycopg not installed.
     """
-    if isinstance(url, str):
-        library_url_path(url)  # an unknown backend fails here, naming the known ones
-    return Library.open(url, create=create, readonly=readonly, timeout=timeout)
+    target = default_library_url() if url is None else url
+    if library_backend(target) == "postgresql":
+        from dmp_teach.storage.postgres import PostgresConnection
+
+        assert isinstance(target, str)
+        db = PostgresConnection(target, create=create, readonly=readonly, timeout=timeout)
+        return Library(backend=db)
+    return Library.open(target, create=create, readonly=readonly, timeout=timeout)
+
+
+@dataclass(frozen=True)
+class LibraryLocation:
+    """Where a library URL or path points, without opening it (:func:`locate_library`).
+
+    ``url`` as given (``None``: the default); ``file`` the SQLite file, ``None`` for a library
+    on a server; ``display`` for messages (the file, or the URL without its password).
+    """
+
+    url: str | os.PathLike[str] | None
+    file: Path | None
+    display: str
+    timeout: float = DEFAULT_TIMEOUT
+
+    def exists(self) -> bool:
+        """Whether the library exists: its file, or its tables in the server's database
+        (asks the server; refuses what :func:`open_library` refuses). Writes nothing."""
+        if self.file is not None:
+            return self.file.exists()
+        from dmp_teach.storage.postgres import library_exists
+
+        assert isinstance(self.url, str)
+        return library_exists(self.url, timeout=self.timeout)
+
+
+def locate_library(url: str | os.PathLike[str] | None = None) -> LibraryLocation:
+    """The :class:`LibraryLocation` of ``url`` (as :func:`open_library` reads it)."""
+    target = default_library_url() if url is None else url
+    if library_backend(target) == "postgresql":
+        return LibraryLocation(url=target, file=None, display=redact_url(str(target)))
+    file = resolve_library_path(target)
+    return LibraryLocation(url=target, file=file, display=str(file))
 
 
 __all__ = [
@@ -231,10 +300,12 @@ __all__ = [
     "SCHEMA_VERSION",
     "ImportResult",
     "Library",
+    "LibraryLocation",
     "decode_arrays",
     "default_library_path",
     "encode_arrays",
     "is_library_file",
+    "locate_library",
     "open_library",
     "resolve_library_path",
 ]

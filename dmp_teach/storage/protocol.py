@@ -1,18 +1,25 @@
 """The library as its users see it: one protocol, whatever holds the records.
 
 :class:`LibraryStore` is what the workflow, the study and the front ends use of a library
-(:class:`dmp_teach.storage.Library`, the SQLite file, is the one implementation today). Every
+(:class:`dmp_teach.storage.Library`, over an SQLite file or a PostgreSQL database). Every
 write is one committed transaction; reads return validated records
 (:mod:`dmp_teach.storage.models`). A library is opened by :func:`dmp_teach.storage.open_library`
 from a path or a URL.
+
+:class:`Backend` is what the library's plain parts (:mod:`~dmp_teach.storage.dmps`,
+:mod:`~dmp_teach.storage.records`, :mod:`~dmp_teach.storage.sessions`) need of a backend
+connection (:class:`~dmp_teach.storage.sqlite.SqliteConnection`,
+:class:`~dmp_teach.storage.postgres.PostgresConnection`): transactions that yield a
+:class:`Cursorish` connection running portable SQL (``?`` parameters, ``bytes`` for blobs),
+:meth:`Backend.require` and :meth:`Backend.insert` (the new row's id, however the dialect
+returns it). Every dialect-specific word lives in the backend modules.
 """
 
 from __future__ import annotations
 
-from collections.abc import Mapping, Sequence
+from collections.abc import Iterable, Iterator, Mapping, Sequence
 from contextlib import AbstractContextManager
 from datetime import datetime
-from pathlib import Path
 from typing import TYPE_CHECKING, Any, Protocol, runtime_checkable
 
 import numpy as np
@@ -34,7 +41,77 @@ if TYPE_CHECKING:
     from dmp_teach.dmp.correction import CorrectionResult
     from dmp_teach.dmp.specs import CorrectionSpec
 
-__all__ = ["LibraryStore"]
+__all__ = ["Backend", "Cursorish", "LibraryStore", "SqlConnection"]
+
+
+class Cursorish(Protocol):
+    """The result of :meth:`SqlConnection.execute`: rows as tuples."""
+
+    def fetchone(self) -> Any: ...
+
+    def fetchall(self) -> list[Any]: ...
+
+    def __iter__(self) -> Iterator[Any]: ...
+
+
+class SqlConnection(Protocol):
+    """The connection a backend's transaction yields: portable SQL with ``?`` parameters."""
+
+    def execute(self, sql: str, args: Sequence[Any] = ..., /) -> Cursorish: ...
+
+    def executemany(self, sql: str, rows: Iterable[Sequence[Any]], /) -> Any: ...
+
+
+@runtime_checkable
+class Backend(Protocol):
+    """What the library's parts use of a backend connection (SQLite, PostgreSQL).
+
+    The connection its transactions yield (and that :meth:`require`, :meth:`insert` and
+    :meth:`reset_ids` take) is a :class:`SqlConnection` (typed ``Any``: ``sqlite3.Connection``
+    is one as it is).
+    """
+
+    @property
+    def location(self) -> str:
+        """Where the library is: its file, or its server URL without a password."""
+        ...
+
+    readonly: bool
+    timeout: float
+
+    def read(self) -> AbstractContextManager[Any]:
+        """One consistent snapshot for several reads (inside a write: that transaction)."""
+        ...
+
+    def write(self, what: str = "the change") -> AbstractContextManager[Any]:
+        """One write transaction, serialised with every other writer of the library (a
+        savepoint when nested); ``what`` names the change in its errors."""
+        ...
+
+    def transaction(self, what: str = "the changes") -> AbstractContextManager[Any]:
+        """:meth:`write` for a caller grouping several saves."""
+        ...
+
+    def require(self, conn: Any, table: str, id_: int, what: str) -> Any:
+        """The ``(id, deleted_at)`` of row ``id_`` of ``table``, or ``RecordNotFound``."""
+        ...
+
+    def insert(self, conn: Any, sql: str, args: tuple[Any, ...]) -> int:
+        """Run an ``INSERT`` of one row into a table with an ``id`` key; the new id."""
+        ...
+
+    def close(self) -> None: ...
+
+    @property
+    def schema_version(self) -> int: ...
+
+    def integrity_check(self) -> str:
+        """``"ok"`` for a sound library, else what is wrong."""
+        ...
+
+    def reset_ids(self, conn: Any, tables: Sequence[str]) -> None:
+        """After rows were inserted with explicit ids (a copy): let new ids follow them."""
+        ...
 
 
 @runtime_checkable
@@ -42,8 +119,8 @@ class LibraryStore(Protocol):
     """A DMP library: DMPs with their lineage, trajectories, corrections, sessions."""
 
     @property
-    def path(self) -> Path:
-        """Where the library is (its file)."""
+    def location(self) -> str:
+        """Where the library is: its file, or its server URL without a password."""
         ...
 
     def close(self) -> None: ...

@@ -22,13 +22,13 @@ from dmp_teach.storage.models import (
     utcnow,
     validate_record,
 )
+from dmp_teach.storage.protocol import Backend
 from dmp_teach.storage.schema import (
     _jsonable,
     _ts,
     decode_arrays,
     encode_arrays,
 )
-from dmp_teach.storage.sqlite import SqliteConnection
 from dmp_teach.storage.text import check_text
 
 
@@ -36,7 +36,7 @@ class RecordTables:
     """The trajectory, correction and lineage part of :class:`dmp_teach.storage.Library`,
     over its connection ``db`` and its DMP part ``dmps`` (a correction stores its DMP)."""
 
-    def __init__(self, db: SqliteConnection, dmps: DmpTables) -> None:
+    def __init__(self, db: Backend, dmps: DmpTables) -> None:
         self._db = db
         self._dmps = dmps
 
@@ -118,10 +118,10 @@ class RecordTables:
             ).fetchone()
         if row is None:
             raise RecordNotFound(
-                f"no trajectory with id {trajectory_id} in the library {self._db.path}"
+                f"no trajectory with id {trajectory_id} in the library {self._db.location}"
             )
         id_, kind, created_at, dmp_id, names, source, note, keys, blob, deleted = row
-        what = f"trajectory {id_} in {self._db.path}"
+        what = f"trajectory {id_} in {self._db.location}"
         key_list = [k for k in keys.split(",") if k]
         try:
             arrays = decode_arrays(blob, len(key_list))
@@ -365,7 +365,7 @@ class RecordTables:
 
     def _correction_from_row(self, row: tuple[Any, ...]) -> CorrectionRecord:
         id_, text = row
-        what = f"correction {id_} in {self._db.path}"
+        what = f"correction {id_} in {self._db.location}"
         try:
             doc = json.loads(text)
         except ValueError as exc:
@@ -381,7 +381,7 @@ class RecordTables:
             ).fetchone()
         if row is None:
             raise RecordNotFound(
-                f"no correction with id {correction_id} in the library {self._db.path}"
+                f"no correction with id {correction_id} in the library {self._db.location}"
             )
         return self._correction_from_row(row)
 
@@ -428,7 +428,7 @@ class RecordTables:
                 if row is None:
                     if not steps:
                         raise RecordNotFound(
-                            f"no DMP with id {dmp_id} in the library {self._db.path}"
+                            f"no DMP with id {dmp_id} in the library {self._db.location}"
                         )
                     break
                 summary = validate_record(

@@ -34,95 +34,14 @@ DEFAULT_TIMEOUT = 5.0
 
 _SQLITE_MAGIC = b"SQLite format 3\x00"
 
-_SCHEMA_V1 = """
-CREATE TABLE meta (
-    key   TEXT PRIMARY KEY,
-    value TEXT NOT NULL
-);
-CREATE TABLE dmps (
-    id            INTEGER PRIMARY KEY AUTOINCREMENT,
-    name          TEXT NOT NULL,
-    created_at    TEXT NOT NULL,
-    parent_id     INTEGER REFERENCES dmps(id),
-    origin        TEXT NOT NULL,
-    context       TEXT NOT NULL,
-    n_dims        INTEGER NOT NULL,
-    n_basis       INTEGER NOT NULL,
-    tau           REAL NOT NULL,
-    formulation   TEXT NOT NULL,
-    robot_model   TEXT,
-    scenario      TEXT,
-    operator_note TEXT NOT NULL DEFAULT '',
-    content_hash  TEXT NOT NULL,
-    deleted_at    TEXT
-);
-CREATE INDEX dmps_parent ON dmps(parent_id);
-CREATE INDEX dmps_hash ON dmps(content_hash);
-CREATE TABLE dmp_data (
-    dmp_id INTEGER PRIMARY KEY REFERENCES dmps(id),
-    params TEXT NOT NULL,
-    arrays BLOB NOT NULL
-);
-CREATE TABLE trajectories (
-    id          INTEGER PRIMARY KEY AUTOINCREMENT,
-    kind        TEXT NOT NULL,
-    created_at  TEXT NOT NULL,
-    dmp_id      INTEGER REFERENCES dmps(id),
-    joint_names TEXT NOT NULL,
-    n_samples   INTEGER NOT NULL,
-    n_dims      INTEGER NOT NULL,
-    duration    REAL NOT NULL,
-    source      TEXT NOT NULL DEFAULT '',
-    note        TEXT NOT NULL DEFAULT '',
-    deleted_at  TEXT
-);
-CREATE INDEX trajectories_dmp ON trajectories(dmp_id);
-CREATE TABLE trajectory_data (
-    trajectory_id INTEGER PRIMARY KEY REFERENCES trajectories(id),
-    array_keys    TEXT NOT NULL,
-    arrays        BLOB NOT NULL
-);
-CREATE TABLE corrections (
-    id            INTEGER PRIMARY KEY AUTOINCREMENT,
-    created_at    TEXT NOT NULL,
-    parent_dmp_id INTEGER REFERENCES dmps(id),
-    deficient_id  INTEGER NOT NULL REFERENCES trajectories(id),
-    corrective_id INTEGER NOT NULL REFERENCES trajectories(id),
-    result_dmp_id INTEGER REFERENCES dmps(id),
-    merged_id     INTEGER REFERENCES trajectories(id),
-    record        TEXT NOT NULL
-);
-CREATE INDEX corrections_parent ON corrections(parent_dmp_id);
-CREATE INDEX corrections_result ON corrections(result_dmp_id);
-CREATE TABLE sessions (
-    id           INTEGER PRIMARY KEY AUTOINCREMENT,
-    created_at   TEXT NOT NULL,
-    updated_at   TEXT NOT NULL,
-    state        TEXT NOT NULL,
-    ids          TEXT NOT NULL,
-    pending_mark TEXT,
-    data         TEXT NOT NULL
-);
-CREATE INDEX sessions_updated ON sessions(updated_at);
-CREATE TABLE session_events (
-    session_id INTEGER NOT NULL REFERENCES sessions(id),
-    seq        INTEGER NOT NULL,
-    at         TEXT NOT NULL,
-    name       TEXT NOT NULL,
-    from_state TEXT,
-    to_state   TEXT,
-    data       TEXT NOT NULL,
-    PRIMARY KEY (session_id, seq)
-) WITHOUT ROWID;
-CREATE TRIGGER session_events_no_update BEFORE UPDATE ON session_events
-BEGIN SELECT RAISE(ABORT, 'session history is append-only'); END;
-CREATE TRIGGER session_events_no_delete BEFORE DELETE ON session_events
-BEGIN SELECT RAISE(ABORT, 'session history is append-only'); END;
-"""
 
 #: ``MIGRATIONS[v]`` upgrades a library from schema ``v`` to ``v + 1`` (run inside the
-#: migration transaction). Version 1 is the first schema, so there is none yet.
-MIGRATIONS: dict[int, Callable[[Any], None]] = {}  # each takes the backend's connection
+#: migration transaction, on the backend's connection: portable SQL with ``?`` parameters,
+#: :class:`~dmp_teach.storage.protocol.SqlConnection`; a step whose DDL differs between the
+#: dialects asks ``conn.dialect``). Version 1 is the first schema, so there is none yet. The
+#: tables of each version are written out per dialect in the backend modules
+#: (:data:`dmp_teach.storage.sqlite.SCHEMA_V1`, :data:`dmp_teach.storage.postgres.SCHEMA_V1`).
+MIGRATIONS: dict[int, Callable[[Any], None]] = {}
 
 
 # --------------------------------------------------------------------------------------------
@@ -130,16 +49,62 @@ MIGRATIONS: dict[int, Callable[[Any], None]] = {}  # each takes the backend's co
 # --------------------------------------------------------------------------------------------
 
 
-def default_library_path() -> Path:
-    """``$DMP_TEACH_DB`` if set, else ``<user data dir>/dmp-teach/library.sqlite3``."""
+def default_library_url() -> str | Path:
+    """``$DMP_TEACH_DB`` if set (a path or a URL), else
+    ``<user data dir>/dmp-teach/library.sqlite3``."""
     env = os.environ.get(DB_ENV_VAR)
     if env:
-        return Path(env).expanduser()
+        return env if library_backend(env) != "sqlite" else _file_of(env)
     return Path(platformdirs.user_data_dir("dmp-teach")) / "library.sqlite3"
 
 
-#: The URL schemes of the library backends this dmp-teach has (``sqlite:///FILE``).
-LIBRARY_SCHEMES = ("sqlite",)
+def default_library_path() -> Path:
+    """The file of :func:`default_library_url` (a ``StorageError`` when ``$DMP_TEACH_DB``
+    names a server library)."""
+    url = default_library_url()
+    if isinstance(url, str):
+        raise StorageError(
+            f"${DB_ENV_VAR} names a library on a server ({redact_url(url)}), not a file",
+            param="db",
+        )
+    return url
+
+
+def _file_of(path: str) -> Path:
+    from_url = library_url_path(path)
+    return from_url if from_url is not None else Path(path).expanduser()
+
+
+#: The URL schemes of the library backends this dmp-teach has: ``sqlite:///FILE`` and
+#: ``postgresql://[user[:password]@][host][:port]/dbname[?param=value...]`` (libpq's URL;
+#: ``postgres://`` is the same).
+LIBRARY_SCHEMES = ("sqlite", "postgresql")
+_SCHEME_ALIASES = {"postgres": "postgresql"}
+
+
+def library_backend(url: str | os.PathLike[str] | None) -> str:
+    """The backend (one of :data:`LIBRARY_SCHEMES`) of a library URL or path: ``"sqlite"``
+    for a plain path, ``None`` (the default library) and ``sqlite:`` URLs.
+
+    Raises
+    ------
+    StorageError
+        A URL of a backend this dmp-teach does not have.
+    """
+    if url is None or not isinstance(url, str):
+        return "sqlite"
+    scheme, sep, _rest = url.partition("://")
+    if not sep or re.fullmatch(r"[A-Za-z][A-Za-z0-9+.-]+", scheme) is None:  # a plain path
+        return "sqlite"
+    backend = scheme.lower().split("+")[0]
+    backend = _SCHEME_ALIASES.get(backend, backend)
+    if backend not in LIBRARY_SCHEMES:
+        raise StorageError(
+            f"no library backend for {scheme!r} URLs in this dmp-teach (it has sqlite:///FILE, "
+            "postgresql://USER@HOST/DBNAME, or a plain file path)",
+            param="db",
+        )
+    return backend
 
 
 def library_url_path(url: str) -> Path | None:
@@ -149,18 +114,17 @@ def library_url_path(url: str) -> Path | None:
     Raises
     ------
     StorageError
-        A URL of a backend this dmp-teach does not have, or a ``sqlite:`` URL without a file.
+        A URL of a backend this dmp-teach does not have, a server URL (``postgresql://``: no
+        file), or a ``sqlite:`` URL without a file.
     """
+    backend = library_backend(url)
     scheme, sep, rest = url.partition("://")
-    if not sep or re.fullmatch(r"[A-Za-z][A-Za-z0-9+.-]+", scheme) is None:  # a plain path
-        return None
-    backend = scheme.lower().split("+")[0]
-    if backend not in LIBRARY_SCHEMES:
-        raise StorageError(
-            f"no library backend for {scheme!r} URLs in this dmp-teach (it has "
-            f"{', '.join(f'{k}:///FILE' for k in LIBRARY_SCHEMES)}, or a plain file path)",
-            param="db",
-        )
+    if backend == "sqlite" and (
+        not sep or re.fullmatch(r"[A-Za-z][A-Za-z0-9+.-]+", scheme) is None
+    ):
+        return None  # a plain path
+    if backend != "sqlite":
+        raise StorageError(f"{redact_url(url)} is a library on a server, not a file", param="db")
     if not rest.startswith("/") or rest in ("/", "/:memory:"):
         raise StorageError(
             f"{url!r}: a library URL names its file as sqlite:///FILE (three slashes, then the "
@@ -170,13 +134,17 @@ def library_url_path(url: str) -> Path | None:
     return Path(rest[1:]).expanduser()
 
 
+def redact_url(url: str) -> str:
+    """``url`` without its password (``postgresql://user:***@host/db``), for messages."""
+    return re.sub(r"^([A-Za-z][A-Za-z0-9+.-]*://[^:/@?#]*):[^@/?#]*@", r"\1:***@", url)
+
+
 def resolve_library_path(path: str | os.PathLike[str] | None = None) -> Path:
     """``path`` (a file path or a ``sqlite:///FILE`` URL) if given, else
-    :func:`default_library_path`."""
+    :func:`default_library_path` (a ``StorageError`` for a server URL: it has no file)."""
     if path is None:
         return default_library_path()
-    from_url = library_url_path(path) if isinstance(path, str) else None
-    return from_url if from_url is not None else Path(path).expanduser()
+    return _file_of(path) if isinstance(path, str) else Path(path).expanduser()
 
 
 def is_library_file(path: str | os.PathLike[str]) -> bool:

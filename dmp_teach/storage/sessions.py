@@ -14,17 +14,17 @@ from dmp_teach.storage.models import (
     utcnow,
     validate_record,
 )
+from dmp_teach.storage.protocol import Backend
 from dmp_teach.storage.schema import (
     _jsonable,
     _ts,
 )
-from dmp_teach.storage.sqlite import SqliteConnection
 
 
 class SessionTables:
     """The session part of :class:`dmp_teach.storage.Library`, over its connection ``db``."""
 
-    def __init__(self, db: SqliteConnection) -> None:
+    def __init__(self, db: Backend) -> None:
         self._db = db
 
     # -- sessions ---------------------------------------------------------------------------
@@ -84,7 +84,9 @@ class SessionTables:
                 sid = int(session_id)
                 row = conn.execute("SELECT state FROM sessions WHERE id = ?", (sid,)).fetchone()
                 if row is None:
-                    raise RecordNotFound(f"no session with id {sid} in the library {self._db.path}")
+                    raise RecordNotFound(
+                        f"no session with id {sid} in the library {self._db.location}"
+                    )
                 previous = row[0]
                 conn.execute(
                     "UPDATE sessions SET updated_at = ?, state = ?, ids = ?, pending_mark = ?, "
@@ -160,7 +162,7 @@ class SessionTables:
             ).fetchone()
             if row is None:
                 raise RecordNotFound(
-                    f"no session with id {session_id} in the library {self._db.path}"
+                    f"no session with id {session_id} in the library {self._db.location}"
                 )
             ev_rows = (
                 conn.execute(
@@ -172,7 +174,7 @@ class SessionTables:
                 else []
             )
         id_, created_at, updated_at, state, ids, mark, data = row
-        what = f"session {id_} in {self._db.path}"
+        what = f"session {id_} in {self._db.location}"
         try:
             doc = {
                 "id": id_,

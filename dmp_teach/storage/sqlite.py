@@ -29,7 +29,6 @@ from dmp_teach.storage.models import (
     utcnow,
 )
 from dmp_teach.storage.schema import (
-    _SCHEMA_V1,
     _SQLITE_MAGIC,
     APPLICATION_ID,
     APPLICATION_NAME,
@@ -38,6 +37,95 @@ from dmp_teach.storage.schema import (
     _ts,
     resolve_library_path,
 )
+
+#: The tables of schema version 1 in SQLite's dialect (``INTEGER PRIMARY KEY AUTOINCREMENT``
+#: ids that are never reused, ``BLOB`` arrays, ``WITHOUT ROWID`` history); the same tables in
+#: PostgreSQL's: :data:`dmp_teach.storage.postgres.SCHEMA_V1`.
+SCHEMA_V1 = """
+CREATE TABLE meta (
+    key   TEXT PRIMARY KEY,
+    value TEXT NOT NULL
+);
+CREATE TABLE dmps (
+    id            INTEGER PRIMARY KEY AUTOINCREMENT,
+    name          TEXT NOT NULL,
+    created_at    TEXT NOT NULL,
+    parent_id     INTEGER REFERENCES dmps(id),
+    origin        TEXT NOT NULL,
+    context       TEXT NOT NULL,
+    n_dims        INTEGER NOT NULL,
+    n_basis       INTEGER NOT NULL,
+    tau           REAL NOT NULL,
+    formulation   TEXT NOT NULL,
+    robot_model   TEXT,
+    scenario      TEXT,
+    operator_note TEXT NOT NULL DEFAULT '',
+    content_hash  TEXT NOT NULL,
+    deleted_at    TEXT
+);
+CREATE INDEX dmps_parent ON dmps(parent_id);
+CREATE INDEX dmps_hash ON dmps(content_hash);
+CREATE TABLE dmp_data (
+    dmp_id INTEGER PRIMARY KEY REFERENCES dmps(id),
+    params TEXT NOT NULL,
+    arrays BLOB NOT NULL
+);
+CREATE TABLE trajectories (
+    id          INTEGER PRIMARY KEY AUTOINCREMENT,
+    kind        TEXT NOT NULL,
+    created_at  TEXT NOT NULL,
+    dmp_id      INTEGER REFERENCES dmps(id),
+    joint_names TEXT NOT NULL,
+    n_samples   INTEGER NOT NULL,
+    n_dims      INTEGER NOT NULL,
+    duration    REAL NOT NULL,
+    source      TEXT NOT NULL DEFAULT '',
+    note        TEXT NOT NULL DEFAULT '',
+    deleted_at  TEXT
+);
+CREATE INDEX trajectories_dmp ON trajectories(dmp_id);
+CREATE TABLE trajectory_data (
+    trajectory_id INTEGER PRIMARY KEY REFERENCES trajectories(id),
+    array_keys    TEXT NOT NULL,
+    arrays        BLOB NOT NULL
+);
+CREATE TABLE corrections (
+    id            INTEGER PRIMARY KEY AUTOINCREMENT,
+    created_at    TEXT NOT NULL,
+    parent_dmp_id INTEGER REFERENCES dmps(id),
+    deficient_id  INTEGER NOT NULL REFERENCES trajectories(id),
+    corrective_id INTEGER NOT NULL REFERENCES trajectories(id),
+    result_dmp_id INTEGER REFERENCES dmps(id),
+    merged_id     INTEGER REFERENCES trajectories(id),
+    record        TEXT NOT NULL
+);
+CREATE INDEX corrections_parent ON corrections(parent_dmp_id);
+CREATE INDEX corrections_result ON corrections(result_dmp_id);
+CREATE TABLE sessions (
+    id           INTEGER PRIMARY KEY AUTOINCREMENT,
+    created_at   TEXT NOT NULL,
+    updated_at   TEXT NOT NULL,
+    state        TEXT NOT NULL,
+    ids          TEXT NOT NULL,
+    pending_mark TEXT,
+    data         TEXT NOT NULL
+);
+CREATE INDEX sessions_updated ON sessions(updated_at);
+CREATE TABLE session_events (
+    session_id INTEGER NOT NULL REFERENCES sessions(id),
+    seq        INTEGER NOT NULL,
+    at         TEXT NOT NULL,
+    name       TEXT NOT NULL,
+    from_state TEXT,
+    to_state   TEXT,
+    data       TEXT NOT NULL,
+    PRIMARY KEY (session_id, seq)
+) WITHOUT ROWID;
+CREATE TRIGGER session_events_no_update BEFORE UPDATE ON session_events
+BEGIN SELECT RAISE(ABORT, 'session history is append-only'); END;
+CREATE TRIGGER session_events_no_delete BEFORE DELETE ON session_events
+BEGIN SELECT RAISE(ABORT, 'session history is append-only'); END;
+"""
 
 
 class SqliteConnection:
@@ -168,6 +256,14 @@ class SqliteConnection:
     def __repr__(self) -> str:
         return f"Library({str(self.path)!r})"
 
+    #: The SQL dialect (migrations that differ between the backends ask it).
+    dialect = "sqlite"
+
+    @property
+    def location(self) -> str:
+        """The library file, for messages."""
+        return str(self.path)
+
     # -- opening, checking, creating, migrating ---------------------------------------------
 
     def _create_file(self, *, explicit: bool) -> None:
@@ -184,7 +280,7 @@ class SqliteConnection:
             conn = sqlite3.connect(tmp, isolation_level=None)
             try:
                 conn.execute("PRAGMA journal_mode=WAL")
-                conn.executescript("BEGIN;" + _SCHEMA_V1)
+                conn.executescript("BEGIN;" + SCHEMA_V1)
                 conn.execute(f"PRAGMA application_id={APPLICATION_ID}")
                 conn.execute(f"PRAGMA user_version={_schema.SCHEMA_VERSION}")
                 conn.executemany(
@@ -575,6 +671,11 @@ class SqliteConnection:
         return row
 
     @staticmethod
+    def reset_ids(conn: sqlite3.Connection, tables: Any) -> None:
+        """Nothing to do: an ``AUTOINCREMENT`` table's counter (``sqlite_sequence``) already
+        follows rows inserted with explicit ids larger than it."""
+
+    @staticmethod
     def insert(conn: sqlite3.Connection, sql: str, args: tuple[Any, ...]) -> int:
         """Run the ``INSERT`` statement ``sql`` (``?`` parameters) on ``conn``; the new row's
         id (SQLite: ``lastrowid`` of the ``INTEGER PRIMARY KEY``)."""
@@ -622,7 +723,3 @@ def _overflow_error(exc: OverflowError) -> RecordNotFound:
 def _is_busy(exc: sqlite3.Error) -> bool:
     text = str(exc).lower()
     return "locked" in text or "busy" in text
-
-
-#: The name the storage tests and older code know this class by.
-LibraryConnection = SqliteConnection

@@ -11,7 +11,12 @@ import pytest
 
 from dmp_teach.dmp import FORMULATION
 from dmp_teach.dmp.trajectory import Trajectory
-from dmp_teach.storage import Library
+from dmp_teach.storage import Library, open_library
+
+from .pgserver import PgServer, server_binaries, start_server
+
+#: The backends every contract test runs on (``store`` / ``library_url``).
+BACKENDS = ("sqlite", "postgresql")
 
 
 def dmp_doc(n_dims: int = 3, n_basis: int = 8, seed: int = 0) -> dict[str, Any]:
@@ -52,4 +57,33 @@ def db_path(tmp_path: Path) -> Path:
 @pytest.fixture
 def lib(db_path: Path) -> Iterator[Library]:
     with Library.open(db_path, timeout=1.0) as library:
+        yield library
+
+
+@pytest.fixture(scope="session")
+def pg_server() -> Iterator[PgServer]:
+    """One throwaway PostgreSQL server per test process (xdist worker), started on first use
+    and stopped (``pg_ctl stop -m fast``, directory removed) at the end, failed tests or not."""
+    if server_binaries() is None:
+        pytest.skip("no PostgreSQL server binaries (initdb, pg_ctl) on this machine")
+    server = start_server()
+    try:
+        yield server
+    finally:
+        server.stop()
+
+
+@pytest.fixture(params=BACKENDS)
+def library_url(request: pytest.FixtureRequest, tmp_path: Path) -> str:
+    """Where a new, empty library goes: an SQLite file, or a fresh schema on the server."""
+    if request.param == "sqlite":
+        return str(tmp_path / "lib.sqlite3")
+    server: PgServer = request.getfixturevalue("pg_server")
+    return server.new_schema()
+
+
+@pytest.fixture
+def store(library_url: str) -> Iterator[Library]:
+    """A new library on each backend (the library's contract tests use it)."""
+    with open_library(library_url, timeout=1.0) as library:
         yield library

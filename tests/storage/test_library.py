@@ -1,4 +1,7 @@
-"""The SQLite library: records in and out, lineage, trash, sessions, imports, bad files."""
+"""The library: records in and out, lineage, trash, sessions, imports, bad files.
+
+The tests taking ``store`` are the library's contract: they run on every backend (SQLite and
+PostgreSQL, ``conftest.BACKENDS``); those taking ``lib`` check the SQLite file itself."""
 
 from __future__ import annotations
 
@@ -30,42 +33,45 @@ def _sha(path: Path) -> str:
 # -- DMP records -----------------------------------------------------------------------------
 
 
-def test_dmp_round_trip_is_exact_and_arrays_are_npy(lib: Library) -> None:
+def test_dmp_round_trip_is_exact_and_arrays_are_npy(store: Library) -> None:
     doc = dmp_doc(n_dims=7, n_basis=50, seed=3)
-    rec = lib.add_dmp(doc, name="insert", origin="demonstration", context={"scenario": "A"})
+    rec = store.add_dmp(doc, name="insert", origin="demonstration", context={"scenario": "A"})
     assert rec.id >= 1 and rec.context.joint_names == tuple(doc["joint_names"])
-    back = lib.get_dmp(rec.id)
+    back = store.get_dmp(rec.id)
     assert back.parameters.to_dmp_dict() == doc
     assert back.parameters.weights.tobytes() == np.asarray(doc["weights"]).tobytes()
-    assert back == rec
-    with sqlite3.connect(lib.path) as raw:
-        params, blob = raw.execute(
-            "SELECT params, arrays FROM dmp_data WHERE dmp_id=?", (rec.id,)
+    assert back == rec and back.content_hash == back.parameters.content_hash()
+    assert store.find_dmps_by_hash(rec.content_hash) == [rec.id]
+    with store._db.read() as conn:  # the backend's own row: JSON scalars, .npy arrays
+        params, blob = conn.execute(
+            "SELECT params, arrays FROM dmp_data WHERE dmp_id = ?", (rec.id,)
         ).fetchone()
     assert "weights" not in json.loads(params)
     assert bytes(blob).startswith(b"\x93NUMPY")
 
 
-def test_list_gives_summaries_in_id_order(lib: Library) -> None:
-    ids = [lib.add_dmp(dmp_doc(seed=i), name=f"d{i}", origin="demonstration").id for i in range(5)]
-    rows = lib.list_dmps()
+def test_list_gives_summaries_in_id_order(store: Library) -> None:
+    ids = [
+        store.add_dmp(dmp_doc(seed=i), name=f"d{i}", origin="demonstration").id for i in range(5)
+    ]
+    rows = store.list_dmps()
     assert [r.id for r in rows] == ids
     assert rows[2].name == "d2" and rows[2].n_dims == 3 and rows[2].n_basis == 8
     assert rows[2].tau == pytest.approx(dmp_doc(seed=2)["tau"])
 
 
-def test_bad_inputs_to_add_dmp(lib: Library) -> None:
+def test_bad_inputs_to_add_dmp(store: Library) -> None:
     with pytest.raises(RecordNotFound, match="parent DMP 99"):
-        lib.add_dmp(dmp_doc(), name="x", origin="demonstration", parent_id=99)
+        store.add_dmp(dmp_doc(), name="x", origin="demonstration", parent_id=99)
     with pytest.raises(InvalidRecord, match="origin"):
-        lib.add_dmp(dmp_doc(), name="x", origin="dream")
+        store.add_dmp(dmp_doc(), name="x", origin="dream")
     with pytest.raises(InvalidRecord, match="name"):
-        lib.add_dmp(dmp_doc(), name="", origin="demonstration")
+        store.add_dmp(dmp_doc(), name="", origin="demonstration")
     with pytest.raises(InvalidRecord, match="joint_names"):
-        lib.add_dmp(dmp_doc(), name="x", origin="import", context=DmpContext(joint_names=("a",)))
+        store.add_dmp(dmp_doc(), name="x", origin="import", context=DmpContext(joint_names=("a",)))
     with pytest.raises(InvalidRecord, match="parameters is invalid: tau"):
-        lib.add_dmp({**dmp_doc(), "tau": 0.0}, name="x", origin="import")
-    assert lib.list_dmps() == []
+        store.add_dmp({**dmp_doc(), "tau": 0.0}, name="x", origin="import")
+    assert store.list_dmps() == []
 
 
 def test_corrupt_stored_record_names_the_field(lib: Library) -> None:
@@ -82,11 +88,11 @@ def test_corrupt_stored_record_names_the_field(lib: Library) -> None:
         lib.get_dmp(rec.id)
 
 
-def test_lineage_walks_back_with_corrections(lib: Library) -> None:
-    root = lib.add_dmp(dmp_doc(seed=1), name="teach", origin="demonstration")
-    d = lib.add_trajectory(trajectory(kind="deficient"), dmp_id=root.id)
-    c = lib.add_trajectory(trajectory(kind="corrective"))
-    corr = lib.add_correction(
+def test_lineage_walks_back_with_corrections(store: Library) -> None:
+    root = store.add_dmp(dmp_doc(seed=1), name="teach", origin="demonstration")
+    d = store.add_trajectory(trajectory(kind="deficient"), dmp_id=root.id)
+    c = store.add_trajectory(trajectory(kind="corrective"))
+    corr = store.add_correction(
         parent_dmp_id=root.id,
         deficient_id=d.id,
         corrective_id=c.id,
@@ -102,25 +108,25 @@ def test_lineage_walks_back_with_corrections(lib: Library) -> None:
     )
     assert corr.result_dmp_id is not None and corr.merged_id is not None
     assert corr.cut_overridden and corr.limits == {"velocity": [1.0, 2.0, 3.0]}
-    fixed = lib.get_dmp(corr.result_dmp_id)
+    fixed = store.get_dmp(corr.result_dmp_id)
     assert fixed.origin == "correction" and fixed.parent_id == root.id and fixed.name == "teach"
-    assert lib.get_trajectory(corr.merged_id).dmp_id == fixed.id
-    edit = lib.add_dmp(dmp_doc(seed=3), name="e", origin="manual_edit", parent_id=fixed.id)
-    steps = lib.lineage(edit.id)
+    assert store.get_trajectory(corr.merged_id).dmp_id == fixed.id
+    edit = store.add_dmp(dmp_doc(seed=3), name="e", origin="manual_edit", parent_id=fixed.id)
+    steps = store.lineage(edit.id)
     assert [s.dmp.id for s in steps] == [root.id, fixed.id, edit.id]
     assert steps[0].correction is None and steps[2].correction is None
-    assert steps[1].correction == lib.get_correction(corr.id)
-    assert lib.list_corrections(dmp_id=root.id) == [corr]
-    assert [k.id for k in lib.children(root.id)] == [fixed.id]
+    assert steps[1].correction == store.get_correction(corr.id)
+    assert store.list_corrections(dmp_id=root.id) == [corr]
+    assert [k.id for k in store.children(root.id)] == [fixed.id]
     with pytest.raises(RecordNotFound):
-        lib.lineage(1234)
+        store.lineage(1234)
 
 
-def test_failed_correction_stores_nothing(lib: Library) -> None:
-    root = lib.add_dmp(dmp_doc(), name="teach", origin="demonstration")
-    d = lib.add_trajectory(trajectory(kind="deficient"))
+def test_failed_correction_stores_nothing(store: Library) -> None:
+    root = store.add_dmp(dmp_doc(), name="teach", origin="demonstration")
+    d = store.add_trajectory(trajectory(kind="deficient"))
     with pytest.raises(RecordNotFound, match="corrective trajectory 77"):
-        lib.add_correction(
+        store.add_correction(
             parent_dmp_id=root.id,
             deficient_id=d.id,
             corrective_id=77,
@@ -131,90 +137,92 @@ def test_failed_correction_stores_nothing(lib: Library) -> None:
             lam=1.0,
             result_dmp=dmp_doc(seed=5),
         )
-    assert len(lib.list_dmps()) == 1 and lib.list_corrections() == []
+    assert len(store.list_dmps()) == 1 and store.list_corrections() == []
 
 
-def test_transaction_is_all_or_nothing(lib: Library) -> None:
-    with pytest.raises(RuntimeError), lib.transaction():
-        lib.add_dmp(dmp_doc(seed=1), name="a", origin="demonstration")
-        lib.add_trajectory(trajectory())
+def test_transaction_is_all_or_nothing(store: Library) -> None:
+    with pytest.raises(RuntimeError), store.transaction():
+        store.add_dmp(dmp_doc(seed=1), name="a", origin="demonstration")
+        store.add_trajectory(trajectory())
         raise RuntimeError("boom")
-    assert lib.list_dmps() == [] and lib.list_trajectories() == []
-    with lib.transaction():
-        lib.add_dmp(dmp_doc(seed=1), name="a", origin="demonstration")
-        lib.add_dmp(dmp_doc(seed=2), name="b", origin="demonstration")
-    assert len(lib.list_dmps()) == 2
-    with lib.transaction():
-        lib.add_dmp(dmp_doc(seed=3), name="c", origin="demonstration")
-        with pytest.raises(RuntimeError), lib.transaction():  # inner part undone alone
-            lib.add_dmp(dmp_doc(seed=4), name="d", origin="demonstration")
+    assert store.list_dmps() == [] and store.list_trajectories() == []
+    with store.transaction():
+        store.add_dmp(dmp_doc(seed=1), name="a", origin="demonstration")
+        store.add_dmp(dmp_doc(seed=2), name="b", origin="demonstration")
+    assert len(store.list_dmps()) == 2
+    with store.transaction():
+        store.add_dmp(dmp_doc(seed=3), name="c", origin="demonstration")
+        with pytest.raises(RuntimeError), store.transaction():  # inner part undone alone
+            store.add_dmp(dmp_doc(seed=4), name="d", origin="demonstration")
             raise RuntimeError("inner")
-    assert [d.name for d in lib.list_dmps()] == ["a", "b", "c"]
+    assert [d.name for d in store.list_dmps()] == ["a", "b", "c"]
 
 
-def test_delete_refuses_dependents_then_trash_and_restore(lib: Library) -> None:
-    root = lib.add_dmp(dmp_doc(seed=1), name="a", origin="demonstration")
-    child = lib.add_dmp(dmp_doc(seed=2), name="b", origin="manual_edit", parent_id=root.id)
-    traj = lib.add_trajectory(trajectory(), dmp_id=root.id)
+def test_delete_refuses_dependents_then_trash_and_restore(store: Library) -> None:
+    root = store.add_dmp(dmp_doc(seed=1), name="a", origin="demonstration")
+    child = store.add_dmp(dmp_doc(seed=2), name="b", origin="manual_edit", parent_id=root.id)
+    traj = store.add_trajectory(trajectory(), dmp_id=root.id)
     message = rf"DMP {child.id} depends on it"
     with pytest.raises(StorageError, match=message):
-        lib.delete_dmp(root.id)
-    assert [t.id for t in lib.list_trajectories()] == [traj.id]  # a refusal changes nothing
-    lib.delete_dmp(child.id)
-    assert [d.id for d in lib.list_dmps(trash=True)] == [child.id]
-    assert [d.id for d in lib.list_dmps()] == [root.id]
+        store.delete_dmp(root.id)
+    assert [t.id for t in store.list_trajectories()] == [traj.id]  # a refusal changes nothing
+    store.delete_dmp(child.id)
+    assert [d.id for d in store.list_dmps(trash=True)] == [child.id]
+    assert [d.id for d in store.list_dmps()] == [root.id]
     with pytest.raises(RecordNotFound, match="restore"):
-        lib.get_dmp(child.id)
-    assert lib.get_dmp(child.id, include_deleted=True).deleted
-    gone = lib.delete_dmp(root.id, force=True)
+        store.get_dmp(child.id)
+    assert store.get_dmp(child.id, include_deleted=True).deleted
+    gone = store.delete_dmp(root.id, force=True)
     assert gone.deleted_at is not None
-    assert lib.list_trajectories() == []  # its own trajectory went to the trash with it
+    assert store.list_trajectories() == []  # its own trajectory went to the trash with it
     with pytest.raises(StorageError, match="already in the trash"):
-        lib.delete_dmp(root.id)
-    lib.restore_dmp(child.id)
-    assert [s.dmp.id for s in lib.lineage(child.id)] == [root.id, child.id]
-    assert lib.lineage(child.id)[0].dmp.deleted_at is not None
+        store.delete_dmp(root.id)
+    store.restore_dmp(child.id)
+    assert [s.dmp.id for s in store.lineage(child.id)] == [root.id, child.id]
+    assert store.lineage(child.id)[0].dmp.deleted_at is not None
     with pytest.raises(StorageError, match="not in the trash"):
-        lib.restore_dmp(child.id)
+        store.restore_dmp(child.id)
 
 
-def test_add_dmp_links_its_demonstration_in_the_same_transaction(lib: Library) -> None:
-    demo = lib.add_trajectory(trajectory())
-    rec = lib.add_dmp(dmp_doc(), name="fitted", origin="demonstration", trajectory_ids=[demo.id])
-    assert lib.get_trajectory(demo.id).dmp_id == rec.id
+def test_add_dmp_links_its_demonstration_in_the_same_transaction(store: Library) -> None:
+    demo = store.add_trajectory(trajectory())
+    rec = store.add_dmp(dmp_doc(), name="fitted", origin="demonstration", trajectory_ids=[demo.id])
+    assert store.get_trajectory(demo.id).dmp_id == rec.id
     with pytest.raises(InvalidRecord, match=f"already belongs to DMP {rec.id}") as info:
-        lib.add_dmp(dmp_doc(seed=1), name="again", origin="demonstration", trajectory_ids=[demo.id])
+        store.add_dmp(
+            dmp_doc(seed=1), name="again", origin="demonstration", trajectory_ids=[demo.id]
+        )
     assert info.value.param == "trajectory_ids"
     with pytest.raises(RecordNotFound):
-        lib.add_dmp(dmp_doc(seed=2), name="x", origin="demonstration", trajectory_ids=[999])
-    assert [d.id for d in lib.list_dmps()] == [rec.id]  # the refused ones stored nothing
+        store.add_dmp(dmp_doc(seed=2), name="x", origin="demonstration", trajectory_ids=[999])
+    assert [d.id for d in store.list_dmps()] == [rec.id]  # the refused ones stored nothing
 
 
 def test_a_dmp_with_only_its_own_trajectories_deletes_and_restores_with_them(
-    lib: Library,
+    store: Library,
 ) -> None:
-    rec = lib.add_dmp(dmp_doc(seed=1), name="a", origin="demonstration")
-    own = [lib.add_trajectory(trajectory(), dmp_id=rec.id).id for _ in range(2)]
-    other = lib.add_trajectory(trajectory()).id
-    lib.delete_dmp(rec.id)  # no child DMP: no --force needed
-    assert [t.id for t in lib.list_trajectories()] == [other]
-    lib.restore_dmp(rec.id)
-    assert [t.id for t in lib.list_trajectories()] == [*own, other]
+    rec = store.add_dmp(dmp_doc(seed=1), name="a", origin="demonstration")
+    own = [store.add_trajectory(trajectory(), dmp_id=rec.id).id for _ in range(2)]
+    other = store.add_trajectory(trajectory()).id
+    store.delete_dmp(rec.id)  # no child DMP: no --force needed
+    assert [t.id for t in store.list_trajectories()] == [other]
+    store.restore_dmp(rec.id)
+    assert [t.id for t in store.list_trajectories()] == [*own, other]
 
 
-def test_derive_requires_matching_goal(lib: Library) -> None:
-    rec = lib.add_dmp(dmp_doc(), name="a", origin="demonstration")
+def test_derive_requires_matching_goal(store: Library) -> None:
+    rec = store.add_dmp(dmp_doc(), name="a", origin="demonstration")
     with pytest.raises(Exception, match="goal has 2 values but DMP 1 has 3 joints"):
-        lib.derive_dmp(rec.id, goal=[1.0, 2.0])
+        store.derive_dmp(rec.id, goal=[1.0, 2.0])
 
 
 # -- trajectories ----------------------------------------------------------------------------
 
 
-def test_trajectory_round_trip(lib: Library) -> None:
+def test_trajectory_round_trip(store: Library) -> None:
     tr = trajectory(n=400, n_dims=7)
-    rec = lib.add_trajectory(tr, source="lead-through", note="first")
-    back = lib.get_trajectory(rec.id)
+    rec = store.add_trajectory(tr, source="lead-through", note="first")
+    back = store.get_trajectory(rec.id)
     assert back.kind == "demonstration" and back.yd is None
     assert back.t.tobytes() == tr.t.tobytes() and back.y.tobytes() == tr.y.tobytes()
     assert back.sample_rate == pytest.approx(250.0)
@@ -223,24 +231,24 @@ def test_trajectory_round_trip(lib: Library) -> None:
     from dmp_teach.dmp.trajectory import Trajectory
 
     full = Trajectory(tr.t, tr.y, tr.joint_names, "rollout", tr.y * 2, tr.y * 3)
-    rec2 = lib.add_trajectory(full, kind="evaluation", dmp_id=None)
-    back2 = lib.get_trajectory(rec2.id)
+    rec2 = store.add_trajectory(full, kind="evaluation", dmp_id=None)
+    back2 = store.get_trajectory(rec2.id)
     assert back2.kind == "evaluation" and np.array_equal(back2.ydd, tr.y * 3)
-    summaries = lib.list_trajectories(kind="evaluation")
+    summaries = store.list_trajectories(kind="evaluation")
     assert [s.id for s in summaries] == [rec2.id] and summaries[0].n_samples == 400
     with pytest.raises(RecordNotFound):
-        lib.get_trajectory(99)
+        store.get_trajectory(99)
     with pytest.raises(InvalidRecord, match="kind"):
-        lib.add_trajectory(tr, kind="nonsense")
+        store.add_trajectory(tr, kind="nonsense")
 
 
 # -- sessions --------------------------------------------------------------------------------
 
 
-def test_sessions_state_ids_mark_and_history(lib: Library) -> None:
-    assert lib.latest_session() is None
-    s = lib.save_session(state="idle", ids={"current_dmp_id": None}, event="created")
-    s = lib.save_session(
+def test_sessions_state_ids_mark_and_history(store: Library) -> None:
+    assert store.latest_session() is None
+    s = store.save_session(state="idle", ids={"current_dmp_id": None}, event="created")
+    s = store.save_session(
         session_id=s.id,
         state="correcting",
         ids={"current_dmp_id": 4, "deficient_id": 7},
@@ -254,27 +262,29 @@ def test_sessions_state_ids_mark_and_history(lib: Library) -> None:
     assert [e.name for e in s.events] == ["created", "reject"]
     assert s.events[1].from_state == "idle" and s.events[1].to_state == "correcting"
     assert s.events[1].data == {"why": "missed the hole"} and s.data["gain"] == 2.0
-    lib.append_event(s.id, "note", data={"text": "hi"})
-    other = lib.save_session(state="idle")
-    assert lib.latest_session() == lib.load_session(other.id)
-    again = lib.load_session(s.id)
+    store.append_event(s.id, "note", data={"text": "hi"})
+    other = store.save_session(state="idle")
+    assert store.latest_session() == store.load_session(other.id)
+    again = store.load_session(s.id)
     assert [e.seq for e in again.events] == [1, 2, 3]
     assert again.created_at <= again.updated_at
-    assert [x.id for x in lib.list_sessions()] == [s.id, other.id]
-    with sqlite3.connect(lib.path) as raw, pytest.raises(sqlite3.DatabaseError, match="append"):
-        raw.execute("UPDATE session_events SET name='x'")
+    assert [x.id for x in store.list_sessions()] == [s.id, other.id]
+    for change in ("UPDATE session_events SET name = 'x'", "DELETE FROM session_events"):
+        with pytest.raises(StorageError, match="append-only"), store._db.write() as conn:
+            conn.execute(change)  # the history is append-only in the database itself
+    assert [e.name for e in store.load_session(s.id).events] == ["created", "reject", "note"]
     with pytest.raises(RecordNotFound):
-        lib.save_session(session_id=999, state="idle")
+        store.save_session(session_id=999, state="idle")
 
 
 # -- portable documents ----------------------------------------------------------------------
 
 
-def test_export_import_round_trip_and_no_silent_duplicates(tmp_path: Path, lib: Library) -> None:
-    rec = lib.add_dmp(
+def test_export_import_round_trip_and_no_silent_duplicates(tmp_path: Path, store: Library) -> None:
+    rec = store.add_dmp(
         dmp_doc(), name="insert", origin="correction", context={"robot_model": "arm7"}
     )
-    doc = json.loads(json.dumps(lib.export_dmp(rec.id)))
+    doc = json.loads(json.dumps(store.export_dmp(rec.id)))
     assert doc["format"] == "dmp-teach/dmp" and doc["library"]["name"] == "insert"
     with Library.open(tmp_path / "other.sqlite3") as other:
         first = other.import_dmp(doc)
@@ -289,18 +299,18 @@ def test_export_import_round_trip_and_no_silent_duplicates(tmp_path: Path, lib: 
         assert plain.created and plain.record.name == "from fit"
 
 
-def test_invalid_import_names_the_fields(lib: Library) -> None:
+def test_invalid_import_names_the_fields(store: Library) -> None:
     doc = dmp_doc()
     doc["tau"] = -1
     del doc["goal"]
     with pytest.raises(InvalidRecord, match=r"^x\.json is invalid: ") as info:
-        lib.import_dmp(doc, what="x.json")
+        store.import_dmp(doc, what="x.json")
     assert "goal: Field required" in str(info.value)
     assert "tau: Input should be greater than 0" in str(info.value)
     with pytest.raises(InvalidRecord, match="not a dmp-teach DMP document"):
-        lib.import_dmp({"format": "csv"})
+        store.import_dmp({"format": "csv"})
     with pytest.raises(InvalidRecord, match=r"library\.origin"):
-        lib.import_dmp({**dmp_doc(), "library": {"name": "x", "origin": "?", "created_at": "no"}})
+        store.import_dmp({**dmp_doc(), "library": {"name": "x", "origin": "?", "created_at": "no"}})
 
 
 # -- files that are not ours, newer schemas, migrations, busy --------------------------------
@@ -404,14 +414,14 @@ def test_busy_library_waits_then_fails_clearly(db_path: Path) -> None:
         assert len(lib.list_dmps()) == 2
 
 
-def test_threads_share_one_library(lib: Library) -> None:
+def test_threads_share_one_library(store: Library) -> None:
     errors: list[BaseException] = []
 
     def work(k: int) -> None:
         try:
             for i in range(20):
-                lib.add_dmp(dmp_doc(seed=k * 100 + i), name=f"{k}-{i}", origin="demonstration")
-                lib.list_dmps()
+                store.add_dmp(dmp_doc(seed=k * 100 + i), name=f"{k}-{i}", origin="demonstration")
+                store.list_dmps()
         except BaseException as exc:  # pragma: no cover - reported below
             errors.append(exc)
 
@@ -420,7 +430,7 @@ def test_threads_share_one_library(lib: Library) -> None:
         th.start()
     for th in threads:
         th.join()
-    assert errors == [] and len(lib.list_dmps()) == 80
+    assert errors == [] and len(store.list_dmps()) == 80
 
 
 def test_default_path_and_env_var(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
@@ -455,7 +465,7 @@ _finite = st.floats(-1e100, 1e100, allow_nan=False, allow_infinity=False, width=
     data=st.data(),
 )
 def test_any_parameters_round_trip_bit_exactly(
-    lib: Library,
+    store: Library,
     n_dims: int,
     n_basis: int,
     special: list[float],
@@ -469,17 +479,18 @@ def test_any_parameters_round_trip_bit_exactly(
     weights.flat[: len(special)] = special[: weights.size]
     doc["weights"] = weights.tolist()
     doc["tau"] = tau
-    rec = lib.add_dmp(doc, name="p", origin="import")
-    back = lib.get_dmp(rec.id).parameters
+    rec = store.add_dmp(doc, name="p", origin="import")
+    back = store.get_dmp(rec.id).parameters
     assert back.weights.tobytes() == weights.tobytes()  # incl. -0.0 and subnormals
     assert back.tau == tau and back.to_dmp_dict() == rec.parameters.to_dmp_dict()
 
 
-def test_ids_beyond_sqlite_integers_are_not_found(lib: Library) -> None:
-    with pytest.raises(RecordNotFound, match="below 2\\*\\*63"):
-        lib.get_dmp(10**30)  # was an OverflowError from sqlite3
+def test_ids_beyond_sqlite_integers_are_not_found(store: Library) -> None:
+    where = "below 2\\*\\*63" if store.backend == "sqlite" else "no DMP with id"
+    with pytest.raises(RecordNotFound, match=where):
+        store.get_dmp(10**30)  # was an OverflowError from sqlite3
     with pytest.raises(RecordNotFound):
-        lib.get_trajectory(2**63)
+        store.get_trajectory(2**63)
 
 
 def test_uncreatable_library_is_a_storage_error(
@@ -506,13 +517,13 @@ def test_is_library_file(tmp_path: Path, lib: Library) -> None:
     assert not is_library_file(tmp_path / "missing.db") and not is_library_file(tmp_path)
 
 
-def test_newer_document_version_and_blank_names_are_refused_clearly(lib: Library) -> None:
+def test_newer_document_version_and_blank_names_are_refused_clearly(store: Library) -> None:
     with pytest.raises(InvalidRecord, match=r"version 2, newer .* upgrade dmp-teach"):
-        lib.import_dmp({**dmp_doc(), "version": 2}, name="x")  # was "Input should be 1"
-    rec = lib.add_dmp(dmp_doc(), name="peg", origin="demonstration")
+        store.import_dmp({**dmp_doc(), "version": 2}, name="x")  # was "Input should be 1"
+    rec = store.add_dmp(dmp_doc(), name="peg", origin="demonstration")
     with pytest.raises(InvalidParameters, match="name must not be empty"):
-        lib.derive_dmp(rec.id, name="  ")  # was stored with a blank name
-    assert len(lib.list_dmps()) == 1
+        store.derive_dmp(rec.id, name="  ")  # was stored with a blank name
+    assert len(store.list_dmps()) == 1
 
 
 def test_is_library_file_never_opens_a_pipe(tmp_path: Path) -> None:

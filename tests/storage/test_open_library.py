@@ -33,7 +33,7 @@ def test_a_sqlite_url_is_the_same_file_as_its_path(tmp_path: Path) -> None:
 @pytest.mark.parametrize(
     ("url", "message"),
     [
-        ("postgresql://host/dmps", "no library backend for 'postgresql'"),
+        ("mysql://host/dmps", "no library backend for 'mysql'"),
         ("sqlite://", "names its file as sqlite:///FILE"),
         ("sqlite:///:memory:", "names its file as sqlite:///FILE"),
     ],
@@ -60,9 +60,9 @@ def test_db_takes_a_url_on_every_command(
     assert json.loads(capsys.readouterr().out)["id"] == row["id"]
     assert main(["library", "recompute", str(row["id"]), "--json", "--db", url]) == 0
     assert json.loads(capsys.readouterr().out)["same"] is True
-    assert main(["library", "list", "--db", "postgresql://host/dmps"]) == 2
+    assert main(["library", "list", "--db", "mysql://host/dmps"]) == 2
     err = capsys.readouterr().err
-    assert "no library backend for 'postgresql'" in err and err.count("\n") == 1
+    assert "no library backend for 'mysql'" in err and err.count("\n") == 1
 
 
 def test_every_front_end_opens_a_library_through_open_library() -> None:
