@@ -14,6 +14,7 @@ Subcommands (all take ``--db PATH`` and ``--json``)::
     dmp-teach library trajectories [--dmp ID] [--kind K]   stored recordings and executions
     dmp-teach library trajectory ID -o FILE.csv   a stored trajectory as CSV (t, joints)
     dmp-teach library info                        file, schema version, record counts
+    dmp-teach library copy --from URL --to URL [--merge]   a whole library to another backend
 
 The library is ``--db PATH|URL`` (a file, ``sqlite:///FILE``, or ``postgresql://USER@HOST/DB``),
 else ``$DMP_TEACH_DB``, else a file in the user data directory.
@@ -29,7 +30,7 @@ from datetime import datetime
 from pathlib import Path
 from typing import Any
 
-from dmp_teach.cli import recompute
+from dmp_teach.cli import library_copy, recompute
 from dmp_teach.cli.common import (
     DB_ENV_VAR,
     accept_negative_values,
@@ -112,6 +113,7 @@ def register(sub: argparse._SubParsersAction, root: argparse.ArgumentParser) -> 
 
     _register_transfers(command)
     recompute.register(command)
+    library_copy.register(cmds)
 
 
 def _register_transfers(command: Callable[[str, str], argparse.ArgumentParser]) -> None:

@@ -451,6 +451,17 @@ class PostgresConnection:
                     (key, value),
                 )
 
+    def drop_empty_library(self) -> bool:
+        """Remove the library's tables if it holds no record (what a failed ``library copy``
+        into a new library made); ``False``, and nothing changed, if it holds any."""
+        with self.write(f"removing the empty library {self.location}") as conn:
+            for table in TABLES[1:]:
+                if conn.execute(f"SELECT EXISTS (SELECT 1 FROM {table})").fetchone()[0]:
+                    return False
+            conn.execute(f"DROP TABLE {', '.join(reversed(TABLES))}")
+            conn.execute("DROP FUNCTION session_events_append_only()")
+        return True
+
     @property
     def schema_version(self) -> int:
         """The library's schema version (``meta.schema_version``)."""

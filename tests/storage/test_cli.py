@@ -11,7 +11,7 @@ import pytest
 
 from dmp_teach.cli import main
 from dmp_teach.dmp import DMP
-from dmp_teach.storage import Library
+from dmp_teach.storage import Library, open_library
 
 from .conftest import trajectory
 
@@ -276,11 +276,12 @@ def test_save_helpers_store_fit_and_modify_results(
 
 
 def test_fit_and_modify_save_into_the_library(
-    capsys: pytest.CaptureFixture[str], tmp_path: Path
+    capsys: pytest.CaptureFixture[str], tmp_path: Path, library_url: str
 ) -> None:
+    """On every backend: ``--db`` an SQLite file or a ``postgresql://`` library."""
     from dmp_teach.dmp import Trajectory, write_csv
 
-    db = ["--db", str(tmp_path / "lib.sqlite3")]
+    db = ["--db", library_url]
     t = np.arange(0, 750) * 0.004
     demo = Trajectory(t, np.c_[np.sin(t), 0.3 * t, np.cos(t)], ("a", "b", "c"))
     write_csv(tmp_path / "demo.csv", demo)
@@ -308,7 +309,7 @@ def test_fit_and_modify_save_into_the_library(
     assert [s["dmp"]["id"] for s in steps] == [1, 2]
     assert steps[1]["correction"]["deficient_id"] == 2
     assert steps[1]["dmp"]["operator_note"] == "fixed the end"
-    with Library.open(tmp_path / "lib.sqlite3") as lib:
+    with open_library(library_url) as lib:
         saved = lib.get_dmp(2).to_dmp()
         written = DMP.from_dict(json.loads((tmp_path / "new.json").read_text()))
         assert saved.rollout(0.004).y.tobytes() == written.rollout(0.004).y.tobytes()

@@ -1,9 +1,11 @@
-"""Crash and concurrency safety of the library file, with real processes.
+"""Crash and concurrency safety of the library, with real processes, on every backend
+(an SQLite file, a PostgreSQL database).
 
-* A writer killed with SIGKILL at random moments during a loop of saves leaves a database that
-  passes ``PRAGMA integrity_check`` and holds every save that reported success (the writer
-  prints each id after its commit returned).
-* Two processes read and write the same library at the same time.
+* A writer killed with SIGKILL at random moments during a loop of saves leaves a library that
+  passes its integrity check and holds every save that reported success (the writer prints
+  each id after its commit returned).
+* Several processes read and write the same library at the same time (on PostgreSQL they also
+  create it at the same time): no save lost, no id given twice.
 """
 
 from __future__ import annotations
@@ -18,18 +20,18 @@ import threading
 import time
 from pathlib import Path
 
-from dmp_teach.storage import Library
+from dmp_teach.storage import open_library
 
 WRITER = textwrap.dedent(
     """
     import sys
     import numpy as np
     from dmp_teach.dmp import FORMULATION, Trajectory
-    from dmp_teach.storage import Library
+    from dmp_teach.storage import open_library
 
     path, tag, count = sys.argv[1], sys.argv[2], int(sys.argv[3])
     rng = np.random.default_rng(abs(hash(tag)) % 2**32)
-    lib = Library.open(path, timeout=20.0)
+    lib = open_library(path, timeout=20.0)
     print("ready", flush=True)
     for i in range(count):
         doc = {
@@ -53,7 +55,7 @@ WRITER = textwrap.dedent(
 )
 
 
-def _spawn(path: Path, tag: str, count: int, script: Path) -> subprocess.Popen[str]:
+def _spawn(path: str, tag: str, count: int, script: Path) -> subprocess.Popen[str]:
     return subprocess.Popen(
         [sys.executable, str(script), str(path), tag, str(count)],
         stdout=subprocess.PIPE,
@@ -62,14 +64,17 @@ def _spawn(path: Path, tag: str, count: int, script: Path) -> subprocess.Popen[s
     )
 
 
-def test_sigkill_during_saves_loses_nothing_that_was_reported(tmp_path: Path) -> None:
+def test_sigkill_during_saves_loses_nothing_that_was_reported(
+    tmp_path: Path, library_url: str
+) -> None:
     script = tmp_path / "writer.py"
     script.write_text(WRITER)
-    path = tmp_path / "lib.sqlite3"
+    path = library_url
+    sqlite = not path.startswith("postgresql:")
     rng = random.Random(1234)
     reported_dmps: dict[int, str] = {}
     reported_trajs: dict[int, int] = {}
-    for round_ in range(4):
+    for round_ in range(4 if sqlite else 3):
         proc = _spawn(path, f"r{round_}", 100_000, script)
         assert proc.stdout is not None
         assert proc.stdout.readline().strip() == "ready"
@@ -90,10 +95,11 @@ def test_sigkill_during_saves_loses_nothing_that_was_reported(tmp_path: Path) ->
                 reported_trajs[int(a)] = int(b)
         assert proc.returncode == -signal.SIGKILL
     assert len(reported_dmps) >= 5  # the writer really saved, and was killed mid-loop
-    with sqlite3.connect(path) as raw:
-        assert raw.execute("PRAGMA integrity_check").fetchone()[0] == "ok"
-    raw.close()
-    with Library.open(path) as lib:
+    if sqlite:
+        with sqlite3.connect(path) as raw:
+            assert raw.execute("PRAGMA integrity_check").fetchone()[0] == "ok"
+        raw.close()
+    with open_library(path) as lib:
         assert lib.integrity_check() == "ok"
         stored = {d.id: d.name for d in lib.list_dmps()}
         for id_, name in reported_dmps.items():
@@ -104,13 +110,14 @@ def test_sigkill_during_saves_loses_nothing_that_was_reported(tmp_path: Path) ->
         lib.add_dmp(lib.get_dmp(min(stored)).parameters, name="after", origin="import")
 
 
-def test_two_processes_read_and_write_the_same_library(tmp_path: Path) -> None:
+def test_two_processes_read_and_write_the_same_library(tmp_path: Path, library_url: str) -> None:
     script = tmp_path / "writer.py"
     script.write_text(WRITER)
-    path = tmp_path / "lib.sqlite3"
-    Library.open(path).close()
+    path = library_url
+    if not path.startswith("postgresql:"):
+        open_library(path).close()  # (the server's writers also create it, at the same time)
     procs = [_spawn(path, tag, 25, script) for tag in ("a", "b")]
-    with Library.open(path, timeout=20.0) as lib:  # a third party reads meanwhile
+    with open_library(path, timeout=20.0) as lib:  # a third party reads meanwhile
         seen = 0
         while any(p.poll() is None for p in procs):
             rows = lib.list_dmps()
@@ -123,8 +130,10 @@ def test_two_processes_read_and_write_the_same_library(tmp_path: Path) -> None:
         out, err = p.communicate(timeout=30)
         assert p.returncode == 0, err
         assert out.strip().endswith("done")
-    with Library.open(path) as lib:
+    with open_library(path) as lib:
         names = sorted(d.name for d in lib.list_dmps())
         assert names == sorted([f"a-{i}" for i in range(25)] + [f"b-{i}" for i in range(25)])
-        assert len(lib.list_trajectories()) == 50
+        trajectories = lib.list_trajectories()
+        assert len(trajectories) == 50 and len({t.id for t in trajectories}) == 50
+        assert sorted(t.dmp_id for t in trajectories) == sorted(d.id for d in lib.list_dmps())
         assert lib.integrity_check() == "ok"
