@@ -51,13 +51,18 @@ def cmd_copy(args: argparse.Namespace) -> int:
     if args.json:
         print_json(result.to_json())
         return 0
-    copied = result.copied
+    n = result.copied
     kept = sum(result.kept.values())
     print(
-        f"copied {copied.get('dmps', 0)} DMPs, {copied.get('trajectories', 0)} trajectories, "
-        f"{copied.get('corrections', 0)} corrections and {copied.get('sessions', 0)} sessions "
-        f"({copied.get('session_events', 0)} events) from {result.source} to "
+        f"copied {_count(n['dmps'], 'DMP')}, {_count(n['trajectories'], 'trajectory')}, "
+        f"{_count(n['corrections'], 'correction')} and {_count(n['sessions'], 'session')} "
+        f"({_count(n['session_events'], 'event')}) from {result.source} to "
         f"{'a new library ' if result.created else ''}{result.target}"
-        + (f"; {kept} records were already there" if kept else "")
+        + (f"; {kept} rows were already there, equal" if kept else "")
     )
     return 0
+
+
+def _count(n: int, one: str) -> str:
+    many = "trajectories" if one == "trajectory" else f"{one}s"
+    return f"{n} {one if n == 1 else many}"

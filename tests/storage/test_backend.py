@@ -5,6 +5,7 @@ connection object (no mixins), whose public methods are the parts' own."""
 from __future__ import annotations
 
 import ast
+import functools
 import inspect
 from pathlib import Path
 
@@ -24,10 +25,16 @@ PG_BACKEND = Path(inspect.getfile(PostgresConnection))
 PG_WORDS = ("RETURNING", "BYTEA", "IDENTITY", "pg_", "%s", "plpgsql", "ON CONFLICT")
 
 
+@functools.cache
+def _tree(path: Path) -> ast.Module:
+    """The parsed module (each file parsed once for every scan of this file)."""
+    return ast.parse(path.read_text(), str(path))
+
+
 def _sqlite_uses(path: Path) -> list[str]:
     """``import sqlite3`` and SQL statements that begin with ``PRAGMA``, by line."""
     found = []
-    for node in ast.walk(ast.parse(path.read_text(), str(path))):
+    for node in ast.walk(_tree(path)):
         if isinstance(node, ast.Import) and any(a.name == "sqlite3" for a in node.names):
             found.append(f"{node.lineno}: import sqlite3")
         elif isinstance(node, ast.ImportFrom) and node.module == "sqlite3":
@@ -56,7 +63,7 @@ def _postgres_uses(path: Path) -> list[str]:
     PostgreSQL's dialect, by line."""
     words = PG_WORDS if path.is_relative_to(PACKAGE / "storage") else ()
     found = []
-    for node in ast.walk(ast.parse(path.read_text(), str(path))):
+    for node in ast.walk(_tree(path)):
         if isinstance(node, ast.Import | ast.ImportFrom):
             names = [a.name for a in node.names] + [getattr(node, "module", None) or ""]
             if any(n.split(".")[0] == "psycopg" for n in names):

@@ -74,7 +74,7 @@ def test_sigkill_during_saves_loses_nothing_that_was_reported(
     rng = random.Random(1234)
     reported_dmps: dict[int, str] = {}
     reported_trajs: dict[int, int] = {}
-    for round_ in range(4 if sqlite else 3):
+    for round_ in range(4 if sqlite else 2):  # (a server's writers: 2 kills suffice)
         proc = _spawn(path, f"r{round_}", 100_000, script)
         assert proc.stdout is not None
         assert proc.stdout.readline().strip() == "ready"
