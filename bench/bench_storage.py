@@ -7,6 +7,12 @@ the peer; ours validates every record it returns). Saving: our durable commit (W
 ``synchronous=FULL``) against the peer writing a temporary file, ``fsync`` and ``rename``.
 
 Targets (issue 3): list in under 200 ms, load one in under 5 ms.
+
+The same records on PostgreSQL (issue 24: ``library list`` of 10,000 DMPs in under 500 ms), on
+a throwaway server this benchmark starts (``tests/storage/pgserver.py``: unix socket, test
+settings) and fills with ``library copy`` of the SQLite file; the rows say "(PostgreSQL)" and
+have SQLite's figure as their peer. Left out, with a line on stderr, where there is no server
+binary or no psycopg.
 """
 
 from __future__ import annotations
@@ -17,6 +23,7 @@ import random
 import sys
 import tempfile
 import time
+from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
@@ -208,6 +215,92 @@ def run(quick: bool) -> list[Row]:
                 None,
             )
         )
+        rows += _postgres_rows(db, rows, n, repeat)
+    return rows
+
+
+def _postgres_rows(db: Path, sqlite_rows: list[Row], n: int, repeat: int) -> list[Row]:
+    """The list / open+list / load / save rows on PostgreSQL beside SQLite's."""
+    try:
+        import psycopg  # noqa: F401
+
+        from tests.storage.pgserver import running_server, server_binaries
+    except ImportError:
+        print("  PostgreSQL rows left out: no psycopg", file=sys.stderr)
+        return []
+    if server_binaries() is None:
+        print("  PostgreSQL rows left out: no server binaries", file=sys.stderr)
+        return []
+    from dmp_teach.storage import open_library
+    from dmp_teach.storage.transfer import copy_library
+
+    sqlite_ms = {r.name: r.ours for r in sqlite_rows}
+    rows: list[Row] = []
+    with running_server(durable=True) as server:  # fsync on: commits as in a cell
+        url = server.new_database()
+        t0 = time.perf_counter()
+        copy_library(db, url)
+        took = time.perf_counter() - t0
+        print(f"  copied {n} DMPs to PostgreSQL in {took:.1f} s", file=sys.stderr)
+        with open_library(url) as lib:
+            assert len(lib.list_dmps()) >= n
+
+            def open_and_list() -> None:
+                with open_library(url, readonly=True) as fresh:
+                    fresh.list_dmps()
+
+            ids = random.Random(1).sample(range(1, n + 1), 200)
+            template = lib.get_dmp(1)
+            # (our row, SQLite's row, what is timed, calls per run, target, bound in s)
+            cases: list[tuple[str, str, Callable[[], object], int, str, float | None]] = [
+                (
+                    f"list {n:,} DMPs (summaries)",
+                    f"storage: list {n:,} DMPs (summaries)",
+                    lib.list_dmps,
+                    1,
+                    "< 500 ms",
+                    0.500,
+                ),
+                (
+                    f"connect + list {n:,} (what `library list` does)",
+                    f"storage: open the file + list {n:,} (what `library list` does)",
+                    open_and_list,
+                    1,
+                    "< 500 ms",
+                    0.500,
+                ),
+                (
+                    f"load one DMP ({N_DIMS}x{N_BASIS}, validated)",
+                    f"storage: load one DMP ({N_DIMS}x{N_BASIS}, validated)",
+                    lambda: [lib.get_dmp(i) for i in ids],
+                    len(ids),
+                    "< 5 ms",
+                    0.005,
+                ),
+                (
+                    "save one DMP (durable: fsync on the server)",
+                    "storage: save one DMP (durable: fsync)",
+                    lambda: lib.add_dmp(template.parameters, name="s", origin="import"),
+                    1,
+                    "",
+                    None,
+                ),
+            ]
+            for name, theirs, fn, per, target, bound in cases:
+                ours = best_time(fn, repeat=repeat) / per
+                peer = sqlite_ms.get(theirs)
+                rows.append(
+                    Row(
+                        f"storage (PostgreSQL): {name}",
+                        "ms",
+                        ours * 1e3,
+                        peer,
+                        "SQLite, same records",
+                        None if peer is None else peer / (ours * 1e3),
+                        target,
+                        None if bound is None else ours < bound,
+                    )
+                )
     return rows
 
 

@@ -131,9 +131,10 @@ class PgServer:
             shutil.rmtree(self.base, ignore_errors=True)
 
 
-def start_server(timeout: float = 60.0) -> PgServer:
+def start_server(timeout: float = 60.0, *, durable: bool = False) -> PgServer:
     """Start a throwaway server (see the module docstring); raises ``RuntimeError`` with the
-    server's log when it does not come up within ``timeout`` seconds."""
+    server's log when it does not come up within ``timeout`` seconds. ``durable``: the
+    server's defaults (``fsync``, full page writes), for benchmarks of commits."""
     bindir = server_binaries()
     if bindir is None:
         raise FileNotFoundError("no PostgreSQL server binaries (initdb, pg_ctl)")
@@ -145,7 +146,7 @@ def start_server(timeout: float = 60.0) -> PgServer:
             os.chown(base, *account)
         initdb = ["initdb", "-D", str(server.data), "-U", DB_USER, "-A", "trust", "-E", "UTF8"]
         log = ["-l", str(base / "server.log")]
-        start = ["-o", _options(base), "start"]
+        start = ["-o", _options(base, durable=durable), "start"]
         steps = [
             [*initdb, "--locale=C", "--no-sync", "--no-instructions"],
             ["pg_ctl", "-D", str(server.data), *log, "-w", "-t", f"{timeout:.0f}", *start],
@@ -163,15 +164,15 @@ def start_server(timeout: float = 60.0) -> PgServer:
     return server
 
 
-def _options(base: Path) -> str:
+def _options(base: Path, *, durable: bool = False) -> str:
     settings = {
         "listen_addresses": "''",
         "unix_socket_directories": f"'{base}'",
-        "fsync": "off",
-        "full_page_writes": "off",
         "max_connections": "60",
         "shared_buffers": "32MB",
     }
+    if not durable:
+        settings |= {"fsync": "off", "full_page_writes": "off"}
     return " ".join(f"-c {k}={v}" for k, v in settings.items())
 
 
@@ -190,9 +191,9 @@ def _wait_ready(server: PgServer, timeout: float) -> None:
 
 
 @contextlib.contextmanager
-def running_server(timeout: float = 60.0):  # type: ignore[no-untyped-def]
+def running_server(timeout: float = 60.0, *, durable: bool = False):  # type: ignore[no-untyped-def]
     """A server for the duration of a ``with`` block (stopped however the block ends)."""
-    server = start_server(timeout)
+    server = start_server(timeout, durable=durable)
     try:
         yield server
     finally:
