@@ -1,10 +1,12 @@
-"""Persisted records (pydantic v2) and the DMP library (one SQLite file).
+"""Persisted records (pydantic v2) and the DMP library (an SQLite file, or a PostgreSQL
+database shared by several cells).
 
 Everything the operator produces at the robot — DMPs with their context and lineage, the
-recordings, the corrections, the teaching session's state — lives in one library file:
-``$DMP_TEACH_DB`` if set, else ``platformdirs.user_data_dir("dmp-teach")/library.sqlite3``
-(the CLI's ``--db PATH`` overrides both). File format, schema version and migrations:
-``docs/library.md``.
+recordings, the corrections, the teaching session's state — lives in one library:
+``$DMP_TEACH_DB`` if set (a path or a ``postgresql://`` URL), else
+``platformdirs.user_data_dir("dmp-teach")/library.sqlite3`` (the CLI's ``--db PATH|URL``
+overrides both); ``open_library(url)`` opens any of them. File format, schema version,
+migrations and the server: ``docs/library.md``.
 
 API (all ids are ``int``; every write is one committed transaction)::
 

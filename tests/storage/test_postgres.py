@@ -9,6 +9,7 @@ migrations) and moving a library between backends.
 from __future__ import annotations
 
 import ast
+import json
 import sys
 from pathlib import Path
 from typing import Any
@@ -92,6 +93,25 @@ def test_a_server_that_cannot_be_reached_is_one_line(
     with pytest.raises(StorageError) as info:
         open_library(secret.replace(str(pg_server.base), str(tmp_path)))
     assert "hunter2" not in str(info.value) and "dmp:***@" in str(info.value)
+
+
+def test_the_environment_variable_can_name_a_server_library(
+    pg_server: PgServer, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    url = pg_server.new_schema()
+    monkeypatch.setenv("DMP_TEACH_DB", url)
+    code, out, _ = run(capsys, "library", "list")
+    assert code == 0 and "the library is empty (no library in postgresql://dmp@/" in out
+    assert _tables(url) == []  # listing made nothing
+    code, out, _ = run(capsys, "library", "info", "--json")
+    assert code == 0 and json.loads(out) == {"path": url, "exists": False, "backend": "postgresql"}
+    with open_library() as lib:  # $DMP_TEACH_DB: the first save makes the library
+        assert lib.location == url and lib.backend == "postgresql"
+        lib.add_trajectory(trajectory())
+    code, out, _ = run(capsys, "library", "info", "--json")
+    assert json.loads(out)["trajectories"] == 1 and json.loads(out)["schema_version"] == 1
+    with pytest.raises(StorageError, match="on a server; it has no file"):
+        open_library().path  # noqa: B018
 
 
 # -- refusals: never written -----------------------------------------------------------------
