@@ -74,8 +74,12 @@ def test_sigkill_during_saves_loses_nothing_that_was_reported(
     rng = random.Random(1234)
     reported_dmps: dict[int, str] = {}
     reported_trajs: dict[int, int] = {}
-    for round_ in range(4 if sqlite else 2):  # (a server's writers: 2 kills suffice)
-        proc = _spawn(path, f"r{round_}", 100_000, script)
+    # a server's writers: two at once (they also create the library at once), each killed at
+    # its own random moment; the file's: four in turn
+    rounds = 4 if sqlite else 2
+    started = [] if sqlite else [_spawn(path, f"r{k}", 100_000, script) for k in range(rounds)]
+    for round_ in range(rounds):
+        proc = started[round_] if started else _spawn(path, f"r{round_}", 100_000, script)
         assert proc.stdout is not None
         assert proc.stdout.readline().strip() == "ready"
         lines: list[str] = []
