@@ -320,3 +320,41 @@ def test_a_failed_copy_leaves_the_target_as_it_was(
     with pytest.raises(StorageError, match="the disk went away"):
         copy_library(source, existing, merge=True)
     assert _snapshot(existing) == before and len(before[1]) == 2  # not the new DMP
+
+
+# -- the teaching session on either backend -------------------------------------------------
+
+
+def test_a_session_resumes_corrects_and_undoes_on_either_backend(library_url: str) -> None:
+    """The workflow over ``open_library(url)``: a session demonstrated and evaluated by one
+    connection (cell A) is resumed by another (a restarted process, or cell B), corrected
+    there, and undone: the same states, ids and lineage on SQLite and PostgreSQL."""
+    from dmp_teach.workflow import TeachingSession
+    from tests.workflow.conftest import correct_once, demonstrate
+    from tests.workflow.fakes import FakeRobot
+
+    with open_library(library_url) as first:
+        robot = FakeRobot()
+        session = TeachingSession(robot, first)
+        demonstrate(session, robot)
+        session.evaluate()
+        taught, sid = session.dmp_id, session.session_id
+    with open_library(library_url) as second:
+        again = TeachingSession.resume(FakeRobot(), second)
+        assert (again.session_id, again.state, again.dmp_id) == (sid, "awaiting_verdict", taught)
+        assert again.evaluation is not None
+        robot2 = FakeRobot()
+        robot2.q = again.evaluation.y[-1].copy()
+        again.robot = robot2
+        correct_once(again, robot2)
+        corrected = again.dmp_id
+        assert again.state == "ready" and again.dmp_parent_id == taught
+        assert [s.dmp.id for s in second.lineage(corrected)] == [taught, corrected]
+        assert second.lineage(corrected)[1].correction is not None
+        again.undo()
+        assert (again.state, again.dmp_id) == ("ready", taught)
+    with open_library(library_url, readonly=True) as third:
+        stored = third.load_session(sid)
+        assert stored.state == "ready" and stored.ids["current_dmp_id"] == taught
+        names = [e.name for e in stored.events]
+        assert "resume" in names and names[-1] == "undo"
