@@ -58,6 +58,9 @@ missing, never by asking for a concrete class:
   came to rest at the start (:class:`ExecutionFigures`, :class:`SettlingFigures`).
 * :class:`SupportsStatusReport` — the arm's own state report (mode, errors; ``robot check``).
 * :class:`SupportsClose` — a connection to close when the command is done.
+* :class:`SupportsBackOff` — in lead-through, the robot moves itself slowly back (or forward)
+  along an executed motion and stops smoothly when told (:class:`BackOffStatus`); the motion
+  is recorded into the running lead-through recording (issue 27).
 
 A robot is obtained by name from the robot factory, :func:`dmp_teach.robots.open_robot`; that
 module says how a driver registers.
@@ -518,3 +521,68 @@ class SupportsClose(Protocol):
     """A robot holding a connection that the command closes when it is done."""
 
     def close(self) -> None: ...
+
+
+@dataclass(frozen=True)
+class BackOffStatus:
+    """Where a robot-led back-off is (:class:`SupportsBackOff`).
+
+    Attributes
+    ----------
+    moving : bool
+        The arm is moving along the path (also while it decelerates after a stop).
+    direction : int
+        -1 back towards the executed motion's start, +1 forwards.
+    s, length : float
+        Path parameter now and the path's length (rad, the largest joint's arc length;
+        :mod:`dmp_teach.dmp.retrace`).
+    t_path, duration : float
+        The executed motion's time at the arm's point on the path, and its duration (s): the
+        progress the operator reads ("at 3.1 s of 5.0 s").
+    start_sample, stop_sample : int
+        Recording samples (of the running lead-through recording) where this motion started
+        and where it came to rest (``-1`` while it moves).
+    reason : str or None
+        Why it stopped, once at rest: ``"released"``, ``"reached the start of the executed
+        motion"``, ``"reached the end of the executed motion"``, or a refusal's one line
+        (``"stopped: ..."``) when the arm left the path (blocked).
+    """
+
+    moving: bool
+    direction: int
+    s: float
+    length: float
+    t_path: float
+    duration: float
+    start_sample: int
+    stop_sample: int
+    reason: str | None = None
+
+
+@runtime_checkable
+class SupportsBackOff(Protocol):
+    """A robot that backs off by itself in lead-through: slowly along an executed motion's
+    joints (reversed, or forwards again), its limits checked before it moves, stopped with a
+    smooth deceleration (the release of the back-off key), every sample recorded into the
+    running lead-through recording. After a stop the arm is compliant again where it stopped."""
+
+    def start_back_off(self, executed: Trajectory, *, direction: int = -1) -> BackOffStatus:
+        """Start moving along ``executed`` (shape (N, n)) from the arm's nearest point on it.
+
+        Raises :class:`~dmp_teach.errors.LimitViolation` or :class:`~dmp_teach.errors.RobotError`
+        (one line; nothing moves) when the path leaves the joint limits, the arm is farther
+        from the path than the robot allows, or it is not in lead-through.
+        """
+        ...
+
+    def stop_back_off(self) -> None:
+        """Decelerate smoothly to rest (returns at once; :meth:`wait_back_off` waits)."""
+        ...
+
+    def back_off_status(self) -> BackOffStatus | None:
+        """The current or last back-off of this lead-through (``None``: none yet)."""
+        ...
+
+    def wait_back_off(self) -> BackOffStatus:
+        """Block until the back-off is at rest (a synchronous simulation steps its clock)."""
+        ...

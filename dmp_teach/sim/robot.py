@@ -33,19 +33,10 @@ import numpy as np
 from numpy.typing import NDArray
 
 from dmp_teach.dmp.trajectory import Trajectory
-from dmp_teach.errors import (
-    InvalidTrajectory,
-    LimitViolation,
-    RobotError,
-    SimulationUnstable,
-)
-from dmp_teach.robot import (
-    JointLimits,
-    JointState,
-    TaskResult,
-    TickCallback,
-)
+from dmp_teach.errors import InvalidTrajectory, LimitViolation, RobotError, SimulationUnstable
+from dmp_teach.robot import JointLimits, JointState, TaskResult, TickCallback
 from dmp_teach.sim import checks, contact, human, render, scenarios
+from dmp_teach.sim.backoff import BackOffMixin
 from dmp_teach.sim.cell import CellMixin
 from dmp_teach.sim.control import Pacer, check_reference, check_stable, raise_unstable, resample
 from dmp_teach.sim.kinematics import DOWN_QUAT, Kinematics
@@ -84,7 +75,7 @@ def models_dir() -> Path:
     return Path(str(resources.files("dmp_teach.sim") / "models"))
 
 
-class SimRobot(CellMixin, ViewerMixin):
+class SimRobot(CellMixin, ViewerMixin, BackOffMixin):
     """The simulated YuMi-like arm in one scenario's cell.
 
     Parameters
@@ -435,6 +426,7 @@ class SimRobot(CellMixin, ViewerMixin):
         self._join_thread()
         with self._lock:
             self._require_mode("lead", "stop lead-through")
+            self._backoff = None  # a back-off still moving holds where it is
             traj = Trajectory(
                 np.array(self._rec_t), np.array(self._rec_q), JOINT_NAMES, "demonstration"
             )
@@ -619,7 +611,10 @@ class SimRobot(CellMixin, ViewerMixin):
         return pos, quat / np.linalg.norm(quat)
 
     def _lead_tick(self, pos: FloatArray | None = None, quat: FloatArray | None = None) -> None:
-        """One lead-through tick; the hand pose is given, or taken from the hand/target."""
+        """One lead-through tick; the hand pose is given, or taken from the hand/target (a
+        running back-off, :mod:`dmp_teach.sim.backoff`, moves the arm instead)."""
+        if self._backoff is not None:
+            return self._back_off_tick()
         data = self.data
         if pos is None or quat is None:
             if self._hand is not None:
@@ -649,7 +644,7 @@ class SimRobot(CellMixin, ViewerMixin):
         n = self._n
         mujoco.mj_jacSite(self.model, self.data, self._jacp, self._jacr, self._tcp)
         jac = self._jac  # nv == n: the arm is the only articulated body
-        tau0 = self._k_null * (self.scenario.q_nominal - self.data.qpos[:n])
+        tau0 = self._k_null * self._null_scale() * (self.scenario.q_nominal - self.data.qpos[:n])
         proj = tau0 - jac.T @ np.linalg.solve(jac @ jac.T + self._eps6, jac @ tau0)
         self.data.qfrc_applied[:n] = proj
 

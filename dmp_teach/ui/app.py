@@ -36,10 +36,11 @@ from textual.screen import Screen
 from textual.worker import get_current_worker
 
 from dmp_teach.errors import DmpTeachError
-from dmp_teach.robot import Robot, SupportsJog, VirtualOperator
+from dmp_teach.robot import Robot, SupportsBackOff, SupportsJog, VirtualOperator
 from dmp_teach.storage.protocol import LibraryStore
 from dmp_teach.ui import figures, keys
 from dmp_teach.ui.arm_watch import watch_arm
+from dmp_teach.ui.backoff import BackOffHold
 from dmp_teach.ui.bridge import Notice, SessionBridge, Update
 from dmp_teach.ui.dialogs import HelpScreen
 from dmp_teach.ui.footer import KeyBar
@@ -51,6 +52,8 @@ from dmp_teach.workflow import events as ev
 from dmp_teach.workflow.operator import OperatorDriver
 
 R = TypeVar("R")
+#: the states in which the robot records a lead-through
+_LEAD = frozenset({"demonstrating", "correcting", "backing_off"})
 
 PLOT_HZ = 20.0
 #: the header's columns beside its title: its icon (8) and its clock's space (10)
@@ -122,6 +125,8 @@ class TeachApp(App[int]):
         self.operator_phase: str | None = None
         #: every recording sample stamped by the mark key, in order (for logs and tests)
         self.mark_stamps: list[int] = []
+        #: the held back-off key (b back, g forward): presses, repeats and the release
+        self.back_off_hold = BackOffHold(self)
         self._on_exit_hook = on_exit_hook
         self._shut_down = False
         self._refusal: Notification | None = None  # the refusal toast up now, if any
@@ -218,9 +223,9 @@ class TeachApp(App[int]):
 
     def _on_state_changed(self, old: SessionView | None, new: SessionView) -> None:
         self._drop_refusal()  # it said what to do first in the old state: no longer true
-        if new.state in ("demonstrating", "correcting"):
+        if new.state in _LEAD and (old is None or old.state not in _LEAD):
             self.live.clear()  # a new recording starts (evaluations: see _event_to_mail)
-        if new.state not in ("demonstrating", "correcting"):
+        if new.state not in _LEAD:
             self.operator_done = None
             if self.operator_task is not None and self.operator_driver is not None:
                 # lead-through ended early (d, f or abort): release a hand waiting for the mark
@@ -327,6 +332,31 @@ class TeachApp(App[int]):
         main = self.main_screen
         if main is not None:
             main.refresh_plot()
+
+    @property
+    def back_off_line(self) -> str:
+        """The arm panel's line while backing off: where on the executed motion."""
+        robot = self.robot
+        status = robot.back_off_status() if isinstance(robot, SupportsBackOff) else None
+        if status is None:
+            return ""
+        way = "back" if status.direction < 0 else "forward"
+        return f"robot {way}: {status.t_path:.1f} of {status.duration:.1f} s"
+
+    def release_back_off(self) -> None:
+        """The back-off key is up: the worker stops it smoothly and marks where it stopped."""
+        view = self.view
+        if view is None or not (view.busy or view.may("release_back_off")):
+            return
+
+        def done(sample: object) -> None:
+            if isinstance(sample, int):
+                self.live.mark_sample = sample
+                main = self.main_screen
+                if main is not None:
+                    main.refresh_plot()
+
+        self.bridge.call(lambda session: session.release_back_off(), done, "release_back_off")
 
     def jog(self, dx: float, dy: float, dz: float) -> None:
         """Move the hand target by (dx, dy, dz) m during lead-through."""

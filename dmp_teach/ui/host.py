@@ -77,6 +77,17 @@ class TeachHost(Protocol):
     operator_phase: str | None
     #: where the session's library lives, for the title (``""`` when unknown)
     library_label: str
+    #: the held back-off key (:class:`dmp_teach.ui.backoff.BackOffHold`)
+    back_off_hold: Any
+
+    @property
+    def back_off_line(self) -> str:
+        """The arm panel's line while the robot backs off (``""``: none)."""
+        ...
+
+    def release_back_off(self) -> None:
+        """The back-off key is up: stop smoothly, mark there."""
+        ...
 
     def fire(self, trigger: str, **kwargs: Any) -> None:
         """Send an operator trigger to the session (refused with a notice when not valid)."""

@@ -213,7 +213,9 @@ class MainScreen(Screen[None]):
                 moved = motion_seconds(rec, app.live.mark_sample)
                 line += "\nmark after ? s" if moved is None else f"\nmark after {moved:.2f} s"
                 line += " of motion"
-            if app.operator is None and getattr(app.robot, "viewer_leads", False):
+            if view.state == "backing_off" and app.back_off_line:
+                line += "\n" + app.back_off_line
+            elif app.operator is None and getattr(app.robot, "viewer_leads", False):
                 line += "\nyou lead in the MuJoCo viewer: double-click a link, Ctrl+right-drag"
             elif app.operator is None and isinstance(app.robot, SupportsJog):
                 line += "\nyou lead: ←/→ y, ↑/↓ x, PgUp/PgDn z"
@@ -283,6 +285,11 @@ class MainScreen(Screen[None]):
         footer lists the keys valid now, the help screen all of them."""
         app = self.teach_app
         view = app.view
+        if action == "back_off":  # b/g held: also while backing off (the repeats)
+            hold = app.back_off_hold.holding
+            return view is not None and (hold or view.may("back_off")) and app.operator_task is None
+        if action == "release":
+            return view is not None and view.may("release_back_off")
         if action == "mark":
             # the mark is stamped in the key handler, so it may queue behind a busy worker
             return view is not None and "mark_separation" in view.valid
@@ -351,6 +358,12 @@ class MainScreen(Screen[None]):
 
     def action_mark(self) -> None:
         self.teach_app.mark()
+
+    def action_back_off(self, direction: int) -> None:
+        self.teach_app.back_off_hold.press(int(direction))
+
+    def action_release(self) -> None:
+        self.teach_app.back_off_hold.release()
 
     def action_stop(self) -> None:
         self.teach_app.stop_motion()

@@ -327,7 +327,7 @@ def make_view(session: Any, busy: bool) -> SessionView:
         next_step=words(session.next_step()),
         valid=valid,
         busy=busy,
-        lead_through=state in ("demonstrating", "correcting"),
+        lead_through=state in ("demonstrating", "correcting", "backing_off"),
         dmp=_dmp_text(session),
         dmp_id=session.dmp_id,
         task=session.task_result,

@@ -146,6 +146,7 @@ _NOW: Final[dict[str, str]] = {
     m.EVALUATING: "The robot is executing the DMP",
     m.AWAITING_VERDICT: "The evaluation is waiting for your verdict",
     m.CORRECTING: "A correction is being recorded",
+    m.BACKING_OFF: "The robot is backing off along the executed motion",
     m.MODIFYING: "The DMP is being modified with your correction",
     m.SUCCESSFUL: "The run was accepted as good",
     m.ERROR: "An automatic step failed (the log says why)",
@@ -170,6 +171,8 @@ _LACKS: Final[dict[str, str]] = {
     "reject": "There is no evaluation to reject yet",
     "mark_separation": "No correction is being recorded",
     "finish_correction": "No correction is being recorded",
+    "back_off": "No correction is being recorded",
+    "release_back_off": "The robot is not backing off",
 }
 _LACKS_AFTER_SUCCESS: Final[dict[str, str]] = {
     "accept": "The evaluation is already accepted",
@@ -201,6 +204,10 @@ _GUARD_HINTS: Final[dict[str, str]] = {
         "another one: {select_dmp})"
     ),
     "has_execution": "The evaluation recorded no motion: first {abort}, then {evaluate} again",
+    "can_back_off": (
+        "This robot does not back off by itself (or there is no executed motion to retrace): "
+        "lead the arm back by hand and {mark_separation} where the motion was still good"
+    ),
     "has_mark": (
         "The separation is not marked yet: {mark_separation} where the motion was still good "
         "(you can mark again, the last mark wins), then {finish_correction}"
@@ -282,6 +289,11 @@ def next_step(session: TeachingSession) -> Advice:
         )
     elif s == m.CORRECTING:
         text = _correcting_step(session)
+    elif s == m.BACKING_OFF:
+        text = (
+            "The robot backs off along the executed motion while you hold the key; "
+            "{release_back_off} where the motion was still good: that is the separation mark."
+        )
     elif s == m.SUCCESSFUL:
         text = (
             f"{_accepted_fact(session, name)} {{evaluate}} it again, or teach a new motion: "
@@ -324,9 +336,12 @@ def _verdict_fact(session: TeachingSession) -> str:
 
 def _correcting_step(session: TeachingSession) -> str:
     if session.mark_sample is None:
+        robot = (
+            " (or hold {back_off}: the robot backs off by itself)" if session.can_back_off() else ""
+        )
         return (
-            "Lead the arm back along the faulty path to where the motion was still good and "
-            "{mark_separation} there; then lead it along the right ending and "
+            f"Lead the arm back along the faulty path{robot} to where the motion was still good "
+            "and {mark_separation} there; then lead it along the right ending and "
             "{finish_correction}."
         )
     at = marked_after(session.robot.recording(), session.mark_sample)

@@ -35,6 +35,9 @@ class _Probe:
     def has_mark(self) -> bool:
         return True
 
+    def can_back_off(self) -> bool:
+        return True
+
 
 def edges() -> list[tuple[str, str, str, str]]:
     """``(source, dest, trigger, guard text)`` for every transition of the machine.

@@ -11,7 +11,7 @@ import time as _time
 from dataclasses import dataclass, field
 from typing import Literal
 
-from dmp_teach.robot import TaskResult
+from dmp_teach.robot import BackOffStatus, TaskResult
 from dmp_teach.workflow.advice import Advice
 
 
@@ -87,6 +87,16 @@ class MarkPlaced:
 
 
 @dataclass(frozen=True)
+class BackOffMoved:
+    """The robot-led back-off started (``status.moving``) or came to rest (``status.reason``
+    says why; ``mark`` is the separation mark it placed, ``None`` while it moves)."""
+
+    status: BackOffStatus
+    mark: int | None = None
+    time: float = field(default_factory=_now)
+
+
+@dataclass(frozen=True)
 class CorrectionResult:
     """A correction produced a modified DMP.
 
@@ -139,6 +149,7 @@ Event = (
     | DmpChanged
     | EvaluationResult
     | MarkPlaced
+    | BackOffMoved
     | CorrectionResult
     | ErrorOccurred
     | OperatorPhase

@@ -12,6 +12,8 @@ The flow::
     awaiting_verdict --accept--> successful          (the paper's "further improvement")
     awaiting_verdict --reject--> correcting          (lead-through of the corrective demo)
     correcting --mark_separation--> correcting       (the last mark wins)
+    correcting --back_off--> backing_off             (the robot retraces the executed motion)
+    backing_off --release_back_off--> correcting     (at rest: the release is the mark)
     correcting --finish_correction--> modifying --(modified, automatic)--> ready (new DMP)
 
 plus ``undo`` (back to the parent DMP), ``select_dmp`` (any DMP of the library), ``abort``
@@ -41,6 +43,7 @@ READY: Final = "ready"
 EVALUATING: Final = "evaluating"
 AWAITING_VERDICT: Final = "awaiting_verdict"
 CORRECTING: Final = "correcting"
+BACKING_OFF: Final = "backing_off"
 MODIFYING: Final = "modifying"
 SUCCESSFUL: Final = "successful"
 ERROR: Final = "error"
@@ -53,6 +56,7 @@ STATES: Final[tuple[str, ...]] = (
     EVALUATING,
     AWAITING_VERDICT,
     CORRECTING,
+    BACKING_OFF,
     MODIFYING,
     SUCCESSFUL,
     ERROR,
@@ -67,6 +71,7 @@ STATE_DESCRIPTIONS: Final[dict[str, str]] = {
     EVALUATING: "the robot executes the DMP's rollout; the motion is recorded",
     AWAITING_VERDICT: "the operator judges the evaluation (the task check proposes)",
     CORRECTING: "lead-through: back along the faulty path, mark, then the right ending",
+    BACKING_OFF: "the robot moves slowly back (or forward) along the executed motion, recording",
     MODIFYING: "software: cut, smooth (QP), merge and fit the modified DMP",
     SUCCESSFUL: "the DMP did the task (the paper's 'further improvement' step)",
     ERROR: "an automatic step failed; abort or reset to go on",
@@ -75,8 +80,8 @@ STATE_DESCRIPTIONS: Final[dict[str, str]] = {
 TRANSIENT_STATES: Final[frozenset[str]] = frozenset({CREATING_DMP, EVALUATING, MODIFYING})
 """States the session passes through inside one trigger call (software or robot motion)."""
 
-LEAD_THROUGH_STATES: Final[frozenset[str]] = frozenset({DEMONSTRATING, CORRECTING})
-"""States in which the robot is compliant and recording."""
+LEAD_THROUGH_STATES: Final[frozenset[str]] = frozenset({DEMONSTRATING, CORRECTING, BACKING_OFF})
+"""States in which the robot is recording a lead-through (compliant, or backing off by itself)."""
 
 # -- triggers ---------------------------------------------------------------------------------
 
@@ -87,6 +92,8 @@ TRIGGERS: Final[tuple[str, ...]] = (
     "accept",
     "reject",
     "mark_separation",
+    "back_off",
+    "release_back_off",
     "finish_correction",
     "undo",
     "select_dmp",
@@ -105,6 +112,8 @@ VERBS: Final[dict[str, str]] = {
     "accept": "accept the evaluation",
     "reject": "reject the evaluation",
     "mark_separation": "mark the separation",
+    "back_off": "back off along the executed motion",
+    "release_back_off": "release the back-off",
     "finish_correction": "finish the correction",
     "undo": "undo",
     "select_dmp": "select a DMP",
@@ -117,6 +126,7 @@ GUARDS: Final[dict[str, str]] = {
     "has_parent": "the current DMP has a parent",
     "has_execution": "the last evaluation recorded motion",
     "has_mark": "the separation is marked",
+    "can_back_off": "the robot backs off by itself along the motion being corrected",
 }
 """Guard names (methods of the session model) and what they mean."""
 
@@ -137,7 +147,7 @@ class TransitionSpec:
     unless: tuple[str, ...] = ()
 
 
-_STABLE = (IDLE, DEMONSTRATING, READY, AWAITING_VERDICT, CORRECTING, SUCCESSFUL, ERROR)
+_STABLE = (IDLE, DEMONSTRATING, READY, AWAITING_VERDICT, CORRECTING, BACKING_OFF, SUCCESSFUL, ERROR)
 
 TRANSITIONS: Final[tuple[TransitionSpec, ...]] = (
     TransitionSpec("start_demonstration", (IDLE, READY, SUCCESSFUL), DEMONSTRATING),
@@ -148,6 +158,9 @@ TRANSITIONS: Final[tuple[TransitionSpec, ...]] = (
     TransitionSpec("accept", (AWAITING_VERDICT,), SUCCESSFUL, conditions=("has_execution",)),
     TransitionSpec("reject", (AWAITING_VERDICT,), CORRECTING, conditions=("has_execution",)),
     TransitionSpec("mark_separation", (CORRECTING,), None),
+    TransitionSpec("back_off", (CORRECTING,), BACKING_OFF, conditions=("can_back_off",)),
+    TransitionSpec("back_off", (BACKING_OFF,), None),
+    TransitionSpec("release_back_off", (BACKING_OFF,), CORRECTING),
     TransitionSpec("finish_correction", (CORRECTING,), MODIFYING, conditions=("has_mark",)),
     TransitionSpec("modified", (MODIFYING,), READY),
     TransitionSpec("failed", (CREATING_DMP, EVALUATING, MODIFYING), ERROR),
@@ -157,7 +170,7 @@ TRANSITIONS: Final[tuple[TransitionSpec, ...]] = (
     TransitionSpec("select_dmp", (IDLE, READY, AWAITING_VERDICT, SUCCESSFUL), READY),
     TransitionSpec("abort", (DEMONSTRATING, ERROR), READY, conditions=("has_dmp",)),
     TransitionSpec("abort", (DEMONSTRATING, ERROR), IDLE, unless=("has_dmp",)),
-    TransitionSpec("abort", (CORRECTING,), AWAITING_VERDICT),
+    TransitionSpec("abort", (CORRECTING, BACKING_OFF), AWAITING_VERDICT),
     TransitionSpec("abort", (AWAITING_VERDICT,), READY),
     TransitionSpec("reset", _STABLE, IDLE),
 )

@@ -118,6 +118,8 @@ def recovery_plan(
     """``(state to resume in, log line, automatic step to repeat: "fit", "modify" or None)``
     for a session saved in state ``saved`` at ``saved_at`` (its record's ``updated_at``)."""
     session = ctx.session
+    if saved == m.BACKING_OFF:  # the back-off is the first part of the corrective recording
+        saved = m.CORRECTING
     back = m.READY if session.dmp is not None else m.IDLE
     now = f"now {state_now(back)}"
     if saved == m.DEMONSTRATING and (found := _saved_recording(ctx, saved_at)):

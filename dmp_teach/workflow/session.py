@@ -26,7 +26,7 @@ from dmp_teach.errors import (
 from dmp_teach.robot import JointState, PoseMove, Robot, SupportsTaskCheck, TaskResult
 from dmp_teach.storage.models import DmpRecord
 from dmp_teach.storage.protocol import LibraryStore
-from dmp_teach.workflow import advice, arm
+from dmp_teach.workflow import advice, arm, backoff
 from dmp_teach.workflow import events as ev
 from dmp_teach.workflow import machine as m
 from dmp_teach.workflow.advice import Advice, marked_after, seconds_into, state_now
@@ -63,6 +63,9 @@ class _Model:
 
     def has_mark(self) -> bool:
         return self._session.has_mark()
+
+    def can_back_off(self) -> bool:
+        return self._session.can_back_off()
 
 
 class _Steps:
@@ -244,6 +247,10 @@ class TeachingSession:
     def has_mark(self) -> bool:
         """The separation is marked in the current corrective demonstration."""
         return self.mark_sample is not None
+
+    def can_back_off(self) -> bool:
+        """The robot backs off by itself along the executed motion being corrected."""
+        return backoff.can_back_off(self._steps)
 
     # -- queries for the UI ---------------------------------------------------------------
 
@@ -473,6 +480,18 @@ class TeachingSession:
         self._log(f"separation {'moved' if moved else 'marked'} {marked_after(recording, sample)}")
         return sample
 
+    def back_off(self, direction: int = -1) -> str:
+        """The robot moves slowly back (``direction`` -1) or forwards (+1) along the rejected
+        evaluation's executed motion, recording (:mod:`dmp_teach.workflow.backoff`)."""
+        self._require("back_off")
+        backoff.start(self._steps, direction)
+        return self.state
+
+    def release_back_off(self) -> int:
+        """Stop the back-off smoothly; the separation mark goes where it stopped (its sample)."""
+        self._require("release_back_off")
+        return backoff.release(self._steps)
+
     def finish_correction(self) -> str:
         """Stop recording, save the corrective demonstration, then modify the DMP (automatic).
 
@@ -556,7 +575,7 @@ class TeachingSession:
         self._require("abort")
         was = self.state
         self._stop_recording_if_any("aborted")
-        if was == m.CORRECTING:
+        if was in (m.CORRECTING, m.BACKING_OFF):
             self._clear_correction()
         self.last_error = None
         self._fire("abort")

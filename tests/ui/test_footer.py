@@ -45,6 +45,10 @@ def expected_footer(app: Any) -> set[str]:
             ok = "mark_separation" in view.valid
         elif key.id == "stop":
             ok = view.state == "evaluating"
+        elif key.id in ("back_off", "forward"):
+            ok = view.may("back_off") and app.operator_task is None
+        elif key.id == "release_back_off":
+            ok = view.may("release_back_off")
         elif key.id == "recover_arm":
             ok = bool(view.arm_fault)
         elif key.id == "new_session":

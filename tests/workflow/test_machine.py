@@ -41,7 +41,14 @@ EXPECTED: dict[str, dict[str, str]] = {
     },
     "correcting": {
         "mark_separation": "correcting",
+        "back_off": "backing_off",
         "finish_correction": "modifying",
+        "abort": "awaiting_verdict",
+        "reset": "idle",
+    },
+    "backing_off": {
+        "back_off": "backing_off",
+        "release_back_off": "correcting",
         "abort": "awaiting_verdict",
         "reset": "idle",
     },
@@ -68,6 +75,7 @@ GUARDED: list[tuple[str, str, str, str | None]] = [
     ("awaiting_verdict", "accept", "has_execution", None),
     ("awaiting_verdict", "reject", "has_execution", None),
     ("correcting", "finish_correction", "has_mark", None),
+    ("correcting", "back_off", "can_back_off", None),
 ]
 
 
@@ -90,6 +98,9 @@ class Model:
 
     def has_mark(self) -> bool:
         return self.flags["has_mark"]
+
+    def can_back_off(self) -> bool:
+        return self.flags["can_back_off"]
 
 
 def _fire(state: str, trigger: str, **guards: bool) -> str | None:

@@ -1,0 +1,116 @@
+"""The session's robot-led back-off (issue 27): ``back_off`` → ``backing_off`` →
+``release_back_off`` places the mark where the arm stopped; the back-off is the first part of
+the corrective recording and the same correction engine runs; resumable; refused on a robot
+that cannot back off."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from dmp_teach.dmp.retrace import RetracePath, Retracer
+from dmp_teach.errors import InvalidTransition
+from dmp_teach.sim import SimRobot
+from dmp_teach.storage import Library
+from dmp_teach.workflow import TeachingSession
+from dmp_teach.workflow import events as ev
+from dmp_teach.workflow.operator import OperatorDriver
+from tests.workflow.fakes import FakeRobot
+
+
+def test_back_off_release_marks_there_and_the_correction_runs(tmp_path: Path) -> None:
+    robot = SimRobot("A")
+    op = robot.virtual_operator(seed=4)
+    library = Library(tmp_path / "lib.db")
+    session = TeachingSession(robot, library, scenario="A")
+    seen: list[ev.Event] = []
+    session.add_listener(seen.append)
+    driver = OperatorDriver(session, op)
+    driver.demonstrate()
+    session.finish_demonstration()
+    session.evaluate()
+    assert session.state == "awaiting_verdict"
+    session.reject()
+    assert session.can_back_off() and session.is_valid("back_off")
+    robot.advance(0.2)
+    session.back_off()
+    assert session.state == "backing_off" and not session.is_valid("mark_separation")
+    robot.advance(2.0)
+    mark = session.release_back_off()
+    assert session.state == "correcting" and session.mark_sample == mark
+    status = robot.back_off_status()
+    assert status is not None and status.stop_sample == mark and status.start_sample == 50
+    moved = [e for e in seen if isinstance(e, ev.BackOffMoved)]
+    assert moved[0].status.moving and moved[-1].mark == mark
+    assert any(isinstance(e, ev.MarkPlaced) and e.sample == mark for e in seen)
+    # the hand's right ending from where the back-off stopped, then the paper's engine
+    op.lead(robot.scenario.desired_ending(op, op.tip_now()), hold=0.5)
+    session.finish_correction()
+    assert session.state == "ready" and session.correction is not None
+    corrective = session.corrective
+    assert corrective is not None and session.deficient is not None
+    back = corrective.y[status.start_sample : mark + 1]
+    path = RetracePath(session.deficient)
+    assert max(path.nearest(q)[1] for q in back[::25]) < 0.01  # recorded: the executed path
+    # the cut M is where y_cr[0] (the mark) is nearest on y_d: the back-off's stop point
+    gaps = np.linalg.norm(session.deficient.y - corrective.y[mark], axis=1)
+    assert abs(session.correction.cut_index - int(np.argmin(gaps))) <= 2
+    library.close()
+
+
+def test_a_session_that_died_backing_off_resumes_before_the_correction(tmp_path: Path) -> None:
+    robot = SimRobot("A")
+    op = robot.virtual_operator(seed=4)
+    library = Library(tmp_path / "lib.db")
+    session = TeachingSession(robot, library, scenario="A")
+    OperatorDriver(session, op).demonstrate()
+    session.finish_demonstration()
+    session.evaluate()
+    session.reject()
+    session.back_off()
+    robot.advance(0.5)
+    assert session.state == "backing_off"
+    robot.stop_lead_through()  # the process died here: a new one resumes
+    again = TeachingSession.resume(SimRobot("A"), library, scenario="A")
+    assert again.state == "awaiting_verdict" and again.resume_note is not None
+    assert "lost" in again.resume_note
+    library.close()
+
+
+def test_a_robot_that_cannot_back_off_refuses_with_the_way_by_hand(tmp_path: Path) -> None:
+    robot = FakeRobot()
+    library = Library(tmp_path / "lib.db")
+    session = TeachingSession(robot, library)
+    session.state  # noqa: B018
+    assert not session.can_back_off()
+    with pytest.raises(InvalidTransition, match="No correction is being recorded"):
+        session.back_off()
+    library.close()
+
+
+def test_the_speed_profile_is_smooth_and_never_reverses() -> None:
+    """Against the profile's own bounds, on a stop mid-way and at the path's end."""
+    dt = 0.004
+    for stop_at in (300, None):
+        tracer = Retracer(1.0, 0.9, -1)
+        s, v, a = [], [], []
+        k = 0
+        while not tracer.done:
+            if k == stop_at:
+                tracer.stop()
+            tracer.step(dt)
+            s.append(tracer.s)
+            v.append(tracer.v)
+            a.append(tracer.a)
+            k += 1
+        vv, aa = np.array(v), np.array(a)
+        assert np.all(vv <= 0.0) and np.abs(vv).max() <= tracer.cruise + 1e-12
+        assert np.abs(aa).max() <= tracer.accel + 1e-12
+        assert np.abs(np.diff(aa)).max() <= tracer.jerk * dt + 1e-3
+        assert np.all(np.diff(s) <= 1e-15)  # monotone: back only
+        if stop_at is None:
+            assert s[-1] == 0.0
+        else:  # the stop: from cruise to rest within 0.7 s and 0.04 rad
+            assert (k - stop_at) * dt < 0.7 and s[stop_at] - s[-1] < 0.04
