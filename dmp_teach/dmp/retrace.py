@@ -44,10 +44,11 @@ on a contact leaves it slowly, and backwards along the executed path it leaves t
 way it came in (for the peg on the case top: upwards, along the contact's normal).
 
 The defaults (documented in docs/workflow.md, "Robot-led back-off"): cruise 0.10 rad/s on the
-fastest joint (measured on the simulated arm: at most ~45 mm/s at the peg tip, a third of the
-operator's own leading-back speed of 0.12 m/s, well below ISO 10218-1's 250 mm/s reduced speed),
-creep 0.02 rad/s over the first 0.03 rad (measured: the first 4 mm at the tip below 12 mm/s), ``a_max`` 0.5 rad/s²,
-``j_max`` 5 rad/s³: a stop from cruise takes about 0.35 s and 0.02 rad.
+fastest joint (measured on the simulated arm: at most ~35 mm/s at the peg tip, a third of the
+operator's own leading-back speed of 0.12 m/s, well below ISO 10218-1's 250 mm/s reduced
+speed), creep 0.02 rad/s over the first 0.03 rad (measured: the first 4 mm at the tip below
+12 mm/s), ``a_max`` 0.5 rad/s², ``j_max`` 5 rad/s³: a stop from cruise takes about 0.6 s and
+0.02 rad.
 """
 
 from __future__ import annotations
