@@ -360,6 +360,23 @@ class SupportsJog(Protocol):
 
 
 @runtime_checkable
+class BackOffKeys(Protocol):
+    """The back-off key as a virtual operator holds it (:meth:`VirtualOperator.correct`):
+    ``press`` starts the robot-led back-off, ``release`` stops it smoothly and returns the
+    recording sample where it came to rest (the separation mark). The study's engine presses
+    the robot's own :class:`SupportsBackOff`; a session's operator driver fires the session's
+    ``back_off`` / ``release_back_off``."""
+
+    def press(self) -> None: ...
+
+    def release(self) -> int: ...
+
+    def moving(self) -> bool:
+        """The back-off still moves (it stops by itself at the path's start or when blocked)."""
+        ...
+
+
+@runtime_checkable
 class VirtualOperator(Protocol):
     """A scripted operator that leads the arm of its robot (in lead-through).
 
@@ -381,12 +398,15 @@ class VirtualOperator(Protocol):
         *,
         wait_for_mark: bool = False,
         on_phase: Callable[[str], None] | None = None,
+        back_off: BackOffKeys | None = None,
     ) -> int:
         """The corrective demonstration after ``executed``; returns the mark's sample index.
 
         Leads back along ``executed``, marks the separation (by itself after a reaction time,
         or with ``wait_for_mark`` when :meth:`press_mark` is called), demonstrates the right
-        ending. ``on_phase(phase)`` is called (in this thread) as each phase begins.
+        ending. ``on_phase(phase)`` is called (in this thread) as each phase begins. With
+        ``back_off`` the robot goes back instead of the hand: the operator holds the key and
+        lets go where it sees the motion was still good (the release is the mark).
         """
         ...
 

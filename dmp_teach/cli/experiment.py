@@ -64,6 +64,14 @@ def add_parser(sub: argparse._SubParsersAction, scenario_names: tuple[str, ...])
     )
     exp.add_argument("--trials", type=int, default=50, help="trials per scenario (default 50)")
     exp.add_argument(
+        "--back-off",
+        choices=("hand", "robot"),
+        default="hand",
+        help="who leads the arm back in every correction: the operator's hand (the paper's, "
+        "default) or the robot along the executed motion while the operator holds the key "
+        "(issue 27); the effort counts only what the hand led",
+    )
+    exp.add_argument(
         "--seed", type=nonneg_int, default=0, help="seed of the first trial (default 0)"
     )
     exp.add_argument(
@@ -167,6 +175,7 @@ def _experiment_run(
     if "clearance_mm" in given:
         cell["hole_radius_mm"] = float(str(cell["peg_radius_mm"])) + given["clearance_mm"]
     cell["n_basis"] = args.basis if args.basis is not None else "default (10 per second, >= 50)"
+    cell["back_off"] = getattr(args, "back_off", "hand")
     levels = sim.noise_levels()
     noise_params = {n: levels[n] for n in noises}
     paper = {}
@@ -405,6 +414,7 @@ def _run(
         keep_paths=args.report is not None,
         n_basis=args.basis,
         cell=cell,
+        back_off=args.back_off,
     )
     started = time.perf_counter()
     ok_count = [0]

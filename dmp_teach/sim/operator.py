@@ -29,7 +29,7 @@ from numpy.typing import NDArray
 
 from dmp_teach.dmp.trajectory import Trajectory
 from dmp_teach.errors import InvalidParameters, RobotError
-from dmp_teach.robot import OPERATOR_PHASES
+from dmp_teach.robot import OPERATOR_PHASES, BackOffKeys
 from dmp_teach.sim import human
 from dmp_teach.sim.hand import TIP_TO_TCP, HandPath, plan
 from dmp_teach.sim.scenarios import CASE_TOP, OBSTACLE_TOP
@@ -202,6 +202,7 @@ class VirtualOperator:
         *,
         wait_for_mark: bool = False,
         on_phase: Callable[[str], None] | None = None,
+        back_off: BackOffKeys | None = None,
     ) -> int:
         """Corrective demonstration after ``executed`` (the deficient evaluation).
 
@@ -219,9 +220,14 @@ class VirtualOperator:
         until :meth:`press_mark` is called (a person at the keyboard; the mark is the
         recording sample then). ``on_phase`` is called (in this thread) with each phase of
         :data:`PHASES` as it begins. Returns the mark's sample index in the current recording.
+
+        With ``back_off`` (issue 27) the robot goes back instead of the hand
+        (:meth:`_correct_by_robot`).
         """
         phase = on_phase or (lambda _phase: None)
         self._require_lead()
+        if back_off is not None:
+            return self._correct_by_robot(back_off, phase)
         if wait_for_mark:
             self._mark_event.clear()  # a press before the hand waits does not release it
         rng, robot, noise = self.rng, self.robot, self.noise
@@ -273,6 +279,38 @@ class VirtualOperator:
             "seen_good_s": t_seen - path.t0,
             "mark_after_stop_s": t_press - t_stop,
         }
+        phase("demonstrating the ending")
+        self.lead(ending, hold=0.5)
+        feel = getattr(ending, "feel", ending)
+        if isinstance(feel, human.FeelInsertion):
+            self.last.update(search_s=feel.search_s, insertion=feel.phase)
+        return mark
+
+    def _correct_by_robot(self, keys: BackOffKeys, phase: Callable[[str], None]) -> int:
+        """The correction with the robot-led back-off: the operator presses the back-off key
+        one reaction time after the correction starts (its hand off the arm), watches the
+        tool every :data:`LOOK_S` with its visual error, exactly as when it leads back by
+        hand, and lets go one reaction time after it *sees* the tool where the motion was
+        still good (the scenario's visible landmark, never the scenario's index); the
+        back-off decelerates and its rest is the mark. After the pause a person takes to grip
+        the arm, the desired ending by hand from where the arm stopped."""
+        rng, robot, noise = self.rng, self.robot, self.noise
+        still_good = robot.scenario.still_good
+        phase("leading back")
+        robot.advance_until(robot.time + noise.reaction_time(rng))
+        keys.press()
+        t0 = robot.time
+        t_seen = t0
+        while keys.moving():
+            t_seen = robot.time + LOOK_S
+            robot.advance_until(t_seen)
+            if bool(still_good(self, self.tip_now_seen()[None, :])[0]):
+                robot.advance_until(robot.time + noise.reaction_time(rng))
+                break
+        mark = keys.release()
+        robot.advance_until(robot.time + float(rng.uniform(*noise.pause_s)))
+        self.last = {"mark_sample": mark, "seen_good_s": t_seen - t0, "back_off": "robot"}
+        ending = self.install(robot.scenario.desired_ending(self, self.tip_now()))
         phase("demonstrating the ending")
         self.lead(ending, hold=0.5)
         feel = getattr(ending, "feel", ending)

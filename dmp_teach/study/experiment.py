@@ -115,6 +115,8 @@ class TrialSpec:
     keep_paths: bool = False
     n_basis: int | None = None
     cell: tuple[tuple[str, float], ...] = ()
+    #: who leads the arm back in the correction: ``"hand"`` or ``"robot"`` (``--back-off``)
+    back_off: str = "hand"
 
     def fit_options(self) -> dict[str, Any]:
         """Options of every DMP fit in the trial (``n_basis`` when given)."""
@@ -193,6 +195,7 @@ def run_trial(spec: TrialSpec, make_cell: CellFactory | None = None) -> Trial:
             keep_paths=spec.keep_paths,
             hole_offset=_hole_offset(spec.seed, 1e-3 * float(cell.get("hole_offset_mm", 0.0))),
             mark_delay_s=float(cell.get("mark_delay_s", 0.0)),
+            back_off=spec.back_off,
         )
         paper_trial(steps)
     except DmpTeachError as exc:
@@ -290,6 +293,7 @@ def specs_for(
     keep_paths: bool = False,
     n_basis: int | None = None,
     cell: dict[str, float] | None = None,
+    back_off: str = "hand",
 ) -> list[TrialSpec]:
     """Every (noise, scenario, seed) trial, seeds ``seed .. seed + trials - 1``
     (``keep_paths``: every trial keeps its paths for the figures; ``keep_paths_first``: the
@@ -300,7 +304,9 @@ def specs_for(
         for scenario in scenarios:
             for i in range(trials):
                 keep = keep_paths or (keep_paths_first and i == 0)
-                out.append(TrialSpec(scenario, seed + i, noise, methods, keep, n_basis, pairs))
+                out.append(
+                    TrialSpec(scenario, seed + i, noise, methods, keep, n_basis, pairs, back_off)
+                )
     return out
 
 

@@ -55,6 +55,30 @@ CORRECTION_KEYS = 3
 #: the figures' paths keep every this many samples (250 Hz: 50 Hz, 2.4 mm at 0.12 m/s)
 PATH_EVERY = 5
 RETEACH_KEYS = 2
+#: ``--back-off``: who leads the arm back in a correction (issue 27)
+BACK_OFF = ("hand", "robot")
+
+
+class RobotKeys:
+    """The back-off key pressed on the robot itself (:class:`~dmp_teach.robot.BackOffKeys`
+    for the engine): back along ``executed``; remembers the back-off's recording samples."""
+
+    def __init__(self, robot: Any, executed: Trajectory) -> None:
+        self.robot, self.executed = robot, executed
+        self.span: tuple[int, int] | None = None
+
+    def press(self) -> None:
+        self.robot.start_back_off(self.executed)
+
+    def moving(self) -> bool:
+        status = self.robot.back_off_status()
+        return bool(status is not None and status.moving)
+
+    def release(self) -> int:
+        self.robot.stop_back_off()
+        status = self.robot.wait_back_off()
+        self.span = (int(status.start_sample), int(status.stop_sample))
+        return int(status.stop_sample)
 
 
 class Steps(Protocol):
@@ -106,6 +130,20 @@ def demonstrate(robot: Any, op: Any, *, deficient: bool) -> Trajectory:
     return demo
 
 
+def hand_effort(
+    robot: Any, corrective: Trajectory, robot_span: tuple[int, int] | None
+) -> tuple[float, float]:
+    """The operator's effort in a corrective recording (N, n): seconds and metres (peg tip)
+    led by hand; with ``robot_span`` (the robot's back-off, recording samples ``a..b``) that
+    part is the robot's and does not count."""
+    t, tips = corrective.t, tip_path(robot, corrective.y)
+    if robot_span is None:
+        return float(t[-1] - t[0]), path_length(tips)
+    a, b = robot_span
+    seconds = float(t[-1] - t[0]) - float(t[b] - t[a])
+    return seconds, path_length(tips[: a + 1]) + path_length(tips[b:])
+
+
 class EngineSteps:
     """The paper's steps on the engine and a robot with a virtual operator, for every method
     in ``methods`` on the same trial (:mod:`dmp_teach.study.methods`).
@@ -128,6 +166,11 @@ class EngineSteps:
         Move the target hole by this much (m) after the correction, before the methods are
         evaluated (``robot.shift_target``: a calibration error after teaching); ``reteach``'s
         new demonstration is taught in the moved cell.
+    back_off : str
+        ``"hand"`` (the paper's: the operator leads the arm back) or ``"robot"`` (the robot
+        backs off along the executed motion while the operator holds the key; issue 27). The
+        operator's effort counts only what the hand led: the corrective recording without the
+        robot's back-off.
     mark_delay_s : float
         The mark the methods are given is this much later (s; negative: earlier) in the
         corrective recording than the operator pressed it, clamped to the recording; the
@@ -154,7 +197,11 @@ class EngineSteps:
         keep_paths: bool = False,
         hole_offset: FloatArray | None = None,
         mark_delay_s: float = 0.0,
+        back_off: str = "hand",
     ) -> None:
+        if back_off not in BACK_OFF:
+            raise ValueError(f"back_off is one of {BACK_OFF}, not {back_off!r}")
+        self.back_off = back_off
         self.robot, self.op, self.trial = robot, op, trial
         self.methods = tuple(methods)
         self.fit = dict(fit or {})
@@ -193,9 +240,10 @@ class EngineSteps:
         """Lead-through: the operator corrects the deficient execution."""
         robot, trial = self.robot, self.trial
         assert self.deficient is not None
+        keys = RobotKeys(robot, self.deficient) if self.back_off == "robot" else None
         robot.start_lead_through()
         try:
-            mark = int(self.op.correct(self.deficient))
+            mark = int(self.op.correct(self.deficient, back_off=keys))
         finally:
             corrective = robot.stop_lead_through()
         trial.operator_mark_sample = mark
@@ -205,10 +253,7 @@ class EngineSteps:
         self.corrective, self.mark = corrective, mark
         trial.mark_sample = mark
         trial.correction_ok, trial.correction_summary = demonstration_inserted(robot, corrective)
-        self._effort = (
-            float(corrective.t[-1] - corrective.t[0]),
-            path_length(tip_path(robot, corrective.y)),
-        )
+        self._effort = hand_effort(robot, corrective, None if keys is None else keys.span)
         if self.keep_paths:
             self._deficient_tips = tip_path(robot, self.deficient.y)
             trial.paths["deficient"] = self._deficient_tips[::PATH_EVERY]

@@ -287,7 +287,7 @@ class MainScreen(Screen[None]):
         view = app.view
         if action == "back_off":  # b/g held: also while backing off (the repeats)
             hold = app.back_off_hold.holding
-            return view is not None and (hold or view.may("back_off")) and app.operator_task is None
+            return view is not None and (hold or view.may("back_off")) and app.operator is None
         if action == "release":
             return view is not None and view.may("release_back_off")
         if action == "mark":

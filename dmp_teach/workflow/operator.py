@@ -33,7 +33,7 @@ from typing import Literal
 
 from dmp_teach.dmp.trajectory import Trajectory
 from dmp_teach.errors import DmpTeachError, TrialError
-from dmp_teach.robot import VirtualOperator
+from dmp_teach.robot import SupportsBackOff, VirtualOperator
 from dmp_teach.workflow.events import OperatorPhase
 from dmp_teach.workflow.session import TeachingSession
 
@@ -108,16 +108,23 @@ class OperatorDriver:
             background=False,
         )
 
-    def correct(self) -> int:
+    def correct(self, *, back_off: bool = False) -> int:
         """``reject``, the operator's correction with its own mark, ``mark_separation``.
 
-        Returns the sample the mark landed on.
+        With ``back_off`` the robot leads back (issue 27): the operator holds the key
+        (``back_off``) and lets go (``release_back_off``) where it sees the motion was still
+        good; the release is the mark. Returns the sample the mark landed on.
         """
         executed = self._begin_correction()
         marks: list[int] = []
+        keys = _SessionKeys(self.session) if back_off else None
 
         def run() -> None:
-            marks.append(self.operator.correct(executed, on_phase=self._on_phase("correction")))
+            marks.append(
+                self.operator.correct(
+                    executed, on_phase=self._on_phase("correction"), back_off=keys
+                )
+            )
 
         self._script("correction", run, None, background=False)
         if not marks:
@@ -209,3 +216,21 @@ class OperatorDriver:
             with self._lock:
                 self._task, self._phase = None, None
             self.session.post_event(OperatorPhase(task, "done", stopped=stopped, error=error))
+
+
+class _SessionKeys:
+    """The back-off key through the session's triggers (:class:`~dmp_teach.robot.BackOffKeys`)."""
+
+    def __init__(self, session: TeachingSession) -> None:
+        self.session = session
+
+    def press(self) -> None:
+        self.session.back_off()
+
+    def moving(self) -> bool:
+        robot = self.session.robot
+        status = robot.back_off_status() if isinstance(robot, SupportsBackOff) else None
+        return bool(status is not None and status.moving)
+
+    def release(self) -> int:
+        return self.session.release_back_off()

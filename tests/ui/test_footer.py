@@ -46,7 +46,7 @@ def expected_footer(app: Any) -> set[str]:
         elif key.id == "stop":
             ok = view.state == "evaluating"
         elif key.id in ("back_off", "forward"):
-            ok = view.may("back_off") and app.operator_task is None
+            ok = view.may("back_off") and app.operator is None
         elif key.id == "release_back_off":
             ok = view.may("release_back_off")
         elif key.id == "recover_arm":

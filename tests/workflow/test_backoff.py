@@ -32,26 +32,24 @@ def test_back_off_release_marks_there_and_the_correction_runs(tmp_path: Path) ->
     session.finish_demonstration()
     session.evaluate()
     assert session.state == "awaiting_verdict"
-    session.reject()
-    assert session.can_back_off() and session.is_valid("back_off")
-    robot.advance(0.2)
-    session.back_off()
-    assert session.state == "backing_off" and not session.is_valid("mark_separation")
-    robot.advance(2.0)
-    mark = session.release_back_off()
+    # the virtual operator holds the key (back_off) and lets go where it sees the motion was
+    # still good (release_back_off); then it demonstrates the right ending by hand
+    mark = driver.correct(back_off=True)
+    changes = [(e.old, e.new) for e in seen if isinstance(e, ev.StateChanged)]
+    assert ("correcting", "backing_off") in changes and ("backing_off", "correcting") in changes
     assert session.state == "correcting" and session.mark_sample == mark
     status = robot.back_off_status()
-    assert status is not None and status.stop_sample == mark and status.start_sample == 50
+    assert status is not None and status.stop_sample == mark and status.reason == "released"
     moved = [e for e in seen if isinstance(e, ev.BackOffMoved)]
     assert moved[0].status.moving and moved[-1].mark == mark
     assert any(isinstance(e, ev.MarkPlaced) and e.sample == mark for e in seen)
-    # the hand's right ending from where the back-off stopped, then the paper's engine
-    op.lead(robot.scenario.desired_ending(op, op.tip_now()), hold=0.5)
+    # the paper's engine on it
     session.finish_correction()
     assert session.state == "ready" and session.correction is not None
     corrective = session.corrective
     assert corrective is not None and session.deficient is not None
     back = corrective.y[status.start_sample : mark + 1]
+    assert status.start_sample > 0 and mark - status.start_sample > 250
     path = RetracePath(session.deficient)
     assert max(path.nearest(q)[1] for q in back[::25]) < 0.01  # recorded: the executed path
     # the cut M is where y_cr[0] (the mark) is nearest on y_d: the back-off's stop point
@@ -83,7 +81,6 @@ def test_a_robot_that_cannot_back_off_refuses_with_the_way_by_hand(tmp_path: Pat
     robot = FakeRobot()
     library = Library(tmp_path / "lib.db")
     session = TeachingSession(robot, library)
-    session.state  # noqa: B018
     assert not session.can_back_off()
     with pytest.raises(InvalidTransition, match="No correction is being recorded"):
         session.back_off()
