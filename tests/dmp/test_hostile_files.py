@@ -1,9 +1,9 @@
 """Hostile inputs and outputs of the file commands (issue 11 items 3-8).
 
 Runaway inputs run in a subprocess with its address space capped at 1.5 GB
-(``resource.setrlimit(RLIMIT_AS)``) and a bound on its CPU time: each must be refused with one
-line before any work. Outputs: replaced whole (a full disk leaves the old file), never through
-a symlink, read-only files kept unless ``--force``, nothing written by a failed command.
+(``resource.setrlimit(RLIMIT_AS)``) and a bound on the CPU time of each: each must be refused
+with one line before any work. Outputs: replaced whole (a full disk leaves the old file), never
+through a symlink, read-only files kept unless ``--force``, nothing written by a failed command.
 """
 
 from __future__ import annotations
@@ -12,11 +12,11 @@ import errno
 import json
 import os
 import re
-import resource
 import sqlite3
 import subprocess
 import sys
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pytest
@@ -24,37 +24,63 @@ import pytest
 from dmp_teach import fsutil
 from dmp_teach.cli import main
 from dmp_teach.dmp import DMP, write_csv
+from dmp_teach.storage.sqlite import SqliteConnection
 
 from .conftest import scenario_a_pair, smooth_demo
 
 CAP_BYTES = 1_500_000_000
-CPU_SECONDS = 15.0  # CPU time of a refusal, including ~1-2 s of imports (measured 2026-12-16)
+CPU_SECONDS = 15.0  # CPU time of one refusal (the imports of a command included)
 
-_CAPPED = (
-    "import resource, sys\n"
-    f"resource.setrlimit(resource.RLIMIT_AS, ({CAP_BYTES}, {CAP_BYTES}))\n"
-    "from dmp_teach.cli import main\n"
-    "sys.exit(main(sys.argv[1:]))\n"
-)
+#: The commands of ``sys.argv[1]`` (a JSON list of argument lists), one after the other in one
+#: process under the memory cap, each as ``dmp-teach ARGS`` would run it: its exit status, the CPU
+#: time it took, and what it wrote to the process's stderr (file descriptor 2, between the
+#: markers) -- one interpreter start and one import of dmp-teach for all of them.
+_CAPPED = f"""\
+import json, os, resource, sys, traceback
+resource.setrlimit(resource.RLIMIT_AS, ({CAP_BYTES}, {CAP_BYTES}))
+from dmp_teach.cli import main
+done = []
+for i, argv in enumerate(json.loads(sys.argv[1])):
+    sys.stderr.flush()
+    os.write(2, ("\\0case %d\\n" % i).encode())
+    before = resource.getrusage(resource.RUSAGE_SELF)
+    try:
+        code = main(argv)
+    except SystemExit as exc:
+        code = exc.code
+    except BaseException:
+        traceback.print_exc()
+        code = 1
+    sys.stderr.flush()
+    after = resource.getrusage(resource.RUSAGE_SELF)
+    cpu = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
+    done.append([code, cpu])
+with open(sys.argv[2], "w") as fh:
+    json.dump(done, fh)
+"""
 
 
 _MAIN = "import sys\nfrom dmp_teach.cli import main\nsys.exit(main(sys.argv[1:]))\n"
 
 
-def run_capped(args: list[str], cwd: Path) -> tuple[int, str, float]:
-    """``dmp-teach ARGS`` in a subprocess under the memory cap: (exit code, stderr, CPU s)."""
-    before = resource.getrusage(resource.RUSAGE_CHILDREN)
+def run_capped(commands: list[list[str]], cwd: Path) -> list[tuple[int, str, float]]:
+    """``dmp-teach ARGS`` for each of ``commands`` in one subprocess under the memory cap:
+    (exit code, stderr, CPU s) of each."""
+    results = cwd / "capped-results.json"
     proc = subprocess.run(
-        [sys.executable, "-c", _CAPPED, *args],
+        [sys.executable, "-c", _CAPPED, json.dumps(commands), str(results)],
         cwd=cwd,
         capture_output=True,
         text=True,
-        timeout=180,
+        timeout=600,
         check=False,
     )
-    after = resource.getrusage(resource.RUSAGE_CHILDREN)
-    cpu = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
-    return proc.returncode, proc.stderr, cpu
+    assert proc.returncode == 0 and results.exists(), proc.stderr[-2000:]
+    done: list[Any] = json.loads(results.read_text())
+    results.unlink()
+    errs = re.split(r"\x00case \d+\n", proc.stderr)
+    assert errs[0] == "" and len(errs) == len(commands) + 1 == len(done) + 1, proc.stderr
+    return [(code, err, cpu) for (code, cpu), err in zip(done, errs[1:], strict=True)]
 
 
 def _csv(path: Path, t: np.ndarray, y: np.ndarray) -> Path:
@@ -93,7 +119,6 @@ def _runaway_inputs(tmp: Path) -> None:
         fh.truncate(100 * 2**20)
     many = np.arange(260_000) / 1000.0
     _csv(tmp / "many.csv", many, np.zeros((many.shape[0], 1)))
-    DMP.fit_trajectory(smooth_demo(n_dims=2))
     (tmp / "d.json").write_text(json.dumps(DMP.fit_trajectory(smooth_demo(n_dims=2)).to_dict()))
 
 
@@ -117,10 +142,13 @@ RUNAWAY = [
 @pytest.mark.slow
 def test_runaway_inputs_are_refused_before_any_work(tmp_path: Path) -> None:
     _runaway_inputs(tmp_path)
+    outs = [
+        f"out{i}.{'csv' if argv[0] == 'rollout' else 'json'}" for i, (argv, _) in enumerate(RUNAWAY)
+    ]
+    commands = [[*argv, "-o", out] for (argv, _), out in zip(RUNAWAY, outs, strict=True)]
+    done = run_capped(commands, tmp_path)
     failures = []
-    for argv, message in RUNAWAY:
-        out = "out.csv" if argv[0] == "rollout" else "out.json"
-        code, err, cpu = run_capped([*argv, "-o", out], tmp_path)
+    for (argv, message), out, (code, err, cpu) in zip(RUNAWAY, outs, done, strict=True):
         ok = (
             code == 2
             and err.count("\n") == 1
@@ -315,7 +343,20 @@ def test_read_only_outputs_need_force(tmp_path: Path, capsys: pytest.CaptureFixt
     assert oct(locked.stat().st_mode & 0o777) == "0o444"
 
 
-def test_a_failed_save_writes_no_output(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+def _short_lock_waits(monkeypatch: pytest.MonkeyPatch, seconds: float) -> None:
+    """Every library waits ``seconds`` (not its default 5 s) for another program's lock
+    before it fails "busy": what a command does when the wait ends is the same."""
+    real = SqliteConnection.__init__
+
+    def init(self: SqliteConnection, path: Any = None, **options: Any) -> None:
+        real(self, path, **{**options, "timeout": seconds})
+
+    monkeypatch.setattr(SqliteConnection, "__init__", init)
+
+
+def test_a_failed_save_writes_no_output(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch
+) -> None:
     demo, _, deficient, corrective = _files(tmp_path)
     db = tmp_path / "lib.db"
     assert (
@@ -326,7 +367,8 @@ def test_a_failed_save_writes_no_output(tmp_path: Path, capsys: pytest.CaptureFi
     bad_name = os.fsdecode(b"\xff\xfe")
     code = main(["fit", str(demo), "-o", str(out), "--save", "--db", str(db), "--name", bad_name])
     assert code == 2 and not out.exists()
-    # a library locked by another program (the save waits 5 s, then fails)
+    # a library locked by another program (the save waits its timeout, then fails)
+    _short_lock_waits(monkeypatch, 0.2)
     con = sqlite3.connect(db, isolation_level=None)
     con.execute("BEGIN EXCLUSIVE")
     try:
