@@ -52,8 +52,13 @@ def world(tmp_path_factory: pytest.TempPathFactory) -> Path:
     _recordings(w)
     db = ["--db", str(w / LIB)]
     assert main(["fit", str(w / "demo.csv"), "-o", str(w / "d.json"), "--save", *db]) == 0
-    # DMP 2 and 3: taught on the simulated arm, for `execute`
-    assert main(["demo", "--out", str(w / "demo-figures"), *db]) == 0
+    # DMP 2 and 3: taught on the simulated arm, for `execute`; the demo's figures (5 of its
+    # 7 s) are no input of any command here
+    from dmp_teach.study import scripted
+
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setattr(scripted, "write_figures", lambda *_a, **_k: [])
+        assert main(["demo", "--out", str(w / "demo-figures"), *db]) == 0
     for name in ("old.json", "old.csv", "old_merged.csv", "old.png"):
         (w / name).write_bytes(f"the old {name}\n".encode())
     return w
@@ -189,9 +194,10 @@ COMMANDS: dict[str, tuple[list[str], tuple[str, ...]]] = {
     "library import a DMP": (["library", "import", "d.json", "--as-new"], LIBRARY_FAULTS),
     "library import a recording": (["library", "import", "demo.csv"], LIBRARY_FAULTS),
     "library delete": (["library", "delete", "1"], LIBRARY_FAULTS),
-    "sim render -o": (["sim", "render", "-o", "old.png"], FILE_FAULTS),
+    # small pictures: the faults meet the same writes, in a tenth of the rendering time
+    "sim render -o": (["sim", "render", "--size", "200x150", "-o", "old.png"], FILE_FAULTS),
     "sim storyboard -o": (
-        ["sim", "storyboard", "-o", "old.png"],
+        ["sim", "storyboard", "--size", "200x150", "-o", "old.png"],
         ("rename on a read-only fs", "temporary file on a full disk"),
     ),
     "execute --json": (
