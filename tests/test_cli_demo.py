@@ -5,6 +5,7 @@ from __future__ import annotations
 import errno
 import shutil
 from pathlib import Path
+from typing import Any
 
 import pytest
 
@@ -35,6 +36,22 @@ def old_output(first_run: Path, tmp_path: Path) -> Path:
     return out
 
 
+def _small_figures(monkeypatch: pytest.MonkeyPatch) -> None:
+    """The demo's figures as 1 x 1 inch pictures, written the same way (``plots.save_figure``:
+    the staged directory, temp file, fsync, rename): a run that fails or is refused after them
+    meets the same writes without drawing ~5 s of full-size figures (the successful run of
+    :func:`first_run` draws the real ones)."""
+    from dmp_teach.study import scripted
+    from dmp_teach.workflow import plots
+
+    def small(path: Any, *_a: object, **_k: object) -> Path:
+        return plots.save_figure(plots._pyplot().figure(figsize=(1, 1)), path, dpi=20)
+
+    monkeypatch.setattr(plots, "plot_joints", small)
+    monkeypatch.setattr(plots, "plot_tool_path", small)
+    monkeypatch.setattr(scripted, "write_storyboard", lambda _s, path, **_k: small(path))
+
+
 def _fail_in_the_figures(monkeypatch: pytest.MonkeyPatch, error: BaseException) -> None:
     """The second figure fails (after the first one and every record were written)."""
     from dmp_teach.workflow import plots
@@ -60,6 +77,7 @@ def test_a_failure_mid_way_leaves_the_old_output(
     if failure == "disk full":  # as fsutil reports a full disk for the second figure
         error = OutputNotWritable(f"cannot write {tmp_path}/x: the disk is full; nothing written")
         status, message = 2, "the disk is full"
+    _small_figures(monkeypatch)
     before = _tree(tmp_path)
     if failure == "fsync":  # the disk fills while the first figure is written
         from dmp_teach import fsutil
@@ -151,6 +169,7 @@ def test_a_library_changed_during_the_run_is_not_replaced(
         return result
 
     monkeypatch.setattr(scripted, "run_trial", another_writer)
+    _small_figures(monkeypatch)
     before = _tree(old_output)
     assert main(["demo", "--out", str(old_output)]) == 2
     err = capsys.readouterr().err
