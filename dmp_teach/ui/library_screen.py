@@ -146,6 +146,8 @@ class LibraryScreen(Screen[None]):
 
     def on_resize(self, event: events.Resize) -> None:
         self.set_class(event.size.width < NARROW_WIDTH, "narrow")
+        if self.shown_id is not None:  # a smaller terminal may make the parameters scroll
+            self.call_after_refresh(self._scroll_hint)
 
     def reload(self, select_id: int | None = None) -> None:
         self.teach_app.library_call(
