@@ -112,6 +112,22 @@ def test_ctrl_c_in_a_commands_first_second_is_one_line(tmp_path: Path, delay: fl
         assert done.stderr.strip().splitlines()[-1] == "dmp-teach: interrupted", done.stderr
 
 
+def _wait_for_a_worker(proc: subprocess.Popen[str]) -> None:
+    """Until ``proc`` has started one of its trial worker processes (a ``spawn`` child:
+    ``multiprocessing.spawn.spawn_main`` in its command line)."""
+    for _ in range(3000):  # 60 s
+        for stat in Path("/proc").glob("[0-9]*/stat"):
+            try:
+                ppid = int(stat.read_text().rsplit(")", 1)[1].split()[1])
+                if ppid == proc.pid and b"spawn_main" in (stat.parent / "cmdline").read_bytes():
+                    return
+            except (OSError, IndexError, ValueError):
+                continue  # gone meanwhile
+        assert proc.poll() is None, proc.communicate()
+        time.sleep(0.02)
+    raise AssertionError("the experiment started no worker in 60 s")
+
+
 def test_a_second_ctrl_c_during_the_experiment_is_one_line(tmp_path: Path) -> None:
     argv = ["experiment", "--scenario", "A", "--trials", "6", "--workers", "2"]
     argv += ["--report", str(tmp_path / "report")]
@@ -124,7 +140,7 @@ def test_a_second_ctrl_c_during_the_experiment_is_one_line(tmp_path: Path) -> No
         env={**os.environ, "PYTHONPATH": str(ROOT)},
         start_new_session=True,  # its own process group: the terminal's Ctrl-C reaches all
     )
-    time.sleep(2.5)  # the workers are starting or running
+    _wait_for_a_worker(proc)  # the workers are starting or running
     os.killpg(proc.pid, signal.SIGINT)
     time.sleep(0.3)
     os.killpg(proc.pid, signal.SIGINT)
