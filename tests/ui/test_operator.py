@@ -320,14 +320,15 @@ def test_a_long_path_breaks_only_after_a_slash() -> None:
 async def test_saving_figures_says_so_at_once_and_names_the_folder_whole(
     tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
+    import threading
+
     from dmp_teach.ui import figures
 
     folder = tmp_path / "a-rather-long-folder-name" / "figures" / "session-1"
+    drawn = threading.Event()
 
     def slow_write(*args: Any) -> list[Path]:
-        import time
-
-        time.sleep(1.0)  # drawing takes seconds
+        assert drawn.wait(60)  # drawing takes seconds: until the test has seen the first line
         return [folder / "plot.png", folder / "joints.png"]
 
     monkeypatch.setattr(figures, "write", slow_write)
@@ -339,6 +340,7 @@ async def test_saving_figures_says_so_at_once_and_names_the_folder_whole(
             await pilot.pause(0.1)
             log = app.main_screen.query_one("#log", RichLog)
             lines = [strip.text.rstrip() for strip in log.lines]
+            drawn.set()
             assert any("saving the figures" in line for line in lines), lines
             await until(
                 pilot,
