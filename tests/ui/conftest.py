@@ -87,6 +87,21 @@ async def press(pilot: Any, *keys: str) -> None:
     await pilot.pause(0.02)
 
 
+async def resize(pilot: Any, size: tuple[int, int]) -> None:
+    """The terminal resized to ``size`` (as ``pilot.resize_terminal``, without its wait for
+    the whole process to go idle, which never comes while the physics thread runs), laid out."""
+    from textual import events
+    from textual.drivers.headless_driver import HeadlessDriver
+    from textual.geometry import Size
+
+    app = pilot.app
+    if isinstance(app._driver, HeadlessDriver):
+        app._driver._size = Size(*size)
+    app.post_message(events.Resize(Size(*size), Size(*size)))
+    await until(pilot, lambda: tuple(app.screen.size) == size, what=f"the size {size}")
+    await pilot.pause(0.02)
+
+
 def screen_text(app: Any) -> str:
     """The screen as plain text, one line per terminal row (what a person sees, uncoloured)."""
     import io

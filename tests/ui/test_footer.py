@@ -13,19 +13,16 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any
 
-import pytest
-
 from dmp_teach.robot import SupportsJog
 from dmp_teach.storage import Library
 from dmp_teach.ui import keys, make_app
 from dmp_teach.ui.footer import GAP, JOG_ENTRY, KeyBar, wrap_entries
 from dmp_teach.ui.screens import NEW_SESSION_STATES
 from dmp_teach.ui.tool import tool_projection
-from tests.ui.conftest import screen_text, until
+from tests.ui.conftest import resize, screen_text, until
 from tests.ui.fakes import FakeDmp, FakeRobot, FakeSession, curves
 
 SIZES = [(80, 24), (120, 40)]
-IDS = ["80x24", "120x40"]
 
 
 def entry(key: keys.Key) -> str:
@@ -149,25 +146,26 @@ STATES = [
 ]
 
 
-@pytest.mark.parametrize("size", SIZES, ids=IDS)
-async def test_the_footer_shows_every_valid_key_in_every_state(
-    tmp_path: Path, size: tuple[int, int]
-) -> None:
+async def test_the_footer_shows_every_valid_key_in_every_state(tmp_path: Path) -> None:
+    """At both sizes: each state's app checked at the first, then resized to the second."""
     with Library(tmp_path / "lib.db") as lib:
         for state in [*STATES, "correcting-by-hand"]:
             name = state.split("-")[0]
             robot = _JogRobot() if state.endswith("by-hand") else FakeRobot()
             app = make_app(_session(name), robot=robot, library=lib, subtitle="scenario A")
-            async with app.run_test(size=size) as pilot:
+            async with app.run_test(size=SIZES[0]) as pilot:
                 await until(pilot, lambda app=app: app.view is not None and app.bridge.idle)
                 await pilot.pause(0.2)
-                check_footer(app, state)
-                if state == "correcting-by-hand":
-                    assert " ".join(JOG_ENTRY) in " ".join(footer_rows(app))
+                for size in SIZES:
+                    if size != SIZES[0]:
+                        await resize(pilot, size)
+                    check_footer(app, state)
+                    if state == "correcting-by-hand":
+                        assert " ".join(JOG_ENTRY) in " ".join(footer_rows(app)), size
 
 
-@pytest.mark.parametrize("size", SIZES, ids=IDS)
-async def test_the_title_fits_its_row(tmp_path: Path, size: tuple[int, int]) -> None:
+async def test_the_title_fits_its_row(tmp_path: Path) -> None:
+    """At both sizes (the terminal resized from the first to the second)."""
     long = "scenario A (inadequate precision) · the virtual operator leads the arm"
     with Library(tmp_path / "a-library-with-a-long-name.sqlite3") as lib:
         app = make_app(
@@ -177,13 +175,16 @@ async def test_the_title_fits_its_row(tmp_path: Path, size: tuple[int, int]) -> 
             subtitle=long,
             subtitle_narrow="scenario A · virtual operator",
         )
-        async with app.run_test(size=size) as pilot:
+        async with app.run_test(size=SIZES[0]) as pilot:
             await until(pilot, lambda: app.view is not None and app.bridge.idle)
             await pilot.pause(0.2)
-            header = screen_text(app).splitlines()[0]
-            assert "…" not in header, header
-            assert "session 1" in header and "scenario A" in header, header
-            assert "a-library-with-a-long-name.sqlite3" in header, header
+            for size in SIZES:
+                if size != SIZES[0]:
+                    await resize(pilot, size)
+                header = screen_text(app).splitlines()[0]
+                assert "…" not in header, (size, header)
+                assert "session 1" in header and "scenario A" in header, (size, header)
+                assert "a-library-with-a-long-name.sqlite3" in header, (size, header)
 
 
 def test_jog_robot_is_a_jog_robot() -> None:

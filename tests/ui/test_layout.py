@@ -13,9 +13,6 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any
 
-from textual import events
-from textual.drivers.headless_driver import HeadlessDriver
-from textual.geometry import Size
 from textual.widget import Widget
 
 from dmp_teach.sim.operator import VirtualOperator
@@ -24,22 +21,11 @@ from dmp_teach.storage import Library
 from dmp_teach.ui import make_app
 from dmp_teach.ui.screens import MainScreen
 from dmp_teach.workflow import TeachingSession
-from tests.ui.conftest import FAST, press, screen_text, settled, until
+from tests.ui.conftest import FAST, press, resize, screen_text, settled, until
 from tests.ui.test_footer import check_footer
 
 MAIN_PANELS = ("#banner", "#next", "#dmp", "#task", "#arm", "#plot", "#log")
 SIZES = ((80, 24), (120, 40))
-
-
-async def resize(pilot: Any, size: tuple[int, int]) -> None:
-    """The terminal resized to ``size`` (as ``pilot.resize_terminal``, without its wait for
-    the whole process to go idle, which never comes while the physics thread runs), laid out."""
-    app = pilot.app
-    if isinstance(app._driver, HeadlessDriver):
-        app._driver._size = Size(*size)
-    app.post_message(events.Resize(Size(*size), Size(*size)))
-    await until(pilot, lambda: tuple(app.screen.size) == size, what=f"the size {size}")
-    await pilot.pause(0.02)
 
 
 def other(app: Any) -> tuple[int, int]:
