@@ -22,9 +22,17 @@ def _tree(root: Path) -> dict[str, bytes | None]:
 
 @pytest.fixture(scope="module")
 def first_run(tmp_path_factory: pytest.TempPathFactory) -> Path:
-    """The output of one successful demo, plus a file of the user's."""
+    """The output of one successful demo (its figures small: :func:`_small_figures`), plus a
+    file of the user's."""
     out = tmp_path_factory.mktemp("first") / "demo-A"
-    assert main(["demo", "--scenario", "A", "--seed", "1", "--out", str(out)]) == 0
+    with pytest.MonkeyPatch.context() as mp:
+        _small_figures(mp)
+        assert main(["demo", "--scenario", "A", "--seed", "1", "--out", str(out)]) == 0
+    assert sorted(p.name for p in out.glob("*.png")) == [
+        "joints.png",
+        "storyboard.png",
+        "tool_path.png",
+    ]
     (out / "notes.txt").write_text("my notes on the demo\n")
     return out
 
@@ -38,9 +46,9 @@ def old_output(first_run: Path, tmp_path: Path) -> Path:
 
 def _small_figures(monkeypatch: pytest.MonkeyPatch) -> None:
     """The demo's figures as 1 x 1 inch pictures, written the same way (``plots.save_figure``:
-    the staged directory, temp file, fsync, rename): a run that fails or is refused after them
-    meets the same writes without drawing ~5 s of full-size figures (the successful run of
-    :func:`first_run` draws the real ones)."""
+    the staged directory, temp file, fsync, rename): the runs here meet the same writes
+    without drawing ~5 s of full-size figures each (what the figures show is
+    ``tests/workflow/test_cli_runs.py``'s)."""
     from dmp_teach.study import scripted
     from dmp_teach.workflow import plots
 
