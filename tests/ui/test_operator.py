@@ -41,7 +41,7 @@ def _verdict(stopped: bool = False, proposed: bool | None = False) -> FakeSessio
 async def _ready(pilot: Any) -> None:
     app = pilot.app
     await until(pilot, lambda: app.view is not None and app.bridge.idle)
-    await pilot.pause(0.1)
+    await pilot.pause()
 
 
 # -- accepting a run the task check called a failure ------------------------------------------
@@ -68,7 +68,7 @@ async def test_accepting_a_failed_run_asks_and_no_leaves_the_verdict_open(
             assert "No: the verdict stays open" in question
             await press(pilot, answer)
             await until(pilot, lambda: isinstance(app.screen, MainScreen), what="back")
-            await pilot.pause(0.2)
+            await pilot.pause()
             assert "accept" not in session.fired  # the verdict is still pending
             assert app.view.state == "awaiting_verdict"
             await press(pilot, "a")
@@ -173,7 +173,7 @@ async def test_no_screen_shows_expert_parameters_unless_the_expert_view_is_open(
                     continue
                 await press(pilot, "question_mark")
                 await until(pilot, lambda app=app: type(app.screen).__name__ == "HelpScreen")
-                await pilot.pause(0.2)
+                await pilot.pause()
                 seen["help"] = screen_text(app)
                 await press(pilot, "escape")
                 await until(pilot, lambda app=app: isinstance(app.screen, MainScreen))
@@ -181,22 +181,37 @@ async def test_no_screen_shows_expert_parameters_unless_the_expert_view_is_open(
                 await until(
                     pilot, lambda app=app: getattr(app.screen, "shown_id", None) == corrected
                 )
-                await pilot.pause(0.3)
+                await pilot.pause()
                 library_text = screen_text(app)
                 seen["library"] = library_text
                 assert "scenario ?" not in library_text
                 await press(pilot, "g")
                 await until(pilot, lambda app=app: type(app.screen).__name__ == "EditParamsScreen")
-                await pilot.pause(0.3)
+                await pilot.pause()
                 seen["editor"] = screen_text(app)
                 await press(pilot, "escape")
                 await until(pilot, lambda app=app: type(app.screen).__name__ == "LibraryScreen")
+                # the parameters panel is refilled from the library (a worker thread): each
+                # view is read once the panel's text has changed and the app is idle
+                params = app.screen.query_one("#params")
+                shown = str(params.content)
                 await press(pilot, "v")  # the expert view: one key away
-                await until(pilot, lambda app=app: app.screen.expert)
-                await pilot.pause(0.4)
-                expert = screen_text(app)
+                await until(
+                    pilot,
+                    lambda app=app, p=params, s=shown: app.screen.expert and str(p.content) != s,
+                    what="the expert view",
+                )
+                await pilot.pause()
+                expert, shown = screen_text(app), str(params.content)
                 await press(pilot, "v")
-                await pilot.pause(0.4)
+                await until(
+                    pilot,
+                    lambda app=app, p=params, s=shown: (
+                        not app.screen.expert and str(p.content) != s
+                    ),
+                    what="back from the expert view",
+                )
+                await pilot.pause()
                 seen["library, back from the expert view"] = screen_text(app)
         for where, text in seen.items():
             assert not jargon(text), f"{where} shows {jargon(text)}:\n{text}"
@@ -284,22 +299,22 @@ async def test_the_editor_never_shows_a_stale_preview(tmp_path: Path) -> None:
             await until(pilot, lambda: getattr(app.screen, "shown_id", None) == corrected)
             await press(pilot, "g")
             await until(pilot, lambda: type(app.screen).__name__ == "EditParamsScreen")
-            await pilot.pause(0.2)
+            await pilot.pause()
             editor = app.screen
             preview = editor.query_one("#edit-preview")
             error = editor.query_one("#edit-error")
             assert "new rollout" in str(preview.render())
             tau = editor.query_one("#tau", Input)
             tau.value = "abc"
-            await pilot.pause(0.2)
+            await pilot.pause()
             assert "must be numbers" in str(error.render())
             assert str(preview.render()).strip() == ""  # no preview of an earlier value
             await press(pilot, "enter")  # refused: says so, still no preview
-            await pilot.pause(0.2)
+            await pilot.pause()
             assert type(app.screen).__name__ == "EditParamsScreen"
             assert str(preview.render()).strip() == ""
             tau.value = "3.5"
-            await pilot.pause(0.2)
+            await pilot.pause()
             assert str(error.render()).strip() == ""
             assert "new rollout (3.50 s)" in str(preview.render())
 
@@ -337,7 +352,7 @@ async def test_saving_figures_says_so_at_once_and_names_the_folder_whole(
         async with app.run_test(size=SIZE) as pilot:
             await _ready(pilot)
             await press(pilot, "p")
-            await pilot.pause(0.1)
+            await pilot.pause()
             log = app.main_screen.query_one("#log", RichLog)
             lines = [strip.text.rstrip() for strip in log.lines]
             drawn.set()
@@ -347,7 +362,7 @@ async def test_saving_figures_says_so_at_once_and_names_the_folder_whole(
                 lambda: any("saved" in s.text for s in log.lines),
                 what="the saved line",
             )
-            await pilot.pause(0.1)
+            await pilot.pause()
             lines = [strip.text.rstrip() for strip in log.lines]
     start = next(i for i, line in enumerate(lines) if line.startswith("saved"))
     message = lines[start:]

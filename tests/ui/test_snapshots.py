@@ -8,6 +8,7 @@ and look at the pictures (``snapshot_report.html``) before committing them.
 
 from __future__ import annotations
 
+import time
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
@@ -50,18 +51,22 @@ WAIT_S = 60.0
 
 async def _wait_until(pilot: Any, condition: Callable[[], object]) -> None:
     """Until ``condition()`` holds (at most :data:`WAIT_S`; then the test fails naming it,
-    instead of comparing a picture of an earlier state)."""
-    for _ in range(int(WAIT_S / 0.05)):
-        await pilot.pause(0.05)
-        if condition():
-            return
-    raise AssertionError(f"the snapshot's state never came: {condition}")
+    instead of comparing a picture of an earlier state), then until the app is idle.
+
+    "Idle" is ``pilot.pause()``: every widget of the screen has handled its messages and the
+    process (all its threads) stopped working -- what a picture of a settled state needs,
+    however slow the machine, instead of a fixed 0.1-0.3 s."""
+    end = time.monotonic() + WAIT_S
+    while not condition():
+        if time.monotonic() > end:
+            raise AssertionError(f"the snapshot's state never came: {condition}")
+        await pilot.pause()
+    await pilot.pause()
 
 
 async def _settle(pilot: Any) -> None:
     app = pilot.app
     await _wait_until(pilot, lambda: app.view is not None and app.bridge.idle and not app.view.busy)
-    await pilot.pause(0.1)
 
 
 def _verdict() -> FakeSession:
@@ -101,7 +106,7 @@ def test_a_refused_key_says_why(snap_compare: Any, library: Any, size: tuple[int
     async def refuse(pilot: Any) -> None:
         await _settle(pilot)
         await pilot.press("e")
-        await pilot.pause(0.3)
+        await pilot.pause()
 
     assert snap_compare(app, terminal_size=size, run_before=refuse)
 
@@ -112,7 +117,7 @@ def test_help_screen(snap_compare: Any, library: Any, size: tuple[int, int]) -> 
     async def open_help(pilot: Any) -> None:
         await _settle(pilot)
         await pilot.press("question_mark")
-        await pilot.pause(0.2)
+        await pilot.pause()
 
     assert snap_compare(app, terminal_size=size, run_before=open_help)
 
@@ -123,7 +128,7 @@ def test_new_session_confirmation(snap_compare: Any, library: Any, size: tuple[i
     async def ask(pilot: Any) -> None:
         await _settle(pilot)
         await pilot.press("n")
-        await pilot.pause(0.2)
+        await pilot.pause()
 
     assert snap_compare(app, terminal_size=size, run_before=ask)
 
@@ -143,7 +148,7 @@ def test_main_screen_correcting(snap_compare: Any, library: Any, size: tuple[int
         app.live.trajectory = c["corrective"]  # what the arm recorded so far
         app.live.mark_sample = c["mark"]
         app.main_screen.show_view(app.view)
-        await pilot.pause(0.2)
+        await pilot.pause()
 
     assert snap_compare(app, terminal_size=size, run_before=recorded)
 
@@ -168,7 +173,7 @@ def test_editor_dialog(snap_compare: Any, library: Any, size: tuple[int, int]) -
         await _wait_until(pilot, lambda: type(pilot.app.screen).__name__ == "EditParamsScreen")
         for field in pilot.app.screen.query(Input):
             field.cursor_blink = False  # the picture must not depend on the blink's phase
-        await pilot.pause(0.3)
+        await pilot.pause()
 
     assert snap_compare(app, terminal_size=size, run_before=open_editor)
 
@@ -186,6 +191,6 @@ def test_library_screen(snap_compare: Any, library: Any, size: tuple[int, int]) 
         await _wait_until(
             pilot, lambda: pilot.app.screen.rows and pilot.app.screen.shown_id == edited
         )
-        await pilot.pause(0.3)
+        await pilot.pause()
 
     assert snap_compare(app, terminal_size=size, run_before=open_library)
