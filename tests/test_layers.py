@@ -358,3 +358,18 @@ def test_the_front_ends_that_execute_plan_the_reference_through_one_step() -> No
         targets = {dst for dst, _, _ in imports()[name]}
         assert "dmp_teach.workflow.execution" in targets, name
         assert "dmp_teach.workflow.limits" not in targets, name
+
+
+#: the longest module a person reads in one sitting (docs/DESIGN.md, "How we work")
+MAX_MODULE_LINES = 700
+
+
+def test_no_module_is_longer_than_a_sitting() -> None:
+    """Issue 21's structure rule: every module of the package is at most
+    :data:`MAX_MODULE_LINES` lines (split by responsibility when it grows past)."""
+    long = {
+        str(path.relative_to(ROOT.parent)): n
+        for path in sorted(ROOT.rglob("*.py"))
+        if (n := len(path.read_text(encoding="utf-8").splitlines())) > MAX_MODULE_LINES
+    }
+    assert not long, f"modules over {MAX_MODULE_LINES} lines: {long}"

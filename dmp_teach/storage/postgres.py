@@ -41,8 +41,9 @@ from contextlib import contextmanager, suppress
 from pathlib import Path
 from typing import Any, Self
 
-from dmp_teach.errors import RecordNotFound, StorageError
+from dmp_teach.errors import StorageError
 from dmp_teach.storage import schema as _schema
+from dmp_teach.storage.connection import BackendConnection
 from dmp_teach.storage.models import utcnow
 from dmp_teach.storage.schema import (
     APPLICATION_ID,
@@ -216,7 +217,7 @@ def _placeholders(sql: str) -> str:
     return sql.replace("%", "%%").replace("?", "%s")
 
 
-class PostgresConnection:
+class PostgresConnection(BackendConnection):
     """The connection to a dmp-teach library in a PostgreSQL database.
 
     Parameters
@@ -330,19 +331,6 @@ class PostgresConnection:
                 with suppress(Exception):
                     conn.close()
                 self._conn = None
-
-    def __del__(self) -> None:
-        with suppress(Exception):
-            self.close()
-
-    def __enter__(self) -> Self:
-        return self
-
-    def __exit__(self, *exc: object) -> None:
-        self.close()
-
-    def __repr__(self) -> str:
-        return f"Library({self.location!r})"
 
     # -- identity, creation, migration -------------------------------------------------------
 
@@ -484,12 +472,6 @@ class PostgresConnection:
 
     # -- transactions -----------------------------------------------------------------------
 
-    def _busy_error(self) -> StorageError:
-        return StorageError(
-            f"library is busy: another program held the library {self.location} for "
-            f"{self.timeout:g} s; close the other dmp-teach window or try again"
-        )
-
     def _error(self, exc: Any, unsaved: str | None = None) -> StorageError:
         """One clear line for a psycopg error; ``unsaved`` names what a failed write was
         saving."""
@@ -521,14 +503,6 @@ class PostgresConnection:
 
     def _in_transaction(self, conn: Any) -> bool:
         return bool(conn.info.transaction_status != self._psycopg.pq.TransactionStatus.IDLE)
-
-    @contextmanager
-    def transaction(self, what: str = "the changes") -> Iterator[_PortableSql]:
-        """Group several writes into one transaction (all or nothing); nested transactions
-        (and the write methods called inside) are savepoints. ``what`` names what is being
-        saved, for the message when the commit fails."""
-        with self.write(what) as conn:
-            yield conn
 
     @contextmanager
     def write(self, what: str = "the change") -> Iterator[_PortableSql]:
@@ -605,17 +579,6 @@ class PostgresConnection:
                 if not raw.closed and self._in_transaction(raw):
                     with suppress(psycopg.Error):
                         raw.execute("ROLLBACK")  # read only: nothing to keep
-
-    def require(self, conn: _PortableSql, table: str, id_: int, what: str) -> Any:
-        """The ``(id, deleted_at)`` of row ``id_`` of ``table``; :class:`RecordNotFound`
-        naming ``what`` when there is none."""
-        if not -(2**63) <= int(id_) < 2**63:
-            raise RecordNotFound(f"{what} {id_} does not exist in the library")
-        cols = "id, deleted_at" if table in ("dmps", "trajectories") else "id, NULL"
-        row = conn.execute(f"SELECT {cols} FROM {table} WHERE id = ?", (int(id_),)).fetchone()
-        if row is None:
-            raise RecordNotFound(f"{what} {id_} does not exist in the library")
-        return row
 
     @staticmethod
     def insert(conn: _PortableSql, sql: str, args: tuple[Any, ...]) -> int:

@@ -24,6 +24,7 @@ from urllib.request import pathname2url
 
 from dmp_teach.errors import RecordNotFound, StorageError
 from dmp_teach.storage import schema as _schema
+from dmp_teach.storage.connection import BackendConnection
 from dmp_teach.storage.held import HeldFile
 from dmp_teach.storage.models import (
     utcnow,
@@ -128,7 +129,7 @@ BEGIN SELECT RAISE(ABORT, 'session history is append-only'); END;
 """
 
 
-class SqliteConnection:
+class SqliteConnection(BackendConnection):
     """The connection to a dmp-teach library file (see :mod:`dmp_teach.storage`).
 
     Parameters
@@ -242,19 +243,6 @@ class SqliteConnection:
         except sqlite3.Error:
             return None
         return guard
-
-    def __del__(self) -> None:
-        with suppress(Exception):
-            self.close()
-
-    def __enter__(self) -> Self:
-        return self
-
-    def __exit__(self, *exc: object) -> None:
-        self.close()
-
-    def __repr__(self) -> str:
-        return f"Library({str(self.path)!r})"
 
     #: The SQL dialect (migrations that differ between the backends ask it).
     dialect = "sqlite"
@@ -541,12 +529,6 @@ class SqliteConnection:
 
     # -- transactions -----------------------------------------------------------------------
 
-    def _busy_error(self) -> StorageError:
-        return StorageError(
-            f"library is busy: {self.path} stayed locked by another program for "
-            f"{self.timeout:g} s; close the other dmp-teach window or try again"
-        )
-
     def _sql_error(
         self, exc: sqlite3.Error, what: str | None = None, unsaved: str | None = None
     ) -> StorageError:
@@ -571,17 +553,6 @@ class SqliteConnection:
                 param="path",
             )
         return StorageError(f"{head}: {exc}")
-
-    @contextmanager
-    def transaction(self, what: str = "the changes") -> Iterator[sqlite3.Connection]:
-        """Group several writes into one transaction (all or nothing).
-
-        Nested transactions (and the write methods called inside) are savepoints: an inner
-        failure that the caller catches undoes only the inner part. ``what`` names what is
-        being saved, for the message when the commit fails (e.g. the disk is full).
-        """
-        with self.write(what) as conn:
-            yield conn
 
     @contextmanager
     def write(self, what: str = "the change") -> Iterator[sqlite3.Connection]:
@@ -657,18 +628,6 @@ class SqliteConnection:
                             conn.execute("ROLLBACK")
                         if done:  # otherwise the first error is the one to report
                             raise self._sql_error(exc) from exc
-
-    @staticmethod
-    def require(
-        conn: sqlite3.Connection, table: str, id_: int, what: str
-    ) -> sqlite3.Row | tuple[Any, ...]:
-        """The ``(id, deleted_at)`` of row ``id_`` of ``table``; :class:`RecordNotFound`
-        naming ``what`` when there is none."""
-        cols = "id, deleted_at" if table in ("dmps", "trajectories") else "id, NULL"
-        row = conn.execute(f"SELECT {cols} FROM {table} WHERE id = ?", (id_,)).fetchone()
-        if row is None:
-            raise RecordNotFound(f"{what} {id_} does not exist in the library")
-        return row
 
     @staticmethod
     def reset_ids(conn: sqlite3.Connection, tables: Any) -> None:

@@ -11,6 +11,7 @@ from pathlib import Path
 
 import dmp_teach.storage as storage
 from dmp_teach.storage import Library, LibraryStore
+from dmp_teach.storage.connection import BackendConnection
 from dmp_teach.storage.dmps import DmpTables
 from dmp_teach.storage.postgres import PostgresConnection
 from dmp_teach.storage.protocol import Backend
@@ -93,14 +94,16 @@ def test_both_backends_are_backends() -> None:
 
 
 def test_the_parts_are_plain_classes_over_one_connection() -> None:
-    for part in (DmpTables, RecordTables, SessionTables, Library, SqliteConnection):
+    for part in (DmpTables, RecordTables, SessionTables, Library, BackendConnection):
         assert part.__bases__ == (object,), part
+    for backend in (SqliteConnection, PostgresConnection):  # one shared half, no mixins
+        assert backend.__bases__ == (BackendConnection,), backend
     names = {
         name
         for name, _ in inspect.getmembers(LibraryStore)
         if not name.startswith("_") and name in LibraryStore.__dict__
     }
-    owners = {DmpTables, RecordTables, SessionTables, SqliteConnection}
+    owners = {DmpTables, RecordTables, SessionTables, SqliteConnection, BackendConnection}
     for name in sorted(names - {"location"}):
         wrapped = getattr(getattr(Library, name), "__wrapped__", None)
         assert wrapped is not None and any(vars(o).get(name) is wrapped for o in owners), name
