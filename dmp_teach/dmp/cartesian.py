@@ -110,6 +110,8 @@ document :mod:`dmp_teach.dmp.cartesian_document`, its stepper
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
+from typing import Any
 
 import numpy as np
 
@@ -130,6 +132,7 @@ from dmp_teach.dmp.cartesian_pose import (
     to_chart,
 )
 from dmp_teach.dmp.columns import column_range
+from dmp_teach.dmp.fit_info import LazyFitInfo
 from dmp_teach.dmp.fitting import (
     MIN_SAMPLES,
     FitOptions,
@@ -182,7 +185,8 @@ def fit_cartesian(
         ``rho`` of the pose distance (m/rad) the DMP keeps for phase stopping.
     compute_rmse : bool
         Give ``fit_info`` the reproduction errors ``"rmse"`` (position, m) and
-        ``"rotation_rmse"`` (rad), by one rollout.
+        ``"rotation_rmse"`` (RMS geodesic angle, rad), computed by one rollout the first time
+        ``fit_info`` is read (as the joint DMP's, :mod:`dmp_teach.dmp.fit_info`).
 
     Returns
     -------
@@ -268,10 +272,27 @@ def fit_cartesian(
     )
     if compute_rmse:
         recording = Trajectory(traj.t, poses, POSE_NAMES, traj.kind)
-        rmse, rot = dmp.reproduction_error(recording)
-        info = dict(dmp.fit_info, rmse=rmse, rotation_rmse=rot)
-        object.__setattr__(dmp, "fit_info", info)
+        object.__setattr__(dmp, "fit_info", _LazyPoseFitInfo(dmp.fit_info, dmp, recording))
     return dmp
+
+
+class _LazyPoseFitInfo(LazyFitInfo):
+    """``fit_info`` whose ``"rmse"`` (m) and ``"rotation_rmse"`` (rad) are computed by one
+    rollout (:meth:`CartesianDMP.reproduction_error`) on first read."""
+
+    def __init__(self, info: Mapping[str, Any], dmp: CartesianDMP, traj: Trajectory) -> None:
+        dict.__init__(self, info)
+        self._pose_pending: tuple[CartesianDMP, Trajectory] | None = (dmp, traj)
+        self._pending = None
+
+    def _resolve(self) -> None:
+        if self._pose_pending is not None:
+            dmp, traj = self._pose_pending
+            self._pose_pending = None
+            with np.errstate(over="ignore", invalid="ignore"):
+                rmse, rot = dmp.reproduction_error(traj)
+            dict.__setitem__(self, "rmse", rmse if math.isfinite(rmse) else None)
+            dict.__setitem__(self, "rotation_rmse", rot if math.isfinite(rot) else None)
 
 
 FORMULATION_ENTRY = Formulation(

@@ -129,6 +129,11 @@ class CartesianDMP:
         """``g = [p_g, 2 log(q_g ⊗ q̄_a)]``, shape (6,)."""
         return np.array(self._task_goal)  # type: ignore[attr-defined]
 
+    @property
+    def task_fitted_goal(self) -> FloatArray:
+        """The fitted goal's task coordinates (where the goal filter starts), shape (6,)."""
+        return np.array(self._task_fitted)  # type: ignore[attr-defined]
+
     def task_coordinates(self, poses: ArrayLike) -> FloatArray:
         """The chart ``[p, 2 log(q ⊗ q̄_a)]`` of poses ``(7,)`` or ``(N, 7)`` -> ``(6,)`` /
         ``(N, 6)`` (the quaternions' signs as given)."""
@@ -183,7 +188,7 @@ class CartesianDMP:
         the fitted goal to ``goal``."""
         x = np.exp(-self.alpha_x * theta)
         u = self.forcing(x)
-        g0 = np.array(self._task_fitted)  # type: ignore[attr-defined]
+        g0 = self.task_fitted_goal
         ab = self.alpha_z * self.beta_z
         u += ab * g0
         change = goal - g0
@@ -305,8 +310,11 @@ class CartesianDMP:
 
     def facts(self, *, measure: bool = True) -> DmpFacts:
         """What this DMP is: one :class:`JointFacts` per pose column (weights only on the
-        position rows; the orientation's are on ``ex, ey, ez``, not on quaternion columns)."""
-        info = self.fit_info
+        position rows; the orientation's are on ``ex, ey, ez``, not on quaternion columns).
+        ``measure=False`` leaves a reproduction error not computed yet out."""
+        raw = self.fit_info
+        # dict.items on the mapping itself: the lazy fit info's own reads would run the rollout
+        info = dict(raw) if measure or not isinstance(raw, dict) else dict(dict.items(raw))
         fit = None
         if info:
             rmse = info.get("rmse")

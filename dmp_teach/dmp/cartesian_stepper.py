@@ -17,7 +17,8 @@ from typing import TYPE_CHECKING
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from dmp_teach.dmp.cartesian_pose import from_chart, pose_distance, pose_vector
+from dmp_teach.dmp.basis import basis_matrix
+from dmp_teach.dmp.cartesian_pose import pose_distance, pose_vector
 from dmp_teach.dmp.parameters import positive, validate_tau
 from dmp_teach.dmp.transform import discretisation
 from dmp_teach.errors import InvalidParameters
@@ -64,6 +65,9 @@ class CartesianStepper:
             raise InvalidParameters(f"alpha_e must be >= 0, got {alpha_e!r}", param="alpha_e")
         self.alpha_e = float(alpha_e)
         self._ab = dmp.alpha_z * dmp.beta_z
+        fitted = dmp.task_fitted_goal
+        self._ab_goal = self._ab * fitted
+        self._ab_change = self._ab * (self.task_goal - fitted)
         self._phi, self._b0, self._b1 = discretisation(self.dt / self.tau, dmp.alpha_z, dmp.beta_z)
         self.reset()
 
@@ -79,7 +83,11 @@ class CartesianStepper:
         self._u = self._input(0.0)
 
     def _input(self, theta: float) -> FloatArray:
-        return np.asarray(self.dmp.drive(np.array([theta]), self.task_goal)[0])
+        """``u = alpha_z beta_z g_f + f(x)`` at phase time ``theta`` (as ``dmp.drive``)."""
+        x = math.exp(-self.dmp.alpha_x * theta)
+        phi = basis_matrix(np.array([x]), self.dmp.centers, self.dmp.widths)[0]
+        u = (self.dmp.weights @ phi) * self.dmp.amplitude + self._ab_goal
+        return np.asarray(u + self._ab_change * (1.0 - math.exp(-self.dmp.alpha_g * theta)))
 
     @property
     def task_y(self) -> FloatArray:
@@ -88,8 +96,26 @@ class CartesianStepper:
 
     @property
     def y(self) -> FloatArray:
-        """Current reference pose ``(x, y, z, qw, qx, qy, qz)``, shape (7,)."""
-        return np.asarray(from_chart(self._y[None, :], self.dmp.q_anchor)[0])
+        """Current reference pose ``(x, y, z, qw, qx, qy, qz)``, shape (7,):
+        ``[p, exp(e / 2) ⊗ q_a]`` (:func:`~dmp_teach.dmp.cartesian_pose.from_chart`, in
+        scalar arithmetic: one tick's pose)."""
+        px, py, pz, ex, ey, ez = (float(v) for v in self._y)
+        vx, vy, vz = 0.5 * ex, 0.5 * ey, 0.5 * ez
+        s = math.sqrt(vx * vx + vy * vy + vz * vz)
+        k = math.sin(s) / s if s >= 1e-4 else 1.0 - s * s / 6.0
+        w1, x1, y1, z1 = math.cos(s), k * vx, k * vy, k * vz
+        w2, x2, y2, z2 = (float(v) for v in self.dmp.q_anchor)
+        return np.array(
+            [
+                px,
+                py,
+                pz,
+                w1 * w2 - x1 * x2 - y1 * y2 - z1 * z2,
+                w1 * x2 + x1 * w2 + y1 * z2 - z1 * y2,
+                w1 * y2 - x1 * z2 + y1 * w2 + z1 * x2,
+                w1 * z2 + x1 * y2 - y1 * x2 + z1 * w2,
+            ]
+        )
 
     @property
     def done(self) -> bool:

@@ -72,52 +72,51 @@ def conjugate(q: ArrayLike) -> FloatArray:
     return out
 
 
+def _coefficients() -> tuple[FloatArray, FloatArray, FloatArray]:
+    """Power-series coefficients in ``s²`` of ``S``, ``T``, ``U`` (highest power first, for
+    ``numpy.polyval``): ``S = sum_k (-1)^k s^2k / (2k+1)!``, ``T = S'/s``, ``U = T'/s``."""
+    k = np.arange(11)
+    fact = np.array([math.factorial(2 * n + 1) for n in range(13)], dtype=float)
+    sign = np.where(k % 2 == 1, -1.0, 1.0)
+    c_s = sign / fact[k]
+    n = k + 1  # T = sum_{n>=1} (-1)^n 2n s^(2n-2) / (2n+1)!
+    c_t = np.where(n % 2 == 1, -1.0, 1.0) * 2 * n / fact[n]
+    m = k + 2  # U = sum_{m>=2} (-1)^m 2m (2m-2) s^(2m-4) / (2m+1)!
+    c_u = np.where(m % 2 == 1, -1.0, 1.0) * 2 * m * (2 * m - 2) / fact[m]
+    return c_s[::-1].copy(), c_t[::-1].copy(), c_u[::-1].copy()
+
+
+_S_COEF, _T_COEF, _U_COEF = _coefficients()
+
+
+def _sinc(s: FloatArray) -> FloatArray:
+    """``sin(s) / s`` elementwise (1 at 0; ``sin(s)/s`` has no cancellation elsewhere)."""
+    small = s < 1e-4
+    return np.where(small, 1.0 - s * s / 6.0, np.sin(s) / np.where(small, 1.0, s))
+
+
 def _s_t_u(s: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:
     """``S(s)``, ``T(s)``, ``U(s)`` of the module docstring, elementwise.
 
-    Below ``s = 1`` their power series (11 terms each, error < 1e-17) are summed: the closed
-    forms cancel there (``U``'s numerator is ``s⁵ / 15`` from terms of size ``3 s``)."""
+    Below ``s = 1`` ``T`` and ``U`` are their power series (11 terms, error < 1e-17): the
+    closed forms cancel there (``U``'s numerator is ``s⁵ / 15`` from terms of size ``3 s``)."""
     small = s < _SERIES
     safe = np.where(small, 1.0, s)
     sin, cos = np.sin(safe), np.cos(safe)
-    big_s = sin / safe
     big_t = (safe * cos - sin) / safe**3
     big_u = (3.0 * sin - 3.0 * safe * cos - safe * safe * sin) / safe**5
     if np.any(small):
-        s2 = np.where(small, s * s, 0.0)
-        ser_s, ser_t, ser_u = np.zeros_like(s2), np.zeros_like(s2), np.zeros_like(s2)
-        power = np.ones_like(s2)  # s^(2k)
-        fact = 1.0  # (2k + 1)!
-        for k in range(11):
-            sign = -1.0 if k % 2 else 1.0
-            ser_s += sign * power / fact
-            # T = sum_{k>=1} (-1)^k 2k s^(2k-2) / (2k+1)!, U = sum_{k>=2} (-1)^k 2k (2k-2) ...
-            nxt = k + 1
-            f_t = math.factorial(2 * nxt + 1)
-            ser_t += (-1.0 if nxt % 2 else 1.0) * 2 * nxt * power / f_t
-            nn = k + 2
-            ser_u += (
-                (-1.0 if nn % 2 else 1.0)
-                * 2
-                * nn
-                * (2 * nn - 2)
-                * power
-                / math.factorial(2 * nn + 1)
-            )
-            power = power * s2
-            fact *= (2 * k + 2) * (2 * k + 3)
-        big_s = np.where(small, ser_s, big_s)
-        big_t = np.where(small, ser_t, big_t)
-        big_u = np.where(small, ser_u, big_u)
-    return big_s, big_t, big_u
+        s2 = s * s
+        big_t = np.where(small, np.polyval(_T_COEF, s2), big_t)
+        big_u = np.where(small, np.polyval(_U_COEF, s2), big_u)
+    return _sinc(s), big_t, big_u
 
 
 def exp(v: ArrayLike) -> FloatArray:
     """``exp(v) = (cos|v|, sin|v| v / |v|)``: ``(..., 3)`` -> unit quaternions ``(..., 4)``."""
     va = np.asarray(v, dtype=float)
-    s = np.linalg.norm(va, axis=-1)
-    big_s, _, _ = _s_t_u(s)
-    return np.concatenate([np.cos(s)[..., None], big_s[..., None] * va], axis=-1)
+    s = np.sqrt(np.sum(va * va, axis=-1))
+    return np.concatenate([np.cos(s)[..., None], _sinc(s)[..., None] * va], axis=-1)
 
 
 def log(q: ArrayLike) -> FloatArray:

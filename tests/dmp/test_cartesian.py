@@ -108,7 +108,11 @@ def test_fit_reproduces_the_recording(fitted: tuple[CartesianDMP, Trajectory]) -
     ang = quat.angle(ro.y[:, 3:], recording.y[:, 3:])
     assert np.sqrt(np.mean(err**2)) < 5e-6 and err.max() < 2e-5  # m
     assert np.sqrt(np.mean(ang**2)) < 2e-5 and ang.max() < 1e-4  # rad
-    assert dmp.fit_info["rmse"] == pytest.approx(np.sqrt(np.mean(err**2)), rel=1e-6)
+    # the reproduction errors in fit_info are computed on first read (one rollout)
+    lazy = fit_cartesian(recording)
+    assert lazy.facts(measure=False).fit is not None and lazy.facts(measure=False).fit.rmse is None
+    assert lazy.fit_info["rmse"] == pytest.approx(np.sqrt(np.mean(err**2)), rel=1e-6)
+    assert lazy.to_dict()["fit"]["rotation_rmse"] == pytest.approx(np.sqrt(np.mean(ang**2)))
     assert np.abs(np.linalg.norm(ro.y[:, 3:], axis=1) - 1).max() < 1e-12
 
 
