@@ -14,6 +14,8 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
+from dmp_teach.dmp.cartesian_junction import PoseTangentChart
+from dmp_teach.dmp.cartesian_pose import POSE_NAMES
 from dmp_teach.dmp.columns import column_range
 from dmp_teach.dmp.trajectory import Trajectory
 from dmp_teach.errors import CorrectionError, InvalidParameters
@@ -151,12 +153,21 @@ def suggest_mark(
         "along" it; default :func:`default_max_gap` (20 % of the deficient trajectory's
         extent).
 
+    Pose recordings (columns ``x, y, z, qw, qx, qy, qz``) are compared in the chart of
+    :mod:`dmp_teach.dmp.cartesian_junction` at the deficient motion's last orientation
+    (metres; a rotation counts 0.1 m/rad), so that ``q`` and ``-q`` are the same pose.
+
     Raises
     ------
     CorrectionError
         If no corrective sample (except the last) comes within ``max_gap`` of ``y_d``.
     """
     check_pair(deficient, corrective)
+    if deficient.joint_names == POSE_NAMES:
+        # pose recordings: compared in the tangent chart at the deficient motion's last
+        # orientation (position, 0.1 m/rad x rotation vector), where q and -q are one pose
+        chart = PoseTangentChart.at(deficient.y[-1])
+        deficient, corrective = chart.view(deficient), chart.view(corrective)
     max_gap = resolve_max_gap(deficient, max_gap)
     dist, idx = nearest(deficient.y, corrective.y[:-1])
     near = dist <= max_gap

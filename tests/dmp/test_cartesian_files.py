@@ -120,6 +120,14 @@ def test_modify_pose_recordings(tmp_path: Path, capsys: pytest.CaptureFixture[st
     assert "m (pose distance)" in printed
     new = load_dmp(out)
     assert isinstance(new, CartesianDMP)
+    # without a mark: the suggestion compares poses (the corrective recording's quaternions
+    # have the other sign: as raw 7-vectors it would never come near the deficient motion)
+    unmarked = ["modify", "--deficient", str(d_path), "--corrective", str(c_path)]
+    unmarked += ["--formulation", "cartesian", "-o", str(tmp_path / "suggested.json")]
+    assert main(unmarked) == 0
+    printed = capsys.readouterr().out
+    assert "SUGGESTION" in printed
+    assert re.search(r"mark: corrective sample (39\d|4[01]\d) ", printed)
     back = read_csv(merged)
     assert back.joint_names == POSE_NAMES
     assert np.abs(np.linalg.norm(back.y[:, 3:], axis=1) - 1).max() < 1e-9
