@@ -106,3 +106,23 @@ def test_joint_limits_are_refused_for_poses(pair: tuple[Trajectory, Trajectory, 
             formulation=CARTESIAN_FORMULATION,
             position_limits=(-np.ones(7), np.ones(7)),
         )
+
+
+def test_a_corrective_recording_at_another_rate_is_resampled_on_the_sphere(
+    pair: tuple[Trajectory, Trajectory, float],
+) -> None:
+    deficient, corrective, mark = pair
+    every = np.arange(0, corrective.n_samples, 2)  # 125 Hz
+    slow = Trajectory(corrective.t[every], corrective.y[every], corrective.joint_names)
+    res = correct(deficient, slow, mark, formulation=CARTESIAN_FORMULATION)
+    assert res.y_cr.shape[0] == round((slow.t[-1] - res.mark_time) / 0.004) + 1
+    np.testing.assert_array_equal(res.y_cr[0], slow.y[res.mark_index])
+    np.testing.assert_array_equal(res.merged.y[-1, :3], slow.y[-1, :3])
+    assert quat.angle(res.merged.y[-1, 3:], slow.y[-1, 3:]) < 1e-15
+    q = res.merged.y[:, 3:]
+    assert np.abs(np.linalg.norm(q, axis=1) - 1.0).max() < 1e-9
+    assert np.min(np.sum(q[1:] * q[:-1], axis=1)) > 0
+    # the spline in the tangent chart passes through the recorded samples (every other one)
+    knots = slow.y[res.mark_index :]
+    np.testing.assert_allclose(res.y_cr[::2, :3], knots[:, :3], atol=1e-12)
+    assert quat.angle(res.y_cr[::2, 3:], knots[:, 3:]).max() < 1e-9
