@@ -298,6 +298,11 @@ def cmd_fit(args: argparse.Namespace) -> int:
     dmp = fitted.dmp
     for note in fitted.notes:
         print(printable(note))
+    if demo.joint_names == POSE_NAMES and get_formulation(spec.formulation).reference == "joint":
+        print(
+            "note: the columns are a pose (x,y,z,qw,qx,qy,qz) fitted as 7 joints; "
+            "--formulation cartesian fits a Cartesian DMP"
+        )
     with StagedOutputs(force=args.force) as outputs:
         outputs.add(out, dmp_json(dmp))
         saved = save_fit(args, fitted, demo, source=Path(args.demo)) if args.save else None

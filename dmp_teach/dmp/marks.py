@@ -163,7 +163,9 @@ def suggest_mark(
         If no corrective sample (except the last) comes within ``max_gap`` of ``y_d``.
     """
     check_pair(deficient, corrective)
+    unit = "rad"
     if deficient.joint_names == POSE_NAMES:
+        unit = "m (pose distance)"
         # pose recordings: compared in the tangent chart at the deficient motion's last
         # orientation (position, 0.1 m/rad x rotation vector), where q and -q are one pose
         chart = PoseTangentChart.at(deficient.y[-1])
@@ -184,6 +186,6 @@ def suggest_mark(
         reason=(
             f"suggested mark t = {corrective.t[k]:.3f} s: the backward motion along the deficient "
             f"trajectory ends there (nearest deficient sample t = {deficient.t[deepest]:.3f} s, "
-            f"{dist[k]:.3g} rad away)"
+            f"{dist[k]:.3g} {unit} away)"
         ),
     )

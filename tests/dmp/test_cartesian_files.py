@@ -38,6 +38,10 @@ def test_fit_and_rollout_a_pose_csv(
     assert json.loads(out.read_text())["formulation"] == CARTESIAN_FORMULATION
     dmp = load_dmp(out)
     assert isinstance(dmp, CartesianDMP) and dmp.tau == pytest.approx(4.0)
+    # fitted as joints, the columns get a note naming --formulation cartesian
+    joints = tmp_path / "j.json"
+    assert main(["fit", str(pose_csv), "-o", str(joints)]) == 0
+    assert "--formulation cartesian fits a Cartesian DMP" in capsys.readouterr().out
     # the same fit as the API's, recording untrimmed (the rest trimming is joint-space)
     from dmp_teach.dmp import fit_cartesian
 
