@@ -55,7 +55,7 @@ from dmp_teach.robot import (
     SupportsTaskCheck,
 )
 from dmp_teach.storage import Library
-from dmp_teach.workflow.execution import tracking_error
+from dmp_teach.workflow.execution import executable_problem, tracking_error
 
 if TYPE_CHECKING:
     from dmp_teach.storage import Library
@@ -230,12 +230,11 @@ def cmd_execute(args: argparse.Namespace) -> int:
             speed = FIRST_EXECUTION_SPEED if first else 1.0
         robot = make_robot(args, confirm=None if args.yes else _ask)
         try:
-            if tuple(dmp.joint_names) != tuple(robot.joint_names):
-                raise RobotError(
-                    f"DMP {record.id} is for joints {list(dmp.joint_names)}, not this robot's "
-                    f"{list(robot.joint_names)}; pick a DMP taught on this robot",
-                    param="dmp_id",
-                )
+            problem = executable_problem(
+                record.id, dmp.formulation, dmp.joint_names, robot.joint_names
+            )
+            if problem is not None:
+                raise RobotError(problem, param="dmp_id")
             rate = float(robot.control_rate)
             plan_reference(dmp, rate, robot.limits, speed=speed)  # before anything moves
             robot.reset(np.asarray(dmp.y0, float))

@@ -9,6 +9,8 @@ against the robot's limits before anything moves (:mod:`dmp_teach.workflow.limit
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+
 import numpy as np
 
 from dmp_teach.dmp.formulations import REFERENCE_TYPES, Primitive, get_formulation
@@ -85,6 +87,28 @@ def plan_reference(
         own = at_speed(dmp.rollout(dt=dt), speed)
         check_limits_away_from_start(reference, own, limits, start)
     return reference
+
+
+def executable_problem(
+    dmp_id: int, formulation: str, joint_names: Sequence[str], robot_joint_names: Sequence[str]
+) -> str | None:
+    """Why DMP ``dmp_id`` cannot run on a robot with ``robot_joint_names``, in one line (the
+    same words for every front end), or ``None``: a formulation whose rollout is no joint
+    reference first (a Cartesian DMP: its coordinates are no joints either), then joints that
+    are not the robot's."""
+    kind = get_formulation(formulation).reference
+    if kind not in REFERENCE_TYPES:
+        return (
+            f"DMP {dmp_id} rolls out {kind} references ({formulation}); a robot executes "
+            f"{', '.join(REFERENCE_TYPES)} references only (no inverse kinematics here yet): "
+            f"pick a joint DMP; nothing moved"
+        )
+    if tuple(joint_names) != tuple(robot_joint_names):
+        return (
+            f"DMP {dmp_id} is for joints {list(joint_names)}, not this robot's "
+            f"{list(robot_joint_names)}; pick a DMP taught on this robot"
+        )
+    return None
 
 
 def tracking_error(reference: Trajectory, executed: Trajectory) -> float:

@@ -32,7 +32,7 @@ from dmp_teach.workflow import machine as m
 from dmp_teach.workflow.advice import Advice, marked_after, seconds_into, state_now
 from dmp_teach.workflow.automatic import create_dmp, modify
 from dmp_teach.workflow.context import StepContext
-from dmp_teach.workflow.execution import plan_reference
+from dmp_teach.workflow.execution import executable_problem, plan_reference
 from dmp_teach.workflow.options import SessionOptions
 from dmp_teach.workflow.recovery import restore, snapshot, task_data
 from dmp_teach.workflow.store import SessionStore
@@ -551,12 +551,13 @@ class TeachingSession:
         """
         self._require("select_dmp")
         record = self._store.get_dmp(int(dmp_id))
-        names = tuple(record.parameters.joint_names)
-        if names != tuple(self.robot.joint_names):
-            message = (
-                f"DMP {dmp_id} is for joints {list(names)}, not this robot's "
-                f"{list(self.robot.joint_names)}; pick a DMP taught on this robot"
-            )
+        message = executable_problem(
+            int(dmp_id),
+            record.parameters.formulation,
+            record.parameters.joint_names,
+            self.robot.joint_names,
+        )
+        if message is not None:
             self._log(message, "warning")
             raise InvalidTransition(message)
         self._set_dmp(record)
