@@ -219,16 +219,30 @@ class Retracer:
 
 
 def retrace_reference(
-    path: RetracePath, s: float, direction: int, dt: float, *, stop_after: float | None = None
+    path: RetracePath,
+    s: float,
+    direction: int,
+    dt: float,
+    *,
+    stop_after: float | None = None,
+    offset: FloatArray | None = None,
 ) -> tuple[FloatArray, FloatArray]:
     """The whole motion of a :class:`Retracer` from ``s`` to the path's end (or, with
     ``stop_after`` s, released then), sampled every ``dt``: times (K,) and joints (K, n).
+    ``offset`` (n,): the arm's distance from the path at the start, blended out linearly over
+    the first :data:`CREEP_RAD` of the path (so the first sample is where the arm is).
 
     For a driver that executes a precomputed reference (the Franka); the simulation steps the
     :class:`Retracer` itself every tick.
     """
     tracer = Retracer(path.length, s, direction)
-    ts, qs = [0.0], [path.point(tracer.s)]
+    off = np.zeros(path.n_dims) if offset is None else np.asarray(offset, dtype=float)
+
+    def at(s_now: float) -> FloatArray:
+        blend = max(0.0, 1.0 - abs(s_now - tracer.s_start) / CREEP_RAD)
+        return np.asarray(path.point(s_now) + blend * off)
+
+    ts, qs = [0.0], [at(tracer.s)]
     k = 0
     while not tracer.done:
         k += 1
@@ -236,7 +250,7 @@ def retrace_reference(
             tracer.stop()
         tracer.step(dt)
         ts.append(k * dt)
-        qs.append(path.point(tracer.s))
+        qs.append(at(tracer.s))
         if k > 10_000_000:  # pragma: no cover - a bug guard, the profile always ends
             raise RuntimeError("retrace profile did not end")
     return np.asarray(ts), np.asarray(qs)

@@ -67,6 +67,7 @@ from numpy.typing import NDArray
 
 from dmp_teach.errors import MotionInterrupted, RobotError
 from dmp_teach.robot import JointLimits, JointState, PoseMove
+from dmp_teach.robots.franka.backoff import BackOff
 from dmp_teach.robots.franka.execution import (
     _RECOVER,
     ARM_RATE,
@@ -134,7 +135,7 @@ COMMAND_TIMEOUT = 10.0
 SIMULATOR_STATE_TIMEOUT = 10.0
 
 
-class FrankaRobot(Execution, LeadThrough):
+class FrankaRobot(Execution, LeadThrough, BackOff):
     """A Franka arm at ``host`` (FR3 or Panda), through franky.
 
     Parameters

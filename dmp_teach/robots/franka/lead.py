@@ -76,6 +76,12 @@ class LeadThrough:
 
         def _read_raw_state(self, timeout_factor: float) -> Any: ...
 
+        def stop_back_off(self) -> None: ...
+
+        def wait_back_off(self) -> Any: ...
+
+        def back_off_status(self) -> Any: ...
+
     def start_lead_through(self) -> None:
         """Guiding mode on (all directions and the elbow free) and recording of the measured
         joints at 250 Hz.
@@ -143,6 +149,10 @@ class LeadThrough:
         (guiding mode is then left as it was: nothing can be sent), or when locking guiding
         mode failed (the recording is whole: the arm did not answer the command).
         """
+        status = self.back_off_status()
+        if status is not None and status.moving:  # a back-off still moving: stop it first
+            self.stop_back_off()
+            self.wait_back_off()
         with self._lock:
             lead = self._lead
             if self._mode != "lead" or lead is None:
