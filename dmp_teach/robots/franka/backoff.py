@@ -3,7 +3,8 @@
 
 In lead-through the driver locks guiding mode, plays the executed motion's joints backwards
 (or forwards) as a reference (:func:`dmp_teach.dmp.retrace.retrace_reference`: the same path,
-speed profile and slow start as the simulation's, 0.10 rad/s on the fastest joint) through the
+speed profile and slow start as the simulation's, 0.10 rad/s on the fastest joint, low-passed
+over :data:`SMOOTH_S` against the recording's noise) through the
 same joint impedance streaming as an evaluation (:meth:`Execution._stream
 <dmp_teach.robots.franka.execution.Execution._stream>`: its deviation watchdog, its smooth stop
 when the stop event is set), and unlocks guiding mode again when the arm is at rest. The lead
@@ -37,6 +38,42 @@ FloatArray = NDArray[np.float64]
 OFF_PATH_RAD = 0.05
 #: the recording and reference rate (Hz)
 RATE = 250.0
+#: the retraced reference is low-passed (Gaussian, this std in s) before it is streamed: the
+#: recorded joints carry the arm's measurement noise, and a polyline through noisy samples has a
+#: velocity step at every sample, which the 1 kHz command's jerk check refuses (measured on
+#: franky-sim: 6052 rad/s³ against the FR3's 5000 unsmoothed)
+SMOOTH_S = 0.05
+
+
+#: samples of the recorded path closer than this (rad, largest joint) to the last one kept are
+#: dropped: at rest the arm's measured joints jitter, and through that jitter the path's arc
+#: length would grow with every sample the arm stood still (on franky-sim the 0.4 s of rest
+#: after a motion was longer than the motion)
+NOISE_RAD = 5e-4
+
+
+def _denoised(executed: Trajectory) -> Trajectory:
+    """``executed`` with the samples within :data:`NOISE_RAD` of the last kept one dropped
+    (the first and the last kept)."""
+    y = np.asarray(executed.y, float)
+    keep = [0]
+    for k in range(1, len(y)):
+        if float(np.max(np.abs(y[k] - y[keep[-1]]))) >= NOISE_RAD:
+            keep.append(k)
+    if keep[-1] != len(y) - 1:
+        keep.append(len(y) - 1)
+    if len(keep) < 2:
+        keep = [0, len(y) - 1]
+    idx = np.asarray(keep)
+    return Trajectory(executed.t[idx], y[idx], executed.joint_names, executed.kind)
+
+
+def _smoothed(y: FloatArray) -> FloatArray:
+    """``y`` (K, 7) low-passed along time (:data:`SMOOTH_S`; the ends held, ``nearest``: the
+    profile starts and ends at rest, so the ends stay where they are to within the noise)."""
+    from scipy.ndimage import gaussian_filter1d
+
+    return np.asarray(gaussian_filter1d(y, SMOOTH_S * RATE, axis=0, mode="nearest"))
 
 
 class _Run:
@@ -95,7 +132,7 @@ class BackOff:
             if self._back_run is not None:
                 raise RobotError("the arm is still backing off; release it first")
             q = np.asarray(self.read_state().q, float)
-            path = RetracePath(executed)
+            path = RetracePath(_denoised(executed))
             s0, gap = path.nearest(q)
             if gap > OFF_PATH_RAD:
                 raise RobotError(
@@ -117,7 +154,7 @@ class BackOff:
                 raise RobotError(
                     f"cannot move on: the arm is at the {where} of the executed motion"
                 )
-            reference = Trajectory(t, y, self.joint_names, "rollout")
+            reference = Trajectory(t, _smoothed(y), self.joint_names, "rollout")
             plan = StreamPlan(reference, 1.0, np.asarray(lim.acceleration), q)
             plan.check_command_jerk(lim.jerk, self.joint_names, ARM_RATE)
             if self.configure_guiding:
