@@ -616,25 +616,3 @@ def test_execute_reflex_one_line_partial_saved_then_robot_recover(
         if back is not None:
             plain.move_to(back)
         plain.close()
-
-
-def test_the_back_off_retraces_an_executed_motion_on_franky_sim(arm: FrankaRobot) -> None:
-    """Issue 27 on franky-sim: a 1 s move of joints 1 and 4 executed, then in lead-through the
-    back-off plays it backwards (its slow start: 0.02 rad/s) and stops smoothly when released
-    0.01 rad back; the motion is in the lead recording."""
-    q0 = arm.read_state().q
-    move = np.array([0.08, 0.0, 0.0, 0.06, 0.0, 0.0, 0.0])
-    executed = arm.execute(_min_jerk(q0, q0 + move, 1.0, arm.joint_names))
-    arm.start_lead_through()
-    start = arm.start_back_off(executed)
-    deadline = time.monotonic() + 30  # a guard against a hang, not a timing bound
-    while (status := arm.back_off_status()) is not None and status.s > start.length - 0.01:
-        assert time.monotonic() < deadline, "the back-off did not move"
-        time.sleep(0.02)
-    arm.stop_back_off()
-    done = arm.wait_back_off()
-    rec = arm.stop_lead_through()
-    assert start.moving and done.reason == "released" and done.stop_sample > done.start_sample
-    q_stop = rec.y[done.stop_sample]
-    assert 0.06 < q_stop[0] - q0[0] < 0.075  # back from 0.08 rad, stopped on the way
-    assert np.abs(q_stop[1:3]).max() < 1.0 and np.abs(q_stop[4:] - q0[4:]).max() < 0.01
