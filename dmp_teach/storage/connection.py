@@ -6,6 +6,7 @@ dialect-specific line in its own module."""
 
 from __future__ import annotations
 
+from abc import ABCMeta, abstractmethod
 from collections.abc import Iterator
 from contextlib import AbstractContextManager, contextmanager, suppress
 from typing import Any, Self
@@ -13,22 +14,25 @@ from typing import Any, Self
 from dmp_teach.errors import RecordNotFound, StorageError
 
 
-class BackendConnection:
-    """The common half of a backend connection; a subclass gives :attr:`location`,
-    :attr:`timeout`, :meth:`write` and :meth:`close`."""
+class BackendConnection(metaclass=ABCMeta):
+    """The common half of a backend connection; a backend gives :attr:`location`,
+    :attr:`timeout`, :meth:`write` and :meth:`close` (abstract: a class without them cannot
+    be made)."""
 
     timeout: float
 
     @property
+    @abstractmethod
     def location(self) -> str:
         """Where the library is (its file, or its server URL without a password)."""
-        raise NotImplementedError
 
+    @abstractmethod
     def write(self, what: str = "the change") -> AbstractContextManager[Any]:
-        raise NotImplementedError
+        """One write transaction (a savepoint when nested)."""
 
+    @abstractmethod
     def close(self) -> None:
-        raise NotImplementedError
+        """Close the connection (idempotent)."""
 
     def __del__(self) -> None:
         with suppress(Exception):
