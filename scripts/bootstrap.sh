@@ -18,6 +18,35 @@ else
     constraints=(-c "$lock")
 fi
 
+# Debian packages: MuJoCo's headless rendering needs an OpenGL backend (EGL via libegl1 + Mesa
+# is preferred; otherwise OSMesa, Debian's libosmesa6), and scripts/test names the command-line
+# tools its tests drive in DMP_TEACH_TOOLS (tmux, zsh). What is missing is installed, when we are
+# allowed to, by one apt-get in the background while pip installs the Python packages below: on a
+# fresh machine the two downloads overlap instead of adding up.
+debian=()
+for tool in ${DMP_TEACH_TOOLS:-}; do
+    command -v "$tool" >/dev/null || debian+=("$tool")
+done
+if [ -z "${MUJOCO_GL:-}" ]; then
+    if ldconfig -p 2>/dev/null | grep -q "libEGL.so.1" && ldconfig -p 2>/dev/null | grep -q "libEGL_mesa"; then
+        export MUJOCO_GL=egl
+    else
+        ldconfig -p 2>/dev/null | grep -q "libOSMesa" || debian+=(libosmesa6)
+        export MUJOCO_GL=osmesa
+    fi
+fi
+apt_pid=""
+if [ "${#debian[@]}" -gt 0 ]; then
+    if command -v apt-get >/dev/null && [ "$(id -u)" = 0 ]; then
+        echo "dmp-teach: installing ${debian[*]} (Debian packages) in the background" >&2
+        (apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq "${debian[@]}") \
+            >/dev/null 2>&1 &
+        apt_pid=$!
+    else
+        echo "dmp-teach: ${debian[*]} missing and not installable here (needs root and apt-get)" >&2
+    fi
+fi
+
 if [ ! -x "$venv/bin/python" ]; then
     echo "dmp-teach: creating virtual environment in $venv" >&2
     "$python" -m venv "$venv"
@@ -44,21 +73,8 @@ if [ ! -f "$stamp" ] || [ "$(cat "$stamp")" != "$want" ]; then
     echo "$want" > "$stamp"
 fi
 
-# Headless rendering: MuJoCo needs an OpenGL backend. EGL (libegl1 + Mesa) is preferred;
-# fall back to OSMesa (Debian's libosmesa6), installing it when we are allowed to.
-if [ -z "${MUJOCO_GL:-}" ]; then
-    if ldconfig -p 2>/dev/null | grep -q "libEGL.so.1" && ldconfig -p 2>/dev/null | grep -q "libEGL_mesa"; then
-        export MUJOCO_GL=egl
-    else
-        if ! ldconfig -p 2>/dev/null | grep -q "libOSMesa"; then
-            if command -v apt-get >/dev/null && [ "$(id -u)" = 0 ]; then
-                echo "dmp-teach: installing libosmesa6 for headless rendering" >&2
-                (apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq libosmesa6) >/dev/null 2>&1 \
-                    || echo "dmp-teach: could not install libosmesa6; rendering will be unavailable" >&2
-            fi
-        fi
-        export MUJOCO_GL=osmesa
-    fi
+if [ -n "$apt_pid" ] && ! wait "$apt_pid"; then
+    echo "dmp-teach: could not install ${debian[*]}; rendering or the tests that drive them will fail" >&2
 fi
 export PYOPENGL_PLATFORM="${PYOPENGL_PLATFORM:-$MUJOCO_GL}"
 export PATH="$venv/bin:$PATH"
