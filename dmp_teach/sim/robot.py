@@ -374,6 +374,9 @@ class SimRobot(CellMixin, ViewerMixin, BackOffMixin):
                 pacer.wait(self.time)
         with self._lock:
             check_stable(self.data)
+            if done == 0:  # stopped before the first tick: the one sample is where the arm is
+                meas[0], tip[0], tcp[0] = qpos[:n], xpos[i_tip], xpos[i_tcp]
+                axis[0] = xmat[i_tcp][2::3]
             if done < total:  # stopped: hold where we are
                 self._set_ref(self.data.qpos[: self._n].copy(), zero, None)
         return done

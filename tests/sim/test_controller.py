@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import threading
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -11,7 +12,7 @@ import pytest
 from dmp_teach.dmp.trajectory import Trajectory
 from dmp_teach.errors import InvalidTrajectory, LimitViolation, RobotError, SimulationUnstable
 from dmp_teach.robot import Robot, SupportsTaskCheck
-from dmp_teach.sim import SimRobot
+from dmp_teach.sim import SimRobot, contact
 from dmp_teach.sim.robot import resample
 
 
@@ -105,6 +106,28 @@ def test_on_tick_once_per_control_period_and_stop_holds_position() -> None:
     robot.advance(0.1)
     robot.stop_lead_through()
     assert np.abs(robot.read_state().q - q_stop).max() < 0.02
+
+
+def test_a_stop_before_the_first_tick_is_judged_where_the_arm_is() -> None:
+    """Stopped before any tick: the one logged sample is the arm's pose, not unset memory (it
+    was ``np.empty``: a zero peg axis made the tilt divide by zero)."""
+    robot = SimRobot("A")
+    tip_before = robot.data.site_xpos[robot._tip].copy()
+    stop = threading.Event()
+    stop.set()
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", RuntimeWarning)
+        executed = robot.execute(
+            min_jerk_reference(robot, np.array([0.30, -0.10, 0.14]), 0.5), stop=stop
+        )
+        result = robot.task_result()
+    assert executed.n_samples == 1
+    np.testing.assert_array_equal(executed.y[0], robot.read_state().q)
+    np.testing.assert_array_equal(robot._last_log["tip"][0], tip_before)
+    assert result.details["stopped"] is True
+    axis = robot._last_log["axis"]
+    assert abs(result.details["tilt_deg"] - float(contact.tilt_deg(axis)[0])) < 1e-12
+    assert np.isclose(np.linalg.norm(robot._last_log["axis"][0]), 1.0)
 
 
 def test_stability_guard_raises_on_divergence(
