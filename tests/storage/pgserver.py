@@ -7,7 +7,10 @@ bounded by ``timeout``). ``initdb`` refuses to run as root, and the suite runs a
 then the server runs as the unprivileged system user :data:`SERVER_USER` (created with
 ``useradd --system`` when missing; ``nobody`` where that fails), which owns the temporary
 directory; the tests connect to the socket as root. :meth:`PgServer.stop` (``pg_ctl stop -m
-fast``) removes the directory.
+fast``) removes the directory. A test process killed by a signal cannot stop its server: a small
+watcher process (:data:`_WATCHER`, in its own session) waits for the end of a pipe the test
+process holds open, and stops the server (``-m immediate``) and removes the directory when the
+pipe closes, however the test process ended.
 
 The server is for tests only: ``fsync=off`` (a crash of the *server* may lose commits; the
 tests kill clients, whose open transactions the server rolls back, which is what the library
@@ -22,6 +25,7 @@ import os
 import pwd
 import shutil
 import subprocess
+import sys
 import tempfile
 import time
 import uuid
@@ -85,6 +89,7 @@ class PgServer:
     bindir: Path
     account: tuple[int, int] | None
     _admin: object = field(default=None, repr=False)
+    _watcher: subprocess.Popen[bytes] | None = field(default=None, repr=False)
 
     @property
     def data(self) -> Path:
@@ -115,20 +120,54 @@ class PgServer:
             conn.execute(f"CREATE DATABASE {name}")
         return self.url(name)
 
-    def _as_server(self, argv: list[str]) -> subprocess.CompletedProcess[str]:
+    def _server_command(self, argv: list[str]) -> list[str]:
         cmd = [str(self.bindir / argv[0]), *argv[1:]]
         if self.account is not None:
             uid, gid = self.account
             cmd = ["setpriv", f"--reuid={uid}", f"--regid={gid}", "--clear-groups", *cmd]
+        return cmd
+
+    def _as_server(self, argv: list[str]) -> subprocess.CompletedProcess[str]:
+        cmd = self._server_command(argv)
         return subprocess.run(cmd, capture_output=True, text=True, check=False, cwd=self.base)
 
+    def watch(self) -> None:
+        """Start the watcher that stops the server when this process ends (see the module
+        docstring); it holds no reference to this process but the pipe."""
+        stop = self._server_command(["pg_ctl", "-D", str(self.data), "stop", "-m", "immediate"])
+        self._watcher = subprocess.Popen(
+            [sys.executable, "-c", _WATCHER, str(self.base), *stop],
+            stdin=subprocess.PIPE,
+            stdout=subprocess.DEVNULL,
+            stderr=subprocess.DEVNULL,
+            start_new_session=True,  # a signal to our process group does not reach it
+        )
+
     def stop(self) -> None:
-        """``pg_ctl stop -m fast``, then remove the directory (also after a failed start)."""
+        """``pg_ctl stop -m fast``, then remove the directory (also after a failed start), and
+        let the watcher go."""
         try:
             if (self.data / "postmaster.pid").exists():
                 self._as_server(["pg_ctl", "-D", str(self.data), "stop", "-m", "fast", "-w"])
         finally:
             shutil.rmtree(self.base, ignore_errors=True)
+            if self._watcher is not None and self._watcher.stdin is not None:
+                self._watcher.stdin.close()  # it finds nothing to stop and exits
+                self._watcher.wait()
+                self._watcher = None
+
+
+#: The watcher (``python -c _WATCHER BASE STOP-COMMAND...``): blocks reading the pipe until its
+#: write end is closed (our stop, or the end of the test process however it ended), then stops a
+#: server still running in ``BASE/data`` and removes ``BASE``.
+_WATCHER = """
+import os, shutil, subprocess, sys
+base, stop = sys.argv[1], sys.argv[2:]
+sys.stdin.buffer.read()
+if os.path.exists(os.path.join(base, "data", "postmaster.pid")):
+    subprocess.run(stop, cwd=base, check=False, timeout=60)
+shutil.rmtree(base, ignore_errors=True)
+"""
 
 
 def start_server(timeout: float = 60.0, *, durable: bool = False) -> PgServer:
@@ -144,6 +183,7 @@ def start_server(timeout: float = 60.0, *, durable: bool = False) -> PgServer:
     try:
         if account is not None:
             os.chown(base, *account)
+        server.watch()
         initdb = ["initdb", "-D", str(server.data), "-U", DB_USER, "-A", "trust", "-E", "UTF8"]
         log = ["-l", str(base / "server.log")]
         start = ["-o", _options(base, durable=durable), "start"]
