@@ -142,6 +142,10 @@ class PgServer:
             stderr=subprocess.DEVNULL,
             start_new_session=True,  # a signal to our process group does not reach it
         )
+        pipe = self._watcher.stdin
+        assert pipe is not None
+        # a child forked by a test (fork servers, process pools) must not hold the pipe open
+        os.register_at_fork(after_in_child=pipe.close)
 
     def stop(self) -> None:
         """``pg_ctl stop -m fast``, then remove the directory (also after a failed start), and
@@ -153,7 +157,8 @@ class PgServer:
             shutil.rmtree(self.base, ignore_errors=True)
             if self._watcher is not None and self._watcher.stdin is not None:
                 self._watcher.stdin.close()  # it finds nothing to stop and exits
-                self._watcher.wait()
+                with contextlib.suppress(subprocess.TimeoutExpired):
+                    self._watcher.wait(timeout=30)
                 self._watcher = None
 
 
