@@ -75,6 +75,11 @@ class RobotError(DmpTeachError):
     """The robot (simulated or real) refused a command or lost connection."""
 
 
+class UnreachablePose(RobotError):
+    """A tool pose of a Cartesian reference that the arm cannot take inside its joint limits
+    (the inverse kinematics left a residual); refused before anything moves."""
+
+
 class TrialError(DmpTeachError):
     """A scripted run (the virtual operator's trial, a headless demo) could not go on: the
     session ended in an unexpected state, or there is nothing to draw yet."""

@@ -47,6 +47,9 @@ missing, never by asking for a concrete class:
   collision and stuck checks); the workflow then *proposes* a verdict instead of asking blind.
 * :class:`SupportsToolPath` — forward kinematics of the tool (for the tool-path plot and the
   paper-style figures) and, where known, where the task wants the tool to go.
+* :class:`SupportsPoseKinematics` — the tool's pose from joints (a recording as poses, so a
+  Cartesian DMP can be fitted to a lead-through) and joints from poses (inverse kinematics of a
+  Cartesian DMP's rollout, so it can be executed, :class:`PoseKinematics`).
 * :class:`SupportsViewer` — a 3-D viewer window in which a person may lead the arm.
 * :class:`SupportsJog` — the hand target moved in small Cartesian steps (keyboard lead-through).
 * :class:`SupportsVirtualOperator` — a scripted operator that teaches and corrects by itself
@@ -317,6 +320,42 @@ class SupportsToolPath(Protocol):
 
     def tool_target(self) -> FloatArray | None:
         """Where the task wants the tool tip (world, m, shape (3,)), or ``None`` if unknown."""
+        ...
+
+
+@runtime_checkable
+class PoseKinematics(Protocol):
+    """Forward and inverse kinematics of a robot's tool pose on its *own* state.
+
+    A pose is ``(x, y, z, qw, qx, qy, qz)``: position (m) and unit quaternion, scalar first, in
+    the robot's base frame; a pose trajectory has the columns ``x, y, z, qw, qx, qy, qz``
+    (:data:`dmp_teach.dmp.cartesian_pose.POSE_NAMES`).
+    """
+
+    def poses(self, recording: Trajectory) -> Trajectory:
+        """The tool poses (N, 7) of a recording of this robot's joints (N, n): forward
+        kinematics of the measured joints, same times and kind, sign-continuous quaternions."""
+        ...
+
+    def pose_of(self, q: FloatArray) -> FloatArray:
+        """The tool pose (7,) at the joints ``q`` (n,)."""
+        ...
+
+    def joint_reference(self, reference: Trajectory, q_start: FloatArray) -> Trajectory:
+        """Joint positions (N, n) whose tool poses are ``reference``'s (N, 7), starting from
+        the joints ``q_start`` (n,), inside the position limits; same times and kind.
+
+        Raises :class:`~dmp_teach.errors.UnreachablePose` naming the first pose not reached
+        (its time, position, orientation and residual) before anything moves."""
+        ...
+
+
+@runtime_checkable
+class SupportsPoseKinematics(Protocol):
+    """A robot whose tool pose is known from its joints, and its joints from a tool pose."""
+
+    def pose_kinematics(self) -> PoseKinematics:
+        """A new kinematics object with its own scratch state (one per thread)."""
         ...
 
 

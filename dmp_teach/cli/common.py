@@ -132,6 +132,25 @@ def parse_floats(text: str, what: str) -> np.ndarray:
 _NUMBER_LIST = re.compile(r"^-\.?\d[\d.eE+\-, ]*$")
 
 
+def formulation_type(text: str) -> str:
+    """argparse type of ``--formulation``: a registered id or alias, as the registered id."""
+    from dmp_teach.dmp.formulations import resolve_formulation
+    from dmp_teach.errors import InvalidParameters
+
+    try:
+        return resolve_formulation(text)
+    except InvalidParameters as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from None
+
+
+#: ``--formulation`` of the commands that run a teaching session (demo, the TUI, experiment)
+SESSION_FORMULATION_HELP = (
+    "the formulation of the DMPs the session fits: 'joint' (default: the paper's joint DMP) or "
+    "'cartesian' (tool position + unit quaternion, fitted to the forward kinematics of the "
+    "lead-through and executed through the arm's inverse kinematics; docs/cli.md)"
+)
+
+
 def accept_negative_values(parser: argparse.ArgumentParser) -> None:
     """Let option values that start with a negative number (``--goal -0.5,0.2``) through.
 

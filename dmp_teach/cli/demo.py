@@ -28,7 +28,13 @@ import time
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from dmp_teach.cli.common import add_robot_options, nonneg_int, robot_from_args
+from dmp_teach.cli.common import (
+    SESSION_FORMULATION_HELP,
+    add_robot_options,
+    formulation_type,
+    nonneg_int,
+    robot_from_args,
+)
 from dmp_teach.errors import DmpTeachError, OutputNotWritable
 
 if TYPE_CHECKING:
@@ -68,6 +74,13 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
         metavar="PATH",
         default=None,
         help=f"library database file for the records (default: OUT/{DEMO_LIBRARY})",
+    )
+    demo.add_argument(
+        "--formulation",
+        type=formulation_type,
+        default=None,
+        metavar="NAME",
+        help=SESSION_FORMULATION_HELP,
     )
     demo.set_defaults(func=run_demo)
 
@@ -144,7 +157,11 @@ def _run_loop(
     scenario = robot_options["scenario"]
     t0 = time.perf_counter()
     station = open_station(
-        library, robot=robot_name, robot_options=robot_options, operator_seed=args.seed
+        library,
+        robot=robot_name,
+        robot_options=robot_options,
+        operator_seed=args.seed,
+        formulation=getattr(args, "formulation", None),
     )
     session = station.session
     try:

@@ -21,6 +21,7 @@ from dmp_teach.cli.common import (
     add_recording_options,
     check_output,
     finite_float,
+    formulation_type,
     nonneg_float,
     parse_floats,
     positive_float,
@@ -35,7 +36,6 @@ from dmp_teach.dmp import (
     Primitive,
     get_formulation,
     load_primitive,
-    resolve_formulation,
 )
 from dmp_teach.dmp.cartesian_pose import POSE_NAMES
 from dmp_teach.dmp.csvio import csv_bytes_estimate, write_rows
@@ -92,14 +92,6 @@ def _blend_seconds(text: str) -> float:
     return value
 
 
-def _formulation(text: str) -> str:
-    """argparse type of ``--formulation``: a registered id or alias, as the registered id."""
-    try:
-        return resolve_formulation(text)
-    except InvalidParameters as exc:
-        raise argparse.ArgumentTypeError(str(exc)) from None
-
-
 def add_fit_options(parser: argparse.ArgumentParser) -> None:
     """``--basis``, ``--method``, ``--formulation`` and ``--no-trim-rest`` (shared by ``fit``
     and ``modify``)."""
@@ -120,7 +112,7 @@ def add_fit_options(parser: argparse.ArgumentParser) -> None:
     )
     parser.add_argument(
         "--formulation",
-        type=_formulation,
+        type=formulation_type,
         default=DEFAULT_FORMULATION,
         metavar="NAME",
         help="the DMP's formulation: 'joint' (default; the columns are joint angles) or "

@@ -4,7 +4,8 @@ Subcommands (all take ``--db PATH`` and ``--json``)::
 
     dmp-teach library list [--trash | --all]      id, name, origin, parent, created, size, tau
     dmp-teach library show ID                     parameters and context
-    dmp-teach library set ID [--goal q1,...] [--tau S] [--name N] [--note TEXT]
+    dmp-teach library set ID [--goal q1,... | --goal-pose x,y,z,qw,qx,qy,qz |
+                             --goal-shift dx,dy,dz[,rx,ry,rz]] [--tau S] [--name N] [--note TEXT]
                                                   a new version whose parent is ID
     dmp-teach library history ID                  lineage back to the first demonstration
     dmp-teach library export ID -o FILE.json      portable DMP document
@@ -30,6 +31,8 @@ from datetime import datetime
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
 from dmp_teach.cli import library_copy, recompute
 from dmp_teach.cli.common import (
     DB_ENV_VAR,
@@ -49,6 +52,7 @@ from dmp_teach.cli.common import (
 )
 from dmp_teach.cli.tables import Col, print_table
 from dmp_teach.dmp import write_csv
+from dmp_teach.dmp.cartesian_pose import POSE_NAMES, pose_vector, shifted_pose
 from dmp_teach.dmp.trajectory import TRAJECTORY_KINDS
 from dmp_teach.errors import DmpTeachError, StorageError
 from dmp_teach.storage import (
@@ -100,7 +104,19 @@ def register(sub: argparse._SubParsersAction, root: argparse.ArgumentParser) -> 
 
     p = command("set", "store a new version of a DMP (its parent is ID; the old one stays)")
     completes_dmp_ids(p.add_argument("id", metavar="ID", help="DMP id"))
-    p.add_argument("--goal", metavar="Q1,Q2,...", help="new goal, one value per joint (rad)")
+    goal = p.add_mutually_exclusive_group()
+    goal.add_argument("--goal", metavar="Q1,Q2,...", help="new goal, one value per joint (rad)")
+    goal.add_argument(
+        "--goal-pose",
+        metavar="X,Y,Z,QW,QX,QY,QZ",
+        help="new goal pose of a Cartesian DMP: position (m) and unit quaternion, w first",
+    )
+    goal.add_argument(
+        "--goal-shift",
+        metavar="DX,DY,DZ[,RX,RY,RZ]",
+        help="a Cartesian DMP's goal moved with its part: by DX,DY,DZ mm and turned by the "
+        "rotation vector RX,RY,RZ degrees about the goal point (base-frame axes)",
+    )
     p.add_argument("--tau", metavar="S", type=str, help="new duration tau in seconds")
     p.add_argument("--name", help="name of the new version (default: the same name)")
     p.add_argument("--note", help="operator note of the new version")
@@ -329,8 +345,12 @@ def cmd_show(args: argparse.Namespace) -> int:
 def cmd_set(args: argparse.Namespace) -> int:
     """``library set ID ...``."""
     dmp_id = parse_id(args.id)
-    if args.goal is None and args.tau is None and args.name is None and args.note is None:
-        raise DmpTeachError("nothing to change: give --goal, --tau, --name and/or --note")
+    goals = (args.goal, args.goal_pose, args.goal_shift)
+    if all(v is None for v in (*goals, args.tau, args.name, args.note)):
+        raise DmpTeachError(
+            "nothing to change: give --goal (or --goal-pose, --goal-shift), --tau, --name "
+            "and/or --note"
+        )
     goal = None if args.goal is None else parse_floats(args.goal, "--goal")
     tau = None
     if args.tau is not None:
@@ -341,6 +361,8 @@ def cmd_set(args: argparse.Namespace) -> int:
                 f"--tau is one number of seconds like 8 (the new duration), got {args.tau!r}"
             ) from None
     with open_db(args) as lib:
+        if args.goal_pose is not None or args.goal_shift is not None:
+            goal = _pose_goal(lib.get_dmp(dmp_id), args.goal_pose, args.goal_shift)
         new = lib.derive_dmp(dmp_id, goal=goal, tau=tau, name=args.name, note=args.note)
     if args.json:
         print_json(_record_json(new))
@@ -357,6 +379,35 @@ def cmd_set(args: argparse.Namespace) -> int:
         ]
         print(f"stored DMP {new.id} ({', '.join(changed)} changed; parent DMP {dmp_id} stays)")
     return 0
+
+
+def _pose_goal(record: DmpRecord, pose: str | None, shift: str | None) -> np.ndarray:
+    """The new goal pose (7,) of ``--goal-pose`` or ``--goal-shift`` for a Cartesian DMP."""
+    flag = "--goal-pose" if pose is not None else "--goal-shift"
+    if tuple(record.parameters.joint_names) != POSE_NAMES:
+        raise DmpTeachError(
+            f"{flag} is for a Cartesian DMP (a tool pose goal); DMP {record.id} is a joint DMP "
+            f"({record.parameters.formulation}): give its new joint goal with --goal",
+            param="goal",
+        )
+    if pose is not None:
+        values = parse_floats(pose, "--goal-pose")
+        if values.size != 7:
+            raise DmpTeachError(
+                f"--goal-pose is 7 numbers x,y,z,qw,qx,qy,qz (m, unit quaternion), got "
+                f"{values.size}",
+                param="goal",
+            )
+        return pose_vector(values, "--goal-pose")
+    assert shift is not None
+    values = parse_floats(shift, "--goal-shift")
+    if values.size not in (3, 6):
+        raise DmpTeachError(
+            f"--goal-shift is dx,dy,dz or dx,dy,dz,rx,ry,rz (mm, degrees), got {values.size} "
+            "numbers",
+            param="goal",
+        )
+    return shifted_pose(np.asarray(record.parameters.goal, float), values)
 
 
 def _correction_line(c: CorrectionRecord) -> str:

@@ -217,7 +217,8 @@ def cmd_recover(args: argparse.Namespace) -> int:
 def cmd_execute(args: argparse.Namespace) -> int:
     """``execute``: run one stored DMP on the robot, save the execution, report it."""
     from dmp_teach.storage import open_library
-    from dmp_teach.workflow.execution import plan_reference
+    from dmp_teach.workflow.execution import plan_on, start_joints
+    from dmp_teach.workflow.poses import pose_kinematics
 
     out = check_output(args.json, what="JSON output") if args.json else None
     library = open_library(args.db)
@@ -230,16 +231,20 @@ def cmd_execute(args: argparse.Namespace) -> int:
             speed = FIRST_EXECUTION_SPEED if first else 1.0
         robot = make_robot(args, confirm=None if args.yes else _ask)
         try:
+            kinematics = pose_kinematics(robot)
             problem = executable_problem(
-                record.id, dmp.formulation, dmp.joint_names, robot.joint_names
+                record.id,
+                dmp.formulation,
+                dmp.joint_names,
+                robot.joint_names,
+                pose_kinematics=kinematics is not None,
             )
             if problem is not None:
                 raise RobotError(problem, param="dmp_id")
-            rate = float(robot.control_rate)
-            plan_reference(dmp, rate, robot.limits, speed=speed)  # before anything moves
-            robot.reset(np.asarray(dmp.y0, float))
+            own = plan_on(robot, dmp, speed=speed, kinematics=kinematics)  # before any motion
+            robot.reset(start_joints(dmp, own))
             start = robot.read_state()
-            reference = plan_reference(dmp, rate, robot.limits, start=start, speed=speed)
+            reference = plan_on(robot, dmp, start=start, speed=speed, kinematics=kinematics)
             result = _run(robot, reference, library, record.id, speed)
         finally:
             _close(robot)

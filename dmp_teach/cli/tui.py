@@ -24,7 +24,13 @@ import textwrap
 from collections.abc import Callable
 from typing import Any
 
-from dmp_teach.cli.common import DB_HELP, add_robot_options, robot_from_args
+from dmp_teach.cli.common import (
+    DB_HELP,
+    SESSION_FORMULATION_HELP,
+    add_robot_options,
+    formulation_type,
+    robot_from_args,
+)
 from dmp_teach.errors import DmpTeachError, InvalidRecord
 from dmp_teach.robots import DEFAULT_ROBOT
 
@@ -72,6 +78,14 @@ def register(sub: argparse._SubParsersAction, root: argparse.ArgumentParser) -> 
             "you with the keyboard (arrows, PgUp/PgDn), or you in the viewer (default "
             "with --viewer)"
         ),
+    )
+    group.add_argument(
+        "--formulation",
+        dest="tui_formulation",
+        type=formulation_type,
+        default=None,
+        metavar="NAME",
+        help=SESSION_FORMULATION_HELP,
     )
     flags = dict(root.get_default("param_flags") or {})
     flags.update({"viewer": "--viewer", "lead": "--lead", "seed": "--seed"})
@@ -139,6 +153,7 @@ def run(args: argparse.Namespace) -> int:
         viewer=viewer,
         lead=lead,
         new_session=bool(getattr(args, "tui_new_session", False)),
+        formulation=getattr(args, "tui_formulation", None),
     )
     try:
         result = app.run()
@@ -158,6 +173,9 @@ def _headless_demo(args: argparse.Namespace, robot: str, options: dict[str, Any]
         if param != "speed":
             argv += ["--" + param.replace("_", "-"), str(value)]
     argv += ["--seed", str(seed)]
+    formulation = getattr(args, "tui_formulation", None)
+    if formulation is not None:
+        argv += ["--formulation", formulation]
     db = getattr(args, "tui_db", None)
     if db is not None:
         argv += ["--db", str(db)]
@@ -179,6 +197,7 @@ def build_app(
     viewer: bool = False,
     lead: str = "operator",
     new_session: bool = False,
+    formulation: str | None = None,
 ) -> tuple[Any, Callable[[], None]]:
     """The TUI: robot (factory), virtual operator, library, resumed (or new) session.
 
@@ -200,6 +219,7 @@ def build_app(
             robot_options=options,
             operator_seed=seed if lead == "operator" else None,
             resume=not new_session,
+            formulation=formulation,
         )
     except InvalidRecord as exc:
         library.close()

@@ -145,3 +145,37 @@ def pose_distance(
     dp = points[:, :3] - point[:3]
     theta = quat.angle(points[:, 3:], point[3:])
     return np.asarray(np.sqrt(np.sum(dp * dp, axis=1) + (rotation_weight * theta) ** 2))
+
+
+def shifted_pose(pose: ArrayLike, shift: ArrayLike) -> FloatArray:
+    """``pose`` (7,) moved with a part: by ``shift`` = ``(dx, dy, dz)`` or
+    ``(dx, dy, dz, rx, ry, rz)`` in **mm** and **degrees**.
+
+    The position moves by ``d`` (in the frame the poses are in: the robot's base); the
+    orientation turns about the pose's own point by the rotation vector ``r`` (degrees, base-frame
+    axes), applied on the left:
+
+    .. math::
+
+        p' = p + 10^{-3}\\, d, \\qquad q' = \\exp\\big(\\tfrac{\\pi}{360}\\, r\\big) \\otimes q
+
+    (``exp(v / 2)`` is the turn by ``|v|`` rad about ``v``). Returns the new pose (7,), its
+    quaternion on the hemisphere of ``q``.
+
+    Raises
+    ------
+    InvalidParameters
+        ``shift`` is not 3 or 6 finite numbers (``param="goal_shift"``); ``pose`` is no pose.
+    """
+    p = pose_vector(pose, "goal")
+    d = np.asarray(shift, dtype=float).reshape(-1)
+    if d.shape not in ((3,), (6,)) or not np.all(np.isfinite(d)):
+        raise InvalidParameters(
+            f"a goal shift is dx,dy,dz or dx,dy,dz,rx,ry,rz (mm and degrees), got {d.size} values",
+            param="goal_shift",
+        )
+    out = p.copy()
+    out[:3] = p[:3] + 1e-3 * d[:3]
+    if d.size == 6:
+        out[3:] = aligned(quat.multiply(quat.exp(np.radians(d[3:]) / 2.0), p[3:]), p[3:])
+    return out

@@ -18,7 +18,8 @@ handle the primitive without knowing its equations:
   ``junction_space`` — the space in which the junction is smoothed (``"euclidean"``: the
   recorded coordinates as they are, the only one the smoothing QP has); ``reference`` — the
   reference type a robot executes from its rollout (``"joint"``: joint positions, what
-  :meth:`dmp_teach.robot.Robot.execute` takes).
+  :meth:`dmp_teach.robot.Robot.execute` takes; ``"pose"``: tool poses, turned into joint
+  positions by the robot's inverse kinematics first).
 
 The fitted object satisfies :class:`Primitive` (rollout, stepper, ``to_dict``, ``tau``, ``goal``
 ...). The joint-space DMP of the paper (:mod:`dmp_teach.dmp.model`) is registered here under
@@ -160,7 +161,8 @@ class Formulation:
         the smoothing QP solves, and :func:`~dmp_teach.dmp.correct` refuses another.
     reference : str
         What a robot executes from the rollout; ``"joint"`` (joint positions) is what every
-        robot's ``execute`` takes, and the workflow refuses another before anything moves.
+        robot's ``execute`` takes, ``"pose"`` (tool poses) goes through the robot's inverse
+        kinematics first; the workflow refuses another before anything moves.
     array_fields : tuple of str
         The document's keys holding float arrays, every one present in every valid document
         (an optional array goes in the JSON part, as a list). Storage writes them as ``.npy``
@@ -191,9 +193,11 @@ _REGISTRY: dict[str, Formulation] = {}
 #: the QP solves on the position and the rotation vector in the tangent space at the
 #: junction's orientation, :mod:`dmp_teach.dmp.cartesian_junction`).
 JUNCTION_SPACES = ("euclidean", "pose-tangent")
-#: The reference types robots execute (:meth:`dmp_teach.robot.Robot.execute`); a formulation's
-#: other ``reference`` (the Cartesian DMP's ``"pose"``) is refused before anything moves.
-REFERENCE_TYPES = ("joint",)
+#: The reference types robots execute: ``"joint"`` as it is (:meth:`dmp_teach.robot.Robot.execute`),
+#: ``"pose"`` (the Cartesian DMP's) through the robot's inverse kinematics
+#: (:class:`dmp_teach.robot.SupportsPoseKinematics`; refused before anything moves on a robot
+#: without one); any other ``reference`` is refused before anything moves.
+REFERENCE_TYPES = ("joint", "pose")
 
 
 def register_formulation(formulation: Formulation, *, replace: bool = False) -> None:

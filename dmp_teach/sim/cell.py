@@ -22,7 +22,9 @@ from dmp_teach.robot import StoryboardFrame
 from dmp_teach.sim import render
 from dmp_teach.sim.checks import GeomRoles
 from dmp_teach.sim.kinematics import DOWN_QUAT, Kinematics
+from dmp_teach.sim.poses import ToolPoses
 from dmp_teach.sim.scenarios import Scenario
+from dmp_teach.sim.spec import JOINT_NAMES
 
 FloatArray = NDArray[np.float64]
 
@@ -162,6 +164,11 @@ class CellMixin:
         """Forward kinematics on its own scratch data (:class:`~dmp_teach.robot.SupportsToolPath`):
         ``positions(q)`` gives the peg tip (N, 3) along joint samples ``q`` (N, 7)."""
         return _PegTip(self.model)
+
+    def pose_kinematics(self) -> ToolPoses:
+        """Tool poses of joint recordings and joints of pose references, on its own scratch
+        data (:class:`~dmp_teach.robot.SupportsPoseKinematics`; :mod:`dmp_teach.sim.poses`)."""
+        return ToolPoses(self.model, JOINT_NAMES)
 
     def tool_target(self) -> FloatArray:
         """The target hole's entry (3,), world frame (m)."""

@@ -105,26 +105,47 @@ class Kinematics:
         target_r = quat_to_mat(np.asarray(quat, dtype=float))
         q = np.array(q_init if q_init is not None else self.model.qpos0[: self.n], dtype=float)
         q_n = q.copy() if q_nominal is None else np.asarray(q_nominal, dtype=float)
+        q, e = self._solve(sid, np.asarray(pos, dtype=float), target_r, q, q_n, tol, max_iter)
+        err_norm = float(np.linalg.norm(e))
+        if err_norm >= tol:
+            raise RobotError(
+                f"inverse kinematics did not reach the pose at {np.round(pos, 4).tolist()} "
+                f"(remaining error {err_norm:.2g}); choose a pose inside the arm's workspace"
+            )
+        return q
+
+    def _solve(
+        self,
+        sid: int,
+        pos: FloatArray,
+        target_r: FloatArray,
+        q: FloatArray,
+        q_n: FloatArray,
+        tol: float,
+        max_iter: int,
+        null_gain: float = 0.5,
+        fine_damping: float = 1e-8,
+    ) -> tuple[FloatArray, FloatArray]:
+        """The damped least-squares iteration of the module docstring from ``q`` (7,), with the
+        null-space pull ``k_n = null_gain`` towards ``q_n`` (7,) and ``mu^2 = 1e-4`` while
+        ``|e| > 1e-3``, ``fine_damping`` after (near zero: a Newton step, and an exact
+        projector onto the null space); returns the joints (7,) and
+        the 6-D error ``e`` (3 m, 3 rad) of the last step's start (at the returned joints when
+        it converged). Stops when ``|e|`` and the null-space step are
+        both below ``tol``, or after ``max_iter`` steps; joints clipped to their limits."""
         jacp = np.zeros((3, self.model.nv))
         jacr = np.zeros((3, self.model.nv))
-        err_norm = np.inf
-        null_norm = np.inf
+        e = np.full(6, np.inf)
         for _ in range(max_iter):
-            self._set(q)
-            e = np.concatenate(
-                [
-                    np.asarray(pos, dtype=float) - self.data.site_xpos[sid],
-                    rotation_error(target_r, self.data.site_xmat[sid].reshape(3, 3)),
-                ]
-            )
+            e = self._error(sid, pos, target_r, q)
             err_norm = float(np.linalg.norm(e))
             mujoco.mj_comPos(self.model, self.data)
             mujoco.mj_jacSite(self.model, self.data, jacp, jacr, sid)
             jac = np.vstack([jacp[:, : self.n], jacr[:, : self.n]])
-            mu2 = 1e-4 if err_norm > 1e-3 else 1e-8
+            mu2 = 1e-4 if err_norm > 1e-3 else fine_damping
             jjt = jac @ jac.T + mu2 * np.eye(6)
             null = np.eye(self.n) - jac.T @ np.linalg.solve(jjt, jac)
-            dq_null = null @ (0.5 * (q_n - q))
+            dq_null = null @ (null_gain * (q_n - q))
             null_norm = float(np.linalg.norm(dq_null))
             if err_norm < tol and null_norm < tol:
                 break
@@ -133,9 +154,14 @@ class Kinematics:
             if step > 0.2:
                 dq *= 0.2 / step
             q = np.clip(q + dq, self.lower, self.upper)
-        if err_norm >= tol:
-            raise RobotError(
-                f"inverse kinematics did not reach the pose at {np.round(pos, 4).tolist()} "
-                f"(remaining error {err_norm:.2g}); choose a pose inside the arm's workspace"
-            )
-        return q
+        return q, e
+
+    def _error(self, sid: int, pos: FloatArray, target_r: FloatArray, q: FloatArray) -> FloatArray:
+        """The 6-D pose error ``e = [p* - p, omega]`` (m, rad) of site ``sid`` at joints ``q``."""
+        self._set(q)
+        return np.concatenate(
+            [
+                pos - self.data.site_xpos[sid],
+                rotation_error(target_r, self.data.site_xmat[sid].reshape(3, 3)),
+            ]
+        )

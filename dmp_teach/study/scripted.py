@@ -313,7 +313,7 @@ def write_figures(
     deficient = session.deficient
     if result is None or deficient is None:
         raise TrialError("no correction to draw yet")
-    modified = plots.modified_trajectory(result, deficient)
+    modified = plots.modified_trajectory(result, deficient, robot)
     resulting = session.evaluation if session.evaluation is not deficient else None
     if session.state not in (m.AWAITING_VERDICT, m.SUCCESSFUL):
         resulting = None

@@ -15,6 +15,7 @@ from typing import TYPE_CHECKING
 from dmp_teach.errors import CorrectionError
 from dmp_teach.workflow import events as ev
 from dmp_teach.workflow.advice import marked_after, seconds_into
+from dmp_teach.workflow.poses import coordinates_for
 from dmp_teach.workflow.steps import correct_recordings, fit_recording
 
 if TYPE_CHECKING:
@@ -42,7 +43,9 @@ def create_dmp(ctx: StepContext) -> None:
                 "stopped; continuing with it"
             )
             return
-        fitted = fit_recording(session.demonstration, session.options.fit_spec())
+        spec = session.options.fit_spec()
+        coordinates = coordinates_for(spec.formulation, session.robot)
+        fitted = fit_recording(session.demonstration, spec, coordinates=coordinates)
         for note in fitted.notes:
             ctx.log(note)
         dmp = fitted.dmp
@@ -93,7 +96,10 @@ def modify(ctx: StepContext) -> None:
             )
         assert session.dmp is not None
         spec = session.options.correction_spec(session.robot.limits, session.dmp.formulation)
-        corrected = correct_recordings(deficient, corrective, session.mark_time, spec)
+        coordinates = coordinates_for(spec.fit.formulation, session.robot)
+        corrected = correct_recordings(
+            deficient, corrective, session.mark_time, spec, coordinates=coordinates
+        )
         for note in corrected.notes:
             ctx.log(note)
         result = corrected.result

@@ -8,6 +8,7 @@ from typing import Any
 from dmp_teach.dmp.junction import DEFAULT_BLEND_TIME
 from dmp_teach.dmp.specs import CorrectionSpec, FitSpec
 from dmp_teach.robot import JointLimits
+from dmp_teach.workflow.poses import is_pose_formulation
 
 __all__ = ["SessionOptions"]
 
@@ -24,7 +25,8 @@ class SessionOptions:
     fit_options : dict
         Keyword arguments for ``DMP.fit_trajectory`` (e.g. ``n_basis``, ``method``).
     correction_limits : bool
-        Pass the robot's joint position and velocity limits to the correction QP.
+        Pass the robot's joint position and velocity limits to the correction QP (not for a
+        formulation of poses: there the joint reference is checked against them instead).
     start_from_dmp_y0 : bool
         Before an evaluation, move the robot (``robot.reset``) to the DMP's start ``y0`` and roll
         out from there (the paper's "starting in a configuration similar to (a)"). When false,
@@ -47,7 +49,9 @@ class SessionOptions:
         The correction QP's solver.
     formulation : str or None
         The formulation id demonstrations are fitted with (``None``: the paper's DMP); a
-        correction refits with the corrected DMP's own formulation.
+        correction refits with the corrected DMP's own formulation. A formulation of poses
+        (the Cartesian DMP) is fitted to, and corrected with, the tool poses of the recorded
+        joints (:mod:`dmp_teach.workflow.poses`).
     trim_rest : bool
         Before fitting, remove the rest at both ends of a demonstration, and at the end of the
         corrective demonstration (after the mark) before the correction
@@ -86,6 +90,6 @@ class SessionOptions:
             max_gap=self.max_gap,
             fit=self.fit_spec(formulation),
         )
-        if not self.correction_limits:
-            return spec
+        if not self.correction_limits or is_pose_formulation(spec.fit.formulation):
+            return spec  # joint limits do not apply to a correction of poses
         return spec.with_limits(limits.lower, limits.upper, limits.velocity)

@@ -25,9 +25,11 @@ from typing import IO, Any
 import numpy as np
 from numpy.typing import NDArray
 
+from dmp_teach.dmp.cartesian_pose import POSE_NAMES
 from dmp_teach.dmp.trajectory import Trajectory
-from dmp_teach.errors import OutputNotWritable
+from dmp_teach.errors import OutputNotWritable, TrialError
 from dmp_teach.fsutil import atomic_output
+from dmp_teach.workflow.poses import pose_kinematics
 
 FloatArray = NDArray[np.float64]
 ForwardKinematics = Callable[[FloatArray], FloatArray]
@@ -231,10 +233,24 @@ def plot_tool_path(
     return save_figure(fig, path)
 
 
-def modified_trajectory(result: Any, deficient: Trajectory) -> Trajectory:
-    """The engine's merged trajectory (``y_m`` then ``y_cr[1:]``) as a Trajectory from t = 0."""
+def modified_trajectory(result: Any, deficient: Trajectory, robot: Any = None) -> Trajectory:
+    """The engine's merged trajectory (``y_m`` then ``y_cr[1:]``) as a Trajectory from t = 0,
+    in the deficient recording's joints.
+
+    A correction of tool poses (a Cartesian DMP's, of joint recordings) merged poses (N, 7):
+    they are drawn as the joints the ``robot``'s inverse kinematics gives them from the
+    deficient recording's start (:meth:`~dmp_teach.robot.PoseKinematics.joint_reference`), so
+    the joint and tool-path figures show them beside the recordings.
+    """
     merged: Trajectory = result.merged
-    return Trajectory(merged.t - merged.t[0], merged.y, deficient.joint_names, "merged")
+    t = merged.t - merged.t[0]
+    if tuple(merged.joint_names) == POSE_NAMES and deficient.joint_names != POSE_NAMES:
+        kinematics = pose_kinematics(robot)
+        if kinematics is None:
+            raise TrialError("the corrected tool poses cannot be drawn as joints on this robot")
+        poses = Trajectory(t, merged.y, POSE_NAMES, "merged")
+        return kinematics.joint_reference(poses, deficient.y[0])
+    return Trajectory(t, merged.y, deficient.joint_names, "merged")
 
 
 @dataclass(frozen=True, eq=False)
@@ -264,7 +280,7 @@ class CorrectionCurves:
         return cls(
             deficient,
             session.corrective,
-            modified_trajectory(result, deficient),
+            modified_trajectory(result, deficient, session.robot),
             resulting,
             int(result.mark_index),
             int(result.cut_index),

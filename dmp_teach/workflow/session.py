@@ -11,10 +11,8 @@ from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from typing import Any
 
-import numpy as np
-
 from dmp_teach.dmp.correction import CorrectionResult
-from dmp_teach.dmp.formulations import Primitive
+from dmp_teach.dmp.formulations import Primitive, resolve_formulation
 from dmp_teach.dmp.trajectory import Trajectory
 from dmp_teach.errors import (
     CorrectionError,
@@ -32,8 +30,9 @@ from dmp_teach.workflow import machine as m
 from dmp_teach.workflow.advice import Advice, marked_after, seconds_into, state_now
 from dmp_teach.workflow.automatic import create_dmp, modify
 from dmp_teach.workflow.context import StepContext
-from dmp_teach.workflow.execution import executable_problem, plan_reference
+from dmp_teach.workflow.execution import executable_problem, plan_on, start_joints
 from dmp_teach.workflow.options import SessionOptions
+from dmp_teach.workflow.poses import pose_kinematics
 from dmp_teach.workflow.recovery import restore, snapshot, task_data
 from dmp_teach.workflow.store import SessionStore
 
@@ -125,8 +124,9 @@ class TeachingSession:
             blend=blend,
             max_gap=max_gap,
             solver=solver,
-            formulation=formulation,
+            formulation=None if formulation is None else resolve_formulation(formulation),
         )
+        self._pose_kinematics = pose_kinematics(robot)
         self._store = SessionStore(library)
         self._listeners: list[Listener] = []
         self._tick_listeners: list[TickListener] = []
@@ -370,11 +370,9 @@ class TeachingSession:
         dmp = self.dmp
         assert dmp is not None
         measured = None if self.options.start_from_dmp_y0 else self.robot.read_state()
-        q_start = np.asarray(dmp.y0 if measured is None else measured.q, float)
         try:
-            reference = plan_reference(
-                dmp, self.robot.control_rate, self.robot.limits, start=measured
-            )
+            reference = plan_on(self.robot, dmp, start=measured, kinematics=self._pose_kinematics)
+            q_start = start_joints(dmp, reference) if measured is None else measured.q
             move = arm.confirmed_move(self, start_move)
         except DmpTeachError as exc:
             self._log(f"evaluation refused: {exc}", "warning")
@@ -556,6 +554,7 @@ class TeachingSession:
             record.parameters.formulation,
             record.parameters.joint_names,
             self.robot.joint_names,
+            pose_kinematics=self._pose_kinematics is not None,
         )
         if message is not None:
             self._log(message, "warning")

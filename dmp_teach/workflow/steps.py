@@ -7,6 +7,12 @@ formulation registry (:func:`dmp_teach.dmp.fit_primitive`). What a step was aske
 value, a :class:`~dmp_teach.dmp.specs.FitSpec` or :class:`~dmp_teach.dmp.specs.CorrectionSpec`,
 returned with its result and stored with the record it makes.
 
+A recording is trimmed as it was recorded (joints: the rest is the arm's); a formulation whose
+coordinates are not the recorded ones (the Cartesian DMP's tool poses of a joint recording)
+gets the trimmed recordings through ``coordinates``
+(:func:`dmp_teach.workflow.poses.coordinates_for`),
+sample for sample, so the mark and the cut stay on the same samples.
+
 Each step returns what it trimmed as lines (``notes``) for the front end to show: the session
 logs them, the CLI prints them.
 """
@@ -15,6 +21,7 @@ from __future__ import annotations
 
 import dataclasses
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
 
 from dmp_teach.dmp.correction import CorrectionResult, correct
@@ -25,6 +32,7 @@ from dmp_teach.dmp.specs import CorrectionSpec, FitSpec
 from dmp_teach.dmp.trajectory import Trajectory
 
 __all__ = [
+    "Coordinates",
     "Corrected",
     "CorrectionSpec",
     "FitSpec",
@@ -71,10 +79,23 @@ class Fitted:
     seconds: float
 
 
-def fit_recording(recording: Trajectory, spec: FitSpec, what: str = "the demonstration") -> Fitted:
+Coordinates = Callable[[Trajectory], Trajectory]
+"""A map from a recording (N, n) to what the formulation fits (N, m), sample for sample."""
+
+
+def fit_recording(
+    recording: Trajectory,
+    spec: FitSpec,
+    what: str = "the demonstration",
+    *,
+    coordinates: Coordinates | None = None,
+) -> Fitted:
     """Fit ``recording`` (shape ``(N, n_dims)``) as ``spec`` says, through the formulation
-    registry; the rest at its ends trimmed first when ``spec.trim_rest``."""
+    registry; the rest at its ends trimmed first when ``spec.trim_rest``, then mapped by
+    ``coordinates`` (``None``: fitted as recorded; ``fitted`` is what was fitted)."""
     kept, note = trimmed(recording, spec, what)
+    if coordinates is not None:
+        kept = coordinates(kept)
     t0 = time.perf_counter()
     dmp = fit_primitive(kept, spec.formulation, **spec.options)
     return Fitted(dmp, kept, spec, () if note is None else (note,), time.perf_counter() - t0)
@@ -110,6 +131,8 @@ def correct_recordings(
     corrective: Trajectory,
     mark_time: float | None,
     spec: CorrectionSpec,
+    *,
+    coordinates: Coordinates | None = None,
 ) -> Corrected:
     """Correct with the deficient and corrective recordings (each ``(N, n_dims)``) and the
     separation mark as ``spec`` says (:func:`dmp_teach.dmp.correct`).
@@ -117,6 +140,8 @@ def correct_recordings(
     With ``spec.fit.trim_rest`` the corrective recording's rest after the mark is trimmed
     first (only its tail: the mark's sample stays where it is). ``mark_time`` ``None``: the
     suggested mark (:func:`~dmp_teach.dmp.suggest_mark`; ``result.suggested`` is True).
+    ``coordinates`` maps both recordings, after the trimming, to what the formulation corrects
+    (``corrective`` in the result is the mapped one).
     """
     t0 = time.perf_counter()
     suggestion = None
@@ -135,6 +160,8 @@ def correct_recordings(
             )
             corrective = corrective.slice(0, mark + tail.n_samples)
             notes = () if note is None else (note,)
+    if coordinates is not None:
+        deficient, corrective = coordinates(deficient), coordinates(corrective)
     result = correct(deficient, corrective, mark_time, **spec.correct_options())
     if suggestion is not None:
         result = dataclasses.replace(result, suggested=True, suggestion=suggestion)

@@ -141,7 +141,7 @@ class SessionStore:
     ) -> DmpRecord:
         """Store a DMP with its context (linked to its demonstration, in the same transaction;
         ``fit_spec``: how it was fitted to it, kept in the context); returns the record."""
-        context = self._context(robot, scenario, note, parent_id, demonstration_id)
+        context = self._context(robot, dmp, scenario, note, parent_id, demonstration_id)
         if fit_spec is not None:
             fit = {**fit_spec.to_dict(), "trajectory_id": demonstration_id}
             context = context.model_copy(update={"fit": fit})
@@ -177,7 +177,7 @@ class SessionStore:
             corrective_id=corrective_id,
             parent_dmp_id=parent_id,
             name=self._name(parent_id, robot, None),
-            context=self._context(robot, scenario, note, parent_id, None),
+            context=self._context(robot, result.dmp, scenario, note, parent_id, None),
             spec=spec,
         )
         assert correction.result_dmp_id is not None
@@ -203,6 +203,7 @@ class SessionStore:
     @staticmethod
     def _context(
         robot: Robot,
+        dmp: Primitive,
         scenario: str | None,
         note: str,
         parent_id: int | None,
@@ -210,7 +211,7 @@ class SessionStore:
     ) -> DmpContext:
         return DmpContext(
             robot_model=robot.name,
-            joint_names=tuple(robot.joint_names),
+            joint_names=tuple(dmp.joint_names),  # a joint DMP's are the robot's; a pose DMP's x..qz
             cell=robot.cell,
             scenario=scenario,
             operator_note=note,
