@@ -271,6 +271,7 @@ class FaultyFranky:
         self.faults = faults if faults is not None else Faults()
         self.robots: list[FaultyRobot] = []
         self.arm = ArmFaults()
+        self.closed = False
         self.JointImpedanceTrackingMotion = self._gated(module.JointImpedanceTrackingMotion)
         self.JointMotion = self._gated(module.JointMotion)
 
@@ -279,13 +280,28 @@ class FaultyFranky:
 
     def close(self) -> None:
         """Drop every wrapped connection (the arm serves one client; a franky ``Robot``
-        disconnects when it is collected)."""
+        disconnects when it is collected); the module connects no more after this.
+
+        Why the latter: ``robots`` keeps every connection it made (tests read them), so one
+        made after the close stayed open when its driver was closed -- and franky-sim, which
+        serves one client, answered no later connection (the reflex test's move back went
+        through a still-patched ``_import_franky``; every test after it could not connect).
+        """
+        self._drop()
+        self.closed = True
+
+    def _drop(self) -> None:
         for robot in self.robots:
             robot._real = None
         gc.collect()
 
     def Robot(self, host: str, realtime_config: Any = None) -> FaultyRobot:
-        self.close()  # the arm serves one client: an earlier connection is gone by now
+        if self.closed:
+            raise AssertionError(
+                "this FaultyFranky was closed: connect through franky itself (a connection "
+                "made here would stay open in its robots list)"
+            )
+        self._drop()  # the arm serves one client: an earlier connection is gone by now
         real = self._m.Robot(host, realtime_config=realtime_config)
         robot = FaultyRobot(real, self._m, self.faults, self.arm)
         self.robots.append(robot)

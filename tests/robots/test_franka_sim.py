@@ -21,8 +21,9 @@ import pytest
 
 from dmp_teach.cli import main
 from dmp_teach.dmp import DMP
+from dmp_teach.dmp.retrace import RetracePath
 from dmp_teach.dmp.trajectory import Trajectory
-from dmp_teach.errors import RobotError
+from dmp_teach.errors import DmpTeachError, RobotError
 from dmp_teach.robots import open_robot
 from dmp_teach.robots.franka import SETTLE_TIME, ExecutionReport, FrankaRobot
 from dmp_teach.robots.franka import driver as franka_module
@@ -370,7 +371,8 @@ async def test_the_tui_loop_on_franky_sim(franky_sim: SimServer, tmp_path: Path)
     """Issue 14: the TUI (``dmp-teach --robot franka --host ...``) on franky-sim, except what
     needs hands: pick a DMP, confirm the move to its start, evaluate, the operator's verdict
     (no task check); the lead-throughs say what they ask of the operator (there is nobody to
-    lead the simulated arm, so they are cancelled)."""
+    lead the simulated arm, so they are cancelled after the robot's back-off, issue 27:
+    :func:`_back_off_in_the_tui`)."""
     from dmp_teach.cli.tui import build_app
     from dmp_teach.ui.arm import MoveToStartScreen
     from dmp_teach.ui.screens import MainScreen
@@ -420,6 +422,7 @@ async def test_the_tui_loop_on_franky_sim(franky_sim: SimServer, tmp_path: Path)
             await press(pilot, "r")  # reject: the corrective lead-through asks for the hands
             await settled(pilot, "correcting")
             await until(pilot, lambda: "enabling device" in text_of(app, "#task"))
+            await _back_off_in_the_tui(app, pilot)
             await press(pilot, "escape")  # cancel the correction: back to the verdict
             await settled(pilot, "awaiting_verdict")
             await press(pilot, "a")
@@ -439,6 +442,52 @@ async def test_the_tui_loop_on_franky_sim(franky_sim: SimServer, tmp_path: Path)
     assert 0.25 * (on_arm + SETTLE_TIME) - 0.008 <= executed.t[-1]
     assert executed.t[-1] <= 0.25 * (on_arm + 0.1 + SETTLE_TIME)
     assert np.abs(executed.y[0] - start).max() < 5e-3  # it started at the DMP's start
+
+
+async def _back_off_in_the_tui(app: Any, pilot: Any) -> None:
+    """Issue 27 on franky-sim: ``b`` backs the arm off along the executed joints (the arm
+    panel's progress line), ``space`` stops it and marks where it came to rest; then a back-off
+    too far from the path and one leaving a joint's range are refused in one line, and the
+    arm, at rest since the stop, does not move."""
+    from tests.robots.test_franka_tui import logged, text_of
+    from tests.ui.conftest import press, settled, until
+
+    session, robot = app.bridge.session, app.robot
+    deficient = session.deficient
+    # the repeats' gap that means "released": long, so that a loaded machine's slow presses
+    # do not release it (the hold's timing is tests/ui/test_backoff.py's; each new back-off
+    # starts with the slow creep again)
+    app.back_off_hold.repeat_gap_s = 5.0
+    deadline = time.monotonic() + 120.0  # a guard against a hang, not a timing bound
+    shown = False
+    q0 = robot.read_state().q
+    await press(pilot, "b")
+    while np.abs(robot.read_state().q - q0).max() < 0.005:  # rad: in the slow creep
+        assert time.monotonic() < deadline, f"the back-off never went: {robot.back_off_status()}"
+        await pilot.pause(0.1)
+        await press(pilot, "b")  # held: the keyboard's auto-repeat
+        shown = shown or "robot back:" in text_of(app, "#arm")  # the progress line
+    assert session.state == "backing_off" and shown
+    await press(pilot, "space")
+    await settled(pilot, "correcting", timeout=60)
+    done = robot.back_off_status()
+    assert done.reason == "released" and session.mark_sample == done.stop_sample
+    assert "back-offstoppedat" in logged(app) and "separationmarked" in logged(app)
+    back = robot.recording().y[done.start_sample : done.stop_sample + 1]
+    path = RetracePath(deficient)
+    assert max(path.nearest(q)[1] for q in back[::10]) < 0.01  # along the executed joints
+    nearest = [int(np.argmin(np.abs(deficient.y - q).max(axis=1))) for q in (back[0], back[-1])]
+    assert nearest[1] < nearest[0] and np.abs(back[-1] - q0).max() > 0.005  # backwards
+    q, t = robot.read_state().q, robot.read_state().t
+    beyond = deficient.y.copy()
+    beyond[5, 0] = robot.limits.upper[0] + 0.01
+    for y, what in ((deficient.y + 0.1, "from the executed motion"), (beyond, "range")):
+        with pytest.raises(DmpTeachError, match=what) as refused:
+            robot.start_back_off(Trajectory(deficient.t, y, deficient.joint_names))
+        assert "\n" not in str(refused.value)
+    assert robot.back_off_status() == done  # nothing started
+    await until(pilot, lambda: robot.read_state().t > t + 0.3, 30, "0.3 s of the arm's clock")
+    assert np.abs(robot.read_state().q - q).max() < 2e-3  # franky-sim's hold chatter: urad
 
 
 # ---------------------------------------------------------------------- faults franky-sim lacks
@@ -610,9 +659,15 @@ def test_execute_reflex_one_line_partial_saved_then_robot_recover(
         assert capsys.readouterr().out.strip() == "franka-fr3: errors cleared"
         assert module.arm.recoveries == 1 and module.arm.mode is None
     finally:
-        module.close()
-        plain = FrankaRobot(franky_sim.host)  # back to where the test found the arm
+        module.close()  # drops every connection the commands made through it
+        # back to where the test found the arm, through franky itself: ``_import_franky`` is
+        # still patched here, and a connection made through ``module`` after its close() would
+        # stay open in ``module.robots`` (franky-sim serves one client: every later test of
+        # this module could not connect)
+        plain = FrankaRobot(franky_sim.host, franky_module=franky)
         back = plain.plan_move(q0)
         if back is not None:
             plain.move_to(back)
         plain.close()
+    # franky-sim serves one client: it takes the next one (nothing of this test stayed open)
+    FrankaRobot(franky_sim.host, franky_module=franky).close()

@@ -241,7 +241,12 @@ class FrankaRobot(Execution, LeadThrough, BackOff):
         return _timed(call, timeout, what)
 
     def close(self) -> None:
-        """Stop any recording thread and drop the connection (the arm serves one client)."""
+        """Stop any back-off and recording thread and drop the connection (the arm serves one
+        client)."""
+        if self._back_run is not None:  # its smooth stop, then guiding as it was
+            self.stop_back_off()
+            with contextlib.suppress(RobotError):
+                self.wait_back_off()
         lead, self._lead = self._lead, None
         if lead is not None:
             with contextlib.suppress(MotionInterrupted):
