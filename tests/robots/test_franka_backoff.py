@@ -12,9 +12,9 @@ import pytest
 
 from dmp_teach.dmp.retrace import CRUISE_RAD_S, RetracePath
 from dmp_teach.dmp.trajectory import Trajectory
-from dmp_teach.errors import RobotError
+from dmp_teach.errors import LimitViolation, RobotError
 from dmp_teach.robot import SupportsBackOff
-from dmp_teach.robots.franka import FrankaRobot
+from dmp_teach.robots.franka import MAX_DEVIATION, FrankaRobot
 from dmp_teach.robots.franka.lead import GUIDING_OFF, GUIDING_ON
 from dmp_teach.robots.franka.spec import MODELS
 from tests.robots.fake_franky import FakeFranky
@@ -64,3 +64,30 @@ def test_franka_backs_off_along_the_executed_joints_then_guides_again() -> None:
     assert speed.max() < 1.05 * CRUISE_RAD_S
     s_along = np.array([path.nearest(q)[0] for q in back[::25]])
     assert np.all(np.diff(s_along) <= 1e-3)  # backwards all the way
+
+
+def test_franka_back_off_refusals_and_a_blocked_stop_say_why_and_nothing_moves_after() -> None:
+    """A path leaving a joint's range is refused in one line before anything moves; a joint
+    held while backing off (blocked: more than MAX_DEVIATION off its reference) stops it with
+    the reason in one line, guiding stays locked and the arm does not move after the stop."""
+    fake = FakeFranky()
+    robot = FrankaRobot("10.0.0.2", franky_module=fake, clock=fake.clock, first_speed=None)
+    executed = robot.execute(_ramp(robot.read_state().q))
+    robot.start_lead_through()
+    beyond = executed.y.copy()
+    beyond[20, 2] = MODELS["fr3"].limits().upper[2] + 0.01
+    with pytest.raises(LimitViolation, match="fr3_joint3's range") as limit:
+        robot.start_back_off(Trajectory(executed.t, beyond, executed.joint_names))
+    assert "\n" not in str(limit.value) and robot.back_off_status() is None
+    assert fake.arms[0].guiding_calls == [GUIDING_ON]  # nothing was locked, nothing moved
+    fake.config.block_at = (0.0, 0)  # joint 1 does not follow from the start
+    robot.start_back_off(executed)
+    _until(lambda: not robot.back_off_status().moving, "the stop")  # type: ignore[union-attr]
+    done = robot.wait_back_off()
+    assert done.reason is not None and done.reason.startswith("stopped: ")
+    assert f"more than {MAX_DEVIATION:g} rad" in done.reason and "\n" not in done.reason
+    assert fake.arms[0].guiding_calls == [GUIDING_ON, GUIDING_OFF]  # locked until recovery
+    q, t = robot.read_state().q, robot.read_state().t
+    _until(lambda: robot.read_state().t > t + 0.5, "0.5 s of the arm's clock")
+    assert np.abs(robot.read_state().q - q).max() < 1e-9
+    robot.stop_lead_through()
