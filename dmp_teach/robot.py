@@ -438,6 +438,7 @@ class VirtualOperator(Protocol):
         wait_for_mark: bool = False,
         on_phase: Callable[[str], None] | None = None,
         back_off: BackOffKeys | None = None,
+        hands_off: bool = False,
     ) -> int:
         """The corrective demonstration after ``executed``; returns the mark's sample index.
 
@@ -445,7 +446,11 @@ class VirtualOperator(Protocol):
         or with ``wait_for_mark`` when :meth:`press_mark` is called), demonstrates the right
         ending. ``on_phase(phase)`` is called (in this thread) as each phase begins. With
         ``back_off`` the robot goes back instead of the hand: the operator holds the key and
-        lets go where it sees the motion was still good (the release is the mark).
+        lets go where it sees the motion was still good (the release is the mark). With
+        ``hands_off`` (and ``wait_for_mark``) a person lets the robot back off (the TUI's held
+        key): the hand stays off the arm, ``waiting for the mark``, until :meth:`press_mark`
+        (after the back-off's release, or the mark key), then leads the right ending from
+        where the arm is.
         """
         ...
 

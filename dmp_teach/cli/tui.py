@@ -5,12 +5,13 @@ Options (on the root command): ``--robot NAME`` (default ``sim``) with its drive
 ``--new-session`` (start a new session instead of resuming the library's latest),
 ``--viewer``, ``--seed S`` (the virtual operator's), ``--speed F`` (the robot's speed factor;
 the simulation's clock against the wall clock, default 1.0), ``--lead operator|keyboard|viewer``
-(who moves the arm in lead-through). The robot, its virtual operator and the session are
-opened by :func:`dmp_teach.workflow.station.open_station`, the same path ``dmp-teach demo``
-takes. When stdin or stdout is not a terminal the TUI cannot run; a clear message says so and
-the headless demo runs instead (``dmp-teach demo``, its records in its own library). When only
-stderr is not the terminal (``2>file``) the TUI would draw into the file: a warning on stdout
-says so (:func:`stderr_warning`) and how to quit.
+(who moves the arm in lead-through), ``--back-off hand|robot`` (with the virtual operator: who
+leads back in a correction; ``robot``: you hold ``b``, issue 27). The robot, its virtual
+operator and the session are opened by :func:`dmp_teach.workflow.station.open_station`, the
+same path ``dmp-teach demo`` takes. When stdin or stdout is not a terminal the TUI cannot run;
+a clear message says so and the headless demo runs instead (``dmp-teach demo``, its records in
+its own library). When only stderr is not the terminal (``2>file``) the TUI would draw into the
+file: a warning on stdout says so (:func:`stderr_warning`) and how to quit.
 """
 
 from __future__ import annotations
@@ -87,6 +88,17 @@ def register(sub: argparse._SubParsersAction, root: argparse.ArgumentParser) -> 
         metavar="NAME",
         help=SESSION_FORMULATION_HELP,
     )
+    group.add_argument(
+        "--back-off",
+        dest="tui_back_off",
+        choices=("hand", "robot"),
+        default="hand",
+        help=(
+            "with the virtual operator: who leads the arm back in a correction, its hand "
+            "(default, the paper's) or the robot while you hold b (its hand waits off the arm, "
+            "then leads the right ending from where the robot stopped)"
+        ),
+    )
     flags = dict(root.get_default("param_flags") or {})
     flags.update({"viewer": "--viewer", "lead": "--lead", "seed": "--seed"})
     root.set_defaults(func=run, param_flags=flags)
@@ -154,6 +166,7 @@ def run(args: argparse.Namespace) -> int:
         lead=lead,
         new_session=bool(getattr(args, "tui_new_session", False)),
         formulation=getattr(args, "tui_formulation", None),
+        back_off=str(getattr(args, "tui_back_off", None) or "hand"),
     )
     try:
         result = app.run()
@@ -198,6 +211,7 @@ def build_app(
     lead: str = "operator",
     new_session: bool = False,
     formulation: str | None = None,
+    back_off: str = "hand",
 ) -> tuple[Any, Callable[[], None]]:
     """The TUI: robot (factory), virtual operator, library, resumed (or new) session.
 
@@ -276,6 +290,7 @@ def build_app(
         subtitle=f"{_cell_title(robot, options)} · {who}",
         subtitle_narrow=f"{_cell_title(robot, options, short=True)} · {short_who}",
         greeting=greeting,
+        operator_back_off=back_off,
     )
     return app, close
 

@@ -203,6 +203,7 @@ class VirtualOperator:
         wait_for_mark: bool = False,
         on_phase: Callable[[str], None] | None = None,
         back_off: BackOffKeys | None = None,
+        hands_off: bool = False,
     ) -> int:
         """Corrective demonstration after ``executed`` (the deficient evaluation).
 
@@ -222,12 +223,17 @@ class VirtualOperator:
         :data:`PHASES` as it begins. Returns the mark's sample index in the current recording.
 
         With ``back_off`` (issue 27) the robot goes back instead of the hand
-        (:meth:`_correct_by_robot`).
+        (:meth:`_correct_by_robot`); with ``hands_off`` a person backs it off
+        (:meth:`_correct_after_back_off`).
         """
         phase = on_phase or (lambda _phase: None)
         self._require_lead()
         if back_off is not None:
             return self._correct_by_robot(back_off, phase)
+        if hands_off:
+            if not wait_for_mark:
+                raise ValueError("hands_off waits for the person's mark: give wait_for_mark")
+            return self._correct_after_back_off(phase)
         if wait_for_mark:
             self._mark_event.clear()  # a press before the hand waits does not release it
         rng, robot, noise = self.rng, self.robot, self.noise
@@ -308,8 +314,30 @@ class VirtualOperator:
                 robot.advance_until(robot.time + noise.reaction_time(rng))
                 break
         mark = keys.release()
-        robot.advance_until(robot.time + float(rng.uniform(*noise.pause_s)))
         self.last = {"mark_sample": mark, "seen_good_s": t_seen - t0, "back_off": "robot"}
+        return self._grip_and_lead_the_ending(phase, mark)
+
+    def _correct_after_back_off(self, phase: Callable[[str], None]) -> int:
+        """The correction when a person lets the robot back off (the TUI's held key): the hand
+        stays off the arm while it waits for the mark (:meth:`press_mark`: the back-off's
+        release placed it, or the person marked without one); after the pause a person takes
+        to grip the arm, the desired ending by hand from where the arm is."""
+        self._mark_event.clear()  # a press before the hand waits does not release it
+        phase("waiting for the mark")
+        self._wait_mark()
+        status = self.robot.back_off_status()
+        if status is not None and status.stop_sample >= 0:  # the back-off's rest: the mark
+            mark, how = status.stop_sample, "robot"
+        else:  # marked with the key, no back-off
+            mark, how = self.robot.recording_sample(), "none"
+        self.last = {"mark_sample": mark, "back_off": how}
+        return self._grip_and_lead_the_ending(phase, mark)
+
+    def _grip_and_lead_the_ending(self, phase: Callable[[str], None], mark: int) -> int:
+        """The pause to grip the arm, then the desired ending by hand from where it is;
+        returns ``mark``."""
+        robot = self.robot
+        robot.advance_until(robot.time + float(self.rng.uniform(*self.noise.pause_s)))
         ending = self.install(robot.scenario.desired_ending(self, self.tip_now()))
         phase("demonstrating the ending")
         self.lead(ending, hold=0.5)

@@ -123,6 +123,9 @@ class TeachApp(App[int]):
         self.operator_done: str | None = None
         #: the correction's phase as last shown: "leading back", "waiting for the mark", ...
         self.operator_phase: str | None = None
+        #: who leads back when the virtual operator corrects: "hand" (its script) or "robot"
+        #: (you hold the back-off key; its hand waits off the arm; set by make_app)
+        self.operator_back_off = "hand"
         #: every recording sample stamped by the mark key, in order (for logs and tests)
         self.mark_stamps: list[int] = []
         #: the held back-off key (b back, g forward): presses, repeats and the release
@@ -273,12 +276,19 @@ class TeachApp(App[int]):
         else:
             self.operator_task = event.task
             self.operator_phase = event.phase if event.task == "correction" else None
-            if event.phase == "waiting for the mark":
+            if event.phase == "waiting for the mark" and self.operator_hands_off:
+                key = keys.key_display("back_off")
+                self.say(
+                    f"the operator waits, hands off the arm: hold {key} to let the robot back "
+                    "off; let go where the motion was still good"
+                )
+            elif event.phase == "waiting for the mark":
                 key = keys.key_display("mark_separation")
                 self.say(f"the operator is waiting: press {key} to mark")
         main = self.main_screen
         if main is not None and self.view is not None:
             main.show_view(self.view)
+        self.refresh_keys()  # b is the person's only while the operator's hand waits off the arm
 
     @property
     def operator_run(self) -> OperatorDriver | None:
@@ -288,6 +298,12 @@ class TeachApp(App[int]):
     def operator_waiting_for_mark(self) -> bool:
         """The virtual operator's hand waits for the mark key right now (exact, any thread)."""
         return self.operator_driver is not None and self.operator_driver.waiting_for_mark
+
+    @property
+    def operator_hands_off(self) -> bool:
+        """The virtual operator's correction leaves the way back to the robot (you hold b)."""
+        driver = self.operator_run
+        return driver is not None and driver.hands_off
 
     # -- operator commands (UI thread) -------------------------------------------------------
     def fire(self, trigger: str, **kwargs: Any) -> None:
@@ -352,6 +368,9 @@ class TeachApp(App[int]):
         def done(sample: object) -> None:
             if isinstance(sample, int):
                 self.live.mark_sample = sample
+                driver = self.operator_run
+                if driver is not None and driver.hands_off:
+                    driver.press_mark()  # marked: the operator's hand leads the ending now
                 main = self.main_screen
                 if main is not None:
                     main.refresh_plot()
@@ -573,7 +592,7 @@ def attach(app: TeachApp, session: TeachingSession) -> list[Callable[[], None]]:
     give it the app's virtual operator (a new driver); returns the functions that undo it."""
     bridge, live, post = app.bridge, app.live, app.post_message
     if app.operator is not None:
-        app.operator_driver = OperatorDriver(session, app.operator)
+        app.operator_driver = OperatorDriver(session, app.operator, back_off=app.operator_back_off)
     return [
         session.add_listener(lambda event: _event_to_mail(bridge, live, post, event)),
         session.add_tick_listener(live.push),
@@ -611,6 +630,7 @@ def make_app(
     on_exit_hook: Callable[[], None] | None = None,
     new_session: Callable[[], TeachingSession] | None = None,
     figures_dir: Path | None = None,
+    operator_back_off: str = "hand",
 ) -> TeachApp:
     """Build the operator TUI from injected parts.
 
@@ -638,6 +658,9 @@ def make_app(
         library and options).
     figures_dir : path, optional
         Where the ``p`` key saves PNG figures (default: ``figures`` next to the library file).
+    operator_back_off : {"hand", "robot"}
+        With a virtual operator: who leads back in a correction, its hand (the paper's) or
+        the robot while you hold ``b`` (issue 27; on a robot that backs off by itself).
     """
     path = getattr(library, "path", None)
     if figures_dir is None:
@@ -657,6 +680,7 @@ def make_app(
         new_session=new_session,
         figures_dir=figures_dir,
     )
+    app.operator_back_off = operator_back_off
     app._unhook_session = attach(app, session)
     app._show_title(session.session_id)  # before the worker starts: it may still be read here
     return app

@@ -85,6 +85,15 @@ class TeachHost(Protocol):
         """The arm panel's line while the robot backs off (``""``: none)."""
         ...
 
+    @property
+    def operator_hands_off(self) -> bool:
+        """The virtual operator's correction leaves the way back to the robot (you hold b)."""
+        ...
+
+    def operator_waiting_for_mark(self) -> bool:
+        """The virtual operator's hand waits for the mark key right now."""
+        ...
+
     def release_back_off(self) -> None:
         """The back-off key is up: stop smoothly, mark there."""
         ...

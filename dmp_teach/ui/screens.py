@@ -182,6 +182,13 @@ class MainScreen(Screen[None]):
             )
         if view.state == "demonstrating":
             return "The virtual operator leads the arm through the motion; watch the plot."
+        if app.operator_hands_off and view.mark_sample is None:
+            return (
+                f"The virtual operator waits with its hands off the arm: hold "
+                f"{keys.key_display('back_off')} and the robot backs off along the executed "
+                "motion; let go where the motion was still good (that is the mark). Then the "
+                "operator demonstrates the right ending."
+            )
         if app.operator_phase == "waiting for the mark":
             return (
                 "The virtual operator is waiting where the motion was still good: "
@@ -222,7 +229,9 @@ class MainScreen(Screen[None]):
             elif app.operator is None:  # a real arm: the task panel has its words for how
                 line += "\nyou lead the arm by hand" + (", as above" if view.arm_status else "")
             elif app.operator_task is not None and view.state == "correcting":
-                if app.operator_phase == "waiting for the mark":
+                if app.operator_hands_off and app.operator_phase == "waiting for the mark":
+                    line += f"\noperator WAITS: hold {keys.key_display('back_off')}"
+                elif app.operator_phase == "waiting for the mark":
                     line += f"\noperator WAITS for {keys.key_display('mark_separation')}"
                 elif app.operator_phase == "leading back" or (
                     app.operator_phase is None and app.live.mark_sample is None
@@ -287,7 +296,10 @@ class MainScreen(Screen[None]):
         view = app.view
         if action == "back_off":  # b/g held: also while backing off (the repeats)
             hold = app.back_off_hold.holding
-            return view is not None and (hold or view.may("back_off")) and app.operator is None
+            # a person leads, or the operator's hand waits off the arm (not while it leads)
+            waits = app.operator_hands_off and app.operator_waiting_for_mark()
+            person = app.operator is None or waits
+            return view is not None and (hold or view.may("back_off")) and person
         if action == "release":
             return view is not None and view.may("release_back_off")
         if action == "mark":

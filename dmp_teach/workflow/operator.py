@@ -7,7 +7,8 @@ with a :class:`~dmp_teach.workflow.session.TeachingSession` and posts the operat
 
 * demonstration: ``demonstrating`` → ``done``;
 * correction: ``leading back`` → ``waiting for the mark`` (only when a person marks) →
-  ``demonstrating the ending`` → ``done``.
+  ``demonstrating the ending`` → ``done``; when a person backs the robot off
+  (``back_off="robot"``) there is no ``leading back``: the hand waits for the mark off the arm.
 
 Two ways to run it:
 
@@ -51,9 +52,18 @@ class OperatorDriver:
         From ``robot.virtual_operator(seed)``.
     """
 
-    def __init__(self, session: TeachingSession, operator: VirtualOperator) -> None:
+    def __init__(
+        self, session: TeachingSession, operator: VirtualOperator, *, back_off: str = "hand"
+    ) -> None:
+        if back_off not in ("hand", "robot"):
+            raise TrialError(f"back_off is 'hand' or 'robot', not {back_off!r}")
         self.session = session
         self.operator = operator
+        #: who leads back in a background correction: "hand" (the operator's script) or
+        #: "robot" (a person holds the back-off key while the hand waits, off the arm)
+        self.back_off = back_off
+        #: the running (or last) background correction leaves the way back to the robot
+        self.hands_off = False
         self._lock = threading.Lock()
         self._task: Task | None = None
         self._phase: str | None = None
@@ -138,12 +148,23 @@ class OperatorDriver:
         self._background("demonstration", self.operator.demonstrate, "demonstrating")
 
     def start_correction(self) -> None:
-        """``reject`` here; the correction in the driver's thread, waiting for the mark."""
+        """``reject`` here; the correction in the driver's thread, waiting for the mark.
+
+        With ``back_off="robot"`` on a robot that backs off by itself the hand stays off the
+        arm while it waits (:attr:`hands_off`): the person holds the back-off key, and
+        :meth:`press_mark` after its release (or the mark key) lets the hand lead the ending
+        from where the arm stopped (issue 27).
+        """
         executed = self._begin_correction()
+        hands_off = self.back_off == "robot" and self.session.can_back_off()
+        self.hands_off = hands_off
 
         def run() -> None:
             self.operator.correct(
-                executed, wait_for_mark=True, on_phase=self._on_phase("correction")
+                executed,
+                wait_for_mark=True,
+                on_phase=self._on_phase("correction"),
+                hands_off=hands_off,
             )
 
         self._background("correction", run, None)
