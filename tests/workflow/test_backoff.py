@@ -11,8 +11,9 @@ import numpy as np
 import pytest
 
 from dmp_teach.dmp.retrace import RetracePath, Retracer
-from dmp_teach.errors import InvalidTransition
+from dmp_teach.errors import InvalidTransition, RobotError
 from dmp_teach.sim import SimRobot
+from dmp_teach.sim.backoff import OFF_PATH_RAD
 from dmp_teach.storage import Library
 from dmp_teach.workflow import TeachingSession
 from dmp_teach.workflow import events as ev
@@ -74,6 +75,39 @@ def test_a_session_that_died_backing_off_resumes_before_the_correction(tmp_path:
     again = TeachingSession.resume(SimRobot("A"), library, scenario="A")
     assert again.state == "awaiting_verdict" and again.resume_note is not None
     assert "lost" in again.resume_note
+    library.close()
+
+
+def test_a_back_off_from_off_the_path_is_refused_in_one_line_and_nothing_moves(
+    tmp_path: Path,
+) -> None:
+    """The arm led away from the executed motion (by the hand, sideways) is refused in one line,
+    logged as the warning the front ends show; the session stays in ``correcting`` and the arm
+    where the hand holds it."""
+    robot = SimRobot("A")
+    library = Library(tmp_path / "lib.db")
+    session = TeachingSession(robot, library, scenario="A")
+    OperatorDriver(session, robot.virtual_operator(seed=4)).demonstrate()
+    session.finish_demonstration()
+    session.evaluate()
+    session.reject()
+    for _ in range(2):  # the hand leads it 100 mm sideways, off the plane of the motion
+        robot.jog(0.05, 0.0, 0.0)
+        robot.advance(1.5)
+    assert session.deficient is not None
+    assert RetracePath(session.deficient).nearest(robot.read_state().q)[1] > OFF_PATH_RAD
+    seen: list[ev.Event] = []
+    session.add_listener(seen.append)
+    tip = robot.site_position("peg_tip").copy()
+    with pytest.raises(RobotError, match="from the executed motion") as refused:
+        session.back_off()
+    (line,) = str(refused.value).splitlines()
+    assert session.state == "correcting" and robot.back_off_status() is None
+    warnings = [e.text for e in seen if isinstance(e, ev.LogLine) and e.level == "warning"]
+    assert warnings == [f"back-off refused: {line}"]
+    robot.advance(0.5)
+    assert np.linalg.norm(robot.site_position("peg_tip") - tip) < 1e-3
+    robot.stop_lead_through()
     library.close()
 
 
