@@ -217,7 +217,7 @@ def test_the_robot_backs_off_while_b_is_held_in_a_real_terminal(tmp_path: Path) 
         # the progress was along the executed motion, and the release stopped it part-way
         duration = f"{deficient.duration:.1f}"
         assert progress.group(2) == stopped.group(2) == duration
-        assert 0.0 < float(stopped.group(1)) < float(progress.group(1)) < deficient.duration
+        assert 0.0 < float(stopped.group(1)) < float(progress.group(1)) <= float(duration)
         # the hand was off the arm: the corrective recording up to the mark is the executed
         # motion backwards (the robot's back-off), and it came to rest where the log said
         path = RetracePath(deficient)
