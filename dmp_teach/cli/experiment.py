@@ -22,7 +22,13 @@ import time
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from dmp_teach.cli.common import check_output, nonneg_int, positive_int, write_text
+from dmp_teach.cli.common import (
+    check_output,
+    formulation_type,
+    nonneg_int,
+    positive_int,
+    write_text,
+)
 from dmp_teach.study import experiment as ex
 
 if TYPE_CHECKING:
@@ -60,9 +66,19 @@ def add_parser(sub: argparse._SubParsersAction, scenario_names: tuple[str, ...])
         default=("paper",),
         metavar="M[,M...]|all",
         help=f"which correction method(s) to run: {', '.join(ex.METHODS)}, a comma list of "
-        "them, or all (default paper)",
+        "them, or all (default paper); paper-shifted (named only, with --formulation "
+        "cartesian): the paper's DMP with its goal moved by the declared --hole-offset-mm",
     )
     exp.add_argument("--trials", type=int, default=50, help="trials per scenario (default 50)")
+    exp.add_argument(
+        "--formulation",
+        type=formulation_type,
+        default=None,
+        metavar="NAME",
+        help="the formulation of every DMP of every method: 'joint' (default, the paper's) or "
+        "'cartesian' (fitted to the tool poses of the recordings, executed through the arm's "
+        "inverse kinematics; the method paper-shifted moves its goal by --hole-offset-mm)",
+    )
     exp.add_argument(
         "--back-off",
         choices=("hand", "robot"),
@@ -176,6 +192,7 @@ def _experiment_run(
         cell["hole_radius_mm"] = float(str(cell["peg_radius_mm"])) + given["clearance_mm"]
     cell["n_basis"] = args.basis if args.basis is not None else "default (10 per second, >= 50)"
     cell["back_off"] = getattr(args, "back_off", "hand")
+    cell["formulation"] = getattr(args, "formulation", None) or "ijspeert2013-goal-scaled"
     levels = sim.noise_levels()
     noise_params = {n: levels[n] for n in noises}
     paper = {}
@@ -415,6 +432,7 @@ def _run(
         n_basis=args.basis,
         cell=cell,
         back_off=args.back_off,
+        formulation=args.formulation,
     )
     started = time.perf_counter()
     ok_count = [0]

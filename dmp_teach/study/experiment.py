@@ -117,10 +117,16 @@ class TrialSpec:
     cell: tuple[tuple[str, float], ...] = ()
     #: who leads the arm back in the correction: ``"hand"`` or ``"robot"`` (``--back-off``)
     back_off: str = "hand"
+    #: the formulation id of every DMP of the trial (``--formulation``; ``None``: the joint DMP)
+    formulation: str | None = None
 
     def fit_options(self) -> dict[str, Any]:
-        """Options of every DMP fit in the trial (``n_basis`` when given)."""
-        return {} if self.n_basis is None else {"n_basis": self.n_basis}
+        """Options of every DMP fit in the trial (``n_basis`` and ``formulation`` when
+        given)."""
+        options: dict[str, Any] = {} if self.n_basis is None else {"n_basis": self.n_basis}
+        if self.formulation is not None:
+            options["formulation"] = self.formulation
+        return options
 
     def cell_options(self) -> dict[str, float]:
         """The cell options of the trial (:data:`CELL_OPTIONS`), as given."""
@@ -294,6 +300,7 @@ def specs_for(
     n_basis: int | None = None,
     cell: dict[str, float] | None = None,
     back_off: str = "hand",
+    formulation: str | None = None,
 ) -> list[TrialSpec]:
     """Every (noise, scenario, seed) trial, seeds ``seed .. seed + trials - 1``
     (``keep_paths``: every trial keeps its paths for the figures; ``keep_paths_first``: the
@@ -305,7 +312,17 @@ def specs_for(
             for i in range(trials):
                 keep = keep_paths or (keep_paths_first and i == 0)
                 out.append(
-                    TrialSpec(scenario, seed + i, noise, methods, keep, n_basis, pairs, back_off)
+                    TrialSpec(
+                        scenario,
+                        seed + i,
+                        noise,
+                        methods,
+                        keep,
+                        n_basis,
+                        pairs,
+                        back_off,
+                        formulation,
+                    )
                 )
     return out
 

@@ -31,6 +31,8 @@ METHODS: tuple[str, ...] = (
     "ycr-only",
     "reteach",
 )
+#: methods run only when named (not in ``all``): ``paper-shifted`` needs a Cartesian DMP
+NAMED_ONLY: tuple[str, ...] = ("paper-shifted",)
 #: what each method is, in words (report, --help)
 METHOD_TEXT: dict[str, str] = {
     "paper": "the paper's cut, junction QP and refit (defaults: the QP may change the last "
@@ -43,13 +45,18 @@ METHOD_TEXT: dict[str, str] = {
     "ycr-only": "the deficient motion thrown away: a DMP of the corrective recording after the "
     "mark",
     "reteach": "a complete new demonstration under the same operator model, fitted",
+    "paper-shifted": "the paper's correction, its goal then moved by the declared part offset "
+    "(--hole-offset-mm; a Cartesian DMP's goal shift: --formulation cartesian only)",
 }
 
 
 def fit_spec(fit: dict[str, Any]) -> FitSpec:
-    """How the study fits a recording: ``fit``'s options (e.g. ``n_basis``), the recording as
-    it was recorded (no rest trimmed at its ends: the study's figures since 2026-12-16)."""
-    return FitSpec.of(fit, trim_rest=False)
+    """How the study fits a recording: ``fit``'s options (e.g. ``n_basis``; its
+    ``"formulation"``, when given, is the formulation: ``--formulation``), the recording as it
+    was recorded (no rest trimmed at its ends: the study's figures since 2026-12-16)."""
+    options = dict(fit)
+    formulation = options.pop("formulation", None)
+    return FitSpec.of(options, formulation=formulation, trim_rest=False)
 
 
 def fit_dmp(recording: Trajectory, fit: dict[str, Any]) -> Primitive:
@@ -65,9 +72,10 @@ def parse_methods(text: str) -> tuple[str, ...]:
         return METHODS
     names = [part.strip() for part in text.split(",")]
     for name in names:
-        if name not in METHODS:
+        if name not in METHODS + NAMED_ONLY:
+            known = ", ".join(METHODS + NAMED_ONLY)
             raise InvalidParameters(
-                f"unknown method {name!r}; choose from {', '.join(METHODS)} (a comma list) or all",
+                f"unknown method {name!r}; choose from {known} (a comma list) or all",
                 param="method",
             )
     return tuple(dict.fromkeys(names))

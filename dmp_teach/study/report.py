@@ -24,6 +24,7 @@ from typing import Any
 import numpy as np
 
 from dmp_teach.study.experiment import METHOD_TEXT, METHODS, ExperimentRun, Trial, summarize
+from dmp_teach.study.methods import NAMED_ONLY
 from dmp_teach.workflow.plots import save_figure
 
 STYLE = {
@@ -38,6 +39,7 @@ METHOD_STYLE = {
     "append": {"color": "tab:purple", "lw": 1.0, "ls": ":"},
     "no-smoothing": {"color": "tab:green", "lw": 1.0, "ls": "--"},
     "reteach": {"color": "tab:gray", "lw": 1.0, "ls": (0, (1, 2))},
+    "paper-shifted": {"color": "tab:olive", "lw": 1.2, "ls": "--"},
 }
 METHOD_COLOR = {m: str(s["color"]) for m, s in METHOD_STYLE.items()}
 
@@ -400,7 +402,8 @@ def plot_noise(
                 ys.append(100 * st["success_rate"])
                 lo.append(max(0.0, 100 * (st["success_rate"] - st["ci95"][0])))
                 hi.append(max(0.0, 100 * (st["ci95"][1] - st["success_rate"])))
-            xs = np.arange(len(noises)) + 0.04 * (list(METHODS).index(m) - len(METHODS) // 2)
+            order = list(METHODS + NAMED_ONLY)
+            xs = np.arange(len(noises)) + 0.04 * (order.index(m) - len(METHODS) // 2)
             ax.errorbar(
                 xs, ys, yerr=[lo, hi], marker="o", capsize=3, color=METHOD_COLOR[m], label=m, lw=1.2
             )

@@ -32,7 +32,8 @@ import numpy as np
 from numpy.typing import NDArray
 
 from dmp_teach.dmp import Primitive, Trajectory
-from dmp_teach.errors import DmpTeachError
+from dmp_teach.dmp.cartesian_pose import shifted_pose
+from dmp_teach.errors import DmpTeachError, InvalidParameters
 from dmp_teach.robot import TaskResult
 from dmp_teach.study import methods as mt
 from dmp_teach.study.arm_limits import fr3_verdict
@@ -45,6 +46,7 @@ from dmp_teach.study.metrics import (
     tip_path,
 )
 from dmp_teach.study.outcomes import MethodOutcome, Trial
+from dmp_teach.workflow.poses import is_pose_formulation, pose_kinematics, recording_for
 
 FloatArray = NDArray[np.float64]
 
@@ -221,13 +223,15 @@ class EngineSteps:
         self._reteach_outcome = MethodOutcome("reteach", key_presses=RETEACH_KEYS)
         self._reteach_dmp: Primitive | None = None
         self._deficient_tips: FloatArray | None = None
+        formulation = self.fit.get("formulation")
+        self.kinematics = pose_kinematics(robot) if is_pose_formulation(formulation) else None
 
     # -- the steps -----------------------------------------------------------------------
     def teach(self) -> None:
         """The deficient demonstration, fitted."""
         demo = demonstrate(self.robot, self.op, deficient=True)
         self.demonstration = demo
-        self.dmp = mt.fit_dmp(demo, self.fit)
+        self.dmp = mt.fit_dmp(self._coordinates(demo), self.fit)
 
     def evaluate(self) -> TaskResult | None:
         """First call: the deficient DMP from a drawn start. After :meth:`modify`: every
@@ -284,21 +288,58 @@ class EngineSteps:
             )
             self.trial.outcomes[method] = outcome
             try:
-                built, outcome.modify_ms = mt.build(
-                    method, self.dmp, self.deficient, self.corrective, self.mark, self.fit
-                )
+                built, outcome.modify_ms = self._build(method)
             except DmpTeachError as exc:
                 outcome.error = f"{type(exc).__name__}: {exc}"
                 continue
             self.built[method] = built
 
     # -- internals -----------------------------------------------------------------------
+    def _coordinates(self, recording: Trajectory) -> Trajectory:
+        """What the trial's formulation fits of a joint recording: its tool poses for a
+        Cartesian DMP (:func:`dmp_teach.workflow.poses.recording_for`), else itself."""
+        return recording_for(self.fit.get("formulation"), recording, self.kinematics)
+
+    def _reference(
+        self, dmp: Primitive, q_start: FloatArray, goal: FloatArray | None = None
+    ) -> Trajectory:
+        """The joint reference of ``dmp`` from the joints ``q_start`` (with ``goal``): the
+        rollout from there; a pose DMP's from the tool pose at ``q_start``, through the arm's
+        inverse kinematics from ``q_start`` (an unreachable pose: ``UnreachablePose``)."""
+        if self.kinematics is None:
+            return dmp.rollout(start=q_start, goal=goal)
+        poses = dmp.rollout(start=self.kinematics.pose_of(q_start), goal=goal)
+        return self.kinematics.joint_reference(poses, q_start)
+
+    def _build(self, method: str) -> tuple[mt.MethodDMP, float]:
+        """``method``'s new DMP (on the tool poses of the recordings for a Cartesian DMP) and
+        the milliseconds it took; ``paper-shifted``: the paper's, its goal moved by the
+        declared part offset (``hole_offset``, none: unmoved), a Cartesian DMP only."""
+        assert self.dmp is not None and self.deficient is not None
+        assert self.corrective is not None
+        deficient, corrective = (
+            self._coordinates(self.deficient),
+            self._coordinates(self.corrective),
+        )
+        if method != "paper-shifted":
+            return mt.build(method, self.dmp, deficient, corrective, self.mark, self.fit)
+        if self.kinematics is None:
+            raise InvalidParameters(
+                "paper-shifted moves a Cartesian DMP's goal with the part: run the study with "
+                "--formulation cartesian",
+                param="method",
+            )
+        built, ms = mt.build("paper", self.dmp, deficient, corrective, self.mark, self.fit)
+        offset_mm = np.zeros(3) if self.hole_offset is None else 1e3 * self.hole_offset
+        goal = shifted_pose(built.dmp.goal if built.goal is None else built.goal, offset_mm)
+        return built._replace(goal=goal), ms
+
     def _evaluate_deficient(self) -> TaskResult:
         robot, trial = self.robot, self.trial
         assert self.dmp is not None
         q0 = self.op.start_configuration()
         robot.reset(q0)
-        self.deficient = robot.execute(self.dmp.rollout(start=q0))
+        self.deficient = robot.execute(self._reference(self.dmp, q0))
         first = robot.task_result()
         trial.initial_success = bool(first.success)
         trial.initial_summary = first.summary
@@ -312,7 +353,7 @@ class EngineSteps:
         for method, built in self.built.items():
             outcome = trial.outcomes[method]
             try:
-                reference = built.dmp.rollout(start=q_eval, goal=built.goal)
+                reference = self._reference(built.dmp, q_eval, built.goal)
                 if built.cut is not None:
                     cut = built.cut if method == "paper" or cut is None else cut
                 executed, self.tasks[method] = execute_into(robot, q_eval, reference, outcome)
@@ -323,8 +364,10 @@ class EngineSteps:
                     )
                 if self.keep_paths:
                     trial.paths[f"resulting:{method}"] = robot.last_log["tip"][::PATH_EVERY].copy()
-                own[method] = built.dmp.rollout(start=self.deficient.y[0], goal=built.goal)
-                outcome.fr3_ok, outcome.fr3_violation = fr3_verdict(built.dmp, q_eval, built.goal)
+                own[method] = self._reference(built.dmp, self.deficient.y[0], built.goal)
+                if self.kinematics is None:  # the FR3's joint limits: for a joint DMP
+                    verdict = fr3_verdict(built.dmp, q_eval, built.goal)
+                    outcome.fr3_ok, outcome.fr3_violation = verdict
             except DmpTeachError as exc:
                 outcome.error = f"{type(exc).__name__}: {exc}"
         trial.cut_index = cut
@@ -358,7 +401,7 @@ class EngineSteps:
             outcome.effort_s = float(demo.t[-1] - demo.t[0])
             outcome.effort_m = path_length(tip_path(robot, demo.y))
             t0 = time.perf_counter()
-            self._reteach_dmp = mt.fit_dmp(demo, self.fit)
+            self._reteach_dmp = mt.fit_dmp(self._coordinates(demo), self.fit)
             outcome.modify_ms = 1e3 * (time.perf_counter() - t0)
         except DmpTeachError as exc:
             outcome.error = f"{type(exc).__name__}: {exc}"
@@ -370,12 +413,13 @@ class EngineSteps:
         if outcome.error is not None or dmp is None:
             return outcome
         try:
-            reference = dmp.rollout(start=q_eval)
+            reference = self._reference(dmp, q_eval)
             executed, self.tasks["reteach"] = execute_into(robot, q_eval, reference, outcome)
             self.executed["reteach"] = executed
-            outcome.fr3_ok, outcome.fr3_violation = fr3_verdict(dmp, q_eval)
+            if self.kinematics is None:
+                outcome.fr3_ok, outcome.fr3_violation = fr3_verdict(dmp, q_eval)
             if cut is not None:
-                self._retained(outcome, dmp.rollout(start=self.deficient.y[0]), cut)
+                self._retained(outcome, self._reference(dmp, self.deficient.y[0]), cut)
             if self.keep_paths:
                 trial.paths["resulting:reteach"] = robot.last_log["tip"][::PATH_EVERY].copy()
         except DmpTeachError as exc:
