@@ -85,6 +85,11 @@ class TrialError(DmpTeachError):
     session ended in an unexpected state, or there is nothing to draw yet."""
 
 
+class ExecutorError(DmpTeachError):
+    """A study's trials cannot be run where asked: the Ray executor without Ray installed, a
+    cluster address that is malformed or cannot be reached, workers that lack dmp-teach."""
+
+
 class MotionInterrupted(RobotError):
     """A motion or recording on the robot ended by a fault (reflex, lost connection, user stop).
 

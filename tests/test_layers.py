@@ -14,6 +14,7 @@ The layers, bottom up (``+ leaves`` = :data:`LEAVES`)::
       robots.franka                 never sim or above; the only importer of franky
     workflow, ui, cli               never sim; workflow never ui/cli; ui never cli
     study                           above workflow: workflow never imports it; it never ui/cli
+      study.executors               the only importer of ray (an extra), inside a function
 """
 
 from __future__ import annotations
@@ -230,6 +231,19 @@ def test_only_the_franka_driver_imports_franky() -> None:
         f"{src} imports {dst}" for src, dst in found if not _within(src, "dmp_teach.robots.franka")
     ]
     assert bad == []
+
+
+def test_only_the_study_executors_import_ray_and_only_when_it_runs() -> None:
+    """Ray is an extra (``pip install 'dmp-teach[ray]'``): one module names it, inside a
+    function, so that every command runs without it."""
+    found = [
+        (src, dst, where)
+        for src, targets in imports().items()
+        for dst, _, where in targets
+        if _within(dst, "ray")
+    ]
+    assert found, "the import reader should see study/executors.py's deferred import"
+    assert {(src, where) for src, _, where in found} == {("dmp_teach.study.executors", "function")}
 
 
 def test_only_the_ui_imports_textual() -> None:

@@ -2,18 +2,20 @@
 
 ``experiment --scenario A|B|C|D|all --method M[,M...]|all
 --trials N [--seed S] [--operator-noise ideal|realistic|clumsy|all] [--workers K]
-[--json OUT.json] [--report DIR]``
+[--executor process|ray [--address ADDR]] [--json OUT.json] [--report DIR]``
 
 N trials per scenario and noise level (seeds S .. S+N-1), run in K worker processes (default:
-every core); every method shares each trial's deficient DMP and corrective recording
-(:mod:`dmp_teach.study.experiment`). A progress bar on stderr, then the summary on stdout
-(success per method with a Wilson 95 % interval, next to the paper's result). Ctrl-C stops the
-pending trials and still reports (and writes) what finished; exit status 130.
+every core) or as Ray tasks (:mod:`dmp_teach.study.executors`); every method shares each
+trial's deficient DMP and corrective recording (:mod:`dmp_teach.study.experiment`). A progress
+bar on stderr, then the summary on stdout (success per method with a Wilson 95 % interval, next
+to the paper's result). Ctrl-C stops the pending trials and still reports (and writes) what
+finished; exit status 130.
 """
 
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import os
 import shlex
@@ -30,8 +32,10 @@ from dmp_teach.cli.common import (
     write_text,
 )
 from dmp_teach.study import experiment as ex
+from dmp_teach.study.executors import EXECUTORS
 
 if TYPE_CHECKING:
+    from dmp_teach.study.executors import TrialExecutor
     from dmp_teach.study.sweep import Sweep
 
 
@@ -101,7 +105,22 @@ def add_parser(sub: argparse._SubParsersAction, scenario_names: tuple[str, ...])
         "--workers",
         type=positive_int,
         default=None,
-        help="worker processes (default: one per core); results do not depend on it",
+        help="worker processes, or a local Ray's CPUs (default: one per core); results do not "
+        "depend on it",
+    )
+    exp.add_argument(
+        "--executor",
+        choices=EXECUTORS,
+        default="process",
+        help="where the trials run: worker processes of this machine (default) or Ray tasks "
+        "(pip install 'dmp-teach[ray]'); the same results for the same seeds",
+    )
+    exp.add_argument(
+        "--address",
+        default=None,
+        metavar="ADDR",
+        help="with --executor ray: the cluster's head (HOST:PORT, as `ray start --head` "
+        "prints, or auto); default: a local Ray for the run (docs/experiment.md)",
     )
     exp.add_argument(
         "--basis",
@@ -352,25 +371,31 @@ def run_experiment(args: argparse.Namespace) -> int:
 
         names = report_files(scenarios, noises, sweep=None if sweep is None else sweep.name)
         stage.check_names(names)
+    executor = _executor(args, args.trials * len(scenarios) * len(noises))
     runs: list[tuple[float, ex.ExperimentRun]] = []
     wall, interrupted = 0.0, False
-    for value in (None,) if sweep is None else sweep.values:
-        cell_options = _cell_options(args, sweep, value)
-        if sweep is not None:
-            print(f"\n== {sweep.name} = {value:g} ==")
-        try:
-            trials, interrupted, seconds = _run(args, scenarios, methods, noises, cell_options)
-        except KeyboardInterrupt:
-            if not runs:  # nothing finished at all
-                raise
-            interrupted = True
-            break
-        wall += seconds
-        run = _experiment_run(args, trials, scenarios, methods, noises, cell_options)
-        _summary(run, seconds, args.seed)
-        runs.append((0.0 if value is None else value, run))
-        if interrupted:
-            break
+    # a sweep keeps one set of workers (one Ray) for all its values; a single run's executor
+    # starts its own, inside the run's wall time
+    with executor if sweep is not None else contextlib.nullcontext():
+        for value in (None,) if sweep is None else sweep.values:
+            cell_options = _cell_options(args, sweep, value)
+            if sweep is not None:
+                print(f"\n== {sweep.name} = {value:g} ==")
+            try:
+                trials, interrupted, seconds = _run(
+                    args, executor, scenarios, methods, noises, cell_options
+                )
+            except KeyboardInterrupt:
+                if not runs:  # nothing finished at all
+                    raise
+                interrupted = True
+                break
+            wall += seconds
+            run = _experiment_run(args, trials, scenarios, methods, noises, cell_options)
+            _summary(run, seconds, args.seed)
+            runs.append((0.0 if value is None else value, run))
+            if interrupted:
+                break
     run = runs[-1][1]
     if sweep is not None:
         print()
@@ -413,15 +438,30 @@ def run_experiment(args: argparse.Namespace) -> int:
     return 130 if interrupted else 0
 
 
+def _executor(args: argparse.Namespace, n_trials: int) -> TrialExecutor:
+    """``--executor`` with ``--workers`` (at most one per trial) and ``--address``."""
+    from dmp_teach.errors import DmpTeachError
+    from dmp_teach.study.executors import open_executor
+
+    if args.address is not None and args.workers is not None:
+        raise DmpTeachError(
+            "--workers sizes a local Ray; a cluster (--address) runs as many trials at once as "
+            "it has CPUs",
+            param="workers",
+        )
+    workers = min(args.workers or os.cpu_count() or 1, n_trials)
+    return open_executor(args.executor, workers=workers, address=args.address)
+
+
 def _run(
     args: argparse.Namespace,
+    executor: TrialExecutor,
     scenarios: tuple[str, ...],
     methods: tuple[str, ...],
     noises: tuple[str, ...],
     cell: dict[str, float],
 ) -> tuple[list[ex.Trial], bool, float]:
     """Run the trials with a progress bar; ``(trials, interrupted, wall seconds)``."""
-    workers = args.workers or os.cpu_count() or 1
     specs = ex.specs_for(
         scenarios,
         methods,
@@ -443,7 +483,7 @@ def _run(
             ok_count[0] += trial.ok(methods[0])
             progress.update(task, advance=1, ok=f"{methods[0]} ok {ok_count[0]}")
 
-        trials, interrupted = ex.run_trials(specs, workers=min(workers, len(specs)), on_done=done)
+        trials, interrupted = ex.run_trials(specs, executor=executor, on_done=done)
     wall = time.perf_counter() - started
     if interrupted:
         if not trials:

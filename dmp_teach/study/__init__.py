@@ -12,8 +12,10 @@ Modules
 :mod:`.methods`, :mod:`.metrics`, :mod:`.outcomes`
     How each method makes its DMP; what an execution measures; what a trial records.
 :mod:`.experiment`
-    Trial specs, worker processes, Wilson intervals, one run's results
-    (``dmp-teach experiment``).
+    Trial specs, Wilson intervals, one run's results (``dmp-teach experiment``).
+:mod:`.executors`
+    Where the trials run: worker processes of this machine or Ray tasks (a local Ray or a
+    cluster), one interface (``TrialExecutor``).
 :mod:`.scripted`
     The same trial through the teaching session (``SessionSteps``, ``run_trial``: used by
     ``dmp-teach demo``) or on the engine with the paper's method (``engine_trial``), and the

@@ -40,9 +40,9 @@ score interval (:func:`wilson`).
 from __future__ import annotations
 
 import math
-import threading
 import time
 from collections.abc import Callable, Iterable, Sequence
+from contextlib import closing
 from dataclasses import dataclass
 from typing import Any
 
@@ -50,6 +50,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from dmp_teach.errors import DmpTeachError, InvalidParameters
+from dmp_teach.study.executors import ProcessExecutor, TrialExecutor
 from dmp_teach.study.methods import (
     BUILDERS,
     METHOD_TEXT,
@@ -230,55 +231,28 @@ def run_trials(
     *,
     workers: int = 1,
     on_done: Callable[[Trial], None] | None = None,
+    executor: TrialExecutor | None = None,
 ) -> tuple[list[Trial], bool]:
-    """Run ``specs`` on ``workers`` processes; returns ``(trials, interrupted)``.
+    """Run ``specs`` on ``executor`` (default: ``workers`` processes of this machine,
+    :mod:`dmp_teach.study.executors`); returns ``(trials, interrupted)``.
 
     Each trial builds its own robot and operator from its seed, so a seed's result does not
-    depend on ``workers``. The trials come back in the order of ``specs`` (those that
-    finished). Ctrl-C stops the pending trials and returns what finished, with
-    ``interrupted`` True.
+    depend on ``workers`` or the executor. The trials come back in the order of ``specs``
+    (those that finished); ``on_done`` is called with each as it finishes. Ctrl-C stops the
+    pending trials and returns what finished, with ``interrupted`` True.
     """
+    if executor is None:
+        executor = ProcessExecutor(workers)
     done: dict[int, Trial] = {}
     interrupted = False
-    if workers <= 1:
-        try:
-            for i, spec in enumerate(specs):
-                done[i] = _run_spec(spec)
+    try:
+        with closing(executor.map_unordered(_run_spec, specs)) as finished:
+            for i, trial in finished:
+                done[i] = trial
                 if on_done is not None:
-                    on_done(done[i])
-        except KeyboardInterrupt:
-            interrupted = True
-        return [done[i] for i in sorted(done)], interrupted
-    import concurrent.futures as cf
-    import multiprocessing as mp
-
-    # the workers are started with Ctrl-C ignored (a spawned Python keeps an ignored SIGINT):
-    # the terminal's Ctrl-C reaches every process of the group, and this process alone stops
-    # the run; a worker interrupted while importing printed a traceback (issue 25 item 9)
-    import signal
-
-    main_thread = threading.current_thread() is threading.main_thread()
-    previous = signal.signal(signal.SIGINT, signal.SIG_IGN) if main_thread else None
-    try:
-        pool = cf.ProcessPoolExecutor(max_workers=workers, mp_context=mp.get_context("spawn"))
-        futures = {pool.submit(_run_spec, spec): i for i, spec in enumerate(specs)}
-    finally:
-        if previous is not None:
-            signal.signal(signal.SIGINT, previous)
-    try:
-        for future in cf.as_completed(futures):
-            trial = future.result()
-            done[futures[future]] = trial
-            if on_done is not None:
-                on_done(trial)
+                    on_done(trial)
     except KeyboardInterrupt:
         interrupted = True
-        for future in futures:
-            future.cancel()
-        for process in list(getattr(pool, "_processes", {}).values()):
-            process.terminate()  # their trials are dropped: nothing to wait for at exit
-    finally:
-        pool.shutdown(wait=True, cancel_futures=True)
     return [done[i] for i in sorted(done)], interrupted
 
 
