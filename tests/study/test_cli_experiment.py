@@ -1,8 +1,12 @@
-"""`dmp-teach experiment` with methods, workers, JSON and the report (small, in-process)."""
+"""`dmp-teach experiment` with methods, workers, executors, JSON and the report (small)."""
 
 from __future__ import annotations
 
+import importlib.util
 import json
+import shutil
+import tempfile
+from collections.abc import Iterator
 from pathlib import Path
 
 import pytest
@@ -16,10 +20,33 @@ def _strip(doc: dict) -> list[dict]:
     return [{k: v for k, v in t.items() if k not in TIMING} for t in doc["trials"]]
 
 
-def test_results_do_not_depend_on_the_worker_count_and_the_report_is_written(
-    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+@pytest.fixture
+def ray_tmpdir(monkeypatch: pytest.MonkeyPatch) -> Iterator[Path]:
+    """Where a local Ray keeps its session (logs, sockets): a short directory of our own
+    (unix socket paths are at most 107 bytes), removed afterwards (Ray leaves it in /tmp/ray)."""
+    path = Path(tempfile.mkdtemp(prefix="ray-"))
+    monkeypatch.setenv("RAY_TMPDIR", str(path))
+    yield path
+    shutil.rmtree(path, ignore_errors=True)
+
+
+def _without_timings(doc: object) -> object:
+    """``results.json`` without what differs between two runs of the same seeds: how long they
+    took and the command line."""
+    if isinstance(doc, dict):
+        return {k: _without_timings(v) for k, v in doc.items() if k not in {*TIMING, "wall_time_s"}}
+    if isinstance(doc, list):
+        return [_without_timings(v) for v in doc]
+    return doc
+
+
+def test_results_do_not_depend_on_the_workers_or_the_executor_and_the_report_is_written(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], ray_tmpdir: Path
 ) -> None:
-    base = ["experiment", "--scenario", "B", "--trials", "2", "--seed", "2", "--method", "append"]
+    """2 seeds x 2 methods: in this process, on 2 worker processes and on a local Ray of 2
+    CPUs (issue 24: ``--executor ray`` gives the process pool's ``results.json``)."""
+    base = ["experiment", "--scenario", "B", "--trials", "2", "--seed", "2"]
+    base += ["--method", "append,goal-only"]
     one, two, report = tmp_path / "one.json", tmp_path / "two.json", tmp_path / "report"
     assert main([*base, "--workers", "1", "--json", str(one)]) == 0
     args = [*base, "--workers", "2", "--json", str(two), "--report", str(report)]
@@ -29,8 +56,8 @@ def test_results_do_not_depend_on_the_worker_count_and_the_report_is_written(
     # no terminal: the progress is a plain line per tenth of the trials (here: each of 2)
     assert "experiment: 1/2 trials, append ok" in err and "experiment: 2/2 trials" in err
     a, b = json.loads(one.read_text()), json.loads(two.read_text())
-    assert _strip(a) == _strip(b)
-    for method, doc in {"append": a}.items():
+    for method, doc in a["methods"].items():
+        assert _strip(doc) == _strip(b["methods"][method])
         assert doc["scenario"] == "B" and [t["seed"] for t in doc["trials"]] == [2, 3]
         assert doc["operator_noise"] == "realistic" and doc["method"] == method
         assert doc["cell"]["clearance_mm"] == pytest.approx(0.5)
@@ -40,13 +67,24 @@ def test_results_do_not_depend_on_the_worker_count_and_the_report_is_written(
         for trial in doc["trials"]:
             assert set(trial) >= {"seed", "initial_success", "final_success", "collision"}
             assert set(trial) >= {"depth_mm", "peak_force_n", "effort_s", "retained_change_mm"}
+    assert list(a["methods"]) == ["append", "goal-only"]
     text = (report / "report.md").read_text()
     assert "| realistic | append |" in text and "Wilson 95 %" in text
     results = json.loads((report / "results.json").read_text())
-    assert [r["method"] for r in results["runs"]] == ["append"]
+    assert [r["method"] for r in results["runs"]] == ["append", "goal-only"]
     for name in ("paths_B.png", "success.png"):
         data = (report / name).read_bytes()
         assert data[:8] == b"\x89PNG\r\n\x1a\n" and len(data) > 10_000
+    if importlib.util.find_spec("ray") is None:
+        pytest.skip("the Ray part: Ray is not installed (the `ray` extra, in `dev`)")
+    on_ray = tmp_path / "on-ray"
+    assert main([*base, "--workers", "2", "--executor", "ray", "--report", str(on_ray)]) == 0
+    err = capsys.readouterr().err
+    assert "experiment: 1/2 trials, append ok" in err and "experiment: 2/2 trials" in err
+    assert "Traceback" not in err and "WARNING" not in err, err
+    ray_results = json.loads((on_ray / "results.json").read_text())
+    assert _without_timings(ray_results) == _without_timings(results)
+    assert list(ray_tmpdir.glob("ray/session_*")), "the local Ray ran where it was told"
 
 
 def test_json_nests_methods_scenarios_and_noise_levels() -> None:

@@ -1,7 +1,7 @@
 """Where the study's trials run (issue 24 item 4): the process pool or Ray, the same results.
 
-* ``--executor ray`` on a local Ray gives the ``results.json`` of ``--executor process`` for the
-  same seeds (everything but the timings and the command line), with the same progress lines;
+* (``--executor ray`` on a local Ray gives the ``results.json`` of ``--executor process`` for
+  the same seeds: ``tests/study/test_cli_experiment.py``, beside the worker-count check);
 * without Ray, a malformed or unreachable cluster address, an address for the process pool and
   ``--workers`` for a cluster are each one line, before any trial;
 * the core install pulls in neither Ray nor psycopg (they are the ``ray`` and ``postgres``
@@ -11,14 +11,10 @@
 from __future__ import annotations
 
 import importlib.metadata
-import json
 import re
-import shutil
 import socket
 import sys
-import tempfile
 import tomllib
-from collections.abc import Iterator
 from pathlib import Path
 from types import SimpleNamespace
 
@@ -29,17 +25,6 @@ from dmp_teach.study import experiment as ex
 from dmp_teach.study.executors import INSTALL_HINT
 
 ROOT = Path(__file__).resolve().parents[2]
-
-#: what differs between two runs of the same seeds: how long they took, and how they were asked
-TIMING = {"wall_time_s", "wall_s", "modify_ms", "command"}
-
-
-def _without_timings(doc: object) -> object:
-    if isinstance(doc, dict):
-        return {k: _without_timings(v) for k, v in doc.items() if k not in TIMING}
-    if isinstance(doc, list):
-        return [_without_timings(v) for v in doc]
-    return doc
 
 
 def _names(requirements: list[str]) -> set[str]:
@@ -112,35 +97,6 @@ def test_a_bad_address_is_one_line_before_any_trial(
     assert "needs the Ray executor" in err
     err = _refused(capsys, "--executor", "ray", "--address", nowhere, "--workers", "2")
     assert "--workers sizes a local Ray" in err
-
-
-@pytest.fixture
-def ray_tmpdir(monkeypatch: pytest.MonkeyPatch) -> Iterator[Path]:
-    """Where a local Ray keeps its session (logs, sockets): a short directory of our own
-    (unix socket paths are at most 107 bytes), removed afterwards (Ray leaves it in /tmp/ray)."""
-    path = Path(tempfile.mkdtemp(prefix="ray-"))
-    monkeypatch.setenv("RAY_TMPDIR", str(path))
-    yield path
-    shutil.rmtree(path, ignore_errors=True)
-
-
-def test_ray_gives_the_results_json_of_the_process_pool(
-    tmp_path: Path, capsys: pytest.CaptureFixture[str], ray_tmpdir: Path
-) -> None:
-    """2 seeds x 2 methods on a local Ray of 2 CPUs and on 2 worker processes."""
-    pytest.importorskip("ray", reason="Ray is the `ray` extra (in `dev`)")
-    base = ["experiment", "--scenario", "A", "--trials", "2", "--seed", "4", "--workers", "2"]
-    base += ["--method", "paper,goal-only"]
-    reports = {name: tmp_path / name for name in ("process", "ray")}
-    for name, report in reports.items():
-        assert main([*base, "--executor", name, "--report", str(report)]) == 0
-        err = capsys.readouterr().err
-        assert "experiment: 1/2 trials, paper ok" in err and "experiment: 2/2 trials" in err
-        assert "Traceback" not in err and "WARNING" not in err, err
-    docs = {name: json.loads((r / "results.json").read_text()) for name, r in reports.items()}
-    assert [t["seed"] for t in docs["ray"]["runs"][0]["trials"]] == [4, 5]
-    assert _without_timings(docs["ray"]) == _without_timings(docs["process"])
-    assert list(ray_tmpdir.glob("ray/session_*")), "the local Ray ran where it was told"
 
 
 def test_a_worker_without_the_trials_code_is_one_line() -> None:
