@@ -84,6 +84,12 @@ def _normalised(
 def basis_matrix(x: FloatArray, centers: FloatArray, widths: FloatArray) -> FloatArray:
     """Normalised, phase-weighted bases ``psi_i(x) x / sum_j psi_j(x)``.
 
+    The same values as :func:`_normalised` over every basis, bit for bit: for a large matrix
+    (a rollout's, :data:`_BANDED_MIN` entries or more) the Gaussians are evaluated only in the
+    band of bases that are not clipped (:data:`_CLIP`) at some phase of a block of rows, and
+    every entry outside it is the clipped value ``exp(-_CLIP)`` it would have had
+    (:func:`_banded`).
+
     Parameters
     ----------
     x : array, shape (N,)
@@ -94,7 +100,58 @@ def basis_matrix(x: FloatArray, centers: FloatArray, widths: FloatArray) -> Floa
     -------
     array, shape (N, n_basis)
     """
-    return _normalised(x, centers, math.sqrt(0.5) / widths)
+    inv = math.sqrt(0.5) / widths
+    if x.ndim != 1 or x.shape[0] * centers.shape[0] < _BANDED_MIN:
+        return _normalised(x, centers, inv)
+    return _banded(x, centers, inv)
+
+
+_BANDED_MIN = 50_000
+"""Basis matrices with at least this many entries are evaluated in bands (:func:`_banded`)."""
+_BAND_SPACINGS = 4.0
+"""Rows per block of :func:`_banded`: about this many basis spacings of samples."""
+
+
+def _banded(x: FloatArray, centers: FloatArray, inv: FloatArray) -> FloatArray:
+    """:func:`_normalised` (clipped) of every basis, shape (N, n_basis), the Gaussians
+    evaluated per block of rows only for the bases ``i0 … i1 - 1`` that may be below the clip
+    there.
+
+    A basis is left out of a block when its exponent ``d = (x c_i^-1 ...)``, bounded below over
+    the block's phase range ``[lo, hi]`` by ``(max(lo - c_i, c_i - hi, 0) inv_i)²``, is at
+    least :data:`_CLIP` with a margin of 1e-6 relative (the bound's own rounding is ~1e-16
+    relative): every value it would have had is ``exp(-_CLIP)``, which it is given. Inside
+    the band the operations are those of :func:`_normalised`, element by element, and the row
+    sums and the normalisation run over the whole matrix as there: the same bits."""
+    n, m = x.shape[0], centers.shape[0]
+    ci = centers * inv
+    psi = np.empty((n, m))
+    psi.fill(np.exp(np.negative(np.array([_CLIP])))[0])
+    rows = max(int(_BAND_SPACINGS * n / m), 64)
+    limit = _CLIP * (1.0 + 1e-6)
+    for r0 in range(0, n, rows):
+        xb = x[r0 : r0 + rows]
+        lo, hi = float(xb.min()), float(xb.max())
+        near = np.maximum(np.maximum(lo - centers, centers - hi), 0.0) * inv
+        keep = np.flatnonzero(near * near < limit)
+        if keep.size == 0:
+            continue
+        i0, i1 = int(keep[0]), int(keep[-1]) + 1
+        d = np.multiply.outer(xb, inv[i0:i1])
+        d -= ci[i0:i1]
+        d *= d
+        np.minimum(d, _CLIP, out=d)
+        psi[r0 : r0 + rows, i0:i1] = np.exp(np.negative(d, out=d), out=d)
+    total = psi.sum(axis=1)
+    far = total < math.exp(40.0 - _CLIP)
+    if np.any(far):  # as in _normalised
+        e = (x[far, None] - centers[None, :]) * inv
+        logpsi = -e * e
+        logpsi -= logpsi.max(axis=1, keepdims=True)
+        psi[far] = np.exp(logpsi)
+        total[far] = psi[far].sum(axis=1)
+    psi *= (x / total)[:, None]
+    return psi
 
 
 def _block_bases(

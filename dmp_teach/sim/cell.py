@@ -43,6 +43,7 @@ class CellMixin:
     _entry: int
     _obstacle_present: bool
     _hand: object
+    _site_ids: dict[str, int]
 
     def _init_obstacle(self) -> None:
         """The scenario's removable obstacle (its collision and visual geoms), if it has one."""
@@ -122,8 +123,11 @@ class CellMixin:
 
     def site_position(self, site: str) -> FloatArray:
         """World position (3,) of ``site`` now (e.g. ``"peg_tip"``, ``"hole_entry_A"``)."""
+        i = self._site_ids.get(site)
+        if i is None:  # the id of a name once (the operator asks for the peg tip every tick)
+            i = self._site_ids[site] = int(self.model.site(site).id)
         with self._lock:
-            return self.data.site(site).xpos.copy()
+            return self.data.site_xpos[i].copy()
 
     @property
     def hand_script(self) -> object:

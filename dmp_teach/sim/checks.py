@@ -122,7 +122,7 @@ def contacts(data: mujoco.MjData, roles: GeomRoles) -> list[tuple[str, str]]:
     n = data.ncon
     if n == 0:
         return []
-    geom = np.asarray(data.contact.geom)[:n]
+    geom = np.asarray(data.contact.geom)[:n].tolist()  # Python ints: once per execution tick
     out: list[tuple[str, str]] = []
     for g1, g2 in geom:
         if roles.arm[g1] and not roles.arm[g2]:

@@ -16,6 +16,7 @@
 
 from __future__ import annotations
 
+import math
 from typing import Any
 
 import mujoco
@@ -49,17 +50,24 @@ def arm_contact_force(model: mujoco.MjModel, data: mujoco.MjData, arm: NDArray[n
     if n == 0:
         return 0.0
     f6 = np.zeros(6)
+    force = f6[:3]
     total = np.zeros(3)
     con = data.contact
     geoms = con.geom
     arm_1, arm_2 = arm[geoms[:, 0]], arm[geoms[:, 1]]
-    frames = con.frame
+    on_2 = arm_2.tolist()
+    # each contact frame's rows as a matrix, transposed (the same strided views as
+    # frames[i].reshape(3, 3).T, so the same products)
+    rotations = con.frame.reshape(-1, 3, 3).transpose(0, 2, 1)
     for i in np.flatnonzero(arm_1 != arm_2).tolist():  # the arm against the world, in order
         mujoco.mj_contactForce(model, data, i, f6)
         # the force acts on geom2 from geom1 along the frame; sign it as the world's push on the arm
-        world = frames[i].reshape(3, 3).T @ f6[:3]
-        total += world if arm_2[i] else -world
-    return float(np.linalg.norm(total))
+        world = rotations[i] @ force
+        if on_2[i]:
+            total += world
+        else:
+            total -= world  # = total + (-world), exactly
+    return math.sqrt(total.dot(total))  # np.linalg.norm's own sum and root, unwrapped
 
 
 def check_jam(

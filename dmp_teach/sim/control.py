@@ -3,8 +3,10 @@ limit check, pacing to the wall clock, and the physics' stability guard."""
 
 from __future__ import annotations
 
+import importlib
+import math
 import time as _time
-from typing import NoReturn
+from typing import Any, NoReturn
 
 import mujoco
 import numpy as np
@@ -19,9 +21,32 @@ FloatArray = NDArray[np.float64]
 _WARNING_NAMES = {int(v): k for k, v in mujoco.mjtWarning.__members__.items() if k != "mjNWARNING"}
 
 
+def _gufunc_solve1() -> Any:
+    """numpy's own solver behind ``np.linalg.solve(a, b)`` for one vector ``b`` (LAPACK
+    ``gesv``), or ``None`` where this numpy has no such module."""
+    try:
+        module = importlib.import_module("numpy.linalg._umath_linalg")
+    except ImportError:
+        return None
+    return getattr(module, "solve1", None)
+
+
+_SOLVE1 = _gufunc_solve1()
+
+
+def solve(a: FloatArray, b: FloatArray) -> FloatArray:
+    """``np.linalg.solve(a, b)`` for a non-singular float ``a`` (n, n) and ``b`` (n,): the same
+    routine (``gesv``) and so the same values, without the wrapper's checks (type promotion,
+    the error state, the singular-matrix error: a singular ``a`` gives NaN, which the
+    stability guard then reports); the lead-through calls it 60 times a second."""
+    if _SOLVE1 is None:
+        return np.asarray(np.linalg.solve(a, b))
+    return np.asarray(_SOLVE1(a, b, signature="dd->d"))
+
+
 def check_stable(data: mujoco.MjData) -> None:
     """Raise :class:`~dmp_teach.errors.SimulationUnstable` on a NaN state or a MuJoCo warning."""
-    if not np.isfinite(data.qpos.sum() + data.qvel.sum()):
+    if not math.isfinite(data.qpos.sum() + data.qvel.sum()):
         raise_unstable(data)
     counts = data.warning.number
     if counts.any():

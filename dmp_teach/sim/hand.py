@@ -32,6 +32,7 @@ FloatArray = NDArray[np.float64]
 TIP_TO_TCP = 0.0595
 #: tool orientation "peg pointing straight down" (tcp frame z = world -z), as a quaternion.
 DOWN_QUAT: FloatArray = np.array([0.0, 0.0, 1.0, 0.0])
+_TCP_ABOVE_TIP: FloatArray = np.array([0.0, 0.0, TIP_TO_TCP])
 
 
 @dataclass
@@ -56,6 +57,18 @@ class HandPath:
     durations: FloatArray
     tremor: FloatArray = field(default_factory=lambda: np.zeros((0, 5)))
 
+    def __post_init__(self) -> None:
+        # what every sample uses and that depends only on the fields (the operator's hand is
+        # sampled once per 250 Hz tick in lead-through): computed once, the same values
+        self._steps = np.diff(self.points, axis=0)
+        a, f, ph, az, el = self.tremor.T
+        self._tremor_terms = (
+            a,
+            2 * np.pi * f,
+            ph,
+            np.stack([np.cos(el) * np.cos(az), np.cos(el) * np.sin(az), np.sin(el)], 1),
+        )
+
     @property
     def end(self) -> float:
         """Robot-clock time when the last sub-movement ends."""
@@ -64,25 +77,30 @@ class HandPath:
     def tip(self, t: float) -> FloatArray:
         """Planned peg-tip position (3,) at robot time ``t`` (without tremor)."""
         u = (t - self.t0 - self.starts) / self.durations
-        steps = np.diff(self.points, axis=0)
-        return np.asarray(self.points[0] + min_jerk(u) @ steps)
+        return np.asarray(self.points[0] + min_jerk(u) @ self._steps)
 
     def sample(self, ts: FloatArray) -> tuple[FloatArray, FloatArray]:
         """Hand (tcp) targets at robot times ``ts`` (N,): positions (N, 3), quaternions (N, 4)."""
         ts = np.asarray(ts, dtype=float).reshape(-1)
         u = (ts[:, None] - self.t0 - self.starts[None, :]) / self.durations[None, :]
-        tip = self.points[0] + min_jerk(u) @ np.diff(self.points, axis=0)
+        tip = self.points[0] + min_jerk(u) @ self._steps
         if self.tremor.size:
-            a, f, ph, az, el = self.tremor.T
-            amp = a * np.sin(2 * np.pi * f * (ts[:, None] - self.t0) + ph)
-            dirs = np.stack([np.cos(el) * np.cos(az), np.cos(el) * np.sin(az), np.sin(el)], 1)
+            a, omega, ph, dirs = self._tremor_terms  # omega = 2 pi f
+            amp = a * np.sin(omega * (ts[:, None] - self.t0) + ph)
             tip = tip + amp @ dirs
-        pos = tip + np.array([0.0, 0.0, TIP_TO_TCP])
+        pos = tip + _TCP_ABOVE_TIP
         return pos, np.repeat(DOWN_QUAT[None, :], ts.shape[0], axis=0)
 
     def __call__(self, t: float) -> tuple[FloatArray, FloatArray]:
-        pos, quat = self.sample(np.array([t]))
-        return pos[0], quat[0]
+        """:meth:`sample` at one time ``t``: the same element operations and the same (1, k)
+        matrix products, without the (N, k) broadcasting (the lead-through asks once a tick)."""
+        since = float(t) - self.t0
+        u = (since - self.starts) / self.durations
+        tip = self.points[0] + min_jerk(u)[None, :] @ self._steps
+        if self.tremor.size:
+            a, omega, ph, dirs = self._tremor_terms
+            tip = tip + (a * np.sin(omega * since + ph))[None, :] @ dirs
+        return (tip + _TCP_ABOVE_TIP)[0], DOWN_QUAT.copy()
 
 
 def plan(

@@ -89,6 +89,9 @@ SEARCH_LIMIT = 0.015
 APPROACH_HEIGHT = 0.012
 #: after reaching the depth the hand holds still this long (s)
 HOLD_TIME = 0.5
+#: the tremor's angular frequency (rad/s: 9 Hz) and the tcp above the peg tip (m, world)
+_TREMOR_OMEGA = 2 * np.pi * 9.0
+_TCP_ABOVE_TIP = np.array([0.0, 0.0, TIP_TO_TCP])
 
 
 @dataclass(frozen=True)
@@ -362,8 +365,8 @@ class FeelInsertion:
             tip = tip + self._feel.normal(0.0, self._feel_m, 3)
         target = self._step(float(t), dt, tip)
         if self._tremor:
-            target = target + self._tremor * np.sin(2 * np.pi * 9.0 * (t - self.t0) + self._phases)
-        return target + np.array([0.0, 0.0, TIP_TO_TCP]), DOWN_QUAT.copy()
+            target = target + self._tremor * np.sin(_TREMOR_OMEGA * (t - self.t0) + self._phases)
+        return target + _TCP_ABOVE_TIP, DOWN_QUAT.copy()
 
 
 def started_at(script: Any, now: float) -> Any:

@@ -78,9 +78,12 @@ class Kinematics:
         q = np.atleast_2d(np.asarray(q, dtype=float))
         sid = self.model.site(site).id
         out = np.empty((q.shape[0], 3))
+        model, data, n = self.model, self.data, self.n
+        qpos, xpos = data.qpos, data.site_xpos  # _set per sample, the arrays looked up once
         for k in range(q.shape[0]):
-            self._set(q[k])
-            out[k] = self.data.site_xpos[sid]
+            qpos[:n] = q[k]
+            mujoco.mj_kinematics(model, data)
+            out[k] = xpos[sid]
         return out
 
     def ik(

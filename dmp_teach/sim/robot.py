@@ -21,6 +21,7 @@ See :mod:`dmp_teach.sim` for the time and threading model.
 
 from __future__ import annotations
 
+import math
 import threading
 from collections.abc import Callable
 from importlib import resources
@@ -35,14 +36,22 @@ from numpy.typing import NDArray
 from dmp_teach.dmp.trajectory import Trajectory
 from dmp_teach.errors import InvalidTrajectory, LimitViolation, RobotError, SimulationUnstable
 from dmp_teach.robot import JointLimits, JointState, TaskResult, TickCallback
-from dmp_teach.sim import checks, contact, human, render, scenarios
+from dmp_teach.sim import checks, human, render, scenarios
 from dmp_teach.sim.backoff import BackOffMixin
 from dmp_teach.sim.cell import CellMixin
-from dmp_teach.sim.control import Pacer, check_reference, check_stable, raise_unstable, resample
+from dmp_teach.sim.control import (
+    Pacer,
+    check_reference,
+    check_stable,
+    raise_unstable,
+    resample,
+    solve,
+)
 from dmp_teach.sim.kinematics import DOWN_QUAT, Kinematics
 from dmp_teach.sim.operator import VirtualOperator
 from dmp_teach.sim.scenarios import Scenario
 from dmp_teach.sim.spec import ACCELERATION_LIMITS, JOINT_NAMES, VELOCITY_LIMITS
+from dmp_teach.sim.stream import StreamMixin
 from dmp_teach.sim.viewer import ViewerHandle, ViewerMixin
 
 FloatArray = NDArray[np.float64]
@@ -75,7 +84,7 @@ def models_dir() -> Path:
     return Path(str(resources.files("dmp_teach.sim") / "models"))
 
 
-class SimRobot(CellMixin, ViewerMixin, BackOffMixin):
+class SimRobot(CellMixin, ViewerMixin, BackOffMixin, StreamMixin):
     """The simulated YuMi-like arm in one scenario's cell.
 
     Parameters
@@ -140,6 +149,7 @@ class SimRobot(CellMixin, ViewerMixin, BackOffMixin):
         self._hand_mocap = int(self.model.body_mocapid[self.model.body("hand").id])
         self._tcp = self.model.site("tcp").id
         self._tip = self.model.site("peg_tip").id
+        self._site_ids = {"tcp": int(self._tcp), "peg_tip": int(self._tip)}
         self._entry = self.model.site(f"hole_entry_{self.scenario.target}").id
         self.roles = checks.classify_geoms(self.model, self.scenario.target)
         self._init_obstacle()
@@ -318,68 +328,6 @@ class SimRobot(CellMixin, ViewerMixin, BackOffMixin):
         self._last_result = self._evaluate(stopped=done < total)
         t = np.arange(n) / CONTROL_RATE
         return Trajectory(t, log["q"][:n].copy(), JOINT_NAMES, "evaluation")
-
-    def _stream(
-        self,
-        q_ref: FloatArray,
-        qd_ref: FloatArray,
-        qdd_ref: FloatArray,
-        log: dict[str, FloatArray],
-        *,
-        stop: threading.Event | None,
-        on_tick: TickCallback | None,
-    ) -> int:
-        """Stream the reference (then hold its end to settle), one control tick at a time,
-        filling ``log`` (``q`` (N, 7), ``tip``/``tcp`` (N, 3), ``force`` (N,): the contact force
-        on the arm (N), ``axis`` (N, 3): the peg's axis); returns the ticks done. A set
-        ``stop`` ends it early, holding where the arm is."""
-        n_ref, total, n = q_ref.shape[0], log["q"].shape[0], self._n
-        meas, tip, tcp = log["q"], log["tip"], log["tcp"]
-        force, axis = log["force"], log["axis"]
-        zero = np.zeros(n)
-        pacer = Pacer(self.realtime_factor, self.time)
-        # the hot loop (one tick each): _set_ref inlined, the same operations in the same order
-        model, data, lock, vec, ff = self.model, self.data, self._lock, self._vec, self._ff
-        ctrl, qpos, qfrc, xpos, xmat = data.ctrl, data.qpos, data.qfrc_applied, *self._sites
-        ref = np.hstack([q_ref, qd_ref])  # ctrl[:n] = q, ctrl[n:2n] = qd
-        i_tip, i_tcp, arm, roles = self._tip, self._tcp, self.roles.arm, self.roles
-        done = 0
-        for k in range(total):
-            if stop is not None and stop.is_set():
-                break
-            with lock:
-                if k < n_ref:
-                    ctrl[: 2 * n] = ref[k]
-                    vec[:n] = qdd_ref[k]
-                    mujoco.mj_mulM(model, data, ff, vec)
-                    qfrc[:n] = ff[:n]
-                else:
-                    self._set_ref(q_ref[-1], zero, None)
-                self._step_tick()
-                meas[k] = qpos[:n]
-                tip[k] = xpos[i_tip]
-                tcp[k] = xpos[i_tcp]
-                axis[k] = xmat[i_tcp][2::3]  # the tcp frame's z axis (column 2 of 3x3)
-                if data.ncon:
-                    force[k] = contact.arm_contact_force(model, data, arm)
-                    for a, b in checks.contacts(data, roles):
-                        self._collisions.append((k, a, b))
-                state = None
-                if on_tick is not None:
-                    state = JointState(float(data.time), meas[k].copy(), data.qvel[:n].copy())
-            done = k + 1
-            if on_tick is not None and state is not None:
-                on_tick(state)
-            if pacer.factor is not None:
-                pacer.wait(self.time)
-        with self._lock:
-            check_stable(self.data)
-            if done == 0:  # stopped before the first tick: the one sample is where the arm is
-                meas[0], tip[0], tcp[0] = qpos[:n], xpos[i_tip], xpos[i_tcp]
-                axis[0] = xmat[i_tcp][2::3]
-            if done < total:  # stopped: hold where we are
-                self._set_ref(self.data.qpos[: self._n].copy(), zero, None)
-        return done
 
     def task_result(self) -> TaskResult:
         """Verdict on the last :meth:`execute` (insertion, collision, stuck)."""
@@ -611,7 +559,7 @@ class SimRobot(CellMixin, ViewerMixin, BackOffMixin):
         pos, quat = hand(t)
         pos = np.asarray(pos, dtype=float).reshape(3)
         quat = np.asarray(quat, dtype=float).reshape(4)
-        return pos, quat / np.linalg.norm(quat)
+        return pos, quat / math.sqrt(quat.dot(quat))  # np.linalg.norm's own sum, unwrapped
 
     def _lead_tick(self, pos: FloatArray | None = None, quat: FloatArray | None = None) -> None:
         """One lead-through tick; the hand pose is given, or taken from the hand/target (a
@@ -648,7 +596,7 @@ class SimRobot(CellMixin, ViewerMixin, BackOffMixin):
         mujoco.mj_jacSite(self.model, self.data, self._jacp, self._jacr, self._tcp)
         jac = self._jac  # nv == n: the arm is the only articulated body
         tau0 = self._k_null * self._null_scale() * (self.scenario.q_nominal - self.data.qpos[:n])
-        proj = tau0 - jac.T @ np.linalg.solve(jac @ jac.T + self._eps6, jac @ tau0)
+        proj = tau0 - jac.T @ solve(jac @ jac.T + self._eps6, jac @ tau0)
         self.data.qfrc_applied[:n] = proj
 
     def _realtime_loop(self) -> None:

@@ -72,3 +72,34 @@ def test_too_few_samples_for_the_bases_still_fit_by_svd() -> None:
     dmp = DMP.fit_trajectory(demo, n_basis=60, compute_rmse=False)
     assert np.all(np.isfinite(dmp.weights))
     assert dmp.reproduction_rmse(demo) < 1e-2
+
+
+@pytest.mark.parametrize(
+    ("n_samples", "n_basis", "overlap", "order"),
+    [
+        (10001, 100, 1.0, "rollout"),  # an FR3 check's 1 kHz rollout of a 10 s DMP
+        (3001, 600, 1.0, "rollout"),  # many bases: a narrow band
+        (2000, 60, 0.3, "fit"),  # narrow bases, far rows inside the motion
+        (2500, 80, 2.5, "shuffled"),  # wide bases, rows in no order
+    ],
+)
+def test_a_large_basis_matrix_evaluated_in_bands_is_the_full_one_bit_for_bit(
+    n_samples: int, n_basis: int, overlap: float, order: str
+) -> None:
+    """``basis_matrix`` evaluates only the unclipped band of a large matrix; every entry, the
+    clipped ones too, must be the bits of the whole-matrix evaluation (the study's results
+    depend on the rollouts to the last bit), and both near the dense definition."""
+    from dmp_teach.dmp.basis import _BANDED_MIN, _normalised, basis_matrix
+
+    centers, widths = basis_centers_widths(n_basis, overlap=overlap)
+    if order == "rollout":
+        x = np.exp(-math.log(100.0) * 1.5 * np.linspace(0.0, 1.0, n_samples))
+    else:
+        x = fit_phases(n_samples)
+    if order == "shuffled":
+        x = np.random.default_rng(3).permutation(x)
+    assert x.shape[0] * n_basis >= _BANDED_MIN
+    banded = basis_matrix(x, centers, widths)
+    whole = _normalised(x, centers, math.sqrt(0.5) / widths)
+    assert banded.tobytes() == whole.tobytes()
+    np.testing.assert_allclose(banded, dense_design(x, centers, widths), rtol=0, atol=1e-12)

@@ -140,3 +140,18 @@ def test_stability_guard_raises_on_divergence(
         robot.execute(
             Trajectory(np.arange(60) * 0.004, np.repeat(robot.read_state().q[None], 60, 0))
         )
+
+
+def test_the_lead_throughs_solve_is_numpys_bit_for_bit() -> None:
+    """The null-space posture solves ``(J J^T + eps I) x = J tau`` 60 times a second through
+    numpy's solver without its wrapper (``sim.control.solve``): the same bits as
+    ``np.linalg.solve``, and a solution (against the residual)."""
+    from dmp_teach.sim.control import solve
+
+    rng = np.random.default_rng(11)
+    for _ in range(200):
+        jac = rng.normal(size=(6, 7))
+        a, b = jac @ jac.T + 1e-6 * np.eye(6), rng.normal(size=6)
+        x = solve(a, b)
+        assert x.tobytes() == np.linalg.solve(a, b).tobytes()
+        np.testing.assert_allclose(a @ x, b, rtol=0, atol=1e-9 * (1 + np.abs(b).max()))

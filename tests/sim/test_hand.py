@@ -38,3 +38,25 @@ def test_hand_path_starts_and_ends_at_its_via_points() -> None:
     np.testing.assert_allclose(path.tip(1.0), pts[0])
     np.testing.assert_allclose(path.tip(path.end), pts[-1])
     assert path.end == 2.5
+
+
+def test_one_hand_target_is_the_sampled_one_bit_for_bit() -> None:
+    """The lead-through asks the hand once a tick (``path(t)``); those bits must be the ones
+    ``sample`` gives for the same single time (the study's results depend on them), tremor and
+    all, and near the definition ``p0 + sum_i (p_{i+1} - p_i) s(u_i)`` plus the tremor."""
+    from dmp_teach.sim.hand import TIP_TO_TCP, plan
+
+    rng = np.random.default_rng(7)
+    for k in (1, 3, 6):
+        path = plan(rng, 2.5, rng.normal(0.0, 0.2, (k + 1, 3)), rng.uniform(0.3, 1.5, k))
+        for t in path.t0 + rng.uniform(-0.2, path.end - path.t0 + 0.3, 40):
+            pos, quat = path(t)
+            row, quats = path.sample(np.array([t]))
+            assert pos.tobytes() == row[0].tobytes() and quat.tobytes() == quats[0].tobytes()
+            u = np.clip((t - path.t0 - path.starts) / path.durations, 0.0, 1.0)
+            s = 10 * u**3 - 15 * u**4 + 6 * u**5
+            a, f, ph, az, el = path.tremor.T
+            dirs = np.stack([np.cos(el) * np.cos(az), np.cos(el) * np.sin(az), np.sin(el)], 1)
+            tremor = (a * np.sin(2 * np.pi * f * (t - path.t0) + ph)) @ dirs
+            want = path.points[0] + s @ np.diff(path.points, axis=0) + tremor
+            np.testing.assert_allclose(pos, want + [0.0, 0.0, TIP_TO_TCP], rtol=0, atol=1e-12)
