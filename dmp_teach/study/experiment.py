@@ -324,8 +324,11 @@ def summarize(trials: Sequence[Trial], scenario: str, method: str, noise: str) -
     the paired exact McNemar test against ``paper`` on the same trials (``mcnemar_p``, with
     the discordant counts; ``None`` for paper itself or when it did not run), the operator's
     effort (medians: ``effort_s``, ``effort_m``, ``key_presses``), the trials whose
-    demonstration input failed (``failed_corrections``) and how many of the method's DMPs an
-    FR3 would refuse (``fr3_refused``, of ``fr3_checked``)."""
+    demonstration input failed (``failed_corrections``), how many of the method's DMPs an
+    FR3 would refuse (``fr3_refused``, of ``fr3_checked``), and the operator's hand time against
+    re-teaching on the same trials (``effort_vs_reteach``: the median over trials of
+    ``effort_s / effort_s(reteach)``, and ``effort_s_reteach``, reteach's median on those
+    trials; ``None`` without ``reteach``)."""
     mine = [t for t in trials if t.scenario == scenario and t.noise == noise]
     n = len(mine)
     k = sum(t.ok(method) for t in mine)
@@ -346,12 +349,28 @@ def summarize(trials: Sequence[Trial], scenario: str, method: str, noise: str) -
         "fr3_refused": sum(o.fr3_ok is False for o in outcomes),
         "retained_change_mm": _median(o.retained_change_mm for o in outcomes),
     }
+    doc.update(_against_reteach(mine, method))
     if method != "paper" and any("paper" in t.outcomes for t in mine):
         wins = sum(t.ok("paper") and not t.ok(method) for t in mine)
         losses = sum(t.ok(method) and not t.ok("paper") for t in mine)
         doc["mcnemar_p"] = mcnemar_p(wins, losses)
         doc["vs_paper"] = {"paper_only": wins, "method_only": losses}
     return doc
+
+
+def _against_reteach(trials: Sequence[Trial], method: str) -> dict[str, float | None]:
+    """``effort_vs_reteach`` and ``effort_s_reteach`` of :func:`summarize`: over the trials
+    where both ``method`` and ``reteach`` have a finite, positive hand time."""
+    pairs = [
+        (t.outcomes[method].effort_s, t.outcomes["reteach"].effort_s)
+        for t in trials
+        if method in t.outcomes and "reteach" in t.outcomes
+    ]
+    pairs = [(a, b) for a, b in pairs if math.isfinite(a) and math.isfinite(b) and b > 0]
+    return {
+        "effort_vs_reteach": _median(a / b for a, b in pairs),
+        "effort_s_reteach": _median(b for _, b in pairs),
+    }
 
 
 @dataclass(frozen=True)

@@ -83,9 +83,9 @@ def _paired_table(run: ExperimentRun) -> list[str]:
     demonstration failed, the operator's effort, the FR3 verdicts and the retained change."""
     out = [
         "| operator | scenario | method | success | McNemar p vs paper (paper only / method "
-        "only) | failed corrections | led by hand s | led by hand m | key presses | FR3 "
-        "refuses | retained part changed mm (whole / before the blend) |",
-        "|" + "---|" * 11,
+        "only) | failed corrections | led by hand s | led by hand s ÷ reteach's | led by hand "
+        "m | key presses | FR3 refuses | retained part changed mm (whole / before the blend) |",
+        "|" + "---|" * 12,
     ]
     for noise in run.noises:
         for s in run.scenarios:
@@ -104,6 +104,7 @@ def _paired_table(run: ExperimentRun) -> list[str]:
                 out.append(
                     f"| {noise} | {s} | {m} | {st['successes']}/{st['n']} | {mc} | "
                     f"{st['failed_corrections']} | {_num(st['effort_s'])} | "
+                    f"{_num(st['effort_vs_reteach'], 2)} | "
                     f"{_num(st['effort_m'], 2)} | {_num(st['key_presses'], 0)} | "
                     f"{st['fr3_refused']}/{st['fr3_checked']} | "
                     f"{_num(st['retained_change_mm'])} / {_median(before)} |"
@@ -182,7 +183,10 @@ def markdown(
         "count). Failed corrections: trials whose corrective demonstration (for `reteach`: "
         "its new demonstration) did not itself end with the peg in the hole; they stay in "
         "the success counts. Led by hand: the corrective recording (lead back, mark, ending) "
-        "or, for `reteach`, the new demonstration, medians. Key presses: reject, mark, finish "
+        "or, for `reteach`, the new demonstration, medians; with `--back-off robot` the "
+        "robot's way back is not counted (the cell's `back_off`). Led by hand ÷ reteach's: the "
+        "median over the trials of the method's hand time over `reteach`'s on the same trial "
+        "(when `reteach` ran). Key presses: reject, mark, finish "
         "(a correction) or start, finish (a new demonstration). FR3 refuses: the method's DMP, "
         "rolled out as executed at 1 kHz, leaves the FR3's velocity, acceleration or jerk "
         "limits (the arm here is YuMi-like: positions are not compared). Retained part "
@@ -317,20 +321,20 @@ def plot_all_trials(
     cols = min(4, n)
     rows = (n + cols - 1) // cols
     fig, axes = plt.subplots(rows, cols, figsize=(3.6 * cols, 3.4 * rows), squeeze=False)
+    from matplotlib.collections import LineCollection
+
+    # one collection per colour (not one line per trial: 100 trials x 7 methods of artists
+    # took most of a report's time); the failures drawn over the successes
+    grey = [1e3 * d[:, :2] for t in trials if (d := t.paths.get("deficient")) is not None]
     for ax, m in zip(axes.ravel(), methods, strict=False):
-        ok = 0
-        for t in trials:
-            d = t.paths.get("deficient")
-            if d is not None:
-                ax.plot(1e3 * d[:, 0], 1e3 * d[:, 1], color="0.8", lw=0.5)
-        for t in trials:
-            r = t.paths.get(f"resulting:{m}")
-            if r is None:
-                continue
-            good = t.ok(m)
-            ok += good
-            color = "tab:green" if good else "tab:red"
-            ax.plot(1e3 * r[:, 0], 1e3 * r[:, 1], color=color, lw=0.6, alpha=0.6)
+        ax.add_collection(LineCollection(grey, colors="0.8", linewidths=0.5))
+        drawn = [(t.ok(m), t.paths.get(f"resulting:{m}")) for t in trials]
+        good = [1e3 * r[:, :2] for ok, r in drawn if ok and r is not None]
+        bad = [1e3 * r[:, :2] for ok, r in drawn if not ok and r is not None]
+        ok = len(good)
+        for paths, color in ((good, "tab:green"), (bad, "tab:red")):
+            ax.add_collection(LineCollection(paths, colors=color, linewidths=0.6, alpha=0.6))
+        ax.autoscale_view()
         target = next((t.target for t in trials if t.target is not None), None)
         if target is not None:
             ax.plot(1e3 * target[0], 1e3 * target[1], "o", mfc="none", color="black", ms=7)

@@ -59,4 +59,4 @@ def test_one_hand_target_is_the_sampled_one_bit_for_bit() -> None:
             dirs = np.stack([np.cos(el) * np.cos(az), np.cos(el) * np.sin(az), np.sin(el)], 1)
             tremor = (a * np.sin(2 * np.pi * f * (t - path.t0) + ph)) @ dirs
             want = path.points[0] + s @ np.diff(path.points, axis=0) + tremor
-            np.testing.assert_allclose(pos, want + [0.0, 0.0, TIP_TO_TCP], rtol=0, atol=1e-12)
+            np.testing.assert_allclose(pos, want + np.array([0.0, 0.0, TIP_TO_TCP]), atol=1e-12)

@@ -64,3 +64,20 @@ def test_method_lists() -> None:
     with pytest.raises(InvalidParameters, match="unknown method 'goal'"):
         ex.parse_methods("paper,goal")
     assert math.isfinite(ex.wilson(3, 7)[0])
+
+
+def test_the_hand_time_against_reteach_is_paired_by_trial() -> None:
+    """``effort_vs_reteach``: the median of per-trial ratios on the trials where both ran (not
+    the ratio of medians): 6/12, 9/9, 12/6 -> 1.0; a trial without reteach does not count."""
+    trials = []
+    for seed, (mine, theirs) in enumerate([(6.0, 12.0), (9.0, 9.0), (12.0, 6.0)]):
+        t = _trial(seed, {"paper": True}, effort=mine)
+        t.outcomes["reteach"] = ex.MethodOutcome("reteach", final_success=True, effort_s=theirs)
+        trials.append(t)
+    trials.append(_trial(3, {"paper": True}, effort=1.0))
+    st = ex.summarize(trials, "C", "paper", "realistic")
+    assert st["effort_vs_reteach"] == pytest.approx(1.0)
+    assert st["effort_s_reteach"] == pytest.approx(9.0)
+    assert st["effort_s"] == pytest.approx(7.5)  # its own median, over all 4 trials
+    alone = ex.summarize(trials[3:], "C", "paper", "realistic")
+    assert alone["effort_vs_reteach"] is None and alone["effort_s_reteach"] is None
