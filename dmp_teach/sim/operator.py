@@ -321,16 +321,15 @@ class VirtualOperator:
         """The correction when a person lets the robot back off (the TUI's held key): the hand
         stays off the arm while it waits for the mark (:meth:`press_mark`: the back-off's
         release placed it, or the person marked without one); after the pause a person takes
-        to grip the arm, the desired ending by hand from where the arm is."""
+        to grip the arm, the desired ending by hand from where the arm is. Returns the
+        recording sample when the mark came (the session holds the mark itself; the arm is at
+        rest since the release). The operator reads nothing of the back-off: it waits, as a
+        person with the hands off the arm would."""
         self._mark_event.clear()  # a press before the hand waits does not release it
         phase("waiting for the mark")
         self._wait_mark()
-        status = self.robot.back_off_status()
-        if status is not None and status.stop_sample >= 0:  # the back-off's rest: the mark
-            mark, how = status.stop_sample, "robot"
-        else:  # marked with the key, no back-off
-            mark, how = self.robot.recording_sample(), "none"
-        self.last = {"mark_sample": mark, "back_off": how}
+        mark = self.robot.recording_sample()
+        self.last = {"mark_sample": mark, "back_off": "person"}
         return self._grip_and_lead_the_ending(phase, mark)
 
     def _grip_and_lead_the_ending(self, phase: Callable[[str], None], mark: int) -> int:
