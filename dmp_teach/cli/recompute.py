@@ -3,7 +3,9 @@
 ``recompute`` runs the stored fit or correction of a DMP again from its stored recordings and
 spec (:mod:`dmp_teach.workflow.recompute`) and prints ``{"dmp_id", "same", "max_abs_diff",
 "step"}``; exit status 0 when it reproduces the stored DMP within 1e-9, 1 when it differs or
-cannot be redone (a record stored before specs were kept: ``reason`` says so).
+cannot be redone (a record stored before specs were kept: ``reason`` says so). A session's
+Cartesian DMP was fitted to the tool poses of joint recordings: ``--robot`` (default ``sim``,
+``--scenario``) is the robot whose forward kinematics recomputes them; no other DMP opens it.
 """
 
 from __future__ import annotations
@@ -12,7 +14,13 @@ import argparse
 from collections.abc import Callable
 from typing import Any
 
-from dmp_teach.cli.common import completes_dmp_ids, parse_id, print_json
+from dmp_teach.cli.common import (
+    add_robot_options,
+    completes_dmp_ids,
+    parse_id,
+    print_json,
+    robot_from_args,
+)
 from dmp_teach.storage import open_library
 from dmp_teach.storage.models import CorrectionRecord
 
@@ -27,17 +35,20 @@ def register(command: Callable[[str, str], argparse.ArgumentParser]) -> None:
         "compare with the stored DMP",
     )
     completes_dmp_ids(p.add_argument("id", metavar="ID", help="DMP id"))
+    add_robot_options(p, skip=("speed", "seed"))  # the tool poses of a Cartesian DMP's recordings
     p.set_defaults(func=cmd_recompute)
 
 
 def cmd_recompute(args: argparse.Namespace) -> int:
     """``library recompute ID``."""
 
+    from dmp_teach.robots import open_robot
     from dmp_teach.workflow.recompute import TOLERANCE, recompute  # numerics when asked
 
     dmp_id = parse_id(args.id)
+    name, options = robot_from_args(args)
     with open_library(args.db, readonly=True) as lib:
-        found = recompute(lib, dmp_id)
+        found = recompute(lib, dmp_id, robot=lambda: open_robot(name, **options))
     if args.json:
         print_json(found.to_dict())
     elif found.same is None:

@@ -12,16 +12,20 @@ compared). A record stored before specs were kept says so (``reason``) instead o
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
+from dmp_teach.dmp.cartesian_pose import POSE_NAMES
 from dmp_teach.dmp.specs import CorrectionSpec, FitSpec
+from dmp_teach.dmp.trajectory import Trajectory
+from dmp_teach.robot import Robot
 from dmp_teach.storage.models import DmpRecord
 from dmp_teach.storage.protocol import LibraryStore
-from dmp_teach.workflow.steps import correct_recordings, fit_recording
+from dmp_teach.workflow.poses import coordinates_for, is_pose_formulation
+from dmp_teach.workflow.steps import Coordinates, correct_recordings, fit_recording
 
 __all__ = ["TOLERANCE", "Recomputed", "max_abs_diff", "recompute"]
 
@@ -99,8 +103,14 @@ def _compare(record: DmpRecord, step: str, document: Mapping[str, Any]) -> Recom
     return Recomputed(record.id, step, diff <= TOLERANCE, diff)
 
 
-def recompute(library: LibraryStore, dmp_id: int) -> Recomputed:
+def recompute(
+    library: LibraryStore, dmp_id: int, *, robot: Callable[[], Robot] | None = None
+) -> Recomputed:
     """Redo how DMP ``dmp_id`` was made and compare (see the module docstring).
+
+    A DMP of tool poses made from joint recordings (a session's Cartesian DMP) is redone on
+    the tool poses of those recordings: ``robot()`` opens the robot whose forward kinematics
+    gives them (:mod:`dmp_teach.workflow.poses`; closed after); without it, ``reason`` says so.
 
     Raises
     ------
@@ -108,6 +118,34 @@ def recompute(library: LibraryStore, dmp_id: int) -> Recomputed:
         No such DMP, or a recording its spec names is gone.
     """
     record = library.get_dmp(int(dmp_id), include_deleted=True)
+    opened: list[Robot] = []
+
+    def coordinates(formulation: str, recording: Trajectory) -> Coordinates | str | None:
+        """How to map ``recording`` for ``formulation`` (``str``: why it cannot be done)."""
+        if not is_pose_formulation(formulation) or recording.joint_names == POSE_NAMES:
+            return None
+        if robot is None:
+            return (
+                "it was fitted to the tool poses of a joint recording: give the robot whose "
+                "forward kinematics computes them (--robot sim)"
+            )
+        opened.append(robot())
+        return coordinates_for(formulation, opened[-1])
+
+    try:
+        return _recompute(library, record, coordinates)
+    finally:
+        for each in opened:
+            close = getattr(each, "close", None)
+            if close is not None:
+                close()
+
+
+def _recompute(
+    library: LibraryStore,
+    record: DmpRecord,
+    coordinates: Callable[[str, Trajectory], Coordinates | str | None],
+) -> Recomputed:
     if record.origin == "correction":
         made = [
             c for c in library.list_corrections(dmp_id=record.id) if c.result_dmp_id == record.id
@@ -127,7 +165,12 @@ def recompute(library: LibraryStore, dmp_id: int) -> Recomputed:
         spec = CorrectionSpec.from_dict(correction.spec)
         deficient = library.get_trajectory(correction.deficient_id).to_trajectory()
         corrective = library.get_trajectory(correction.corrective_id).to_trajectory()
-        redone = correct_recordings(deficient, corrective, correction.mark_time, spec)
+        mapping = coordinates(spec.fit.formulation, deficient)
+        if isinstance(mapping, str):
+            return Recomputed(record.id, "correction", None, None, mapping)
+        redone = correct_recordings(
+            deficient, corrective, correction.mark_time, spec, coordinates=mapping
+        )
         return _compare(record, "correction", redone.result.dmp.to_dict())
     fit = record.context.fit
     if fit is None or fit.get("trajectory_id") is None:
@@ -138,5 +181,9 @@ def recompute(library: LibraryStore, dmp_id: int) -> Recomputed:
         )
         return Recomputed(record.id, "fit" if fit else "", None, None, f"{why}; nothing to redo")
     recording = library.get_trajectory(int(fit["trajectory_id"])).to_trajectory()
-    redone_fit = fit_recording(recording, FitSpec.from_dict(fit))
+    fit_spec = FitSpec.from_dict(fit)
+    mapping = coordinates(fit_spec.formulation, recording)
+    if isinstance(mapping, str):
+        return Recomputed(record.id, "fit", None, None, mapping)
+    redone_fit = fit_recording(recording, fit_spec, coordinates=mapping)
     return _compare(record, "fit", redone_fit.dmp.to_dict())

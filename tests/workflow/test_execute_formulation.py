@@ -6,7 +6,7 @@
   joint reference is checked against the joint limits before any motion; a pose out of reach
   is refused naming it; nothing moves, nothing is recorded.
 * The session fits a Cartesian DMP to the tool poses of a lead-through (the paper's loop with
-  ``formulation="cartesian"``) and corrects it.
+  ``formulation="cartesian"``) and corrects it; ``library recompute`` redoes both.
 """
 
 from __future__ import annotations
@@ -28,6 +28,7 @@ from dmp_teach.storage import Library, open_library
 from dmp_teach.study.scripted import run_trial
 from dmp_teach.workflow import TeachingSession
 from dmp_teach.workflow.execution import executable_problem
+from dmp_teach.workflow.recompute import recompute
 from dmp_teach.workflow.station import open_station
 from tests.dmp.cartesian_data import pose_demo
 from tests.workflow.fakes import FakeRobot
@@ -154,6 +155,12 @@ def test_a_session_teaches_and_corrects_a_cartesian_dmp(tmp_path: Path) -> None:
         tool = station.robot.pose_kinematics().poses(kept)  # type: ignore[attr-defined]
         y0 = first.to_dmp().y0  # the smoothed first pose of what was fitted
         assert 1e3 * np.linalg.norm(y0[:3] - tool.y[0, :3]) < 0.5
+        # library recompute redoes both on the tool poses of the stored joint recordings
+        sim = lambda: open_robot("sim", scenario="A")  # noqa: E731
+        for record in (first, corrected):
+            redone = recompute(library, record.id, robot=sim)
+            assert redone.same, redone
+        assert "forward kinematics" in str(recompute(library, corrected.id).reason)
     finally:
         station.close()
         library.close()
