@@ -112,8 +112,11 @@ def test_realtime_mode_runs_the_physics_in_a_thread() -> None:
     """Simulated time passes by itself (nothing here steps it), and never faster than the
     realtime factor; how much slower a busy machine makes it is not this test's business."""
     robot = SimRobot("A", realtime_factor=10.0)
-    robot.start_lead_through()
+    # the wall clock from before the start: the thread's pacing starts inside
+    # start_lead_through, and the new thread may hold the GIL for a switch interval (5 ms)
+    # before the start returns (a clock read after it undercounted 4.7 ms, 10.7x "measured")
     t0 = time.perf_counter()
+    robot.start_lead_through()
     deadline = t0 + 60.0
     while robot.recording_sample() <= 50 and time.perf_counter() < deadline:
         time.sleep(0.01)  # 50 samples (0.2 s of sim time) on their own: a thread steps it
