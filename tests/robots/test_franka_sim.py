@@ -456,8 +456,9 @@ async def _back_off_in_the_tui(app: Any, pilot: Any) -> None:
     deficient = session.deficient
     # the repeats' gap that means "released": long, so that a loaded machine's slow presses
     # do not release it (the hold's timing is tests/ui/test_backoff.py's; each new back-off
-    # starts with the slow creep again)
-    app.back_off_hold.repeat_gap_s = 5.0
+    # starts with the slow creep again); the first gap too: a first repeat later than its
+    # 0.75 s released the hold before the arm left the creep (run 2 of the 21:14 series)
+    app.back_off_hold.first_gap_s = app.back_off_hold.repeat_gap_s = 5.0
     deadline = time.monotonic() + 120.0  # a guard against a hang, not a timing bound
     shown = False
     q0 = robot.read_state().q
