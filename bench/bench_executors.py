@@ -1,8 +1,9 @@
 """The study's trials as Ray tasks against the process pool (issue 24 item 4: >= 0.7x its speed).
 
 One study, ``dmp-teach experiment --scenario A --method paper,goal-only --trials N`` on the same
-seeds, run as the user runs it (the whole command in a fresh Python, reports written, wall
-time from start to exit) with ``--executor process`` (every core's worker processes) and with
+seeds, N the command's default (:data:`TRIALS`, what a user runs), run as the user runs it
+(the whole command in a fresh Python, reports written, wall time from start to exit) with
+``--executor process`` (every core's worker processes) and with
 ``--executor ray`` (a local Ray sized to every core, started and stopped by the command: its
 start-up is part of the figure). The two commands alternate, ``REPEAT`` rounds, and each
 keeps its best time, so that a change of the machine's load falls on both alike. The ratio is
@@ -31,6 +32,10 @@ from common import Row
 ROOT = Path(__file__).resolve().parents[1]
 TIMING = {"wall_time_s", "wall_s", "modify_ms", "command"}
 SEED = 700
+#: ``experiment --trials``' default (dmp_teach/cli/experiment.py): the study a user runs. Ray's
+#: start-up is fixed per command (about 8 s idle), so a smaller study (16 trials: 0.61x idle,
+#: 2026-12-24) measures mostly the start-up, and a larger one comes closer to 1x.
+TRIALS = 50
 
 
 def _without_timings(doc: Any) -> Any:
@@ -59,7 +64,7 @@ def run(quick: bool) -> list[Row]:
     if importlib.util.find_spec("ray") is None:
         print("  executors: left out (Ray is not installed: the `ray` extra)", file=sys.stderr)
         return []
-    trials, repeat = (4, 1) if quick else (16, 2)
+    trials, repeat = (4, 1) if quick else (TRIALS, 2)
     best = {"process": float("inf"), "ray": float("inf")}
     docs: dict[str, dict[str, Any]] = {}
     with tempfile.TemporaryDirectory(prefix="dmp-bench-exec-") as tmp:
