@@ -152,6 +152,75 @@ def test_a_second_ctrl_c_during_the_experiment_is_one_line(tmp_path: Path) -> No
     assert not (tmp_path / "report").exists() or (tmp_path / "report" / "report.md").exists()
 
 
+def _descendants(pid: int) -> dict[int, bytes]:
+    """The processes below ``pid`` (children, theirs, ...) with their command lines."""
+    children: dict[int, list[int]] = {}
+    cmdlines: dict[int, bytes] = {}
+    for stat in Path("/proc").glob("[0-9]*/stat"):
+        try:
+            ppid = int(stat.read_text().rsplit(")", 1)[1].split()[1])
+            cmdlines[int(stat.parent.name)] = (stat.parent / "cmdline").read_bytes()
+        except (OSError, IndexError, ValueError):
+            continue  # gone meanwhile
+        children.setdefault(ppid, []).append(int(stat.parent.name))
+    found: dict[int, bytes] = {}
+    todo = [pid]
+    while todo:
+        for child in children.get(todo.pop(), []):
+            found[child] = cmdlines.get(child, b"")
+            todo.append(child)
+    return found
+
+
+def _running(pid: int) -> bool:
+    try:
+        state = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0]
+    except (OSError, IndexError):
+        return False
+    return state != "Z"
+
+
+def test_ctrl_c_during_a_study_on_ray_is_one_line_and_leaves_no_ray_process(
+    tmp_path: Path,
+) -> None:
+    """Issue 24: ``--executor ray`` stops on Ctrl-C as the process pool does (130, one line,
+    what finished reported), and the local Ray it started (GCS, raylet, agents, workers) is
+    gone afterwards."""
+    pytest.importorskip("ray", reason="Ray is the `ray` extra (in `dev`)")
+    argv = ["experiment", "--scenario", "A", "--trials", "6", "--workers", "2"]
+    argv += ["--executor", "ray", "--report", str(tmp_path / "report")]
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "dmp_teach", *argv],
+        cwd=tmp_path,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        env={**os.environ, "PYTHONPATH": str(ROOT)},
+        start_new_session=True,  # its own process group: the terminal's Ctrl-C reaches all
+    )
+    ray_processes: dict[int, bytes] = {}
+    for _ in range(6000):  # 120 s: until Ray's trial workers run
+        ray_processes = _descendants(proc.pid)
+        if any(b"default_worker.py" in cmd for cmd in ray_processes.values()):
+            break
+        assert proc.poll() is None, proc.communicate()
+        time.sleep(0.02)
+    else:
+        raise AssertionError("the study started no Ray worker in 120 s")
+    ray_processes = _descendants(proc.pid)
+    os.killpg(proc.pid, signal.SIGINT)
+    _, err = proc.communicate(timeout=120)
+    assert "Traceback" not in err, err
+    assert proc.returncode == 130, (proc.returncode, err)
+    assert "interrupted" in err.strip().splitlines()[-1], err
+    for _ in range(1500):  # 30 s for Ray's own processes to go
+        left = {pid: cmd for pid, cmd in ray_processes.items() if _running(pid)}
+        if not left:
+            break
+        time.sleep(0.02)
+    assert not left, f"left running after the study: {sorted(left.values())[:3]}"
+
+
 # -- parameters -----------------------------------------------------------------------------------
 
 
