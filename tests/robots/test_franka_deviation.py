@@ -88,3 +88,17 @@ def test_a_late_driver_thread_is_not_an_arm_that_does_not_follow(
     assert report.reference_max_gap_s >= 0.5
     assert report.max_tracking_error_rad > MAX_DEVIATION  # behind the plan, by our lag
     np.testing.assert_allclose(executed.y[-1], reference.y[-1], atol=1e-9)
+
+
+def test_a_state_still_on_the_reference_before_the_last_publish_is_not_a_deviation() -> None:
+    """The arm's cycle may read its reference just before the driver's newest publish reaches
+    it: after a stall of the driver the newest state is on the older reference, 0.135 rad from
+    the newest (the series run of 2026-12-24 22:05 stopped a good motion so). Far from both is
+    still a stop (the blocked-arm tests above)."""
+    robot, _ = _robot()
+    q_before = np.zeros(7)
+    q_sent = q_before + np.r_[0.135, np.zeros(6)]
+    # on the older reference, or on the newer: no stop (the plan, recorder and report are used
+    # only by a stop: None here would fail it)
+    for q in (q_before, q_sent, q_before + 0.099):
+        robot._check_deviation(q, (q_before, q_sent), None, None, None)  # type: ignore[arg-type]

@@ -175,12 +175,14 @@ class Execution:
         wall0 = time.monotonic()
         updates = 0
         last_publish = 0.0
-        q_sent = q0  # the reference the arm is tracking: the last one published
+        # the reference the arm is tracking: the last one published, or the one before it when
+        # the arm's cycle read its reference before our last publish reached it
+        q_sent = q_before = q0
         while True:
             t_arm, q_arm, _, _ = recorder.latest()
             t = t_arm - t0
             self._check_alive(recorder, plan, report)
-            self._check_deviation(q_arm, q_sent, plan, recorder, report)
+            self._check_deviation(q_arm, (q_before, q_sent), plan, recorder, report)
             if stop is not None and stop.is_set() and plan.stop_at is None:
                 plan.request_stop(t)
                 report.stopped = True
@@ -188,7 +190,7 @@ class Execution:
                 break
             q_r, dq_r = plan.reference_at(t + 1.0 / ARM_RATE)
             motion.set_reference(franky.JointReference(q=q_r, dq=dq_r))
-            q_sent = q_r
+            q_before, q_sent = q_sent, q_r
             updates += 1
             report.reference_max_gap_s = max(report.reference_max_gap_s, t - last_publish)
             last_publish = t
@@ -247,19 +249,25 @@ class Execution:
     def _check_deviation(
         self,
         q: FloatArray,
-        q_sent: FloatArray,
+        tracked: tuple[FloatArray, FloatArray],
         plan: StreamPlan,
         recorder: StateRecorder,
         report: ExecutionReport,
     ) -> None:
         """Stop and raise :class:`MotionInterrupted` when the arm is far from the reference it
-        tracks (``q_sent``, the last one published, shape ``(7,)``).
+        tracks: ``tracked = (q_before, q_sent)``, the last two published (each shape ``(7,)``);
+        the deviation is ``min(|q - q_before|, |q - q_sent|)`` per joint.
 
         Not the plan at the state's time: when this thread is late the arm rightly follows
         the older reference, and that lag (``reference_max_gap_s`` in the report) is ours, not
-        the arm's. A blocked arm falls behind every new reference, so it is still stopped.
+        the arm's. Not the last reference alone either: the arm's 1 ms cycle may have read its
+        reference just before our last publish reached it, so the newest state can still be on
+        the one before (after a stall of this thread the two differ by the whole gap: 0.135
+        rad, a stop of a motion that was fine, on a loaded machine). A blocked arm falls behind
+        every new reference, so it is still stopped, one publish later at most.
         """
-        deviation = np.abs(q - q_sent)
+        q_before, q_sent = tracked
+        deviation = np.minimum(np.abs(q - q_before), np.abs(q - q_sent))
         j = int(np.argmax(deviation))
         if deviation[j] <= MAX_DEVIATION:
             return
