@@ -128,18 +128,24 @@ def _wait_for_a_worker(proc: subprocess.Popen[str]) -> None:
     raise AssertionError("the experiment started no worker in 60 s")
 
 
-def test_a_second_ctrl_c_during_the_experiment_is_one_line(tmp_path: Path) -> None:
-    argv = ["experiment", "--scenario", "A", "--trials", "6", "--workers", "2"]
-    argv += ["--report", str(tmp_path / "report")]
-    proc = subprocess.Popen(
+def _study_in_its_own_group(argv: list[str], cwd: Path) -> subprocess.Popen[str]:
+    """``dmp-teach ARGV`` in its own process group (so a Ctrl-C sent to the group reaches it
+    and every process it starts, as a terminal's does), its output piped."""
+    return subprocess.Popen(
         [sys.executable, "-m", "dmp_teach", *argv],
-        cwd=tmp_path,
+        cwd=cwd,
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
         text=True,
         env={**os.environ, "PYTHONPATH": str(ROOT)},
-        start_new_session=True,  # its own process group: the terminal's Ctrl-C reaches all
+        start_new_session=True,
     )
+
+
+def test_a_second_ctrl_c_during_the_experiment_is_one_line(tmp_path: Path) -> None:
+    argv = ["experiment", "--scenario", "A", "--trials", "6", "--workers", "2"]
+    argv += ["--report", str(tmp_path / "report")]
+    proc = _study_in_its_own_group(argv, tmp_path)
     _wait_for_a_worker(proc)  # the workers are starting or running
     os.killpg(proc.pid, signal.SIGINT)
     time.sleep(0.3)
@@ -189,15 +195,7 @@ def test_ctrl_c_during_a_study_on_ray_is_one_line_and_leaves_no_ray_process(
     pytest.importorskip("ray", reason="Ray is the `ray` extra (in `dev`)")
     argv = ["experiment", "--scenario", "A", "--trials", "6", "--workers", "2"]
     argv += ["--executor", "ray", "--report", str(tmp_path / "report")]
-    proc = subprocess.Popen(
-        [sys.executable, "-m", "dmp_teach", *argv],
-        cwd=tmp_path,
-        stdout=subprocess.PIPE,
-        stderr=subprocess.PIPE,
-        text=True,
-        env={**os.environ, "PYTHONPATH": str(ROOT)},
-        start_new_session=True,  # its own process group: the terminal's Ctrl-C reaches all
-    )
+    proc = _study_in_its_own_group(argv, tmp_path)
     ray_processes: dict[int, bytes] = {}
     for _ in range(6000):  # 120 s: until Ray's trial workers run
         ray_processes = _descendants(proc.pid)
