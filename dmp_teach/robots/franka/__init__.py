@@ -3,7 +3,8 @@
 Modules: :mod:`.driver` (:class:`FrankaRobot`: connection, moves, status, recovery),
 :mod:`.execution` (streaming a reference on the arm's clock and watching it), :mod:`.lead`
 (lead-through in guiding mode), :mod:`.moves` (moves to a pose and the settle hold),
-:mod:`.spec` (the datasheet limits), :mod:`.support` (importing franky, the execution report,
+:mod:`.spec` (the datasheet limits), :mod:`.poses` (tool poses and the inverse kinematics of a
+Cartesian DMP on libfranka's model), :mod:`.support` (importing franky, the execution report,
 commands with a timeout, franky's errors in one line). The streaming parts that are not
 Franka's (the reference plan, the state recorder, the resampling) are
 :mod:`dmp_teach.robots.streaming`, for any real-arm driver.

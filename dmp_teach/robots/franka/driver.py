@@ -80,6 +80,7 @@ from dmp_teach.robots.franka.execution import (
 )
 from dmp_teach.robots.franka.lead import LEAD_THROUGH_HINT, LeadRecording, LeadThrough
 from dmp_teach.robots.franka.moves import Settling, franky_limits, hold_until_settled, move_time
+from dmp_teach.robots.franka.poses import FrankaPoses
 from dmp_teach.robots.franka.spec import HOME_POSE, FrankaModel, franka_model
 from dmp_teach.robots.franka.support import (
     ExecutionReport,
@@ -283,6 +284,16 @@ class FrankaRobot(Execution, LeadThrough, BackOff):
     def home_pose(self) -> FloatArray:
         """Franka's ready pose, shape (7,)."""
         return np.array(HOME_POSE)
+
+    def pose_kinematics(self) -> FrankaPoses:
+        """Tool poses on libfranka's model (:mod:`~dmp_teach.robots.franka.poses`): franky's
+        end-effector frame ``O_T_EE``; a Cartesian DMP runs as its inverse kinematics' joints."""
+        return FrankaPoses(
+            lambda: (self._robot.model, self._read_raw_state()),
+            self._franky,
+            self.joint_names,
+            self.limits,
+        )
 
     def _read_raw_state(self, timeout_factor: float = 5.0) -> Any:
         """franky's ``RobotState``, waiting at most ``timeout_factor`` × :data:`STATE_TIMEOUT`."""
