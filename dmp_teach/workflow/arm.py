@@ -29,6 +29,8 @@ from dmp_teach.robot import PoseMove, SupportsMoveToStart, SupportsRecovery
 from dmp_teach.workflow import events as ev
 from dmp_teach.workflow import machine as m
 from dmp_teach.workflow.advice import RECOVER_ARM, Advice
+from dmp_teach.workflow.execution import plan_on, start_joints
+from dmp_teach.workflow.poses import is_pose_formulation, pose_kinematics
 
 if TYPE_CHECKING:
     from dmp_teach.workflow.session import TeachingSession
@@ -57,7 +59,27 @@ def start_move(session: TeachingSession) -> PoseMove | None:
         return None
     if not session.options.start_from_dmp_y0:
         return None
-    return robot.plan_move(np.asarray(dmp.y0, float))
+    return robot.plan_move(_start_target(session))
+
+
+#: How far (rad) a confirmed move to a pose DMP's start may be from the one planned again at
+#: the evaluation: its joints are the inverse kinematics of ``y0`` from the measured posture,
+#: which a resting arm's measurement noise moves by far less.
+POSE_START_TOL = 1e-3
+
+
+def _start_target(session: TeachingSession) -> np.ndarray:
+    """The joints to move to before an evaluation from ``y0``: ``y0`` itself for a joint DMP;
+    for a pose DMP (Cartesian) the inverse kinematics of its start pose from the measured
+    posture (``start_joints`` of the reference ``plan_on`` makes, limits checked), never the
+    pose's numbers taken for joints."""
+    dmp = session.dmp
+    assert dmp is not None
+    if not is_pose_formulation(dmp.formulation):
+        return np.asarray(dmp.y0, float)
+    kinematics = pose_kinematics(session.robot)
+    reference = plan_on(session.robot, dmp, kinematics=kinematics)
+    return start_joints(dmp, reference)
 
 
 def _how_far(move: PoseMove) -> str:
@@ -87,7 +109,9 @@ def confirmed_move(session: TeachingSession, confirmed: PoseMove | None) -> Pose
             f"the arm must first move slowly to the DMP's start ({_how_far(needed)}) and the "
             "operator has not confirmed that move; nothing was moved"
         )
-    if not np.allclose(confirmed.target, needed.target, atol=1e-9):
+    assert session.dmp is not None
+    tol = POSE_START_TOL if is_pose_formulation(session.dmp.formulation) else 1e-9
+    if not np.allclose(confirmed.target, needed.target, atol=tol):
         raise RobotError(
             "the confirmed move was to another start than the current DMP's; confirm the "
             "move again; nothing was moved"

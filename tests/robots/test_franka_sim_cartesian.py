@@ -13,6 +13,7 @@ from __future__ import annotations
 
 from collections.abc import Iterator
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -25,7 +26,10 @@ from dmp_teach.robot import SupportsPoseKinematics
 from dmp_teach.robots import open_robot
 from dmp_teach.robots.franka import FrankaRobot
 from dmp_teach.robots.franka.poses import affine_pose
+from dmp_teach.storage import Library
+from dmp_teach.workflow.arm import start_move
 from dmp_teach.workflow.execution import plan_on
+from dmp_teach.workflow.session import TeachingSession
 from tests.robots.conftest import SimServer
 
 #: the demonstration: a 3 s minimum-jerk move of the tool by SHIFT (m) and a turn of TURN (deg)
@@ -130,3 +134,27 @@ def test_cartesian_refusals_move_nothing(arm: FrankaRobot) -> None:
     with pytest.raises(RobotError, match=r"rad away from the arm's joints.*nothing was moved"):
         arm.execute(plan_on(arm, away, kinematics=kinematics))
     assert np.max(np.abs(arm.read_state().q - here.q)) < 1e-3
+
+
+def test_a_session_evaluates_a_cartesian_dmp_after_the_confirmed_move(
+    arm: FrankaRobot, tmp_path: Path
+) -> None:
+    """Issue 23 item 3: a session with ``formulation="cartesian"`` on the Franka: the move to
+    the DMP's start is the inverse kinematics of its start pose (not the pose's numbers taken
+    for joints), then the one evaluate path (``plan_on`` + ``execute``) runs and records."""
+    pose = arm.pose_kinematics().pose_of(arm.read_state().q)
+    y0 = pose + np.r_[-0.02, 0.01, 0, 0, 0, 0, 0]  # the taught start: 22 mm from the arm
+    dmp = fit_cartesian(_demonstration(y0, np.array([0.0, 0.02, -0.02]), np.zeros(3)))
+    with Library.open(tmp_path / "lib.sqlite", create=True) as library:
+        dmp_id = library.add_dmp(dmp, name="pose", origin="demonstration").id
+        session = TeachingSession(arm, library, formulation="cartesian")
+        session.select_dmp(dmp_id)
+        move = start_move(session)
+        assert move is not None and move.distance_rad > 0.01
+        # the target's tool pose is the DMP's start (FK of the inverse kinematics)
+        reached = arm.pose_kinematics().pose_of(move.target)
+        assert np.linalg.norm(reached[:3] - dmp.y0[:3]) < 1e-5
+        assert session.evaluate(start_move=move) == "awaiting_verdict"
+        assert session.evaluation is not None and session.evaluation_id is not None
+        first = arm.pose_kinematics().pose_of(session.evaluation.y[0])
+        assert np.linalg.norm(first[:3] - dmp.y0[:3]) < 3e-3  # it ran from the DMP's start
