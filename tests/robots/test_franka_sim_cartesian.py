@@ -48,10 +48,12 @@ def arm(franky_sim: SimServer) -> Iterator[FrankaRobot]:
     robot.close()
 
 
-def _demonstration(start: np.ndarray, shift: np.ndarray, turn_deg: np.ndarray) -> Trajectory:
+def _demonstration(
+    start: np.ndarray, shift: np.ndarray, turn_deg: np.ndarray, duration: float = DURATION
+) -> Trajectory:
     """Poses (N, 7) of the move from ``start``: scipy's rotations, scalar first."""
-    t = np.arange(0.0, DURATION + 1e-9, 0.004)
-    s = t / DURATION
+    t = np.arange(0.0, duration + 1e-9, 0.004)
+    s = t / duration
     blend = 10 * s**3 - 15 * s**4 + 6 * s**5
     r0 = Rotation.from_quat(start[3:], scalar_first=True)
     rot = Rotation.from_rotvec(np.radians(turn_deg)[None, :] * blend[:, None]) * r0
@@ -144,7 +146,7 @@ def test_a_session_evaluates_a_cartesian_dmp_after_the_confirmed_move(
     for joints), then the one evaluate path (``plan_on`` + ``execute``) runs and records."""
     pose = arm.pose_kinematics().pose_of(arm.read_state().q)
     y0 = pose + np.r_[-0.02, 0.01, 0, 0, 0, 0, 0]  # the taught start: 22 mm from the arm
-    dmp = fit_cartesian(_demonstration(y0, np.array([0.0, 0.02, -0.02]), np.zeros(3)))
+    dmp = fit_cartesian(_demonstration(y0, np.array([0.0, 0.02, -0.02]), np.zeros(3), 1.0))
     with Library.open(tmp_path / "lib.sqlite", create=True) as library:
         dmp_id = library.add_dmp(dmp, name="pose", origin="demonstration").id
         session = TeachingSession(arm, library, formulation="cartesian")
