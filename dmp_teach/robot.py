@@ -49,7 +49,8 @@ missing, never by asking for a concrete class:
   paper-style figures) and, where known, where the task wants the tool to go.
 * :class:`SupportsPoseKinematics` — the tool's pose from joints (a recording as poses, so a
   Cartesian DMP can be fitted to a lead-through) and joints from poses (inverse kinematics of a
-  Cartesian DMP's rollout, so it can be executed, :class:`PoseKinematics`).
+  Cartesian DMP's rollout, so it can be executed, :class:`PoseKinematics`): the simulation
+  (MuJoCo) and the Franka (libfranka's model).
 * :class:`SupportsViewer` — a 3-D viewer window in which a person may lead the arm.
 * :class:`SupportsJog` — the hand target moved in small Cartesian steps (keyboard lead-through).
 * :class:`SupportsVirtualOperator` — a scripted operator that teaches and corrects by itself
