@@ -12,7 +12,9 @@ measured velocity flips between +chatter and -chatter rad/s forever: an arm that
 rest), ``stall_at`` (``(t, seconds)``: the motion's thread stops for ``seconds`` of wall time
 at ``t`` arm seconds into a motion, as a loaded test machine stalls it), ``block_at``
 (``(t, j)``: from ``t`` arm seconds into every impedance motion joint ``j`` stays where it
-is, as if blocked by an obstacle), ``move_takes`` (arm seconds a ``JointMotion`` lasts;
+is, as if blocked by an obstacle), ``follow_tau`` (s; 0: the arm is on its reference at once;
+else it approaches it as a first-order lag with that time constant, as an impedance-controlled
+arm does), ``move_takes`` (arm seconds a ``JointMotion`` lasts;
 0.01), ``hand``
 (``hand(t) -> (7,)``: while guiding mode is unlocked the operator's hand moves the
 joints to their position at unlocking plus ``hand(t)``, t in arm seconds since; the robot mode
@@ -223,7 +225,12 @@ class FakeArm:
                     ref = motion.get_reference()
                     if ref is not None:
                         held = self.q.copy()
-                        self.q, self.dq = ref.q.copy(), ref.dq.copy()
+                        tau = self.cfg.follow_tau
+                        if tau > 0:  # q' = (q_ref - q) / tau over the 1 ms cycle, exactly
+                            step = (ref.q - held) * (1.0 - np.exp(-0.001 / tau))
+                            self.q, self.dq = held + step, step / 0.001
+                        else:
+                            self.q, self.dq = ref.q.copy(), ref.dq.copy()
                         block = self.cfg.block_at
                         if block is not None and t >= block[0]:
                             self.q[block[1]], self.dq[block[1]] = held[block[1]], 0.0
@@ -274,6 +281,7 @@ class FakeConfig:
         self.stall_at: tuple[float, float] | None = kw.get("stall_at")
         self.block_at: tuple[float, int] | None = kw.get("block_at")
         self.move_takes: float = kw.get("move_takes", 0.01)
+        self.follow_tau: float = kw.get("follow_tau", 0.0)
 
 
 class FakeFranky:

@@ -2,15 +2,17 @@
 the stand-in's own clock).
 
 The stop is for an arm that does not follow what it is told (blocked, or the controller losing
-it): a joint more than ``MAX_DEVIATION`` from the reference the arm tracks, which is the last one
-the driver published. When the driver's own thread is late (a loaded machine), the arm rightly
-keeps tracking the older reference; that lag is the driver's, is reported as
-``reference_max_gap_s``, and is not a reason to stop.
+it): a joint more than ``MAX_DEVIATION`` from every reference the arm may still be tracking (those
+the driver published in the last ``FOLLOW_WINDOW`` s of the arm's time). When the driver's own
+thread is late (a loaded machine), the arm rightly keeps tracking the older reference and then
+needs its time to reach the next, which jumps by the gap; that lag is the driver's, is reported
+as ``reference_max_gap_s``, and is not a reason to stop.
 """
 
 from __future__ import annotations
 
 import time
+from collections import deque
 from types import SimpleNamespace
 
 import numpy as np
@@ -20,6 +22,7 @@ from dmp_teach.dmp.trajectory import Trajectory
 from dmp_teach.errors import MotionInterrupted
 from dmp_teach.robots.franka import MAX_DEVIATION, FrankaRobot
 from dmp_teach.robots.franka import execution as franka_execution
+from dmp_teach.robots.franka.execution import FOLLOW_WINDOW, _deviation, _tracked_range
 from dmp_teach.robots.franka.spec import MODELS
 from tests.robots.fake_franky import FakeFranky
 
@@ -57,14 +60,19 @@ def test_a_blocked_joint_stops_the_motion_naming_it() -> None:
     assert robot.last_execution is not None and robot.last_execution.notes
 
 
+@pytest.mark.parametrize("follow_tau", [0.0, 0.02], ids=["on its reference", "lagging 20 ms"])
 def test_a_late_driver_thread_is_not_an_arm_that_does_not_follow(
-    monkeypatch: pytest.MonkeyPatch,
+    monkeypatch: pytest.MonkeyPatch, follow_tau: float
 ) -> None:
     """The driver's thread stops publishing for 0.5 s of the arm's time, 0.8 s into the motion
     (as a loaded machine starves it): the arm holds the last reference it got, so it is far
     from the plan (more than MAX_DEVIATION: a check against the plan would stop it) but on the
-    reference it tracks; the motion completes and the gap is reported."""
-    robot, franky = _robot()
+    reference it tracks; the motion completes and the gap is reported. The arm that lags its
+    reference by 20 ms (an impedance controller) then needs a few cycles to reach the next
+    reference, 0.13 rad further on (joint 1): on its way it is more than MAX_DEVIATION from
+    the newest two references (the check before 2026-12-24 night stopped it so, as franky-sim
+    was stopped at 0.106 rad), but inside the range the arm was given."""
+    robot, franky = _robot(follow_tau=follow_tau)
     stalled = {"done": False}
 
     def sleep(seconds: float) -> None:
@@ -90,15 +98,20 @@ def test_a_late_driver_thread_is_not_an_arm_that_does_not_follow(
     np.testing.assert_allclose(executed.y[-1], reference.y[-1], atol=1e-9)
 
 
-def test_a_state_still_on_the_reference_before_the_last_publish_is_not_a_deviation() -> None:
-    """The arm's cycle may read its reference just before the driver's newest publish reaches
-    it: after a stall of the driver the newest state is on the older reference, 0.135 rad from
-    the newest (the series run of 2026-12-24 22:05 stopped a good motion so). Far from both is
-    still a stop (the blocked-arm tests above)."""
-    robot, _ = _robot()
-    q_before = np.zeros(7)
-    q_sent = q_before + np.r_[0.135, np.zeros(6)]
-    # on the older reference, or on the newer: no stop (the plan, recorder and report are used
-    # only by a stop: None here would fail it)
-    for q in (q_before, q_sent, q_before + 0.099):
-        robot._check_deviation(q, (q_before, q_sent), None, None, None)  # type: ignore[arg-type]
+def test_the_tracked_range_keeps_the_reference_in_force_for_the_follow_window() -> None:
+    """After a stall the arm is between the reference it held and the new one, 0.135 rad on:
+    no deviation while the old one is less than FOLLOW_WINDOW older than its successor's
+    publish; once it is, only the newer ones count, and an arm left behind deviates."""
+    old, new = np.zeros(7), np.r_[0.135, np.zeros(6)]
+    published = deque([(0.0, old), (0.5, new), (0.5005, new + 1e-4)])
+    halfway = old + 0.5 * (new - old)
+    tracked = _tracked_range(published, 0.55)
+    assert len(published) == 3
+    for q in (old, halfway, new, new + 1e-4):
+        assert np.max(_deviation(q, tracked)) == 0.0
+    np.testing.assert_allclose(_deviation(new + 0.3, tracked), np.full(7, 0.3 - 1e-4))
+    tracked = _tracked_range(published, 0.5 + FOLLOW_WINDOW + 1e-6)
+    assert len(published) == 2  # the held reference dropped: the arm had its time
+    np.testing.assert_array_equal(tracked[0], new)
+    np.testing.assert_array_equal(tracked[1], new + 1e-4)
+    np.testing.assert_allclose(_deviation(halfway, tracked), np.r_[0.0675, np.zeros(6)])

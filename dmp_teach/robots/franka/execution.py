@@ -7,15 +7,18 @@ the measured joints, the jerk of the command the driver sends at the arm's 1 kHz
 :class:`~dmp_teach.robots.streaming.StreamPlan` through franky's joint impedance motion, and
 watches every published reference: a franky error or the states stopping for
 ``state_timeout`` s (measured on the driver's ``clock``), or a joint more than
-:data:`MAX_DEVIATION` from the reference it tracks (the last one published), stops the motion
-and raises :class:`~dmp_teach.errors.MotionInterrupted` with the measured motion so far. The
-recording is resampled to 250 Hz of the reference's clock (:meth:`Execution._finish_recording`).
+:data:`MAX_DEVIATION` from the references it may still be tracking (the range published in
+the last :data:`FOLLOW_WINDOW` s of the arm's time, :meth:`Execution._check_deviation`), stops
+the motion and raises :class:`~dmp_teach.errors.MotionInterrupted` with the measured motion so
+far. The recording is resampled to 250 Hz of the reference's clock
+(:meth:`Execution._finish_recording`).
 """
 
 from __future__ import annotations
 
 import threading
 import time
+from collections import deque
 from collections.abc import Callable
 from typing import TYPE_CHECKING, Any
 
@@ -39,6 +42,10 @@ SETTLE_TIME = 0.4
 #: The motion is stopped when a joint is this far (rad) from the reference it tracks (a
 #: collision, or the controller losing the arm).
 MAX_DEVIATION = 0.1
+#: The arm is given this long (s, on its own clock) to reach a reference: the deviation is taken
+#: from the range of the references published in the last ``FOLLOW_WINDOW`` s (and the one in
+#: force at its start), so a blocked arm is stopped at most this much later.
+FOLLOW_WINDOW = 0.1
 #: A reference may start at most this far (rad) from the measured joints; the difference is
 #: blended out over the first ``StreamPlan.BLEND`` s (the same tolerance as check_limits').
 START_GAP = 5e-3
@@ -175,14 +182,13 @@ class Execution:
         wall0 = time.monotonic()
         updates = 0
         last_publish = 0.0
-        # the reference the arm is tracking: the last one published, or the one before it when
-        # the arm's cycle read its reference before our last publish reached it
-        q_sent = q_before = q0
+        # the references the arm may still be tracking: (arm time published, reference)
+        published: deque[tuple[float, FloatArray]] = deque([(0.0, q0)])
         while True:
             t_arm, q_arm, _, _ = recorder.latest()
             t = t_arm - t0
             self._check_alive(recorder, plan, report)
-            self._check_deviation(q_arm, (q_before, q_sent), plan, recorder, report)
+            self._check_deviation(q_arm, _tracked_range(published, t), plan, recorder, report)
             if stop is not None and stop.is_set() and plan.stop_at is None:
                 plan.request_stop(t)
                 report.stopped = True
@@ -190,7 +196,7 @@ class Execution:
                 break
             q_r, dq_r = plan.reference_at(t + 1.0 / ARM_RATE)
             motion.set_reference(franky.JointReference(q=q_r, dq=dq_r))
-            q_before, q_sent = q_sent, q_r
+            published.append((t, q_r))
             updates += 1
             report.reference_max_gap_s = max(report.reference_max_gap_s, t - last_publish)
             last_publish = t
@@ -254,20 +260,21 @@ class Execution:
         recorder: StateRecorder,
         report: ExecutionReport,
     ) -> None:
-        """Stop and raise :class:`MotionInterrupted` when the arm is far from the reference it
-        tracks: ``tracked = (q_before, q_sent)``, the last two published (each shape ``(7,)``);
-        the deviation is ``min(|q - q_before|, |q - q_sent|)`` per joint.
+        """Stop and raise :class:`MotionInterrupted` when the arm is far from the references it
+        may be tracking: ``tracked = (low, high)``, per joint the least and the greatest of
+        them (each shape ``(7,)``, :func:`_tracked_range`); the deviation is the distance from
+        ``q`` to that interval, ``max(low - q, q - high, 0)``.
 
         Not the plan at the state's time: when this thread is late the arm rightly follows
         the older reference, and that lag (``reference_max_gap_s`` in the report) is ours, not
-        the arm's. Not the last reference alone either: the arm's 1 ms cycle may have read its
-        reference just before our last publish reached it, so the newest state can still be on
-        the one before (after a stall of this thread the two differ by the whole gap: 0.135
-        rad, a stop of a motion that was fine, on a loaded machine). A blocked arm falls behind
-        every new reference, so it is still stopped, one publish later at most.
+        the arm's. Not the last reference alone either: after a stall of this thread the next
+        reference jumps by the whole gap and the arm needs its time to get there (the test
+        runs of 2026-12-24 stopped good motions at 0.135 and 0.106 rad so, on a loaded
+        machine); on its way it lies between the old reference and the new. A blocked arm
+        falls behind every new reference, so it is still stopped, at most ``FOLLOW_WINDOW``
+        s later.
         """
-        q_before, q_sent = tracked
-        deviation = np.minimum(np.abs(q - q_before), np.abs(q - q_sent))
+        deviation = _deviation(q, tracked)
         j = int(np.argmax(deviation))
         if deviation[j] <= MAX_DEVIATION:
             return
@@ -275,7 +282,9 @@ class Execution:
         partial = self._finish_recording(plan, recorder, report)
         reason = (
             f"joint {self.joint_names[j]} was {deviation[j]:.3f} rad from the reference it tracks "
-            f"(more than {MAX_DEVIATION:g} rad: blocked or not following)"
+            f"(more than {MAX_DEVIATION:g} rad from all it got in {FOLLOW_WINDOW:g} s: blocked "
+            f"or not following; the driver's longest gap between references was "
+            f"{report.reference_max_gap_s:.3f} s)"
         )
         report.notes.append(reason)
         raise MotionInterrupted(
@@ -306,3 +315,23 @@ class Execution:
         report.recorded_samples = int(res.t.size)
         self.last_execution = report
         return Trajectory(res.t * speed, res.q, self.joint_names, "evaluation")
+
+
+def _tracked_range(
+    published: deque[tuple[float, FloatArray]], t: float
+) -> tuple[FloatArray, FloatArray]:
+    """Per joint the least and the greatest reference the arm may still be tracking at ``t``
+    (s of the motion, the arm's clock): those published after ``t - FOLLOW_WINDOW`` and the one
+    in force at that moment. Drops older ones from ``published`` (``(t_published, q)``, oldest
+    first, each ``q`` of shape ``(7,)``)."""
+    while len(published) > 1 and published[1][0] <= t - FOLLOW_WINDOW:
+        published.popleft()
+    q = np.array([reference for _, reference in published])
+    return q.min(axis=0), q.max(axis=0)
+
+
+def _deviation(q: FloatArray, tracked: tuple[FloatArray, FloatArray]) -> FloatArray:
+    """Per joint the distance (rad, shape ``(7,)``) from ``q`` to the interval ``tracked =
+    (low, high)``: ``max(low - q, q - high, 0)``."""
+    low, high = tracked
+    return np.maximum(np.maximum(low - q, q - high), 0.0)
