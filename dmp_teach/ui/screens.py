@@ -28,7 +28,7 @@ from dmp_teach.ui.footer import KeyBar
 from dmp_teach.ui.host import TeachHost
 from dmp_teach.ui.library_screen import LibraryScreen
 from dmp_teach.ui.plot import TrajectoryPlot
-from dmp_teach.ui.tool import tool_projection
+from dmp_teach.ui.tool import OrientationError, orientation_projection, tool_projection
 from dmp_teach.ui.views import PlotContent, Projection, SessionView, auto_joint, plot_content
 from dmp_teach.workflow.advice import marked_after, motion_seconds
 
@@ -60,8 +60,10 @@ class MainScreen(Screen[None]):
         self.narrow = False
         self._ready = False
         self._project: Projection | None = None
-        #: "tool" (the peg tip's path, side view) when the robot has a kinematic model, or
-        #: "joint" (one joint over time)
+        self._orientation: OrientationError | None = None
+        #: "tool" (the peg tip's path, side view) when the robot has a kinematic model,
+        #: "orientation" (the tool's orientation error against the DMP rollout, over time) when
+        #: it has pose kinematics, or "joint" (one joint over time)
         self.plot_mode = "joint"
         self._early_log: list[Notice] = []
         #: what the plot shows now (for saving it as a PNG)
@@ -90,6 +92,7 @@ class MainScreen(Screen[None]):
 
     def on_mount(self) -> None:
         self._project = tool_projection(self.teach_app.robot)
+        self._orientation = orientation_projection(self.teach_app.robot)
         if self._project is not None:
             self.plot_mode = "tool"
         self.query_one("#log", RichLog).border_title = "events"
@@ -125,9 +128,13 @@ class MainScreen(Screen[None]):
     def _plot_hint(self) -> None:
         """The plot's keys under it, short enough for its border in a narrow terminal."""
         if self.narrow:
-            hint = ("t tool/joints · " if self._project else "") + "j joint · p save PNG"
+            views = "t views · " if self._orientation else "t tool/joints · "
+            hint = (views if self._project else "") + "j joint · p save PNG"
         else:
-            hint = ("t: tool path / joints · " if self._project else "") + "j: next joint"
+            views = "t: tool / angle / joints · "
+            if not self._orientation:
+                views = "t: tool path / joints · "
+            hint = (views if self._project else "") + "j: next joint"
             hint += " · p: save PNG"
         self.query_one("#plot", TrajectoryPlot).border_subtitle = hint
 
@@ -259,8 +266,13 @@ class MainScreen(Screen[None]):
             return
         live = app.live.trajectory
         joint = self.joint if self.joint is not None else auto_joint(view.curves, live)
-        project = self._project if self.plot_mode == "tool" else None
-        self.shown = shown = plot_content(view, live, app.live.mark_sample, joint, project)
+        project: Projection | None = self._project if self.plot_mode == "tool" else None
+        axes = None
+        if self.plot_mode == "orientation" and self._orientation is not None:
+            self._orientation.set_reference(view.curves.reference)
+            project = self._orientation
+            axes = ("tool orientation error vs the DMP rollout [deg]", "s", "time [s]", "[deg]")
+        self.shown = shown = plot_content(view, live, app.live.mark_sample, joint, project, axes)
         empty = (
             f"{keys.press('start_demonstration')}: the recording appears here"
             if view.state in ("idle", "ready")
@@ -272,7 +284,7 @@ class MainScreen(Screen[None]):
             title=shown.title,
             empty_message=empty,
             x_unit=shown.x_unit,
-            y_decimals=0 if project is not None else 2,
+            y_decimals=0 if self.plot_mode == "tool" and project is not None else 2,
             min_span=(40.0, 40.0) if project is not None else (1e-9, 1e-3),
         )
         if view.lead_through or view.state == "evaluating":
@@ -415,7 +427,8 @@ class MainScreen(Screen[None]):
         if self._project is None:
             self.teach_app.say("this robot has no kinematic model: only the joint view")
             return
-        self.plot_mode = "joint" if self.plot_mode == "tool" else "tool"
+        modes = ["tool"] + (["orientation"] if self._orientation is not None else []) + ["joint"]
+        self.plot_mode = modes[(modes.index(self.plot_mode) + 1) % len(modes)]
         self.refresh_plot()
 
     def action_jog(self, dx: float, dy: float, dz: float) -> None:

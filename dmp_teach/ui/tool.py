@@ -1,4 +1,5 @@
-"""The tool-path view of the plot: where the tool tip went, seen from the side (y → z).
+"""The tool-path view of the plot: where the tool tip went, seen from the side (y → z); and
+the orientation view: the tool's orientation error against the DMP rollout over time.
 
 Forward kinematics runs on the UI's *own* kinematics object (the robot's
 :meth:`~dmp_teach.robot.SupportsToolPath.tool_kinematics`, with its own scratch state), never
@@ -11,8 +12,15 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
+from dmp_teach.dmp import quaternion as quat
 from dmp_teach.dmp.trajectory import Trajectory
-from dmp_teach.robot import Robot, SupportsToolPath, ToolKinematics
+from dmp_teach.robot import (
+    PoseKinematics,
+    Robot,
+    SupportsPoseKinematics,
+    SupportsToolPath,
+    ToolKinematics,
+)
 
 FloatArray = NDArray[np.float64]
 
@@ -74,3 +82,59 @@ def tool_projection(robot: Robot | object) -> ToolProjection | None:
     if not isinstance(robot, SupportsToolPath):
         return None
     return ToolProjection(robot.tool_kinematics())
+
+
+class OrientationError:
+    """``project(trajectory) -> (t_s, angle_deg)``: the tool's orientation error over time
+    against the DMP rollout's (the plot's *orientation view*, for a Cartesian DMP above all).
+
+    Both orientations are the robot's forward kinematics (its
+    :meth:`~dmp_teach.robot.SupportsPoseKinematics.pose_kinematics`, an object of the UI's own)
+    of the joint trajectories the plot shows; the error at time ``t`` (from each trajectory's
+    start) is the geodesic angle ``2 atan2(|vec(r)|, |w(r)|)``, ``r = q(t) ⊗ q̄_ref(t)``
+    (:func:`dmp_teach.dmp.quaternion.angle`), with the rollout's orientation normalized-linearly
+    interpolated between its samples and held after its end. Without a rollout the angle is
+    against the trajectory's own first orientation (how far the tool has turned).
+    """
+
+    def __init__(self, kinematics: PoseKinematics) -> None:
+        self._kin = kinematics
+        self._reference: tuple[Trajectory, FloatArray, FloatArray] | None = None
+        self._cache: dict[int, tuple[Trajectory, FloatArray]] = {}
+
+    def _orientations(self, traj: Trajectory) -> FloatArray:
+        hit = self._cache.get(id(traj))
+        if hit is not None and hit[0] is traj:
+            return hit[1]
+        if len(self._cache) > 16:
+            self._cache.clear()
+        quats = self._kin.poses(traj).y[:, 3:]
+        self._cache[id(traj)] = (traj, quats)
+        return quats
+
+    def set_reference(self, reference: Trajectory | None) -> None:
+        """The rollout (joints, N samples) the errors are measured against, or ``None``."""
+        if reference is None:
+            self._reference = None
+        elif self._reference is None or self._reference[0] is not reference:
+            t = reference.t - reference.t[0]
+            self._reference = (reference, t, self._orientations(reference))
+
+    def __call__(self, traj: Trajectory) -> tuple[FloatArray, FloatArray]:
+        t = traj.t - traj.t[0]
+        q = self._orientations(traj)
+        if self._reference is None:
+            ref = np.broadcast_to(q[0], q.shape)
+        else:
+            _, t_ref, q_ref = self._reference
+            tc = np.clip(t, t_ref[0], t_ref[-1])
+            ref = np.column_stack([np.interp(tc, t_ref, q_ref[:, i]) for i in range(4)])
+            ref /= np.linalg.norm(ref, axis=1, keepdims=True)
+        return t, np.degrees(quat.angle(q, ref))
+
+
+def orientation_projection(robot: Robot | object) -> OrientationError | None:
+    """The orientation view's projection for ``robot``, or ``None`` without pose kinematics."""
+    if not isinstance(robot, SupportsPoseKinematics):
+        return None
+    return OrientationError(robot.pose_kinematics())

@@ -178,6 +178,7 @@ def plot_content(
     live_mark: int | None,
     joint: int,
     project: Projection | None = None,
+    axes: tuple[str, str, str, str] | None = None,
 ) -> PlotContent:
     """Series, markers, title and axes of the trajectory plot for ``view``.
 
@@ -199,6 +200,8 @@ def plot_content(
         Which joint to plot in the joint view (column of ``y``).
     project : callable, optional
         The path view's projection.
+    axes : (title, x_unit, x_label, y_label), optional
+        The projection's axes (default: the tool's side view, mm).
     """
     c = view.curves
     if view.state not in ("demonstrating", "correcting", "evaluating"):
@@ -256,7 +259,8 @@ def plot_content(
         if live is not None:
             add("executing" if state == "evaluating" else "recording", live, STYLE_RECORDING)
     if project is not None:
-        return PlotContent(series, markers, "tip y→z [mm]", "mm", "tip y [mm]", "tip z [mm]")
+        title, x_unit, x_label, y_label = axes or ("tip y→z [mm]", "mm", "tip y [mm]", "tip z [mm]")
+        return PlotContent(series, markers, title, x_unit, x_label, y_label)
     names = view.joint_names
     if not names:
         for traj in (live, c.deficient, c.demonstration, c.evaluation):
