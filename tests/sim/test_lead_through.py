@@ -139,13 +139,18 @@ def test_a_changed_realtime_factor_applies_to_the_running_lead_through() -> None
     deadline = time.perf_counter() + 60.0
     while robot.recording_sample() <= 50 and time.perf_counter() < deadline:
         time.sleep(0.01)
+    # The thread paces from its first tick after the change (simulated time s_c, wall w_c, w_c
+    # after wall_changed): s <= s_c + 2 (w - w_c) + a tick. A starved thread catches up in a
+    # burst within that (the pacer allows up to 0.5 s), so the bound is taken from the change,
+    # not from sim0 (a loaded machine broke that); sim0 >= s_c - a tick.
+    wall_changed = time.perf_counter()
     robot.realtime_factor = 2.0
     time.sleep(0.05)  # the tick under way when the factor changed
-    sim0, wall0 = robot.time, time.perf_counter()
+    sim0 = robot.time
     time.sleep(0.5)
     sim1, wall1 = robot.time, time.perf_counter()
     robot.stop_lead_through()
-    assert sim1 - sim0 <= 2.0 * (wall1 - wall0) + 0.01  # at 1000x it would be ~500 s
+    assert sim1 - sim0 <= 2.0 * (wall1 - wall_changed) + 0.01  # at 1000x it would be ~500 s
 
 
 def test_realtime_correction_waits_for_the_mark() -> None:

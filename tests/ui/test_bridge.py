@@ -37,7 +37,7 @@ def _start(bridge: SessionBridge) -> threading.Thread:
     return thread
 
 
-def _wait_idle(bridge: SessionBridge, timeout: float = 5.0) -> None:
+def _wait_idle(bridge: SessionBridge, timeout: float = 60.0) -> None:
     end = time.monotonic() + timeout
     while not bridge.idle and time.monotonic() < end:
         time.sleep(0.005)
