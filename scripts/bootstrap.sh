@@ -62,7 +62,10 @@ fi
 if [ ! -f "$stamp" ] || [ "$(cat "$stamp")" != "$want" ]; then
     echo "dmp-teach: installing dmp-teach and its dependencies into $venv" >&2
     log="$venv/pip-install.log"
-    if ! "$venv/bin/python" -m pip install -q --upgrade --upgrade-strategy eager \
+    # --no-compile: pip would byte-compile all ~10,000 modules of the venv (36 CPU-s of its
+    # ~74 s on the 2-core test machine, 2026-12-24); Python compiles the few it imports on
+    # first use instead (PYTHONDONTWRITEBYTECODE is unset below, so that is once)
+    if ! "$venv/bin/python" -m pip install -q --no-compile --upgrade --upgrade-strategy eager \
         "${constraints[@]}" -e "$root[dev]" >"$log" 2>&1; then
         grep -v "^WARNING: Location" "$log" >&2 || true
         echo "dmp-teach: pip install failed (full log: $log)" >&2
@@ -77,4 +80,9 @@ if [ -n "$apt_pid" ] && ! wait "$apt_pid"; then
     echo "dmp-teach: could not install ${debian[*]}; rendering or the tests that drive them will fail" >&2
 fi
 export PYOPENGL_PLATFORM="${PYOPENGL_PLATFORM:-$MUJOCO_GL}"
+# Python may write its bytecode caches (__pycache__ in the venv and in the tree, ignored by git):
+# with PYTHONDONTWRITEBYTECODE set (as on some CI images), every Python process compiled what it
+# imports again (the venv is installed without byte-compiling, above), and pytest re-rewrote
+# every test module's asserts on each start.
+unset PYTHONDONTWRITEBYTECODE
 export PATH="$venv/bin:$PATH"
