@@ -34,7 +34,7 @@ ROOT = Path(__file__).resolve().parents[2]
 
 CHILD = textwrap.dedent(
     """
-    import os, signal, sys, time
+    import faulthandler, os, signal, sys, time
     from dmp_teach.storage import Library
     from dmp_teach.workflow import LogLine, TeachingSession
     from dmp_teach.workflow.store import SessionStore
@@ -96,6 +96,9 @@ CHILD = textwrap.dedent(
         if pid == 0:
             os.close(go_w)
             os.read(go_r, 1)  # wait until the server has told the test our pid
+            # a child that hangs prints where (every thread's stack, into the server's
+            # stderr log that a failure shows) and exits, before the test's 120 s wait ends
+            faulthandler.dump_traceback_later(90, exit=True)
             try:
                 run(path, mode)
             except BaseException:
@@ -124,7 +127,9 @@ class Children:
         self.server = subprocess.Popen(
             [sys.executable, str(script)],
             cwd=ROOT,
-            env={**os.environ, "PYTHONPATH": str(ROOT)},
+            # one thread: numpy's OpenBLAS would start a pool of threads at import, and a
+            # process that forks should have none (a child inherits their locks, not them)
+            env={**os.environ, "PYTHONPATH": str(ROOT), "OPENBLAS_NUM_THREADS": "1"},
             stdin=subprocess.PIPE,
             stdout=subprocess.PIPE,
             stderr=log.open("w"),
