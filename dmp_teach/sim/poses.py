@@ -31,7 +31,8 @@ per step in MuJoCo's own Jacobian (``mj_jacSite``); a QP per sample would add OS
 
 A pose is **reached** when the residual is at most :data:`POSITION_TOL` (m) in position and
 :data:`ANGLE_TOL` (rad) in orientation; otherwise :class:`~dmp_teach.errors.UnreachablePose`
-names the first unreached sample's time, pose and residual.
+names the first unreached sample's time, pose and residual (the sample loop is
+:func:`dmp_teach.dmp.pose_path.joints_along`, shared with the Franka's model).
 """
 
 from __future__ import annotations
@@ -41,22 +42,20 @@ import numpy as np
 from numpy.typing import NDArray
 
 from dmp_teach.dmp.cartesian_pose import POSE_NAMES
+from dmp_teach.dmp.pose_path import ANGLE_TOL, POSITION_TOL, joints_along
 from dmp_teach.dmp.quaternion import make_continuous
 from dmp_teach.dmp.trajectory import Trajectory
-from dmp_teach.errors import InvalidTrajectory, UnreachablePose
+from dmp_teach.errors import InvalidTrajectory
 from dmp_teach.sim.kinematics import Kinematics, quat_to_mat
 
 FloatArray = NDArray[np.float64]
 
 __all__ = ["ANGLE_TOL", "MAX_ITER", "POSE_NAMES", "POSITION_TOL", "ToolPoses"]
 
-POSITION_TOL = 1e-6
-"""Largest position residual (m) of a reached pose: 1 µm."""
-ANGLE_TOL = 1e-6
-"""Largest orientation residual (rad) of a reached pose: 5.7e-5 degrees."""
 MAX_ITER = 100
 """Most damped least-squares steps per sample."""
 _TOL = 1e-10
+_ARM = "inside the joint limits"  # how a refusal names what cannot reach a pose
 
 
 class ToolPoses(Kinematics):
@@ -130,38 +129,15 @@ class ToolPoses(Kinematics):
             A pose not reached within :data:`POSITION_TOL` / :data:`ANGLE_TOL` inside the joint
             limits: the first such sample's time, position (mm), orientation and residual.
         """
-        if tuple(reference.joint_names) != POSE_NAMES:
-            raise InvalidTrajectory(
-                f"a Cartesian reference has the columns {','.join(POSE_NAMES)}, "
-                f"not {','.join(reference.joint_names)}"
-            )
-        q_s = np.asarray(q_start, dtype=float).reshape(-1)
-        if q_s.shape != (self.n,):
-            raise InvalidTrajectory(f"the start needs {self.n} joint positions, got {q_s.size}")
-        out = np.empty((reference.n_samples, self.n))
-        q = q_previous = np.clip(q_s, self.lower, self.upper)
-        for k in range(reference.n_samples):
-            pose = reference.y[k]
-            target = quat_to_mat(pose[3:] / np.linalg.norm(pose[3:]))
-            guess = np.clip(2.0 * q - q_previous, self.lower, self.upper)  # the path's own pace
-            q_previous = q
-            q, e = self._solve(self._sid, pose[:3], target, guess, q_s, _TOL, MAX_ITER, 1.0, 1e-12)
-            if np.linalg.norm(e) >= _TOL:  # not converged: the residual at the joints returned
-                e = self._error(self._sid, pose[:3], target, q)
-            dp, dr = float(np.linalg.norm(e[:3])), float(np.linalg.norm(e[3:]))
-            if dp > POSITION_TOL or dr > ANGLE_TOL:
-                raise UnreachablePose(_unreached(float(reference.t[k]), pose, dp, dr))
-            out[k] = q
-        return Trajectory(reference.t, out, self.joint_names, reference.kind)
+        limits = (self.lower, self.upper)
+        return joints_along(reference, q_start, self.joint_names, limits, self._solve_pose, _ARM)
 
-
-def _unreached(t: float, pose: FloatArray, dp: float, dr: float) -> str:
-    """The one line of an unreached pose (module docstring)."""
-    x, y, z = 1e3 * pose[:3]
-    qw, qx, qy, qz = pose[3:]
-    return (
-        f"the tool pose at t = {t:.3f} s (position {x:.1f}, {y:.1f}, {z:.1f} mm; orientation "
-        f"qw,qx,qy,qz = {qw:.4f}, {qx:.4f}, {qy:.4f}, {qz:.4f}) cannot be reached inside the "
-        f"joint limits: residual {1e3 * dp:.3g} mm, {np.degrees(dr):.3g} deg; nothing moved "
-        "(move the part or the goal into the arm's workspace)"
-    )
+    def _solve_pose(
+        self, pose: FloatArray, guess: FloatArray, posture: FloatArray
+    ) -> tuple[FloatArray, FloatArray]:
+        """:data:`~dmp_teach.dmp.pose_path.PoseSolver` on the MuJoCo model (module docstring)."""
+        target = quat_to_mat(pose[3:])
+        q, e = self._solve(self._sid, pose[:3], target, guess, posture, _TOL, MAX_ITER, 1.0, 1e-12)
+        if np.linalg.norm(e) >= _TOL:  # not converged: the residual at the joints returned
+            e = self._error(self._sid, pose[:3], target, q)
+        return q, e

@@ -43,9 +43,11 @@ forward) stayed 4.9 mm and 0.7° away at rest (no integral action). Both miss th
 and 0.5°; the joint impedance path with this inverse kinematics meets them
 (``tests/robots/test_franka_sim_cartesian.py``; figures in docs/robots.md).
 
-A pose is **reached** when the residual is at most :data:`POSITION_TOL` (m) and
-:data:`ANGLE_TOL` (rad); otherwise :class:`~dmp_teach.errors.UnreachablePose` names the first
-unreached sample's time, pose and residual (nothing moves).
+A pose is **reached** when the residual is at most
+:data:`~dmp_teach.dmp.pose_path.POSITION_TOL` (m) and :data:`~dmp_teach.dmp.pose_path.ANGLE_TOL`
+(rad); otherwise :class:`~dmp_teach.errors.UnreachablePose` names the first unreached sample's
+time, pose and residual (nothing moves; the sample loop is
+:func:`dmp_teach.dmp.pose_path.joints_along`, shared with the simulator).
 """
 
 from __future__ import annotations
@@ -58,20 +60,19 @@ from numpy.typing import NDArray
 
 from dmp_teach.dmp import quaternion as quat
 from dmp_teach.dmp.cartesian_pose import POSE_NAMES
+from dmp_teach.dmp.pose_path import joints_along
 from dmp_teach.dmp.trajectory import Trajectory
-from dmp_teach.errors import InvalidTrajectory, UnreachablePose
+from dmp_teach.errors import InvalidTrajectory
 from dmp_teach.robot import JointLimits
 
 FloatArray = NDArray[np.float64]
 
-POSITION_TOL = 1e-6
-"""Largest position residual (m) of a reached pose: 1 µm."""
-ANGLE_TOL = 1e-6
-"""Largest orientation residual (rad) of a reached pose."""
 MAX_ITER = 100
 """Most damped least-squares steps per sample."""
 _TOL = 1e-10
 _DAMPING = 1e-6  # mu: only against singular configurations
+#: how a refusal names what cannot reach a pose
+_ARM = "by the Franka inside its joint limits (or lies at a singular configuration)"
 
 
 def affine_pose(affine: Any) -> FloatArray:
@@ -181,41 +182,15 @@ class FrankaPoses:
         InvalidTrajectory
             Not a pose reference, or ``q_start`` not 7 joints.
         UnreachablePose
-            A pose not reached within :data:`POSITION_TOL` / :data:`ANGLE_TOL` inside the joint
+            A pose not reached within ``POSITION_TOL`` / ``ANGLE_TOL`` inside the joint
             limits: the first such sample's time, position (mm), orientation and residual.
         """
-        if tuple(reference.joint_names) != POSE_NAMES:
-            raise InvalidTrajectory(
-                f"a Cartesian reference has the columns {','.join(POSE_NAMES)}, "
-                f"not {','.join(reference.joint_names)}"
-            )
-        q_s = np.asarray(q_start, float).reshape(-1)
-        if q_s.shape != (7,):
-            raise InvalidTrajectory(f"the start needs 7 joint positions, got {q_s.size}")
-        out = np.empty((reference.n_samples, 7))
-        q = q_previous = np.clip(q_s, self.lower, self.upper)
-        for k in range(reference.n_samples):
-            pose = np.array(reference.y[k], float)
-            pose[3:] /= np.linalg.norm(pose[3:])
-            guess = np.clip(2.0 * q - q_previous, self.lower, self.upper)
-            q_previous = q
-            q = self._solve(pose, guess, q_s)
-            e = self._error(pose, q)
-            dp, dr = float(np.linalg.norm(e[:3])), float(np.linalg.norm(e[3:]))
-            if dp > POSITION_TOL or dr > ANGLE_TOL:
-                raise UnreachablePose(_unreached(float(reference.t[k]), pose, dp, dr))
-            out[k] = q
-        return Trajectory(reference.t, out, self.joint_names, reference.kind)
+        limits = (self.lower, self.upper)
+        return joints_along(reference, q_start, self.joint_names, limits, self._solve_pose, _ARM)
 
-
-def _unreached(t: float, pose: FloatArray, dp: float, dr: float) -> str:
-    """The one line of an unreached pose."""
-    x, y, z = 1e3 * pose[:3]
-    qw, qx, qy, qz = pose[3:]
-    return (
-        f"the tool pose at t = {t:.3f} s (position {x:.1f}, {y:.1f}, {z:.1f} mm; orientation "
-        f"qw,qx,qy,qz = {qw:.4f}, {qx:.4f}, {qy:.4f}, {qz:.4f}) cannot be reached by the Franka "
-        f"inside its joint limits (or lies at a singular configuration): residual "
-        f"{1e3 * dp:.3g} mm, {np.degrees(dr):.3g} deg; nothing "
-        "moved (move the part or the goal into the arm's workspace)"
-    )
+    def _solve_pose(
+        self, pose: FloatArray, guess: FloatArray, posture: FloatArray
+    ) -> tuple[FloatArray, FloatArray]:
+        """:data:`~dmp_teach.dmp.pose_path.PoseSolver` on libfranka's model."""
+        q = self._solve(pose, guess, posture)
+        return q, self._error(pose, q)
