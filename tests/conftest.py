@@ -13,6 +13,10 @@ not a reason to pass. Elsewhere skips stay skips (a laptop without PostgreSQL).
 from __future__ import annotations
 
 import os
+import shutil
+import tempfile
+from collections.abc import Iterator
+from pathlib import Path
 
 import pytest
 
@@ -50,3 +54,13 @@ def pytest_terminal_summary(terminalreporter: pytest.TerminalReporter) -> None:
         )
         for line in _skipped:
             terminalreporter.write_line(f"  {line}")
+
+
+@pytest.fixture
+def ray_tmpdir(monkeypatch: pytest.MonkeyPatch) -> Iterator[Path]:
+    """Where a local Ray keeps its session (logs, sockets): a short directory of our own
+    (unix socket paths are at most 107 bytes), removed afterwards (Ray leaves it in /tmp/ray)."""
+    path = Path(tempfile.mkdtemp(prefix="ray-"))
+    monkeypatch.setenv("RAY_TMPDIR", str(path))
+    yield path
+    shutil.rmtree(path, ignore_errors=True)

@@ -187,7 +187,7 @@ def _running(pid: int) -> bool:
 
 
 def test_ctrl_c_during_a_study_on_ray_is_one_line_and_leaves_no_ray_process(
-    tmp_path: Path,
+    tmp_path: Path, ray_tmpdir: Path
 ) -> None:
     """Issue 24: ``--executor ray`` stops on Ctrl-C as the process pool does (130, one line,
     what finished reported), and the local Ray it started (GCS, raylet, agents, workers) is
@@ -217,6 +217,7 @@ def test_ctrl_c_during_a_study_on_ray_is_one_line_and_leaves_no_ray_process(
             break
         time.sleep(0.02)
     assert not left, f"left running after the study: {sorted(left.values())[:3]}"
+    assert list(ray_tmpdir.glob("ray/session_*")), "the local Ray ran where it was told"
 
 
 # -- parameters -----------------------------------------------------------------------------------

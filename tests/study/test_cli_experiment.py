@@ -4,9 +4,6 @@ from __future__ import annotations
 
 import importlib.util
 import json
-import shutil
-import tempfile
-from collections.abc import Iterator
 from pathlib import Path
 
 import pytest
@@ -18,16 +15,6 @@ TIMING = {"modify_ms", "wall_s"}
 
 def _strip(doc: dict) -> list[dict]:
     return [{k: v for k, v in t.items() if k not in TIMING} for t in doc["trials"]]
-
-
-@pytest.fixture
-def ray_tmpdir(monkeypatch: pytest.MonkeyPatch) -> Iterator[Path]:
-    """Where a local Ray keeps its session (logs, sockets): a short directory of our own
-    (unix socket paths are at most 107 bytes), removed afterwards (Ray leaves it in /tmp/ray)."""
-    path = Path(tempfile.mkdtemp(prefix="ray-"))
-    monkeypatch.setenv("RAY_TMPDIR", str(path))
-    yield path
-    shutil.rmtree(path, ignore_errors=True)
 
 
 def _without_timings(doc: object) -> object:
