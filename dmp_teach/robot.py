@@ -541,6 +541,9 @@ class ExecutionFigures(Protocol):
     def reference_max_gap_s(self) -> float: ...
 
     @property
+    def reference_held_s(self) -> float: ...
+
+    @property
     def raw_samples(self) -> int: ...
 
     @property

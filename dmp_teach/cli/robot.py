@@ -351,6 +351,7 @@ def _arm_figures(robot: SupportsExecutionReport) -> dict[str, Any]:
             "arm_rate_hz": report.arm_rate_hz,
             "reference_rate_hz": report.reference_rate_hz,
             "reference_max_gap_s": report.reference_max_gap_s,
+            "reference_held_s": report.reference_held_s,
             "raw_samples": report.raw_samples,
             "raw_max_gap_s": report.raw_max_gap_s,
             "clock_ratio": report.clock_ratio,

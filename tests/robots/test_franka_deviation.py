@@ -4,9 +4,9 @@ the stand-in's own clock).
 The stop is for an arm that does not follow what it is told (blocked, or the controller losing
 it): a joint more than ``MAX_DEVIATION`` from every reference the arm may still be tracking (those
 the driver published in the last ``FOLLOW_WINDOW`` s of the arm's time). When the driver's own
-thread is late (a loaded machine), the arm rightly keeps tracking the older reference and then
-needs its time to reach the next, which jumps by the gap; that lag is the driver's, is reported
-as ``reference_max_gap_s``, and is not a reason to stop.
+thread is late (a loaded machine), the arm rightly keeps holding the older reference and the
+plan is held with it (the reference clock, ``MAX_REFERENCE_STEP``); that lag is the driver's,
+is reported as ``reference_max_gap_s`` and ``reference_held_s``, and is not a reason to stop.
 """
 
 from __future__ import annotations
@@ -20,9 +20,15 @@ import pytest
 
 from dmp_teach.dmp.trajectory import Trajectory
 from dmp_teach.errors import MotionInterrupted
-from dmp_teach.robots.franka import MAX_DEVIATION, FrankaRobot
+from dmp_teach.robots.franka import FrankaRobot
 from dmp_teach.robots.franka import execution as franka_execution
-from dmp_teach.robots.franka.execution import FOLLOW_WINDOW, _deviation, _tracked_range
+from dmp_teach.robots.franka.execution import (
+    FOLLOW_WINDOW,
+    MAX_REFERENCE_STEP,
+    SETTLE_TIME,
+    _deviation,
+    _tracked_range,
+)
 from dmp_teach.robots.franka.spec import MODELS
 from tests.robots.fake_franky import FakeFranky
 
@@ -60,18 +66,24 @@ def test_a_blocked_joint_stops_the_motion_naming_it() -> None:
     assert robot.last_execution is not None and robot.last_execution.notes
 
 
-@pytest.mark.parametrize("follow_tau", [0.0, 0.02], ids=["on its reference", "lagging 20 ms"])
-def test_a_late_driver_thread_is_not_an_arm_that_does_not_follow(
-    monkeypatch: pytest.MonkeyPatch, follow_tau: float
+@pytest.mark.parametrize(
+    ("follow_tau", "amp"),
+    [(0.0, 0.3), (0.02, 0.3), (0.1, 0.9)],
+    ids=["on its reference", "lagging 20 ms", "lagging 100 ms, three times as far"],
+)
+def test_a_late_driver_thread_pauses_the_motion_instead_of_jumping_the_reference(
+    monkeypatch: pytest.MonkeyPatch, follow_tau: float, amp: float
 ) -> None:
     """The driver's thread stops publishing for 0.5 s of the arm's time, 0.8 s into the motion
-    (as a loaded machine starves it): the arm holds the last reference it got, so it is far
-    from the plan (more than MAX_DEVIATION: a check against the plan would stop it) but on the
-    reference it tracks; the motion completes and the gap is reported. The arm that lags its
-    reference by 20 ms (an impedance controller) then needs a few cycles to reach the next
-    reference, 0.13 rad further on (joint 1): on its way it is more than MAX_DEVIATION from
-    the newest two references (the check before 2026-12-24 night stopped it so, as franky-sim
-    was stopped at 0.106 rad), but inside the range the arm was given."""
+    (as a loaded machine starves it): the arm holds the last reference it got, and the next
+    reference continues the plan from there (the reference clock advances at most
+    MAX_REFERENCE_STEP per publish): the motion pauses for the lost time instead of the arm
+    being pulled 0.5 s along the plan at once. The motion completes 0.49 s later than planned,
+    with the hold reported, the arm on the held plan, and no step in the recorded motion larger
+    than the plan's speed allows. Before (2026-12-25) the reference jumped by the whole gap: the
+    arm lagging 100 ms (a soft impedance) was still more than MAX_DEVIATION from it 0.1 s later
+    and a good motion was stopped, as franky-sim's joint 7 was at 0.102 rad after a 0.143 s
+    stall."""
     robot, franky = _robot(follow_tau=follow_tau)
     stalled = {"done": False}
 
@@ -87,15 +99,25 @@ def test_a_late_driver_thread_is_not_an_arm_that_does_not_follow(
     monkeypatch.setattr(
         franka_execution, "time", SimpleNamespace(sleep=sleep, monotonic=time.monotonic)
     )
-    reference = _rise(robot.read_state().q)
+    reference = _rise(robot.read_state().q, amp=amp)
+    assert reference.yd is not None
+    v_peak = float(np.max(np.abs(reference.yd)))
     start = franky.clock()
     executed = robot.execute(reference)
     report = robot.last_execution
-    assert stalled["done"] and report is not None and not report.notes
-    assert executed.t[-1] >= reference.t[-1]
+    assert stalled["done"] and report is not None and not report.notes, report
     assert report.reference_max_gap_s >= 0.5
-    assert report.max_tracking_error_rad > MAX_DEVIATION  # behind the plan, by our lag
-    np.testing.assert_allclose(executed.y[-1], reference.y[-1], atol=1e-9)
+    assert report.reference_held_s == pytest.approx(
+        report.reference_max_gap_s - MAX_REFERENCE_STEP, abs=0.002
+    )
+    assert executed.t[-1] >= reference.t[-1] + SETTLE_TIME + report.reference_held_s - 0.01
+    # on the held clock the arm is where an arm lagging follow_tau behind its reference is
+    assert report.max_tracking_error_rad <= v_peak * (MAX_REFERENCE_STEP + 0.002 + 3 * follow_tau)
+    step = float(np.max(np.abs(np.diff(executed.y, axis=0))))  # 4 ms apart
+    assert step <= v_peak * (0.004 + MAX_REFERENCE_STEP + 0.002), step
+    # the soft arm is still closing its last e^-4 after the settle (6e-5 rad measured)
+    end_tolerance = 1e-9 if follow_tau <= 0.02 else 1e-4
+    np.testing.assert_allclose(executed.y[-1], reference.y[-1], atol=end_tolerance)
 
 
 def test_the_tracked_range_keeps_the_reference_in_force_for_the_follow_window() -> None:
@@ -115,3 +137,33 @@ def test_the_tracked_range_keeps_the_reference_in_force_for_the_follow_window() 
     np.testing.assert_array_equal(tracked[0], new)
     np.testing.assert_array_equal(tracked[1], new + 1e-4)
     np.testing.assert_allclose(_deviation(halfway, tracked), np.r_[0.0675, np.zeros(6)])
+
+
+def test_the_heap_is_kept_out_of_the_collector_while_the_arm_moves_and_only_then(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    """A full collection of a TUI's heap held the GIL for up to 142 ms (franky-sim TUI test,
+    2026-12-25) and the driver's thread published nothing meanwhile: during a motion the objects
+    that existed before it are frozen (none were before), and after it they are back, also when
+    the motion is stopped by a fault."""
+    import gc
+
+    assert gc.get_freeze_count() == 0
+    frozen_while_moving: list[int] = []
+
+    def sleep(seconds: float) -> None:
+        if not frozen_while_moving:  # the count walks the frozen objects: once is enough
+            frozen_while_moving.append(gc.get_freeze_count())
+        time.sleep(seconds)
+
+    monkeypatch.setattr(
+        franka_execution, "time", SimpleNamespace(sleep=sleep, monotonic=time.monotonic)
+    )
+    robot, _ = _robot()
+    robot.execute(_rise(robot.read_state().q, duration=0.5))
+    assert frozen_while_moving and frozen_while_moving[0] > 0
+    assert gc.get_freeze_count() == 0
+    blocked, _ = _robot(block_at=(0.3, 3))
+    with pytest.raises(MotionInterrupted):
+        blocked.execute(_rise(blocked.read_state().q))
+    assert gc.get_freeze_count() == 0

@@ -416,6 +416,9 @@ async def test_the_tui_loop_on_franky_sim(franky_sim: SimServer, tmp_path: Path)
             await press(pilot, "y")
             await until(pilot, lambda: isinstance(app.screen, MainScreen))
             await settled(pilot, "awaiting_verdict", timeout=180)
+            report = app.robot.last_execution
+            held = report.reference_held_s  # the plan held while the driver's thread was late
+            print(f"reference held {held:.3f} s, longest gap {report.reference_max_gap_s:.3f} s")
             assert "no task check on this robot: the verdict is yours" in text_of(app, "#task")
             assert "arm: Idle; no errors; no contact" in text_of(app, "#task")
 
@@ -435,9 +438,10 @@ async def test_the_tui_loop_on_franky_sim(franky_sim: SimServer, tmp_path: Path)
     with Library.open(db) as library:
         (summary,) = library.list_trajectories(dmp_id=dmp_id, kind="evaluation")
         executed = library.get_trajectory(summary.id).to_trajectory()
-    # the first run of a DMP at 0.25 speed: 0.75 s -> 3 s on the arm, plus the hold; recorded
-    # on the reference's clock (arm time x 0.25), a sample every 4 ms of it
-    on_arm = dmp.tau / 0.25
+    # the first run of a DMP at 0.25 speed: 0.75 s -> 3 s on the arm, plus the settle and the
+    # time the plan was held for a late driver thread; recorded on the reference's clock (arm
+    # time x 0.25), a sample every 4 ms of it
+    on_arm = dmp.tau / 0.25 + held
     assert np.allclose(np.diff(executed.t), 0.004)
     assert 0.25 * (on_arm + SETTLE_TIME) - 0.008 <= executed.t[-1]
     assert executed.t[-1] <= 0.25 * (on_arm + 0.1 + SETTLE_TIME)

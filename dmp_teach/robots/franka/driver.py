@@ -220,6 +220,7 @@ class FrankaRobot(Execution, LeadThrough, BackOff):
         #: how the arm came to rest after the last move to a pose
         self.last_settling: Settling | None = None
         self._t0 = 0.0  # arm time of the first state of the current execution
+        self._reference_clock: list[tuple[float, float]] = [(0.0, 0.0)]  # (arm, reference) times
         self._status_last: dict[str, Any] | str = ""
         self._status_at = -1e9
         self._robot = self._connect()

@@ -12,14 +12,22 @@ the last :data:`FOLLOW_WINDOW` s of the arm's time, :meth:`Execution._check_devi
 the motion and raises :class:`~dmp_teach.errors.MotionInterrupted` with the measured motion so
 far. The recording is resampled to 250 Hz of the reference's clock
 (:meth:`Execution._finish_recording`).
+
+The plan runs on the **reference clock**: the arm's, except that it advances at most
+:data:`MAX_REFERENCE_STEP` between two publishes. When the driver's thread is late (a loaded
+machine, a stall of the process), the arm holds the last reference meanwhile and the next one
+continues from there instead of jumping by the whole gap: the motion pauses for the time the
+thread lost (``reference_held_s`` in the report) rather than the arm being pulled across it.
 """
 
 from __future__ import annotations
 
+import gc
 import threading
 import time
 from collections import deque
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -46,6 +54,15 @@ MAX_DEVIATION = 0.1
 #: from the range of the references published in the last ``FOLLOW_WINDOW`` s (and the one in
 #: force at its start), so a blocked arm is stopped at most this much later.
 FOLLOW_WINDOW = 0.1
+#: Most arm time (s) the reference clock advances between two publishes (they come every
+#: ~1 ms): a later publish continues the plan from where the last one left it, so a step of
+#: the reference is at most the plan's speed times this. Before, a 0.143 s stall of this thread
+#: (an idle test machine, 2026-12-25) made the reference jump 0.143 s along the plan, and
+#: franky-sim's joint 7 was still 0.102 rad from it 0.1 s later: a good motion stopped. Gaps
+#: up to this still advance the plan by their length, as before: in the TUI on franky-sim the
+#: publishing thread's gaps of 10-40 ms are common (with 0.01 s here the plan was held 0.3 s
+#: in a 3 s motion); 0.05 s holds only the stalls beyond them.
+MAX_REFERENCE_STEP = 0.05
 #: A reference may start at most this far (rad) from the measured joints; the difference is
 #: blended out over the first ``StreamPlan.BLEND`` s (the same tolerance as check_limits').
 START_GAP = 5e-3
@@ -66,6 +83,7 @@ class Execution:
     _executed: set[bytes]
     _status_at: float
     _t0: float
+    _reference_clock: list[tuple[float, float]]
     speed: float
     first_speed: float | None
     state_timeout: float
@@ -181,26 +199,32 @@ class Execution:
         self._t0 = t0
         wall0 = time.monotonic()
         updates = 0
-        last_publish = 0.0
+        last_publish = t_ref = 0.0
+        # (arm time, reference time) of every publish: the reference clock (module docstring)
+        self._reference_clock = clock = [(0.0, 0.0)]
         # the references the arm may still be tracking: (arm time published, reference)
         published: deque[tuple[float, FloatArray]] = deque([(0.0, q0)])
-        while True:
-            t_arm, q_arm, _, _ = recorder.latest()
-            t = t_arm - t0
-            self._check_alive(recorder, plan, report)
-            self._check_deviation(q_arm, _tracked_range(published, t), plan, recorder, report)
-            if stop is not None and stop.is_set() and plan.stop_at is None:
-                plan.request_stop(t)
-                report.stopped = True
-            if plan.finished(t, SETTLE_TIME):
-                break
-            q_r, dq_r = plan.reference_at(t + 1.0 / ARM_RATE)
-            motion.set_reference(franky.JointReference(q=q_r, dq=dq_r))
-            published.append((t, q_r))
-            updates += 1
-            report.reference_max_gap_s = max(report.reference_max_gap_s, t - last_publish)
-            last_publish = t
-            time.sleep(0.0005)
+        with _collector_frozen():  # no full collection of the heap while the arm moves
+            while True:
+                t_arm, q_arm, _, _ = recorder.latest()
+                t = t_arm - t0
+                t_ref += min(max(t - last_publish, 0.0), MAX_REFERENCE_STEP)
+                self._check_alive(recorder, plan, report)
+                self._check_deviation(q_arm, _tracked_range(published, t), plan, recorder, report)
+                if stop is not None and stop.is_set() and plan.stop_at is None:
+                    plan.request_stop(t_ref)
+                    report.stopped = True
+                if plan.finished(t_ref, SETTLE_TIME):
+                    break
+                q_r, dq_r = plan.reference_at(t_ref + 1.0 / ARM_RATE)
+                motion.set_reference(franky.JointReference(q=q_r, dq=dq_r))
+                published.append((t, q_r))
+                clock.append((t, t_ref))
+                updates += 1
+                report.reference_max_gap_s = max(report.reference_max_gap_s, t - last_publish)
+                report.reference_held_s = t - t_ref
+                last_publish = t
+                time.sleep(0.0005)
         self._safe_stop()
         span = recorder.latest()[0] - t0
         report.reference_rate_hz = updates / span if span > 0 else 0.0
@@ -303,7 +327,7 @@ class Execution:
         if res is None:
             raise MotionInterrupted("the arm sent no state; nothing was recorded", recording=None)
         t_raw, q_raw = recorder.arrays()
-        t_rel = t_raw - t0
+        t_rel = _reference_times(t_raw - t0, self._reference_clock)
         inside = t_rel <= plan.duration if plan.stop_at is None else t_rel <= plan.stop_at
         if np.any(inside):
             q_ref = np.asarray(plan.spline(np.clip(t_rel[inside], 0.0, plan.duration)))
@@ -315,6 +339,29 @@ class Execution:
         report.recorded_samples = int(res.t.size)
         self.last_execution = report
         return Trajectory(res.t * speed, res.q, self.joint_names, "evaluation")
+
+
+@contextmanager
+def _collector_frozen() -> Iterator[None]:
+    """The objects that exist now kept out of Python's cyclic collector while the arm moves
+    (:func:`gc.freeze`; back with :func:`gc.unfreeze` after): in the TUI's process a full
+    collection of its heap held the GIL for 60-142 ms (measured 2026-12-25 in the franky-sim
+    TUI test, ``gc.callbacks``), and this thread published nothing meanwhile: the longest gaps
+    between references, 117-140 ms, were these. Frozen, a collection during the motion looks
+    only at the objects made since."""
+    gc.freeze()
+    try:
+        yield
+    finally:
+        gc.unfreeze()
+
+
+def _reference_times(t: FloatArray, clock: list[tuple[float, float]]) -> FloatArray:
+    """The reference clock at the arm times ``t`` (shape ``(m,)``): interpolated between the
+    publishes ``clock`` (``(arm time, reference time)``, in order), at the arm's rate after the
+    last one."""
+    arm, ref = np.array(clock, dtype=float).T
+    return np.interp(t, arm, ref) + np.maximum(t - arm[-1], 0.0)
 
 
 def _tracked_range(

@@ -46,7 +46,9 @@ class ExecutionReport:
     ``arm_rate_hz`` the measured state rate on the arm's clock; ``reference_rate_hz`` the
     reference updates per arm second and ``reference_max_gap_s`` the longest arm time between
     two (the arm's controller holds the last reference meanwhile: a Python thread starved by a
-    loaded machine shows up here, as an error of about speed × gap); ``clock_ratio`` arm
+    loaded machine shows up here); ``reference_held_s`` the arm time the plan was held because
+    this thread was late by more than ``MAX_REFERENCE_STEP`` (the motion took that much longer;
+    the tracking error is against the plan on that held clock); ``clock_ratio`` arm
     seconds per wall second (1 on a real arm; franky-sim runs slower when loaded).
     """
 
@@ -57,6 +59,7 @@ class ExecutionReport:
     arm_rate_hz: float = 0.0
     reference_rate_hz: float = 0.0
     reference_max_gap_s: float = 0.0
+    reference_held_s: float = 0.0
     raw_samples: int = 0
     raw_max_gap_s: float = 0.0
     clock_ratio: float = 0.0
