@@ -136,7 +136,10 @@ class Children:
             text=True,
         )
         self.lines: queue.Queue[str] = queue.Queue()
-        threading.Thread(target=self._read, name="fork-server-output", daemon=True).start()
+        self.child_pid: int | None = None
+        self.received: list[str] = []  # this run's lines, for a failure's report
+        self._reader = threading.Thread(target=self._read, name="fork-server-output", daemon=True)
+        self._reader.start()
 
     def _read(self) -> None:
         assert self.server.stdout is not None
@@ -145,18 +148,35 @@ class Children:
         self.lines.put("")  # the server is gone
 
     def _next(self, timeout: float) -> str:
-        line = self.lines.get(timeout=timeout)
+        try:
+            line = self.lines.get(timeout=timeout)
+        except queue.Empty:
+            raise AssertionError(self._stuck(timeout)) from None
         if not line:
             raise AssertionError("the fork server exited:\n" + self.log.read_text())
+        self.received.append(line)
         return line
+
+    def _stuck(self, timeout: float) -> str:
+        """What each party was doing when no line came for ``timeout`` s (a rare hang, twice in
+        about 25 suite runs on 2026-12-24/25, with nothing in the server's log)."""
+        parts = [f"no line from the fork server in {timeout:g} s"]
+        parts.append(f"server: {_process_state(self.server.pid)} (poll {self.server.poll()})")
+        if self.child_pid is not None:
+            parts.append(f"child {self.child_pid}: {_process_state(self.child_pid)}")
+        parts.append(f"reader thread alive: {self._reader.is_alive()}")
+        parts.append("this run's lines: " + repr(self.received))
+        parts.append("server's log:\n" + self.log.read_text())
+        return "\n".join(parts)
 
     def run(self, db: Path, mode: str, kill_after: float | None = None) -> str:
         """Run the session on ``db`` in a new child; with ``kill_after``, SIGKILL it that many
         seconds after it printed FINISHING for the correction. Returns its output."""
         assert self.server.stdin is not None
+        self.received = []
         self.server.stdin.write(f"RUN {db} {mode}\n")
         self.server.stdin.flush()
-        pid = int(self._next(60).split()[1])
+        pid = self.child_pid = int(self._next(60).split()[1])
         lines: list[str] = []
         pending: str | None = None  # a line read while waiting to kill
         while True:
@@ -169,8 +189,10 @@ class Children:
             if line.startswith("FINISHING correction") and kill_after is not None:
                 try:
                     pending = self.lines.get(timeout=kill_after)  # it ended (or spoke) in time
+                    self.received.append(pending)
                 except queue.Empty:
                     os.kill(pid, signal.SIGKILL)
+                    self.received.append(f"(SIGKILL after {kill_after:.3f} s)\n")
         code = int(line.split()[1])
         if code not in (0, -signal.SIGKILL):
             raise AssertionError(f"child failed ({code}):\n{self.log.read_text()}")
@@ -184,6 +206,21 @@ class Children:
         except subprocess.TimeoutExpired:
             self.server.kill()
             self.server.wait()
+
+
+def _process_state(pid: int) -> str:
+    """``pid``'s state and where each of its threads waits (Linux /proc), or "gone"."""
+    proc = Path(f"/proc/{pid}")
+    if not proc.exists():
+        return "gone"
+    try:
+        threads = []
+        for task in sorted(proc.glob("task/*")):
+            state = task.joinpath("stat").read_text().rsplit(")", 1)[1].split()[0]
+            threads.append(f"{task.name} {state} {task.joinpath('wchan').read_text() or '-'}")
+        return "; ".join(threads) or "no threads"
+    except OSError:
+        return "gone"
 
 
 def _check(db: Path) -> dict[str, int]:
@@ -297,3 +334,16 @@ def test_a_kill_right_after_the_commit_or_at_the_report_loses_and_repeats_nothin
         assert events[-2:] == ["resume", "modified" if correction else "fitted"]
     else:
         assert events[-1] == "resume" and events.count("modified" if correction else "fitted") == 1
+
+
+def test_a_fork_server_that_goes_quiet_is_reported_with_what_each_party_was_doing(
+    children: Children,
+) -> None:
+    """The rare hang of this module (no line for 120 s, nothing in the log) names the server's
+    and the child's thread states, the reader thread and the lines so far, not `queue.Empty`."""
+    with pytest.raises(AssertionError) as caught:
+        children._next(0.05)  # between runs the server waits for a command: nothing comes
+    report = str(caught.value)
+    assert "no line from the fork server in 0.05 s" in report
+    assert f"server: {children.server.pid}" in report and "(poll None)" in report
+    assert "reader thread alive: True" in report and "server's log:" in report
