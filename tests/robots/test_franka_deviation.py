@@ -107,10 +107,14 @@ def test_a_late_driver_thread_pauses_the_motion_instead_of_jumping_the_reference
     report = robot.last_execution
     assert stalled["done"] and report is not None and not report.notes, report
     assert report.reference_max_gap_s >= 0.5
-    assert report.reference_held_s == pytest.approx(
-        report.reference_max_gap_s - MAX_REFERENCE_STEP, abs=0.002
-    )
-    assert executed.t[-1] >= reference.t[-1] + SETTLE_TIME + report.reference_held_s - 0.01
+    # held: every gap's excess over MAX_REFERENCE_STEP, the 0.5 s stall's at least (on a
+    # loaded machine this thread has other gaps over 0.05 s: 0.005 s more in a load series run)
+    assert report.reference_held_s >= report.reference_max_gap_s - MAX_REFERENCE_STEP - 0.002
+    # and the motion took the plan, the settle and the held time (plus, at most, the 0.1 s the
+    # driver test allows for the stop after the settle)
+    planned = reference.t[-1] + SETTLE_TIME
+    assert planned + report.reference_held_s - 0.01 <= executed.t[-1]
+    assert executed.t[-1] <= planned + report.reference_held_s + 0.1
     # on the held clock the arm is where an arm lagging follow_tau behind its reference is
     assert report.max_tracking_error_rad <= v_peak * (MAX_REFERENCE_STEP + 0.002 + 3 * follow_tau)
     step = float(np.max(np.abs(np.diff(executed.y, axis=0))))  # 4 ms apart
