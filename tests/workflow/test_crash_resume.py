@@ -43,6 +43,11 @@ CHILD = textwrap.dedent(
     def die():
         os.kill(os.getpid(), signal.SIGKILL)
 
+    def say(text):  # one write of the whole line: a SIGKILL cannot split it (print made two
+        # writes with PYTHONUNBUFFERED, and a kill between them glued "DONE ... ready" to the
+        # server's "EXIT -9": the test waited 120 s for an EXIT line, 2 of 26 hunt runs)
+        os.write(1, (text + "\\n").encode())
+
     def after(cls, name):  # SIGKILL the process as soon as cls.name has returned (committed)
         original = getattr(cls, name)
         def wrapper(*args, **kwargs):
@@ -71,7 +76,7 @@ CHILD = textwrap.dedent(
         if session.state == "idle":
             session.start_demonstration()
             robot.lead(deficient_demo())
-            print("FINISHING fit", flush=True)
+            say("FINISHING fit")
             session.finish_demonstration()
         if session.state in ("ready", "successful"):
             session.evaluate()
@@ -81,10 +86,10 @@ CHILD = textwrap.dedent(
         robot.lead(path_[: mark + 1])
         session.mark_separation()
         robot.lead(path_[mark + 1 :])
-        print("FINISHING correction", flush=True)
+        say("FINISHING correction")
         t0 = time.perf_counter()
         session.finish_correction()
-        print(f"DONE {time.perf_counter() - t0:.4f} {session.state}", flush=True)
+        say(f"DONE {time.perf_counter() - t0:.4f} {session.state}")
 
     # A fork server: everything above is imported once; each "RUN DB MODE" line forks a
     # process that runs the session on DB (and may be SIGKILLed by the test, or kill itself);
@@ -109,11 +114,11 @@ CHILD = textwrap.dedent(
             sys.stdout.flush()
             os._exit(0)
         os.close(go_r)
-        print(f"PID {pid}", flush=True)
+        say(f"PID {pid}")
         os.write(go_w, b"x")
         os.close(go_w)
         _, status = os.waitpid(pid, 0)
-        print(f"EXIT {os.waitstatus_to_exitcode(status)}", flush=True)
+        say(f"EXIT {os.waitstatus_to_exitcode(status)}")
     """
 )
 
@@ -159,7 +164,7 @@ class Children:
 
     def _stuck(self, timeout: float) -> str:
         """What each party was doing when no line came for ``timeout`` s (a rare hang, twice in
-        about 25 suite runs on 2026-12-24/25, with nothing in the server's log)."""
+        about 30 suite runs on 2026-12-24/25: a child's line cut by its SIGKILL; ``say``)."""
         parts = [f"no line from the fork server in {timeout:g} s"]
         parts.append(f"server: {_process_state(self.server.pid)} (poll {self.server.poll()})")
         if self.child_pid is not None:
