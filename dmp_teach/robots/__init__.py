@@ -129,6 +129,10 @@ def _scenario_names() -> tuple[str, ...]:
     return scenario_names()
 
 
+def _friction_choices() -> tuple[str, ...]:
+    return ("none", "franky-sim")  # FRICTION_CHOICES, without importing the driver
+
+
 BUILTIN_DRIVERS: tuple[RobotDriver, ...] = (
     RobotDriver(
         "sim",
@@ -162,6 +166,12 @@ BUILTIN_DRIVERS: tuple[RobotDriver, ...] = (
                 "franka: require a realtime kernel: auto (default; not for a loopback host, "
                 "i.e. a simulator), enforce, ignore",
                 metavar="MODE",
+            ),
+            RobotOption(
+                "joint_friction",
+                "franka: joint friction fed forward: none (default; an arm compensates its own) "
+                "or franky-sim (the simulator's, which it does not compensate)",
+                choices=_friction_choices,
             ),
         ),
     ),

@@ -74,6 +74,7 @@ class StreamPlan:
 
         self.spline = CubicSpline(t, reference.y, axis=0, bc_type=ends)
         self.velocity = self.spline.derivative()
+        self._acceleration = self.spline.derivative(2)
         self.acceleration = np.asarray(acceleration, float)
         y0 = np.asarray(reference.y[0], float)
         self.offset = np.zeros_like(y0) if start_q is None else np.asarray(start_q, float) - y0
@@ -118,6 +119,21 @@ class StreamPlan:
         elif t < 0.0:
             q = q + self.offset
         return q, dq
+
+    def acceleration_at(self, t: float) -> FloatArray:
+        """Joint accelerations, shape ``(n,)``, of :meth:`reference_at`'s motion at plan time
+        ``t``: ``q_r = s(tau(t)) + w(t) offset`` gives ``ddq_r = s''(tau) rate² + s'(tau) drate
+        + w''(t) offset``, with ``rate = dtau/dt`` and, during a stop, ``drate = -1/stop_time``
+        (0 before and after it, and past the path's end where ``rate`` is 0)."""
+        tau, rate = self.tau(t)
+        ddq = np.asarray(self._acceleration(tau), float) * rate**2
+        if self.stop_at is not None and rate > 0.0 and t > self.stop_at:
+            ddq = ddq - np.asarray(self.velocity(tau), float) / self.stop_time
+        if 0.0 <= t < self.BLEND:
+            s = t / self.BLEND
+            ddweight = -(60 * s - 180 * s**2 + 120 * s**3) / self.BLEND**2
+            ddq = ddq + ddweight * self.offset
+        return ddq
 
     def commands(self, rate: float) -> tuple[FloatArray, FloatArray, FloatArray]:
         """The references :meth:`reference_at` gives at ``t_k = k / rate`` without a stop.

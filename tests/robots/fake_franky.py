@@ -62,9 +62,10 @@ class Duration:
 
 
 class JointReference:
-    def __init__(self, q: Any = None, dq: Any = None) -> None:
+    def __init__(self, q: Any = None, dq: Any = None, tau_ff: Any = None) -> None:
         self.q = np.zeros(7) if q is None else np.array(q, float)
         self.dq = np.zeros(7) if dq is None else np.array(dq, float)
+        self.tau_ff = np.zeros(7) if tau_ff is None else np.array(tau_ff, float)
 
 
 class JointImpedanceTrackingMotion:
@@ -145,6 +146,10 @@ class FakeArm:
             last_motion_errors="[" + ", ".join(self.last_motion_errors) + "]",
             joint_contact=np.zeros(7),
             joint_collision=np.zeros(7),
+            # the load configured on the arm (libfranka's names), none
+            I_total=np.zeros((3, 3)),
+            m_total=0.0,
+            F_x_Ctotal=np.zeros(3),
         )
 
     def _chatter(self) -> np.ndarray:

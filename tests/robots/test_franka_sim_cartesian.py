@@ -7,6 +7,11 @@ DMP's rollout interpolated with scipy's ``Slerp``, angles by scipy's rotations; 
 is checked against franky-sim's own forward kinematics (its reported ``O_T_EE``, pinocchio) at
 rest. franky-sim's lockstep clock follows the driver, so a loaded machine makes the motion slower
 to watch, not different (no wall-clock bound).
+
+The driver is opened with ``joint_friction="franky-sim"``: a Franka compensates its own joint
+friction (libfranka's torque commands are "without gravity and friction"), franky-sim does not,
+and its Coulomb friction alone lags joints 1-4 by 1.1 mrad at the driver's stiffness
+(:mod:`dmp_teach.robots.franka.feedforward`, which has the measurements).
 """
 
 from __future__ import annotations
@@ -77,7 +82,8 @@ class Tracking:
 def tracking(franky_sim: SimServer) -> Tracking:
     """A Cartesian DMP fitted to the demonstration, planned by ``plan_on`` with the Franka's
     pose kinematics (its inverse kinematics and the limit checks) and executed, measured."""
-    robot = open_robot("franka", host=franky_sim.host, speed=1.0)
+    # franky-sim leaves joint friction to the controller; an arm compensates its own
+    robot = open_robot("franka", host=franky_sim.host, speed=1.0, joint_friction="franky-sim")
     assert isinstance(robot, FrankaRobot) and isinstance(robot, SupportsPoseKinematics)
     robot.first_speed = None
     try:
@@ -111,13 +117,6 @@ def test_a_cartesian_dmp_runs_through_the_ik_within_half_a_degree(tracking: Trac
     assert np.linalg.norm(tracking.end[:3] - tracking.start[:3] - SHIFT) < 1e-3  # it moved
 
 
-@pytest.mark.xfail(
-    strict=True,
-    raises=AssertionError,
-    reason="measured 1.12 mm (0.14 deg) on 2026-12-24: the joint impedance controller lags by "
-    "about 1.5 mrad at the joints while they move (no friction feed-forward for franky-sim's "
-    "joint damping); docs/robots.md",
-)
 def test_a_cartesian_dmp_tracks_within_1_mm(tracking: Tracking) -> None:
     assert tracking.position_mm <= 1.0
 

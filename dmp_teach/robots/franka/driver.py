@@ -78,6 +78,7 @@ from dmp_teach.robots.franka.execution import (
     START_GAP,
     Execution,
 )
+from dmp_teach.robots.franka.feedforward import Feedforward, JointFriction, friction_model
 from dmp_teach.robots.franka.lead import LEAD_THROUGH_HINT, LeadRecording, LeadThrough
 from dmp_teach.robots.franka.moves import Settling, franky_limits, hold_until_settled, move_time
 from dmp_teach.robots.franka.poses import FrankaPoses
@@ -187,8 +188,12 @@ class FrankaRobot(Execution, LeadThrough, BackOff):
         franky_module: Any = None,
         state_timeout: float | None = None,
         clock: Callable[[], float] = time.monotonic,
+        friction: JointFriction | None = None,
     ) -> None:
         self._franky = _import_franky() if franky_module is None else franky_module
+        #: joint friction to feed forward during executions (``None`` on an arm, which
+        #: compensates its own; :mod:`~dmp_teach.robots.franka.feedforward`)
+        self.friction = friction
         self.host = host
         self._clock = clock
         self.spec: FrankaModel = franka_model(model)
@@ -295,6 +300,27 @@ class FrankaRobot(Execution, LeadThrough, BackOff):
             self.joint_names,
             self.limits,
         )
+
+    def _feedforward(self) -> Feedforward:
+        """The execution's torque feed-forward (:mod:`~dmp_teach.robots.franka.feedforward`):
+        the inertia of :meth:`_inertia` and the ``friction`` model given when opened."""
+        return Feedforward(self._inertia(), self.friction)
+
+    def _inertia(self) -> Callable[[FloatArray], FloatArray] | None:
+        """The arm's mass matrix ``q (7,) -> M (7, 7)`` (kg m²) from libfranka's model with
+        the load configured on the arm (``I_total``, ``m_total``, ``F_x_Ctotal`` of its state,
+        read now); ``None`` for an arm without a model (the tests' stand-in)."""
+        model = getattr(self._robot, "model", None)
+        if model is None:
+            return None
+        state = self._read_raw_state()
+        i_total = np.asarray(state.I_total, float).reshape(3, 3)
+        m_total, f_x_c = float(state.m_total), np.asarray(state.F_x_Ctotal, float)
+
+        def mass(q: FloatArray) -> FloatArray:
+            return np.asarray(model.mass(q, i_total, m_total, f_x_c), float)
+
+        return mass
 
     def _read_raw_state(self, timeout_factor: float = 5.0) -> Any:
         """franky's ``RobotState``, waiting at most ``timeout_factor`` × :data:`STATE_TIMEOUT`."""
@@ -538,8 +564,13 @@ def open_franka(
     model: str = "fr3",
     speed: float | None = None,
     realtime: str | bool | None = None,
+    joint_friction: str | None = None,
 ) -> FrankaRobot:
     """The robot factory's opener (``--robot franka --host HOST``).
+
+    ``joint_friction``: the joint friction fed forward during executions, ``"none"`` (default: an
+    arm compensates its own) or ``"franky-sim"`` (franky-sim's model friction, which the
+    simulator leaves to the controller; :mod:`~dmp_teach.robots.franka.feedforward`).
 
     ``realtime``: ``"auto"`` (default: required unless the host is a loopback address),
     ``"enforce"`` or ``"ignore"``; a bool (the TUI's hint that a person watches, which sets the
@@ -554,4 +585,10 @@ def open_franka(
         raise RobotError(
             f"realtime must be auto, enforce or ignore, got {realtime!r}", param="realtime"
         )
-    return FrankaRobot(host, model=model, speed=speed, realtime=choice[realtime])
+    return FrankaRobot(
+        host,
+        model=model,
+        speed=speed,
+        realtime=choice[realtime],
+        friction=friction_model(joint_friction),
+    )

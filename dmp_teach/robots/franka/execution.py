@@ -36,6 +36,7 @@ from numpy.typing import NDArray
 from dmp_teach.dmp.trajectory import Trajectory
 from dmp_teach.errors import InvalidTrajectory, MotionInterrupted, RobotError
 from dmp_teach.robot import JointLimits, JointState, TickCallback
+from dmp_teach.robots.franka.feedforward import Feedforward
 from dmp_teach.robots.franka.support import ExecutionReport, _fingerprint, _one_line
 from dmp_teach.robots.streaming import StateRecorder, StreamPlan
 
@@ -107,6 +108,8 @@ class Execution:
         ) -> Any: ...
 
         def _safe_stop(self) -> None: ...
+
+        def _feedforward(self) -> Feedforward: ...
 
     def execute(
         self,
@@ -185,6 +188,7 @@ class Execution:
             on_tick(JointState(t_first + (t - t_first) * plan.speed, q, dq / plan.speed))
 
         q0 = plan.reference_at(0.0)[0]
+        feedforward = self._feedforward()
         motion = self._impedance_motion(q0, recorder, None if on_tick is None else tick)
         try:
             self._robot.move(motion, asynchronous=True)
@@ -216,8 +220,10 @@ class Execution:
                     report.stopped = True
                 if plan.finished(t_ref, SETTLE_TIME):
                     break
-                q_r, dq_r = plan.reference_at(t_ref + 1.0 / ARM_RATE)
-                motion.set_reference(franky.JointReference(q=q_r, dq=dq_r))
+                t_next = t_ref + 1.0 / ARM_RATE
+                q_r, dq_r = plan.reference_at(t_next)
+                tau_ff = feedforward.torque(q_r, dq_r, plan.acceleration_at(t_next))
+                motion.set_reference(franky.JointReference(q=q_r, dq=dq_r, tau_ff=tau_ff))
                 published.append((t, q_r))
                 clock.append((t, t_ref))
                 updates += 1
