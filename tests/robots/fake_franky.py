@@ -94,12 +94,34 @@ class JointMotion:
         self.callbacks.append(callback)
 
 
+class ToyModel:
+    """A stand-in for libfranka's ``Model``: a smooth made-up forward kinematics (not a
+    Franka's) for the tool's pose, and a unit mass matrix; enough for the TUI's tool-path and
+    orientation views and the execution's feed-forward, not for inverse kinematics."""
+
+    def pose(self, frame: Any, q: Any, f_t_ee: Any, ee_t_k: Any) -> SimpleNamespace:
+        q = np.asarray(q, float)
+        translation = np.array(
+            [0.4 + 0.2 * np.sin(q[0]), 0.2 * np.sin(q[1] + q[3]), 0.5 + 0.1 * q[2]]
+        )
+        rotvec = 0.5 * q[4:7]
+        angle = float(np.linalg.norm(rotvec))
+        axis = rotvec / angle if angle > 0 else np.zeros(3)
+        xyz = np.sin(angle / 2) * axis
+        return SimpleNamespace(translation=translation, quaternion=np.r_[xyz, np.cos(angle / 2)])
+
+    def mass(self, q: Any, i_total: Any, m_total: float, f_x_c: Any) -> np.ndarray:
+        return np.eye(7)
+
+
 class FakeArm:
-    """The fake ``franky.Robot``."""
+    """The fake ``franky.Robot``; ``model`` is a :class:`ToyModel` (``None`` with
+    ``model=False``: an arm without one)."""
 
     def __init__(self, host: str, config: FakeConfig) -> None:
         self.host = host
         self.cfg = config
+        self.model = ToyModel() if config.model else None
         self.q = np.array(config.q0, float)
         self.dq = np.zeros(7)
         self.ms = 0
@@ -150,6 +172,8 @@ class FakeArm:
             I_total=np.zeros((3, 3)),
             m_total=0.0,
             F_x_Ctotal=np.zeros(3),
+            F_T_EE=None,
+            EE_T_K=None,
         )
 
     def _chatter(self) -> np.ndarray:
@@ -275,6 +299,7 @@ class FakeArm:
 class FakeConfig:
     def __init__(self, **kw: Any) -> None:
         self.q0 = kw.get("q0", (0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785))
+        self.model: bool = kw.get("model", True)
         self.tick_s = kw.get("tick_s", 0.0002)
         self.reflex_at: float | None = kw.get("reflex_at")
         self.user_stop_at: float | None = kw.get("user_stop_at")
@@ -301,6 +326,7 @@ class FakeFranky:
     JointReference = JointReference
     JointImpedanceTrackingMotion = JointImpedanceTrackingMotion
     JointMotion = JointMotion
+    Frame = SimpleNamespace(EndEffector="EndEffector")
 
     def __init__(self, **kw: Any) -> None:
         self.config = FakeConfig(**kw)

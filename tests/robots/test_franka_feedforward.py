@@ -117,7 +117,7 @@ def test_every_published_reference_carries_the_inertia_and_friction_torque(
 
 
 def test_an_arm_without_a_model_gets_no_inertia_torque() -> None:
-    fake = FakeFranky(q0=Q0)
+    fake = FakeFranky(q0=Q0, model=False)
     robot = FrankaRobot("127.0.0.1", franky_module=fake, clock=fake.clock)  # type: ignore[arg-type]
     try:
         feedforward = robot._feedforward()

@@ -159,3 +159,64 @@ def test_a_session_evaluates_a_cartesian_dmp_after_the_confirmed_move(
         assert session.evaluation is not None and session.evaluation_id is not None
         first = arm.pose_kinematics().pose_of(session.evaluation.y[0])
         assert np.linalg.norm(first[:3] - dmp.y0[:3]) < 3e-3  # it ran from the DMP's start
+
+
+async def test_the_tui_evaluates_a_cartesian_dmp_and_plots_its_orientation_error(
+    franky_sim: SimServer, tmp_path: Path
+) -> None:
+    """Issue 23 item 5 on franky-sim: ``dmp-teach --robot franka --formulation cartesian``:
+    pick a Cartesian DMP, confirm the move to its start (the inverse kinematics of its start
+    pose), evaluate; the plot shows the tool path, ``t`` the orientation error against the
+    rollout (scipy, as tests/ui/test_orientation_view.py), then the verdict."""
+    from dmp_teach.cli.tui import build_app
+    from dmp_teach.ui.arm import MoveToStartScreen
+    from dmp_teach.ui.screens import MainScreen
+    from tests.ui.conftest import press, settled, until
+    from tests.ui.test_orientation_view import _angles
+
+    probe = open_robot("franka", host=franky_sim.host)
+    assert isinstance(probe, FrankaRobot)
+    pose = probe.pose_kinematics().pose_of(probe.read_state().q)
+    probe.close()
+    y0 = pose + np.r_[0.0, -0.015, 0.01, 0, 0, 0, 0]  # the taught start: 18 mm from the arm
+    dmp = fit_cartesian(_demonstration(y0, np.array([0.02, 0.015, -0.01]), TURN / 2, 1.0))
+    db = tmp_path / "lib.sqlite"
+    with Library.open(db, create=True) as library:
+        dmp_id = library.add_dmp(dmp, name="pose on franky-sim", origin="demonstration").id
+    options = {"host": franky_sim.host, "joint_friction": "franky-sim"}
+    app, close = build_app(
+        robot="franka", robot_options=options, db=db, new_session=True, formulation="cartesian"
+    )
+    try:
+        async with app.run_test(size=(120, 40)) as pilot:
+            await settled(pilot, "idle")
+            await press(pilot, "l")
+            await until(pilot, lambda: getattr(app.screen, "shown_id", None) == dmp_id)
+            await press(pilot, "enter")
+            await settled(pilot, "ready")
+            await press(pilot, "e")
+            await until(pilot, lambda: isinstance(app.screen, MoveToStartScreen), 60, "dialog")
+            await press(pilot, "y")
+            await until(pilot, lambda: isinstance(app.screen, MainScreen))
+            await settled(pilot, "awaiting_verdict", timeout=180)
+            main, session = app.screen, app.bridge.session
+            assert main.plot_mode == "tool"
+            await press(pilot, "t")
+            assert main.plot_mode == "orientation"
+            shown = main.shown
+            assert shown is not None and shown.title.startswith("tool orientation error")
+            series = {x.label: x for x in shown.series}
+            reference, evaluation = session.reference, session.evaluation
+            assert reference is not None and evaluation is not None
+            kinematics = app.robot.pose_kinematics()
+            plotted = series["evaluation"].y
+            assert np.allclose(plotted, _angles(kinematics, evaluation, reference), atol=1e-3)
+            assert 1e-4 < np.max(plotted) < 0.5  # measured, and within the issue's 0.5 deg
+            start = kinematics.pose_of(evaluation.y[0])
+            assert np.linalg.norm(start[:3] - dmp.y0[:3]) < 3e-3  # it ran from the DMP's start
+            await press(pilot, "a")
+            await settled(pilot, "successful")
+    finally:
+        app.shutdown()
+        app.bridge.wait_stopped(10.0)
+        close()

@@ -81,7 +81,7 @@ from dmp_teach.robots.franka.execution import (
 from dmp_teach.robots.franka.feedforward import Feedforward, JointFriction, friction_model
 from dmp_teach.robots.franka.lead import LEAD_THROUGH_HINT, LeadRecording, LeadThrough
 from dmp_teach.robots.franka.moves import Settling, franky_limits, hold_until_settled, move_time
-from dmp_teach.robots.franka.poses import FrankaPoses
+from dmp_teach.robots.franka.poses import FrankaPoses, FrankaToolPath
 from dmp_teach.robots.franka.spec import HOME_POSE, FrankaModel, franka_model
 from dmp_teach.robots.franka.support import (
     ExecutionReport,
@@ -310,7 +310,7 @@ class FrankaRobot(Execution, LeadThrough, BackOff):
         """The arm's mass matrix ``q (7,) -> M (7, 7)`` (kg m²) from libfranka's model with
         the load configured on the arm (``I_total``, ``m_total``, ``F_x_Ctotal`` of its state,
         read now); ``None`` for an arm without a model (the tests' stand-in)."""
-        model = getattr(self._robot, "model", None)
+        model = self._robot.model
         if model is None:
             return None
         state = self._read_raw_state()
@@ -321,6 +321,15 @@ class FrankaRobot(Execution, LeadThrough, BackOff):
             return np.asarray(model.mass(q, i_total, m_total, f_x_c), float)
 
         return mass
+
+    def tool_kinematics(self) -> FrankaToolPath:
+        """The tool's positions on libfranka's model (its own :class:`FrankaPoses`, so the
+        TUI's thread computes its plot apart from the driver's)."""
+        return FrankaToolPath(self.pose_kinematics())
+
+    def tool_target(self) -> FloatArray | None:
+        """``None``: the arm does not know where its task wants the tool."""
+        return None
 
     def _read_raw_state(self, timeout_factor: float = 5.0) -> Any:
         """franky's ``RobotState``, waiting at most ``timeout_factor`` × :data:`STATE_TIMEOUT`."""

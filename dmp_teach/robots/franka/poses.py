@@ -194,3 +194,17 @@ class FrankaPoses:
         """:data:`~dmp_teach.dmp.pose_path.PoseSolver` on libfranka's model."""
         q = self._solve(pose, guess, posture)
         return q, self._error(pose, q)
+
+
+class FrankaToolPath:
+    """The tool tip's positions along joint samples, for the plot's tool-path view and the
+    figures (:class:`~dmp_teach.robot.ToolKinematics`): the position part of ``poses``'s
+    forward kinematics (libfranka's model, :class:`FrankaPoses`)."""
+
+    def __init__(self, poses: FrankaPoses) -> None:
+        self._poses = poses
+
+    def positions(self, q: FloatArray) -> FloatArray:
+        """Base-frame positions (m), shape ``(N, 3)``, of the tool at the joints ``q`` (N, 7)."""
+        q = np.asarray(q, float).reshape(-1, 7)
+        return np.array([self._poses.pose_of(x)[:3] for x in q]).reshape(-1, 3)
