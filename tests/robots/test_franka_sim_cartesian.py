@@ -24,7 +24,7 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation, Slerp
 
-from dmp_teach.dmp import Trajectory, fit_cartesian
+from dmp_teach.dmp import CARTESIAN_FORMULATION, Trajectory, fit_cartesian
 from dmp_teach.dmp.cartesian_pose import POSE_NAMES
 from dmp_teach.errors import RobotError, UnreachablePose
 from dmp_teach.robot import SupportsPoseKinematics
@@ -34,7 +34,10 @@ from dmp_teach.robots.franka.poses import affine_pose
 from dmp_teach.storage import Library
 from dmp_teach.workflow.arm import start_move
 from dmp_teach.workflow.execution import plan_on
+from dmp_teach.workflow.options import SessionOptions
+from dmp_teach.workflow.poses import coordinates_for
 from dmp_teach.workflow.session import TeachingSession
+from dmp_teach.workflow.steps import correct_recordings
 from tests.robots.conftest import SimServer
 
 #: the demonstration: a 3 s minimum-jerk move of the tool by SHIFT (m) and a turn of TURN (deg)
@@ -220,3 +223,67 @@ async def test_the_tui_evaluates_a_cartesian_dmp_and_plots_its_orientation_error
         app.shutdown()
         app.bridge.wait_stopped(10.0)
         close()
+
+
+def _retimed(path: np.ndarray, duration: float) -> np.ndarray:
+    """``path`` (M, 7) replayed in ``duration`` s at 250 Hz with a minimum-jerk timing (from rest
+    to rest), linear interpolation between its samples."""
+    s = np.linspace(0.0, 1.0, round(duration / 0.004) + 1)
+    u = (10 * s**3 - 15 * s**4 + 6 * s**5) * (len(path) - 1)
+    return np.column_stack([np.interp(u, np.arange(len(path)), path[:, j]) for j in range(7)])
+
+
+def test_a_cartesian_correction_of_franky_sims_recordings(arm: FrankaRobot) -> None:
+    """Issue 23 item 3 on the Franka's kinematics: a Cartesian DMP executed on franky-sim (the
+    deficient recording), a corrective recording made on franky-sim too (franky-sim has no
+    guiding mode, so the arm is *commanded* along what an operator would lead: back along the
+    executed joints to 60 % of the way, then a new ending 20 mm further in y), corrected in
+    task space by the one correction step with the Franka's forward kinematics; the corrected
+    DMP keeps the retained poses, ends at the corrective ending's pose and runs on franky-sim
+    through the inverse kinematics."""
+    kinematics = arm.pose_kinematics()
+    here = arm.read_state()
+    pose = kinematics.pose_of(here.q)
+    first = fit_cartesian(_demonstration(pose, np.array([0.03, 0.0, -0.02]), TURN / 2, 1.5))
+    deficient = arm.execute(plan_on(arm, first, start=here, kinematics=kinematics))
+    # the corrective recording: back along the executed joints, then the new ending
+    back_to = int(0.6 * deficient.n_samples)
+    back = _retimed(deficient.y[::-1][: deficient.n_samples - back_to], 1.0)
+    mark_pose = kinematics.pose_of(back[-1])
+    goal_pose = kinematics.pose_of(deficient.y[-1]) + np.r_[0.0, 0.02, 0.0, 0, 0, 0, 0]
+    ending = fit_cartesian(_demonstration(mark_pose, goal_pose[:3] - mark_pose[:3], TURN / 4, 1.0))
+    ending_joints = kinematics.joint_reference(ending.rollout(dt=0.004), back[-1]).y
+    led = np.vstack([back, ending_joints[1:]])
+    t = np.arange(len(led)) * 0.004
+    corrective = arm.execute(Trajectory(t, led, arm.joint_names, "rollout"))
+    mark_time = 1.0  # where the commanded back-off came to rest: the operator's mark
+    spec = SessionOptions(formulation="cartesian").correction_spec(
+        arm.limits, CARTESIAN_FORMULATION
+    )
+    coordinates = coordinates_for("cartesian", arm)
+    corrected = correct_recordings(deficient, corrective, mark_time, spec, coordinates=coordinates)
+    result = corrected.result
+    assert result.dmp.joint_names == POSE_NAMES
+    # the retained part: the deficient poses up to the blend before the cut are unchanged
+    deficient_poses = kinematics.poses(deficient)
+    keep = int(np.searchsorted(deficient.t, deficient.t[result.cut_index] - result.blend))
+    assert keep > 50
+    assert np.allclose(result.merged.y[:keep], deficient_poses.y[:keep], atol=1e-12)
+    assert np.allclose(np.linalg.norm(result.merged.y[:, 3:], axis=1), 1.0, atol=1e-9)
+    # the corrected DMP ends where the corrective ending did (as recorded on franky-sim)
+    recorded_end = kinematics.pose_of(corrective.y[-1])
+    assert 1e3 * np.linalg.norm(result.dmp.goal[:3] - recorded_end[:3]) < 1.0
+    assert 1e3 * np.linalg.norm(recorded_end[:3] - goal_pose[:3]) < 2.0
+    assert 1e3 * np.linalg.norm(result.dmp.goal[:3] - first.goal[:3]) > 15.0  # a new ending
+    # and runs on franky-sim from the deficient motion's start, ending at the new goal
+    move = arm.plan_move(kinematics.joint_reference(result.dmp.rollout(dt=0.004), here.q).y[0])
+    if move is not None:
+        arm.move_to(move)
+    executed = arm.execute(plan_on(arm, result.dmp, kinematics=kinematics))
+    end = kinematics.pose_of(executed.y[-1])
+    print(
+        f"kept {keep} of {deficient.n_samples} samples; new goal "
+        f"{1e3 * np.linalg.norm(result.dmp.goal[:3] - first.goal[:3]):.1f} mm from the old; "
+        f"executed end {1e3 * np.linalg.norm(end[:3] - result.dmp.goal[:3]):.3f} mm from it"
+    )
+    assert 1e3 * np.linalg.norm(end[:3] - result.dmp.goal[:3]) < 1.0
