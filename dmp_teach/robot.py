@@ -111,6 +111,28 @@ class JointLimits:
     jerk: FloatArray | None = None
 
 
+@dataclass(frozen=True)
+class CartesianLimits:
+    """Limits of a tool's motion in Cartesian space (an arm's datasheet, e.g. libfranka's).
+
+    Parameters
+    ----------
+    translation_velocity : float
+        Largest speed of the tool's position, m/s.
+    translation_acceleration : float
+        Largest acceleration of its position, m/s².
+    rotation_velocity : float
+        Largest angular speed of its orientation, rad/s.
+    rotation_acceleration : float
+        Largest angular acceleration, rad/s².
+    """
+
+    translation_velocity: float
+    translation_acceleration: float
+    rotation_velocity: float
+    rotation_acceleration: float
+
+
 @dataclass(frozen=True, eq=False)
 class JointState:
     """One measured state of the arm.
@@ -358,6 +380,16 @@ class SupportsPoseKinematics(Protocol):
     def pose_kinematics(self) -> PoseKinematics:
         """A new kinematics object with its own scratch state (one per thread)."""
         ...
+
+
+@runtime_checkable
+class SupportsCartesianLimits(Protocol):
+    """A robot whose tool motion has documented Cartesian limits: a pose reference (a
+    Cartesian DMP) is checked against them before its inverse kinematics, and refused in one
+    line naming the quantity, the time and the limit."""
+
+    @property
+    def cartesian_limits(self) -> CartesianLimits: ...
 
 
 @runtime_checkable

@@ -27,8 +27,19 @@ from numpy.typing import ArrayLike, NDArray
 from dmp_teach.dmp.formulations import REFERENCE_TYPES, Primitive, get_formulation
 from dmp_teach.dmp.trajectory import Trajectory
 from dmp_teach.errors import RobotError
-from dmp_teach.robot import JointLimits, JointState, PoseKinematics, Robot
-from dmp_teach.workflow.limits import check_limits, check_limits_away_from_start
+from dmp_teach.robot import (
+    CartesianLimits,
+    JointLimits,
+    JointState,
+    PoseKinematics,
+    Robot,
+    SupportsCartesianLimits,
+)
+from dmp_teach.workflow.limits import (
+    check_cartesian_limits,
+    check_limits,
+    check_limits_away_from_start,
+)
 
 FloatArray = NDArray[np.float64]
 
@@ -68,6 +79,7 @@ def plan_reference(
     speed: float = 1.0,
     kinematics: PoseKinematics | None = None,
     posture: ArrayLike | None = None,
+    cartesian_limits: CartesianLimits | None = None,
 ) -> Trajectory:
     """The checked joint reference (kind ``"rollout"``) for ``dmp`` on a robot.
 
@@ -90,6 +102,9 @@ def plan_reference(
     posture : array-like, shape (n_joints,), optional
         A pose DMP without ``start``: the joints the inverse kinematics starts from and pulls
         the redundancy towards (the arm's measured joints); with ``start``: ``start.q``.
+    cartesian_limits : CartesianLimits, optional
+        A pose DMP: its rollout (at ``speed``) is checked against them before the inverse
+        kinematics (:func:`~dmp_teach.workflow.limits.check_cartesian_limits`).
 
     Raises
     ------
@@ -119,6 +134,8 @@ def plan_reference(
             raise RobotError("a pose DMP needs the arm's joints to start its inverse kinematics")
         pose_start = None if start is None else kinematics.pose_of(np.asarray(start.q, float))
         rollout = dmp.rollout(dt=dt, start=pose_start)
+        if cartesian_limits is not None:
+            check_cartesian_limits(at_speed(rollout, speed), cartesian_limits)
         reference = kinematics.joint_reference(rollout.with_kind("rollout"), q_s)
         own = kinematics.joint_reference(dmp.rollout(dt=dt), q_s) if start is not None else None
     else:
@@ -142,7 +159,8 @@ def plan_on(
     speed: float = 1.0,
     kinematics: PoseKinematics | None = None,
 ) -> Trajectory:
-    """:func:`plan_reference` on ``robot``: its control rate and limits, ``kinematics`` (its
+    """:func:`plan_reference` on ``robot``: its control rate, limits (its Cartesian limits too,
+    :class:`~dmp_teach.robot.SupportsCartesianLimits`), ``kinematics`` (its
     pose kinematics, for a pose DMP) and, for a pose DMP without ``start``, the posture of its
     joints now (``robot.read_state()``, read only then)."""
     posture = None
@@ -160,6 +178,9 @@ def plan_on(
         speed=speed,
         kinematics=kinematics,
         posture=posture,
+        cartesian_limits=(
+            robot.cartesian_limits if isinstance(robot, SupportsCartesianLimits) else None
+        ),
     )
 
 

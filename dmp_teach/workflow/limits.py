@@ -19,6 +19,10 @@ differences when absent), the check refuses, in this order:
    evaluated at the reference's own sample period (the driver's control period when the
    workflow rolls out at ``control_rate``).
 
+A pose reference (a Cartesian DMP's rollout) on an arm with documented Cartesian limits is
+first checked against those (:func:`check_cartesian_limits`: the tool's speed, angular speed
+and their accelerations), before its inverse kinematics.
+
 Each violation raises :class:`~dmp_teach.errors.LimitViolation` naming the joint, the time, the
 value, the limit and how to fix it; within one kind the *largest* excess is reported. A
 tolerance ``tol`` (in the unit of each quantity) absorbs rounding.
@@ -29,9 +33,10 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
+from dmp_teach.dmp import quaternion as quat
 from dmp_teach.dmp.trajectory import Trajectory
 from dmp_teach.errors import LimitViolation
-from dmp_teach.robot import JointLimits, JointState
+from dmp_teach.robot import CartesianLimits, JointLimits, JointState
 
 FloatArray = NDArray[np.float64]
 
@@ -247,3 +252,57 @@ def _check_bound(
         f"({limit[j]:.1f} {unit}), {where}; {_NOTHING_MOVED} (increase tau to slow the "
         "motion down, or teach a smoother motion)"
     )
+
+
+def check_cartesian_limits(
+    poses: Trajectory, limits: CartesianLimits, *, arm: str = "the arm", tol: float = 1e-9
+) -> None:
+    """Raise :class:`LimitViolation` if the tool motion ``poses`` leaves ``limits``.
+
+    ``poses``: ``t`` shape ``(N,)``, ``y`` shape ``(N, 7)`` (``x, y, z, qw, qx, qy, qz``). The
+    speeds are taken between consecutive samples, ``|p[k+1] - p[k]| / dt_k`` and the angular
+    ``|w_k|`` with ``w_k = 2 log(q[k+1] ⊗ q̄[k]) / dt_k`` (the rotation vector of the step,
+    base frame), the accelerations from the differences of those velocity vectors; the
+    largest excess of each kind is named (with its time and ``arm``'s limit).
+    """
+    if poses.n_samples < 2:
+        return
+    t, y = poses.t, np.asarray(poses.y, float)
+    dt = np.diff(t)
+    linear = np.diff(y[:, :3], axis=0) / dt[:, None]
+    step = quat.multiply(y[1:, 3:], quat.conjugate(y[:-1, 3:]))
+    step *= np.where(step[:, :1] < 0.0, -1.0, 1.0)  # the short way round
+    angular = 2.0 * quat.log(step) / dt[:, None]
+    t_mid = 0.5 * (t[1:] + t[:-1]) - t[0]
+    checks = [
+        ("move", "m/s", linear, t_mid, limits.translation_velocity),
+        ("turn", "rad/s", angular, t_mid, limits.rotation_velocity),
+    ]
+    if poses.n_samples > 2:
+        dt2 = np.diff(t_mid)
+        t_acc = t[1:-1] - t[0]
+        checks += [
+            (
+                "accelerate",
+                "m/s²",
+                np.diff(linear, axis=0) / dt2[:, None],
+                t_acc,
+                limits.translation_acceleration,
+            ),
+            (
+                "accelerate its turn",
+                "rad/s²",
+                np.diff(angular, axis=0) / dt2[:, None],
+                t_acc,
+                limits.rotation_acceleration,
+            ),
+        ]
+    for verb, unit, vectors, times, bound in checks:
+        size = np.linalg.norm(vectors, axis=1)
+        k = int(np.argmax(size))
+        if size[k] > bound + tol:
+            raise LimitViolation(
+                f"the tool would {verb} at {size[k]:.3g} {unit} at t={times[k]:.2f} s, over "
+                f"{arm}'s Cartesian limit ({bound:g} {unit}); {_NOTHING_MOVED} (increase tau "
+                "to slow the motion down, or run it at a lower speed)"
+            )

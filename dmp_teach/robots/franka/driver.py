@@ -66,7 +66,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from dmp_teach.errors import MotionInterrupted, RobotError
-from dmp_teach.robot import JointLimits, JointState, PoseMove
+from dmp_teach.robot import CartesianLimits, JointLimits, JointState, PoseMove
 from dmp_teach.robots.franka.backoff import BackOff
 from dmp_teach.robots.franka.execution import (
     _RECOVER,
@@ -280,6 +280,11 @@ class FrankaRobot(Execution, LeadThrough, BackOff):
     def limits(self) -> JointLimits:
         """The datasheet limits (position, velocity, acceleration, jerk); see :mod:`.spec`."""
         return self.spec.limits()
+
+    @property
+    def cartesian_limits(self) -> CartesianLimits:
+        """The tool's Cartesian limits of this model (:mod:`.spec`), for Cartesian DMPs."""
+        return self.spec.cartesian
 
     @property
     def control_rate(self) -> float:

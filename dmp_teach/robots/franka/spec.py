@@ -20,7 +20,20 @@ Panda     dddq max (rad/s³) 7500    3750    5000    6250    7500   10000   1000
 ========  ====================================================  =====================
 
 The Panda's velocity, acceleration and jerk rows are also what franky 2.0 reports as
-``Robot.joint_velocity_limit.max`` etc. (read from a franky-sim connection, 2026-12-16). The
+``Robot.joint_velocity_limit.max`` etc. (read from a franky-sim connection, 2026-12-16).
+
+Cartesian limits of the tool (libfranka's ``rate_limiting.h``; checked on a Cartesian DMP's
+poses before its inverse kinematics, :class:`~dmp_teach.robot.SupportsCartesianLimits`):
+
+========  ===========================  ==========================
+model     translation: m/s, m/s²       rotation: rad/s, rad/s²
+========  ===========================  ==========================
+FR3       3.0, 9.0                     2.5, 17.0
+Panda     1.7, 13.0                    2.5, 25.0
+========  ===========================  ==========================
+
+franky 2.0 reports the Panda's row (``Robot.translation_velocity_limit.max`` 1.7 etc., read
+from a franky-sim connection, 2026-12-25). The
 home pose is Franka's "ready" pose ``(0, -π/4, 0, -3π/4, 0, π/2, π/4)``, inside both models'
 ranges.
 """
@@ -34,7 +47,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from dmp_teach.errors import RobotError
-from dmp_teach.robot import JointLimits
+from dmp_teach.robot import CartesianLimits, JointLimits
 
 FloatArray = NDArray[np.float64]
 
@@ -61,6 +74,7 @@ class FrankaModel:
     velocity: tuple[float, ...]
     acceleration: tuple[float, ...]
     jerk: tuple[float, ...]
+    cartesian: CartesianLimits
 
     @property
     def joint_names(self) -> tuple[str, ...]:
@@ -87,6 +101,7 @@ MODELS: dict[str, FrankaModel] = {
         velocity=(2.62, 2.62, 2.62, 2.62, 5.26, 4.18, 5.26),
         acceleration=(10.0,) * 7,
         jerk=(5000.0,) * 7,
+        cartesian=CartesianLimits(3.0, 9.0, 2.5, 17.0),
     ),
     "panda": FrankaModel(
         name="panda",
@@ -96,6 +111,7 @@ MODELS: dict[str, FrankaModel] = {
         velocity=(2.175, 2.175, 2.175, 2.175, 2.61, 2.61, 2.61),
         acceleration=(15.0, 7.5, 10.0, 12.5, 15.0, 20.0, 20.0),
         jerk=(7500.0, 3750.0, 5000.0, 6250.0, 7500.0, 10000.0, 10000.0),
+        cartesian=CartesianLimits(1.7, 13.0, 2.5, 25.0),
     ),
 }
 
