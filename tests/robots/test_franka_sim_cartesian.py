@@ -175,7 +175,7 @@ async def test_the_tui_evaluates_a_cartesian_dmp_and_plots_its_orientation_error
     from dmp_teach.ui.arm import MoveToStartScreen
     from dmp_teach.ui.screens import MainScreen
     from tests.ui.conftest import press, settled, until
-    from tests.ui.test_orientation_view import _angles
+    from tests.ui.test_orientation_view import _angles, orientation_view
 
     probe = open_robot("franka", host=franky_sim.host)
     assert isinstance(probe, FrankaRobot)
@@ -202,15 +202,8 @@ async def test_the_tui_evaluates_a_cartesian_dmp_and_plots_its_orientation_error
             await press(pilot, "y")
             await until(pilot, lambda: isinstance(app.screen, MainScreen))
             await settled(pilot, "awaiting_verdict", timeout=180)
-            main, session = app.screen, app.bridge.session
-            assert main.plot_mode == "tool"
-            await press(pilot, "t")
-            assert main.plot_mode == "orientation"
-            shown = main.shown
-            assert shown is not None and shown.title.startswith("tool orientation error")
-            series = {x.label: x for x in shown.series}
-            reference, evaluation = session.reference, session.evaluation
-            assert reference is not None and evaluation is not None
+            views = await orientation_view(pilot, app.screen, app.bridge.session)
+            series, reference, evaluation = views
             kinematics = app.robot.pose_kinematics()
             plotted = series["evaluation"].y
             assert np.allclose(plotted, _angles(kinematics, evaluation, reference), atol=1e-3)

@@ -36,6 +36,21 @@ def _angles(kin: Any, traj: Trajectory, reference: Trajectory) -> np.ndarray:
     return np.asarray(np.degrees((rot * slerp(t).inv()).magnitude()))
 
 
+async def orientation_view(
+    pilot: Any, main: Any, session: Any
+) -> tuple[dict[str, Any], Trajectory, Trajectory]:
+    """From the tool-path view after an evaluation, ``t``: the orientation view's series by
+    label, and the session's reference and evaluation it was drawn from."""
+    assert main.plot_mode == "tool"
+    await press(pilot, "t")
+    assert main.plot_mode == "orientation"
+    shown = main.shown
+    assert shown is not None and shown.title.startswith("tool orientation error")
+    reference, evaluation = session.reference, session.evaluation
+    assert reference is not None and evaluation is not None
+    return {x.label: x for x in shown.series}, reference, evaluation
+
+
 async def test_the_orientation_view_of_a_cartesian_dmp(tmp_path: Path) -> None:
     robot = SimRobot("A", seed=5, realtime_factor=FAST)
     library = Library(tmp_path / "lib.db")
@@ -60,14 +75,7 @@ async def test_the_orientation_view_of_a_cartesian_dmp(tmp_path: Path) -> None:
             await press(pilot, "e")
             await settled(pilot, "awaiting_verdict", timeout=120)
             main = app.screen
-            assert main.plot_mode == "tool"
-            await press(pilot, "t")
-            assert main.plot_mode == "orientation"
-            shown = main.shown
-            assert shown is not None and shown.title.startswith("tool orientation error")
-            series = {x.label: x for x in shown.series}
-            reference, evaluation = session.reference, session.evaluation
-            assert reference is not None and evaluation is not None
+            series, reference, evaluation = await orientation_view(pilot, main, session)
             assert np.max(series["DMP rollout"].y) < 1e-6  # the rollout against itself
             plotted = series["evaluation"].y
             assert np.allclose(plotted, _angles(kin, evaluation, reference), atol=1e-3)
