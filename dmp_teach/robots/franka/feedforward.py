@@ -18,7 +18,10 @@ Joint friction, only when asked for (``--joint-friction franky-sim``)
     not friction to the commands, and its MuJoCo joints have Coulomb friction (``frictionloss``
     1.137 Nm on joints 1-4) and viscous damping: at ``K = 1000`` Nm/rad the Coulomb friction
     alone is 1.1 mrad of lag on each of joints 1-4. :func:`franky_sim_friction` reads those
-    values from franky-sim's own model. Measured on the same motion: 1.03 -> 0.47 mm.
+    values from franky-sim's own model. Measured on the same motion: 1.01-1.03 -> 0.78 mm (0.09°),
+    also beside two busy loops (franky-sim's lockstep clock). ``eps`` is franky's own default
+    (:data:`FRICTION_SMOOTHING`), taken because it is the documented value, not picked by the
+    result: a first trial with 0.01 rad/s had given 0.47 mm, then 0.03 was measured and kept.
 """
 
 from __future__ import annotations
