@@ -218,6 +218,9 @@ class FrankaRobot(Execution, LeadThrough, BackOff):
         self._cell = cell
         self._executed: set[bytes] = set()
         self._lock = threading.RLock()
+        #: libfranka's model, read from the arm once (:meth:`_arm_model`)
+        self._model_lock = threading.Lock()
+        self._model_read: list[Any] = []
         self._mode = "idle"  # idle | lead | execute
         self._lead: LeadRecording | None = None
         self.record_rate = RECORD_RATE
@@ -300,7 +303,7 @@ class FrankaRobot(Execution, LeadThrough, BackOff):
         """Tool poses on libfranka's model (:mod:`~dmp_teach.robots.franka.poses`): franky's
         end-effector frame ``O_T_EE``; a Cartesian DMP runs as its inverse kinematics' joints."""
         return FrankaPoses(
-            lambda: (self._robot.model, self._read_raw_state()),
+            lambda: (self._arm_model(), self._read_raw_state()),
             self._franky,
             self.joint_names,
             self.limits,
@@ -315,7 +318,7 @@ class FrankaRobot(Execution, LeadThrough, BackOff):
         """The arm's mass matrix ``q (7,) -> M (7, 7)`` (kg m²) from libfranka's model with
         the load configured on the arm (``I_total``, ``m_total``, ``F_x_Ctotal`` of its state,
         read now); ``None`` for an arm without a model (the tests' stand-in)."""
-        model = self._robot.model
+        model = self._arm_model()
         if model is None:
             return None
         state = self._read_raw_state()
@@ -329,8 +332,24 @@ class FrankaRobot(Execution, LeadThrough, BackOff):
 
     def tool_kinematics(self) -> FrankaToolPath:
         """The tool's positions on libfranka's model (its own :class:`FrankaPoses`, so the
-        TUI's thread computes its plot apart from the driver's)."""
-        return FrankaToolPath(self.pose_kinematics())
+        TUI's thread computes its plot apart from the driver's). The model and the tool frame
+        are read now (the TUI asks when its screen opens, with the arm idle), not at the first
+        plot, which may come while the driver's thread talks to the arm."""
+        poses = self.pose_kinematics()
+        if self._arm_model() is not None:
+            poses.pose_of(self.home_pose)  # reads the model and the tool frame
+        return FrankaToolPath(poses)
+
+    def _arm_model(self) -> Any:
+        """libfranka's ``Model`` of the arm (``None`` for a stand-in without one), read from
+        the arm the first time, at most :data:`COMMAND_TIMEOUT` s, from one thread at a time;
+        the same object after that (the TUI's plot, the inverse kinematics and the
+        feed-forward share it)."""
+        with self._model_lock:
+            if not self._model_read:
+                what = "reading the arm's model"
+                self._model_read.append(self._command(lambda: self._robot.model, what))
+            return self._model_read[0]
 
     def tool_target(self) -> FloatArray | None:
         """``None``: the arm does not know where its task wants the tool."""
