@@ -83,7 +83,8 @@ def friction_model(name: str | None) -> JointFriction | None:
     Raises
     ------
     RobotError
-        An unknown name (``param="friction"``), or ``franky-sim`` without franky-sim installed.
+        An unknown name (``param="joint_friction"``), or ``franky-sim`` without franky-sim
+        installed.
     """
     if name is None or name == "none":
         return None
