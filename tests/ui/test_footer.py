@@ -77,6 +77,14 @@ def footer_rows(app: Any) -> list[str]:
     return [line.rstrip() for line in lines[region.y : region.y + region.height]]
 
 
+def footer_drawn(app: Any) -> bool:
+    """The terminal shows the footer's keys as the footer holds them now, laid out: a change
+    of its rows is drawn at the next refresh, so a check right after a state change can see
+    the new keys in the old rows (a row short: seen once in ~10 runs of the loop)."""
+    bar = app.screen.query_one(KeyBar)
+    return footer_rows(app) == [line.rstrip() for line in bar.text_lines()]
+
+
 def check_footer(app: Any, step: str) -> None:
     """The rendered footer shows exactly the keys valid now, each whole, ``? q`` last."""
     rows = footer_rows(app)
@@ -159,6 +167,7 @@ async def test_the_footer_shows_every_valid_key_in_every_state(tmp_path: Path) -
                 for size in SIZES:
                     if size != SIZES[0]:
                         await resize(pilot, size)
+                    await until(pilot, lambda app=app: footer_drawn(app), what="the footer")
                     check_footer(app, state)
                     if state == "correcting-by-hand":
                         assert " ".join(JOG_ENTRY) in " ".join(footer_rows(app)), size

@@ -22,7 +22,7 @@ from dmp_teach.ui import make_app
 from dmp_teach.ui.screens import MainScreen
 from dmp_teach.workflow import TeachingSession
 from tests.ui.conftest import FAST, press, resize, screen_text, settled, until
-from tests.ui.test_footer import check_footer
+from tests.ui.test_footer import check_footer, footer_drawn
 
 MAIN_PANELS = ("#banner", "#next", "#dmp", "#task", "#arm", "#plot", "#log")
 SIZES = ((80, 24), (120, 40))
@@ -65,9 +65,12 @@ def check_main_at(app: Any, step: str) -> None:
 
 
 async def check_main(pilot: Any, step: str) -> None:
-    """:func:`check_main_at` at this size, then at the other one."""
+    """:func:`check_main_at` at this size, then at the other one (each once the footer's
+    keys of now are drawn: what they are is then checked by :func:`check_footer`)."""
+    await until(pilot, lambda: footer_drawn(pilot.app), what=f"the footer drawn ({step})")
     check_main_at(pilot.app, step)
     await resize(pilot, other(pilot.app))
+    await until(pilot, lambda: footer_drawn(pilot.app), what=f"the footer drawn ({step})")
     check_main_at(pilot.app, step)
 
 
