@@ -130,7 +130,9 @@ def _scenario_names() -> tuple[str, ...]:
 
 
 def _friction_choices() -> tuple[str, ...]:
-    return ("none", "franky-sim")  # FRICTION_CHOICES, without importing the driver
+    from dmp_teach.robots.franka.feedforward import FRICTION_CHOICES  # (not franky)
+
+    return FRICTION_CHOICES
 
 
 BUILTIN_DRIVERS: tuple[RobotDriver, ...] = (

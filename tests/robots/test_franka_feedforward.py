@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from dmp_teach.errors import RobotError
-from dmp_teach.robots import open_robot
+from dmp_teach.robots import BUILTIN_DRIVERS, open_robot
 from dmp_teach.robots.franka import FrankaRobot
 from dmp_teach.robots.franka.execution import ARM_RATE
 from dmp_teach.robots.franka.feedforward import (
@@ -144,6 +144,9 @@ def test_franky_sims_friction_is_its_compiled_models() -> None:
 
 def test_friction_names(monkeypatch: pytest.MonkeyPatch) -> None:
     assert FRICTION_CHOICES == ("none", "franky-sim")
+    franka = next(d for d in BUILTIN_DRIVERS if d.name == "franka")
+    option = next(o for o in franka.options if o.param == "joint_friction")
+    assert option.choices is not None and tuple(option.choices()) == FRICTION_CHOICES  # the CLI's
     assert friction_model(None) is None and friction_model("none") is None
     with pytest.raises(
         RobotError, match=r"joint friction must be one of none, franky-sim, got 'dry'"

@@ -102,6 +102,8 @@ __all__ = ["MAX_DEVIATION", "SETTLE_TIME", "ExecutionReport", "FrankaRobot", "op
 
 FloatArray = NDArray[np.float64]
 T = TypeVar("T")
+#: ``FrankaRobot._model_read`` before libfranka's model is read (``None`` is a value: no model).
+_UNREAD: Any = object()
 
 #: Joint stiffness of the tracking controller (Nm/rad).
 STIFFNESS = (1000.0, 1000.0, 1000.0, 1000.0, 500.0, 500.0, 500.0)
@@ -220,7 +222,7 @@ class FrankaRobot(Execution, LeadThrough, BackOff):
         self._lock = threading.RLock()
         #: libfranka's model, read from the arm once (:meth:`_arm_model`)
         self._model_lock = threading.Lock()
-        self._model_read: list[Any] = []
+        self._model_read: Any = _UNREAD
         self._mode = "idle"  # idle | lead | execute
         self._lead: LeadRecording | None = None
         self.record_rate = RECORD_RATE
@@ -337,7 +339,7 @@ class FrankaRobot(Execution, LeadThrough, BackOff):
         plot, which may come while the driver's thread talks to the arm."""
         poses = self.pose_kinematics()
         if self._arm_model() is not None:
-            poses.pose_of(self.home_pose)  # reads the model and the tool frame
+            poses.read_frames()
         return FrankaToolPath(poses)
 
     def _arm_model(self) -> Any:
@@ -346,10 +348,10 @@ class FrankaRobot(Execution, LeadThrough, BackOff):
         the same object after that (the TUI's plot, the inverse kinematics and the
         feed-forward share it)."""
         with self._model_lock:
-            if not self._model_read:
+            if self._model_read is _UNREAD:
                 what = "reading the arm's model"
-                self._model_read.append(self._command(lambda: self._robot.model, what))
-            return self._model_read[0]
+                self._model_read = self._command(lambda: self._robot.model, what)
+            return self._model_read
 
     def tool_target(self) -> FloatArray | None:
         """``None``: the arm does not know where its task wants the tool."""
