@@ -116,12 +116,12 @@ class ToyModel:
 
 class FakeArm:
     """The fake ``franky.Robot``; ``model`` is a :class:`ToyModel` (``None`` with
-    ``model=False``: an arm without one)."""
+    ``model=False``: an arm without one; the object given with ``model=OBJ``)."""
 
     def __init__(self, host: str, config: FakeConfig) -> None:
         self.host = host
         self.cfg = config
-        self.model = ToyModel() if config.model else None
+        self.model = ToyModel() if config.model is True else config.model or None
         self.q = np.array(config.q0, float)
         self.dq = np.zeros(7)
         self.ms = 0
@@ -299,7 +299,7 @@ class FakeArm:
 class FakeConfig:
     def __init__(self, **kw: Any) -> None:
         self.q0 = kw.get("q0", (0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785))
-        self.model: bool = kw.get("model", True)
+        self.model: Any = kw.get("model", True)
         self.tick_s = kw.get("tick_s", 0.0002)
         self.reflex_at: float | None = kw.get("reflex_at")
         self.user_stop_at: float | None = kw.get("user_stop_at")

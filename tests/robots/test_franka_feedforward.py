@@ -79,12 +79,11 @@ def test_every_published_reference_carries_the_inertia_and_friction_torque(
     friction(dq_r)``, where the ``ddq_r`` it implies is the central difference of the plan's
     velocity at the reference time of that publish (the driver's reference clock; no wall
     time involved)."""
-    fake = FakeFranky(q0=Q0)
+    model = _Model()
+    fake = FakeFranky(q0=Q0, model=model)
     friction = JointFriction(np.full(7, 0.8), np.full(7, 0.2))
     robot = FrankaRobot("127.0.0.1", franky_module=fake, clock=fake.clock, friction=friction)  # type: ignore[arg-type]
     robot.first_speed = None
-    model = _Model()
-    fake.arms[-1].model = model  # type: ignore[attr-defined]
     published: list[Any] = []
     original = JointImpedanceTrackingMotion.set_reference
 

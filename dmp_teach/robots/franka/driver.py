@@ -102,8 +102,6 @@ __all__ = ["MAX_DEVIATION", "SETTLE_TIME", "ExecutionReport", "FrankaRobot", "op
 
 FloatArray = NDArray[np.float64]
 T = TypeVar("T")
-#: ``FrankaRobot._model_read`` before libfranka's model is read (``None`` is a value: no model).
-_UNREAD: Any = object()
 
 #: Joint stiffness of the tracking controller (Nm/rad).
 STIFFNESS = (1000.0, 1000.0, 1000.0, 1000.0, 500.0, 500.0, 500.0)
@@ -220,9 +218,6 @@ class FrankaRobot(Execution, LeadThrough, BackOff):
         self._cell = cell
         self._executed: set[bytes] = set()
         self._lock = threading.RLock()
-        #: libfranka's model, read from the arm once (:meth:`_arm_model`)
-        self._model_lock = threading.Lock()
-        self._model_read: Any = _UNREAD
         self._mode = "idle"  # idle | lead | execute
         self._lead: LeadRecording | None = None
         self.record_rate = RECORD_RATE
@@ -234,6 +229,10 @@ class FrankaRobot(Execution, LeadThrough, BackOff):
         self._status_last: dict[str, Any] | str = ""
         self._status_at = -1e9
         self._robot = self._connect()
+        #: libfranka's ``Model`` of the arm (``None`` for a stand-in without one), read once,
+        #: here: the inverse kinematics, the feed-forward and the TUI's plots on any thread
+        #: share it, and none of them downloads it while another thread talks to the arm
+        self._model: Any = self._command(lambda: self._robot.model, "reading the arm's model")
 
     # ------------------------------------------------------------------ connection
     def _connect(self) -> Any:
@@ -305,7 +304,7 @@ class FrankaRobot(Execution, LeadThrough, BackOff):
         """Tool poses on libfranka's model (:mod:`~dmp_teach.robots.franka.poses`): franky's
         end-effector frame ``O_T_EE``; a Cartesian DMP runs as its inverse kinematics' joints."""
         return FrankaPoses(
-            lambda: (self._arm_model(), self._read_raw_state()),
+            lambda: (self._model, self._read_raw_state()),
             self._franky,
             self.joint_names,
             self.limits,
@@ -320,7 +319,7 @@ class FrankaRobot(Execution, LeadThrough, BackOff):
         """The arm's mass matrix ``q (7,) -> M (7, 7)`` (kg m²) from libfranka's model with
         the load configured on the arm (``I_total``, ``m_total``, ``F_x_Ctotal`` of its state,
         read now); ``None`` for an arm without a model (the tests' stand-in)."""
-        model = self._arm_model()
+        model = self._model
         if model is None:
             return None
         state = self._read_raw_state()
@@ -334,24 +333,8 @@ class FrankaRobot(Execution, LeadThrough, BackOff):
 
     def tool_kinematics(self) -> FrankaToolPath:
         """The tool's positions on libfranka's model (its own :class:`FrankaPoses`, so the
-        TUI's thread computes its plot apart from the driver's). The model and the tool frame
-        are read now (the TUI asks when its screen opens, with the arm idle), not at the first
-        plot, which may come while the driver's thread talks to the arm."""
-        poses = self.pose_kinematics()
-        if self._arm_model() is not None:
-            poses.read_frames()
-        return FrankaToolPath(poses)
-
-    def _arm_model(self) -> Any:
-        """libfranka's ``Model`` of the arm (``None`` for a stand-in without one), read from
-        the arm the first time, at most :data:`COMMAND_TIMEOUT` s, from one thread at a time;
-        the same object after that (the TUI's plot, the inverse kinematics and the
-        feed-forward share it)."""
-        with self._model_lock:
-            if self._model_read is _UNREAD:
-                what = "reading the arm's model"
-                self._model_read = self._command(lambda: self._robot.model, what)
-            return self._model_read
+        TUI's thread computes its plot apart from the driver's)."""
+        return FrankaToolPath(self.pose_kinematics())
 
     def tool_target(self) -> FloatArray | None:
         """``None``: the arm does not know where its task wants the tool."""

@@ -125,18 +125,12 @@ class FrankaPoses:
         self.lower = np.asarray(limits.lower, float)
         self.upper = np.asarray(limits.upper, float)
 
-    def read_frames(self) -> None:
-        """Read the model and the tool frame from the arm now, if not read yet (else at the
-        first pose: a caller whose first pose may come while another thread talks to the arm
-        reads them first)."""
+    def _frames(self) -> tuple[Any, Any, Any, Any]:
+        """``(model, Frame.EndEffector, F_T_EE, EE_T_K)``, read from the arm on first use."""
         if self._model is None:
             model, state = self._connect()
             self._frames_read = (state.F_T_EE, state.EE_T_K)
             self._model = model
-
-    def _frames(self) -> tuple[Any, Any, Any, Any]:
-        """``(model, Frame.EndEffector, F_T_EE, EE_T_K)``, read from the arm on first use."""
-        self.read_frames()
         f_t_ee, ee_t_k = self._frames_read
         return self._model, self._franky.Frame.EndEffector, f_t_ee, ee_t_k
 
