@@ -328,7 +328,9 @@ def summarize(trials: Sequence[Trial], scenario: str, method: str, noise: str) -
     FR3 would refuse (``fr3_refused``, of ``fr3_checked``), and the operator's hand time against
     re-teaching on the same trials (``effort_vs_reteach``: the median over trials of
     ``effort_s / effort_s(reteach)``, and ``effort_s_reteach``, reteach's median on those
-    trials; ``None`` without ``reteach``)."""
+    trials; ``None`` without ``reteach``), and the medians of the retained part's change
+    (``retained_change_mm``, sample by sample) and of its departure from the approved path
+    (``retained_offpath_mm``)."""
     mine = [t for t in trials if t.scenario == scenario and t.noise == noise]
     n = len(mine)
     k = sum(t.ok(method) for t in mine)
@@ -348,6 +350,7 @@ def summarize(trials: Sequence[Trial], scenario: str, method: str, noise: str) -
         "fr3_checked": sum(o.fr3_ok is not None for o in outcomes),
         "fr3_refused": sum(o.fr3_ok is False for o in outcomes),
         "retained_change_mm": _median(o.retained_change_mm for o in outcomes),
+        "retained_offpath_mm": _median(o.retained_offpath_mm for o in outcomes),
     }
     doc.update(_against_reteach(mine, method))
     if method != "paper" and any("paper" in t.outcomes for t in mine):

@@ -1,5 +1,6 @@
-"""The study's per-execution metrics: path length, junction peaks, the retained part's change,
-and one execution's task metrics into a :class:`~dmp_teach.study.outcomes.MethodOutcome`."""
+"""The study's per-execution metrics: path length, junction peaks, the retained part's change
+(sample by sample, and off the approved path), and one execution's task metrics into a
+:class:`~dmp_teach.study.outcomes.MethodOutcome`."""
 
 from __future__ import annotations
 
@@ -85,6 +86,57 @@ def retained_changes_mm(
     b = tip_path(robot, deficient.y[:n]) if deficient_tips is None else deficient_tips[:n]
     dist = np.linalg.norm(a - b, axis=1)
     return tuple(1e3 * float(dist[:k].max()) for k in ns)
+
+
+def distance_to_path(points: FloatArray, path: FloatArray) -> FloatArray:
+    """Distance (m) of each of ``points`` (P, 3) to the polyline ``path`` (Q, 3).
+
+    The nearest vertex of ``path`` is found with a k-d tree; the distance is then taken to the
+    two segments meeting there (``min_s |p - (a + s (b - a))|``, ``0 <= s <= 1``), which is the
+    polyline's distance wherever the path is sampled densely against its curvature (the study's
+    recordings: a few millimetres between samples). Shape ``(P,)``."""
+    from scipy.spatial import cKDTree
+
+    p = np.asarray(points, dtype=float)
+    q = np.asarray(path, dtype=float)
+    _, k = cKDTree(q).query(p)
+    best = np.linalg.norm(p - q[k], axis=1)
+    for lo in (k - 1, k):  # the segment before the nearest vertex, and the one after it
+        ok = (lo >= 0) & (lo + 1 < len(q))
+        a = q[np.clip(lo, 0, len(q) - 1)]
+        ab = q[np.clip(lo + 1, 0, len(q) - 1)] - a
+        ap = p - a
+        length2 = np.einsum("ij,ij->i", ab, ab)
+        s = np.clip(np.einsum("ij,ij->i", ap, ab) / np.where(length2 > 0, length2, 1.0), 0, 1)
+        d = np.linalg.norm(ap - s[:, None] * ab, axis=1)
+        best = np.where(ok, np.minimum(best, d), best)
+    return best
+
+
+def retained_offpath_mm(
+    robot: Any,
+    reference: Trajectory,
+    deficient: Trajectory,
+    cut: int,
+    *,
+    deficient_tips: FloatArray | None = None,
+) -> float:
+    """How far (mm) the method's motion leaves the **approved path** over the retained part:
+    the largest peg-tip distance from ``reference``'s samples ``0..cut`` to the deficient
+    path's polyline over its samples ``0..cut`` (:func:`distance_to_path`), whatever the
+    timing along it. :func:`retained_change_mm` compares sample by sample, so a motion on the
+    same path but re-timed (the junction QP's velocity condition makes the blended part early,
+    then slow) counts there and not here; a clearance beside the approved path is what this
+    one measures. A motion that has run past the retained part's end by sample ``cut`` is off
+    it by that much.
+
+    ``reference`` is rolled out from the deficient start, as for :func:`retained_change_mm`;
+    ``deficient_tips`` is ``tip_path(robot, deficient.y)`` (N, 3) when already known."""
+    last = max(1, cut)
+    n = min(last + 1, reference.n_samples)
+    a = tip_path(robot, reference.y[:n])
+    b = tip_path(robot, deficient.y[: last + 1]) if deficient_tips is None else deficient_tips
+    return 1e3 * float(distance_to_path(a, b[: last + 1]).max())
 
 
 def demonstration_inserted(robot: Any, recording: Trajectory) -> tuple[bool, str]:

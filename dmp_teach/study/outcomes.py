@@ -31,6 +31,7 @@ class MethodOutcome:
     junction_jerk: float | None = None
     retained_change_mm: float | None = None
     retained_change_before_blend_mm: float | None = None
+    retained_offpath_mm: float | None = None
     effort_s: float = float("nan")
     effort_m: float = float("nan")
     key_presses: int = 0

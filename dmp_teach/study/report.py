@@ -84,8 +84,9 @@ def _paired_table(run: ExperimentRun) -> list[str]:
     out = [
         "| operator | scenario | method | success | McNemar p vs paper (paper only / method "
         "only) | failed corrections | led by hand s | led by hand s ÷ reteach's | led by hand "
-        "m | key presses | FR3 refuses | retained part changed mm (whole / before the blend) |",
-        "|" + "---|" * 12,
+        "m | key presses | FR3 refuses | retained part changed mm (whole / before the blend) | "
+        "retained part off the approved path mm |",
+        "|" + "---|" * 13,
     ]
     for noise in run.noises:
         for s in run.scenarios:
@@ -107,7 +108,8 @@ def _paired_table(run: ExperimentRun) -> list[str]:
                     f"{_num(st['effort_vs_reteach'], 2)} | "
                     f"{_num(st['effort_m'], 2)} | {_num(st['key_presses'], 0)} | "
                     f"{st['fr3_refused']}/{st['fr3_checked']} | "
-                    f"{_num(st['retained_change_mm'])} / {_median(before)} |"
+                    f"{_num(st['retained_change_mm'])} / {_median(before)} | "
+                    f"{_num(st['retained_offpath_mm'])} |"
                 )
     return out
 
@@ -228,6 +230,7 @@ def _metric_table(run: ExperimentRun) -> list[str]:
         ("junction_acc", "junction acc rad/s²"),
         ("junction_jerk", "junction jerk rad/s³"),
         ("retained_change_mm", "retained change mm"),
+        ("retained_offpath_mm", "retained off path mm"),
         ("effort_s", "operator s"),
         ("effort_m", "operator m"),
         ("modify_ms", "modify ms"),

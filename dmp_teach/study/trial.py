@@ -43,6 +43,7 @@ from dmp_teach.study.metrics import (
     junction_peaks,
     path_length,
     retained_changes_mm,
+    retained_offpath_mm,
     tip_path,
 )
 from dmp_teach.study.outcomes import MethodOutcome, Trial
@@ -379,11 +380,15 @@ class EngineSteps:
         return self.tasks.get(self.methods[0])
 
     def _retained(self, outcome: MethodOutcome, reference: Trajectory, cut: int) -> None:
-        """The retained part's change: over the whole retained part, and before the blend."""
+        """The retained part's change: over the whole retained part and before the blend
+        (sample by sample), and off the approved path."""
         assert self.deficient is not None
         if self._deficient_tips is None:  # once per trial: the same for every method
             self._deficient_tips = tip_path(self.robot, self.deficient.y)
         outcome.retained_change_mm, outcome.retained_change_before_blend_mm = retained_changes_mm(
+            self.robot, reference, self.deficient, cut, deficient_tips=self._deficient_tips
+        )
+        outcome.retained_offpath_mm = retained_offpath_mm(
             self.robot, reference, self.deficient, cut, deficient_tips=self._deficient_tips
         )
 
