@@ -323,7 +323,8 @@ def summarize(trials: Sequence[Trial], scenario: str, method: str, noise: str) -
     """Success count, rate and Wilson interval of ``method`` in ``scenario`` at ``noise``;
     the paired exact McNemar test against ``paper`` on the same trials (``mcnemar_p``, with
     the discordant counts; ``None`` for paper itself or when it did not run), the operator's
-    effort (medians: ``effort_s``, ``effort_m``, ``key_presses``), the trials whose
+    effort (medians: ``effort_s``, ``effort_m``, ``key_presses``, and ``effort_ending_s``,
+    the part of ``effort_s`` after the mark; ``None`` for ``reteach``), the trials whose
     demonstration input failed (``failed_corrections``), how many of the method's DMPs an
     FR3 would refuse (``fr3_refused``, of ``fr3_checked``), and the operator's hand time against
     re-teaching on the same trials (``effort_vs_reteach``: the median over trials of
@@ -345,6 +346,7 @@ def summarize(trials: Sequence[Trial], scenario: str, method: str, noise: str) -
         "vs_paper": None,
         "effort_s": _median(o.effort_s for o in outcomes),
         "effort_m": _median(o.effort_m for o in outcomes),
+        "effort_ending_s": _median(o.effort_ending_s for o in outcomes),
         "key_presses": _median(o.key_presses for o in outcomes),
         "failed_corrections": sum(o.demonstration_ok is False for o in outcomes),
         "fr3_checked": sum(o.fr3_ok is not None for o in outcomes),

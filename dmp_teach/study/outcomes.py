@@ -34,6 +34,7 @@ class MethodOutcome:
     retained_offpath_mm: float | None = None
     effort_s: float = float("nan")
     effort_m: float = float("nan")
+    effort_ending_s: float = float("nan")
     key_presses: int = 0
     demonstration_ok: bool | None = None
     fr3_ok: bool | None = None

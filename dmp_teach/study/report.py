@@ -83,10 +83,11 @@ def _paired_table(run: ExperimentRun) -> list[str]:
     demonstration failed, the operator's effort, the FR3 verdicts and the retained change."""
     out = [
         "| operator | scenario | method | success | McNemar p vs paper (paper only / method "
-        "only) | failed corrections | led by hand s | led by hand s ÷ reteach's | led by hand "
+        "only) | failed corrections | led by hand s | of it after the mark s | led by hand s ÷ "
+        "reteach's | led by hand "
         "m | key presses | FR3 refuses | retained part changed mm (whole / before the blend) | "
         "retained part off the approved path mm |",
-        "|" + "---|" * 13,
+        "|" + "---|" * 14,
     ]
     for noise in run.noises:
         for s in run.scenarios:
@@ -105,6 +106,7 @@ def _paired_table(run: ExperimentRun) -> list[str]:
                 out.append(
                     f"| {noise} | {s} | {m} | {st['successes']}/{st['n']} | {mc} | "
                     f"{st['failed_corrections']} | {_num(st['effort_s'])} | "
+                    f"{_num(st['effort_ending_s'])} | "
                     f"{_num(st['effort_vs_reteach'], 2)} | "
                     f"{_num(st['effort_m'], 2)} | {_num(st['key_presses'], 0)} | "
                     f"{st['fr3_refused']}/{st['fr3_checked']} | "
@@ -186,15 +188,19 @@ def markdown(
         "its new demonstration) did not itself end with the peg in the hole; they stay in "
         "the success counts. Led by hand: the corrective recording (lead back, mark, ending) "
         "or, for `reteach`, the new demonstration, medians; with `--back-off robot` the "
-        "robot's way back is not counted (the cell's `back_off`). Led by hand ÷ reteach's: the "
+        "robot's way back is not counted (the cell's `back_off`); of it after the mark: the "
+        "new ending's demonstration, which a correction has whichever way it went back. "
+        "Led by hand ÷ reteach's: the "
         "median over the trials of the method's hand time over `reteach`'s on the same trial "
         "(when `reteach` ran). Key presses: reject, mark, finish "
         "(a correction) or start, finish (a new demonstration). FR3 refuses: the method's DMP, "
         "rolled out as executed at 1 kHz, leaves the FR3's velocity, acceleration or jerk "
         "limits (the arm here is YuMi-like: positions are not compared). Retained part "
         "changed: the largest peg-tip distance between the method's DMP and the deficient "
-        "motion over the whole retained part (up to the cut), and up to 0.5 s before it "
-        "(medians).",
+        "motion over the whole retained part (up to the cut), and up to 0.5 s before it, "
+        "sample by sample (a re-timing along the same path counts); off the approved path: "
+        "the largest distance of the method's motion over the retained part from the "
+        "deficient path, nearest point (medians).",
         "",
     ]
     lines += _paired_table(run)

@@ -147,6 +147,14 @@ def hand_effort(
     return seconds, path_length(tips[: a + 1]) + path_length(tips[b:])
 
 
+def ending_seconds(corrective: Trajectory, mark: int) -> float:
+    """The hand time of a corrective recording (N, n) after the operator's mark (its sample
+    ``mark``): the new ending's demonstration, the part a correction has whether the hand or
+    the robot led back (with the robot's back-off the mark is its release). The rest of
+    :func:`hand_effort` is the way back to the mark."""
+    return float(corrective.t[-1] - corrective.t[mark])
+
+
 class EngineSteps:
     """The paper's steps on the engine and a robot with a virtual operator, for every method
     in ``methods`` on the same trial (:mod:`dmp_teach.study.methods`).
@@ -221,6 +229,7 @@ class EngineSteps:
         self.executed: dict[str, Trajectory] = {}
         self.tasks: dict[str, TaskResult] = {}
         self._effort = (float("nan"), float("nan"))
+        self._effort_ending_s = float("nan")
         self._reteach_outcome = MethodOutcome("reteach", key_presses=RETEACH_KEYS)
         self._reteach_dmp: Primitive | None = None
         self._deficient_tips: FloatArray | None = None
@@ -259,6 +268,7 @@ class EngineSteps:
         trial.mark_sample = mark
         trial.correction_ok, trial.correction_summary = demonstration_inserted(robot, corrective)
         self._effort = hand_effort(robot, corrective, None if keys is None else keys.span)
+        self._effort_ending_s = ending_seconds(corrective, trial.operator_mark_sample)
         if self.keep_paths:
             self._deficient_tips = tip_path(robot, self.deficient.y)
             trial.paths["deficient"] = self._deficient_tips[::PATH_EVERY]
@@ -284,6 +294,7 @@ class EngineSteps:
                 method,
                 effort_s=effort_s,
                 effort_m=effort_m,
+                effort_ending_s=self._effort_ending_s,
                 key_presses=CORRECTION_KEYS,
                 demonstration_ok=self.trial.correction_ok,
             )

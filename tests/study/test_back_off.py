@@ -35,6 +35,11 @@ def test_the_robot_backs_off_the_operator_releases_on_sight_and_the_hand_effort_
     robot_s = float(corrective.t[b] - corrective.t[a])
     assert robot_s > 2.0
     assert abs(outcome.effort_s - (corrective.duration - robot_s)) < 1e-9
+    # after the mark (the release) the hand demonstrates the ending: all of the hand time
+    # but the moment before the back-off key went down
+    ending = float(corrective.t[-1] - corrective.t[b])
+    assert outcome.effort_ending_s == ending
+    assert abs(outcome.effort_s - ending - float(corrective.t[a] - corrective.t[0])) < 1e-9
 
 
 def test_hand_effort_leaves_out_the_robot_span() -> None:
@@ -53,3 +58,21 @@ def test_hand_effort_leaves_out_the_robot_span() -> None:
     tips = tip_path(robot, y)
     assert abs(part_m - (path_length(tips[:101]) + path_length(tips[300:]))) < 1e-12
     assert part_m < 0.7 * full_m
+
+
+def test_the_hand_time_after_the_mark_is_the_endings_with_the_hand_back_off() -> None:
+    robot = SimRobot("A")
+    op = robot.virtual_operator(5001, noise="realistic")
+    trial = Trial("A", 5001, "realistic")
+    steps = EngineSteps(robot, op, trial, ("paper", "reteach"), back_off="hand", mark_delay_s=0.4)
+    paper_trial(steps)
+    corrective = steps.corrective
+    assert trial.error is None and corrective is not None
+    paper = trial.outcomes["paper"]
+    mark = trial.operator_mark_sample  # the operator's own press, not the moved one
+    assert mark is not None and trial.mark_sample == mark + 100
+    assert paper.effort_ending_s == float(corrective.t[-1] - corrective.t[mark])
+    # the way back to the mark is the rest of the hand time, and it is led by hand here
+    assert paper.effort_s == float(corrective.t[-1] - corrective.t[0])
+    assert 1.0 < paper.effort_s - paper.effort_ending_s < paper.effort_s
+    assert np.isnan(trial.outcomes["reteach"].effort_ending_s)  # no mark in a new demonstration
