@@ -255,7 +255,9 @@ def open_library(
         assert isinstance(target, str)
         db = PostgresConnection(target, create=create, readonly=readonly, timeout=timeout)
         return Library(backend=db)
-    return Library.open(target, create=create, readonly=readonly, timeout=timeout)
+    # the default (url None) is opened as the default: its directory is made with the library
+    # on a fresh machine, where a directory given explicitly must exist
+    return Library.open(url, create=create, readonly=readonly, timeout=timeout)
 
 
 @dataclass(frozen=True)

@@ -7,7 +7,10 @@ from __future__ import annotations
 
 import hashlib
 import json
+import os
 import sqlite3
+import subprocess
+import sys
 import threading
 import time
 from pathlib import Path
@@ -446,6 +449,32 @@ def test_default_path_and_env_var(tmp_path: Path, monkeypatch: pytest.MonkeyPatc
         assert lib.path == tmp_path / "env.sqlite3"
 
 
+def test_the_default_library_is_made_with_its_directory_on_a_fresh_machine(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """A fresh machine has no ``~/.local/share/dmp-teach`` (nor ``~/.local``): the first
+    opening of the default library (the TUI's, ``open_library()``) makes the directory with
+    the library; a directory given explicitly must exist (a typo is not created)."""
+    from dmp_teach.storage import DB_ENV_VAR, open_library
+
+    monkeypatch.delenv(DB_ENV_VAR, raising=False)
+    data = tmp_path / "home" / ".local" / "share"  # none of it exists yet
+    monkeypatch.setenv("XDG_DATA_HOME", str(data))
+    assert default_library_path() == data / "dmp-teach" / "library.sqlite3"
+    with open_library() as lib:
+        assert lib.path == data / "dmp-teach" / "library.sqlite3"
+        assert lib.list_dmps() == []
+    assert (data / "dmp-teach" / "library.sqlite3").is_file()
+    with open_library() as again:  # and it is the same library the next time
+        assert again.path == data / "dmp-teach" / "library.sqlite3"
+    missing = tmp_path / "nowhere" / "lib.sqlite3"
+    with pytest.raises(StorageError, match=r"directory .*nowhere does not exist"):
+        open_library(missing)
+    with pytest.raises(StorageError, match="does not exist"):
+        open_library(f"sqlite:///{missing}")
+    assert not missing.parent.exists()
+
+
 # within the DMP's parameter bounds (dmp_teach.dmp.parameters: |w| <= 1e100, tau 0.01 … 3600 s)
 _finite = st.floats(-1e100, 1e100, allow_nan=False, allow_infinity=False, width=64)
 
@@ -534,3 +563,31 @@ def test_is_library_file_never_opens_a_pipe(tmp_path: Path) -> None:
     fifo = tmp_path / "pipe"
     os.mkfifo(fifo)
     assert not is_library_file(fifo)  # used to block forever opening it for reading
+
+
+def test_fit_save_on_a_fresh_machine_makes_the_default_library(tmp_path: Path) -> None:
+    """``dmp-teach fit ... --save`` with no ``--db`` on a machine where ``~/.local`` does not
+    exist: saved into the default library, its directory made (a subprocess: the real
+    environment, HOME a new empty directory)."""
+    from dmp_teach.dmp import Trajectory, write_csv
+
+    home = tmp_path / "home"
+    home.mkdir()
+    t = np.arange(0, 500) * 0.004
+    demo = tmp_path / "demo.csv"
+    write_csv(demo, Trajectory(t, np.c_[np.sin(t), 0.3 * t]))
+    env = {k: v for k, v in os.environ.items() if k not in ("XDG_DATA_HOME", "DMP_TEACH_DB")}
+    env["HOME"] = str(home)
+    out = tmp_path / "d.json"
+    done = subprocess.run(
+        [sys.executable, "-m", "dmp_teach", "fit", str(demo), "--save", "-o", str(out)],
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+    assert done.returncode == 0, done.stderr
+    library = home / ".local" / "share" / "dmp-teach" / "library.sqlite3"
+    assert library.is_file(), list(home.rglob("*"))
+    with Library.open(library) as lib:
+        assert len(lib.list_dmps()) == 1
