@@ -11,6 +11,7 @@ from numpy.typing import NDArray
 
 from dmp_teach.dmp import Trajectory
 from dmp_teach.study.outcomes import MethodOutcome
+from dmp_teach.workflow.junction import distance_to_path
 
 FloatArray = NDArray[np.float64]
 
@@ -88,31 +89,6 @@ def retained_changes_mm(
     return tuple(1e3 * float(dist[:k].max()) for k in ns)
 
 
-def distance_to_path(points: FloatArray, path: FloatArray) -> FloatArray:
-    """Distance (m) of each of ``points`` (P, 3) to the polyline ``path`` (Q, 3).
-
-    The nearest vertex of ``path`` is found with a k-d tree; the distance is then taken to the
-    two segments meeting there (``min_s |p - (a + s (b - a))|``, ``0 <= s <= 1``), which is the
-    polyline's distance wherever the path is sampled densely against its curvature (the study's
-    recordings: a few millimetres between samples). Shape ``(P,)``."""
-    from scipy.spatial import cKDTree
-
-    p = np.asarray(points, dtype=float)
-    q = np.asarray(path, dtype=float)
-    _, k = cKDTree(q).query(p)
-    best = np.linalg.norm(p - q[k], axis=1)
-    for lo in (k - 1, k):  # the segment before the nearest vertex, and the one after it
-        ok = (lo >= 0) & (lo + 1 < len(q))
-        a = q[np.clip(lo, 0, len(q) - 1)]
-        ab = q[np.clip(lo + 1, 0, len(q) - 1)] - a
-        ap = p - a
-        length2 = np.einsum("ij,ij->i", ab, ab)
-        s = np.clip(np.einsum("ij,ij->i", ap, ab) / np.where(length2 > 0, length2, 1.0), 0, 1)
-        d = np.linalg.norm(ap - s[:, None] * ab, axis=1)
-        best = np.where(ok, np.minimum(best, d), best)
-    return best
-
-
 def retained_offpath_mm(
     robot: Any,
     reference: Trajectory,
@@ -123,7 +99,8 @@ def retained_offpath_mm(
 ) -> float:
     """How far (mm) the method's motion leaves the **approved path** over the retained part:
     the largest peg-tip distance from ``reference``'s samples ``0..cut`` to the deficient
-    path's polyline over its samples ``0..cut`` (:func:`distance_to_path`), whatever the
+    path's polyline over its samples ``0..cut``
+    (:func:`~dmp_teach.workflow.junction.distance_to_path`), whatever the
     timing along it. :func:`retained_change_mm` compares sample by sample, so a motion on the
     same path but re-timed (the junction QP's velocity condition makes the blended part early,
     then slow) counts there and not here; a clearance beside the approved path is what this

@@ -15,6 +15,7 @@ from typing import TYPE_CHECKING
 from dmp_teach.errors import CorrectionError
 from dmp_teach.workflow import events as ev
 from dmp_teach.workflow.advice import marked_after, seconds_into
+from dmp_teach.workflow.junction import kept_motion_moved_mm
 from dmp_teach.workflow.poses import coordinates_for
 from dmp_teach.workflow.steps import correct_recordings, fit_recording
 
@@ -141,6 +142,12 @@ def modify(ctx: StepContext) -> None:
             f"your correction, marked {marked_after(corrective, int(result.mark_index))} "
             f"(in {1e3 * modify_s:.1f} ms)"
         )
+        moved = kept_motion_moved_mm(result, session.robot, spec.fit.formulation)
+        if moved is not None:
+            ctx.log(
+                f"the junction moved the kept motion up to {moved:.1f} mm off the executed "
+                "path at the tool (it ends the kept part where your correction began)"
+            )
 
 
 def _continue_with(ctx: StepContext, correction: CorrectionRecord) -> None:

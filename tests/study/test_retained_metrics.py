@@ -9,7 +9,8 @@ import numpy as np
 import pytest
 
 from dmp_teach.dmp import Trajectory
-from dmp_teach.study.metrics import distance_to_path, retained_change_mm, retained_offpath_mm
+from dmp_teach.study.metrics import retained_change_mm, retained_offpath_mm
+from dmp_teach.workflow.junction import distance_to_path
 
 
 class _TipIsTheJoints:
