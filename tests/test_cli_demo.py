@@ -186,3 +186,33 @@ def test_a_library_changed_during_the_run_is_not_replaced(
     assert after.pop("library.sqlite3") == before.pop("library.sqlite3") + b"\0" * 4096
     assert after == before  # the figures too
     assert [p for p in tmp_path.rglob("*") if p.name.endswith(".staging")] == []
+
+
+def _must_not_open(**_options: Any) -> Any:
+    raise AssertionError("the demo opened a robot it cannot lead")
+
+
+@pytest.mark.parametrize("argv", [["demo"], []], ids=["demo", "tui-without-a-terminal"])
+def test_a_robot_without_a_virtual_operator_has_no_demo_and_is_not_opened(
+    monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str], argv: list[str]
+) -> None:
+    """``dmp-teach demo --robot ARM`` and ``dmp-teach --robot ARM`` without a terminal (which
+    runs the demo) on a robot that has no virtual operator: one line saying so and what to do,
+    before the robot is opened (no connection to a real arm); not a complaint about an option
+    the user did not give."""
+    from dmp_teach import robots
+    from dmp_teach.cli import tui
+
+    arm = robots.RobotDriver("arm", "a real arm", "tests.test_cli_demo:_must_not_open")
+    robots.register_driver(arm)
+    monkeypatch.setattr(tui, "_is_terminal", lambda: False)
+    try:
+        assert main([*argv, "--robot", "arm"]) == 2
+    finally:
+        robots.unregister_driver("arm")
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and err.startswith("dmp-teach: error:"), err
+    assert "virtual operator" in err and "the arm robot" in err and "in a terminal" in err, err
+    assert "scenario" not in err
+    # the simulation has one (the demo's default robot)
+    assert robots.driver("sim").virtual_operator and not robots.driver("franka").virtual_operator

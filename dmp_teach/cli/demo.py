@@ -109,9 +109,17 @@ def _printer(t0: float) -> Any:
 def run_demo(args: argparse.Namespace) -> int:
     """``dmp-teach demo``."""
     from dmp_teach.fsutil import StagedDirectory
+    from dmp_teach.robots import driver
     from dmp_teach.storage import open_library
 
     robot_name, robot_options = robot_from_args(args)
+    if not driver(robot_name).virtual_operator:  # refused before connecting to a real arm
+        raise DmpTeachError(
+            f"the demo needs a robot with a virtual operator to lead it (the simulation, "
+            f"--robot sim); the {robot_name} robot has none: run dmp-teach --robot "
+            f"{robot_name} in a terminal and lead the arm yourself",
+            param="robot",
+        )
     scenario = str(robot_options.setdefault("scenario", "A"))
     robot_options["seed"] = args.seed
     out = args.out if args.out is not None else Path(f"demo-{scenario}")

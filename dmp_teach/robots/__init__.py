@@ -34,7 +34,10 @@ How a driver registers
 
    ``options`` are the keywords the command line offers (``--host HOST``); an opener may take
    more keywords for programs (the simulation's ``seed``). Two drivers declaring an option of
-   the same name share one command-line option.
+   the same name share one command-line option. ``virtual_operator=True`` declares that the
+   opened robot has a virtual operator (the simulation's): only such a robot runs the
+   headless demo (``dmp-teach demo``, ``dmp-teach`` without a terminal); a real arm is
+   refused before it is opened.
 3. That is all: ``dmp-teach --robot myarm --host ...`` and ``dmp-teach execute ... --robot
    myarm`` now open it. Tests: open it with ``open_robot("myarm", ...)``.
 
@@ -100,12 +103,17 @@ class RobotDriver:
         ``"package.module:function"``; imported when the robot is opened, not before.
     options : tuple of RobotOption
         The opener's keywords offered on the command line.
+    virtual_operator : bool
+        The opened robot comes with a virtual operator (``SupportsVirtualOperator``: the
+        simulation), which the headless demo needs to lead it; known before it is opened, so
+        that a demo of a real arm is refused before connecting to it.
     """
 
     name: str
     summary: str
     opener: str
     options: tuple[RobotOption, ...] = ()
+    virtual_operator: bool = False
 
     def load(self) -> Callable[..., Robot]:
         """Import the driver module and return its opener."""
@@ -154,6 +162,7 @@ BUILTIN_DRIVERS: tuple[RobotDriver, ...] = (
                 metavar="F",
             ),
         ),
+        virtual_operator=True,
     ),
     RobotDriver(
         "franka",
