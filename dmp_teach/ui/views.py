@@ -30,10 +30,15 @@ STATE_TITLES: dict[str, tuple[str, str]] = {
     "evaluating": ("EVALUATING", "robot"),
     "awaiting_verdict": ("YOUR VERDICT", "verdict"),
     "correcting": ("CORRECTING", "lead"),
+    "backing_off": ("BACKING OFF", "robot"),
     "modifying": ("MODIFYING DMP", "software"),
     "successful": ("SUCCESSFUL", "success"),
     "error": ("ERROR", "error"),
 }
+
+#: the states of a corrective recording: by hand, and while the robot backs off along the
+#: executed motion (the back-off is the recording's first part, issue 27)
+_CORRECTING = ("correcting", "backing_off")
 
 STYLE_RECORDING = "bright_white"
 STYLE_DEMONSTRATION = "cyan"
@@ -204,7 +209,7 @@ def plot_content(
         The projection's axes (default: the tool's side view, mm).
     """
     c = view.curves
-    if view.state not in ("demonstrating", "correcting", "evaluating"):
+    if view.state not in ("demonstrating", *_CORRECTING, "evaluating"):
         live, live_mark = None, None
     series: list[Series] = []
     markers: list[Marker] = []
@@ -225,13 +230,13 @@ def plot_content(
             x, y = xy(traj, t0)
             markers.append(Marker(label, float(x[k]), float(y[k]), style, symbol))
 
-    correcting = state in ("correcting", "modifying") or c.modified is not None
+    correcting = state in (*_CORRECTING, "modifying") or c.modified is not None
     if correcting and c.deficient is not None:
         d = c.deficient
         add("deficient", d, STYLE_DEFICIENT)
         t_after = float(d.t[-1] - d.t[0])
         corrective, mark_k = c.corrective, c.mark_index
-        if state == "correcting" and live is not None:
+        if state in _CORRECTING and live is not None:
             corrective, mark_k = live, live_mark if live_mark is not None else mark_k
         if corrective is not None:
             add("corrective", corrective, STYLE_CORRECTIVE, t_after)
@@ -304,7 +309,7 @@ def make_view(session: Any, busy: bool) -> SessionView:
     """
     state = str(session.state)
     correction = session.correction
-    show_correction = state in ("correcting", "modifying") or (
+    show_correction = state in (*_CORRECTING, "modifying") or (
         correction is not None and state == "ready"
     )
     if show_correction:

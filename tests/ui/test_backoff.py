@@ -32,6 +32,12 @@ async def test_b_backs_off_and_its_release_is_the_mark(tmp_path: Path) -> None:
         await press(pilot, "b")
         await settled(pilot, "backing_off")
         await until(pilot, lambda: "robot back:" in screen_text(app), 10, "the progress line")
+        # while the robot backs off: the state in words, and the plot of the correction (the
+        # deficient run, and the corrective recording that the back-off begins), not the
+        # rollout and the evaluation of the step before
+        text = screen_text(app)
+        assert "BACKING OFF" in text and "BACKING_OFF" not in text, text
+        assert "deficient" in text and "corrective" in text and "DMP rollout" not in text, text
         await press(pilot, "space")
         await settled(pilot, "correcting")
         first = robot.back_off_status()
@@ -50,3 +56,12 @@ async def test_b_backs_off_and_its_release_is_the_mark(tmp_path: Path) -> None:
         assert second.t_path < first.t_path and session.mark_sample == second.stop_sample
     robot.close()
     library.close()
+
+
+def test_every_state_has_a_title_in_words() -> None:
+    from dmp_teach.ui.views import STATE_TITLES
+    from dmp_teach.workflow.machine import STATES
+
+    for state in STATES:
+        title, style = STATE_TITLES[state]
+        assert "_" not in title and title == title.upper() and style, (state, title)
