@@ -85,6 +85,21 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     demo.set_defaults(func=run_demo)
 
 
+def require_demo_robot(robot_name: str, *, before: str = "") -> None:
+    """Refuse, before it is opened (no connection to a real arm), a robot the demo cannot run
+    on: one without a virtual operator to lead it (``RobotDriver.virtual_operator``).
+    ``before`` starts the message (why the demo was to run)."""
+    from dmp_teach.robots import driver
+
+    if not driver(robot_name).virtual_operator:
+        raise DmpTeachError(
+            f"{before}the demo needs a robot with a virtual operator to lead it (the "
+            f"simulation, --robot sim); the {robot_name} robot has none: run dmp-teach "
+            f"--robot {robot_name} in a terminal and lead the arm yourself",
+            param="robot",
+        )
+
+
 class DemoFailed(DmpTeachError):
     """The loop stopped half-way; the message says what was (not) written."""
 
@@ -109,17 +124,10 @@ def _printer(t0: float) -> Any:
 def run_demo(args: argparse.Namespace) -> int:
     """``dmp-teach demo``."""
     from dmp_teach.fsutil import StagedDirectory
-    from dmp_teach.robots import driver
     from dmp_teach.storage import open_library
 
     robot_name, robot_options = robot_from_args(args)
-    if not driver(robot_name).virtual_operator:  # refused before connecting to a real arm
-        raise DmpTeachError(
-            f"the demo needs a robot with a virtual operator to lead it (the simulation, "
-            f"--robot sim); the {robot_name} robot has none: run dmp-teach --robot "
-            f"{robot_name} in a terminal and lead the arm yourself",
-            param="robot",
-        )
+    require_demo_robot(robot_name)
     scenario = str(robot_options.setdefault("scenario", "A"))
     robot_options["seed"] = args.seed
     out = args.out if args.out is not None else Path(f"demo-{scenario}")

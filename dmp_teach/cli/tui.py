@@ -181,15 +181,13 @@ def _headless_demo(args: argparse.Namespace, robot: str, options: dict[str, Any]
     """No terminal: say so, and run ``dmp-teach demo`` with the same robot and seed (a robot
     without a virtual operator, a real arm, has no demo: refused in one line)."""
     from dmp_teach.cli import main
-    from dmp_teach.robots import driver
+    from dmp_teach.cli.demo import require_demo_robot
 
-    if not driver(robot).virtual_operator:
-        raise DmpTeachError(
-            "the operator TUI needs a terminal (stdin and stdout must be a tty), and the "
-            f"headless demo run without one needs a virtual operator, which the {robot} robot "
-            f"has not: run dmp-teach --robot {robot} in a terminal",
-            param="robot",
-        )
+    require_demo_robot(
+        robot,
+        before="the operator TUI needs a terminal (stdin and stdout must be a tty) and runs the "
+        "headless demo without one; ",
+    )
 
     argv = ["demo"] + ([] if robot == DEFAULT_ROBOT else ["--robot", robot])
     for param, value in options.items():

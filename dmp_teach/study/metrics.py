@@ -76,14 +76,16 @@ def retained_changes_mm(
     *,
     before_blend: tuple[bool, ...] = (False, True),
     deficient_tips: FloatArray | None = None,
+    reference_tips: FloatArray | None = None,
 ) -> tuple[float, ...]:
     """:func:`retained_change_mm` for each ``before_blend`` value, the peg-tip paths computed
-    once (``deficient_tips``: ``tip_path(robot, deficient.y)``, shape ``(N, 3)``, when already
-    known); the same numbers as separate calls (each row's distance is its own)."""
+    once (``deficient_tips``: ``tip_path(robot, deficient.y)``, shape ``(N, 3)``, and
+    ``reference_tips``: ``reference``'s up to at least the cut, when already known); the same
+    numbers as separate calls (each row's distance is its own)."""
     lasts = [_retained_samples(deficient, cut, b) for b in before_blend]
     ns = [min(last + 1, reference.n_samples, deficient.n_samples) for last in lasts]
     n = max(ns)
-    a = tip_path(robot, reference.y[:n])
+    a = tip_path(robot, reference.y[:n]) if reference_tips is None else reference_tips[:n]
     b = tip_path(robot, deficient.y[:n]) if deficient_tips is None else deficient_tips[:n]
     dist = np.linalg.norm(a - b, axis=1)
     return tuple(1e3 * float(dist[:k].max()) for k in ns)
@@ -96,6 +98,7 @@ def retained_offpath_mm(
     cut: int,
     *,
     deficient_tips: FloatArray | None = None,
+    reference_tips: FloatArray | None = None,
 ) -> float:
     """How far (mm) the method's motion leaves the **approved path** over the retained part:
     the largest peg-tip distance from ``reference``'s samples ``0..cut`` to the deficient
@@ -108,10 +111,11 @@ def retained_offpath_mm(
     it by that much.
 
     ``reference`` is rolled out from the deficient start, as for :func:`retained_change_mm`;
-    ``deficient_tips`` is ``tip_path(robot, deficient.y)`` (N, 3) when already known."""
+    ``deficient_tips`` is ``tip_path(robot, deficient.y)`` (N, 3) and ``reference_tips``
+    ``reference``'s up to at least the cut, when already known."""
     last = max(1, cut)
     n = min(last + 1, reference.n_samples)
-    a = tip_path(robot, reference.y[:n])
+    a = tip_path(robot, reference.y[:n]) if reference_tips is None else reference_tips[:n]
     b = tip_path(robot, deficient.y[: last + 1]) if deficient_tips is None else deficient_tips
     return 1e3 * float(distance_to_path(a, b[: last + 1]).max())
 

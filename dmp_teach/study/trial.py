@@ -229,7 +229,6 @@ class EngineSteps:
         self.executed: dict[str, Trajectory] = {}
         self.tasks: dict[str, TaskResult] = {}
         self._effort = (float("nan"), float("nan"))
-        self._effort_ending_s = float("nan")
         self._reteach_outcome = MethodOutcome("reteach", key_presses=RETEACH_KEYS)
         self._reteach_dmp: Primitive | None = None
         self._deficient_tips: FloatArray | None = None
@@ -268,7 +267,6 @@ class EngineSteps:
         trial.mark_sample = mark
         trial.correction_ok, trial.correction_summary = demonstration_inserted(robot, corrective)
         self._effort = hand_effort(robot, corrective, None if keys is None else keys.span)
-        self._effort_ending_s = ending_seconds(corrective, trial.operator_mark_sample)
         if self.keep_paths:
             self._deficient_tips = tip_path(robot, self.deficient.y)
             trial.paths["deficient"] = self._deficient_tips[::PATH_EVERY]
@@ -285,16 +283,17 @@ class EngineSteps:
             self.robot.shift_target(self.hole_offset)
             self.trial.hole_offset_m = np.asarray(self.hole_offset, dtype=float)
         assert self.dmp is not None and self.deficient is not None
-        assert self.corrective is not None
+        assert self.corrective is not None and self.trial.operator_mark_sample is not None
+        effort_s, effort_m = self._effort
+        effort_ending_s = ending_seconds(self.corrective, self.trial.operator_mark_sample)
         for method in self.methods:
             if method == "reteach":
                 continue
-            effort_s, effort_m = self._effort
             outcome = MethodOutcome(
                 method,
                 effort_s=effort_s,
                 effort_m=effort_m,
-                effort_ending_s=self._effort_ending_s,
+                effort_ending_s=effort_ending_s,
                 key_presses=CORRECTION_KEYS,
                 demonstration_ok=self.trial.correction_ok,
             )
@@ -396,11 +395,13 @@ class EngineSteps:
         assert self.deficient is not None
         if self._deficient_tips is None:  # once per trial: the same for every method
             self._deficient_tips = tip_path(self.robot, self.deficient.y)
+        kept = self._deficient_tips
+        tips = tip_path(self.robot, reference.y[: max(1, cut) + 1])  # once, for both measures
         outcome.retained_change_mm, outcome.retained_change_before_blend_mm = retained_changes_mm(
-            self.robot, reference, self.deficient, cut, deficient_tips=self._deficient_tips
+            self.robot, reference, self.deficient, cut, deficient_tips=kept, reference_tips=tips
         )
         outcome.retained_offpath_mm = retained_offpath_mm(
-            self.robot, reference, self.deficient, cut, deficient_tips=self._deficient_tips
+            self.robot, reference, self.deficient, cut, deficient_tips=kept, reference_tips=tips
         )
 
     def _reteach_teach(self) -> None:

@@ -49,11 +49,10 @@ from dmp_teach.ui.screens import NARROW_WIDTH, NEW_SESSION_STATES, MainScreen
 from dmp_teach.ui.views import PlotContent, SessionView, make_view
 from dmp_teach.workflow import TeachingSession
 from dmp_teach.workflow import events as ev
+from dmp_teach.workflow.machine import LEAD_THROUGH_STATES
 from dmp_teach.workflow.operator import OperatorDriver
 
 R = TypeVar("R")
-#: the states in which the robot records a lead-through
-_LEAD = frozenset({"demonstrating", "correcting", "backing_off"})
 
 PLOT_HZ = 20.0
 #: the header's columns beside its title: its icon (8) and its clock's space (10)
@@ -226,9 +225,11 @@ class TeachApp(App[int]):
 
     def _on_state_changed(self, old: SessionView | None, new: SessionView) -> None:
         self._drop_refusal()  # it said what to do first in the old state: no longer true
-        if new.state in _LEAD and (old is None or old.state not in _LEAD):
+        if new.state in LEAD_THROUGH_STATES and (
+            old is None or old.state not in LEAD_THROUGH_STATES
+        ):
             self.live.clear()  # a new recording starts (evaluations: see _event_to_mail)
-        if new.state not in _LEAD:
+        if new.state not in LEAD_THROUGH_STATES:
             self.operator_done = None
             if self.operator_task is not None and self.operator_driver is not None:
                 # lead-through ended early (d, f or abort): release a hand waiting for the mark

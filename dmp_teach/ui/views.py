@@ -19,7 +19,7 @@ from dmp_teach.ui import dmp_text
 from dmp_teach.ui.keys import words
 from dmp_teach.ui.plot import Marker, Series
 from dmp_teach.workflow.advice import motion_seconds, seconds_into
-from dmp_teach.workflow.machine import TRIGGERS
+from dmp_teach.workflow.machine import BACKING_OFF, CORRECTING, LEAD_THROUGH_STATES, TRIGGERS
 
 # state -> (title shown big, style class)
 STATE_TITLES: dict[str, tuple[str, str]] = {
@@ -38,7 +38,7 @@ STATE_TITLES: dict[str, tuple[str, str]] = {
 
 #: the states of a corrective recording: by hand, and while the robot backs off along the
 #: executed motion (the back-off is the recording's first part, issue 27)
-_CORRECTING = ("correcting", "backing_off")
+_CORRECTING = (CORRECTING, BACKING_OFF)
 
 STYLE_RECORDING = "bright_white"
 STYLE_DEMONSTRATION = "cyan"
@@ -336,7 +336,7 @@ def make_view(session: Any, busy: bool) -> SessionView:
         next_step=words(session.next_step()),
         valid=valid,
         busy=busy,
-        lead_through=state in ("demonstrating", "correcting", "backing_off"),
+        lead_through=state in LEAD_THROUGH_STATES,
         dmp=_dmp_text(session),
         dmp_id=session.dmp_id,
         task=session.task_result,

@@ -9,13 +9,16 @@ targets"); the session reports it after every correction, in millimetres at the 
 
 from __future__ import annotations
 
-from typing import Any
+from typing import TYPE_CHECKING
 
 import numpy as np
 from numpy.typing import NDArray
 
 from dmp_teach.robot import SupportsToolPath
 from dmp_teach.workflow.poses import is_pose_formulation
+
+if TYPE_CHECKING:
+    from dmp_teach.dmp.correction import CorrectionResult
 
 FloatArray = NDArray[np.float64]
 
@@ -45,7 +48,9 @@ def distance_to_path(points: FloatArray, path: FloatArray) -> FloatArray:
     return best
 
 
-def kept_motion_moved_mm(result: Any, robot: object, formulation: str | None) -> float | None:
+def kept_motion_moved_mm(
+    result: CorrectionResult, robot: object, formulation: str | None
+) -> float | None:
     """The largest tool distance (mm) of the smoothed retained part ``result.y_m`` (M + 1, n)
     from the path of the retained deficient part ``result.y_dr`` (M + 1, n), nearest point
     (:func:`distance_to_path`): how far the junction moved the approved motion off its path.
