@@ -153,3 +153,18 @@ def test_the_completion_install_lines_work_on_a_fresh_machine(tmp_path: Path, sh
         assert done.returncode == 0, f"{line!r}: {done.stderr}"
         written = [p for p in home.rglob("*") if p.is_file()]
         assert len(written) == 1 and "dmp-teach" in written[0].read_text(), (line, written)
+
+
+def test_execute_without_a_library_says_so_and_makes_none(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """Running a stored DMP on a machine with no library: one line, and no empty library made
+    in the user data directory (it used to create one as a side effect of the lookup)."""
+    data = tmp_path / "data"
+    monkeypatch.setenv("XDG_DATA_HOME", str(data))
+    monkeypatch.delenv("DMP_TEACH_DB", raising=False)
+    assert main(["execute", "1", "--yes"]) == 2
+    err = capsys.readouterr().err
+    assert "no library at" in err and err.count("\n") == 1, err
+    assert "(option --db chooses another)" in err, err  # --db was not given
+    assert not data.exists()

@@ -33,3 +33,23 @@ def test_declared_alias_and_no_duplicate_flag() -> None:
     assert flag_for("n_basis", parser, args) == "--basis"
     exc = InvalidParameters("bad --basis value", param="n_basis")
     assert explain_error(exc, parser, args) == "bad --basis value"
+
+
+def test_a_valued_option_not_given_is_named_as_the_way_to_choose_another() -> None:
+    """An error about a default (the library in the user data directory) must not read as if
+    the option had been given; one that was given (also abbreviated) is named plainly, and so
+    is a switch (``--force``: the option that would change it)."""
+    exc = DmpTeachError("no library at /home/x/library.sqlite3", param="path")
+    for given, wording in (
+        ([], "(option --db chooses another)"),
+        (["--db", "y.sqlite3"], "(option --db)"),
+        (["--db=y.sqlite3"], "(option --db)"),
+        (["--d", "y.sqlite3"], "(option --db)"),
+    ):
+        argv = ["library", "show", "1", *given]
+        parser, args = _args(argv)
+        assert explain_error(exc, parser, args).endswith(wording), given
+    argv = ["fit", "demo.csv", "-o", "x.json"]
+    parser, args = _args(argv)
+    switch = DmpTeachError("x.json exists", param="force")
+    assert explain_error(switch, parser, args) == "x.json exists (option --force)"

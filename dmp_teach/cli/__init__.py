@@ -114,8 +114,25 @@ def explain_error(
     param = getattr(exc, "param", None)
     flag = flag_for(param, parser, args) if param else None
     if flag and flag not in text:
-        text = f"{text} (option {flag})"
+        if _default_used(flag, parser, args):
+            # e.g. the library in the user data directory: not a value the user gave
+            text = f"{text} (option {flag} chooses another)"
+        else:
+            text = f"{text} (option {flag})"
     return text
+
+
+def _default_used(flag: str, parser: argparse.ArgumentParser, args: argparse.Namespace) -> bool:
+    """Whether ``flag`` is an option with a default of its own (declared by the command in
+    ``set_defaults(flags_with_a_default=...)``: ``--db``, the library in the user data
+    directory) and ``args`` holds that default (not given, or given as it)."""
+    if flag not in (getattr(args, "flags_with_a_default", None) or ()):
+        return False
+    for command in (_command_parser(parser, args), parser):
+        for action in command._actions:
+            if flag in action.option_strings:
+                return bool(getattr(args, action.dest, None) == action.default)
+    return False
 
 
 def suggest_option(word: str, parser: argparse.ArgumentParser) -> str | None:

@@ -37,7 +37,11 @@ def add_db_option(parser: argparse.ArgumentParser) -> None:
     )
     # storage errors about the library file name the Library parameter `path` (or `db`)
     flags = dict(parser.get_default("param_flags") or {})
-    parser.set_defaults(param_flags={**flags, "path": "--db", "db": "--db"})
+    defaulted = set(parser.get_default("flags_with_a_default") or ())
+    parser.set_defaults(
+        param_flags={**flags, "path": "--db", "db": "--db"},
+        flags_with_a_default=defaulted | {"--db"},  # no --db: $DMP_TEACH_DB or the user's own
+    )
 
 
 def add_robot_options(

@@ -221,7 +221,7 @@ def cmd_execute(args: argparse.Namespace) -> int:
     from dmp_teach.workflow.poses import pose_kinematics
 
     out = check_output(args.json, what="JSON output") if args.json else None
-    library = open_library(args.db)
+    library = open_library(args.db, create=False)  # running a stored DMP makes no library
     try:
         record = library.get_dmp(_dmp_id(args.dmp_id))
         dmp = record.to_dmp()
