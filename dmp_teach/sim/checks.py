@@ -400,6 +400,8 @@ def judge_execution(
             "jam_s": jam_tick / rate if jammed else None,
             "max_tracking_error_m": max_err,
             "collision_geoms": bodies,
+            "first_collision_geom": collisions[0][2] if collisions else None,
+            "first_hit": describe_geom(collisions[0][2], target) if collisions else None,
             "first_collision_s": first_hit,
             "stopped": stopped,
         },

@@ -50,6 +50,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from dmp_teach.errors import DmpTeachError, InvalidParameters
+from dmp_teach.study.causes import count_causes
 from dmp_teach.study.executors import ProcessExecutor, TrialExecutor
 from dmp_teach.study.methods import (
     BUILDERS,
@@ -331,7 +332,8 @@ def summarize(trials: Sequence[Trial], scenario: str, method: str, noise: str) -
     ``effort_s / effort_s(reteach)``, and ``effort_s_reteach``, reteach's median on those
     trials; ``None`` without ``reteach``), and the medians of the retained part's change
     (``retained_change_mm``, sample by sample) and of its departure from the approved path
-    (``retained_offpath_mm``)."""
+    (``retained_offpath_mm``), and why it failed (``failure_causes``: cause → trials,
+    :func:`~dmp_teach.study.causes.count_causes`)."""
     mine = [t for t in trials if t.scenario == scenario and t.noise == noise]
     n = len(mine)
     k = sum(t.ok(method) for t in mine)
@@ -353,6 +355,7 @@ def summarize(trials: Sequence[Trial], scenario: str, method: str, noise: str) -
         "fr3_refused": sum(o.fr3_ok is False for o in outcomes),
         "retained_change_mm": _median(o.retained_change_mm for o in outcomes),
         "retained_offpath_mm": _median(o.retained_offpath_mm for o in outcomes),
+        "failure_causes": count_causes(mine, method),
     }
     doc.update(_against_reteach(mine, method))
     if method != "paper" and any("paper" in t.outcomes for t in mine):

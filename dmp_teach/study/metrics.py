@@ -146,6 +146,7 @@ def execute_into(
     outcome.final_success = bool(task.success)
     outcome.collision = bool(task.collision)
     outcome.collision_bodies = list(d.get("collision_geoms", []))
+    outcome.first_hit = d.get("first_hit")  # the task check's words for the first thing hit
     outcome.depth_mm = 1e3 * float(d.get("depth_m", float("nan")))
     outcome.lateral_mm = 1e3 * float(d.get("lateral_m", float("nan")))
     outcome.tilt_deg = float(d.get("tilt_deg", float("nan")))

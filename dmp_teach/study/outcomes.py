@@ -20,6 +20,7 @@ class MethodOutcome:
     final_success: bool = False
     collision: bool = False
     collision_bodies: list[str] = field(default_factory=list)
+    first_hit: str | None = None
     depth_mm: float = float("nan")
     lateral_mm: float = float("nan")
     tilt_deg: float = float("nan")

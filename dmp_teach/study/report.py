@@ -23,6 +23,7 @@ from typing import Any
 
 import numpy as np
 
+from dmp_teach.study.causes import count_causes
 from dmp_teach.study.experiment import METHOD_TEXT, METHODS, ExperimentRun, Trial, summarize
 from dmp_teach.study.methods import NAMED_ONLY
 from dmp_teach.workflow.plots import save_figure
@@ -206,6 +207,8 @@ def markdown(
     lines += _paired_table(run)
     lines += ["", "## Per-trial metrics (medians)", ""]
     lines += _metric_table(run)
+    lines += ["", "## Why they failed", ""]
+    lines += _cause_table(run)
     lines += ["", "## Failures", ""]
     lines += _failure_lines(trials, methods)
     lines += ["", "## The cell", ""]
@@ -252,6 +255,30 @@ def _metric_table(run: ExperimentRun) -> list[str]:
                 outcomes = [t.outcomes[m] for t in mine if m in t.outcomes]
                 vals = [_median([getattr(o, key) for o in outcomes]) for key, _ in cols]
                 out.append(f"| {noise} | {s} | {m} | " + " | ".join(vals) + " |")
+    return out
+
+
+def _cause_table(run: ExperimentRun) -> list[str]:
+    """Per scenario and method: how many trials failed, and why (the first cause that applies,
+    :mod:`dmp_teach.study.causes`), with the count of each."""
+    out = [
+        "Each failed trial counted once, by the first of: the trial's error, a refusal before "
+        "the motion (the engine's, of the correction; the arm's limits, of the motion), the "
+        "first thing hit over the force limit, a jam, the peg not in the hole. Whether the "
+        "operator's own correction had failed is the paired table's failed corrections.",
+        "",
+        "| operator | scenario | method | failed | why (trials) |",
+        "|---|---|---|---|---|",
+    ]
+    for noise in run.noises:
+        for s in run.scenarios:
+            trials = run.of(s, noise)
+            if not trials:
+                continue
+            for m in run.methods:
+                causes = count_causes(trials, m)
+                why = ", ".join(f"{c} {k}" for c, k in causes.items()) or "–"
+                out.append(f"| {noise} | {s} | {m} | {sum(causes.values())} | {why} |")
     return out
 
 
