@@ -322,6 +322,19 @@ def _accepted_fact(session: TeachingSession, name: str) -> str:
     return f"{name} does the task."
 
 
+def evaluation_line(session: TeachingSession) -> str:
+    """The log line at the end of an evaluation: how it ended and the task check's proposal."""
+    duration = session.evaluation.duration if session.evaluation is not None else 0.0
+    if session.evaluation_stopped:
+        head = f"evaluation stopped by the operator after {duration:.2f} s"
+    else:
+        head = f"evaluation finished ({duration:.2f} s of motion)"
+    if session.task_result is None:
+        return f"{head}; judge it: accept or reject it"
+    verdict = "success" if session.proposed_success else "failure"
+    return f"{head}; task check proposes {verdict}: {session.task_result.summary}"
+
+
 def _verdict_fact(session: TeachingSession) -> str:
     if getattr(session, "evaluation_stopped", False):
         evaluation = session.evaluation

@@ -16,6 +16,12 @@ from dmp_teach.workflow import events as ev
 from dmp_teach.workflow import machine as m
 from dmp_teach.workflow.advice import state_now
 from dmp_teach.workflow.automatic import create_dmp, modify
+from dmp_teach.workflow.journal import (
+    RECOVERED_NOTE,
+    RECOVERED_SOURCE,
+    journal_path,
+    read_journal,
+)
 
 if TYPE_CHECKING:
     from dmp_teach.workflow.context import StepContext
@@ -30,6 +36,8 @@ def restore(ctx: StepContext, record: Any) -> None:
     try:
         load_records(ctx, record)
         state, note, redo = recovery_plan(ctx, saved_state, record.updated_at)
+        # a journal left by a recording that was committed before dmp-teach stopped
+        journal_path(ctx.store.library, session.session_id).unlink(missing_ok=True)
     except RecordNotFound as exc:
         # a record the session worked on was deleted (e.g. `library delete`) since it last
         # ran: start from idle rather than refuse to open
@@ -112,6 +120,27 @@ def _saved_recording(
     return int(found[-1]) if found else None
 
 
+def _unfinished(ctx: StepContext, kind: str, dmp_id: int | None) -> str:
+    """Store what the journal kept of the ``kind`` recording dmp-teach stopped in (unused,
+    ``source`` "recovered") and say so; or say it was lost."""
+    what = "demonstration" if kind == "demonstration" else "corrective demonstration"
+    path = journal_path(ctx.store.library, ctx.session.session_id)
+    recording = read_journal(path, kind)
+    if recording is None:
+        path.unlink(missing_ok=True)
+        return (
+            f"the {what} being recorded when dmp-teach stopped was lost (it was never "
+            "finished, so never saved or used)"
+        )
+    kept = ctx.store.add_trajectory(recording, dmp_id, note=RECOVERED_NOTE, source=RECOVERED_SOURCE)
+    path.unlink(missing_ok=True)  # after the commit: a crash in between keeps the journal
+    return (
+        f"the {what} being recorded when dmp-teach stopped was kept as trajectory {kept} "
+        f"({recording.duration:.2f} s, up to when it stopped; unfinished, so not used: "
+        f"`dmp-teach library trajectory {kept} -o FILE.csv` writes it out)"
+    )
+
+
 def recovery_plan(
     ctx: StepContext, saved: str, saved_at: Any = None
 ) -> tuple[str, str, str | None]:
@@ -132,12 +161,7 @@ def recovery_plan(
             "fit",
         )
     if saved == m.DEMONSTRATING:
-        return (
-            back,
-            "the demonstration being recorded when dmp-teach stopped was lost (it was "
-            f"never finished, so never saved or used); {now}",
-            None,
-        )
+        return back, f"{_unfinished(ctx, 'demonstration', None)}; {now}", None
     corrective = (
         _saved_recording(ctx, saved_at, "corrective", session.dmp_id)
         if saved == m.CORRECTING and session.dmp_id is not None
@@ -155,14 +179,14 @@ def recovery_plan(
             "modify",
         )
     if saved == m.CORRECTING:
+        kept = _unfinished(ctx, "corrective", session.dmp_id)
         ctx.clear_correction()
         if session.evaluation is None:
-            return back, f"the corrective demonstration was lost; {now}", None
+            return back, f"{kept}; {now}", None
         return (
             m.AWAITING_VERDICT,
-            "the corrective demonstration being recorded when dmp-teach stopped was lost "
-            f"(never finished, so never saved or used); {state_now(m.AWAITING_VERDICT)} "
-            "again: reject the evaluation again to start the correction again",
+            f"{kept}; {state_now(m.AWAITING_VERDICT)} again: reject the evaluation again to "
+            "start the correction again",
             None,
         )
     if saved == m.EVALUATING:

@@ -31,6 +31,7 @@ from dmp_teach.workflow.advice import Advice, marked_after, seconds_into, state_
 from dmp_teach.workflow.automatic import create_dmp, modify
 from dmp_teach.workflow.context import StepContext
 from dmp_teach.workflow.execution import executable_problem, plan_on, start_joints
+from dmp_teach.workflow.journal import RecordingJournal, start_journal
 from dmp_teach.workflow.options import SessionOptions
 from dmp_teach.workflow.poses import pose_kinematics
 from dmp_teach.workflow.recovery import restore, snapshot, task_data
@@ -170,6 +171,8 @@ class TeachingSession:
         self.resume_note: str | None = None
 
         self.session_id: int = self._store.create(snapshot(self)) if not _resume else -1
+        #: the recording in progress, kept on disk while it runs (:mod:`.journal`)
+        self._journal: RecordingJournal | None = None
 
     @classmethod
     def resume(
@@ -182,8 +185,9 @@ class TeachingSession:
     ) -> TeachingSession:
         """Continue the library's latest session (a new one if there is none).
 
-        A session that died in a lead-through state goes back to the state before it (the
-        unfinished recording was never saved: it is reported lost); one that died while fitting
+        A session that died in a lead-through state goes back to the state before it (what
+        the journal kept of the unfinished recording is stored, unused, and its id reported:
+        :mod:`~dmp_teach.workflow.journal`); one that died while fitting
         or modifying repeats that step from the saved recordings; one that died while the robot
         executed goes back to ``ready``. ``listener`` (optional) is added before anything
         happens, so it also gets the resume's own events; ``resume_note`` holds its log line.
@@ -336,6 +340,7 @@ class TeachingSession:
         """Lead-through on: the operator leads the arm through the motion. Returns the state."""
         self._require("start_demonstration")
         self.robot.start_lead_through()
+        self._start_journal()
         self._clear_evaluation()
         self._clear_correction()
         self._fire("start_demonstration")
@@ -415,7 +420,7 @@ class TeachingSession:
                     self.timings["execute"],
                 )
             )
-            self._log(self._evaluation_line())
+            self._log(advice.evaluation_line(self))
         return self.state
 
     def accept(self) -> str:
@@ -435,6 +440,7 @@ class TeachingSession:
         """The evaluation was deficient: lead-through on for the corrective demonstration."""
         self._require("reject")
         self.robot.start_lead_through()
+        self._start_journal()
         self._clear_correction()
         self.deficient = self.evaluation
         self.deficient_id = self.evaluation_id
@@ -608,6 +614,8 @@ class TeachingSession:
         self, trajectory: Trajectory, what: str, dmp_id: int | None = None, note: str = ""
     ) -> int:
         trajectory_id = self._store.add_trajectory(trajectory, dmp_id, note=note)
+        if trajectory.kind in ("demonstration", "corrective"):  # committed: no journal of it
+            self._end_journal()
         self._emit(
             ev.RecordingSaved(
                 trajectory_id, trajectory.kind, trajectory.n_samples, trajectory.duration
@@ -645,6 +653,17 @@ class TeachingSession:
                 f"{why} {kind} recording (not used)",
                 note=why,
             )
+        self._end_journal()  # nothing recorded: nothing to keep either
+
+    def _start_journal(self) -> None:
+        self._end_journal()  # one recording at a time
+        warn = lambda text: self._log(text, "warning")  # noqa: E731
+        self._journal = start_journal(self.library, self.session_id, self.robot.recording, warn)
+
+    def _end_journal(self) -> None:
+        if self._journal is not None:
+            self._journal.discard()
+            self._journal = None
 
     def _set_dmp(self, record: DmpRecord, dmp: Primitive | None = None) -> None:
         self.dmp = dmp if dmp is not None else record.to_dmp()
@@ -671,17 +690,6 @@ class TeachingSession:
         self.mark_time = None
         self.correction = None
         self.correction_id = None
-
-    def _evaluation_line(self) -> str:
-        duration = self.evaluation.duration if self.evaluation is not None else 0.0
-        if self.evaluation_stopped:
-            head = f"evaluation stopped by the operator after {duration:.2f} s"
-        else:
-            head = f"evaluation finished ({duration:.2f} s of motion)"
-        if self.task_result is None:
-            return f"{head}; judge it: accept or reject it"
-        verdict = "success" if self.proposed_success else "failure"
-        return f"{head}; task check proposes {verdict}: {self.task_result.summary}"
 
     def _set_no_dmp(self) -> None:
         self.dmp = None

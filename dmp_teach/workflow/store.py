@@ -91,11 +91,16 @@ class SessionStore:
 
     # -- records ----------------------------------------------------------------------------
 
-    def add_trajectory(self, trajectory: Trajectory, dmp_id: int | None, note: str = "") -> int:
-        """Store a trajectory now; returns its id."""
-        record = self.library.add_trajectory(
-            trajectory, dmp_id=dmp_id, source="workflow", note=note
-        )
+    def add_trajectory(
+        self,
+        trajectory: Trajectory,
+        dmp_id: int | None,
+        note: str = "",
+        source: str = "workflow",
+    ) -> int:
+        """Store a trajectory now (``source``: ``"workflow"``, or ``"recovered"`` for one kept
+        from a journal); returns its id."""
+        record = self.library.add_trajectory(trajectory, dmp_id=dmp_id, source=source, note=note)
         return int(record.id)
 
     def get_trajectory(self, trajectory_id: int) -> Trajectory:
