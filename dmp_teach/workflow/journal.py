@@ -22,12 +22,12 @@ import os
 import threading
 from collections.abc import Callable
 from pathlib import Path
-from typing import Any
 
 import numpy as np
 
 from dmp_teach.dmp import Trajectory
 from dmp_teach.errors import DmpTeachError
+from dmp_teach.storage.protocol import LibraryStore
 
 #: how often the journal takes the new samples of the recording (s): what a crash may lose
 JOURNAL_PERIOD_S = 0.5
@@ -37,10 +37,10 @@ RECOVERED_SOURCE = "recovered"
 RECOVERED_NOTE = "unfinished: dmp-teach stopped while it was being recorded"
 
 
-def journal_path(library: Any, session_id: int) -> Path:
-    """The journal file of session ``session_id`` of ``library`` (a ``LibraryStore``)."""
+def journal_path(library: LibraryStore, session_id: int) -> Path:
+    """The journal file of session ``session_id`` of ``library``."""
     try:
-        file = Path(library.path)
+        file = Path(getattr(library, "path"))  # noqa: B009  (a library on a server raises)
     except (DmpTeachError, AttributeError):  # a library on a server has no file
         import platformdirs
 
@@ -120,7 +120,7 @@ class RecordingJournal:
 
 
 def start_journal(
-    library: Any,
+    library: LibraryStore,
     session_id: int,
     read: Callable[[], Trajectory | None],
     warn: Callable[[str], None],
