@@ -641,12 +641,15 @@ class TeachingSession:
     def _stop_recording_if_any(self, why: str) -> None:
         if self.state not in m.LEAD_THROUGH_STATES:
             return
+        kind = "demonstration" if self.state == m.DEMONSTRATING else "corrective"
         try:
             recording = self.robot.stop_lead_through()
+        except MotionInterrupted as exc:  # a fault ended it: what was measured comes with it
+            self._save_partial(exc, kind, None)
+            return
         except RobotError as exc:
             self._log(f"could not stop the recording cleanly: {exc}", "warning")
             return
-        kind = "demonstration" if self.state == m.DEMONSTRATING else "corrective"
         if recording.n_samples >= 1:
             self._save_recording(
                 recording.with_kind(kind),  # type: ignore[arg-type]
