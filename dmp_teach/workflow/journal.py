@@ -67,7 +67,7 @@ class RecordingJournal:
         self._read = read
         self._period_s = period_s
         self._written = 0
-        self._columns: int | None = None
+        self._header = False  # written with the first samples (their joint names)
         self._lock = threading.Lock()
         self._stop = threading.Event()
         self._thread: threading.Thread | None = None
@@ -98,9 +98,9 @@ class RecordingJournal:
             recording = self._read()
             if recording is None or recording.n_samples <= self._written:
                 return self._written
-            if self._columns is None:
+            if not self._header:
                 self._file.write(",".join(["t", *recording.joint_names]) + "\n")
-                self._columns = 1 + len(recording.joint_names)
+                self._header = True
             rows = np.column_stack([recording.t, recording.y])[self._written :]
             self._file.write("".join(",".join(map(repr, map(float, r))) + "\n" for r in rows))
             self._file.flush()
