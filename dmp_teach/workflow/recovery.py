@@ -36,7 +36,8 @@ def restore(ctx: StepContext, record: Any) -> None:
     try:
         load_records(ctx, record)
         state, note, redo = recovery_plan(ctx, saved_state, record.updated_at)
-        # a journal left by a recording that was committed before dmp-teach stopped
+        # the journal's recording is in the library now: committed before dmp-teach stopped,
+        # or kept by recovery_plan (a crash before this line keeps the journal for next time)
         journal_path(ctx.store.library, session.session_id).unlink(missing_ok=True)
     except RecordNotFound as exc:
         # a record the session worked on was deleted (e.g. `library delete`) since it last
@@ -127,13 +128,11 @@ def _unfinished(ctx: StepContext, kind: str, dmp_id: int | None) -> str:
     path = journal_path(ctx.store.library, ctx.session.session_id)
     recording = read_journal(path, kind)
     if recording is None:
-        path.unlink(missing_ok=True)
         return (
             f"the {what} being recorded when dmp-teach stopped was lost (it was never "
             "finished, so never saved or used)"
         )
     kept = ctx.store.add_trajectory(recording, dmp_id, note=RECOVERED_NOTE, source=RECOVERED_SOURCE)
-    path.unlink(missing_ok=True)  # after the commit: a crash in between keeps the journal
     return (
         f"the {what} being recorded when dmp-teach stopped was kept as trajectory {kept} "
         f"({recording.duration:.2f} s, up to when it stopped; unfinished, so not used: "

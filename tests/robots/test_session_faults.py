@@ -42,7 +42,11 @@ def test_an_interrupted_evaluation_is_saved_before_the_session_fails(tmp_path: P
         assert len(record.t) == 40
 
 
-def test_a_lead_through_cut_short_is_saved_before_the_error(tmp_path: Path) -> None:
+@pytest.mark.parametrize("step", ["finish_demonstration", "abort", "reset"])
+def test_a_lead_through_cut_short_is_saved(tmp_path: Path, step: str) -> None:
+    """A lost connection ends the lead-through: finishing saves what was recorded before the
+    error; and since the Franka's arm panel then says "stop the recording: it is kept", esc
+    (abort) or reset keep it too (they lost it: "could not stop the recording cleanly")."""
     robot = FakeRobot()
 
     def lost() -> Trajectory:
@@ -52,29 +56,11 @@ def test_a_lead_through_cut_short_is_saved_before_the_error(tmp_path: Path) -> N
         session = TeachingSession(robot, library)
         session.start_demonstration()
         robot.stop_lead_through = lost  # type: ignore[method-assign]
-        with pytest.raises(MotionInterrupted):
-            session.finish_demonstration()
-        (saved,) = library.list_trajectories(kind="demonstration")
-        assert library.get_trajectory(saved.id).note.startswith("partial: ")
-
-
-@pytest.mark.parametrize("step", ["abort", "reset"])
-def test_a_lead_through_cut_short_is_saved_when_the_operator_aborts_it(
-    tmp_path: Path, step: str
-) -> None:
-    """After a lost connection the Franka's arm panel says "stop the recording: it is kept";
-    esc (abort) or reset must keep it too (they lost it: "could not stop the recording
-    cleanly")."""
-    robot = FakeRobot()
-
-    def lost() -> Trajectory:
-        raise MotionInterrupted("the connection to the arm was lost", recording=_partial(25))
-
-    with Library.open(tmp_path / "lib.sqlite") as library:
-        session = TeachingSession(robot, library)
-        session.start_demonstration()
-        robot.stop_lead_through = lost  # type: ignore[method-assign]
-        getattr(session, step)()
+        if step == "finish_demonstration":
+            with pytest.raises(MotionInterrupted):
+                session.finish_demonstration()
+        else:
+            getattr(session, step)()
         (saved,) = library.list_trajectories(kind="demonstration")
         record = library.get_trajectory(saved.id)
         assert record.note.startswith("partial: ") and len(record.t) == 25

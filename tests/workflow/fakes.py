@@ -164,6 +164,22 @@ def corrective_path(executed: Trajectory, back_fraction: float = 0.5) -> tuple[n
     return np.vstack([backward, forward, hold]), len(backward) - 1
 
 
+def marked_correction(session: Any, robot: FakeRobot) -> tuple[np.ndarray, int]:
+    """From ``idle``: the deficient demonstration, its DMP evaluated and rejected, the arm led
+    back to the middle of the executed motion and the separation marked there; returns the
+    corrective path and the mark's sample in it (:func:`corrective_path`): the caller leads
+    ``path[mark + 1 :]``, or part of it."""
+    session.start_demonstration()
+    robot.lead(deficient_demo())
+    session.finish_demonstration()
+    session.evaluate()
+    session.reject()
+    path, mark = corrective_path(session.evaluation, 0.5)
+    robot.lead(path[: mark + 1])
+    session.mark_separation()
+    return path, mark
+
+
 def rest(q: np.ndarray, seconds: float) -> np.ndarray:
     """``seconds`` of the arm held still at ``q``: shape ``(seconds * RATE, n)``."""
     return np.repeat(np.asarray(q, float)[None, :], round(seconds * RATE), axis=0)

@@ -138,7 +138,7 @@ CHILD = textwrap.dedent(
     from dmp_teach.storage import Library
     from dmp_teach.workflow import TeachingSession
     from dmp_teach.workflow.journal import journal_path, read_journal
-    from tests.workflow.fakes import FakeRobot, corrective_path, deficient_demo
+    from tests.workflow.fakes import FakeRobot, deficient_demo, marked_correction
 
     path, stage = sys.argv[1], sys.argv[2]
     lib = Library.open(path)
@@ -149,14 +149,7 @@ CHILD = textwrap.dedent(
         led = deficient_demo()[:121]
         robot.lead(led)
     else:
-        session.start_demonstration()
-        robot.lead(deficient_demo())
-        session.finish_demonstration()
-        session.evaluate()
-        session.reject()
-        back, mark = corrective_path(session.evaluation, 0.5)
-        robot.lead(back[: mark + 1])
-        session.mark_separation()
+        back, mark = marked_correction(session, robot)
         led = back[: mark + 60]
         robot.lead(back[mark + 1 : mark + 60])
     journal = journal_path(lib, session.session_id)

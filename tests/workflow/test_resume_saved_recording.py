@@ -76,18 +76,11 @@ CORRECTION_CHILD = textwrap.dedent(
     from dmp_teach.storage import Library
     from dmp_teach.workflow import TeachingSession
     from dmp_teach.workflow.store import SessionStore
-    from tests.workflow.fakes import FakeRobot, corrective_path, deficient_demo
+    from tests.workflow.fakes import FakeRobot, marked_correction
 
     robot = FakeRobot()
     session = TeachingSession(robot, Library.open(sys.argv[1]))
-    session.start_demonstration()
-    robot.lead(deficient_demo())
-    session.finish_demonstration()
-    session.evaluate()
-    session.reject()
-    path_, mark = corrective_path(session.evaluation, 0.5)
-    robot.lead(path_[: mark + 1])
-    session.mark_separation()
+    path_, mark = marked_correction(session, robot)
     robot.lead(path_[mark + 1 :])
     original = SessionStore.add_trajectory
     def add_then_die(*args, **kwargs):
